@@ -1,0 +1,119 @@
+/*
+ * wt_model.h - the four-corner brake and tyre thermal model.
+ *
+ * Contract
+ *   - Portable: no platform, no I/O, no allocation.  The caller owns the
+ *     wt_model_t (the firmware keeps it static).
+ *   - One source, two builds: quantities are wt_num.h types, fixed point
+ *     (Q16.16 K, kPa, m/s ...) or double (WT_REFERENCE_DOUBLE).
+ *   - wt_model_step() advances every started corner by WT_DT_MS.  Inputs are
+ *     expected already validated and clamped to their DBC ranges (see
+ *     firmware/app/wt_inputs.h); the model still saturates, never wraps.
+ *   - A corner is started once, from its first TPMS reading (or a fallback):
+ *     its gas temperature and pressure fix the ideal-gas reference
+ *     p_abs / T_gas = const (constant cavity volume).
+ *
+ * Per corner, nodes (temperatures in K):
+ *   disc, rim (brake model, papers 000/001 eqs 1-9),
+ *   gas, liner, bulk, surface (mono-node TRT EVO, paper 002 eqs 4-8),
+ *   sidewall surface and bulk (paper 002 eqs 9-12; effect sidewall_heating),
+ *   TPMS sensor body (effect tpms_lag).
+ *
+ * Sign conventions: a_long > 0 accelerating; a_lat > 0 to the left (left
+ * turn), so the right wheels are the outer ones; yaw rate > 0 to the left.
+ */
+#ifndef WT_MODEL_H
+#define WT_MODEL_H
+
+#include <stdint.h>
+#include "wt_num.h"
+#include "wt_params.h"
+
+enum wt_corner { WT_FL = 0, WT_FR = 1, WT_RL = 2, WT_RR = 3, WT_CORNERS = 4 };
+
+enum wt_node {
+    WT_NODE_DISC = 0,
+    WT_NODE_RIM,
+    WT_NODE_GAS,
+    WT_NODE_LINER,
+    WT_NODE_BULK,
+    WT_NODE_SURF,
+    WT_NODE_SIDE_SURF,
+    WT_NODE_SIDE_BULK,
+    WT_NODE_TPMS,
+    WT_NODES
+};
+
+/* Inputs of one tick, in model units. */
+typedef struct {
+    wt_x_t omega_rad_s[WT_CORNERS];
+    wt_x_t p_brake_bar[WT_AXLES];
+    wt_x_t a_long_ms2;          /* used when imu_valid */
+    wt_x_t a_lat_ms2;           /* used when imu_valid */
+    wt_x_t yaw_rate_rad_s;      /* reserved for estimators that use it */
+    uint8_t imu_valid;
+    wt_x_t throttle_frac;       /* 0..1 */
+    wt_x_t t_air_k;
+    wt_x_t t_track_k;
+    wt_x_t blanking_frac[WT_CORNERS];  /* 0 open .. 1 closed */
+} wt_model_inputs_t;
+
+/* Kinematic and load estimate of one corner (paper 000, Figure 3). */
+typedef struct {
+    wt_x_t v_wheel_ms;      /* omega * R */
+    wt_x_t fz_n;
+    wt_x_t fx_n;            /* < 0 braking */
+    wt_x_t fy_n;
+    wt_x_t v_slide_long_ms; /* omega * R - v_x */
+    wt_x_t v_slide_lat_ms;  /* v_x * |alpha| */
+    wt_w_t q_brake_w;       /* friction power into the disc, eq 6 */
+    wt_w_t q_fp_w;          /* friction power into the tread */
+    wt_w_t q_sel_w;         /* strain energy loss */
+} wt_corner_loads_t;
+
+typedef struct {
+    wt_tk_t t_node[WT_NODES];
+    wt_ratio_t p_abs_per_k;     /* ideal-gas reference, kPa/K */
+    wt_corner_loads_t loads;
+    uint8_t started;
+} wt_corner_state_t;
+
+/* Outputs of one corner. */
+typedef struct {
+    wt_x_t t_liner_k;
+    wt_x_t p_gauge_kpa;
+    wt_x_t t_gas_k;         /* as the TPMS reads it: lagged with tpms_lag */
+    wt_x_t t_disc_k;
+    wt_x_t t_rim_k;
+    wt_x_t t_bulk_k;
+    wt_x_t t_surf_k;
+} wt_corner_out_t;
+
+typedef struct {
+    const wt_params_t *params;
+    wt_corner_state_t corner[WT_CORNERS];
+    wt_x_t v_x_ms;          /* vehicle speed estimate */
+    wt_x_t a_x_ms2;         /* used longitudinal acceleration */
+    wt_x_t a_y_ms2;         /* used lateral acceleration */
+    wt_x_t v_x_prev_ms;
+    uint8_t have_prev;
+} wt_model_t;
+
+void wt_model_init(wt_model_t *m, const wt_params_t *params);
+
+/* Start a corner at a soaked state: all tyre and rim nodes at t_gas_k, the
+ * disc at t_air_k; p_gauge_kpa and t_gas_k fix the gas law reference. */
+void wt_model_start_corner(wt_model_t *m, int corner, wt_x_t t_gas_k,
+                           wt_x_t p_gauge_kpa, wt_x_t t_air_k);
+
+void wt_model_step(wt_model_t *m, const wt_model_inputs_t *in);
+
+void wt_model_output(const wt_model_t *m, int corner, wt_corner_out_t *out);
+
+#ifdef WT_REFERENCE_DOUBLE
+/* Heat stored in a corner relative to 0 K, J: sum of C_i * T_i over all
+ * nodes (C_i = dt / gain_i).  For the energy-conservation test. */
+double wt_model_corner_heat_j(const wt_model_t *m, int corner);
+#endif
+
+#endif /* WT_MODEL_H */

@@ -1,0 +1,182 @@
+/*
+ * wt_num.h - the numeric layer: one model source, two builds.
+ *
+ * The model in firmware/core is written once, against the quantity types and
+ * operations below, in the manner of libopus's fixed-point macros.
+ *
+ *   WT_REFERENCE_DOUBLE defined  every quantity is a double in SI units; the
+ *                                operations are plain arithmetic.  This is the
+ *                                reference build the host reaches via ctypes.
+ *   otherwise                    every quantity is a fixed-width integer in the
+ *                                Q format its type names; every operation
+ *                                rounds to nearest and saturates.  No float or
+ *                                double appears in this build.
+ *
+ * Quantity types and their fixed-point representation:
+ *
+ *   type        holds                                   fixed format
+ *   ----------  --------------------------------------  -------------------
+ *   wt_x_t      general scalar: K, m/s, rad/s, N, m/s^2, Q16.16 in int32
+ *               bar, kPa, fractions, W/K, N*m/bar       (|x| < 32768)
+ *   wt_w_t      power, W                                Q23.8  in int32
+ *   wt_gain_t   integration gain dt/C of a node, K/W    Q-9.40 in int32
+ *                                                       (< 1.95e-3 K/W)
+ *   wt_tk_t     temperature state of a node, K          Q15.48 in int64
+ *   wt_ratio_t  fine ratio (p_ref/T_ref, kPa/K)         Q31.32 in int64
+ *
+ * Rounding: every right shift adds half an LSB first (round half up).
+ * Saturation: every narrowing to int32 clamps to [INT32_MIN, INT32_MAX].
+ */
+#ifndef WT_NUM_H
+#define WT_NUM_H
+
+#include <stdint.h>
+
+#ifdef WT_REFERENCE_DOUBLE
+
+typedef double wt_x_t;
+typedef double wt_w_t;
+typedef double wt_gain_t;
+typedef double wt_tk_t;
+typedef double wt_ratio_t;
+
+#define WT_X_INT(n)           ((double)(n))
+#define WT_X_RATIO(num, den)  ((double)(num) / (double)(den))
+
+static inline wt_x_t wt_add(wt_x_t a, wt_x_t b) { return a + b; }
+static inline wt_x_t wt_sub(wt_x_t a, wt_x_t b) { return a - b; }
+static inline wt_x_t wt_mul(wt_x_t a, wt_x_t b) { return a * b; }
+static inline wt_w_t wt_power(wt_x_t a, wt_x_t b) { return a * b; }
+static inline wt_w_t wt_w_add(wt_w_t a, wt_w_t b) { return a + b; }
+static inline wt_w_t wt_w_scale(wt_w_t p, wt_x_t k) { return p * k; }
+static inline wt_x_t wt_w_to_x(wt_w_t p) { return p; }
+static inline wt_tk_t wt_tk_from_x(wt_x_t t_k) { return t_k; }
+static inline wt_x_t wt_tk_to_x(wt_tk_t t) { return t; }
+static inline void wt_integrate(wt_tk_t *t, wt_w_t p, wt_gain_t gain) { *t += p * gain; }
+static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r) { return a * r; }
+/* Raw CAN value to quantity: raw * num / den + offset_num / den. */
+static inline wt_x_t wt_x_from_raw(int32_t raw, int32_t num, int32_t den, int32_t offset_num)
+{
+    return ((double)raw * (double)num + (double)offset_num) / (double)den;
+}
+/* Quantity to raw CAN value, rounded to nearest: (x * den - offset_num) / num. */
+static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t offset_num)
+{
+    double r = (x * (double)den - (double)offset_num) / (double)num;
+    if (r > 2147483647.0) { return INT32_MAX; }
+    if (r < -2147483648.0) { return INT32_MIN; }
+    return (int32_t)(r >= 0.0 ? r + 0.5 : r - 0.5);
+}
+
+#else /* fixed point */
+
+typedef int32_t wt_x_t;
+typedef int32_t wt_w_t;
+typedef int32_t wt_gain_t;
+typedef int64_t wt_tk_t;
+typedef int64_t wt_ratio_t;
+
+#define WT_Q_X      16
+#define WT_Q_W      8
+#define WT_Q_GAIN   40
+#define WT_Q_TK     48
+#define WT_Q_RATIO  32
+
+#define WT_X_INT(n)           ((wt_x_t)((n) * 65536))
+#define WT_X_RATIO(num, den)  ((wt_x_t)(((int64_t)(num) * 65536 + (den) / 2) / (den)))
+
+static inline int32_t wt_sat32(int64_t v)
+{
+    if (v > INT32_MAX) { return INT32_MAX; }
+    if (v < INT32_MIN) { return INT32_MIN; }
+    return (int32_t)v;
+}
+
+/* Arithmetic right shift of a signed value, rounding half up. */
+static inline int64_t wt_rshift_round(int64_t v, unsigned s)
+{
+    return (v + ((int64_t)1 << (s - 1u))) >> s;
+}
+
+static inline wt_x_t wt_add(wt_x_t a, wt_x_t b) { return wt_sat32((int64_t)a + b); }
+static inline wt_x_t wt_sub(wt_x_t a, wt_x_t b) { return wt_sat32((int64_t)a - b); }
+
+/* Q16.16 * Q16.16 -> Q16.16 */
+static inline wt_x_t wt_mul(wt_x_t a, wt_x_t b)
+{
+    return wt_sat32(wt_rshift_round((int64_t)a * b, WT_Q_X));
+}
+
+/* Q16.16 * Q16.16 -> power Q23.8 (e.g. N*m x rad/s, W/K x K, N x m/s) */
+static inline wt_w_t wt_power(wt_x_t a, wt_x_t b)
+{
+    return wt_sat32(wt_rshift_round((int64_t)a * b, 2 * WT_Q_X - WT_Q_W));
+}
+
+static inline wt_w_t wt_w_add(wt_w_t a, wt_w_t b) { return wt_sat32((int64_t)a + b); }
+
+/* Q23.8 * Q16.16 -> Q23.8 */
+static inline wt_w_t wt_w_scale(wt_w_t p, wt_x_t k)
+{
+    return wt_sat32(wt_rshift_round((int64_t)p * k, WT_Q_X));
+}
+
+/* Q23.8 -> Q16.16 (saturating) */
+static inline wt_x_t wt_w_to_x(wt_w_t p) { return wt_sat32((int64_t)p * 256); }
+
+static inline wt_tk_t wt_tk_from_x(wt_x_t t_k) { return (int64_t)t_k << (WT_Q_TK - WT_Q_X); }
+
+static inline wt_x_t wt_tk_to_x(wt_tk_t t)
+{
+    return wt_sat32(wt_rshift_round(t, WT_Q_TK - WT_Q_X));
+}
+
+/* T += P * dt/C: Q23.8 * Q-9.40 = Q48, exact, then a saturating add. */
+static inline void wt_integrate(wt_tk_t *t, wt_w_t p, wt_gain_t gain)
+{
+    int64_t dt_q48 = (int64_t)p * gain;
+    if ((dt_q48 > 0) && (*t > INT64_MAX - dt_q48)) { *t = INT64_MAX; return; }
+    if ((dt_q48 < 0) && (*t < INT64_MIN - dt_q48)) { *t = INT64_MIN; return; }
+    *t += dt_q48;
+}
+
+/* Q16.16 * Q31.32 -> Q16.16 */
+static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r)
+{
+    /* split r so that each partial product fits 64 bits */
+    int64_t hi = (int64_t)a * (r >> 16);
+    int64_t lo = (int64_t)a * (r & 0xFFFF);
+    return wt_sat32(wt_rshift_round(hi + (lo >> 16), 16));
+}
+
+/* Raw CAN value to Q16.16: (raw * num + offset_num) / den, rounded. */
+static inline wt_x_t wt_x_from_raw(int32_t raw, int32_t num, int32_t den, int32_t offset_num)
+{
+    int64_t n = ((int64_t)raw * num + offset_num) * 65536;
+    int64_t half = (n >= 0) ? (den / 2) : -(den / 2);
+    return wt_sat32((n + half) / den);
+}
+
+/* Q16.16 to raw CAN value, rounded to nearest: (x * den - offset_num) / num. */
+static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t offset_num)
+{
+    int64_t n = (int64_t)x * den - (int64_t)offset_num * 65536;
+    int64_t d = (int64_t)num * 65536;
+    int64_t half = (n >= 0) ? (d / 2) : -(d / 2);
+    return wt_sat32((n + half) / d);
+}
+
+#endif /* WT_REFERENCE_DOUBLE */
+
+static inline wt_x_t wt_abs(wt_x_t a) { return (a < WT_X_INT(0)) ? wt_sub(WT_X_INT(0), a) : a; }
+static inline wt_x_t wt_min(wt_x_t a, wt_x_t b) { return (a < b) ? a : b; }
+static inline wt_x_t wt_max(wt_x_t a, wt_x_t b) { return (a > b) ? a : b; }
+static inline wt_x_t wt_clamp(wt_x_t a, wt_x_t lo, wt_x_t hi) { return wt_min(wt_max(a, lo), hi); }
+
+/* Heat flow from a to b through conductance g_w_per_k: g * (t_a - t_b), W. */
+static inline wt_w_t wt_flux(wt_x_t g_w_per_k, wt_x_t t_a_k, wt_x_t t_b_k)
+{
+    return wt_power(g_w_per_k, wt_sub(t_a_k, t_b_k));
+}
+
+#endif /* WT_NUM_H */

@@ -1,0 +1,255 @@
+/*
+ * wt_params.h - parameters of the corner model, in two forms.
+ *
+ * Physical parameters (wt_phys_t, reference build only) are what a car file
+ * and a parameter file say, in SI-ish units named in each key.  They are
+ * listed once, in WT_PHYS_FIELDS, with section, key, element count, default
+ * and flags; the host reads that list through wt_phys_info() to parse and
+ * validate TOML, so the list here is the single source of the schema.
+ *
+ * Compiled parameters (wt_params_t, both builds) are what the 100 Hz step
+ * consumes: conductances, gains dt/C, per-axle coefficients.
+ * wt_params_compile() derives them from the physical ones (reference build);
+ * tools/paramgen.py quantises them into the const table the fixed firmware
+ * links (build/gen/wt_params_table.c).  Every field's numeric kind (and so its
+ * Q format) is listed in WT_PARAM_FIELDS.
+ *
+ * Axle index: 0 front, 1 rear.  Corner index: see wt_model.h.
+ */
+#ifndef WT_PARAMS_H
+#define WT_PARAMS_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "wt_num.h"
+
+#define WT_DT_MS        10      /* task period */
+#define WT_AXLES        2
+#define WT_KCONV_NV     8       /* air-speed breakpoints 0, 10, ... 70 m/s */
+#define WT_KCONV_NB     5       /* blanking breakpoints 0, 25, ... 100 % */
+#define WT_KCONV_DV_MS  10
+#define WT_KCONV_DB_PCT 25
+
+/* Named physical effects: a parameter set enables or disables each. */
+#define WT_EFFECTS(X)                                                  \
+    X(BRAKE_RADIATION,    brake_radiation,    1)                       \
+    X(BRAKE_CONDUCTION,   brake_conduction,   1)                       \
+    X(BLANKING_COOLING,   blanking_cooling,   1)                       \
+    X(RIM_TO_GAS,         rim_to_gas,         1)                       \
+    X(FRICTION_POWER,     friction_power,     1)                       \
+    X(STRAIN_ENERGY_LOSS, strain_energy_loss, 1)                       \
+    X(ROAD_CONDUCTION,    road_conduction,    1)                       \
+    X(EXHAUST_HEATING,    exhaust_heating,    0)                       \
+    X(SIDEWALL_HEATING,   sidewall_heating,   0)                       \
+    X(TPMS_LAG,           tpms_lag,           0)
+
+enum wt_effect_bit {
+#define WT_X_BIT(ID, name, on) WT_EFFECT_BIT_##ID,
+    WT_EFFECTS(WT_X_BIT)
+#undef WT_X_BIT
+    WT_EFFECT_COUNT
+};
+#define WT_EFFECT(ID) (1u << WT_EFFECT_BIT_##ID)
+
+/* numeric kinds of compiled fields: fixed Q format in wt_num.h */
+enum wt_kind { WT_KIND_X = 0, WT_KIND_GAIN = 1, WT_KIND_RATIO = 2, WT_KIND_FLAGS = 3 };
+
+/*
+ * Compiled parameters: X(name, kind, count).  Units: conductances g_* in W/K,
+ * *_per_v in W/K per m/s, gains in K/W per tick, temperatures in K, pressures
+ * in kPa, forces in N.
+ */
+#define WT_PARAM_FIELDS(X)                                                            \
+    X(effects,            WT_KIND_FLAGS, 1)  /* WT_EFFECT() bits                  */ \
+    X(driven_axle,        WT_KIND_FLAGS, 1)  /* 0 front, 1 rear, 2 both           */ \
+    X(r_tyre_m,           WT_KIND_X, 1)                                              \
+    X(inv_track_per_m,    WT_KIND_X, 1)                                              \
+    X(inv_dt_per_s,       WT_KIND_X, 1)                                              \
+    X(ax_filter_alpha,    WT_KIND_X, 1)  /* first-order filter of dv/dt, per tick */ \
+    X(fz_static_n,        WT_KIND_X, WT_AXLES)  /* per wheel                      */ \
+    X(fz_per_ax,          WT_KIND_X, WT_AXLES)  /* N per m/s^2, + on rear accel   */ \
+    X(fz_per_ay,          WT_KIND_X, WT_AXLES)  /* N per m/s^2, + on outer wheel  */ \
+    X(fz_aero_per_v2,     WT_KIND_X, WT_AXLES)  /* N per (m/s)^2 per wheel        */ \
+    X(inv_g_s2_per_m,     WT_KIND_X, 1)         /* Fy = a_y * Fz(no aero) / g     */ \
+    X(fx_drive_per_ax,    WT_KIND_X, WT_AXLES)  /* N per m/s^2 per driven wheel   */ \
+    X(alpha_per_ay,       WT_KIND_X, 1)         /* slip angle, rad per m/s^2      */ \
+    X(fp_to_tyre,         WT_KIND_X, 1)         /* share of FP into the tread     */ \
+    X(brake_torque_per_bar, WT_KIND_X, WT_AXLES) /* mu * A_pistons * r_disc, N*m/bar */ \
+    X(eta_disc,           WT_KIND_X, WT_AXLES)  /* disc share of friction heat    */ \
+    X(g_conv_disc,        WT_KIND_X, WT_AXLES * WT_KCONV_NB * WT_KCONV_NV)          \
+    X(rad_disc_rim,       WT_KIND_X, WT_AXLES)  /* sigma/k_geom, W per kK^4       */ \
+    X(g_disc_rim,         WT_KIND_X, WT_AXLES)                                       \
+    X(gain_disc,          WT_KIND_GAIN, WT_AXLES)                                    \
+    X(gain_rim,           WT_KIND_GAIN, 1)                                           \
+    X(g_rim_air0,         WT_KIND_X, 1)                                              \
+    X(g_rim_air_per_v,    WT_KIND_X, 1)                                              \
+    X(g_rim_gas0,         WT_KIND_X, 1)                                              \
+    X(g_rim_gas_per_v,    WT_KIND_X, 1)                                              \
+    X(gain_gas,           WT_KIND_GAIN, 1)                                           \
+    X(g_liner_gas0,       WT_KIND_X, 1)                                              \
+    X(g_liner_gas_per_v,  WT_KIND_X, 1)                                              \
+    X(gain_liner,         WT_KIND_GAIN, 1)                                           \
+    X(g_liner_bulk,       WT_KIND_X, 1)                                              \
+    X(gain_bulk,          WT_KIND_GAIN, 1)                                           \
+    X(g_bulk_surf,        WT_KIND_X, 1)                                              \
+    X(gain_surf,          WT_KIND_GAIN, 1)                                           \
+    X(g_surf_air0,        WT_KIND_X, 1)                                              \
+    X(g_surf_air_per_v,   WT_KIND_X, 1)                                              \
+    X(g_road,             WT_KIND_X, 1)                                              \
+    X(sel_coeff,          WT_KIND_X, WT_AXLES)  /* W per N*m/s, camber included   */ \
+    X(sel_p_sens_per_kpa, WT_KIND_X, 1)                                              \
+    X(p_nom_kpa,          WT_KIND_X, 1)         /* gauge                          */ \
+    X(sel_to_bulk,        WT_KIND_X, 1)                                              \
+    X(sel_to_liner,       WT_KIND_X, 1)                                              \
+    X(sel_to_side,        WT_KIND_X, 1)                                              \
+    X(g_exh_full,         WT_KIND_X, WT_AXLES)  /* at full throttle               */ \
+    X(t_exh_k,            WT_KIND_X, 1)                                              \
+    X(gain_side_surf,     WT_KIND_GAIN, 1)                                           \
+    X(gain_side_bulk,     WT_KIND_GAIN, 1)                                           \
+    X(g_side_air0,        WT_KIND_X, 1)                                              \
+    X(g_side_air_per_v,   WT_KIND_X, 1)                                              \
+    X(g_side_cond,        WT_KIND_X, 1)                                              \
+    X(g_side_gas,         WT_KIND_X, 1)                                              \
+    X(gain_tpms,          WT_KIND_GAIN, 1)                                           \
+    X(g_tpms,             WT_KIND_X, 1)                                              \
+    X(p_atm_kpa,          WT_KIND_X, 1)                                              \
+    X(p_cold_kpa,         WT_KIND_X, 1)         /* gauge, fallback reference      */ \
+    X(t_cold_k,           WT_KIND_X, 1)
+
+#ifdef WT_REFERENCE_DOUBLE
+typedef double wt_flags_t;  /* so that the reference struct is all doubles */
+#else
+typedef uint32_t wt_flags_t;
+#endif
+
+typedef struct {
+#define WT_X_FIELD(name, kind, n) WT_FIELD_TYPE_##kind name[n];
+#define WT_FIELD_TYPE_WT_KIND_X     wt_x_t
+#define WT_FIELD_TYPE_WT_KIND_GAIN  wt_gain_t
+#define WT_FIELD_TYPE_WT_KIND_RATIO wt_ratio_t
+#define WT_FIELD_TYPE_WT_KIND_FLAGS wt_flags_t
+    WT_PARAM_FIELDS(WT_X_FIELD)
+#undef WT_X_FIELD
+} wt_params_t;
+
+/* The parameter set the firmware was built with (generated from TOML). */
+extern const wt_params_t wt_params_default;
+
+static inline uint32_t wt_params_effects(const wt_params_t *p) { return (uint32_t)p->effects[0]; }
+static inline int wt_params_has(const wt_params_t *p, uint32_t effect)
+{
+    return (wt_params_effects(p) & effect) != 0u;
+}
+
+#ifdef WT_REFERENCE_DOUBLE
+/*
+ * Physical parameters: X(section, key, count, default, flags).
+ * flags: WT_PHYS_REQUIRED  must appear in a car file
+ *        WT_PHYS_INT       integer-valued
+ * Effects are booleans in section "effects", listed by WT_EFFECTS.
+ */
+#define WT_PHYS_REQUIRED 1
+#define WT_PHYS_INT      2
+
+#define WT_PHYS_FIELDS(X)                                                           \
+    X(vehicle, mass_kg,                1, 1250.0, WT_PHYS_REQUIRED)                  \
+    X(vehicle, wheelbase_m,            1, 2.60,   WT_PHYS_REQUIRED)                  \
+    X(vehicle, cg_height_m,            1, 0.45,   WT_PHYS_REQUIRED)                  \
+    X(vehicle, track_m,                1, 1.55,   WT_PHYS_REQUIRED)                  \
+    X(vehicle, front_mass_fraction,    1, 0.55,   WT_PHYS_REQUIRED)                  \
+    X(vehicle, tyre_radius_m,          1, 0.31,   WT_PHYS_REQUIRED)                  \
+    X(vehicle, driven_axle,            1, 1.0,    WT_PHYS_INT)                       \
+    X(vehicle, downforce_n_per_ms2,    1, 0.0,    0)  /* total, N per (m/s)^2 */     \
+    X(vehicle, aero_front_fraction,    1, 0.45,   0)                                 \
+    X(vehicle, roll_front_fraction,    1, 0.55,   0)                                 \
+    X(vehicle, camber_front_deg,       1, -2.5,   0)                                 \
+    X(vehicle, camber_rear_deg,        1, -1.5,   0)                                 \
+    X(vehicle, cornering_stiffness_per_load, 1, 12.0, 0)  /* C_alpha / Fz, 1/rad */  \
+    X(vehicle, accel_filter_tau_s,     1, 0.10,   0)                                 \
+    X(tyre, cavity_volume_l,           1, 25.0,   WT_PHYS_REQUIRED)                  \
+    X(tyre, cold_pressure_bar,         1, 1.60,   WT_PHYS_REQUIRED)                  \
+    X(tyre, cold_temp_c,               1, 20.0,   0)                                 \
+    X(tyre, width_m,                   1, 0.20,   0)                                 \
+    X(tyre, surf_thickness_m,          1, 0.0015, 0)                                 \
+    X(tyre, tread_thickness_m,         1, 0.0060, 0)                                 \
+    X(tyre, carcass_thickness_m,       1, 0.0040, 0)                                 \
+    X(tyre, tread_density_kg_m3,       1, 1150.0, 0)                                 \
+    X(tyre, tread_cp_j_kgk,            1, 2000.0, 0)                                 \
+    X(tyre, tread_k_w_mk,              1, 0.25,   0)                                 \
+    X(tyre, carcass_density_kg_m3,     1, 1300.0, 0)                                 \
+    X(tyre, carcass_cp_j_kgk,          1, 1650.0, 0)                                 \
+    X(tyre, carcass_k_w_mk,            1, 0.40,   0)                                 \
+    X(tyre, h_out_w_m2k,               1, 5.9,    0)  /* forced convection ...  */   \
+    X(tyre, h_out_per_v,               1, 3.7,    0)  /* ... h = a + b * v       */   \
+    X(tyre, h_in_w_m2k,                1, 25.0,   0)                                 \
+    X(tyre, h_in_per_v,                1, 0.4,    0)                                 \
+    X(tyre, road_h_w_m2k,              1, 1500.0, 0)                                 \
+    X(tyre, patch_length_m,            1, 0.12,   0)                                 \
+    X(tyre, fp_to_tyre,                1, 0.5,    0)                                 \
+    X(tyre, sel_coeff,                 1, 0.010,  0)  /* SEL / (Fz * v)           */  \
+    X(tyre, sel_p_sens_per_bar,        1, 0.40,   0)                                 \
+    X(tyre, sel_camber_sens_per_rad2,  1, 5.0,    0)                                 \
+    X(tyre, sel_to_liner,              1, 0.15,   0)                                 \
+    X(tyre, sel_to_side,               1, 0.35,   0)  /* used by sidewall_heating */ \
+    X(tyre, sidewall_height_m,         1, 0.10,   0)                                 \
+    X(tyre, sidewall_thickness_m,      1, 0.008,  0)                                 \
+    X(tyre, exhaust_h_w_m2k,           1, 60.0,   0)                                 \
+    X(tyre, exhaust_area_m2,           1, 0.06,   0)                                 \
+    X(tyre, exhaust_temp_c,            1, 300.0,  0)                                 \
+    X(tyre, tpms_tau_s,                1, 15.0,   0)                                 \
+    X(tyre, gas_cv_j_kgk,              1, 718.0,  0)                                 \
+    X(rim, mass_kg,                    1, 9.0,    0)                                 \
+    X(rim, cp_j_kgk,                   1, 900.0,  0)                                 \
+    X(rim, area_out_m2,                1, 0.25,   0)                                 \
+    X(rim, area_in_m2,                 1, 0.18,   0)                                 \
+    X(rim, h_out_w_m2k,                1, 8.0,    0)                                 \
+    X(rim, h_out_per_v,                1, 1.5,    0)                                 \
+    X(rim, emissivity,                 1, 0.30,   0)                                 \
+    X(env, p_atm_kpa,                  1, 101.325, 0)                                \
+    WT_PHYS_BRAKE_FIELDS(X, brake_front, 18.74, 134.0, 7.0)                         \
+    WT_PHYS_BRAKE_FIELDS(X, brake_rear,  17.62, 105.0, 4.5)
+
+#define WT_PHYS_BRAKE_FIELDS(X, sec, piston_cm2, radius_mm, disc_kg)                 \
+    X(sec, piston_area_cm2,    1, piston_cm2, WT_PHYS_REQUIRED)                      \
+    X(sec, effective_radius_mm, 1, radius_mm, WT_PHYS_REQUIRED)                      \
+    X(sec, pad_mu,             1, 0.45,       WT_PHYS_REQUIRED)                      \
+    X(sec, disc_mass_kg,       1, disc_kg,    WT_PHYS_REQUIRED)                      \
+    X(sec, disc_cp_j_kgk,      1, 500.0,      0)                                     \
+    X(sec, disc_area_m2,       1, 0.30,       0)  /* faces + sides + vanes */        \
+    X(sec, disc_k_w_mk,        1, 53.0,       0)                                     \
+    X(sec, disc_density_kg_m3, 1, 7200.0,     0)                                     \
+    X(sec, disc_rub_area_cm2,  1, 900.0,      0)                                     \
+    X(sec, pad_k_w_mk,         1, 1.5,        0)                                     \
+    X(sec, pad_density_kg_m3,  1, 2500.0,     0)                                     \
+    X(sec, pad_cp_j_kgk,       1, 1000.0,     0)                                     \
+    X(sec, pad_area_cm2,       1, 120.0,      0)                                     \
+    X(sec, disc_emissivity,    1, 0.60,       0)                                     \
+    X(sec, view_factor,        1, 0.35,       0)                                     \
+    X(sec, k_cond_w_k,         1, 1.5,        0)  /* disc to rim via bell and hub */ \
+    X(sec, kconv_w_m2k,        WT_KCONV_NB * WT_KCONV_NV, 0.0, 0) /* [blanking][v] */
+
+typedef struct {
+#define WT_X_PHYS(sec, key, n, def, flags) double sec##_##key[n];
+    WT_PHYS_FIELDS(WT_X_PHYS)
+#undef WT_X_PHYS
+    double effects[WT_EFFECT_COUNT];  /* 1.0 enabled, 0.0 disabled */
+} wt_phys_t;
+
+/* Fill with the defaults listed above (k_conv tables from the default law). */
+void wt_phys_defaults(wt_phys_t *phys);
+
+/*
+ * Derive compiled parameters.  Returns 0, or -1 with a message in err when a
+ * value is out of what the model (or its fixed-point build) can represent or
+ * integrate stably at dt = 10 ms.
+ */
+int wt_params_compile(const wt_phys_t *phys, wt_params_t *out, char *err, size_t err_len);
+
+/* Schema introspection for the host (ctypes).  Return 0, or -1 past the end. */
+int wt_phys_info(int i, const char **section, const char **key, int *count,
+                 size_t *offset, int *flags);
+int wt_param_info(int i, const char **name, int *kind, int *count, size_t *offset);
+const char *wt_effect_name(int bit);
+#endif /* WT_REFERENCE_DOUBLE */
+
+#endif /* WT_PARAMS_H */
