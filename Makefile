@@ -1,0 +1,50 @@
+# wheeltherm: `make demo` and `make test` do all the set-up on a fresh machine.
+SHELL   := /bin/bash
+BUILD   := build
+GEN     := $(BUILD)/gen
+VENV    := .venv
+PY      := $(VENV)/bin/python
+CC      ?= cc
+CWARN   := -Wall -Wextra -Wconversion -Werror -std=c11 -pedantic
+CFLAGS  ?= -O2 -g
+CAR     ?= data/car.toml
+PARAMS  ?= data/params.toml
+SESSION ?= data/sample_session.csv
+
+CORE_SRC := firmware/core/wt_model.c firmware/core/wt_params.c
+
+.PHONY: all setup build test test-c test-py demo bench clean
+all: build
+
+setup: $(VENV)/.wheeltherm-installed
+$(VENV)/.wheeltherm-installed: tools/setup.sh host/pyproject.toml
+	tools/setup.sh
+
+# --- reference (double) library for the host, and the fixed library for tests
+$(BUILD)/lib/libwheeltherm_ref.so: $(CORE_SRC) firmware/core/*.h firmware/ports/hostlib/*.[ch] $(GEN)/wt_can_scale.h firmware/app/wt_inputs.[ch]
+	@mkdir -p $(@D)
+	$(CC) $(CWARN) $(CFLAGS) -fPIC -shared -DWT_REFERENCE_DOUBLE -Ifirmware/core -Ifirmware/app -I$(GEN) \
+	    $(CORE_SRC) firmware/app/wt_inputs.c firmware/ports/hostlib/wt_hostlib.c -lm -o $@
+
+$(BUILD)/lib/libwheeltherm_fix.so: $(CORE_SRC) firmware/core/*.h firmware/ports/hostlib/*.[ch] $(GEN)/wt_can_scale.h firmware/app/wt_inputs.[ch] $(GEN)/wt_params_table.c
+	@mkdir -p $(@D)
+	$(CC) $(CWARN) $(CFLAGS) -fPIC -shared -Ifirmware/core -Ifirmware/app -I$(GEN) \
+	    $(CORE_SRC) firmware/app/wt_inputs.c firmware/ports/hostlib/wt_hostlib.c $(GEN)/wt_params_table.c -o $@
+
+# --- the parameter table the fixed firmware links, from TOML through the reference library
+$(GEN)/wt_params_table.c: $(CAR) $(PARAMS) tools/paramgen.py $(BUILD)/lib/libwheeltherm_ref.so | setup
+	@mkdir -p $(@D)
+	$(PY) tools/paramgen.py --car $(CAR) --params $(PARAMS) -o $@
+
+include firmware/firmware.mk
+include tests/c/tests.mk
+
+build: setup $(BUILD)/bin/wheeltherm-ecu $(BUILD)/lib/libwheeltherm_ref.so $(BUILD)/lib/libwheeltherm_fix.so
+
+test: build test-c test-py
+
+test-py: build
+	$(PY) -m pytest -q tests/py
+
+clean:
+	rm -rf $(BUILD)
