@@ -48,6 +48,7 @@ static inline wt_x_t wt_sub(wt_x_t a, wt_x_t b) { return a - b; }
 static inline wt_x_t wt_mul(wt_x_t a, wt_x_t b) { return a * b; }
 static inline wt_w_t wt_power(wt_x_t a, wt_x_t b) { return a * b; }
 static inline wt_w_t wt_w_add(wt_w_t a, wt_w_t b) { return a + b; }
+static inline wt_w_t wt_w_sub(wt_w_t a, wt_w_t b) { return a - b; }
 static inline wt_w_t wt_w_scale(wt_w_t p, wt_x_t k) { return p * k; }
 static inline wt_x_t wt_w_to_x(wt_w_t p) { return p; }
 static inline wt_tk_t wt_tk_from_x(wt_x_t t_k) { return t_k; }
@@ -114,6 +115,7 @@ static inline wt_w_t wt_power(wt_x_t a, wt_x_t b)
 }
 
 static inline wt_w_t wt_w_add(wt_w_t a, wt_w_t b) { return wt_sat32((int64_t)a + b); }
+static inline wt_w_t wt_w_sub(wt_w_t a, wt_w_t b) { return wt_sat32((int64_t)a - b); }
 
 /* Q23.8 * Q16.16 -> Q23.8 */
 static inline wt_w_t wt_w_scale(wt_w_t p, wt_x_t k)
@@ -167,6 +169,46 @@ static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t of
 }
 
 #endif /* WT_REFERENCE_DOUBLE */
+
+/* Radiative exchange (paper 000 eq 5): P = c * (T_a^4 - T_b^4) / 2^40, W, with
+ * c = sigma / k_geom * 2^40 (so c fits Q16.16 with 5 significant digits).
+ * Evaluated as (T_a^2 + T_b^2)(T_a + T_b)(T_a - T_b): keeps the sign and
+ * avoids the cancellation and the 32-bit overflow of T^4 (7.4e9 at 20 degC). */
+static inline wt_w_t wt_radiation(wt_x_t c, wt_x_t t_a_k, wt_x_t t_b_k)
+{
+#ifdef WT_REFERENCE_DOUBLE
+    return c * (t_a_k * t_a_k + t_b_k * t_b_k) * (t_a_k + t_b_k) * (t_a_k - t_b_k)
+           / 1099511627776.0;
+#else
+    int64_t a = t_a_k, b = t_b_k;
+    int64_t s2_q8 = wt_rshift_round(a * a + b * b, 24);          /* K^2, Q8  */
+    int64_t k3 = wt_rshift_round(s2_q8 * (a + b), 24);           /* K^3, Q0  */
+    int64_t k4_q16 = k3 * (a - b);                               /* K^4, Q16 */
+    int64_t k4_over_2p16 = wt_rshift_round(k4_q16, 32);          /* K^4 / 2^16 */
+    return wt_sat32(wt_rshift_round((int64_t)c * k4_over_2p16, 32));
+#endif
+}
+
+/* num / den as a fine ratio (init-time only: a 64-bit division). */
+static inline wt_ratio_t wt_ratio_div(wt_x_t num, wt_x_t den)
+{
+#ifdef WT_REFERENCE_DOUBLE
+    return num / den;
+#else
+    return (den == 0) ? 0 : (((int64_t)num << 32) / den);
+#endif
+}
+
+/* Integer part (floor) and fraction of a non-negative quantity: table lookup. */
+static inline int32_t wt_x_floor(wt_x_t x)
+{
+#ifdef WT_REFERENCE_DOUBLE
+    return (int32_t)x;
+#else
+    return x >> WT_Q_X;
+#endif
+}
+static inline wt_x_t wt_x_frac(wt_x_t x) { return wt_sub(x, WT_X_INT(wt_x_floor(x))); }
 
 static inline wt_x_t wt_abs(wt_x_t a) { return (a < WT_X_INT(0)) ? wt_sub(WT_X_INT(0), a) : a; }
 static inline wt_x_t wt_min(wt_x_t a, wt_x_t b) { return (a < b) ? a : b; }

@@ -63,6 +63,7 @@ enum wt_kind { WT_KIND_X = 0, WT_KIND_GAIN = 1, WT_KIND_RATIO = 2, WT_KIND_FLAGS
     X(effects,            WT_KIND_FLAGS, 1)  /* WT_EFFECT() bits                  */ \
     X(driven_axle,        WT_KIND_FLAGS, 1)  /* 0 front, 1 rear, 2 both           */ \
     X(r_tyre_m,           WT_KIND_X, 1)                                              \
+    X(inv_r_tyre_per_m,   WT_KIND_X, 1)                                              \
     X(inv_track_per_m,    WT_KIND_X, 1)                                              \
     X(inv_dt_per_s,       WT_KIND_X, 1)                                              \
     X(ax_filter_alpha,    WT_KIND_X, 1)  /* first-order filter of dv/dt, per tick */ \
@@ -77,7 +78,7 @@ enum wt_kind { WT_KIND_X = 0, WT_KIND_GAIN = 1, WT_KIND_RATIO = 2, WT_KIND_FLAGS
     X(brake_torque_per_bar, WT_KIND_X, WT_AXLES) /* mu * A_pistons * r_disc, N*m/bar */ \
     X(eta_disc,           WT_KIND_X, WT_AXLES)  /* disc share of friction heat    */ \
     X(g_conv_disc,        WT_KIND_X, WT_AXLES * WT_KCONV_NB * WT_KCONV_NV)          \
-    X(rad_disc_rim,       WT_KIND_X, WT_AXLES)  /* sigma/k_geom, W per kK^4       */ \
+    X(rad_disc_rim,       WT_KIND_X, WT_AXLES)  /* sigma/k_geom * 2^40, wt_radiation */ \
     X(g_disc_rim,         WT_KIND_X, WT_AXLES)                                       \
     X(gain_disc,          WT_KIND_GAIN, WT_AXLES)                                    \
     X(gain_rim,           WT_KIND_GAIN, 1)                                           \
@@ -96,7 +97,7 @@ enum wt_kind { WT_KIND_X = 0, WT_KIND_GAIN = 1, WT_KIND_RATIO = 2, WT_KIND_FLAGS
     X(g_surf_air0,        WT_KIND_X, 1)                                              \
     X(g_surf_air_per_v,   WT_KIND_X, 1)                                              \
     X(g_road,             WT_KIND_X, 1)                                              \
-    X(sel_coeff,          WT_KIND_X, WT_AXLES)  /* W per N*m/s, camber included   */ \
+    X(sel_coeff_x1024,    WT_KIND_X, WT_AXLES)  /* SEL/(Fz v) * 2^10, camber incl. */ \
     X(sel_p_sens_per_kpa, WT_KIND_X, 1)                                              \
     X(p_nom_kpa,          WT_KIND_X, 1)         /* gauge                          */ \
     X(sel_to_bulk,        WT_KIND_X, 1)                                              \

@@ -1,0 +1,310 @@
+/*
+ * wt_model.c - four corners of brake and tyre thermal network, one tick.
+ *
+ * Structure of a tick: the kinematic and load estimator (paper 000, Fig. 3)
+ * turns wheel speeds, brake pressure and accelerations into per-corner
+ * forces, sliding speeds and heat sources; then each corner sums the heat
+ * flows into its nodes (each flow computed once and applied with opposite
+ * signs to its two nodes, so a closed corner conserves energy exactly in the
+ * reference build) and integrates them with explicit Euler.
+ *
+ * Equation numbers: [B] paper 001 (brake, eqs 1-9; paper 000 eqs 1-6 are the
+ * same with eq 4 the radiation geometry factor), [T] paper 002 (TRT EVO).
+ */
+#include "wt_model.h"
+
+#include <string.h>
+
+/* Brake pressure above which a corner counts as braking, for the speed estimate. */
+#define BRAKING_BAR WT_X_INT(2)
+#define CORNER_AXLE(c) ((c) >> 1)
+#define CORNER_IS_RIGHT(c) (((c) & 1) != 0)
+
+typedef struct {
+    wt_w_t q[WT_NODES];     /* net heat flow into each node this tick, W */
+    wt_x_t t[WT_NODES];     /* node temperatures at the start of the tick, K */
+} corner_flows_t;
+
+/* Heat flow p from node a to node b. */
+static void flow(corner_flows_t *f, int a, int b, wt_w_t p)
+{
+    f->q[a] = wt_w_sub(f->q[a], p);
+    f->q[b] = wt_w_add(f->q[b], p);
+}
+
+static void source(corner_flows_t *f, int node, wt_w_t p)
+{
+    f->q[node] = wt_w_add(f->q[node], p);
+}
+
+/* Conductance growing linearly with air speed: g0 + g_per_v * v. */
+static wt_x_t g_speed(wt_x_t g0, wt_x_t g_per_v, wt_x_t v_ms)
+{
+    return wt_add(g0, wt_mul(g_per_v, v_ms));
+}
+
+static wt_x_t lerp(wt_x_t a, wt_x_t b, wt_x_t frac)
+{
+    return wt_add(a, wt_mul(wt_sub(b, a), frac));
+}
+
+/* Split a table coordinate into segment index and fraction, clamped. */
+static int32_t table_index(wt_x_t pos, int32_t n, wt_x_t *frac)
+{
+    pos = wt_clamp(pos, WT_X_INT(0), WT_X_INT(n - 1));
+    int32_t i = wt_x_floor(pos);
+    if (i >= n - 1) { i = n - 2; }
+    *frac = wt_sub(pos, WT_X_INT(i));
+    return i;
+}
+
+/* k_conv(v_air, blanking) * A_disc by bilinear interpolation ([B] eq 7). */
+static wt_x_t g_conv_disc(const wt_params_t *p, int axle, wt_x_t v_air_ms, wt_x_t blanking)
+{
+    const wt_x_t *tab = &p->g_conv_disc[axle * WT_KCONV_NB * WT_KCONV_NV];
+    wt_x_t fv, fb;
+    const int32_t iv = table_index(wt_mul(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &fv);
+    const int32_t ib = table_index(wt_mul(blanking, WT_X_RATIO(100, WT_KCONV_DB_PCT)), WT_KCONV_NB, &fb);
+    const wt_x_t *row0 = &tab[ib * WT_KCONV_NV], *row1 = &tab[(ib + 1) * WT_KCONV_NV];
+    return lerp(lerp(row0[iv], row0[iv + 1], fv), lerp(row1[iv], row1[iv + 1], fv), fb);
+}
+
+static wt_x_t mean2(wt_x_t a, wt_x_t b) { return wt_mul(wt_add(a, b), WT_X_RATIO(1, 2)); }
+
+/* Vehicle speed, longitudinal and lateral acceleration (paper 000, Fig. 3). */
+static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const wt_x_t *v_wheel)
+{
+    const wt_params_t *p = m->params;
+    const uint32_t driven = (uint32_t)p->driven_axle[0];
+    const int braking = (in->p_brake_bar[0] > BRAKING_BAR) || (in->p_brake_bar[1] > BRAKING_BAR);
+    /* the undriven axle rolls freely except under braking, when the fastest
+     * wheel slips least; with four driven wheels the slowest one is best */
+    const int free_axle = (driven == 0u) ? 1 : 0;
+    wt_x_t v_x;
+    if (braking) {
+        v_x = wt_max(wt_max(v_wheel[0], v_wheel[1]), wt_max(v_wheel[2], v_wheel[3]));
+    } else if (driven == 2u) {
+        v_x = wt_min(wt_min(v_wheel[0], v_wheel[1]), wt_min(v_wheel[2], v_wheel[3]));
+    } else {
+        v_x = mean2(v_wheel[2 * free_axle], v_wheel[2 * free_axle + 1]);
+    }
+
+    if (in->imu_valid) {
+        m->a_x_ms2 = in->a_long_ms2;
+        m->a_y_ms2 = in->a_lat_ms2;
+    } else {
+        /* a_x = d v_x / dt through a first-order filter; a_y = v_x * yaw rate
+         * from the free axle's wheel speed difference (right minus left) */
+        const wt_x_t dv_dt = m->have_prev ? wt_mul(wt_sub(v_x, m->v_x_prev_ms), p->inv_dt_per_s[0])
+                                          : WT_X_INT(0);
+        m->a_x_ms2 = wt_add(m->a_x_ms2, wt_mul(wt_sub(dv_dt, m->a_x_ms2), p->ax_filter_alpha[0]));
+        const wt_x_t yaw = wt_mul(wt_sub(v_wheel[2 * free_axle + 1], v_wheel[2 * free_axle]),
+                                  p->inv_track_per_m[0]);
+        m->a_y_ms2 = wt_mul(v_x, yaw);
+    }
+    m->v_x_prev_ms = v_x;
+    m->have_prev = 1u;
+    m->v_x_ms = v_x;
+}
+
+/* Fz, Fx, Fy, sliding speeds and heat sources of one corner. */
+static void estimate_loads(const wt_model_t *m, int c, const wt_model_inputs_t *in,
+                           wt_x_t v_wheel, wt_x_t p_gauge_kpa, wt_corner_loads_t *ld)
+{
+    const wt_params_t *p = m->params;
+    const int a = CORNER_AXLE(c);
+    const wt_x_t a_x = m->a_x_ms2, a_y = m->a_y_ms2, v_x = m->v_x_ms;
+
+    /* vertical load: static + longitudinal transfer (to the rear when
+     * accelerating) + lateral transfer (to the outer, right, wheels when a_y > 0) */
+    const wt_x_t d_long = wt_mul(p->fz_per_ax[a], a_x);
+    const wt_x_t d_lat = wt_mul(p->fz_per_ay[a], a_y);
+    wt_x_t fz_body = (a == 0) ? wt_sub(p->fz_static_n[a], d_long) : wt_add(p->fz_static_n[a], d_long);
+    fz_body = CORNER_IS_RIGHT(c) ? wt_add(fz_body, d_lat) : wt_sub(fz_body, d_lat);
+    fz_body = wt_max(fz_body, WT_X_INT(0));
+    ld->fz_n = wt_add(fz_body, wt_mul(p->fz_aero_per_v2[a], wt_mul(v_x, v_x)));
+
+    /* longitudinal force: brake torque over the rolling radius, drive share */
+    const wt_x_t omega = in->omega_rad_s[c];
+    const wt_x_t torque_nm = wt_mul(in->p_brake_bar[a], p->brake_torque_per_bar[a]);  /* [B] eq 2 */
+    wt_x_t fx = wt_sub(WT_X_INT(0), wt_mul(torque_nm, p->inv_r_tyre_per_m[0]));
+    if (a_x > WT_X_INT(0)) { fx = wt_add(fx, wt_mul(p->fx_drive_per_ax[a], a_x)); }
+    ld->fx_n = fx;
+    ld->fy_n = wt_mul(a_y, wt_mul(fz_body, p->inv_g_s2_per_m[0]));
+
+    ld->v_wheel_ms = v_wheel;
+    ld->v_slide_long_ms = wt_sub(v_wheel, v_x);
+    ld->v_slide_lat_ms = wt_mul(v_x, wt_mul(wt_abs(a_y), p->alpha_per_ay[0]));
+
+    /* [B] eqs 1, 6: Q_in = eta * M_brake * n_wheel */
+    ld->q_brake_w = wt_w_scale(wt_power(torque_nm, omega), p->eta_disc[a]);
+
+    /* [T] FP: tangential force times sliding speed, the tread's share */
+    const wt_w_t fp = wt_w_add(wt_power(wt_abs(ld->fx_n), wt_abs(ld->v_slide_long_ms)),
+                               wt_power(wt_abs(ld->fy_n), ld->v_slide_lat_ms));
+    ld->q_fp_w = wt_params_has(p, WT_EFFECT(FRICTION_POWER)) ? wt_w_scale(fp, p->fp_to_tyre[0]) : 0;
+
+    /* [T] SEL: rolling loss ~ Fz * v, more at lower pressure and with camber */
+    const wt_x_t p_factor = wt_clamp(
+        wt_add(WT_X_INT(1), wt_mul(p->sel_p_sens_per_kpa[0], wt_sub(p->p_nom_kpa[0], p_gauge_kpa))),
+        WT_X_RATIO(1, 2), WT_X_INT(2));
+    const wt_w_t sel_x1024 = wt_w_scale(wt_w_scale(wt_power(ld->fz_n, wt_abs(v_x)), p->sel_coeff_x1024[a]),
+                                        p_factor);
+    ld->q_sel_w = wt_params_has(p, WT_EFFECT(STRAIN_ENERGY_LOSS))
+                      ? wt_w_scale(sel_x1024, WT_X_RATIO(1, 1024)) : 0;
+}
+
+/* Disc and rim ([B] eqs 5-9). */
+static void brake_flows(const wt_params_t *p, int c, const wt_model_inputs_t *in, wt_x_t v_air_ms,
+                        const wt_corner_loads_t *ld, corner_flows_t *f)
+{
+    const int a = CORNER_AXLE(c);
+    const wt_x_t *t = f->t;
+    source(f, WT_NODE_DISC, ld->q_brake_w);                                       /* eq 6 */
+    const wt_x_t blanking = wt_params_has(p, WT_EFFECT(BLANKING_COOLING)) ? in->blanking_frac[c] : 0;
+    source(f, WT_NODE_DISC, wt_flux(g_conv_disc(p, a, v_air_ms, blanking),        /* eq 7 */
+                                    in->t_air_k, t[WT_NODE_DISC]));
+    if (wt_params_has(p, WT_EFFECT(BRAKE_RADIATION))) {                          /* eq 8 */
+        flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_radiation(p->rad_disc_rim[a], t[WT_NODE_RIM], t[WT_NODE_DISC]));
+    }
+    if (wt_params_has(p, WT_EFFECT(BRAKE_CONDUCTION))) {                         /* eq 9 */
+        flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_flux(p->g_disc_rim[a], t[WT_NODE_RIM], t[WT_NODE_DISC]));
+    }
+    source(f, WT_NODE_RIM, wt_flux(g_speed(p->g_rim_air0[0], p->g_rim_air_per_v[0], v_air_ms),
+                                   in->t_air_k, t[WT_NODE_RIM]));
+    if (wt_params_has(p, WT_EFFECT(RIM_TO_GAS))) {
+        flow(f, WT_NODE_RIM, WT_NODE_GAS, wt_flux(g_speed(p->g_rim_gas0[0], p->g_rim_gas_per_v[0], v_air_ms),
+                                                  t[WT_NODE_RIM], t[WT_NODE_GAS]));
+    }
+}
+
+/* Mono-node tyre: surface, bulk, liner, gas ([T] eqs 5-8), sidewalls
+ * ([T] eqs 9-12), exhaust ([T] eq 13), TPMS sensor lag. */
+static void tyre_flows(const wt_params_t *p, int c, const wt_model_inputs_t *in, wt_x_t v_air_ms,
+                       const wt_corner_loads_t *ld, corner_flows_t *f)
+{
+    const wt_x_t *t = f->t;
+    source(f, WT_NODE_SURF, ld->q_fp_w);
+    source(f, WT_NODE_SURF, wt_flux(g_speed(p->g_surf_air0[0], p->g_surf_air_per_v[0], v_air_ms),
+                                    in->t_air_k, t[WT_NODE_SURF]));
+    if (wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION))) {
+        source(f, WT_NODE_SURF, wt_flux(p->g_road[0], in->t_track_k, t[WT_NODE_SURF]));
+    }
+    if (wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))) {                          /* eq 13 */
+        const wt_x_t g_exh = wt_mul(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac);
+        source(f, WT_NODE_SURF, wt_flux(g_exh, p->t_exh_k[0], t[WT_NODE_SURF]));
+    }
+    flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(p->g_bulk_surf[0], t[WT_NODE_BULK], t[WT_NODE_SURF])); /* eq 7 */
+    flow(f, WT_NODE_LINER, WT_NODE_BULK, wt_flux(p->g_liner_bulk[0], t[WT_NODE_LINER], t[WT_NODE_BULK])); /* eqs 7, 8 */
+    flow(f, WT_NODE_GAS, WT_NODE_LINER,                                            /* eq 8 */
+         wt_flux(g_speed(p->g_liner_gas0[0], p->g_liner_gas_per_v[0], v_air_ms), t[WT_NODE_GAS], t[WT_NODE_LINER]));
+    source(f, WT_NODE_BULK, wt_w_scale(ld->q_sel_w, p->sel_to_bulk[0]));          /* eq 5 */
+    source(f, WT_NODE_LINER, wt_w_scale(ld->q_sel_w, p->sel_to_liner[0]));        /* eq 6 */
+
+    if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) {
+        source(f, WT_NODE_SIDE_BULK, wt_w_scale(ld->q_sel_w, p->sel_to_side[0]));
+        source(f, WT_NODE_SIDE_SURF,                                               /* eq 9 */
+               wt_flux(g_speed(p->g_side_air0[0], p->g_side_air_per_v[0], v_air_ms), in->t_air_k, t[WT_NODE_SIDE_SURF]));
+        flow(f, WT_NODE_SIDE_BULK, WT_NODE_SIDE_SURF,                              /* eqs 9, 10 */
+             wt_flux(p->g_side_cond[0], t[WT_NODE_SIDE_BULK], t[WT_NODE_SIDE_SURF]));
+        flow(f, WT_NODE_GAS, WT_NODE_SIDE_BULK,                                    /* eq 10 */
+             wt_flux(p->g_side_gas[0], t[WT_NODE_GAS], t[WT_NODE_SIDE_BULK]));
+    }
+    /* The sensor observes the gas without loading it: its own heat path runs
+     * through the rim, which the lag parameter stands for. */
+    if (wt_params_has(p, WT_EFFECT(TPMS_LAG))) {
+        source(f, WT_NODE_TPMS, wt_flux(p->g_tpms[0], t[WT_NODE_GAS], t[WT_NODE_TPMS]));
+    }
+}
+
+static wt_gain_t node_gain(const wt_params_t *p, int c, int node)
+{
+    switch (node) {
+    case WT_NODE_DISC:      return p->gain_disc[CORNER_AXLE(c)];
+    case WT_NODE_RIM:       return p->gain_rim[0];
+    case WT_NODE_GAS:       return p->gain_gas[0];
+    case WT_NODE_LINER:     return p->gain_liner[0];
+    case WT_NODE_BULK:      return p->gain_bulk[0];
+    case WT_NODE_SURF:      return p->gain_surf[0];
+    case WT_NODE_SIDE_SURF: return p->gain_side_surf[0];
+    case WT_NODE_SIDE_BULK: return p->gain_side_bulk[0];
+    default:                return p->gain_tpms[0];
+    }
+}
+
+static wt_x_t gauge_pressure_kpa(const wt_params_t *p, const wt_corner_state_t *s)
+{
+    /* ideal gas at constant volume: p_abs = T_gas * (p_abs0 / T_gas0) */
+    return wt_sub(wt_ratio_mul(wt_tk_to_x(s->t_node[WT_NODE_GAS]), s->p_abs_per_k), p->p_atm_kpa[0]);
+}
+
+static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const wt_x_t *v_wheel)
+{
+    const wt_params_t *p = m->params;
+    wt_corner_state_t *s = &m->corner[c];
+    corner_flows_t f;
+    for (int n = 0; n < WT_NODES; n++) {
+        f.q[n] = 0;
+        f.t[n] = wt_tk_to_x(s->t_node[n]);
+    }
+    estimate_loads(m, c, in, v_wheel[c], gauge_pressure_kpa(p, s), &s->loads);
+    const wt_x_t v_air = wt_abs(m->v_x_ms);
+    brake_flows(p, c, in, v_air, &s->loads, &f);
+    tyre_flows(p, c, in, v_air, &s->loads, &f);
+    for (int n = 0; n < WT_NODES; n++) {
+        wt_integrate(&s->t_node[n], f.q[n], node_gain(p, c, n));
+    }
+}
+
+void wt_model_init(wt_model_t *m, const wt_params_t *params)
+{
+    memset(m, 0, sizeof *m);
+    m->params = params;
+}
+
+void wt_model_start_corner(wt_model_t *m, int corner, wt_x_t t_gas_k, wt_x_t p_gauge_kpa,
+                           wt_x_t t_air_k)
+{
+    wt_corner_state_t *s = &m->corner[corner];
+    for (int n = 0; n < WT_NODES; n++) { s->t_node[n] = wt_tk_from_x(t_gas_k); }
+    s->t_node[WT_NODE_DISC] = wt_tk_from_x(t_air_k);
+    s->p_abs_per_k = wt_ratio_div(wt_add(p_gauge_kpa, m->params->p_atm_kpa[0]), t_gas_k);
+    memset(&s->loads, 0, sizeof s->loads);
+    s->started = 1u;
+}
+
+void wt_model_step(wt_model_t *m, const wt_model_inputs_t *in)
+{
+    wt_x_t v_wheel[WT_CORNERS];
+    for (int c = 0; c < WT_CORNERS; c++) { v_wheel[c] = wt_mul(in->omega_rad_s[c], m->params->r_tyre_m[0]); }
+    estimate_vehicle(m, in, v_wheel);
+    for (int c = 0; c < WT_CORNERS; c++) {
+        if (m->corner[c].started) { corner_step(m, c, in, v_wheel); }
+    }
+}
+
+void wt_model_output(const wt_model_t *m, int corner, wt_corner_out_t *out)
+{
+    const wt_params_t *p = m->params;
+    const wt_corner_state_t *s = &m->corner[corner];
+    out->t_liner_k = wt_tk_to_x(s->t_node[WT_NODE_LINER]);
+    out->p_gauge_kpa = gauge_pressure_kpa(p, s);
+    out->t_gas_k = wt_tk_to_x(s->t_node[wt_params_has(p, WT_EFFECT(TPMS_LAG)) ? WT_NODE_TPMS : WT_NODE_GAS]);
+    out->t_disc_k = wt_tk_to_x(s->t_node[WT_NODE_DISC]);
+    out->t_rim_k = wt_tk_to_x(s->t_node[WT_NODE_RIM]);
+    out->t_bulk_k = wt_tk_to_x(s->t_node[WT_NODE_BULK]);
+    out->t_surf_k = wt_tk_to_x(s->t_node[WT_NODE_SURF]);
+}
+
+#ifdef WT_REFERENCE_DOUBLE
+double wt_model_corner_heat_j(const wt_model_t *m, int corner)
+{
+    const wt_corner_state_t *s = &m->corner[corner];
+    double heat_j = 0.0;
+    for (int n = 0; n < WT_NODES; n++) {
+        if (n == WT_NODE_TPMS) { continue; }  /* an observer, not part of the corner */
+        heat_j += s->t_node[n] * ((double)WT_DT_MS / 1000.0) / node_gain(m->params, corner, n);
+    }
+    return heat_j;
+}
+#endif

@@ -1,0 +1,394 @@
+/*
+ * wt_params.c - physical parameters to compiled parameters (reference build).
+ *
+ * Everything here runs on the host, at build or calibration time: the fixed
+ * firmware links a table that tools/paramgen.py quantised from the output of
+ * wt_params_compile().  Equation numbers: paper 001 (brake), paper 002 (tyre).
+ */
+#include "wt_params.h"
+
+#ifdef WT_REFERENCE_DOUBLE
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#define G_MS2        9.80665
+#define SIGMA_W_M2K4 5.670374419e-8
+#define R_AIR_J_KGK  287.05
+#define C_TO_K       273.15
+#define PI           3.14159265358979323846
+#define TWO_POW_40   1099511627776.0
+#define DT_S         (WT_DT_MS / 1000.0)
+/* Largest gain the fixed build holds (Q-9.40 in int32) and largest Q16.16. */
+#define GAIN_MAX     (2147483647.0 / TWO_POW_40)
+#define X_MAX        32767.0
+/* Explicit Euler at dt: keep dt * sum(G) / C well inside the stable range. */
+#define EULER_MAX    0.25
+#define V_MAX_MS     90.0
+
+static const char *const effect_names[WT_EFFECT_COUNT] = {
+#define WT_X_NAME(ID, name, on) #name,
+    WT_EFFECTS(WT_X_NAME)
+#undef WT_X_NAME
+};
+
+static const double effect_defaults[WT_EFFECT_COUNT] = {
+#define WT_X_ON(ID, name, on) (double)(on),
+    WT_EFFECTS(WT_X_ON)
+#undef WT_X_ON
+};
+
+const char *wt_effect_name(int bit)
+{
+    return (bit >= 0 && bit < WT_EFFECT_COUNT) ? effect_names[bit] : NULL;
+}
+
+/* Default k_conv law (notes/physics-parameters.md): the self-pumping floor
+ * stays when the duct is blanked, k = h_pump(v) + (1 - b) * h_duct(v). */
+static double kconv_default_w_m2k(double v_ms, double blanking_frac)
+{
+    const double h_pump = 15.0 + 1.6 * v_ms;
+    const double h_duct = 2.4 * v_ms;
+    return h_pump + (1.0 - blanking_frac) * h_duct;
+}
+
+static void kconv_fill_default(double *table)
+{
+    for (int b = 0; b < WT_KCONV_NB; b++) {
+        for (int v = 0; v < WT_KCONV_NV; v++) {
+            table[b * WT_KCONV_NV + v] = kconv_default_w_m2k(
+                (double)(v * WT_KCONV_DV_MS), (double)(b * WT_KCONV_DB_PCT) / 100.0);
+        }
+    }
+}
+
+void wt_phys_defaults(wt_phys_t *phys)
+{
+    memset(phys, 0, sizeof *phys);
+#define WT_X_DEF(sec, key, n, def, flags) \
+    for (int i = 0; i < (n); i++) { phys->sec##_##key[i] = (def); }
+    WT_PHYS_FIELDS(WT_X_DEF)
+#undef WT_X_DEF
+    kconv_fill_default(phys->brake_front_kconv_w_m2k);
+    kconv_fill_default(phys->brake_rear_kconv_w_m2k);
+    memcpy(phys->effects, effect_defaults, sizeof effect_defaults);
+}
+
+int wt_phys_info(int i, const char **section, const char **key, int *count,
+                 size_t *offset, int *flags)
+{
+    int k = 0;
+#define WT_X_INFO(sec, name, n, def, fl)                          \
+    if (k++ == i) {                                               \
+        *section = #sec; *key = #name; *count = (n);              \
+        *offset = offsetof(wt_phys_t, sec##_##name); *flags = (fl); \
+        return 0;                                                 \
+    }
+    WT_PHYS_FIELDS(WT_X_INFO)
+#undef WT_X_INFO
+    if (i >= k && i < k + WT_EFFECT_COUNT) {
+        *section = "effects";
+        *key = effect_names[i - k];
+        *count = 1;
+        *offset = offsetof(wt_phys_t, effects) + (size_t)(i - k) * sizeof(double);
+        *flags = 0;
+        return 0;
+    }
+    return -1;
+}
+
+int wt_param_info(int i, const char **name, int *kind, int *count, size_t *offset)
+{
+    int k = 0;
+#define WT_X_PINFO(nm, kd, n)                                           \
+    if (k++ == i) {                                                     \
+        *name = #nm; *kind = (kd); *count = (n);                        \
+        *offset = offsetof(wt_params_t, nm);                            \
+        return 0;                                                       \
+    }
+    WT_PARAM_FIELDS(WT_X_PINFO)
+#undef WT_X_PINFO
+    return -1;
+}
+
+/* Eq 4 (paper 001): thermal effusivity. */
+static double effusivity(double k_w_mk, double rho_kg_m3, double cp_j_kgk)
+{
+    return sqrt(k_w_mk * rho_kg_m3 * cp_j_kgk);
+}
+
+/* Geometry factor of wheel-to-disc radiation (paper 000 eq 4), 1/m^2. */
+static double k_geom_per_m2(double e_disc, double a_disc_m2, double view_factor,
+                            double e_wheel, double a_wheel_m2)
+{
+    return (1.0 - e_disc) / (a_disc_m2 * e_disc) + 1.0 / (a_disc_m2 * view_factor)
+           + (1.0 - e_wheel) / (a_wheel_m2 * e_wheel);
+}
+
+/* Conductance of two half-layers in series between node centres, W/K. */
+static double series_g_w_k(double area_m2, double t1_m, double k1, double t2_m, double k2)
+{
+    return area_m2 / (0.5 * t1_m / k1 + 0.5 * t2_m / k2);
+}
+
+typedef struct {
+    char *err;
+    size_t len;
+    int failed;
+} check_t;
+
+static void fail(check_t *c, const char *what, double value, const char *why)
+{
+    if (!c->failed) {
+        snprintf(c->err, c->len, "%s = %g: %s", what, value, why);
+        c->failed = 1;
+    }
+}
+
+static void need_positive(check_t *c, const char *what, double value)
+{
+    if (!(value > 0.0)) { fail(c, what, value, "must be > 0"); }
+}
+
+static void need_fraction(check_t *c, const char *what, double value)
+{
+    if (!(value >= 0.0 && value <= 1.0)) { fail(c, what, value, "must be within [0, 1]"); }
+}
+
+/* A node integrates stably and its gain fits the fixed build. */
+static void need_node(check_t *c, const char *what, double gain, double g_sum_w_k)
+{
+    if (!(gain > 0.0 && gain < GAIN_MAX)) {
+        fail(c, what, gain, "dt/C outside the fixed-point gain range (heat capacity too small)");
+    } else if (gain * g_sum_w_k > EULER_MAX) {
+        fail(c, what, gain * g_sum_w_k, "dt*G/C too large for explicit Euler at 10 ms");
+    }
+}
+
+typedef struct {
+    double piston_m2, r_m, mu, m_disc, cp, a_disc, k_disc, rho_disc, rub_m2;
+    double k_pad, rho_pad, cp_pad, pad_m2, e_disc, view, k_cond;
+    const double *kconv_w_m2k;
+} brake_phys_t;
+
+#define BRAKE_PHYS(ph, sec) {                                                   \
+    (ph)->sec##_piston_area_cm2[0] * 1e-4, (ph)->sec##_effective_radius_mm[0] / 1000.0, \
+    (ph)->sec##_pad_mu[0], (ph)->sec##_disc_mass_kg[0], (ph)->sec##_disc_cp_j_kgk[0], \
+    (ph)->sec##_disc_area_m2[0], (ph)->sec##_disc_k_w_mk[0], (ph)->sec##_disc_density_kg_m3[0], \
+    (ph)->sec##_disc_rub_area_cm2[0] * 1e-4, (ph)->sec##_pad_k_w_mk[0],           \
+    (ph)->sec##_pad_density_kg_m3[0], (ph)->sec##_pad_cp_j_kgk[0],                 \
+    (ph)->sec##_pad_area_cm2[0] * 1e-4, (ph)->sec##_disc_emissivity[0],           \
+    (ph)->sec##_view_factor[0], (ph)->sec##_k_cond_w_k[0], (ph)->sec##_kconv_w_m2k }
+
+static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
+                          wt_params_t *o, check_t *c)
+{
+    need_positive(c, "brake.piston_area_cm2", b->piston_m2);
+    need_positive(c, "brake.effective_radius_mm", b->r_m);
+    need_positive(c, "brake.disc_mass_kg", b->m_disc);
+    need_positive(c, "brake.disc_area_m2", b->a_disc);
+    need_fraction(c, "brake.disc_emissivity", b->e_disc);
+    need_fraction(c, "brake.view_factor", b->view);
+
+    o->brake_torque_per_bar[axle] = 1e5 * b->mu * b->piston_m2 * b->r_m;     /* eq 2 */
+    const double xs_d = effusivity(b->k_disc, b->rho_disc, b->cp) * b->rub_m2;
+    const double xs_p = effusivity(b->k_pad, b->rho_pad, b->cp_pad) * b->pad_m2;
+    o->eta_disc[axle] = xs_d / (xs_d + xs_p);                                 /* eq 3 */
+    double g_conv_max = 0.0;
+    for (int i = 0; i < WT_KCONV_NB * WT_KCONV_NV; i++) {
+        const double g = b->kconv_w_m2k[i] * b->a_disc;                       /* eq 7 */
+        o->g_conv_disc[(axle * WT_KCONV_NB * WT_KCONV_NV) + i] = g;
+        if (b->kconv_w_m2k[i] < 0.0) { fail(c, "brake.kconv_w_m2k", b->kconv_w_m2k[i], "must be >= 0"); }
+        g_conv_max = fmax(g_conv_max, g);
+    }
+    const double sigma_over_kgeom = SIGMA_W_M2K4
+        / k_geom_per_m2(b->e_disc, b->a_disc, b->view, ph->rim_emissivity[0], ph->rim_area_out_m2[0]);
+    o->rad_disc_rim[axle] = sigma_over_kgeom * TWO_POW_40;                    /* eq 8 */
+    o->g_disc_rim[axle] = b->k_cond;                                          /* eq 9 */
+    o->gain_disc[axle] = DT_S / (b->m_disc * b->cp);                          /* eq 5 */
+    /* radiation linearised at a 1000 K disc bounds its conductance */
+    const double g_rad_max = 4.0 * sigma_over_kgeom * 1e9;
+    need_node(c, "brake.disc_mass_kg * disc_cp_j_kgk", o->gain_disc[axle],
+              g_conv_max + b->k_cond + g_rad_max);
+}
+
+int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err_len)
+{
+    check_t c = { err, err_len, 0 };
+    if (err_len > 0) { err[0] = '\0'; }
+    memset(o, 0, sizeof *o);
+
+    uint32_t effects = 0;
+    for (int i = 0; i < WT_EFFECT_COUNT; i++) {
+        if (ph->effects[i] != 0.0) { effects |= 1u << i; }
+    }
+    o->effects[0] = (double)effects;
+
+    /* vehicle and the load estimator (paper 000, Figure 3) */
+    const double m = ph->vehicle_mass_kg[0], l = ph->vehicle_wheelbase_m[0];
+    const double h = ph->vehicle_cg_height_m[0], track = ph->vehicle_track_m[0];
+    const double ff = ph->vehicle_front_mass_fraction[0], r = ph->vehicle_tyre_radius_m[0];
+    const double rf = ph->vehicle_roll_front_fraction[0], af = ph->vehicle_aero_front_fraction[0];
+    const double driven = ph->vehicle_driven_axle[0];
+    need_positive(&c, "vehicle.mass_kg", m);
+    need_positive(&c, "vehicle.wheelbase_m", l);
+    need_positive(&c, "vehicle.cg_height_m", h);
+    need_positive(&c, "vehicle.track_m", track);
+    need_positive(&c, "vehicle.tyre_radius_m", r);
+    need_fraction(&c, "vehicle.front_mass_fraction", ff);
+    need_fraction(&c, "vehicle.roll_front_fraction", rf);
+    need_fraction(&c, "vehicle.aero_front_fraction", af);
+    need_positive(&c, "vehicle.cornering_stiffness_per_load", ph->vehicle_cornering_stiffness_per_load[0]);
+    if (!(driven == 0.0 || driven == 1.0 || driven == 2.0)) {
+        fail(&c, "vehicle.driven_axle", driven, "must be 0 (front), 1 (rear) or 2 (both)");
+    }
+    o->driven_axle[0] = driven;
+    o->r_tyre_m[0] = r;
+    o->inv_r_tyre_per_m[0] = 1.0 / r;
+    o->inv_track_per_m[0] = 1.0 / track;
+    o->inv_dt_per_s[0] = 1.0 / DT_S;
+    o->ax_filter_alpha[0] = DT_S / (ph->vehicle_accel_filter_tau_s[0] + DT_S);
+    o->inv_g_s2_per_m[0] = 1.0 / G_MS2;
+    const double axle_frac[WT_AXLES] = { ff, 1.0 - ff };
+    const double roll_frac[WT_AXLES] = { rf, 1.0 - rf };
+    const double aero_frac[WT_AXLES] = { af, 1.0 - af };
+    const double camber_rad[WT_AXLES] = { ph->vehicle_camber_front_deg[0] * PI / 180.0,
+                                          ph->vehicle_camber_rear_deg[0] * PI / 180.0 };
+    const int n_driven = (driven == 2.0) ? 4 : 2;
+    for (int a = 0; a < WT_AXLES; a++) {
+        o->fz_static_n[a] = m * G_MS2 * axle_frac[a] / 2.0;
+        o->fz_per_ax[a] = m * h / (2.0 * l);
+        o->fz_per_ay[a] = m * h * roll_frac[a] / track;
+        o->fz_aero_per_v2[a] = ph->vehicle_downforce_n_per_ms2[0] * aero_frac[a] / 2.0;
+        const int is_driven = (driven == 2.0) || ((int)driven == a);
+        o->fx_drive_per_ax[a] = is_driven ? m / n_driven : 0.0;
+        /* SEL grows with camber (paper 000 §4.2): camber factor folded in */
+        o->sel_coeff_x1024[a] = 1024.0 * ph->tyre_sel_coeff[0]
+            * (1.0 + ph->tyre_sel_camber_sens_per_rad2[0] * camber_rad[a] * camber_rad[a]);
+        o->g_exh_full[a] = (a == 1) ? ph->tyre_exhaust_h_w_m2k[0] * ph->tyre_exhaust_area_m2[0] : 0.0;
+    }
+    o->alpha_per_ay[0] = 1.0 / (G_MS2 * ph->vehicle_cornering_stiffness_per_load[0]);
+    need_fraction(&c, "tyre.fp_to_tyre", ph->tyre_fp_to_tyre[0]);
+    o->fp_to_tyre[0] = ph->tyre_fp_to_tyre[0];
+
+    /* tyre geometry: the unrolled mono-node layers of paper 002 eq 4 */
+    const double w = ph->tyre_width_m[0], len = 2.0 * PI * r;
+    const double a_tread = w * len;
+    const double t_s = ph->tyre_surf_thickness_m[0], t_b = ph->tyre_tread_thickness_m[0];
+    const double t_c = ph->tyre_carcass_thickness_m[0];
+    const double k_t = ph->tyre_tread_k_w_mk[0], k_c = ph->tyre_carcass_k_w_mk[0];
+    const double rc_t = ph->tyre_tread_density_kg_m3[0] * ph->tyre_tread_cp_j_kgk[0];
+    const double rc_c = ph->tyre_carcass_density_kg_m3[0] * ph->tyre_carcass_cp_j_kgk[0];
+    need_positive(&c, "tyre.width_m", w);
+    need_positive(&c, "tyre.surf_thickness_m", t_s);
+    need_positive(&c, "tyre.tread_thickness_m", t_b);
+    need_positive(&c, "tyre.carcass_thickness_m", t_c);
+    need_positive(&c, "tyre.cavity_volume_l", ph->tyre_cavity_volume_l[0]);
+    const double patch_frac = ph->tyre_patch_length_m[0] / len;
+    need_fraction(&c, "tyre.patch_length_m / circumference", patch_frac);
+
+    const double h_out = ph->tyre_h_out_w_m2k[0], h_out_v = ph->tyre_h_out_per_v[0];
+    const double h_in = ph->tyre_h_in_w_m2k[0], h_in_v = ph->tyre_h_in_per_v[0];
+    const double a_air = a_tread * (1.0 - patch_frac);
+    o->g_surf_air0[0] = h_out * a_air;
+    o->g_surf_air_per_v[0] = h_out_v * a_air;
+    o->g_road[0] = ph->tyre_road_h_w_m2k[0] * w * ph->tyre_patch_length_m[0];
+    o->g_bulk_surf[0] = series_g_w_k(a_tread, t_b, k_t, t_s, k_t);          /* eq 7 */
+    o->g_liner_bulk[0] = series_g_w_k(a_tread, t_c, k_c, t_b, k_t);         /* eq 7, 8 */
+    o->g_liner_gas0[0] = h_in * a_tread;                                    /* eq 8 */
+    o->g_liner_gas_per_v[0] = h_in_v * a_tread;
+    o->gain_surf[0] = DT_S / (rc_t * a_tread * t_s);
+    o->gain_bulk[0] = DT_S / (rc_t * a_tread * t_b);
+    o->gain_liner[0] = DT_S / (rc_c * a_tread * t_c);
+
+    /* inflation gas: constant volume, mass fixed by the cold fill */
+    const double p_atm = ph->env_p_atm_kpa[0];
+    const double p_cold_abs_pa = (ph->tyre_cold_pressure_bar[0] * 100.0 + p_atm) * 1000.0;
+    const double t_cold_k = ph->tyre_cold_temp_c[0] + C_TO_K;
+    const double m_gas = p_cold_abs_pa * ph->tyre_cavity_volume_l[0] / 1000.0 / (R_AIR_J_KGK * t_cold_k);
+    o->gain_gas[0] = DT_S / (m_gas * ph->tyre_gas_cv_j_kgk[0]);
+    o->p_atm_kpa[0] = p_atm;
+    o->p_cold_kpa[0] = ph->tyre_cold_pressure_bar[0] * 100.0;
+    o->t_cold_k[0] = t_cold_k;
+    o->p_nom_kpa[0] = ph->tyre_cold_pressure_bar[0] * 100.0;
+    o->sel_p_sens_per_kpa[0] = ph->tyre_sel_p_sens_per_bar[0] / 100.0;
+
+    /* SEL split (paper 002 eqs 5-6, and "a large fraction of SEL is dissipated
+     * inside the sidewalls"): without sidewall nodes their share goes to bulk */
+    const double to_liner = ph->tyre_sel_to_liner[0];
+    const double to_side = (effects & WT_EFFECT(SIDEWALL_HEATING)) ? ph->tyre_sel_to_side[0] : 0.0;
+    need_fraction(&c, "tyre.sel_to_liner", to_liner);
+    need_fraction(&c, "tyre.sel_to_side", ph->tyre_sel_to_side[0]);
+    if (to_liner + to_side > 1.0) { fail(&c, "tyre.sel_to_liner + sel_to_side", to_liner + to_side, "must be <= 1"); }
+    o->sel_to_liner[0] = to_liner;
+    o->sel_to_side[0] = to_side;
+    o->sel_to_bulk[0] = 1.0 - to_liner - to_side;
+    o->t_exh_k[0] = ph->tyre_exhaust_temp_c[0] + C_TO_K;
+
+    /* sidewalls: both walls lumped into one surface and one bulk node (eqs 9-12) */
+    const double a_side = 2.0 * len * ph->tyre_sidewall_height_m[0];
+    const double t_side = ph->tyre_sidewall_thickness_m[0];
+    need_positive(&c, "tyre.sidewall_thickness_m", t_side);
+    need_positive(&c, "tyre.sidewall_height_m", ph->tyre_sidewall_height_m[0]);
+    o->g_side_air0[0] = h_out * a_side;
+    o->g_side_air_per_v[0] = h_out_v * a_side;
+    o->g_side_gas[0] = h_in * a_side;
+    o->g_side_cond[0] = series_g_w_k(a_side, t_side / 2.0, k_c, t_side / 2.0, k_c);
+    o->gain_side_surf[0] = DT_S / (rc_c * a_side * t_side / 2.0);
+    o->gain_side_bulk[0] = o->gain_side_surf[0];
+
+    /* TPMS sensor body: a first-order lag of time constant tau = C / G */
+    o->g_tpms[0] = 5.0;
+    need_positive(&c, "tyre.tpms_tau_s", ph->tyre_tpms_tau_s[0]);
+    o->gain_tpms[0] = DT_S / (ph->tyre_tpms_tau_s[0] * o->g_tpms[0]);
+
+    /* rim */
+    const double a_rim_in = ph->rim_area_in_m2[0], a_rim_out = ph->rim_area_out_m2[0];
+    need_positive(&c, "rim.mass_kg", ph->rim_mass_kg[0]);
+    need_positive(&c, "rim.area_out_m2", a_rim_out);
+    need_positive(&c, "rim.area_in_m2", a_rim_in);
+    need_fraction(&c, "rim.emissivity", ph->rim_emissivity[0]);
+    o->gain_rim[0] = DT_S / (ph->rim_mass_kg[0] * ph->rim_cp_j_kgk[0]);
+    o->g_rim_air0[0] = ph->rim_h_out_w_m2k[0] * a_rim_out;
+    o->g_rim_air_per_v[0] = ph->rim_h_out_per_v[0] * a_rim_out;
+    o->g_rim_gas0[0] = h_in * a_rim_in;
+    o->g_rim_gas_per_v[0] = h_in_v * a_rim_in;
+
+    const brake_phys_t brake[WT_AXLES] = { BRAKE_PHYS(ph, brake_front), BRAKE_PHYS(ph, brake_rear) };
+    for (int a = 0; a < WT_AXLES; a++) { brake_compile(&brake[a], a, ph, o, &c); }
+
+    /* stability and representability of every node at the top speed */
+    const double v = V_MAX_MS;
+    need_node(&c, "tyre surface", o->gain_surf[0],
+              o->g_surf_air0[0] + o->g_surf_air_per_v[0] * v + o->g_road[0] + o->g_bulk_surf[0]
+              + o->g_exh_full[1]);
+    need_node(&c, "tyre bulk", o->gain_bulk[0], o->g_bulk_surf[0] + o->g_liner_bulk[0]);
+    need_node(&c, "tyre liner", o->gain_liner[0],
+              o->g_liner_bulk[0] + o->g_liner_gas0[0] + o->g_liner_gas_per_v[0] * v);
+    need_node(&c, "inflation gas", o->gain_gas[0],
+              o->g_liner_gas0[0] + (o->g_liner_gas_per_v[0] + o->g_rim_gas_per_v[0]) * v
+              + o->g_rim_gas0[0] + o->g_side_gas[0]);
+    need_node(&c, "rim", o->gain_rim[0], o->g_rim_air0[0] + o->g_rim_air_per_v[0] * v
+              + o->g_rim_gas0[0] + o->g_rim_gas_per_v[0] * v + o->g_disc_rim[0] + o->g_disc_rim[1]);
+    need_node(&c, "sidewall", o->gain_side_surf[0],
+              o->g_side_air0[0] + o->g_side_air_per_v[0] * v + o->g_side_cond[0] + o->g_side_gas[0]);
+    need_node(&c, "tpms sensor (tyre.tpms_tau_s)", o->gain_tpms[0], o->g_tpms[0]);
+
+    /* every Q16.16 field must fit */
+    for (int i = 0; !c.failed; i++) {
+        const char *name; int kind, count; size_t off;
+        if (wt_param_info(i, &name, &kind, &count, &off) != 0) { break; }
+        if (kind != WT_KIND_X) { continue; }
+        const double *f = (const double *)(const void *)((const char *)o + off);
+        for (int j = 0; j < count; j++) {
+            if (!(fabs(f[j]) < X_MAX)) { fail(&c, name, f[j], "outside the Q16.16 range of the fixed build"); }
+        }
+    }
+    return c.failed ? -1 : 0;
+}
+
+#else
+/* The fixed build links the generated table instead; ISO C wants a declaration. */
+typedef int wt_params_compile_is_reference_only;
+#endif /* WT_REFERENCE_DOUBLE */
