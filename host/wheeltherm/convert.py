@@ -1,0 +1,70 @@
+"""Verbs ``csv2log`` and ``log2csv``: session CSV <-> CAN log through the DBC."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+from .errors import WheelthermError
+from .logio import LOG_SUFFIXES, DecodeStats, EncodeStats, frames_to_session, load_dbc
+from .logio import read_log, session_to_frames, write_log
+from .session import read_session, write_session
+
+log = logging.getLogger(__name__)
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("csv2log", help="encode a session CSV as a CAN log (.log .asc .blf .trc)")
+    p.add_argument("session", type=Path, help="session CSV")
+    p.add_argument("out", type=Path, help="output log; the suffix picks the format")
+    p.add_argument("--epoch", type=float, default=0.0,
+                   help="seconds added to session time for frame timestamps (e.g. a Unix time)")
+    p.add_argument("--no-predictions", action="store_true",
+                   help="leave out the prediction frames even if the CSV has them")
+    p.add_argument("-f", "--force", action="store_true", help="overwrite OUT")
+    p.set_defaults(func=csv2log)
+
+    q = sub.add_parser("log2csv", help="decode a CAN log into a 100 Hz session CSV")
+    q.add_argument("log", type=Path, help="CAN log (.log candump -l, .asc, .blf, .trc)")
+    q.add_argument("out", type=Path, help="output session CSV")
+    q.add_argument("--allow-partial", action="store_true",
+                   help="write what a truncated log holds instead of failing")
+    q.add_argument("-f", "--force", action="store_true", help="overwrite OUT")
+    q.set_defaults(func=log2csv)
+
+
+def _check_out(path: Path, force: bool) -> None:
+    # Fail before the work, not after it.
+    if path.exists() and not force:
+        raise WheelthermError(path, None, None, "exists; not overwritten (use --force)")
+
+
+def csv2log(args: argparse.Namespace) -> int:
+    if args.out.suffix.lower() not in LOG_SUFFIXES:
+        raise WheelthermError(args.out, None, None,
+                              f"not a CAN log format (use {' '.join(LOG_SUFFIXES)})")
+    _check_out(args.out, args.force)
+    session = read_session(args.session)
+    stats = EncodeStats()
+    frames = session_to_frames(session, load_dbc(), epoch=args.epoch,
+                               predictions=not args.no_predictions, stats=stats)
+    write_log(frames, args.out, overwrite=args.force)
+    log.warning("%s: %d frames, %d values clamped", args.out, len(frames),
+                sum(stats.clamped.values()))
+    return 0
+
+
+def log2csv(args: argparse.Namespace) -> int:
+    _check_out(args.out, args.force)
+    dbc = load_dbc()
+    result = read_log(args.log, dbc)
+    if result.partial and not args.allow_partial:
+        raise WheelthermError(args.log, None, None,
+                              f"{result.partial_reason} (--allow-partial writes what was read)")
+    stats = DecodeStats()
+    session = frames_to_session(result.frames, dbc, source=str(args.log), stats=stats)
+    write_session(args.out, session, overwrite=args.force)
+    log.warning("%s: %s; %d CRC errors, %d alive-counter jumps; %d rows", args.log,
+                result.stats.summary(), stats.crc_errors, stats.counter_errors, len(session))
+    return 0
