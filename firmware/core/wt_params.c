@@ -7,6 +7,31 @@
  */
 #include "wt_params.h"
 
+static const char *const effect_names[WT_EFFECT_COUNT] = {
+#define WT_X_NAME(ID, name, on) #name,
+    WT_EFFECTS(WT_X_NAME)
+#undef WT_X_NAME
+};
+
+const char *wt_effect_name(int bit)
+{
+    return (bit >= 0 && bit < WT_EFFECT_COUNT) ? effect_names[bit] : NULL;
+}
+
+int wt_param_info(int i, const char **name, int *kind, int *count, size_t *offset)
+{
+    int k = 0;
+#define WT_X_PINFO(nm, kd, n)                                           \
+    if (k++ == i) {                                                     \
+        *name = #nm; *kind = (kd); *count = (n);                        \
+        *offset = offsetof(wt_params_t, nm);                            \
+        return 0;                                                       \
+    }
+    WT_PARAM_FIELDS(WT_X_PINFO)
+#undef WT_X_PINFO
+    return -1;
+}
+
 #ifdef WT_REFERENCE_DOUBLE
 
 #include <math.h>
@@ -27,22 +52,11 @@
 #define EULER_MAX    0.25
 #define V_MAX_MS     90.0
 
-static const char *const effect_names[WT_EFFECT_COUNT] = {
-#define WT_X_NAME(ID, name, on) #name,
-    WT_EFFECTS(WT_X_NAME)
-#undef WT_X_NAME
-};
-
 static const double effect_defaults[WT_EFFECT_COUNT] = {
 #define WT_X_ON(ID, name, on) (double)(on),
     WT_EFFECTS(WT_X_ON)
 #undef WT_X_ON
 };
-
-const char *wt_effect_name(int bit)
-{
-    return (bit >= 0 && bit < WT_EFFECT_COUNT) ? effect_names[bit] : NULL;
-}
 
 /* Default k_conv law (notes/physics-parameters.md): the self-pumping floor
  * stays when the duct is blanked, k = h_pump(v) + (1 - b) * h_duct(v). */
@@ -95,20 +109,6 @@ int wt_phys_info(int i, const char **section, const char **key, int *count,
         *flags = 0;
         return 0;
     }
-    return -1;
-}
-
-int wt_param_info(int i, const char **name, int *kind, int *count, size_t *offset)
-{
-    int k = 0;
-#define WT_X_PINFO(nm, kd, n)                                           \
-    if (k++ == i) {                                                     \
-        *name = #nm; *kind = (kd); *count = (n);                        \
-        *offset = offsetof(wt_params_t, nm);                            \
-        return 0;                                                       \
-    }
-    WT_PARAM_FIELDS(WT_X_PINFO)
-#undef WT_X_PINFO
     return -1;
 }
 
@@ -388,7 +388,4 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
     return c.failed ? -1 : 0;
 }
 
-#else
-/* The fixed build links the generated table instead; ISO C wants a declaration. */
-typedef int wt_params_compile_is_reference_only;
 #endif /* WT_REFERENCE_DOUBLE */

@@ -249,8 +249,11 @@ int wt_params_compile(const wt_phys_t *phys, wt_params_t *out, char *err, size_t
 /* Schema introspection for the host (ctypes).  Return 0, or -1 past the end. */
 int wt_phys_info(int i, const char **section, const char **key, int *count,
                  size_t *offset, int *flags);
+#endif /* WT_REFERENCE_DOUBLE */
+
+/* Layout of wt_params_t in this build, and the effect names (both builds:
+ * the host quantises a reference parameter set into the fixed layout). */
 int wt_param_info(int i, const char **name, int *kind, int *count, size_t *offset);
 const char *wt_effect_name(int bit);
-#endif /* WT_REFERENCE_DOUBLE */
 
 #endif /* WT_PARAMS_H */

@@ -1,0 +1,116 @@
+/*
+ * wt_hostlib.c - batch runner of the core for the host (see wt_hostlib.h).
+ */
+#include "wt_hostlib.h"
+
+#include "wt_inputs.h"
+#include "wt_model.h"
+
+static const char *const in_names[WT_HL_IN_COLS] = {
+#define WT_HL_X_IN(name) #name,
+    WT_HL_INPUTS(WT_HL_X_IN)
+#undef WT_HL_X_IN
+};
+
+static const char *const out_names[WT_HL_OUT_PER_CORNER] = {
+#define WT_HL_X_OUT(name, q) #name,
+    WT_HL_OUTPUTS(WT_HL_X_OUT)
+#undef WT_HL_X_OUT
+};
+
+static const int out_q[WT_HL_OUT_PER_CORNER] = {
+#define WT_HL_X_OUT(name, q) q,
+    WT_HL_OUTPUTS(WT_HL_X_OUT)
+#undef WT_HL_X_OUT
+};
+
+static void raw_row(const int32_t *row, wt_raw_inputs_t *raw)
+{
+    for (int c = 0; c < WT_CORNERS; c++) {
+        raw->n_wheel[c] = row[WT_HL_IN_nWheelFL + c];
+        raw->blanking[c] = row[WT_HL_IN_blankingFL + c];
+    }
+    raw->p_brake[0] = row[WT_HL_IN_pBrakeF];
+    raw->p_brake[1] = row[WT_HL_IN_pBrakeR];
+    raw->a_long = row[WT_HL_IN_aLong];
+    raw->a_lat = row[WT_HL_IN_aLat];
+    raw->yaw_rate = row[WT_HL_IN_yawRate];
+    raw->imu_valid = (uint8_t)(row[WT_HL_IN_imuValid] != 0);
+    raw->throttle = row[WT_HL_IN_rThrottle];
+    raw->t_air = row[WT_HL_IN_TAir];
+    raw->t_track = row[WT_HL_IN_TTrack];
+}
+
+static void start_corners(wt_model_t *m, const int32_t *row, const wt_model_inputs_t *in)
+{
+    for (int c = 0; c < WT_CORNERS; c++) {
+        if (m->corner[c].started || row[WT_HL_IN_tpmsValidFL + c] == 0) { continue; }
+        wt_x_t p_gauge_kpa, t_gas_k;
+        (void)wt_tpms_to_model(row[WT_HL_IN_pTyreFL + c], row[WT_HL_IN_TTyreGasFL + c],
+                               &p_gauge_kpa, &t_gas_k);
+        wt_model_start_corner(m, c, t_gas_k, p_gauge_kpa, in->t_air_k);
+    }
+}
+
+static void write_row(const wt_model_t *m, wt_hl_out_t *out)
+{
+    for (int c = 0; c < WT_CORNERS; c++) {
+        wt_corner_out_t o;
+        wt_model_output(m, c, &o);
+        const wt_corner_loads_t *ld = &m->corner[c].loads;
+        wt_hl_out_t *r = &out[c * WT_HL_OUT_PER_CORNER];
+        r[WT_HL_OUT_t_liner_k] = o.t_liner_k;
+        r[WT_HL_OUT_p_gauge_kpa] = o.p_gauge_kpa;
+        r[WT_HL_OUT_t_gas_k] = o.t_gas_k;
+        r[WT_HL_OUT_t_disc_k] = o.t_disc_k;
+        r[WT_HL_OUT_t_rim_k] = o.t_rim_k;
+        r[WT_HL_OUT_t_bulk_k] = o.t_bulk_k;
+        r[WT_HL_OUT_t_surf_k] = o.t_surf_k;
+        r[WT_HL_OUT_fz_n] = ld->fz_n;
+        r[WT_HL_OUT_fx_n] = ld->fx_n;
+        r[WT_HL_OUT_fy_n] = ld->fy_n;
+        r[WT_HL_OUT_v_slide_long_ms] = ld->v_slide_long_ms;
+        r[WT_HL_OUT_q_brake_w] = ld->q_brake_w;
+        r[WT_HL_OUT_q_fp_w] = ld->q_fp_w;
+        r[WT_HL_OUT_q_sel_w] = ld->q_sel_w;
+        r[WT_HL_OUT_started] = m->corner[c].started;
+    }
+}
+
+int wt_hl_run(const wt_params_t *params, const int32_t *in, int32_t n_ticks, wt_hl_out_t *out)
+{
+    static wt_model_t model;  /* the model is as large as in the firmware: no stack surprise */
+    if (params == NULL || in == NULL || out == NULL || n_ticks < 0) { return -1; }
+    wt_model_init(&model, params);
+    for (int32_t k = 0; k < n_ticks; k++) {
+        const int32_t *row = &in[(size_t)k * WT_HL_IN_COLS];
+        wt_raw_inputs_t raw;
+        wt_model_inputs_t mi;
+        raw_row(row, &raw);
+        (void)wt_inputs_to_model(&raw, &mi);
+        start_corners(&model, row, &mi);
+        wt_model_step(&model, &mi);
+        write_row(&model, &out[(size_t)k * WT_HL_OUT_COLS]);
+    }
+    return 0;
+}
+
+int wt_hl_is_double(void)
+{
+#ifdef WT_REFERENCE_DOUBLE
+    return 1;
+#else
+    return 0;
+#endif
+}
+
+int wt_hl_in_cols(void) { return WT_HL_IN_COLS; }
+const char *wt_hl_in_name(int col) { return (col >= 0 && col < WT_HL_IN_COLS) ? in_names[col] : NULL; }
+int wt_hl_out_per_corner(void) { return WT_HL_OUT_PER_CORNER; }
+const char *wt_hl_out_name(int col)
+{
+    return (col >= 0 && col < WT_HL_OUT_PER_CORNER) ? out_names[col] : NULL;
+}
+int wt_hl_out_q(int col) { return (col >= 0 && col < WT_HL_OUT_PER_CORNER) ? out_q[col] : -1; }
+size_t wt_hl_params_size(void) { return sizeof(wt_params_t); }
+size_t wt_hl_model_size(void) { return sizeof(wt_model_t); }

@@ -1,0 +1,195 @@
+"""The model, through ctypes: the reference (double) and fixed builds of
+``firmware/core`` behind the batch runner of ``firmware/ports/hostlib``.
+
+No equation of the model lives here: this module moves arrays in and out.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import logging
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Mapping
+
+import numpy as np
+
+from .errors import WheelthermError
+
+if TYPE_CHECKING:
+    from .params import Phys
+
+log = logging.getLogger(__name__)
+
+REPO = Path(__file__).resolve().parents[2]
+CORNERS = ("FL", "FR", "RL", "RR")
+KIND_X, KIND_GAIN, KIND_RATIO, KIND_FLAGS = 0, 1, 2, 3
+Q_SHIFT = {KIND_X: 16, KIND_GAIN: 40, KIND_RATIO: 32, KIND_FLAGS: 0}
+C_TO_K = 273.15
+
+# hostlib output -> CSV prediction channel (unit conversion from model units)
+PREDICTION_CHANNELS = {
+    "t_liner_k": "TLinerPred",
+    "p_gauge_kpa": "pTyrePred",
+    "t_gas_k": "TGasPred",
+    "t_disc_k": "TDiscPred",
+    "t_rim_k": "TRimPred",
+    "t_bulk_k": "TBulkPred",
+    "t_surf_k": "TSurfPred",
+}
+
+
+def library_path(kind: str) -> Path:
+    env = os.environ.get(f"WHEELTHERM_LIB_{kind.upper()}")
+    return Path(env) if env else REPO / "build" / "lib" / f"libwheeltherm_{kind}.so"
+
+
+@dataclass(frozen=True)
+class ParamField:
+    name: str
+    kind: int
+    count: int
+    offset: int
+
+
+class CoreLibrary:
+    """One build of the core (``ref`` or ``fix``) loaded through ctypes."""
+
+    def __init__(self, kind: str) -> None:
+        path = library_path(kind)
+        if not path.exists():
+            raise FileNotFoundError(f"{path} is missing: run `make build` first")
+        self.kind = kind
+        self.lib = ctypes.CDLL(str(path))
+        lib = self.lib
+        lib.wt_hl_is_double.restype = ctypes.c_int
+        lib.wt_hl_in_cols.restype = ctypes.c_int
+        lib.wt_hl_in_name.restype = ctypes.c_char_p
+        lib.wt_hl_in_name.argtypes = [ctypes.c_int]
+        lib.wt_hl_out_per_corner.restype = ctypes.c_int
+        lib.wt_hl_out_name.restype = ctypes.c_char_p
+        lib.wt_hl_out_name.argtypes = [ctypes.c_int]
+        lib.wt_hl_out_q.argtypes = [ctypes.c_int]
+        lib.wt_hl_params_size.restype = ctypes.c_size_t
+        lib.wt_hl_model_size.restype = ctypes.c_size_t
+        lib.wt_hl_run.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int32, ctypes.c_void_p]
+        lib.wt_hl_run.restype = ctypes.c_int
+        lib.wt_param_info.argtypes = [ctypes.c_int, ctypes.POINTER(ctypes.c_char_p),
+                                      ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_int),
+                                      ctypes.POINTER(ctypes.c_size_t)]
+        lib.wt_effect_name.restype = ctypes.c_char_p
+        lib.wt_effect_name.argtypes = [ctypes.c_int]
+        self.is_double = bool(lib.wt_hl_is_double())
+        self.in_names = [lib.wt_hl_in_name(i).decode() for i in range(lib.wt_hl_in_cols())]
+        n_out = lib.wt_hl_out_per_corner()
+        self.out_names = [lib.wt_hl_out_name(i).decode() for i in range(n_out)]
+        self.out_q = [lib.wt_hl_out_q(i) for i in range(n_out)]
+        self.params_size = int(lib.wt_hl_params_size())
+        self.model_size = int(lib.wt_hl_model_size())
+        self.param_fields = self._param_fields()
+        self.effect_names = []
+        while (name := lib.wt_effect_name(len(self.effect_names))) is not None:
+            self.effect_names.append(name.decode())
+
+    def _param_fields(self) -> list[ParamField]:
+        fields = []
+        name, kind, count, off = ctypes.c_char_p(), ctypes.c_int(), ctypes.c_int(), ctypes.c_size_t()
+        while self.lib.wt_param_info(len(fields), ctypes.byref(name), ctypes.byref(kind),
+                                     ctypes.byref(count), ctypes.byref(off)) == 0:
+            fields.append(ParamField(name.value.decode(), kind.value, count.value, off.value))
+        return fields
+
+    def run(self, params: ctypes.Array, raw_inputs: np.ndarray) -> np.ndarray:
+        """Run the batch: raw_inputs (n, in_cols) int32 -> (n, 4, out_per_corner) float64
+        in model units."""
+        raw = np.ascontiguousarray(raw_inputs, dtype=np.int32)
+        if raw.ndim != 2 or raw.shape[1] != len(self.in_names):
+            raise ValueError(f"raw inputs must be (n, {len(self.in_names)})")
+        n = raw.shape[0]
+        n_out = len(self.out_names)
+        out = np.zeros((n, 4, n_out), dtype=np.float64 if self.is_double else np.int64)
+        rc = self.lib.wt_hl_run(ctypes.addressof(params), raw.ctypes.data, n, out.ctypes.data)
+        if rc != 0:
+            raise RuntimeError(f"wt_hl_run failed ({rc})")
+        if self.is_double:
+            return out
+        return out.astype(np.float64) / np.power(2.0, np.array(self.out_q, dtype=np.float64))
+
+
+@functools.cache
+def library(kind: str = "ref") -> CoreLibrary:
+    return CoreLibrary(kind)
+
+
+def quantise(compiled: ctypes.Array, ref: CoreLibrary, fix: CoreLibrary) -> ctypes.Array:
+    """A reference (double) compiled parameter set in the fixed build's layout and
+    Q formats: round to nearest, refuse what the fixed build cannot hold."""
+    values = np.frombuffer(compiled, dtype=np.float64)
+    buf = (ctypes.c_uint8 * fix.params_size)()
+    fixed_fields = {f.name: f for f in fix.param_fields}
+    for f in ref.param_fields:
+        ff = fixed_fields[f.name]
+        v = values[f.offset // 8: f.offset // 8 + f.count]
+        q = np.rint(v * float(1 << Q_SHIFT[f.kind])).astype(np.int64)
+        width = 8 if f.kind == KIND_RATIO else 4
+        lo, hi = (-(1 << 63), (1 << 63) - 1) if width == 8 else (-(1 << 31), (1 << 31) - 1)
+        if f.kind == KIND_FLAGS:
+            lo, hi = 0, (1 << 32) - 1
+        if (q < lo).any() or (q > hi).any():
+            raise WheelthermError(None, None, f.name, f"{v} does not fit the fixed-point format")
+        dtype = {8: np.int64, 4: np.uint32 if f.kind == KIND_FLAGS else np.int32}[width]
+        np.frombuffer(buf, dtype=dtype, count=f.count, offset=ff.offset)[:] = q.astype(dtype)
+    return buf
+
+
+class Model:
+    """A compiled parameter set bound to one build of the core."""
+
+    def __init__(self, phys: "Phys", kind: str = "ref") -> None:
+        self.phys = phys
+        self.ref = library("ref")
+        self.compiled = phys.compile(self.ref)
+        self.kind = kind
+        if kind == "ref":
+            self.lib = self.ref
+            self.params = self.compiled
+        elif kind == "fix":
+            self.lib = library("fix")
+            self.params = quantise(self.compiled, self.ref, self.lib)
+        else:
+            raise ValueError(f"unknown build {kind!r}")
+
+    def run_raw(self, raw_inputs: np.ndarray) -> np.ndarray:
+        return self.lib.run(self.params, raw_inputs)
+
+    def run(self, channels: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Run over a 100 Hz session (CSV channel names, CSV units) and return the
+        prediction channels (``TLinerPredFL`` ...) in CSV units, NaN before a
+        corner started, plus the estimator's loads (``FzFL``, ``qBrakeFL`` ...)."""
+        from .inputs import raw_input_matrix
+
+        out = self.run_raw(raw_input_matrix(channels, self.lib.in_names))
+        return outputs_to_channels(out, self.lib.out_names)
+
+
+LOAD_CHANNELS = {
+    "fz_n": "Fz", "fx_n": "Fx", "fy_n": "Fy", "v_slide_long_ms": "vSlideLong",
+    "q_brake_w": "qBrake", "q_fp_w": "qFP", "q_sel_w": "qSEL",
+}
+
+
+def outputs_to_channels(out: np.ndarray, out_names: list[str]) -> dict[str, np.ndarray]:
+    col = {name: i for i, name in enumerate(out_names)}
+    result: dict[str, np.ndarray] = {}
+    for c, corner in enumerate(CORNERS):
+        started = out[:, c, col["started"]] > 0
+        for name, channel in PREDICTION_CHANNELS.items():
+            v = out[:, c, col[name]].copy()
+            v = v / 100.0 if name == "p_gauge_kpa" else v - C_TO_K
+            v[~started] = np.nan
+            result[f"{channel}{corner}"] = v
+        for name, channel in LOAD_CHANNELS.items():
+            result[f"{channel}{corner}"] = out[:, c, col[name]].copy()
+    return result
