@@ -469,6 +469,20 @@ def _candump_checker(path: str) -> Callable[[str, int], None]:
     return check
 
 
+# A TRC record starts with its number and its time offset in every version;
+# python-can's reader would drop a line that does not, with only a log message.
+_TRC_RECORD = re.compile(r"\s*\d+\)?\s+-?\d+(?:\.\d+)?\s+\S.*")
+
+
+def _trc_checker(path: str) -> Callable[[str, int], None]:
+    def check(line: str, lineno: int) -> None:
+        text = line.strip()
+        if text and not text.startswith(";") and not _TRC_RECORD.fullmatch(text):
+            raise WheelthermError(path, lineno, None, f"not a TRC record: {text[:60]!r}")
+
+    return check
+
+
 def _iterate_text(
     path: str, reader: Iterable[can.Message], lines: _Lines, fmt: str
 ) -> Iterator[tuple[can.Message, int]]:
@@ -519,7 +533,7 @@ def _read_frames(path: str) -> tuple[list[can.Message], bool, str | None]:
             frames = [m for m, _ in _iterate_text(path, can.CanutilsLogReader(lines), lines, "candump")]
             return frames, False, None
         if suffix == ".trc":
-            lines = _Lines(fh)
+            lines = _Lines(fh, _trc_checker(path))
             handler = _TrcWarnings(lines)
             trc_log = logging.getLogger("can.io.trc")
             trc_log.addHandler(handler)

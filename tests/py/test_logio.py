@@ -1,0 +1,283 @@
+"""Session <-> frames <-> log files through the DBC, with python-can's real readers and writers."""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+
+import can
+import numpy as np
+import pytest
+from cantools.autosar.end_to_end import compute_profile2_crc
+from test_session import make_session
+
+from wheeltherm import logio
+from wheeltherm.errors import WheelthermError
+from wheeltherm.session import Session
+
+REAL = Path("/work/shared/realdata")
+DBC = logio.load_dbc()
+SIGNALS = {s.name: (m, s) for m in DBC.messages for s in m.signals}
+
+
+@pytest.fixture(scope="module")
+def session() -> Session:
+    return make_session(5.0)
+
+
+@pytest.fixture(scope="module")
+def frames(session: Session) -> list[can.Message]:
+    return logio.session_to_frames(session, DBC)
+
+
+def _count_by_name(frames: list[can.Message]) -> Counter[str]:
+    return Counter(DBC.get_message_by_frame_id(f.arbitration_id).name for f in frames)
+
+
+def test_messages_go_out_at_their_cycle_time(frames: list[can.Message]) -> None:
+    n = _count_by_name(frames)
+    assert n["WheelSpeeds"] == n["BrakePressure"] == n["Imu"] == 500  # 100 Hz over 5 s
+    assert n["LinerIR"] == n["DiscTC"] == 50  # 10 Hz
+    assert n["Environment"] == n["Blanking"] == 5  # 1 Hz
+    assert n["PredAFL"] == n["PredBRR"] == 500
+    # The synthetic TPMS changes once a second: one frame per change, no duplicates.
+    assert n["TpmsFL"] == 5
+    assert "Driver" not in n and "Status" not in n  # no rThrottle column; the ECU's own frame
+    ts = [f.timestamp for f in frames]
+    assert ts == sorted(ts)
+
+
+def test_tpms_heartbeat_when_the_reading_does_not_change() -> None:
+    s = make_session(3.5)
+    for c in ("FL", "FR", "RL", "RR"):
+        s.channels[f"pTyre{c}"][:] = 2.0
+    frames = logio.session_to_frames(s, DBC, predictions=False)
+    t = [f.timestamp for f in frames if f.arbitration_id == 0x110]
+    assert t == pytest.approx([0.0, 1.0, 2.0, 3.0])
+
+
+def test_output_frames_carry_crc_and_counter(frames: list[can.Message]) -> None:
+    pred = [f for f in frames if f.arbitration_id == 0x204]
+    assert [f.data[1] & 0xF for f in pred[:18]] == [k % 16 for k in range(18)]
+    for f in pred[:20]:
+        assert f.data[0] == compute_profile2_crc(bytes(f.data), 0x04)
+
+
+def _check_round_trip(original: Session, back: Session) -> None:
+    """Every channel back within half a DBC step at the instants its message was sent."""
+    assert back.time[0] == pytest.approx(0.0)
+    assert len(back) == len(original)
+    for name in original.channels:
+        msg, sig = SIGNALS[name]
+        step = 100 if msg.cycle_time > 100 else msg.cycle_time // 10  # rows per send
+        rows = np.arange(0, len(original), step)
+        err = np.abs(back[name][rows] - original[name][rows])
+        assert np.nanmax(err) <= sig.scale / 2 + 1e-9, name
+
+
+@pytest.mark.parametrize("suffix", [".log", ".asc", ".blf", ".trc"])
+def test_round_trip_through_each_log_format(
+    tmp_path: Path, session: Session, frames: list[can.Message], suffix: str
+) -> None:
+    path = tmp_path / f"s{suffix}"
+    assert logio.write_log(frames, path) == len(frames)
+    result = logio.read_log(path, DBC)
+    assert not result.partial
+    assert result.stats.kept == result.stats.read == len(frames)
+    stats = logio.DecodeStats()
+    back = logio.frames_to_session(result.frames, DBC, stats=stats)
+    assert (stats.crc_errors, stats.counter_errors) == (0, 0)
+    _check_round_trip(session, back)
+
+
+def test_epoch_offset_is_removed_on_the_way_back(session: Session) -> None:
+    frames = logio.session_to_frames(session, DBC, epoch=1.7e9)
+    assert frames[0].timestamp == pytest.approx(1.7e9)
+    _check_round_trip(session, logio.frames_to_session(frames, DBC))
+
+
+def test_clamped_values_are_counted_and_saturate(session: Session) -> None:
+    s = Session(session.time.copy(), {k: v.copy() for k, v in session.channels.items()})
+    s.channels["nWheelFL"][10:20] = 500.0  # DBC range 0..400
+    s.channels["TAir"][:] = -60.0  # DBC range -40..60
+    st = logio.EncodeStats()
+    back = logio.frames_to_session(logio.session_to_frames(s, DBC, stats=st), DBC)
+    assert st.clamped["nWheelFL"] == 10 and st.clamped["TAir"] == 5
+    assert back["nWheelFL"][15] == pytest.approx(400.0)
+    assert back["TAir"][0] == pytest.approx(-40.0)
+
+
+def test_not_measured_stays_not_measured(session: Session) -> None:
+    s = Session(session.time.copy(), {k: v.copy() for k, v in session.channels.items()})
+    s.channels["TLinerRL"][:] = np.nan
+    s.channels["TDiscFL"][200:] = np.nan
+    del s.channels["TLinerRR"]
+    st = logio.EncodeStats()
+    back = logio.frames_to_session(logio.session_to_frames(s, DBC, stats=st), DBC)
+    assert np.isnan(back["TLinerRL"]).all() and np.isnan(back["TLinerRR"]).all()
+    assert np.isfinite(back["TDiscFL"][:200]).all() and np.isnan(back["TDiscFL"][200:]).all()
+    assert np.isfinite(back["TLinerFL"]).all()
+    assert st.not_available["TLinerRL"] == 50
+
+
+def test_corrupted_and_lost_output_frames_are_counted(frames: list[can.Message]) -> None:
+    broken = list(frames)
+    idx = [i for i, f in enumerate(broken) if f.arbitration_id == 0x200]
+    f = broken[idx[5]]
+    data = bytearray(f.data)
+    data[3] ^= 0x01
+    broken[idx[5]] = can.Message(timestamp=f.timestamp, arbitration_id=f.arbitration_id,
+                                 is_extended_id=False, data=bytes(data))
+    del broken[idx[9]]
+    stats = logio.DecodeStats()
+    logio.frames_to_session(broken, DBC, stats=stats)
+    assert (stats.crc_errors, stats.counter_errors) == (1, 1)
+
+
+def test_missing_required_channel_in_frames(frames: list[can.Message]) -> None:
+    no_tpms_rr = [f for f in frames if f.arbitration_id != 0x113]
+    with pytest.raises(WheelthermError) as e:
+        logio.frames_to_session(no_tpms_rr, DBC, source="x.log")
+    assert e.value.field == "pTyreRR"
+
+
+def test_late_tpms_trims_the_start(frames: list[can.Message]) -> None:
+    late = [f for f in frames if not (f.arbitration_id == 0x111 and f.timestamp < 0.5)]
+    stats = logio.DecodeStats()
+    s = logio.frames_to_session(late, DBC, stats=stats)
+    assert s.time[0] == pytest.approx(1.0) and stats.trimmed_s == pytest.approx(1.0)
+    assert np.isfinite(s["pTyreFR"]).all()
+
+
+def test_write_log_refuses_overwrite_and_csv(tmp_path: Path, frames: list[can.Message]) -> None:
+    out = tmp_path / "a.log"
+    out.write_text("keep")
+    with pytest.raises(WheelthermError):
+        logio.write_log(frames[:10], out)
+    assert out.read_text() == "keep"
+    with pytest.raises(WheelthermError) as e:
+        logio.write_log(frames[:10], tmp_path / "a.csv")
+    assert "not a CAN log format" in e.value.message
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.log"]
+
+
+# --- bad and foreign logs ----------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def candump_lines(frames: list[can.Message], tmp_path_factory: pytest.TempPathFactory) -> list[str]:
+    path = tmp_path_factory.mktemp("c") / "good.log"
+    logio.write_log(frames[:200], path)
+    return path.read_text().splitlines(keepends=True)
+
+
+@pytest.mark.parametrize(
+    ("bad", "field"),
+    [
+        ("garbage here\n", None),
+        ("(12.5x) can0 100#00\n", "timestamp"),
+        ("(1.000000) can0 10G#00\n", "id"),
+        ("(1.000000) can0 100#0\n", "data"),  # odd number of hex digits
+        ("(1.000000) can0 100#112233445566778899\n", "data"),  # 9 bytes on classic CAN
+    ],
+)
+def test_garbage_candump_line_names_the_line(
+    tmp_path: Path, candump_lines: list[str], bad: str, field: str | None
+) -> None:
+    path = tmp_path / "bad.log"
+    path.write_text("".join(candump_lines[:41] + [bad] + candump_lines[41:]))
+    with pytest.raises(WheelthermError) as e:
+        logio.read_log(path, DBC)
+    assert (e.value.path, e.value.line, e.value.field) == (str(path), 42, field)
+
+
+def test_garbage_asc_line_names_the_line(tmp_path: Path, frames: list[can.Message]) -> None:
+    good = tmp_path / "good.asc"
+    logio.write_log(frames[:100], good)
+    lines = good.read_text().splitlines(keepends=True)
+    lines.insert(20, "   0.015000 1  100             Rx   d 8 zz 00 00 00 00 00 00 00\n")
+    bad = tmp_path / "bad.asc"
+    bad.write_text("".join(lines))
+    with pytest.raises(WheelthermError) as e:
+        logio.read_log(bad, DBC)
+    assert e.value.line == 21
+
+
+@pytest.mark.parametrize("bad", ["garbage x y", "     31      15.000 DT  1     0100"])
+def test_garbage_trc_line_names_the_line(
+    tmp_path: Path, frames: list[can.Message], bad: str
+) -> None:
+    good = tmp_path / "good.trc"
+    logio.write_log(frames[:100], good)
+    lines = good.read_text().splitlines(keepends=True)
+    lines.insert(30, bad + "\n")
+    bad = tmp_path / "bad.trc"
+    bad.write_text("".join(lines))
+    with pytest.raises(WheelthermError) as e:
+        logio.read_log(bad, DBC)
+    assert e.value.line == 31
+
+
+def test_truncated_blf_keeps_what_was_read(tmp_path: Path, frames: list[can.Message]) -> None:
+    full = tmp_path / "full.blf"
+    logio.write_log(frames, full)
+    data = full.read_bytes()
+    cut = tmp_path / "cut.blf"
+    cut.write_bytes(data[: len(data) // 2])
+    result = logio.read_log(cut, DBC)
+    assert result.partial and "truncated" in (result.partial_reason or "")
+    assert 0 < len(result.frames) < len(frames)
+    assert [f.data for f in result.frames] == [f.data for f in frames[: len(result.frames)]]
+
+
+def test_truncated_asc_keeps_what_was_read(tmp_path: Path, frames: list[can.Message]) -> None:
+    full = tmp_path / "full.asc"
+    logio.write_log(frames, full)
+    text = full.read_text()
+    cut = tmp_path / "cut.asc"
+    cut.write_text(text[: len(text) // 2 + 7])  # ends in the middle of a line
+    result = logio.read_log(cut, DBC)
+    assert result.partial and "line" in (result.partial_reason or "")
+    n = len(result.frames)
+    assert 0 < n < len(frames)
+    assert [bytes(f.data) for f in result.frames] == [bytes(f.data) for f in frames[:n]]
+
+
+def test_foreign_car_log_has_no_input_frames() -> None:
+    path = REAL / "civic-type-r-turnonanddrive.log"
+    with pytest.raises(WheelthermError) as e:
+        logio.read_log(path, DBC)
+    assert e.value.message.startswith("no input frames for dbc/wheeltherm.dbc")
+    assert (e.value.line, e.value.field) == (None, None)
+    # Some Honda IDs collide with ours; only the ID and the length tell them apart.
+    result = logio.read_log(path, DBC, require_inputs=False)
+    st = result.stats
+    assert st.read == 28835 and st.inputs == 0
+    assert st.kept + st.unknown_ids + st.wrong_length == st.read
+
+
+@pytest.mark.parametrize(
+    ("name", "read", "errors", "remote"),
+    [
+        ("logfile.asc", 20, 4, 4),
+        ("logfile_errorframes.asc", 12, 3, 2),
+        ("issue_1905.blf", 22, 0, 0),
+        ("test_CanMessage.blf", 2, 0, 0),
+        ("test_CanMessage.trc", 2, 0, 0),
+        ("test_CanMessage_V1_1.trc", 11, 0, 1),
+    ],
+)
+def test_python_can_samples_read_and_count(name: str, read: int, errors: int, remote: int) -> None:
+    path = REAL / "python-can" / name
+    result = logio.read_log(path, DBC, require_inputs=False)
+    st = result.stats
+    assert (st.read, st.error_frames, st.remote_frames) == (read, errors, remote)
+    assert st.inputs == 0 and not result.partial
+    with pytest.raises(WheelthermError, match="no input frames"):
+        logio.read_log(path, DBC)
+
+
+def test_extended_id_is_not_our_standard_id() -> None:
+    frames = [can.Message(timestamp=0.0, arbitration_id=0x100, is_extended_id=True, data=bytes(8))]
+    with pytest.raises(WheelthermError, match="no frames of"):
+        logio.frames_to_session(frames, DBC)
