@@ -1,0 +1,39 @@
+# firmware.mk - generated CAN code and scale maps, and the Linux ECU binary.
+# Included by the top Makefile, which defines BUILD, GEN, VENV, PY, CWARN, CFLAGS, CORE_SRC.
+
+DBC       := dbc/wheeltherm.dbc
+CAN_GEN   := $(GEN)/wheeltherm_can.c $(GEN)/wheeltherm_can.h
+APP_SRC   := firmware/app/wt_app.c firmware/app/wt_inputs.c firmware/app/wt_crc.c
+APP_HDR   := $(wildcard firmware/app/*.h)
+LINUX_SRC := $(wildcard firmware/ports/linux/*.c)
+LINUX_HDR := $(wildcard firmware/ports/linux/*.h)
+FW_INC    := -Ifirmware/core -Ifirmware/app -Ifirmware/ports/linux -I$(GEN)
+# Sections per function, collected at link time: drops what nothing calls,
+# notably the generated _is_in_phys_range(double) helpers.  -mgeneral-regs-only
+# (x86-64 and AArch64 GCC and clang) keeps the compiler itself from using
+# vector or x87 registers, so that "no FP instruction in the binary" holds by
+# construction and tests/py/test_ecu_stdio.py can check it strictly.
+FW_GC_CFLAGS  := -ffunction-sections -fdata-sections -mgeneral-regs-only
+FW_GC_LDFLAGS := -Wl,--gc-sections
+
+# Pack and unpack for every message.  `--node WheelTherm` would keep only what
+# the ECU uses (unpack the inputs, pack the outputs), but cantools 45.1 still
+# emits pack/unpack for the signal-less Sync message while leaving its struct
+# out of the header, which does not compile with -Werror.  --gc-sections drops
+# the unused functions from the binary instead; the tests use the rest to play
+# the other nodes of the bus.
+$(CAN_GEN) &: $(DBC) firmware/firmware.mk | setup
+	@mkdir -p $(GEN)
+	$(VENV)/bin/cantools generate_c_source $(DBC) --database-name wheeltherm_can \
+	    --no-floating-point-numbers --use-round -o $(GEN)
+
+$(GEN)/wt_can_scale.h: $(DBC) tools/dbc_scale.py | setup
+	@mkdir -p $(@D)
+	$(PY) tools/dbc_scale.py $(DBC) -o $@
+
+$(BUILD)/bin/wheeltherm-ecu: $(CORE_SRC) $(APP_SRC) $(LINUX_SRC) firmware/core/*.h $(APP_HDR) $(LINUX_HDR) \
+                             $(CAN_GEN) $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
+	@mkdir -p $(@D)
+	$(CC) $(CWARN) $(CFLAGS) $(FW_GC_CFLAGS) $(FW_INC) \
+	    $(CORE_SRC) $(APP_SRC) $(LINUX_SRC) $(GEN)/wheeltherm_can.c $(GEN)/wt_params_table.c \
+	    $(FW_GC_LDFLAGS) -o $@

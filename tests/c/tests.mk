@@ -1,0 +1,39 @@
+# tests.mk - C unit tests (cmocka).  Included by the top Makefile; `make test-c` builds and runs them all.
+#
+#   tests/c/test_core_*.c  built twice: the reference build (-DWT_REFERENCE_DOUBLE,
+#                          $(CORE_SRC), -lm) and the fixed build ($(CORE_SRC) and
+#                          the generated parameter table); both run.
+#   other tests/c/test_*.c the fixed firmware without a port: core, app, the
+#                          generated CAN code and parameter table.  The test
+#                          defines wt_port_send() itself; the generated CAN code
+#                          packs and unpacks every message, so a test plays the
+#                          rest of the bus with it.
+
+TEST_DIR      := $(BUILD)/tests
+TEST_C_SRC    := $(wildcard tests/c/test_*.c)
+TEST_C_HDR    := $(wildcard tests/c/*.h)
+TEST_CORE_SRC := $(filter tests/c/test_core_%.c,$(TEST_C_SRC))
+TEST_APP_SRC  := $(filter-out $(TEST_CORE_SRC),$(TEST_C_SRC))
+TEST_CORE_REF := $(patsubst tests/c/%.c,$(TEST_DIR)/%_ref,$(TEST_CORE_SRC))
+TEST_CORE_FIX := $(patsubst tests/c/%.c,$(TEST_DIR)/%_fix,$(TEST_CORE_SRC))
+TEST_APP_BIN  := $(patsubst tests/c/%.c,$(TEST_DIR)/%,$(TEST_APP_SRC))
+TEST_C_BINS   := $(TEST_CORE_REF) $(TEST_CORE_FIX) $(TEST_APP_BIN)
+TEST_INC      := -Ifirmware/core -Ifirmware/app -I$(GEN) -Itests/c
+
+$(TEST_CORE_REF): $(TEST_DIR)/%_ref: tests/c/%.c $(CORE_SRC) firmware/core/*.h $(TEST_C_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(CWARN) $(CFLAGS) -DWT_REFERENCE_DOUBLE $(TEST_INC) $< $(CORE_SRC) -lcmocka -lm -o $@
+
+$(TEST_CORE_FIX): $(TEST_DIR)/%_fix: tests/c/%.c $(CORE_SRC) firmware/core/*.h $(TEST_C_HDR) $(GEN)/wt_params_table.c
+	@mkdir -p $(@D)
+	$(CC) $(CWARN) $(CFLAGS) $(TEST_INC) $< $(CORE_SRC) $(GEN)/wt_params_table.c -lcmocka -o $@
+
+$(TEST_APP_BIN): $(TEST_DIR)/%: tests/c/%.c $(CORE_SRC) $(APP_SRC) firmware/core/*.h $(APP_HDR) $(TEST_C_HDR) \
+                 $(CAN_GEN) $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
+	@mkdir -p $(@D)
+	$(CC) $(CWARN) $(CFLAGS) $(TEST_INC) $< $(CORE_SRC) $(APP_SRC) $(GEN)/wheeltherm_can.c \
+	    $(GEN)/wt_params_table.c -lcmocka -o $@
+
+# Run every test, report each failure, fail at the end if any failed.
+test-c: $(TEST_C_BINS)
+	@fail=0; for t in $(TEST_C_BINS); do echo "== $$t"; "$$t" || { echo "FAILED: $$t"; fail=1; }; done; exit $$fail
