@@ -1,0 +1,470 @@
+#!/usr/bin/env python3
+"""Generate a sample track session: scenario, truth, sensors.
+
+Scenario (paper 000's test procedure on a small circuit): two warm-up laps,
+then per run one out-lap and test laps whose two main straights are held at
+90, 130 (brake balance 60, 65, 55 %) and 170 km/h, with a standstill in the
+pits between runs where the brake-duct blanking changes (100, 67, 33, 0 %
+by default). Runs repeat, cycling the blanking levels, until --duration.
+
+Truth: tools/truth/libwheeltherm_truth (the double build of firmware/core
+plus structure the reduced model lacks, see tools/truth/wt_truth.c), driven
+through ctypes. No thermal physics in this file: it computes vehicle
+kinematics, driver inputs and sensor sampling only.
+
+Sensors: TPMS sample-and-hold at ~1 Hz with jitter (1 mbar and 0.1 degC
+resolution, calibrated-sensor noise and offsets), IR liner and disc
+thermocouple at 10 Hz; inputs at 100 Hz rounded to the DBC resolutions.
+
+    .venv/bin/python tools/gen_session.py --duration 600 --seed 3 \
+        --hidden-effect exhaust_heating --out /tmp/x.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import logging
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from wheeltherm.errors import WheelthermError
+from wheeltherm.params import Phys, load_phys
+from wheeltherm.session import CORNERS, Session, write_session
+
+log = logging.getLogger("gen_session")
+
+ROOT = Path(__file__).resolve().parents[1]
+TRUTH_LIB = ROOT / "build" / "lib" / "libwheeltherm_truth.so"
+RATE_HZ = 100.0
+DT_S = 1.0 / RATE_HZ
+G = 9.80665
+C_TO_K = 273.15
+
+# --- contract with tools/truth/wt_truth.h --------------------------------------
+TIN_OMEGA, TIN_P_BRAKE, TIN_A_LONG, TIN_A_LAT, TIN_YAW, TIN_THROTTLE = 0, 4, 6, 7, 8, 9
+TIN_T_AIR, TIN_T_TRACK, TIN_BLANKING, TIN_COUNT = 10, 11, 12, 16
+(TOUT_LINER, TOUT_P_GAUGE, TOUT_TPMS, TOUT_DISC_TC, TOUT_GAS, TOUT_DISC, TOUT_DISC_SURF,
+ TOUT_RIM, TOUT_BULK, TOUT_RIB0, TOUT_MU) = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 12)
+TOUT_COUNT = 13
+
+# --- vehicle dynamics of the scenario (not thermal physics) ----------------------
+POWER_W = 180e3
+CDA_M2 = 0.70
+RHO_AIR = 1.2
+ROLL_RESIST = 0.015
+A_TRACTION_MS2 = 5.0
+SLIP_STIFFNESS = 20.0       # Fx / Fz per unit slip ratio
+V_FREE_MS = 60.0            # cap where the lap sets no straight speed
+DS_M = 1.0
+PIT_STOP_S = 20.0
+GRID_WAIT_S = 5.0
+
+
+@dataclass(frozen=True)
+class Segment:
+    length_m: float
+    radius_m: float = 0.0   # 0: straight; > 0 left, < 0 right
+    held: bool = False      # a main straight: the test lap holds its speed here
+
+
+# A 0.94 km club circuit: two main straights, a hairpin, medium and fast bends.
+CIRCUIT: tuple[Segment, ...] = (
+    Segment(400.0, held=True),
+    Segment(50.0, -16.0),       # T1 hairpin right
+    Segment(70.0),
+    Segment(60.0, 40.0),        # T2 left
+    Segment(200.0, held=True),
+    Segment(45.0, -22.0),       # T3 right
+    Segment(50.0),
+    Segment(60.0, 55.0),        # T4 fast left onto the main straight
+)
+
+
+@dataclass(frozen=True)
+class Lap:
+    label: str
+    v_held_ms: float | None     # None: the driver's pace everywhere
+    v_cap_ms: float             # cap on every straight
+    brake_balance: float        # front share
+    a_brake_g: float
+    a_lat_g: float
+
+
+WARMUP = Lap("warm-up", None, 30.0, 0.60, 0.65, 0.75)
+OUTLAP = Lap("out-lap", None, 33.0, 0.60, 0.75, 0.85)
+TEST_LAPS: tuple[Lap, ...] = (
+    Lap("90 km/h BB60", 90 / 3.6, V_FREE_MS, 0.60, 1.15, 1.20),
+    Lap("130 km/h BB60", 130 / 3.6, V_FREE_MS, 0.60, 1.15, 1.20),
+    Lap("130 km/h BB65", 130 / 3.6, V_FREE_MS, 0.65, 1.15, 1.20),
+    Lap("130 km/h BB55", 130 / 3.6, V_FREE_MS, 0.55, 1.15, 1.20),
+    Lap("170 km/h BB60", 170 / 3.6, V_FREE_MS, 0.60, 1.20, 1.20),
+)
+
+
+@dataclass(frozen=True)
+class Car:
+    mass_kg: float
+    wheelbase_m: float
+    cg_height_m: float
+    track_m: float
+    front_frac: float
+    r_tyre_m: float
+    driven_axle: int
+    torque_per_bar: tuple[float, float]     # nominal mu * A_pistons * r_disc, N*m/bar
+    cold_pressure_bar: float
+
+
+# --- the truth library -----------------------------------------------------------
+
+class Truth:
+    """ctypes binding of tools/truth/wt_truth.h."""
+
+    def __init__(self, path: Path = TRUTH_LIB) -> None:
+        if not path.exists():
+            raise WheelthermError(path, None, None,
+                                  "missing; build it with `make build/lib/libwheeltherm_truth.so`")
+        self.lib = ctypes.CDLL(str(path))
+        self.lib.wt_truth_phys_size.restype = ctypes.c_size_t
+        self.lib.wt_truth_run.restype = ctypes.c_int
+        self.lib.wt_truth_run.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
+                                          ctypes.c_size_t, ctypes.c_void_p, ctypes.c_char_p,
+                                          ctypes.c_size_t]
+        self.phys_size = int(self.lib.wt_truth_phys_size())
+
+    def run(self, phys: ctypes.Array, start: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+        if ctypes.sizeof(phys) != self.phys_size:
+            raise ValueError(f"phys buffer of {ctypes.sizeof(phys)} bytes, wt_phys_t has {self.phys_size}")
+        inputs = np.ascontiguousarray(inputs, dtype=np.float64)
+        start = np.ascontiguousarray(start, dtype=np.float64)
+        n = inputs.shape[0]
+        out = np.empty((n, 4, TOUT_COUNT), dtype=np.float64)
+        err = ctypes.create_string_buffer(256)
+        rc = self.lib.wt_truth_run(ctypes.addressof(phys), start.ctypes.data, inputs.ctypes.data,
+                                   n, out.ctypes.data, err, len(err))
+        if rc != 0:
+            raise ValueError(f"truth parameters: {err.value.decode()}")
+        return out
+
+
+def car_from_phys(phys: Phys) -> Car:
+    def f(name: str) -> float:
+        return float(phys[name])
+    torque = [1e5 * f(f"{a}.pad_mu") * f(f"{a}.piston_area_cm2") * 1e-4
+              * f(f"{a}.effective_radius_mm") * 1e-3 for a in ("brake.front", "brake.rear")]
+    return Car(f("vehicle.mass_kg"), f("vehicle.wheelbase_m"), f("vehicle.cg_height_m"),
+               f("vehicle.track_m"), f("vehicle.front_mass_fraction"), f("vehicle.tyre_radius_m"),
+               int(f("vehicle.driven_axle")), (torque[0], torque[1]), f("tyre.cold_pressure_bar"))
+
+
+# --- scenario ----------------------------------------------------------------------
+
+@dataclass
+class Plan:
+    """The session as a list of driven runs, each a list of laps, with a blanking level."""
+    runs: list[tuple[float, list[Lap]]]
+
+
+def make_plan(blanking_levels: list[float], n_runs: int) -> Plan:
+    runs = []
+    for i in range(n_runs):
+        laps = ([WARMUP, WARMUP] if i == 0 else [OUTLAP]) + list(TEST_LAPS)
+        runs.append((blanking_levels[i % len(blanking_levels)], laps))
+    return Plan(runs)
+
+
+def _circuit_grid() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per metre of one lap: curvature (1/m, + left), held-straight mask, straight mask."""
+    kappa, held, straight = [], [], []
+    for seg in CIRCUIT:
+        n = int(round(seg.length_m / DS_M))
+        kappa.append(np.full(n, 0.0 if seg.radius_m == 0 else 1.0 / seg.radius_m))
+        held.append(np.full(n, seg.held))
+        straight.append(np.full(n, seg.radius_m == 0))
+    k = np.concatenate(kappa)
+    # clothoid-like entries: curvature ramps over ~20 m
+    w = int(20 / DS_M)
+    k_wrapped = np.concatenate([k[-w:], k, k[:w]])
+    k_smooth = np.convolve(k_wrapped, np.ones(w) / w, mode="same")[w:-w]
+    return k_smooth, np.concatenate(held), np.concatenate(straight)
+
+
+def _run_profile(car: Car, laps: list[Lap], rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Speed over distance for one run from standstill to standstill, then over time at 100 Hz."""
+    kappa1, held1, straight1 = _circuit_grid()
+    n1 = kappa1.size
+    v_lim, a_brk, bb, kappa = [], [], [], []
+    for lap in laps:
+        a_lat = lap.a_lat_g * G * (1.0 + 0.02 * rng.standard_normal())
+        vl = np.sqrt(a_lat / np.maximum(np.abs(kappa1), 1e-6))
+        vl = np.where(straight1, np.minimum(vl, lap.v_cap_ms), vl)
+        if lap.v_held_ms is not None:
+            # the driver holds the speed within ~1 km/h, with a slow wander
+            s = np.arange(n1) * DS_M
+            wander = 0.25 * np.sin(2 * np.pi * s / 170.0 + rng.uniform(0, 2 * np.pi))
+            vl = np.where(held1, np.minimum(vl, lap.v_held_ms + wander), vl)
+        v_lim.append(np.minimum(vl, V_FREE_MS))
+        a_brk.append(np.full(n1, lap.a_brake_g * G * (1.0 + 0.03 * rng.standard_normal())))
+        bb.append(np.full(n1, lap.brake_balance))
+        kappa.append(kappa1)
+    vlim = np.concatenate(v_lim)
+    ab = np.concatenate(a_brk)
+    vlim[0] = 0.0
+    vlim[-1] = 0.0
+    v = vlim.copy()
+    for i in range(1, v.size):
+        acc = min(A_TRACTION_MS2, POWER_W / (car.mass_kg * max(v[i - 1], 1.0)))
+        acc -= (0.5 * RHO_AIR * CDA_M2 * v[i - 1] ** 2) / car.mass_kg + ROLL_RESIST * G
+        v[i] = min(v[i], np.sqrt(max(v[i - 1] ** 2 + 2.0 * acc * DS_M, 0.0)))
+    for i in range(v.size - 2, -1, -1):
+        v[i] = min(v[i], np.sqrt(v[i + 1] ** 2 + 2.0 * ab[i] * DS_M))
+    v_mid = np.maximum(0.5 * (v[1:] + v[:-1]), 0.05)
+    t_s = np.concatenate([[0.0], np.cumsum(DS_M / v_mid)])
+    s_m = np.arange(v.size) * DS_M
+    t = np.arange(0.0, t_s[-1], DT_S)
+    s_t = np.interp(t, t_s, s_m)
+    idx = np.minimum((s_t / DS_M).astype(int), v.size - 1)
+    return {
+        "t": t,
+        "v": np.interp(t, t_s, v),
+        "kappa": np.concatenate(kappa)[idx],
+        "bb": np.concatenate(bb)[idx],
+    }
+
+
+def _smooth(x: np.ndarray, n: int) -> np.ndarray:
+    return np.convolve(np.pad(x, (n // 2, n - 1 - n // 2), mode="edge"), np.ones(n) / n, mode="valid")
+
+
+def build_scenario(car: Car, duration_s: float | None, blanking_levels: list[float],
+                   rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Vehicle speed, curvature, brake balance and blanking over 100 Hz ticks.
+
+    Without a duration: one run per blanking level, ending in the pits."""
+    n_total = int(round(duration_s * RATE_HZ)) if duration_s is not None else None
+    pieces: list[dict[str, np.ndarray]] = []
+    n = 0
+
+    def standstill(seconds: float, blank: float) -> None:
+        nonlocal n
+        k = int(round(seconds * RATE_HZ))
+        pieces.append({"v": np.zeros(k), "kappa": np.zeros(k), "bb": np.full(k, 0.6),
+                       "blank": np.full(k, blank)})
+        n += k
+
+    run = 0
+    standstill(GRID_WAIT_S, blanking_levels[0])
+    while (n < n_total) if n_total is not None else (run < len(blanking_levels)):
+        blank, laps = make_plan(blanking_levels, run + 1).runs[run]
+        if run > 0:
+            standstill(PIT_STOP_S, blank)
+        prof = _run_profile(car, laps, rng)
+        k = prof["t"].size
+        pieces.append({"v": prof["v"], "kappa": prof["kappa"], "bb": prof["bb"],
+                       "blank": np.full(k, blank)})
+        n += k
+        log.info("run %d: blanking %.0f %%, %d laps, %.0f s", run + 1, blank, len(laps), k * DT_S)
+        run += 1
+    sc = {key: np.concatenate([p[key] for p in pieces])[:n_total] for key in pieces[0]}
+    sc["t"] = np.arange(sc["v"].size) * DT_S
+    return sc
+
+
+def driver_and_wheels(car: Car, sc: dict[str, np.ndarray], rng: np.random.Generator
+                      ) -> dict[str, np.ndarray]:
+    """Accelerations, wheel speeds with slip, brake pressures and throttle from the speed profile."""
+    v = sc["v"]
+    m = car.mass_kg
+    a_long = _smooth(np.gradient(v, DT_S), 15)
+    a_lat = v ** 2 * sc["kappa"]
+    yaw = v * sc["kappa"]
+    resist = 0.5 * RHO_AIR * CDA_M2 * v ** 2 + np.where(v > 0.1, ROLL_RESIST * m * G, 0.0)
+    f_long = m * a_long + resist            # what tyres must provide, + drive, - brake
+    moving = v > 0.1
+    brake = np.where(moving, np.maximum(-f_long, 0.0), 0.0)
+    drive = np.where(moving, np.maximum(f_long, 0.0), 0.0)
+    bb = sc["bb"]
+    r = car.r_tyre_m
+    p_brake = np.empty((v.size, 2))
+    for a, share in enumerate((bb, 1.0 - bb)):
+        p_brake[:, a] = brake * share / 2.0 * r / car.torque_per_bar[a]
+    p_brake = np.clip(p_brake + np.where(p_brake > 0.5, 0.3 * rng.standard_normal(p_brake.shape), 0.0),
+                      0.0, 250.0)
+    throttle = np.clip(drive * np.maximum(v, 8.0) / POWER_W, 0.0, 1.0)
+
+    # per-corner rolling speed (inner/outer in corners) and longitudinal slip
+    fz_static = np.array([car.front_frac, car.front_frac, 1 - car.front_frac, 1 - car.front_frac]) * m * G / 2
+    omega = np.empty((v.size, 4))
+    for c in range(4):
+        left = c % 2 == 0
+        axle = c // 2
+        side = -1.0 if left else 1.0                       # + on the right wheels
+        v_wheel = v * (1.0 + side * sc["kappa"] * car.track_m / 2.0)
+        fz = (fz_static[c] + (1 if axle else -1) * m * a_long * car.cg_height_m / (2 * car.wheelbase_m)
+              + side * m * a_lat * car.cg_height_m * 0.5 / car.track_m)
+        fz = np.maximum(fz, 500.0)
+        share = bb if axle == 0 else 1.0 - bb
+        fx = -brake * share / 2.0
+        if car.driven_axle == axle or car.driven_axle == 2:
+            fx = fx + drive / (4.0 if car.driven_axle == 2 else 2.0)
+        slip = np.clip(fx / (SLIP_STIFFNESS * fz), -0.15, 0.15)
+        omega[:, c] = np.maximum(v_wheel * (1.0 + slip), 0.0) / r
+    return {"a_long": a_long, "a_lat": a_lat, "yaw": yaw, "p_brake": p_brake,
+            "throttle": throttle, "omega": omega}
+
+
+def environment(t: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Air 20-25 degC and a warmer track, both drifting slowly."""
+    knots_s = np.arange(0.0, t[-1] + 240.0, 120.0)
+    drift = np.interp(t, knots_s, rng.normal(0.0, 0.4, knots_s.size))
+    phase = rng.uniform(0.0, 2 * np.pi)
+    t_air = 22.5 + 1.2 * np.sin(2 * np.pi * t / 7200.0 + phase) + drift
+    t_track = t_air + 9.0 + 2.0 * np.sin(2 * np.pi * t / 5400.0 + phase + 1.0)
+    return np.clip(t_air, 20.0, 25.0), t_track
+
+
+# --- sensors ------------------------------------------------------------------------
+
+TPMS_PERIOD_S, TPMS_JITTER_S = 1.0, 0.15
+TPMS_P_NOISE_BAR, TPMS_P_OFFSET_BAR = 0.0015, 0.002
+TPMS_T_NOISE_C, TPMS_T_OFFSET_C = 0.12, 0.3
+IR_NOISE_C = 0.5
+TC_NOISE_C = 0.5
+
+
+def _quant(x: np.ndarray, step: float) -> np.ndarray:
+    return np.round(x / step) * step
+
+
+def _hold_at(n: int, ticks: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Sample-and-hold over n ticks of values taken at the given (increasing) ticks."""
+    idx = np.searchsorted(ticks, np.arange(n), side="right") - 1
+    return values[np.maximum(idx, 0)]
+
+
+def tpms_ticks(n: int, rng: np.random.Generator) -> np.ndarray:
+    """Update instants of one TPMS sensor: at the start, then every ~1 s with jitter."""
+    count = int(n * DT_S / (TPMS_PERIOD_S - TPMS_JITTER_S)) + 2
+    gaps = TPMS_PERIOD_S + rng.uniform(-TPMS_JITTER_S, TPMS_JITTER_S, count)
+    gaps[0] = rng.uniform(0.05, TPMS_PERIOD_S)
+    ticks = np.concatenate([[0], np.round(np.cumsum(gaps) * RATE_HZ).astype(int)])
+    return ticks[ticks < n]
+
+
+def sensors(truth_out: np.ndarray, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    n = truth_out.shape[0]
+    ch: dict[str, np.ndarray] = {}
+    for c, name in enumerate(CORNERS):
+        tk = tpms_ticks(n, rng)
+        p_bar = truth_out[tk, c, TOUT_P_GAUGE] / 100.0
+        p_bar = p_bar + rng.normal(0, TPMS_P_OFFSET_BAR) + rng.normal(0, TPMS_P_NOISE_BAR, tk.size)
+        t_c = truth_out[tk, c, TOUT_TPMS] - C_TO_K
+        t_c = t_c + rng.normal(0, TPMS_T_OFFSET_C) + rng.normal(0, TPMS_T_NOISE_C, tk.size)
+        ch[f"pTyre{name}"] = _hold_at(n, tk, _quant(p_bar, 0.001))
+        ch[f"TTyreGas{name}"] = _hold_at(n, tk, _quant(t_c, 0.1))
+        for chan, col, noise in ((f"TLiner{name}", TOUT_LINER, IR_NOISE_C),
+                                 (f"TDisc{name}", TOUT_DISC_TC, TC_NOISE_C)):
+            ticks = np.arange(int(rng.integers(0, 10)), n, 10)
+            vals = truth_out[ticks, c, col] - C_TO_K + rng.normal(0, noise, ticks.size)
+            ch[chan] = _hold_at(n, ticks, _quant(vals, 0.1))
+    return ch
+
+
+# --- the session --------------------------------------------------------------------
+
+def generate(duration_s: float | None, seed: int, blanking_levels: list[float],
+             hidden_effects: list[str], car_path: Path, params_path: Path,
+             truth: Truth | None = None) -> tuple[Session, np.ndarray]:
+    """The session and the raw truth output [n][corner][WT_TOUT_*]."""
+    truth = truth or Truth()
+    phys = load_phys(car_path, params_path)
+    known = phys.effects()
+    for name in hidden_effects:
+        if name not in known:
+            raise ValueError(f"unknown effect {name!r}; known: {', '.join(known)}")
+        if known[name]:
+            log.warning("effect %s is already on in the truth (%s)", name, params_path)
+        phys[f"effects.{name}"] = True
+    car = car_from_phys(phys)
+    rng = np.random.default_rng(seed)
+
+    sc = build_scenario(car, duration_s, blanking_levels, rng)
+    dyn = driver_and_wheels(car, sc, rng)
+    t = sc["t"]
+    t_air, t_track = environment(t, rng)
+    n = t.size
+
+    inputs = np.zeros((n, TIN_COUNT))
+    inputs[:, TIN_OMEGA:TIN_OMEGA + 4] = dyn["omega"]
+    inputs[:, TIN_P_BRAKE:TIN_P_BRAKE + 2] = dyn["p_brake"]
+    inputs[:, TIN_A_LONG] = dyn["a_long"]
+    inputs[:, TIN_A_LAT] = dyn["a_lat"]
+    inputs[:, TIN_YAW] = dyn["yaw"]
+    inputs[:, TIN_THROTTLE] = dyn["throttle"]
+    inputs[:, TIN_T_AIR] = t_air + C_TO_K
+    inputs[:, TIN_T_TRACK] = t_track + C_TO_K
+    inputs[:, TIN_BLANKING:TIN_BLANKING + 4] = (sc["blank"] / 100.0)[:, None]
+
+    # tyres soaked in the garage a little above the air, set to the cold pressure there
+    t_soak_k = t_air[0] + C_TO_K + 2.0 + rng.normal(0, 0.3, 4)
+    p_set_kpa = 100.0 * (car.cold_pressure_bar + rng.normal(0, 0.01, 4))
+    start = np.stack([t_soak_k, p_set_kpa], axis=1)
+    out = truth.run(phys.to_ctypes(), start, inputs)
+
+    ch: dict[str, np.ndarray] = {}
+    for c, name in enumerate(CORNERS):
+        omega = dyn["omega"][:, c]
+        ch[f"nWheel{name}"] = _quant(omega + np.where(omega > 0.5, rng.normal(0, 0.02, n), 0.0),
+                                     0.01).clip(0, 400)
+        ch[f"blanking{name}"] = _quant(sc["blank"], 0.5)
+    ch["pBrakeF"] = _quant(dyn["p_brake"][:, 0], 0.01)
+    ch["pBrakeR"] = _quant(dyn["p_brake"][:, 1], 0.01)
+    ch["aLong"] = _quant(dyn["a_long"] + rng.normal(0, 0.08, n), 0.001)
+    ch["aLat"] = _quant(dyn["a_lat"] + rng.normal(0, 0.08, n), 0.001)
+    ch["yawRate"] = _quant(dyn["yaw"] + rng.normal(0, 0.003, n), 0.0001)
+    ch["rThrottle"] = _quant(100.0 * dyn["throttle"], 0.01)
+    ch["TAir"] = _quant(t_air, 0.1)
+    ch["TTrack"] = _quant(t_track, 0.1)
+    ch.update(sensors(out, rng))
+    return Session(np.round(t, 2), ch, source=f"gen_session seed {seed}"), out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--duration", type=float,
+                    help="seconds; runs repeat, cycling the blanking levels (default: one run per level)")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--blanking", type=float, nargs="+", default=[100.0, 67.0, 33.0, 0.0],
+                    help="blanking per run, %% (0 open, 100 closed), cycled")
+    ap.add_argument("--hidden-effect", action="append", default=[], metavar="NAME",
+                    help="enable this WT_EFFECTS effect in the truth (repeatable)")
+    ap.add_argument("--car", type=Path, default=ROOT / "data" / "car.toml")
+    ap.add_argument("--truth-params", type=Path, default=ROOT / "data" / "truth_params.toml")
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--force", action="store_true", help="overwrite --out")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
+    try:
+        if args.duration is not None and args.duration <= 0:
+            raise ValueError("--duration must be > 0")
+        if any(not 0.0 <= b <= 100.0 for b in args.blanking):
+            raise ValueError("--blanking levels must be within 0..100 %")
+        t0 = time.perf_counter()
+        session, _ = generate(args.duration, args.seed, args.blanking, args.hidden_effect,
+                              args.car, args.truth_params)
+        t1 = time.perf_counter()
+        write_session(args.out, session, overwrite=args.force)
+        log.info("generated %.0f s in %.1f s, written in %.1f s", session.time[-1], t1 - t0,
+                 time.perf_counter() - t1)
+    except (WheelthermError, ValueError, OSError) as e:
+        log.error("%s", e)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,23 @@
+# The truth library behind the sample sessions (tools/gen_session.py): the
+# double build of firmware/core plus tools/truth/wt_truth.c.  Needs nothing
+# generated, so it can be included by the top Makefile or used alone:
+#     make -f tools/truth/truth.mk
+BUILD ?= build
+CC    ?= cc
+CWARN ?= -Wall -Wextra -Wconversion -Werror -std=c11 -pedantic
+CFLAGS ?= -O2 -g
+
+TRUTH_LIB := $(BUILD)/lib/libwheeltherm_truth.so
+TRUTH_SRC := tools/truth/wt_truth.c firmware/core/wt_model.c firmware/core/wt_params.c
+
+.PHONY: truth sample-session
+truth: $(TRUTH_LIB)
+
+$(TRUTH_LIB): $(TRUTH_SRC) tools/truth/wt_truth.h firmware/core/*.h
+	@mkdir -p $(@D)
+	$(CC) $(CWARN) $(CFLAGS) -fPIC -shared -DWT_REFERENCE_DOUBLE -Ifirmware/core \
+	    $(TRUTH_SRC) -lm -o $@
+
+# The bundled session is committed; this regenerates it (15 min, seed 1).
+sample-session: $(TRUTH_LIB)
+	.venv/bin/python tools/gen_session.py --duration 900 --seed 1 --out data/sample_session.csv
