@@ -1,0 +1,420 @@
+/*
+ * test_core_model.c - every model term against hand-computed values, energy
+ * conservation of a closed corner, steady states against closed forms.
+ *
+ * Built twice (tests/c/tests.mk): reference build, where the expectations
+ * hold to rounding; fixed build, where they hold to the documented Q-format
+ * resolution.  Expectations are computed here from the parameter struct in
+ * use, in double, independently of the model's code path.
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "wt_model.h"
+
+#ifdef WT_REFERENCE_DOUBLE
+static double xd(wt_x_t v) { return v; }
+static wt_x_t dx(double v) { return v; }
+static double wd(wt_w_t v) { return v; }
+static double gd(wt_gain_t g) { return g; }
+static double td(wt_tk_t t) { return t; }
+#define REL_TOL 1e-9
+#define ABS_TOL_K 1e-9
+#else
+static double xd(wt_x_t v) { return (double)v / 65536.0; }
+static wt_x_t dx(double v) { return (wt_x_t)llround(v * 65536.0); }
+static double wd(wt_w_t v) { return (double)v / 256.0; }
+static double gd(wt_gain_t g) { return (double)g / 1099511627776.0; }
+static double td(wt_tk_t t) { return (double)t / 281474976710656.0; }
+#define REL_TOL 2e-4
+#define ABS_TOL_K 2e-4
+#endif
+
+static wt_params_t base;
+static wt_params_t P;
+static wt_model_t M;
+static wt_model_inputs_t IN;
+
+static void load_base(void)
+{
+#ifdef WT_REFERENCE_DOUBLE
+    wt_phys_t phys;
+    char err[200];
+    wt_phys_defaults(&phys);
+    assert_int_equal(wt_params_compile(&phys, &base, err, sizeof err), 0);
+#else
+    base = wt_params_default;
+#endif
+}
+
+/* Parameters with only `effects` on and every exchange with the outside
+ * (air, road, exhaust) switched off: one term at a time. */
+static void isolate(uint32_t effects)
+{
+    P = base;
+    P.effects[0] = (wt_flags_t)effects;
+    for (size_t i = 0; i < sizeof P.g_conv_disc / sizeof P.g_conv_disc[0]; i++) { P.g_conv_disc[i] = 0; }
+    P.g_rim_air0[0] = 0; P.g_rim_air_per_v[0] = 0;
+    P.g_surf_air0[0] = 0; P.g_surf_air_per_v[0] = 0;
+    P.g_side_air0[0] = 0; P.g_side_air_per_v[0] = 0;
+    P.g_liner_gas0[0] = 0; P.g_liner_gas_per_v[0] = 0;
+    P.g_liner_bulk[0] = 0; P.g_bulk_surf[0] = 0;
+    P.g_rim_gas0[0] = 0; P.g_rim_gas_per_v[0] = 0;
+    P.g_disc_rim[0] = 0; P.g_disc_rim[1] = 0;
+}
+
+static void start(double t_k)
+{
+    wt_model_init(&M, &P);
+    for (int c = 0; c < WT_CORNERS; c++) { wt_model_start_corner(&M, c, dx(t_k), dx(160.0), dx(t_k)); }
+    memset(&IN, 0, sizeof IN);
+    IN.imu_valid = 1;
+    IN.t_air_k = dx(t_k);
+    IN.t_track_k = dx(t_k);
+}
+
+static void set_node(int c, int node, double t_k) { M.corner[c].t_node[node] = wt_tk_from_x(dx(t_k)); }
+static double node(int c, int n) { return td(M.corner[c].t_node[n]); }
+
+static void assert_close(double got, double want, double abs_tol)
+{
+    const double tol = abs_tol + REL_TOL * fabs(want);
+    if (fabs(got - want) > tol) { fail_msg("got %.9g, want %.9g (tol %.3g)", got, want, tol); }
+}
+
+/* [B] eqs 1, 2, 6: Q_in = eta * p * mu * A_pistons * r_disc * omega into the disc. */
+static void test_brake_friction_power(void **state)
+{
+    (void)state;
+    isolate(0);
+    start(300.0);
+    IN.omega_rad_s[WT_FL] = dx(100.0);
+    IN.p_brake_bar[0] = dx(50.0);
+    wt_model_step(&M, &IN);
+    const double q = xd(P.eta_disc[0]) * 50.0 * xd(P.brake_torque_per_bar[0]) * 100.0;
+    assert_close(wd(M.corner[WT_FL].loads.q_brake_w), q, 0.01);
+    assert_close(node(WT_FL, WT_NODE_DISC) - 300.0, q * gd(P.gain_disc[0]), ABS_TOL_K);
+    /* torque per bar is eq 2 of the car's front brake: mu * A * r * 1e5 */
+    assert_true(xd(P.brake_torque_per_bar[0]) > 1.0);
+    assert_close(node(WT_FR, WT_NODE_DISC), 300.0, ABS_TOL_K);  /* no omega: no heat */
+}
+
+/* [B] eq 7 with the k_conv lookup, bilinear in air speed and blanking. */
+static void test_disc_convection_lookup(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(BLANKING_COOLING));
+    for (int i = 0; i < WT_KCONV_NB * WT_KCONV_NV; i++) { P.g_conv_disc[i] = dx(1.0 + 0.5 * i); }
+    start(300.0);
+    set_node(WT_FL, WT_NODE_DISC, 500.0);
+    const double v = 25.0;  /* 2.5 segments of 10 m/s */
+    for (int c = 0; c < WT_CORNERS; c++) { IN.omega_rad_s[c] = dx(v / xd(P.r_tyre_m[0])); }
+    IN.blanking_frac[WT_FL] = dx(0.375);  /* 1.5 segments of 25 % */
+    wt_model_step(&M, &IN);
+    /* g(b, v) = 1 + 0.5 * (b_idx * NV + v_idx) is linear in both: exact at any point */
+    const double g = 1.0 + 0.5 * (1.5 * WT_KCONV_NV + 2.5);
+    assert_close(node(WT_FL, WT_NODE_DISC) - 500.0, g * (300.0 - 500.0) * gd(P.gain_disc[0]), ABS_TOL_K);
+    /* blanking_cooling off: the duct counts as open (row 0) */
+    P.effects[0] = 0;
+    set_node(WT_FL, WT_NODE_DISC, 500.0);
+    wt_model_step(&M, &IN);
+    const double g_open = 1.0 + 0.5 * 2.5;
+    assert_close(node(WT_FL, WT_NODE_DISC) - 500.0, g_open * (300.0 - 500.0) * gd(P.gain_disc[0]), ABS_TOL_K);
+}
+
+/* [B] eq 8: sigma (T_rim^4 - T_disc^4) / k_geom, leaving the disc, reaching the rim. */
+static void test_radiation(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(BRAKE_RADIATION));
+    start(300.0);
+    set_node(WT_RL, WT_NODE_DISC, 800.0);
+    set_node(WT_RL, WT_NODE_RIM, 350.0);
+    wt_model_step(&M, &IN);
+    const double p = xd(P.rad_disc_rim[1]) / 1099511627776.0 * (pow(350.0, 4) - pow(800.0, 4));
+    assert_true(p < -500.0);  /* a hot disc loses a kilowatt or so */
+    assert_close(node(WT_RL, WT_NODE_DISC) - 800.0, p * gd(P.gain_disc[1]), ABS_TOL_K);
+    assert_close(node(WT_RL, WT_NODE_RIM) - 350.0, -p * gd(P.gain_rim[0]), ABS_TOL_K);
+}
+
+/* [B] eq 9: k_cond (T_rim - T_disc). */
+static void test_conduction(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(BRAKE_CONDUCTION));
+    P.g_disc_rim[0] = base.g_disc_rim[0];
+    start(300.0);
+    set_node(WT_FR, WT_NODE_DISC, 600.0);
+    wt_model_step(&M, &IN);
+    const double p = xd(P.g_disc_rim[0]) * (300.0 - 600.0);
+    assert_close(node(WT_FR, WT_NODE_DISC) - 600.0, p * gd(P.gain_disc[0]), ABS_TOL_K);
+    assert_close(node(WT_FR, WT_NODE_RIM) - 300.0, -p * gd(P.gain_rim[0]), ABS_TOL_K);
+}
+
+/* rim <-> gas, h growing with speed; and the ideal gas law at constant volume. */
+static void test_rim_to_gas_and_gas_law(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(RIM_TO_GAS));
+    P.g_rim_gas0[0] = base.g_rim_gas0[0];
+    P.g_rim_gas_per_v[0] = base.g_rim_gas_per_v[0];
+    start(300.0);
+    set_node(WT_RR, WT_NODE_RIM, 360.0);
+    const double v = 30.0;
+    for (int c = 0; c < WT_CORNERS; c++) { IN.omega_rad_s[c] = dx(v / xd(P.r_tyre_m[0])); }
+    wt_model_step(&M, &IN);
+    const double g = xd(P.g_rim_gas0[0]) + xd(P.g_rim_gas_per_v[0]) * v;
+    const double p = g * (360.0 - 300.0);
+    assert_close(node(WT_RR, WT_NODE_GAS) - 300.0, p * gd(P.gain_gas[0]), ABS_TOL_K);
+    /* p_abs / T constant: started at 160 kPa gauge and 300 K */
+    wt_corner_out_t o;
+    wt_model_output(&M, WT_RR, &o);
+    const double p_abs0 = 160.0 + xd(P.p_atm_kpa[0]);
+    assert_close(xd(o.p_gauge_kpa), p_abs0 * node(WT_RR, WT_NODE_GAS) / 300.0 - xd(P.p_atm_kpa[0]), 2e-3);
+}
+
+/* [T] eqs 5-8: conduction surface-bulk-liner, convection liner-gas. */
+static void test_tyre_layers(void **state)
+{
+    (void)state;
+    isolate(0);
+    P.g_bulk_surf[0] = base.g_bulk_surf[0];
+    P.g_liner_bulk[0] = base.g_liner_bulk[0];
+    P.g_liner_gas0[0] = base.g_liner_gas0[0];
+    start(300.0);
+    set_node(WT_FL, WT_NODE_SURF, 340.0);
+    set_node(WT_FL, WT_NODE_BULK, 330.0);
+    set_node(WT_FL, WT_NODE_LINER, 320.0);
+    wt_model_step(&M, &IN);
+    const double p_bs = xd(P.g_bulk_surf[0]) * (330.0 - 340.0);
+    const double p_lb = xd(P.g_liner_bulk[0]) * (320.0 - 330.0);
+    const double p_gl = xd(P.g_liner_gas0[0]) * (300.0 - 320.0);
+    assert_close(node(WT_FL, WT_NODE_SURF) - 340.0, p_bs * gd(P.gain_surf[0]), ABS_TOL_K);
+    assert_close(node(WT_FL, WT_NODE_BULK) - 330.0, (p_lb - p_bs) * gd(P.gain_bulk[0]), ABS_TOL_K);
+    assert_close(node(WT_FL, WT_NODE_LINER) - 320.0, (p_gl - p_lb) * gd(P.gain_liner[0]), ABS_TOL_K);
+    assert_close(node(WT_FL, WT_NODE_GAS) - 300.0, -p_gl * gd(P.gain_gas[0]), ABS_TOL_K);
+}
+
+/* road conduction over the patch and speed-dependent forced convection. */
+static void test_road_and_air(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(ROAD_CONDUCTION));
+    P.g_surf_air0[0] = base.g_surf_air0[0];
+    P.g_surf_air_per_v[0] = base.g_surf_air_per_v[0];
+    start(300.0);
+    IN.t_track_k = dx(320.0);
+    IN.t_air_k = dx(290.0);
+    const double v = 40.0;
+    for (int c = 0; c < WT_CORNERS; c++) { IN.omega_rad_s[c] = dx(v / xd(P.r_tyre_m[0])); }
+    wt_model_step(&M, &IN);
+    const double p = xd(P.g_road[0]) * 20.0
+                     + (xd(P.g_surf_air0[0]) + xd(P.g_surf_air_per_v[0]) * v) * (290.0 - 300.0);
+    assert_close(node(WT_RL, WT_NODE_SURF) - 300.0, p * gd(P.gain_surf[0]), ABS_TOL_K);
+}
+
+/* [T] FP = |Fx| |v_slide_long| + |Fy| v_slide_lat, tread share; Fz from load transfer. */
+static void test_friction_power_and_loads(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(FRICTION_POWER));
+    start(300.0);
+    const double r = xd(P.r_tyre_m[0]);
+    /* braking 30 bar at 30 m/s, FL wheel 5 % slower, 8 m/s^2 decel, 6 m/s^2 left */
+    for (int c = 0; c < WT_CORNERS; c++) { IN.omega_rad_s[c] = dx(30.0 / r); }
+    IN.omega_rad_s[WT_FL] = dx(28.5 / r);
+    IN.p_brake_bar[0] = dx(30.0);
+    IN.a_long_ms2 = dx(-8.0);
+    IN.a_lat_ms2 = dx(6.0);
+    wt_model_step(&M, &IN);
+    const wt_corner_loads_t *ld = &M.corner[WT_FL].loads;
+    const double fz = xd(P.fz_static_n[0]) + xd(P.fz_per_ax[0]) * 8.0 - xd(P.fz_per_ay[0]) * 6.0;
+    assert_close(xd(ld->fz_n), fz, 0.05);
+    const double fx = -30.0 * xd(P.brake_torque_per_bar[0]) * xd(P.inv_r_tyre_per_m[0]);
+    assert_close(xd(ld->fx_n), fx, 0.05);
+    const double fy = 6.0 * fz * xd(P.inv_g_s2_per_m[0]);
+    assert_close(xd(ld->fy_n), fy, 0.1);
+    const double v_lat = 30.0 * 6.0 * xd(P.alpha_per_ay[0]);
+    const double fp = xd(P.fp_to_tyre[0]) * (fabs(fx) * 1.5 + fy * v_lat);
+    assert_close(wd(ld->q_fp_w), fp, 0.1);
+    assert_close(node(WT_FL, WT_NODE_SURF) - 300.0, wd(ld->q_fp_w) * gd(P.gain_surf[0]), ABS_TOL_K);
+    /* the outer (right) front wheel carries more than the inner one */
+    assert_true(xd(M.corner[WT_FR].loads.fz_n) > xd(ld->fz_n));
+}
+
+/* [T] SEL = c Fz v (1 + k_p (p_nom - p)), split between bulk and liner. */
+static void test_strain_energy_loss(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(STRAIN_ENERGY_LOSS));
+    start(300.0);
+    const double v = 40.0;
+    for (int c = 0; c < WT_CORNERS; c++) { IN.omega_rad_s[c] = dx(v / xd(P.r_tyre_m[0])); }
+    wt_model_step(&M, &IN);
+    const wt_corner_loads_t *ld = &M.corner[WT_RR].loads;
+    const double fz = xd(P.fz_static_n[1]);
+    const double sel = xd(P.sel_coeff_x1024[1]) / 1024.0 * fz * v;  /* at p = p_nom */
+    assert_close(wd(ld->q_sel_w), sel, 0.05);
+    assert_close(node(WT_RR, WT_NODE_BULK) - 300.0, sel * xd(P.sel_to_bulk[0]) * gd(P.gain_bulk[0]), ABS_TOL_K);
+    assert_close(node(WT_RR, WT_NODE_LINER) - 300.0, sel * xd(P.sel_to_liner[0]) * gd(P.gain_liner[0]), ABS_TOL_K);
+}
+
+/* [T] eq 13: exhaust gas heats the rear treads with the throttle. */
+static void test_exhaust_heating(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(EXHAUST_HEATING));
+    start(300.0);
+    IN.throttle_frac = dx(0.5);
+    wt_model_step(&M, &IN);
+    const double p = xd(P.g_exh_full[1]) * 0.5 * (xd(P.t_exh_k[0]) - 300.0);
+    assert_true(p > 1.0);
+    assert_close(node(WT_RL, WT_NODE_SURF) - 300.0, p * gd(P.gain_surf[0]), ABS_TOL_K);
+    assert_close(node(WT_FL, WT_NODE_SURF), 300.0, ABS_TOL_K);  /* fronts untouched */
+}
+
+/* [T] eqs 9-12: sidewall nodes between outside air and the gas. */
+static void test_sidewall(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(SIDEWALL_HEATING));
+    start(300.0);
+    set_node(WT_FL, WT_NODE_SIDE_BULK, 330.0);
+    wt_model_step(&M, &IN);
+    const double p_gas = xd(P.g_side_gas[0]) * (300.0 - 330.0);
+    const double p_cond = xd(P.g_side_cond[0]) * (330.0 - 300.0);
+    assert_close(node(WT_FL, WT_NODE_GAS) - 300.0, -p_gas * gd(P.gain_gas[0]), ABS_TOL_K);
+    assert_close(node(WT_FL, WT_NODE_SIDE_SURF) - 300.0, p_cond * gd(P.gain_side_surf[0]), ABS_TOL_K);
+    assert_close(node(WT_FL, WT_NODE_SIDE_BULK) - 330.0, (p_gas - p_cond) * gd(P.gain_side_bulk[0]), ABS_TOL_K);
+}
+
+/* tpms_lag: the reported gas temperature follows the gas with tau = C/G. */
+static void test_tpms_lag(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(TPMS_LAG));
+    start(300.0);
+    set_node(WT_FL, WT_NODE_GAS, 310.0);
+    const double tau_s = 0.01 / (gd(P.gain_tpms[0]) * xd(P.g_tpms[0]));
+    const int n = (int)lround(tau_s / 0.01);
+    for (int i = 0; i < n; i++) { wt_model_step(&M, &IN); }
+    wt_corner_out_t o;
+    wt_model_output(&M, WT_FL, &o);
+    /* after one time constant, 1 - 1/e of the step (explicit Euler: (1 - dt/tau)^n) */
+    const double want = 300.0 + 10.0 * (1.0 - pow(1.0 - 0.01 / tau_s, n));
+    assert_close(xd(o.t_gas_k), want, 2e-3);
+    assert_close(node(WT_FL, WT_NODE_GAS), 310.0, ABS_TOL_K);  /* an observer: gas untouched */
+}
+
+/* Closed corner: internal links only, no sources, no losses: heat constant. */
+static void test_energy_conservation(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(BRAKE_RADIATION) | WT_EFFECT(BRAKE_CONDUCTION) | WT_EFFECT(RIM_TO_GAS)
+            | WT_EFFECT(SIDEWALL_HEATING));
+    P.g_disc_rim[0] = base.g_disc_rim[0];
+    P.g_rim_gas0[0] = base.g_rim_gas0[0];
+    P.g_liner_gas0[0] = base.g_liner_gas0[0];
+    P.g_liner_bulk[0] = base.g_liner_bulk[0];
+    P.g_bulk_surf[0] = base.g_bulk_surf[0];
+    start(300.0);
+    set_node(WT_FL, WT_NODE_DISC, 700.0);
+    set_node(WT_FL, WT_NODE_SURF, 350.0);
+    set_node(WT_FL, WT_NODE_SIDE_SURF, 320.0);
+    double heat0 = 0.0, heat1 = 0.0, c_sum = 0.0;
+    const wt_gain_t gains[] = { P.gain_disc[0], P.gain_rim[0], P.gain_gas[0], P.gain_liner[0],
+                                P.gain_bulk[0], P.gain_surf[0], P.gain_side_surf[0], P.gain_side_bulk[0] };
+    for (int n = 0; n < 8; n++) { heat0 += node(WT_FL, n) * 0.01 / gd(gains[n]); c_sum += 0.01 / gd(gains[n]); }
+    for (int i = 0; i < 60000; i++) { wt_model_step(&M, &IN); }  /* ten minutes */
+    for (int n = 0; n < 8; n++) { heat1 += node(WT_FL, n) * 0.01 / gd(gains[n]); }
+    assert_true(node(WT_FL, WT_NODE_DISC) < 600.0);  /* it did exchange heat */
+    assert_true(node(WT_FL, WT_NODE_GAS) > 300.5);
+#ifdef WT_REFERENCE_DOUBLE
+    assert_close(wt_model_corner_heat_j(&M, WT_FL), heat1, 1e-6);
+    assert_close(heat1, heat0, 1e-6 * heat0);
+#else
+    /* fixed: each flow is applied with both signs; only the Q48 rounding of
+     * P * gain per node remains: far below 1 mK of mean temperature */
+    assert_close(heat1, heat0, 1e-3 * c_sum);
+#endif
+}
+
+/* Disc with a constant heat input and convection only: T = T_air + Q / G. */
+static void test_steady_state_disc(void **state)
+{
+    (void)state;
+    isolate(0);
+    const double g = 60.0;
+    for (int i = 0; i < WT_KCONV_NB * WT_KCONV_NV; i++) { P.g_conv_disc[i] = dx(g); }
+    start(300.0);
+    const double omega = 20.0, p_bar = 2.5;  /* light drag: about 550 W */
+    IN.omega_rad_s[WT_FL] = dx(omega);
+    IN.p_brake_bar[0] = dx(p_bar);
+    const double q = xd(P.eta_disc[0]) * p_bar * xd(P.brake_torque_per_bar[0]) * omega;
+    for (int i = 0; i < 100 * 1200; i++) { wt_model_step(&M, &IN); }  /* 20 tau */
+    assert_close(node(WT_FL, WT_NODE_DISC), 300.0 + q / g, 2e-3);
+}
+
+/* Tyre chain losing heat only at the surface, to air and road:
+ * every node settles at (G_air T_air + G_road T_road) / (G_air + G_road). */
+static void test_steady_state_tyre(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(ROAD_CONDUCTION));
+    P.g_surf_air0[0] = base.g_surf_air0[0];
+    P.g_liner_gas0[0] = base.g_liner_gas0[0];
+    P.g_liner_bulk[0] = base.g_liner_bulk[0];
+    P.g_bulk_surf[0] = base.g_bulk_surf[0];
+    start(300.0);
+    IN.t_air_k = dx(290.0);
+    IN.t_track_k = dx(320.0);
+    const double ga = xd(P.g_surf_air0[0]), gr = xd(P.g_road[0]);
+    const double t_ss = (ga * 290.0 + gr * 320.0) / (ga + gr);
+    for (int i = 0; i < 100 * 6000; i++) { wt_model_step(&M, &IN); }
+    assert_close(node(WT_FL, WT_NODE_SURF), t_ss, 5e-3);
+    assert_close(node(WT_FL, WT_NODE_LINER), t_ss, 5e-3);
+    assert_close(node(WT_FL, WT_NODE_GAS), t_ss, 5e-3);
+}
+
+/* Saturation, not wrap: absurd inputs leave finite, bounded temperatures. */
+static void test_saturates(void **state)
+{
+    (void)state;
+    P = base;
+    start(300.0);
+    for (int c = 0; c < WT_CORNERS; c++) { IN.omega_rad_s[c] = dx(400.0); }
+    IN.p_brake_bar[0] = dx(250.0);
+    IN.p_brake_bar[1] = dx(250.0);
+    for (int i = 0; i < 1000; i++) { wt_model_step(&M, &IN); }
+    const double t = node(WT_FL, WT_NODE_DISC);
+    assert_true(t > 300.0 && t < 32768.0);
+}
+
+int main(void)
+{
+    load_base();
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_brake_friction_power),
+        cmocka_unit_test(test_disc_convection_lookup),
+        cmocka_unit_test(test_radiation),
+        cmocka_unit_test(test_conduction),
+        cmocka_unit_test(test_rim_to_gas_and_gas_law),
+        cmocka_unit_test(test_tyre_layers),
+        cmocka_unit_test(test_road_and_air),
+        cmocka_unit_test(test_friction_power_and_loads),
+        cmocka_unit_test(test_strain_energy_loss),
+        cmocka_unit_test(test_exhaust_heating),
+        cmocka_unit_test(test_sidewall),
+        cmocka_unit_test(test_tpms_lag),
+        cmocka_unit_test(test_energy_conservation),
+        cmocka_unit_test(test_steady_state_disc),
+        cmocka_unit_test(test_steady_state_tyre),
+        cmocka_unit_test(test_saturates),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
