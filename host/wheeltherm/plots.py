@@ -1,0 +1,85 @@
+"""PNG plots of predicted vs measured, one file per corner.
+
+Figures are drawn on matplotlib's Agg canvas directly, so the library never
+touches pyplot's global state or needs a display.
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from .metrics import PAIRS
+from .session import CHANNELS, CORNERS, Session, write_atomic
+
+log = logging.getLogger(__name__)
+
+
+def braking_spans(time: np.ndarray, brake_bar: np.ndarray, threshold_bar: float) -> list[tuple[float, float]]:
+    """(start, end) of every stretch where the brake pressure is above the threshold."""
+    on = np.concatenate([[False], np.nan_to_num(brake_bar) > threshold_bar, [False]])
+    edges = np.flatnonzero(np.diff(on.astype(np.int8)))
+    return [(float(time[a]), float(time[b - 1])) for a, b in zip(edges[::2], edges[1::2])]
+
+
+def plot_corner(
+    pred: Session,
+    meas: Session,
+    corner: str,
+    path: str | Path,
+    *,
+    brake_threshold_bar: float = 2.0,
+    overwrite: bool = False,
+) -> Path:
+    """One panel per channel pair with data; braking zones of this corner's axle shaded."""
+    out = Path(path)
+    panels = [(m + corner, p + corner) for m, p in PAIRS if p + corner in pred or m + corner in meas]
+    fig = Figure(figsize=(11, 2.4 * max(len(panels), 1) + 0.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(max(len(panels), 1), 1, sharex=True, squeeze=False)[:, 0]
+    brake_name = "pBrakeF" if corner.startswith("F") else "pBrakeR"
+    src = meas if brake_name in meas else pred
+    spans = braking_spans(src.time, src[brake_name], brake_threshold_bar) if brake_name in src else []
+    for ax, (m_name, p_name) in zip(axes, panels):
+        for a, b in spans:
+            ax.axvspan(a, b, color="tab:red", alpha=0.12, lw=0)
+        if m_name in meas and meas.has_values(m_name):
+            finite = np.isfinite(meas[m_name])
+            ax.plot(meas.time[finite], meas[m_name][finite], ".", ms=2, color="black",
+                    label=f"{m_name} (measured)")
+        if p_name in pred:
+            ax.plot(pred.time, pred[p_name], lw=1.2, color="tab:blue", label=f"{p_name} (predicted)")
+        unit = CHANNELS[m_name].unit.replace("degC", "°C")
+        ax.set_ylabel(f"[{unit}]")
+        ax.legend(loc="upper left", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(f"{corner}: predicted vs measured (shaded: {brake_name} > {brake_threshold_bar:g} bar)")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    write_atomic(out, buf.getvalue(), overwrite)
+    log.info("wrote %s", out)
+    return out
+
+
+def plot_corners(
+    pred: Session,
+    meas: Session,
+    out_dir: str | Path,
+    stem: str = "corner",
+    *,
+    brake_threshold_bar: float = 2.0,
+    overwrite: bool = False,
+) -> list[Path]:
+    """``<stem>_FL.png`` ... ``<stem>_RR.png`` in out_dir."""
+    d = Path(out_dir)
+    return [
+        plot_corner(pred, meas, c, d / f"{stem}_{c}.png",
+                    brake_threshold_bar=brake_threshold_bar, overwrite=overwrite)
+        for c in CORNERS
+    ]
