@@ -7,7 +7,7 @@ import logging
 from pathlib import Path
 
 from .errors import WheelthermError
-from .logio import LOG_SUFFIXES, DecodeStats, EncodeStats, frames_to_session, load_dbc
+from .logio import DecodeStats, EncodeStats, check_log_suffix, frames_to_session, load_dbc
 from .logio import read_log, session_to_frames, write_log
 from .session import read_session, write_session
 
@@ -41,9 +41,7 @@ def _check_out(path: Path, force: bool) -> None:
 
 
 def csv2log(args: argparse.Namespace) -> int:
-    if args.out.suffix.lower() not in LOG_SUFFIXES:
-        raise WheelthermError(args.out, None, None,
-                              f"not a CAN log format (use {' '.join(LOG_SUFFIXES)})")
+    check_log_suffix(args.out)
     _check_out(args.out, args.force)
     session = read_session(args.session)
     stats = EncodeStats()

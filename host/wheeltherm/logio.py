@@ -496,8 +496,9 @@ def _iterate_text(
         except WheelthermError:
             raise
         except (ValueError, IndexError, KeyError, struct.error) as exc:
+            text = lines.last_line.strip()[:60]
             raise WheelthermError(
-                path, lines.lineno, None, f"unreadable {fmt} line ({exc}): {lines.last_line.strip()[:60]!r}"
+                path, lines.lineno, None, f"unreadable {fmt} line ({exc}): {text!r}"
             ) from None
         yield msg, lines.lineno
 
@@ -515,13 +516,19 @@ class _TrcWarnings(logging.Handler):
             self.bad.append((self.lines.lineno, self.lines.last_line.strip()))
 
 
-def _read_frames(path: str) -> tuple[list[can.Message], bool, str | None]:
+def check_log_suffix(path: str | os.PathLike[str]) -> str:
+    """The log format's suffix; anything else (a .csv too) is bad input."""
     suffix = Path(path).suffix.lower()
     if suffix not in LOG_SUFFIXES:
         raise WheelthermError(
-            path, None, None, f"not a CAN log format: {suffix or 'no suffix'!r} "
-            f"(use {' '.join(LOG_SUFFIXES)})"
+            path, None, None,
+            f"not a CAN log format: {suffix or 'no suffix'!r} (use {' '.join(LOG_SUFFIXES)})",
         )
+    return suffix
+
+
+def _read_frames(path: str) -> tuple[list[can.Message], bool, str | None]:
+    suffix = check_log_suffix(path)
     if not os.path.isfile(path):
         raise WheelthermError(path, None, None, "no such file")
     if suffix == ".blf":
@@ -530,8 +537,8 @@ def _read_frames(path: str) -> tuple[list[can.Message], bool, str | None]:
     with open(path, encoding="utf-8", errors="replace", newline=None) as fh:
         if suffix == ".log":
             lines = _Lines(fh, _candump_checker(path))
-            frames = [m for m, _ in _iterate_text(path, can.CanutilsLogReader(lines), lines, "candump")]
-            return frames, False, None
+            reader = can.CanutilsLogReader(lines)
+            return [m for m, _ in _iterate_text(path, reader, lines, "candump")], False, None
         if suffix == ".trc":
             lines = _Lines(fh, _trc_checker(path))
             handler = _TrcWarnings(lines)
@@ -571,7 +578,8 @@ def _read_blf(path: str) -> tuple[list[can.Message], bool, str | None]:
             for m in reader:
                 frames.append(m)
         except (struct.error, zlib.error, can.io.blf.BLFParseError) as exc:
-            return frames, True, f"broken at byte {fh.tell()} of {size} ({exc or type(exc).__name__})"
+            what = str(exc) or type(exc).__name__
+            return frames, True, f"broken at byte {fh.tell()} of {size} ({what})"
         declared = reader.file_size
     if declared != size:
         return frames, True, f"truncated: {size} bytes, the BLF header says {declared}"
@@ -631,11 +639,7 @@ def write_log(
 ) -> int:
     """Write frames with python-can's writer for the suffix; atomic, no overwrite unless asked."""
     p = Path(path)
-    suffix = p.suffix.lower()
-    if suffix not in _WRITERS:
-        raise WheelthermError(
-            p, None, None, f"not a CAN log format: {suffix or 'no suffix'!r} (use {' '.join(_WRITERS)})"
-        )
+    suffix = check_log_suffix(p)
     if not overwrite and p.exists():
         raise WheelthermError(p, None, None, "exists; not overwritten (use --force)")
     # The temp file keeps the suffix: some writers look at the name.

@@ -108,7 +108,7 @@ PHASES: tuple[str, ...] = (STANDSTILL, BRAKING, CORNER, STRAIGHT)
 
 
 def lateral_acceleration(session: Session, tyre_radius_m: float, track_m: float) -> np.ndarray:
-    """aLat where the IMU has it, else speed x yaw rate from the left/right wheel-speed difference."""
+    """aLat where the IMU has it, else speed x yaw rate from the wheel-speed difference."""
     n = np.stack([session[f"nWheel{c}"] for c in CORNERS])
     v = np.mean(n, axis=0) * tyre_radius_m
     # Left turn (positive, as in the model): the right wheels are outside and faster.

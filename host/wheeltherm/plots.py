@@ -20,7 +20,9 @@ from .session import CHANNELS, CORNERS, Session, write_atomic
 log = logging.getLogger(__name__)
 
 
-def braking_spans(time: np.ndarray, brake_bar: np.ndarray, threshold_bar: float) -> list[tuple[float, float]]:
+def braking_spans(
+    time: np.ndarray, brake_bar: np.ndarray, threshold_bar: float
+) -> list[tuple[float, float]]:
     """(start, end) of every stretch where the brake pressure is above the threshold."""
     on = np.concatenate([[False], np.nan_to_num(brake_bar) > threshold_bar, [False]])
     edges = np.flatnonzero(np.diff(on.astype(np.int8)))
@@ -38,13 +40,17 @@ def plot_corner(
 ) -> Path:
     """One panel per channel pair with data; braking zones of this corner's axle shaded."""
     out = Path(path)
-    panels = [(m + corner, p + corner) for m, p in PAIRS if p + corner in pred or m + corner in meas]
+    panels = [
+        (m + corner, p + corner) for m, p in PAIRS if p + corner in pred or m + corner in meas
+    ]
     fig = Figure(figsize=(11, 2.4 * max(len(panels), 1) + 0.6), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(max(len(panels), 1), 1, sharex=True, squeeze=False)[:, 0]
     brake_name = "pBrakeF" if corner.startswith("F") else "pBrakeR"
     src = meas if brake_name in meas else pred
-    spans = braking_spans(src.time, src[brake_name], brake_threshold_bar) if brake_name in src else []
+    spans = (
+        braking_spans(src.time, src[brake_name], brake_threshold_bar) if brake_name in src else []
+    )
     for ax, (m_name, p_name) in zip(axes, panels):
         for a, b in spans:
             ax.axvspan(a, b, color="tab:red", alpha=0.12, lw=0)
@@ -53,13 +59,16 @@ def plot_corner(
             ax.plot(meas.time[finite], meas[m_name][finite], ".", ms=2, color="black",
                     label=f"{m_name} (measured)")
         if p_name in pred:
-            ax.plot(pred.time, pred[p_name], lw=1.2, color="tab:blue", label=f"{p_name} (predicted)")
+            ax.plot(pred.time, pred[p_name], lw=1.2, color="tab:blue",
+                    label=f"{p_name} (predicted)")
         unit = CHANNELS[m_name].unit.replace("degC", "°C")
         ax.set_ylabel(f"[{unit}]")
         ax.legend(loc="upper left", fontsize=8)
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(f"{corner}: predicted vs measured (shaded: {brake_name} > {brake_threshold_bar:g} bar)")
+    fig.suptitle(
+        f"{corner}: predicted vs measured (shaded: {brake_name} > {brake_threshold_bar:g} bar)"
+    )
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100)
     write_atomic(out, buf.getvalue(), overwrite)

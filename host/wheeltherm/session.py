@@ -222,7 +222,9 @@ def _parse_column(path: str, name: str, cells: np.ndarray, line_of: np.ndarray) 
                     path, int(line_of[i]), name, f"not a number: {str(cells[i])!r}"
                 )
         i = int(np.flatnonzero(filled & ~np.isfinite(out))[0])
-        raise WheelthermError(path, int(line_of[i]), name, f"not a finite number: {str(cells[i])!r}")
+        raise WheelthermError(
+            path, int(line_of[i]), name, f"not a finite number: {str(cells[i])!r}"
+        )
     return out
 
 

@@ -36,7 +36,8 @@ def _pair(n: int = 100) -> tuple[Session, Session]:
 def test_errors_only_where_measured() -> None:
     pred, meas = _pair()
     [row] = compare(pred, meas)
-    assert (row.corner, row.measured, row.predicted, row.unit) == ("FL", "TLinerFL", "TLinerPredFL", "degC")
+    assert (row.corner, row.measured, row.predicted) == ("FL", "TLinerFL", "TLinerPredFL")
+    assert row.unit == "degC"
     assert row.n == 50
     # 49 samples off by +-0.5, the last one by 45 - 41 = 4.
     errs = np.array([0.5, -0.5] * 25)
