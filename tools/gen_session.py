@@ -249,19 +249,21 @@ def build_scenario(car: Car, duration_s: float | None, blanking_levels: list[flo
     pieces: list[dict[str, np.ndarray]] = []
     n = 0
 
-    def standstill(seconds: float, blank: float) -> None:
+    def standstill(seconds: float, blank_before: float, blank_after: float) -> None:
+        """In the pits; the mechanics change the blanking half-way."""
         nonlocal n
         k = int(round(seconds * RATE_HZ))
+        blank = np.where(np.arange(k) < k // 2, blank_before, blank_after)
         pieces.append({"v": np.zeros(k), "kappa": np.zeros(k), "bb": np.full(k, 0.6),
-                       "blank": np.full(k, blank)})
+                       "blank": blank})
         n += k
 
     run = 0
-    standstill(GRID_WAIT_S, blanking_levels[0])
+    standstill(GRID_WAIT_S, blanking_levels[0], blanking_levels[0])
     while (n < n_total) if n_total is not None else (run < len(blanking_levels)):
         blank, laps = make_plan(blanking_levels, run + 1).runs[run]
         if run > 0:
-            standstill(PIT_STOP_S, blank)
+            standstill(PIT_STOP_S, float(pieces[-1]["blank"][-1]), blank)
         prof = _run_profile(car, laps, rng)
         k = prof["t"].size
         pieces.append({"v": prof["v"], "kappa": prof["kappa"], "bb": prof["bb"],

@@ -18,6 +18,7 @@ $(TRUTH_LIB): $(TRUTH_SRC) tools/truth/wt_truth.h firmware/core/*.h
 	$(CC) $(CWARN) $(CFLAGS) -fPIC -shared -DWT_REFERENCE_DOUBLE -Ifirmware/core \
 	    $(TRUTH_SRC) -lm -o $@
 
-# The bundled session is committed; this regenerates it (15 min, seed 1).
+# The bundled session is committed; this regenerates it: the test procedure
+# once (four blanking runs, ~16 min), seed 1, default truth.
 sample-session: $(TRUTH_LIB)
-	.venv/bin/python tools/gen_session.py --duration 900 --seed 1 --out data/sample_session.csv
+	.venv/bin/python tools/gen_session.py --seed 1 --force --out data/sample_session.csv
