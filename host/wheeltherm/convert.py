@@ -1,17 +1,18 @@
-"""Verbs ``csv2log`` and ``log2csv``: session CSV <-> CAN log through the DBC."""
+"""Verbs ``csv2log`` and ``log2csv``: session CSV <-> CAN log through the DBC.
+
+They print one summary line (frame counts, clamps, skipped frames, CRC and
+counter violations) on stdout; bad input is a WheelthermError (exit 2).
+"""
 
 from __future__ import annotations
 
 import argparse
-import logging
 from pathlib import Path
 
 from .errors import WheelthermError
 from .logio import DecodeStats, EncodeStats, check_log_suffix, frames_to_session, load_dbc
 from .logio import read_log, session_to_frames, write_log
 from .session import read_session, write_session
-
-log = logging.getLogger(__name__)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -48,8 +49,7 @@ def csv2log(args: argparse.Namespace) -> int:
     frames = session_to_frames(session, load_dbc(), epoch=args.epoch,
                                predictions=not args.no_predictions, stats=stats)
     write_log(frames, args.out, overwrite=args.force)
-    log.warning("%s: %d frames, %d values clamped", args.out, len(frames),
-                sum(stats.clamped.values()))
+    print(f"{args.out}: {len(frames)} frames, {sum(stats.clamped.values())} values clamped")
     return 0
 
 
@@ -63,6 +63,6 @@ def log2csv(args: argparse.Namespace) -> int:
     stats = DecodeStats()
     session = frames_to_session(result.frames, dbc, source=str(args.log), stats=stats)
     write_session(args.out, session, overwrite=args.force)
-    log.warning("%s: %s; %d CRC errors, %d alive-counter jumps; %d rows", args.log,
-                result.stats.summary(), stats.crc_errors, stats.counter_errors, len(session))
+    print(f"{args.log}: {result.stats.summary()}; {stats.crc_errors} CRC errors, "
+          f"{stats.counter_errors} alive-counter jumps; {args.out}: {len(session)} rows")
     return 0
