@@ -1,0 +1,68 @@
+/* wt_crc8_e2e against AUTOSAR E2E profile 2 as cantools computes it. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include "wt_crc.h"
+
+/* The app's port hook is not used here, but the app is linked in. */
+int wt_port_send(uint32_t id, const uint8_t *data, uint8_t len)
+{
+    (void)id; (void)data; (void)len;
+    return 0;
+}
+
+/*
+ * Expected values computed once with cantools 45.1.0:
+ *   from cantools.autosar.end_to_end import compute_profile2_crc
+ *   compute_profile2_crc(bytes.fromhex(PAYLOAD), DATA_ID)
+ * Byte 0 of the payload (the CRC field) is not covered.
+ */
+typedef struct {
+    uint8_t len;
+    uint8_t data[8];
+    uint8_t data_id;
+    uint8_t crc;
+} vector_t;
+
+static const vector_t vectors[] = {
+    { 8, { 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00 }, 0x00, 33 },
+    { 8, { 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07 }, 0x10, 224 },
+    { 8, { 0x00, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF }, 0xFF, 198 },
+    { 8, { 0x00, 0x0F, 0x12, 0x34, 0x56, 0x78, 0x9A, 0xBC }, 0x00, 39 },
+    { 8, { 0x00, 0x05, 0xA5, 0x5A, 0xC3, 0x3C, 0x81, 0x18 }, 0x04, 173 },
+    { 4, { 0x00, 0x31, 0x32, 0x33 }, 0x10, 251 },
+    { 2, { 0x00, 0xAB }, 0x7F, 58 },
+};
+
+static void test_profile2_vectors(void **state)
+{
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof vectors / sizeof vectors[0]; i++) {
+        assert_int_equal(wt_crc8_e2e(vectors[i].data, vectors[i].len, vectors[i].data_id), vectors[i].crc);
+    }
+}
+
+static void test_crc_field_not_covered(void **state)
+{
+    uint8_t a[8] = { 0x00, 0x05, 0xA5, 0x5A, 0xC3, 0x3C, 0x81, 0x18 };
+    uint8_t b[8] = { 0xEE, 0x05, 0xA5, 0x5A, 0xC3, 0x3C, 0x81, 0x18 };
+    (void)state;
+    assert_int_equal(wt_crc8_e2e(a, 8, 0x04), wt_crc8_e2e(b, 8, 0x04));
+    /* but every covered bit and the data id are */
+    b[7] ^= 0x01u;
+    assert_int_not_equal(wt_crc8_e2e(a, 8, 0x04), wt_crc8_e2e(b, 8, 0x04));
+    assert_int_not_equal(wt_crc8_e2e(a, 8, 0x04), wt_crc8_e2e(a, 8, 0x05));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_profile2_vectors),
+        cmocka_unit_test(test_crc_field_not_covered),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,681 @@
+/*
+ * wt_app: the 100 Hz task seen from the bus.  The test plays the car with the
+ * generated pack functions, records what the app sends through wt_port_send()
+ * and reads it back with the generated unpack functions.
+ */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "wheeltherm_can.h"
+#include "wt_app.h"
+#include "wt_can_scale.h"
+#include "wt_crc.h"
+#include "wt_port.h"
+
+enum { ST_OK = 0, ST_STALE = 1, ST_CLAMPED = 2, ST_MISSING = 3 };
+enum { MS_WAIT_TPMS = 0, MS_RUNNING = 1, MS_DEGRADED = 2 };
+
+#define MAX_SENT 32
+typedef struct {
+    uint32_t id;
+    uint8_t len;
+    uint8_t data[8];
+} sent_t;
+static sent_t s_sent[MAX_SENT];
+static int s_nsent;
+
+int wt_port_send(uint32_t id, const uint8_t *data, uint8_t len)
+{
+    assert_true(s_nsent < MAX_SENT);
+    assert_true(len <= 8u);
+    s_sent[s_nsent].id = id;
+    s_sent[s_nsent].len = len;
+    memcpy(s_sent[s_nsent].data, data, len);
+    s_nsent++;
+    return 0;
+}
+
+static void tick(uint32_t now_ms)
+{
+    s_nsent = 0;
+    wt_app_tick(now_ms);
+}
+
+static const sent_t *find(uint32_t id)
+{
+    int i;
+    for (i = 0; i < s_nsent; i++) {
+        if (s_sent[i].id == id) { return &s_sent[i]; }
+    }
+    return NULL;
+}
+
+static struct wheeltherm_can_status_t status(void)
+{
+    struct wheeltherm_can_status_t st;
+    const sent_t *f = find(WHEELTHERM_CAN_STATUS_FRAME_ID);
+    assert_non_null(f);
+    assert_int_equal(f->len, WHEELTHERM_CAN_STATUS_LENGTH);
+    assert_int_equal(wheeltherm_can_status_unpack(&st, f->data, f->len), 0);
+    return st;
+}
+
+static struct wheeltherm_can_pred_afl_t pred_a_fl(void)
+{
+    struct wheeltherm_can_pred_afl_t m;
+    const sent_t *f = find(WHEELTHERM_CAN_PRED_AFL_FRAME_ID);
+    assert_non_null(f);
+    assert_int_equal(wheeltherm_can_pred_afl_unpack(&m, f->data, f->len), 0);
+    return m;
+}
+
+static struct wheeltherm_can_pred_bfl_t pred_b_fl(void)
+{
+    struct wheeltherm_can_pred_bfl_t m;
+    const sent_t *f = find(WHEELTHERM_CAN_PRED_BFL_FRAME_ID);
+    assert_non_null(f);
+    assert_int_equal(wheeltherm_can_pred_bfl_unpack(&m, f->data, f->len), 0);
+    return m;
+}
+
+/* --- the car ------------------------------------------------------------------ */
+
+static void car_wheels(uint16_t raw, uint32_t now_ms)
+{
+    struct wheeltherm_can_wheel_speeds_t m = { raw, raw, raw, raw };
+    uint8_t buf[WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH];
+    assert_int_equal(wheeltherm_can_wheel_speeds_pack(buf, &m, sizeof buf), sizeof buf);
+    wt_app_on_frame(WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, buf, sizeof buf, now_ms);
+}
+
+static void car_brake(uint16_t raw_f, uint16_t raw_r, uint32_t now_ms)
+{
+    struct wheeltherm_can_brake_pressure_t m = { raw_f, raw_r };
+    uint8_t buf[WHEELTHERM_CAN_BRAKE_PRESSURE_LENGTH];
+    assert_int_equal(wheeltherm_can_brake_pressure_pack(buf, &m, sizeof buf), sizeof buf);
+    wt_app_on_frame(WHEELTHERM_CAN_BRAKE_PRESSURE_FRAME_ID, buf, sizeof buf, now_ms);
+}
+
+static void car_imu(int16_t a_long, int16_t a_lat, int16_t yaw, uint32_t now_ms)
+{
+    struct wheeltherm_can_imu_t m = { a_long, a_lat, yaw };
+    uint8_t buf[WHEELTHERM_CAN_IMU_LENGTH];
+    assert_int_equal(wheeltherm_can_imu_pack(buf, &m, sizeof buf), sizeof buf);
+    wt_app_on_frame(WHEELTHERM_CAN_IMU_FRAME_ID, buf, sizeof buf, now_ms);
+}
+
+static void car_throttle(uint16_t raw, uint32_t now_ms)
+{
+    struct wheeltherm_can_driver_t m = { raw };
+    uint8_t buf[WHEELTHERM_CAN_DRIVER_LENGTH];
+    assert_int_equal(wheeltherm_can_driver_pack(buf, &m, sizeof buf), sizeof buf);
+    wt_app_on_frame(WHEELTHERM_CAN_DRIVER_FRAME_ID, buf, sizeof buf, now_ms);
+}
+
+/* The four TPMS frames share one layout: pack FL's and send it under each id. */
+static void car_tpms(int corner, uint16_t p_raw, int16_t t_raw, uint8_t sensor_status, uint32_t now_ms)
+{
+    static const uint32_t ids[4] = {
+        WHEELTHERM_CAN_TPMS_FL_FRAME_ID, WHEELTHERM_CAN_TPMS_FR_FRAME_ID,
+        WHEELTHERM_CAN_TPMS_RL_FRAME_ID, WHEELTHERM_CAN_TPMS_RR_FRAME_ID,
+    };
+    struct wheeltherm_can_tpms_fl_t m = { p_raw, t_raw, sensor_status };
+    uint8_t buf[WHEELTHERM_CAN_TPMS_FL_LENGTH];
+    assert_int_equal(wheeltherm_can_tpms_fl_pack(buf, &m, sizeof buf), sizeof buf);
+    wt_app_on_frame(ids[corner], buf, sizeof buf, now_ms);
+}
+
+static void car_env(int16_t t_air_raw, int16_t t_track_raw, uint32_t now_ms)
+{
+    struct wheeltherm_can_environment_t m = { t_air_raw, t_track_raw };
+    uint8_t buf[WHEELTHERM_CAN_ENVIRONMENT_LENGTH];
+    assert_int_equal(wheeltherm_can_environment_pack(buf, &m, sizeof buf), sizeof buf);
+    wt_app_on_frame(WHEELTHERM_CAN_ENVIRONMENT_FRAME_ID, buf, sizeof buf, now_ms);
+}
+
+static void car_blanking(uint8_t raw, uint32_t now_ms)
+{
+    struct wheeltherm_can_blanking_t m = { raw, raw, raw, raw };
+    uint8_t buf[WHEELTHERM_CAN_BLANKING_LENGTH];
+    assert_int_equal(wheeltherm_can_blanking_pack(buf, &m, sizeof buf), sizeof buf);
+    wt_app_on_frame(WHEELTHERM_CAN_BLANKING_FRAME_ID, buf, sizeof buf, now_ms);
+}
+
+#define TPMS_P_RAW 1600     /* 1.6 bar gauge */
+#define TPMS_T_RAW 250      /* 25.0 degC */
+#define AIR_T_RAW 180       /* 18.0 degC */
+
+static void car_all_tpms(uint32_t now_ms)
+{
+    int c;
+    for (c = 0; c < 4; c++) { car_tpms(c, TPMS_P_RAW, TPMS_T_RAW, 0u, now_ms); }
+}
+
+/* Every 100 Hz input (wheel speeds at 100 rad/s, brake off). */
+static void car_fast(uint32_t now_ms)
+{
+    car_wheels(10000, now_ms);
+    car_brake(0, 0, now_ms);
+    car_imu(0, 0, 0, now_ms);
+    car_throttle(0, now_ms);
+}
+
+static void car_all(uint32_t now_ms)
+{
+    car_fast(now_ms);
+    car_all_tpms(now_ms);
+    car_env(AIR_T_RAW, 250, now_ms);
+    car_blanking(0, now_ms);
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    wt_app_init(&wt_params_default);
+    s_nsent = 0;
+    return 0;
+}
+
+/* --- tests ------------------------------------------------------------------ */
+
+static void test_nothing_received_all_missing(void **state)
+{
+    struct wheeltherm_can_status_t st;
+    (void)state;
+    tick(0);
+    assert_int_equal(s_nsent, 1);       /* no corner started: the Status frame only */
+    st = status();
+    assert_int_equal(st.st_wheel_fl, ST_MISSING);
+    assert_int_equal(st.st_wheel_rr, ST_MISSING);
+    assert_int_equal(st.st_brake_f, ST_MISSING);
+    assert_int_equal(st.st_imu, ST_MISSING);
+    assert_int_equal(st.st_throttle, ST_MISSING);
+    assert_int_equal(st.st_tpms_fl, ST_MISSING);
+    assert_int_equal(st.st_env, ST_MISSING);
+    assert_int_equal(st.st_blanking, ST_MISSING);
+    assert_int_equal(st.model_state, MS_WAIT_TPMS);
+    assert_int_equal(st.overrun_count, 0);
+    assert_int_equal(st.clamp_count, 0);
+}
+
+/* Each input frame is decoded and routed: its status goes MISSING -> OK. */
+static void test_each_input_decoded(void **state)
+{
+    struct wheeltherm_can_status_t st;
+    (void)state;
+    tick(0);
+    car_wheels(10000, 0);
+    tick(10);
+    st = status();
+    assert_int_equal(st.st_wheel_fl, ST_OK);
+    assert_int_equal(st.st_wheel_fr, ST_OK);
+    assert_int_equal(st.st_wheel_rl, ST_OK);
+    assert_int_equal(st.st_wheel_rr, ST_OK);
+    assert_int_equal(st.st_brake_f, ST_MISSING);
+    car_brake(100, 100, 10);
+    tick(20);
+    st = status();
+    assert_int_equal(st.st_brake_f, ST_OK);
+    assert_int_equal(st.st_brake_r, ST_OK);
+    assert_int_equal(st.st_imu, ST_MISSING);
+    car_imu(100, -100, 10, 20);
+    car_throttle(1000, 20);
+    car_env(AIR_T_RAW, 300, 20);
+    car_blanking(50, 20);
+    tick(30);
+    st = status();
+    assert_int_equal(st.st_imu, ST_OK);
+    assert_int_equal(st.st_throttle, ST_OK);
+    assert_int_equal(st.st_env, ST_OK);
+    assert_int_equal(st.st_blanking, ST_OK);
+    assert_int_equal(st.st_tpms_fr, ST_MISSING);
+    car_tpms(1, TPMS_P_RAW, TPMS_T_RAW, 0u, 30);
+    tick(40);
+    st = status();
+    assert_int_equal(st.st_tpms_fl, ST_MISSING);
+    assert_int_equal(st.st_tpms_fr, ST_OK);
+    assert_int_equal(st.model_state, MS_WAIT_TPMS);
+    /* FR started: its two prediction frames and the Status frame */
+    assert_int_equal(s_nsent, 3);
+    assert_non_null(find(WHEELTHERM_CAN_PRED_AFR_FRAME_ID));
+    assert_non_null(find(WHEELTHERM_CAN_PRED_BFR_FRAME_ID));
+}
+
+/* A frame of the wrong length or with an extended id is not ours. */
+static void test_foreign_frames_ignored(void **state)
+{
+    const uint8_t three[3] = { 0xFF, 0x00, 0x15 };  /* a Civic's 0x112 */
+    const uint8_t eight[8] = { 0 };
+    (void)state;
+    wt_app_on_frame(WHEELTHERM_CAN_TPMS_RL_FRAME_ID, three, sizeof three, 0);
+    wt_app_on_frame(0x80000000u | WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, eight, sizeof eight, 0);
+    wt_app_on_frame(WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, eight, 7, 0);
+    tick(10);
+    assert_int_equal(status().st_tpms_rl, ST_MISSING);
+    assert_int_equal(status().st_wheel_fl, ST_MISSING);
+    /* nor do they start the TPMS wait: no fallback start 5 s later */
+    tick(6000);
+    assert_int_equal(s_nsent, 1);
+}
+
+static void test_all_ok_running(void **state)
+{
+    struct wheeltherm_can_status_t st;
+    struct wheeltherm_can_pred_afl_t a;
+    struct wheeltherm_can_pred_bfl_t b;
+    int i;
+    (void)state;
+    tick(0);
+    car_all(0);
+    tick(10);
+    assert_int_equal(s_nsent, 9);
+    /* all PredA, then all PredB, then Status */
+    for (i = 0; i < 4; i++) {
+        assert_int_equal(s_sent[i].id, WHEELTHERM_CAN_PRED_AFL_FRAME_ID + (uint32_t)i);
+        assert_int_equal(s_sent[4 + i].id, WHEELTHERM_CAN_PRED_BFL_FRAME_ID + (uint32_t)i);
+    }
+    assert_int_equal(s_sent[8].id, WHEELTHERM_CAN_STATUS_FRAME_ID);
+    st = status();
+    assert_int_equal(st.model_state, MS_RUNNING);
+    assert_int_equal(st.st_tpms_rr, ST_OK);
+    /* the corner starts soaked at the TPMS reading, the disc at the air */
+    a = pred_a_fl();
+    b = pred_b_fl();
+    assert_in_range(a.t_gas_pred_fl, TPMS_T_RAW * 10 - 2, TPMS_T_RAW * 10 + 2);      /* 0.01 degC */
+    assert_in_range(a.p_tyre_pred_fl, TPMS_P_RAW * 10 - 5, TPMS_P_RAW * 10 + 5);     /* 0.0001 bar */
+    assert_in_range(b.t_disc_pred_fl, AIR_T_RAW - 1, AIR_T_RAW + 1);                /* 0.1 degC */
+    assert_in_range(b.t_rim_pred_fl, TPMS_T_RAW + 500 - 1, TPMS_T_RAW + 500 + 1);   /* 0.1 degC - 50 */
+}
+
+static void test_timeouts_make_inputs_stale(void **state)
+{
+    struct wheeltherm_can_status_t st;
+    (void)state;
+    tick(0);
+    car_all(0);
+    tick(100);          /* exactly the timeout: still OK */
+    st = status();
+    assert_int_equal(st.st_wheel_fl, ST_OK);
+    assert_int_equal(st.st_brake_r, ST_OK);
+    assert_int_equal(st.st_imu, ST_OK);
+    assert_int_equal(st.st_throttle, ST_OK);
+    assert_int_equal(st.model_state, MS_RUNNING);
+    tick(110);
+    st = status();
+    assert_int_equal(st.st_wheel_fl, ST_STALE);
+    assert_int_equal(st.st_wheel_rr, ST_STALE);
+    assert_int_equal(st.st_brake_f, ST_STALE);
+    assert_int_equal(st.st_brake_r, ST_STALE);
+    assert_int_equal(st.st_imu, ST_STALE);
+    assert_int_equal(st.st_throttle, ST_STALE);
+    assert_int_equal(st.st_tpms_fl, ST_OK);
+    assert_int_equal(st.st_env, ST_OK);
+    assert_int_equal(st.model_state, MS_DEGRADED);
+    tick(3000);
+    assert_int_equal(status().st_tpms_fl, ST_OK);
+    tick(3010);
+    st = status();
+    assert_int_equal(st.st_tpms_fl, ST_STALE);
+    assert_int_equal(st.st_tpms_rr, ST_STALE);
+    assert_int_equal(st.st_env, ST_OK);
+    assert_int_equal(st.st_blanking, ST_OK);
+    tick(5010);
+    st = status();
+    assert_int_equal(st.st_env, ST_STALE);
+    assert_int_equal(st.st_blanking, ST_STALE);
+    /* a fresh frame makes its input OK again */
+    car_fast(5010);
+    car_all_tpms(5010);
+    tick(5020);
+    st = status();
+    assert_int_equal(st.st_wheel_fl, ST_OK);
+    assert_int_equal(st.st_tpms_fl, ST_OK);
+    assert_int_equal(st.st_env, ST_STALE);
+    assert_int_equal(st.model_state, MS_RUNNING);
+}
+
+/* Disc temperature (0.1 degC) of FL after a tick. */
+static int32_t disc_fl(void) { return pred_b_fl().t_disc_pred_fl; }
+
+/* Stale brake pressure is taken as 0 bar: the disc stops heating. */
+static void test_stale_brake_makes_no_heat(void **state)
+{
+    uint32_t t;
+    int32_t d0, d1, d2;
+    (void)state;
+    tick(0);
+    car_all(0);
+    for (t = 10; t <= 2000; t += 10) {
+        car_wheels(10000, t - 10);
+        car_brake(10000, 10000, t - 10);      /* 100 bar */
+        tick(t);
+    }
+    d0 = disc_fl();
+    for (; t <= 4000; t += 10) {
+        car_wheels(10000, t - 10);
+        car_brake(10000, 10000, t - 10);
+        tick(t);
+    }
+    d1 = disc_fl();
+    assert_true(d1 > d0 + 10);                /* heating: more than 1 degC in 2 s */
+    for (; t <= 6000; t += 10) {
+        car_wheels(10000, t - 10);            /* brake frames stop */
+        tick(t);
+    }
+    d2 = disc_fl();
+    assert_int_equal(status().st_brake_f, ST_STALE);
+    assert_true(d2 <= d1);                    /* no heat without fresh pressure */
+}
+
+/* Stale wheel speeds hold their last value: braking still heats the disc. */
+static void test_stale_wheels_hold_last_value(void **state)
+{
+    uint32_t t;
+    int32_t d0, d1;
+    (void)state;
+    tick(0);
+    car_all(0);
+    for (t = 10; t <= 1000; t += 10) {
+        car_wheels(10000, t - 10);
+        car_brake(10000, 10000, t - 10);
+        tick(t);
+    }
+    for (; t <= 2000; t += 10) {
+        car_brake(10000, 10000, t - 10);      /* wheel frames stop */
+        tick(t);
+    }
+    d0 = disc_fl();
+    assert_int_equal(status().st_wheel_fl, ST_STALE);
+    for (; t <= 4000; t += 10) {
+        car_brake(10000, 10000, t - 10);
+        tick(t);
+    }
+    d1 = disc_fl();
+    assert_true(d1 > d0 + 10);
+}
+
+/* Missing environment: the corners start with air at t_cold_k of the parameters. */
+static void test_missing_environment_uses_t_cold(void **state)
+{
+    struct wheeltherm_can_pred_bfl_t b;
+    int32_t expect;
+    (void)state;
+    tick(0);
+    car_fast(0);
+    car_all_tpms(0);
+    car_blanking(0, 0);
+    tick(10);
+    assert_int_equal(status().st_env, ST_MISSING);
+    b = pred_b_fl();
+    expect = wt_x_to_raw(wt_params_default.t_cold_k[0], WT_CAN_TDISCPREDFL_NUM, WT_CAN_TDISCPREDFL_DEN,
+                         WT_CAN_TDISCPREDFL_OFF);
+    assert_in_range(b.t_disc_pred_fl, expect - 1, expect + 1);
+    assert_true(expect != AIR_T_RAW);
+}
+
+static void test_clamped_inputs_flagged_and_counted(void **state)
+{
+    struct wheeltherm_can_status_t st;
+    (void)state;
+    tick(0);
+    car_all(0);
+    car_wheels(50000, 0);                     /* 500 rad/s > 400 */
+    car_imu(-31000, 0, 0, 0);                 /* -31 m/s^2 < -30 */
+    tick(10);
+    st = status();
+    assert_int_equal(st.st_wheel_fl, ST_CLAMPED);
+    assert_int_equal(st.st_wheel_rr, ST_CLAMPED);
+    assert_int_equal(st.st_imu, ST_CLAMPED);
+    assert_int_equal(st.st_brake_f, ST_OK);
+    assert_int_equal(st.clamp_count, 5);      /* four wheel values and the IMU */
+    tick(20);                                 /* the same values, no new frame */
+    st = status();
+    assert_int_equal(st.st_wheel_fl, ST_CLAMPED);
+    assert_int_equal(st.clamp_count, 5);
+    car_wheels(10000, 20);
+    car_imu(0, 0, 0, 20);
+    tick(30);
+    st = status();
+    assert_int_equal(st.st_wheel_fl, ST_OK);
+    assert_int_equal(st.st_imu, ST_OK);
+    assert_int_equal(st.clamp_count, 5);
+    /* stale wins over clamped */
+    car_wheels(50000, 30);
+    tick(200);
+    assert_int_equal(status().st_wheel_fl, ST_STALE);
+}
+
+static void test_clamped_tpms_used_clamped(void **state)
+{
+    struct wheeltherm_can_status_t st;
+    struct wheeltherm_can_pred_afl_t a;
+    (void)state;
+    tick(0);
+    car_all(0);
+    car_tpms(0, 6500, TPMS_T_RAW, 0u, 0);     /* 6.5 bar > 6 */
+    tick(10);
+    st = status();
+    assert_int_equal(st.st_tpms_fl, ST_CLAMPED);
+    assert_int_equal(st.st_tpms_fr, ST_OK);
+    assert_int_equal(st.clamp_count, 1);
+    a = pred_a_fl();
+    assert_in_range(a.p_tyre_pred_fl, 60000 - 5, 60000 + 5);   /* 6 bar, in 0.0001 bar */
+}
+
+static void test_clamp_count_saturates(void **state)
+{
+    uint32_t t;
+    (void)state;
+    tick(0);
+    car_all(0);
+    for (t = 10; t <= 1000; t += 10) {
+        car_wheels(50000, t - 10);            /* 4 clamped values per frame */
+        tick(t);
+    }
+    assert_int_equal(status().clamp_count, 255);
+}
+
+static void test_tpms_fault_is_not_valid(void **state)
+{
+    struct wheeltherm_can_status_t st;
+    (void)state;
+    tick(0);
+    car_fast(0);
+    car_env(AIR_T_RAW, 250, 0);
+    car_blanking(0, 0);
+    car_tpms(3, TPMS_P_RAW, TPMS_T_RAW, 0u, 0);
+    car_tpms(0, TPMS_P_RAW, TPMS_T_RAW, WHEELTHERM_CAN_TPMS_FL_TPMS_STATUS_FL_SENSOR_FAULT_CHOICE, 0);
+    car_tpms(1, TPMS_P_RAW, TPMS_T_RAW, WHEELTHERM_CAN_TPMS_FL_TPMS_STATUS_FL_LOW_BATTERY_CHOICE, 0);
+    car_tpms(2, TPMS_P_RAW, TPMS_T_RAW, WHEELTHERM_CAN_TPMS_FL_TPMS_STATUS_FL_NO_SIGNAL_CHOICE, 0);
+    tick(10);
+    st = status();
+    /* FL and RL never had a valid reading; FR's low battery still reads fine */
+    assert_int_equal(st.st_tpms_fl, ST_MISSING);
+    assert_int_equal(st.st_tpms_fr, ST_OK);
+    assert_int_equal(st.st_tpms_rl, ST_MISSING);
+    assert_int_equal(st.st_tpms_rr, ST_OK);
+    assert_int_equal(st.model_state, MS_WAIT_TPMS);
+    assert_null(find(WHEELTHERM_CAN_PRED_AFL_FRAME_ID));
+    assert_non_null(find(WHEELTHERM_CAN_PRED_AFR_FRAME_ID));
+    assert_null(find(WHEELTHERM_CAN_PRED_ARL_FRAME_ID));
+    car_tpms(0, TPMS_P_RAW, TPMS_T_RAW, 0u, 10);
+    car_tpms(2, TPMS_P_RAW, TPMS_T_RAW, 0u, 10);
+    tick(20);
+    st = status();
+    assert_int_equal(st.st_tpms_fl, ST_OK);
+    assert_int_equal(st.model_state, MS_RUNNING);
+    /* a fault after valid readings: STALE at once, the model degraded */
+    car_fast(20);
+    car_tpms(3, TPMS_P_RAW, TPMS_T_RAW, WHEELTHERM_CAN_TPMS_FL_TPMS_STATUS_FL_SENSOR_FAULT_CHOICE, 20);
+    tick(30);
+    st = status();
+    assert_int_equal(st.st_tpms_rr, ST_STALE);
+    assert_int_equal(st.model_state, MS_DEGRADED);
+    car_fast(30);
+    car_tpms(3, TPMS_P_RAW, TPMS_T_RAW, 0u, 30);
+    tick(40);
+    assert_int_equal(status().st_tpms_rr, ST_OK);
+    assert_int_equal(status().model_state, MS_RUNNING);
+}
+
+/* No valid TPMS 5 s after the first input frame: start from the parameters, DEGRADED. */
+static void test_corner_fallback_start_degraded(void **state)
+{
+    struct wheeltherm_can_pred_afl_t a;
+    uint32_t t;
+    int32_t expect_p, expect_t;
+    int c;
+    (void)state;
+    tick(0);
+    car_fast(1000);                           /* the first input frame: t = 1000 ms */
+    car_env(AIR_T_RAW, 250, 1000);
+    for (c = 1; c < 4; c++) { car_tpms(c, TPMS_P_RAW, TPMS_T_RAW, 0u, 1000); }
+    for (t = 1010; t < 6000; t += 10) {
+        car_fast(t - 10);
+        tick(t);
+        assert_null(find(WHEELTHERM_CAN_PRED_AFL_FRAME_ID));
+        assert_int_equal(status().model_state, MS_WAIT_TPMS);
+    }
+    car_fast(5990);
+    tick(6000);
+    a = pred_a_fl();
+    expect_p = wt_x_to_raw(wt_params_default.p_cold_kpa[0], WT_CAN_PTYREPREDFL_NUM, WT_CAN_PTYREPREDFL_DEN,
+                           WT_CAN_PTYREPREDFL_OFF);
+    expect_t = wt_x_to_raw(wt_params_default.t_cold_k[0], WT_CAN_TGASPREDFL_NUM, WT_CAN_TGASPREDFL_DEN,
+                           WT_CAN_TGASPREDFL_OFF);
+    assert_in_range(a.p_tyre_pred_fl, expect_p - 5, expect_p + 5);
+    assert_in_range(a.t_gas_pred_fl, expect_t - 2, expect_t + 2);
+    assert_int_equal(status().model_state, MS_DEGRADED);
+    assert_int_equal(status().st_tpms_fl, ST_MISSING);
+    /* a late valid reading does not undo the fallback */
+    car_fast(6000);
+    car_all_tpms(6000);
+    tick(6010);
+    assert_int_equal(status().st_tpms_fl, ST_OK);
+    assert_int_equal(status().model_state, MS_DEGRADED);
+}
+
+/* Gas pressure below atmospheric must pack as 0 bar gauge, not wrap to 6.5 bar. */
+static void test_outputs_clamped_before_packing(void **state)
+{
+    struct wheeltherm_can_pred_afl_t a;
+    uint32_t t;
+    int c;
+    (void)state;
+    tick(0);
+    car_all(0);
+    car_env(-400, -400, 0);                   /* -40 degC air and track */
+    for (c = 0; c < 4; c++) { car_tpms(c, 0, 2000, 0u, 0); }   /* 0 bar gauge at 200 degC */
+    tick(10);
+    a = pred_a_fl();
+    assert_in_range(a.t_gas_pred_fl, 20000 - 2, 20000 + 2);
+    for (t = 20; t <= 10000; t += 10) {
+        car_fast(t - 10);
+        tick(t);
+    }
+    a = pred_a_fl();
+    /* the gas has cooled by more than 0.05 K, so p_gauge < -0.01 kPa: raw < -1 before clamping */
+    assert_true(a.t_gas_pred_fl < 20000 - 5);
+    assert_int_equal(a.p_tyre_pred_fl, 0);
+}
+
+static void test_alive_counters(void **state)
+{
+    struct wheeltherm_can_status_t st;
+    uint32_t t;
+    int n;
+    (void)state;
+    for (n = 0; n < 20; n++) {
+        tick((uint32_t)n * 10u);
+        st = status();
+        assert_int_equal(st.alive_counter, n % 16);
+        assert_int_equal(s_nsent, 1);
+    }
+    /* each message counts its own frames: FL starts at 0 */
+    car_all(190);
+    for (n = 0; n < 18; n++) {
+        t = 200u + (uint32_t)n * 10u;
+        tick(t);
+        car_fast(t);
+        assert_int_equal(pred_a_fl().alive_counter, n % 16);
+        assert_int_equal(pred_b_fl().alive_counter, n % 16);
+        assert_int_equal(status().alive_counter, (20 + n) % 16);
+    }
+}
+
+static void test_every_frame_carries_its_crc(void **state)
+{
+    int i;
+    (void)state;
+    tick(0);
+    car_all(0);
+    tick(10);
+    assert_int_equal(s_nsent, 9);
+    for (i = 0; i < s_nsent; i++) {
+        assert_int_equal(s_sent[i].len, 8);
+        assert_int_equal(s_sent[i].data[0], wt_crc8_e2e(s_sent[i].data, 8, (uint8_t)(s_sent[i].id & 0xFFu)));
+    }
+}
+
+static void test_overrun_count_saturates(void **state)
+{
+    (void)state;
+    wt_app_note_overrun(3);
+    tick(0);
+    assert_int_equal(status().overrun_count, 3);
+    wt_app_note_overrun(251);
+    tick(10);
+    assert_int_equal(status().overrun_count, 254);
+    wt_app_note_overrun(2);
+    tick(20);
+    assert_int_equal(status().overrun_count, 255);
+    wt_app_note_overrun(1);
+    tick(30);
+    assert_int_equal(status().overrun_count, 255);
+    wt_app_init(&wt_params_default);
+    wt_app_note_overrun(UINT32_MAX);
+    tick(0);
+    assert_int_equal(status().overrun_count, 255);
+}
+
+/* Timeouts compare clock differences: a wrap of the millisecond clock is harmless. */
+static void test_clock_wrap(void **state)
+{
+    const uint32_t t0 = UINT32_MAX - 25u;
+    (void)state;
+    tick(t0);
+    car_all(t0);
+    tick(t0 + 50u);                           /* wraps to 24 */
+    assert_int_equal(status().st_wheel_fl, ST_OK);
+    tick(t0 + 110u);
+    assert_int_equal(status().st_wheel_fl, ST_STALE);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(test_nothing_received_all_missing, setup),
+        cmocka_unit_test_setup(test_each_input_decoded, setup),
+        cmocka_unit_test_setup(test_foreign_frames_ignored, setup),
+        cmocka_unit_test_setup(test_all_ok_running, setup),
+        cmocka_unit_test_setup(test_timeouts_make_inputs_stale, setup),
+        cmocka_unit_test_setup(test_stale_brake_makes_no_heat, setup),
+        cmocka_unit_test_setup(test_stale_wheels_hold_last_value, setup),
+        cmocka_unit_test_setup(test_missing_environment_uses_t_cold, setup),
+        cmocka_unit_test_setup(test_clamped_inputs_flagged_and_counted, setup),
+        cmocka_unit_test_setup(test_clamped_tpms_used_clamped, setup),
+        cmocka_unit_test_setup(test_clamp_count_saturates, setup),
+        cmocka_unit_test_setup(test_tpms_fault_is_not_valid, setup),
+        cmocka_unit_test_setup(test_corner_fallback_start_degraded, setup),
+        cmocka_unit_test_setup(test_outputs_clamped_before_packing, setup),
+        cmocka_unit_test_setup(test_alive_counters, setup),
+        cmocka_unit_test_setup(test_every_frame_carries_its_crc, setup),
+        cmocka_unit_test_setup(test_overrun_count_saturates, setup),
+        cmocka_unit_test_setup(test_clock_wrap, setup),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
