@@ -174,3 +174,39 @@ def test_bad_arguments_fail_clearly_and_overwrite_nothing(tmp_path: Path) -> Non
     assert out.read_text() == "keep me\n"
     r = _cli("--duration", "10", "--blanking", "120", "--out", str(tmp_path / "y.csv"))
     assert r.returncode != 0 and "blanking" in r.stderr
+
+
+def test_truth_split_steps_conserve_energy() -> None:
+    """A closed corner (no exchange with air, road or exhaust): its heat, extra
+    truth nodes included, changes only by the friction powers and the strain energy loss."""
+    from wheeltherm.params import load_phys
+
+    closed = {"tyre.h_out_w_m2k": 0.0, "tyre.h_out_per_v": 0.0, "rim.h_out_w_m2k": 0.0,
+              "rim.h_out_per_v": 0.0, "brake.front.kconv_w_m2k": np.zeros(40),
+              "brake.rear.kconv_w_m2k": np.zeros(40)}
+    for effect in ("road_conduction", "exhaust_heating", "sidewall_heating", "tpms_lag"):
+        closed[f"effects.{effect}"] = False
+    phys = load_phys(CAR, TRUTH_PARAMS, overrides=closed)
+    n = 6000
+    t = np.arange(n) * 0.01
+    inputs = np.zeros((n, gen.TIN_COUNT))
+    inputs[:, gen.TIN_OMEGA:gen.TIN_OMEGA + 4] = 100.0
+    braking = (t % 10.0) < 2.0
+    inputs[:, gen.TIN_P_BRAKE] = np.where(braking, 80.0, 0.0)
+    inputs[:, gen.TIN_P_BRAKE + 1] = np.where(braking, 60.0, 0.0)
+    inputs[:, gen.TIN_A_LAT] = 8.0
+    inputs[:, gen.TIN_T_AIR] = 300.0
+    inputs[:, gen.TIN_T_TRACK] = 310.0
+    start = np.array([[330.0, 160.0]] * 4)
+    out = gen.Truth().run(phys.to_ctypes(), start, inputs)
+    heat = out[:, :, gen.TOUT_HEAT]
+    q = out[:, :, gen.TOUT_Q_BRAKE] + out[:, :, gen.TOUT_Q_TYRE]
+    assert float(np.max(out[:, :, gen.TOUT_Q_BRAKE])) > 1e4
+    assert float(np.min(out[:, :, gen.TOUT_Q_TYRE])) > 100.0
+    gained = np.diff(heat, axis=0)
+    assert np.allclose(gained, q[1:] * 0.01, rtol=0.0, atol=1e-9 * float(np.max(heat)))
+    # the truth's extra structure took part: disc surface above the core, ribs apart,
+    # the tread hotter than the liner (heat flowing through the carcass chain)
+    assert float(np.max(out[:, 0, gen.TOUT_DISC_SURF] - out[:, 0, gen.TOUT_DISC])) > 20.0
+    assert float(np.ptp(out[-1, 0, gen.TOUT_RIB0:gen.TOUT_RIB0 + 3])) > 0.5
+    assert float(out[-1, 0, gen.TOUT_BULK] - out[-1, 0, gen.TOUT_LINER]) > 1.0

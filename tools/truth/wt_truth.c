@@ -117,7 +117,7 @@ static void carcass_step(wt_corner_state_t *cs, truth_corner_t *tc, const wt_par
     const double g = 3.0 * p0->g_liner_bulk[0];
     const double c_liner = DT_S / p->gain_liner[0];
     const double c_bulk = DT_S / p->gain_bulk[0];
-    const double c_carc = CARCASS_CAP_FRAC * c_liner;
+    const double c_carc = CARCASS_CAP_FRAC * c_liner;   /* as in wt_truth_run */
     double t[N_CARC + 2];
     double c[N_CARC + 2];
     t[0] = cs->t_node[WT_NODE_BULK];
@@ -195,6 +195,8 @@ int wt_truth_run(const wt_phys_t *phys, const double start[WT_CORNERS][2],
 
     const double camber_rad[WT_AXLES] = { phys->vehicle_camber_front_deg[0] * PI / 180.0,
                                           phys->vehicle_camber_rear_deg[0] * PI / 180.0 };
+    const double c_carc = CARCASS_CAP_FRAC * DT_S / p.gain_liner[0];
+    const double c_rib = DT_S / p.gain_surf[0] / N_RIBS;
     double c_disc_surf[WT_AXLES];
     for (int a = 0; a < WT_AXLES; a++) { c_disc_surf[a] = DISC_SURF_CAP_FRAC * DT_S / p.gain_disc[a]; }
 
@@ -261,6 +263,13 @@ int wt_truth_run(const wt_phys_t *phys, const double start[WT_CORNERS][2],
                 y[WT_TOUT_T_RIB_K + i] = cs->t_node[WT_NODE_SURF] + tc[c].d_rib_k[i];
             }
             y[WT_TOUT_MU_SCALE] = mu[a];
+            /* the ribs' deviations should sum to zero; counted so that a test sees it if not */
+            double heat_j = wt_model_corner_heat_j(&m, c) + (c_disc_surf[a] * tc[c].t_disc_surf_k);
+            for (int i = 0; i < N_CARC; i++) { heat_j += c_carc * tc[c].t_carc_k[i]; }
+            for (int i = 0; i < N_RIBS; i++) { heat_j += c_rib * tc[c].d_rib_k[i]; }
+            y[WT_TOUT_HEAT_J] = heat_j;
+            y[WT_TOUT_Q_BRAKE_W] = cs->loads.q_brake_w;
+            y[WT_TOUT_Q_TYRE_W] = cs->loads.q_fp_w + cs->loads.q_sel_w;
         }
     }
     return 0;

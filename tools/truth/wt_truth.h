@@ -50,6 +50,9 @@ enum wt_truth_out {
     WT_TOUT_T_BULK_K,
     WT_TOUT_T_RIB_K,            /* 3 ribs: inner, centre, outer */
     WT_TOUT_MU_SCALE = WT_TOUT_T_RIB_K + 3,  /* pad mu / nominal */
+    WT_TOUT_HEAT_J,             /* corner heat: the model's nodes + the truth's extra nodes */
+    WT_TOUT_Q_BRAKE_W,          /* friction power into the disc */
+    WT_TOUT_Q_TYRE_W,           /* friction power into the tread + strain energy loss */
     WT_TOUT_COUNT
 };
 
