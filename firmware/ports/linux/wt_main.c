@@ -63,8 +63,8 @@ int main(int argc, char **argv)
         }
     }
     if (use_stdio && ifname != NULL) { return usage_error("choose one of --stdio and --can", NULL); }
-    if (!use_stdio && ifname == NULL) { return usage_error("choose a back end: --stdio or --can IFACE", NULL); }
     if (sync && ifname == NULL) { return usage_error("--sync needs --can (with --stdio the log's timestamps give the time)", NULL); }
+    if (!use_stdio && ifname == NULL) { return usage_error("choose a back end: --stdio or --can IFACE", NULL); }
 
     wt_app_init(&wt_params_default);
     return use_stdio ? wt_stdio_run() : wt_socketcan_run(ifname, sync);

@@ -1,0 +1,278 @@
+"""The Linux firmware binary end to end on its stdio back end.
+
+Sessions are synthesised with cantools from the DBC, fed to
+`wheeltherm-ecu --stdio` as candump -L text, and what comes out is decoded
+with cantools and checked against the tick rule of docs/ARCHITECTURE.md and
+the E2E protection (CRC by cantools' own profile 2 implementation).
+"""
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+import cantools
+import pytest
+from cantools.autosar.end_to_end import compute_profile2_crc
+
+ROOT = Path(__file__).resolve().parents[2]
+ECU = ROOT / "build" / "bin" / "wheeltherm-ecu"
+DBC = ROOT / "dbc" / "wheeltherm.dbc"
+CIVIC_LOG = ROOT.parent / "shared" / "realdata" / "civic-type-r-turnonanddrive.log"
+
+T0_US = 1_700_000_000_000_000 + 123_456
+TICK_US = 10_000
+PRED_A = [0x200, 0x201, 0x202, 0x203]
+PRED_B = [0x204, 0x205, 0x206, 0x207]
+STATUS = 0x210
+ALL_OUT = PRED_A + PRED_B + [STATUS]
+LINE_RE = re.compile(r"^\((\d+)\.(\d{6})\) (\S+) ([0-9A-F]{3})#((?:[0-9A-F]{2})*)$")
+
+
+@dataclass(frozen=True)
+class Frame:
+    t_us: int
+    iface: str
+    frame_id: int
+    data: bytes
+
+
+@pytest.fixture(scope="module")
+def db() -> cantools.database.can.Database:
+    return cantools.database.load_file(str(DBC))
+
+
+@pytest.fixture(scope="module")
+def ecu() -> Path:
+    assert ECU.is_file(), f"{ECU} missing: run `make build` first"
+    return ECU
+
+
+def stamp(t_us: int) -> str:
+    return f"({t_us // 1_000_000}.{t_us % 1_000_000:06d})"
+
+
+def line(t_us: int, frame_id: int, data: bytes, iface: str = "vcan0") -> str:
+    return f"{stamp(t_us)} {iface} {frame_id:03X}#{data.hex().upper()}"
+
+
+def enc(db: cantools.database.can.Database, name: str, **signals: float) -> tuple[int, bytes]:
+    msg = db.get_message_by_name(name)
+    return msg.frame_id, msg.encode(signals)
+
+
+def run_ecu(ecu: Path, text: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([str(ecu), "--stdio"], input=text, capture_output=True, text=True, timeout=60)
+
+
+def parse_output(stdout: str) -> list[Frame]:
+    frames = []
+    for raw in stdout.splitlines():
+        m = LINE_RE.match(raw)
+        assert m, f"output line not in candump -L format: {raw!r}"
+        frames.append(Frame(int(m[1]) * 1_000_000 + int(m[2]), m[3], int(m[4], 16), bytes.fromhex(m[5])))
+    return frames
+
+
+def by_tick(frames: list[Frame]) -> dict[int, list[Frame]]:
+    ticks: dict[int, list[Frame]] = {}
+    for f in frames:
+        ticks.setdefault(f.t_us, []).append(f)
+    return ticks
+
+
+def session(db: cantools.database.can.Database, duration_ms: int,
+            tpms_at_us: int = 3_000) -> tuple[list[str], int]:
+    """A car at a steady 20 m/s with light braking: inputs at 100 Hz, TPMS and environment at 1 Hz.
+    Returns the lines and the timestamp of the last one."""
+    lines: list[tuple[int, str]] = []
+    for ms in range(0, duration_ms, 10):
+        t = T0_US + ms * 1000
+        lines.append((t, line(t, *enc(db, "WheelSpeeds", nWheelFL=66.5, nWheelFR=66.5, nWheelRL=66.6, nWheelRR=66.6))))
+        lines.append((t + 1_200, line(t + 1_200, *enc(db, "BrakePressure", pBrakeF=12.5, pBrakeR=8.0))))
+        lines.append((t + 2_500, line(t + 2_500, *enc(db, "Imu", aLong=-1.2, aLat=0.4, yawRate=0.01))))
+        lines.append((t + 4_000, line(t + 4_000, *enc(db, "Driver", rThrottle=0.0))))
+    for ms in range(0, duration_ms, 1000):
+        t = T0_US + ms * 1000 + tpms_at_us
+        for c in ("FL", "FR", "RL", "RR"):
+            fid, data = enc(db, f"Tpms{c}", **{f"pTyre{c}": 1.65, f"TTyreGas{c}": 31.5, f"TpmsStatus{c}": 0})
+            lines.append((t, line(t, fid, data)))
+        lines.append((t + 100, line(t + 100, *enc(db, "Environment", TAir=21.0, TTrack=30.0))))
+        lines.append((t + 200, line(t + 200, *enc(db, "Blanking", blankingFL=25, blankingFR=25, blankingRL=0, blankingRR=0))))
+    lines.sort(key=lambda x: x[0])
+    return [text for _, text in lines], lines[-1][0]
+
+
+def test_session_one_set_per_tick(ecu: Path, db: cantools.database.can.Database) -> None:
+    text, last_us = session(db, 1000)
+    res = run_ecu(ecu, "\n".join(text) + "\n")
+    assert res.returncode == 0, res.stderr
+    assert res.stderr == ""
+    frames = parse_output(res.stdout)
+    ticks = by_tick(frames)
+
+    # tick k at t0 + 10 ms * k, up to the last one not after the last frame: no extra tick at EOF
+    n_ticks = (last_us - T0_US) // TICK_US + 1
+    assert sorted(ticks) == [T0_US + TICK_US * k for k in range(n_ticks)]
+    assert {f.iface for f in frames} == {"vcan0"}
+
+    # tick 0 runs before any frame is applied: nothing started, Status only
+    assert [f.frame_id for f in ticks[T0_US]] == [STATUS]
+    # the TPMS frames at t0 + 3 ms are applied before tick 1: all corners run from then on
+    for k in range(1, n_ticks):
+        assert [f.frame_id for f in ticks[T0_US + TICK_US * k]] == ALL_OUT, f"tick {k}"
+
+    alive: dict[int, int] = {}
+    for f in frames:
+        msg = db.get_message_by_frame_id(f.frame_id)
+        assert len(f.data) == msg.length
+        decoded = msg.decode(f.data, decode_choices=False)
+        assert f.data[0] == compute_profile2_crc(f.data, f.frame_id & 0xFF)
+        assert decoded["Crc"] == f.data[0]
+        # AliveCounter: 0 in each message's first frame, +1 per frame, mod 16
+        expect = (alive[f.frame_id] + 1) % 16 if f.frame_id in alive else 0
+        assert decoded["AliveCounter"] == expect
+        alive[f.frame_id] = decoded["AliveCounter"]
+
+    st = db.decode_message(STATUS, ticks[T0_US + TICK_US * 50][-1].data)
+    for name in ("stWheelFL", "stWheelRR", "stBrakeF", "stBrakeR", "stImu", "stThrottle",
+                 "stTpmsFL", "stTpmsRR", "stEnv", "stBlanking"):
+        assert str(st[name]) == "OK", name
+    assert str(st["ModelState"]) == "RUNNING"
+    assert st["OverrunCount"] == 0 and st["ClampCount"] == 0
+    st0 = db.decode_message(STATUS, ticks[T0_US][0].data)
+    assert str(st0["ModelState"]) == "WAIT_TPMS" and str(st0["stWheelFL"]) == "MISSING"
+
+    # the corner starts from the TPMS reading, the disc from the air; light braking warms the disc
+    a1 = db.decode_message(0x200, ticks[T0_US + TICK_US][0].data)
+    b1 = db.decode_message(0x204, ticks[T0_US + TICK_US][4].data)
+    b_end = db.decode_message(0x204, ticks[T0_US + TICK_US * (n_ticks - 1)][4].data)
+    assert a1["TGasPredFL"] == pytest.approx(31.5, abs=0.05)
+    assert a1["pTyrePredFL"] == pytest.approx(1.65, abs=0.001)
+    assert b1["TDiscPredFL"] == pytest.approx(21.0, abs=0.2)
+    assert b_end["TDiscPredFL"] > b1["TDiscPredFL"]
+
+
+@pytest.mark.parametrize("offset_us, first_tick", [(TICK_US - 1, 1), (TICK_US, 2), (TICK_US + 1, 2)])
+def test_tick_rule_at_the_boundary(ecu: Path, db: cantools.database.can.Database,
+                                   offset_us: int, first_tick: int) -> None:
+    """A frame at t is applied before tick k iff t < t0 + 10 ms * k."""
+    text = [line(T0_US, *enc(db, "WheelSpeeds", nWheelFL=10, nWheelFR=10, nWheelRL=10, nWheelRR=10))]
+    t = T0_US + offset_us
+    for c in ("FL", "FR", "RL", "RR"):
+        text.append(line(t, *enc(db, f"Tpms{c}", **{f"pTyre{c}": 1.5, f"TTyreGas{c}": 20, f"TpmsStatus{c}": 0})))
+    text.append(line(T0_US + 35_000, *enc(db, "Driver", rThrottle=0)))
+    res = run_ecu(ecu, "\n".join(text) + "\n")
+    assert res.returncode == 0, res.stderr
+    ticks = by_tick(parse_output(res.stdout))
+    assert sorted(ticks) == [T0_US + TICK_US * k for k in range(4)]
+    for k in range(4):
+        ids = [f.frame_id for f in ticks[T0_US + TICK_US * k]]
+        assert ids == (ALL_OUT if k >= first_tick else [STATUS]), f"tick {k}"
+
+
+def test_eof_runs_no_extra_tick(ecu: Path, db: cantools.database.can.Database) -> None:
+    text = [line(T0_US, *enc(db, "Driver", rThrottle=0)), line(T0_US + 55_000, *enc(db, "Driver", rThrottle=0))]
+    res = run_ecu(ecu, "\n".join(text))          # and no newline after the last line
+    assert res.returncode == 0, res.stderr
+    assert sorted(by_tick(parse_output(res.stdout))) == [T0_US + TICK_US * k for k in range(6)]
+
+
+def test_empty_input_gives_no_output(ecu: Path) -> None:
+    res = run_ecu(ecu, "\n\n")
+    assert (res.returncode, res.stdout, res.stderr) == (0, "", "")
+
+
+def test_remote_error_extended_fd_frames_skipped(ecu: Path, db: cantools.database.can.Database) -> None:
+    fid, data = enc(db, "WheelSpeeds", nWheelFL=10, nWheelFR=10, nWheelRL=10, nWheelRR=10)
+    assert fid == 0x100
+    text = [
+        f"{stamp(T0_US)} can1 100#R",                          # remote
+        f"{stamp(T0_US + 1000)} can1 100#R8",                  # remote with a length
+        f"{stamp(T0_US + 2000)} can1 20000080#0000000000000000",  # error frame
+        f"{stamp(T0_US + 3000)} can1 00000100#{data.hex()}",   # extended id 0x100: not ours
+        f"{stamp(T0_US + 4000)} can1 100##1{data.hex()}",      # CAN FD
+        line(T0_US + 15_000, 0x103, bytes(2), iface="can1"),
+        f"{stamp(T0_US + 25_000)} can1 100#R",                 # skipped, but its time still runs tick 2
+    ]
+    res = run_ecu(ecu, "\n".join(text) + "\n")
+    assert res.returncode == 0, res.stderr
+    frames = parse_output(res.stdout)
+    assert {f.iface for f in frames} == {"can1"}
+    assert sorted(by_tick(frames)) == [T0_US + TICK_US * k for k in range(3)]
+    st = db.decode_message(STATUS, frames[-1].data)
+    # none of the skipped frames reached the app as wheel speeds; the Driver frame did
+    assert str(st["stWheelFL"]) == "MISSING"
+    assert str(st["stThrottle"]) == "OK"
+
+
+@pytest.mark.parametrize("bad, what", [
+    ("(1700000000.12) vcan0 10G#00", "expected '#'"),
+    ("1700000000.000010 vcan0 100#00", "expected '('"),
+    ("(1700000000.0000100) vcan0 100#00", "more than 6 fraction digits"),
+    ("(1700000000.000010) vcan0 100#0", "odd number of hex digits"),
+    ("(1700000000.000010) vcan0 100#000102030405060708", "too many bytes"),
+    ("(1700000000.000010) vcan0 1000#00", "3 (standard) or 8 (extended)"),
+    ("(1700000000.000010) vcan0 800#00", "above 7FF"),
+    ("(1700000000.000010) vcan0", "expected a hex identifier"),
+    ("(1700000000.000010) vcan0 100#00 junk", "unexpected characters"),
+])
+def test_malformed_line_exit_2(ecu: Path, db: cantools.database.can.Database, bad: str, what: str) -> None:
+    good = line(T0_US, *enc(db, "Driver", rThrottle=0))
+    res = run_ecu(ecu, "\n".join([good, "", good, bad, good]) + "\n")
+    assert res.returncode == 2
+    assert res.stderr.startswith("stdin:4: "), res.stderr
+    assert what in res.stderr
+
+
+@pytest.mark.parametrize("args, rc, text", [
+    ([], 2, "choose a back end"),
+    (["--can"], 2, "--can needs an interface name"),
+    (["--sync"], 2, "--sync needs --can"),
+    (["--stdio", "--can", "vcan0"], 2, "choose one of"),
+    (["--bogus"], 2, "unknown argument: --bogus"),
+    (["--help"], 0, "usage: wheeltherm-ecu"),
+])
+def test_usage(ecu: Path, args: list[str], rc: int, text: str) -> None:
+    res = subprocess.run([str(ecu), *args], capture_output=True, text=True, timeout=10)
+    assert res.returncode == rc
+    assert text in (res.stdout if rc == 0 else res.stderr)
+    if rc != 0:
+        assert "usage:" in res.stderr
+
+
+def test_foreign_car_log(ecu: Path, db: cantools.database.can.Database) -> None:
+    """A real Honda log (candump -l) holds none of our frames, only a same-ID frame of another length."""
+    res = subprocess.run([str(ecu), "--stdio"], stdin=CIVIC_LOG.open("rb"), capture_output=True, timeout=60)
+    assert res.returncode == 0, res.stderr
+    frames = parse_output(res.stdout.decode())
+    assert len(frames) > 6000                      # about 65 s of ticks
+    assert {f.frame_id for f in frames} == {STATUS}
+    assert {f.iface for f in frames} == {"can0"}
+    last = db.decode_message(STATUS, frames[-1].data)
+    assert str(last["stTpmsRL"]) == "MISSING"      # 0x112 with 3 bytes is not TpmsRL
+    assert str(last["ModelState"]) == "WAIT_TPMS"
+
+
+FP_REGISTER = re.compile(r"%[xyz]mm\d|%st\b|%st\(\d\)|%mm\d")
+X87 = re.compile(r"^\s*[0-9a-f]+:\s+f[a-z0-9]+\b")
+SOFT_FLOAT = re.compile(r"^__\w*(?:sf|df|tf|xf)\d?$")
+
+
+def test_binary_has_no_floating_point(ecu: Path) -> None:
+    objdump = shutil.which("objdump")
+    nm = shutil.which("nm")
+    assert objdump and nm, "binutils needed"
+    dis = subprocess.run([objdump, "-d", "--no-show-raw-insn", str(ecu)], capture_output=True, text=True,
+                         check=True).stdout
+    fp = [ln for ln in dis.splitlines() if FP_REGISTER.search(ln) or X87.match(ln)]
+    assert fp == [], "floating-point instructions:\n" + "\n".join(fp[:20])
+    syms = subprocess.run([nm, "-a", str(ecu)], capture_output=True, text=True, check=True).stdout.split("\n")
+    names = [s.split()[-1] for s in syms if s.strip()]
+    # the generated double helpers are garbage-collected; nothing links soft-float helpers either
+    assert [n for n in names if n.endswith("_is_in_phys_range")] == []
+    assert [n for n in names if n.startswith("wheeltherm_can_") and n.endswith(("_encode", "_decode"))] == []
+    assert [n for n in names if SOFT_FLOAT.match(n)] == []
+    assert "wt_app_tick" in names and "wheeltherm_can_status_pack" in names
