@@ -46,5 +46,14 @@ test: build test-c test-py
 test-py: build
 	$(PY) -m pytest -q tests/py
 
+# --- benchmark: figures printed and written to bench.json
+$(BUILD)/bench/bench_core: tools/bench/bench_core.c $(CORE_SRC) firmware/core/*.h firmware/app/wt_inputs.[ch] $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
+	@mkdir -p $(@D)
+	$(CC) $(CWARN) $(CFLAGS) -Ifirmware/core -Ifirmware/app -Ifirmware/ports/hostlib -I$(GEN) \
+	    $< $(CORE_SRC) firmware/app/wt_inputs.c $(GEN)/wt_params_table.c -o $@
+
+bench: build $(BUILD)/bench/bench_core
+	$(PY) tools/bench.py
+
 clean:
 	rm -rf $(BUILD)

@@ -21,21 +21,29 @@
 #define CORNER_IS_RIGHT(c) (((c) & 1) != 0)
 
 typedef struct {
-    wt_w_t q[WT_NODES];     /* net heat flow into each node this tick, W */
+    wt_wsum_t q[WT_NODES];  /* net heat flow into each node this tick, W */
     wt_x_t t[WT_NODES];     /* node temperatures at the start of the tick, K */
 } corner_flows_t;
 
 /* Heat flow p from node a to node b. */
 static void flow(corner_flows_t *f, int a, int b, wt_w_t p)
 {
-    f->q[a] = wt_w_sub(f->q[a], p);
-    f->q[b] = wt_w_add(f->q[b], p);
+    f->q[a] -= p;
+    f->q[b] += p;
 }
 
 static void source(corner_flows_t *f, int node, wt_w_t p)
 {
-    f->q[node] = wt_w_add(f->q[node], p);
+    f->q[node] += p;
 }
+
+/* What depends on the air speed alone, the same for the four corners. */
+typedef struct {
+    wt_x_t v_air_ms;
+    wt_x_t g_rim_air, g_rim_gas, g_liner_gas, g_surf_air, g_side_air;
+    int32_t conv_iv;        /* k_conv table: air-speed segment and fraction */
+    wt_x_t conv_fv;
+} air_state_t;
 
 /* Conductance growing linearly with air speed: g0 + g_per_v * v. */
 static wt_x_t g_speed(wt_x_t g0, wt_x_t g_per_v, wt_x_t v_ms)
@@ -58,12 +66,24 @@ static int32_t table_index(wt_x_t pos, int32_t n, wt_x_t *frac)
     return i;
 }
 
+static void air_state(const wt_params_t *p, wt_x_t v_air_ms, air_state_t *air)
+{
+    air->v_air_ms = v_air_ms;
+    air->g_rim_air = g_speed(p->g_rim_air0[0], p->g_rim_air_per_v[0], v_air_ms);
+    air->g_rim_gas = g_speed(p->g_rim_gas0[0], p->g_rim_gas_per_v[0], v_air_ms);
+    air->g_liner_gas = g_speed(p->g_liner_gas0[0], p->g_liner_gas_per_v[0], v_air_ms);
+    air->g_surf_air = g_speed(p->g_surf_air0[0], p->g_surf_air_per_v[0], v_air_ms);
+    air->g_side_air = g_speed(p->g_side_air0[0], p->g_side_air_per_v[0], v_air_ms);
+    air->conv_iv = table_index(wt_mul(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &air->conv_fv);
+}
+
 /* k_conv(v_air, blanking) * A_disc by bilinear interpolation ([B] eq 7). */
-static wt_x_t g_conv_disc(const wt_params_t *p, int axle, wt_x_t v_air_ms, wt_x_t blanking)
+static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const air_state_t *air, wt_x_t blanking)
 {
     const wt_x_t *tab = &p->g_conv_disc[axle * WT_KCONV_NB * WT_KCONV_NV];
-    wt_x_t fv, fb;
-    const int32_t iv = table_index(wt_mul(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &fv);
+    const int32_t iv = air->conv_iv;
+    const wt_x_t fv = air->conv_fv;
+    wt_x_t fb;
     const int32_t ib = table_index(wt_mul(blanking, WT_X_RATIO(100, WT_KCONV_DB_PCT)), WT_KCONV_NB, &fb);
     const wt_x_t *row0 = &tab[ib * WT_KCONV_NV], *row1 = &tab[(ib + 1) * WT_KCONV_NV];
     return lerp(lerp(row0[iv], row0[iv + 1], fv), lerp(row1[iv], row1[iv + 1], fv), fb);
@@ -108,8 +128,8 @@ static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const w
 }
 
 /* Fz, Fx, Fy, sliding speeds and heat sources of one corner. */
-static void estimate_loads(const wt_model_t *m, int c, const wt_model_inputs_t *in,
-                           wt_x_t v_wheel, wt_x_t p_gauge_kpa, wt_corner_loads_t *ld)
+static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_inputs_t *restrict in,
+                           wt_x_t v_wheel, wt_x_t p_gauge_kpa, wt_corner_loads_t *restrict ld)
 {
     const wt_params_t *p = m->params;
     const int a = CORNER_AXLE(c);
@@ -155,14 +175,14 @@ static void estimate_loads(const wt_model_t *m, int c, const wt_model_inputs_t *
 }
 
 /* Disc and rim ([B] eqs 5-9). */
-static void brake_flows(const wt_params_t *p, int c, const wt_model_inputs_t *in, wt_x_t v_air_ms,
-                        const wt_corner_loads_t *ld, corner_flows_t *f)
+static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const air_state_t *air,
+                        const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
     const int a = CORNER_AXLE(c);
     const wt_x_t *t = f->t;
     source(f, WT_NODE_DISC, ld->q_brake_w);                                       /* eq 6 */
     const wt_x_t blanking = wt_params_has(p, WT_EFFECT(BLANKING_COOLING)) ? in->blanking_frac[c] : 0;
-    source(f, WT_NODE_DISC, wt_flux(g_conv_disc(p, a, v_air_ms, blanking),        /* eq 7 */
+    source(f, WT_NODE_DISC, wt_flux(g_conv_disc(p, a, air, blanking),             /* eq 7 */
                                     in->t_air_k, t[WT_NODE_DISC]));
     if (wt_params_has(p, WT_EFFECT(BRAKE_RADIATION))) {                          /* eq 8 */
         flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_radiation(p->rad_disc_rim[a], t[WT_NODE_RIM], t[WT_NODE_DISC]));
@@ -170,23 +190,20 @@ static void brake_flows(const wt_params_t *p, int c, const wt_model_inputs_t *in
     if (wt_params_has(p, WT_EFFECT(BRAKE_CONDUCTION))) {                         /* eq 9 */
         flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_flux(p->g_disc_rim[a], t[WT_NODE_RIM], t[WT_NODE_DISC]));
     }
-    source(f, WT_NODE_RIM, wt_flux(g_speed(p->g_rim_air0[0], p->g_rim_air_per_v[0], v_air_ms),
-                                   in->t_air_k, t[WT_NODE_RIM]));
+    source(f, WT_NODE_RIM, wt_flux(air->g_rim_air, in->t_air_k, t[WT_NODE_RIM]));
     if (wt_params_has(p, WT_EFFECT(RIM_TO_GAS))) {
-        flow(f, WT_NODE_RIM, WT_NODE_GAS, wt_flux(g_speed(p->g_rim_gas0[0], p->g_rim_gas_per_v[0], v_air_ms),
-                                                  t[WT_NODE_RIM], t[WT_NODE_GAS]));
+        flow(f, WT_NODE_RIM, WT_NODE_GAS, wt_flux(air->g_rim_gas, t[WT_NODE_RIM], t[WT_NODE_GAS]));
     }
 }
 
 /* Mono-node tyre: surface, bulk, liner, gas ([T] eqs 5-8), sidewalls
  * ([T] eqs 9-12), exhaust ([T] eq 13), TPMS sensor lag. */
-static void tyre_flows(const wt_params_t *p, int c, const wt_model_inputs_t *in, wt_x_t v_air_ms,
-                       const wt_corner_loads_t *ld, corner_flows_t *f)
+static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const air_state_t *air,
+                       const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
     const wt_x_t *t = f->t;
     source(f, WT_NODE_SURF, ld->q_fp_w);
-    source(f, WT_NODE_SURF, wt_flux(g_speed(p->g_surf_air0[0], p->g_surf_air_per_v[0], v_air_ms),
-                                    in->t_air_k, t[WT_NODE_SURF]));
+    source(f, WT_NODE_SURF, wt_flux(air->g_surf_air, in->t_air_k, t[WT_NODE_SURF]));
     if (wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION))) {
         source(f, WT_NODE_SURF, wt_flux(p->g_road[0], in->t_track_k, t[WT_NODE_SURF]));
     }
@@ -196,15 +213,13 @@ static void tyre_flows(const wt_params_t *p, int c, const wt_model_inputs_t *in,
     }
     flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(p->g_bulk_surf[0], t[WT_NODE_BULK], t[WT_NODE_SURF])); /* eq 7 */
     flow(f, WT_NODE_LINER, WT_NODE_BULK, wt_flux(p->g_liner_bulk[0], t[WT_NODE_LINER], t[WT_NODE_BULK])); /* eqs 7, 8 */
-    flow(f, WT_NODE_GAS, WT_NODE_LINER,                                            /* eq 8 */
-         wt_flux(g_speed(p->g_liner_gas0[0], p->g_liner_gas_per_v[0], v_air_ms), t[WT_NODE_GAS], t[WT_NODE_LINER]));
+    flow(f, WT_NODE_GAS, WT_NODE_LINER, wt_flux(air->g_liner_gas, t[WT_NODE_GAS], t[WT_NODE_LINER])); /* eq 8 */
     source(f, WT_NODE_BULK, wt_w_scale(ld->q_sel_w, p->sel_to_bulk[0]));          /* eq 5 */
     source(f, WT_NODE_LINER, wt_w_scale(ld->q_sel_w, p->sel_to_liner[0]));        /* eq 6 */
 
     if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) {
         source(f, WT_NODE_SIDE_BULK, wt_w_scale(ld->q_sel_w, p->sel_to_side[0]));
-        source(f, WT_NODE_SIDE_SURF,                                               /* eq 9 */
-               wt_flux(g_speed(p->g_side_air0[0], p->g_side_air_per_v[0], v_air_ms), in->t_air_k, t[WT_NODE_SIDE_SURF]));
+        source(f, WT_NODE_SIDE_SURF, wt_flux(air->g_side_air, in->t_air_k, t[WT_NODE_SIDE_SURF])); /* eq 9 */
         flow(f, WT_NODE_SIDE_BULK, WT_NODE_SIDE_SURF,                              /* eqs 9, 10 */
              wt_flux(p->g_side_cond[0], t[WT_NODE_SIDE_BULK], t[WT_NODE_SIDE_SURF]));
         flow(f, WT_NODE_GAS, WT_NODE_SIDE_BULK,                                    /* eq 10 */
@@ -238,7 +253,8 @@ static wt_x_t gauge_pressure_kpa(const wt_params_t *p, const wt_corner_state_t *
     return wt_sub(wt_ratio_mul(wt_tk_to_x(s->t_node[WT_NODE_GAS]), s->p_abs_per_k), p->p_atm_kpa[0]);
 }
 
-static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const wt_x_t *v_wheel)
+static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const wt_x_t *v_wheel,
+                        const air_state_t *air)
 {
     const wt_params_t *p = m->params;
     wt_corner_state_t *s = &m->corner[c];
@@ -248,10 +264,12 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
         f.t[n] = wt_tk_to_x(s->t_node[n]);
     }
     estimate_loads(m, c, in, v_wheel[c], gauge_pressure_kpa(p, s), &s->loads);
-    const wt_x_t v_air = wt_abs(m->v_x_ms);
-    brake_flows(p, c, in, v_air, &s->loads, &f);
-    tyre_flows(p, c, in, v_air, &s->loads, &f);
-    for (int n = 0; n < WT_NODES; n++) {
+    brake_flows(p, c, in, air, &s->loads, &f);
+    tyre_flows(p, c, in, air, &s->loads, &f);
+    /* nodes of disabled effects keep their start temperature */
+    const int last = wt_params_has(p, WT_EFFECT(TPMS_LAG)) ? WT_NODE_TPMS
+                     : wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING)) ? WT_NODE_SIDE_BULK : WT_NODE_SURF;
+    for (int n = 0; n <= last; n++) {
         wt_integrate(&s->t_node[n], f.q[n], node_gain(p, c, n));
     }
 }
@@ -278,8 +296,10 @@ void wt_model_step(wt_model_t *m, const wt_model_inputs_t *in)
     wt_x_t v_wheel[WT_CORNERS];
     for (int c = 0; c < WT_CORNERS; c++) { v_wheel[c] = wt_mul(in->omega_rad_s[c], m->params->r_tyre_m[0]); }
     estimate_vehicle(m, in, v_wheel);
+    air_state_t air;
+    air_state(m->params, wt_abs(m->v_x_ms), &air);
     for (int c = 0; c < WT_CORNERS; c++) {
-        if (m->corner[c].started) { corner_step(m, c, in, v_wheel); }
+        if (m->corner[c].started) { corner_step(m, c, in, v_wheel, &air); }
     }
 }
 

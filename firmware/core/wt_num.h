@@ -39,6 +39,7 @@ typedef double wt_w_t;
 typedef double wt_gain_t;
 typedef double wt_tk_t;
 typedef double wt_ratio_t;
+typedef double wt_wsum_t;
 
 #define WT_X_INT(n)           ((double)(n))
 #define WT_X_RATIO(num, den)  ((double)(num) / (double)(den))
@@ -53,7 +54,7 @@ static inline wt_w_t wt_w_scale(wt_w_t p, wt_x_t k) { return p * k; }
 static inline wt_x_t wt_w_to_x(wt_w_t p) { return p; }
 static inline wt_tk_t wt_tk_from_x(wt_x_t t_k) { return t_k; }
 static inline wt_x_t wt_tk_to_x(wt_tk_t t) { return t; }
-static inline void wt_integrate(wt_tk_t *t, wt_w_t p, wt_gain_t gain) { *t += p * gain; }
+static inline void wt_integrate(wt_tk_t *t, wt_wsum_t p, wt_gain_t gain) { *t += p * gain; }
 static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r) { return a * r; }
 /* Raw CAN value to quantity: raw * num / den + offset_num / den. */
 static inline wt_x_t wt_x_from_raw(int32_t raw, int32_t num, int32_t den, int32_t offset_num)
@@ -76,6 +77,7 @@ typedef int32_t wt_w_t;
 typedef int32_t wt_gain_t;
 typedef int64_t wt_tk_t;
 typedef int64_t wt_ratio_t;
+typedef int64_t wt_wsum_t;  /* a sum of wt_w_t: exact, saturated once, when integrated */
 
 #define WT_Q_X      16
 #define WT_Q_W      8
@@ -86,10 +88,11 @@ typedef int64_t wt_ratio_t;
 #define WT_X_INT(n)           ((wt_x_t)((n) * 65536))
 #define WT_X_RATIO(num, den)  ((wt_x_t)(((int64_t)(num) * 65536 + (den) / 2) / (den)))
 
+/* Narrow to int32, saturating.  Written as "does it survive the round trip"
+ * so that the common, in-range case is one compare and a predictable branch. */
 static inline int32_t wt_sat32(int64_t v)
 {
-    if (v > INT32_MAX) { return INT32_MAX; }
-    if (v < INT32_MIN) { return INT32_MIN; }
+    if (__builtin_expect((int64_t)(int32_t)v != v, 0)) { return (v > 0) ? INT32_MAX : INT32_MIN; }
     return (int32_t)v;
 }
 
@@ -133,13 +136,14 @@ static inline wt_x_t wt_tk_to_x(wt_tk_t t)
     return wt_sat32(wt_rshift_round(t, WT_Q_TK - WT_Q_X));
 }
 
-/* T += P * dt/C: Q23.8 * Q-9.40 = Q48, exact, then a saturating add. */
-static inline void wt_integrate(wt_tk_t *t, wt_w_t p, wt_gain_t gain)
+/* T += P * dt/C: the power sum saturated to Q23.8, times Q-9.40 = Q48 exactly,
+ * then a saturating add. */
+static inline void wt_integrate(wt_tk_t *t, wt_wsum_t p, wt_gain_t gain)
 {
-    int64_t dt_q48 = (int64_t)p * gain;
-    if ((dt_q48 > 0) && (*t > INT64_MAX - dt_q48)) { *t = INT64_MAX; return; }
-    if ((dt_q48 < 0) && (*t < INT64_MIN - dt_q48)) { *t = INT64_MIN; return; }
-    *t += dt_q48;
+    const int64_t dt_q48 = (int64_t)wt_sat32(p) * gain;
+    int64_t sum;
+    if (__builtin_add_overflow(*t, dt_q48, &sum)) { sum = (dt_q48 > 0) ? INT64_MAX : INT64_MIN; }
+    *t = sum;
 }
 
 /* Q16.16 * Q31.32 -> Q16.16 */
@@ -215,10 +219,19 @@ static inline wt_x_t wt_min(wt_x_t a, wt_x_t b) { return (a < b) ? a : b; }
 static inline wt_x_t wt_max(wt_x_t a, wt_x_t b) { return (a > b) ? a : b; }
 static inline wt_x_t wt_clamp(wt_x_t a, wt_x_t lo, wt_x_t hi) { return wt_min(wt_max(a, lo), hi); }
 
+/* Largest conductance a flux uses, W/K: bounds g * dT to 2^60 in the fixed
+ * build (|dT| < 2^32 in Q16.16), so the product needs no overflow check. */
+#define WT_G_MAX_W_K 4096
+
 /* Heat flow from a to b through conductance g_w_per_k: g * (t_a - t_b), W. */
 static inline wt_w_t wt_flux(wt_x_t g_w_per_k, wt_x_t t_a_k, wt_x_t t_b_k)
 {
-    return wt_power(g_w_per_k, wt_sub(t_a_k, t_b_k));
+    const wt_x_t g = wt_min(g_w_per_k, WT_X_INT(WT_G_MAX_W_K));
+#ifdef WT_REFERENCE_DOUBLE
+    return g * (t_a_k - t_b_k);
+#else
+    return wt_sat32(wt_rshift_round((int64_t)g * ((int64_t)t_a_k - t_b_k), 2 * WT_Q_X - WT_Q_W));
+#endif
 }
 
 #endif /* WT_NUM_H */

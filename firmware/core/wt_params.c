@@ -375,6 +375,19 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
               o->g_side_air0[0] + o->g_side_air_per_v[0] * v + o->g_side_cond[0] + o->g_side_gas[0]);
     need_node(&c, "tpms sensor (tyre.tpms_tau_s)", o->gain_tpms[0], o->g_tpms[0]);
 
+    /* conductances within what a flux takes (wt_num.h) */
+    for (int i = 0; !c.failed; i++) {
+        const char *name; int kind, count; size_t off;
+        if (wt_param_info(i, &name, &kind, &count, &off) != 0) { break; }
+        if (strncmp(name, "g_", 2) != 0) { continue; }
+        const double *f = (const double *)(const void *)((const char *)o + off);
+        for (int j = 0; j < count; j++) {
+            if (f[j] * (name[strlen(name) - 1] == 'v' ? V_MAX_MS : 1.0) >= WT_G_MAX_W_K) {
+                fail(&c, name, f[j], "conductance beyond the W/K a flux takes (WT_G_MAX_W_K)");
+            }
+        }
+    }
+
     /* every Q16.16 field must fit */
     for (int i = 0; !c.failed; i++) {
         const char *name; int kind, count; size_t off;

@@ -58,9 +58,9 @@ def raw_input_matrix(channels: Mapping[str, np.ndarray], in_names: list[str]) ->
         elif name.startswith("tpmsValid"):
             corner = name[-2:]
             ok = _present(channels, f"pTyre{corner}", n) & _present(channels, f"TTyreGas{corner}", n)
-            status = channels.get(f"TpmsStatus{corner}")
-            if status is not None:
-                ok &= np.isin(np.nan_to_num(np.asarray(status), nan=3.0), TPMS_OK_STATUS)
+            if f"TpmsStatus{corner}" in channels:
+                status = np.nan_to_num(np.asarray(channels[f"TpmsStatus{corner}"]), nan=3.0)
+                ok &= np.isin(status, TPMS_OK_STATUS)
             m[:, i] = ok
         elif name in channels:
             m[:, i] = to_raw(name, channels[name])

@@ -1,0 +1,116 @@
+#!/usr/bin/env python3
+"""`make bench`: measure, print a table, write bench.json.
+
+Figures (targets from issue 2 in brackets; reported met or not):
+  core ns per 4-corner tick on this host, fixed build
+  core instructions per 4-corner tick under callgrind     [< 2000]
+  RAM of the model state (sizeof wt_model_t, fixed build)
+  fixed vs double, one-hour session: max |dT_liner|, |dp|  [0.05 degC, 0.5 mbar]
+Other sections are added by the tools that own them (replay, diagnose)
+through --section NAME=JSONFILE.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "host"))
+
+from wheeltherm.core import CORNERS, Model, library  # noqa: E402
+from wheeltherm.inputs import raw_input_matrix  # noqa: E402
+from wheeltherm.params import load_phys  # noqa: E402
+from wheeltherm.session import read_session  # noqa: E402
+
+log = logging.getLogger("bench")
+BENCH_CORE = REPO / "build" / "bench" / "bench_core"
+HOUR_SESSION = REPO / "build" / "bench" / "hour_session.csv"
+
+
+def core_cost(session_path: Path) -> dict:
+    session = read_session(session_path)
+    rows = raw_input_matrix(session, library("fix").in_names)
+    with tempfile.TemporaryDirectory() as tmp:
+        rows_path = Path(tmp) / "rows.bin"
+        rows[:100000].astype(np.int32).tofile(rows_path)
+        out = subprocess.run([str(BENCH_CORE), str(rows_path), "5"], check=True,
+                             capture_output=True, text=True).stdout
+        ns = float(re.search(r"ns_per_tick ([\d.]+)", out).group(1))
+        model_bytes = int(re.search(r"model_bytes (\d+)", out).group(1))
+        cg_ticks = 20000
+        rows[:cg_ticks].astype(np.int32).tofile(rows_path)
+        cg_out = Path(tmp) / "callgrind.out"
+        subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=wt_model_step",
+                        f"--callgrind-out-file={cg_out}", str(BENCH_CORE), str(rows_path), "1"],
+                       check=True, capture_output=True, text=True)
+        totals = re.search(r"^(?:totals|summary): (\d+)", cg_out.read_text(), re.M)
+        instructions = int(totals.group(1)) / cg_ticks
+    return {
+        "ns_per_tick_host": round(ns, 1),
+        "instructions_per_tick": round(instructions, 1),
+        "instructions_target": 2000,
+        "instructions_met": instructions < 2000,
+        "model_state_bytes": model_bytes,
+    }
+
+
+def fixed_vs_double(car: Path, params: Path) -> dict:
+    if not HOUR_SESSION.exists():
+        HOUR_SESSION.parent.mkdir(parents=True, exist_ok=True)
+        subprocess.run([sys.executable, str(REPO / "tools" / "gen_session.py"), "--duration", "3600",
+                        "--seed", "11", "--out", str(HOUR_SESSION)], check=True)
+    session = read_session(HOUR_SESSION)
+    phys = load_phys(car, params)
+    t0 = time.perf_counter()
+    ref = Model(phys, "ref").run(session)
+    t_ref = time.perf_counter() - t0
+    fix = Model(phys, "fix").run(session)
+    result: dict = {"session_s": float(session["time"][-1] - session["time"][0]),
+                    "ref_run_s": round(t_ref, 3)}
+    for channel, scale, unit in (("TLinerPred", 1.0, "degC"), ("pTyrePred", 1000.0, "mbar"),
+                                 ("TGasPred", 1.0, "degC"), ("TDiscPred", 1.0, "degC")):
+        dev = max(float(np.nanmax(np.abs(fix[channel + c] - ref[channel + c]))) for c in CORNERS)
+        result[f"max_dev_{channel}_{unit}"] = round(dev * scale, 6)
+    result["liner_met"] = result["max_dev_TLinerPred_degC"] <= 0.05
+    result["pressure_met"] = result["max_dev_pTyrePred_mbar"] <= 0.5
+    return result
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description="wheeltherm benchmark")
+    ap.add_argument("--session", type=Path, default=REPO / "data" / "sample_session.csv")
+    ap.add_argument("--car", type=Path, default=REPO / "data" / "car.toml")
+    ap.add_argument("--params", type=Path, default=REPO / "data" / "params.toml")
+    ap.add_argument("--section", action="append", default=[], metavar="NAME=JSON",
+                    help="merge a JSON file of figures measured elsewhere")
+    ap.add_argument("-o", "--output", type=Path, default=REPO / "bench.json")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+
+    results: dict = {"core": core_cost(args.session), "fixed_vs_double_1h": fixed_vs_double(args.car, args.params)}
+    for spec in args.section:
+        name, _, path = spec.partition("=")
+        results[name] = json.loads(Path(path).read_text())
+    args.output.write_text(json.dumps(results, indent=2) + "\n")
+
+    width = max(len(f"{s}.{k}") for s, d in results.items() for k in d)
+    print(f"{'figure':<{width}}  value")
+    for section, figures in results.items():
+        for key, value in figures.items():
+            print(f"{section + '.' + key:<{width}}  {value}")
+    print(f"written {args.output}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

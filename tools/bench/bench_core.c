@@ -1,0 +1,78 @@
+/*
+ * bench_core.c - cost of one 4-corner tick of the fixed-point core.
+ *
+ *   bench_core ROWS.bin [REPEAT]
+ *
+ * ROWS.bin holds hostlib input rows (int32, WT_HL_IN_COLS per tick, written
+ * by tools/bench.py from a real session).  They are converted to model
+ * inputs before timing, so only wt_model_step() is measured; under
+ * `valgrind --tool=callgrind --toggle-collect=wt_model_step` the instruction
+ * count divided by the printed tick count is the cost per tick.
+ * Prints: ticks, ns per tick, sizeof(wt_model_t).
+ */
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include "wt_hostlib.h"
+#include "wt_inputs.h"
+#include "wt_model.h"
+
+#define MAX_TICKS 200000
+
+static wt_model_inputs_t inputs[MAX_TICKS];
+static int32_t rows[MAX_TICKS][WT_HL_IN_COLS];
+static wt_model_t model;
+
+static int64_t now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fprintf(stderr, "usage: bench_core ROWS.bin [REPEAT]\n");
+        return 2;
+    }
+    const long repeat = (argc > 2) ? strtol(argv[2], NULL, 10) : 1;
+    FILE *f = fopen(argv[1], "rb");
+    if (f == NULL) { perror(argv[1]); return 2; }
+    const size_t n = fread(rows, sizeof rows[0], MAX_TICKS, f);
+    fclose(f);
+    if (n == 0 || repeat < 1) { fprintf(stderr, "%s: no rows\n", argv[1]); return 2; }
+
+    for (size_t k = 0; k < n; k++) {
+        const int32_t *r = rows[k];
+        wt_raw_inputs_t raw = {
+            .n_wheel = { r[WT_HL_IN_nWheelFL], r[WT_HL_IN_nWheelFR], r[WT_HL_IN_nWheelRL], r[WT_HL_IN_nWheelRR] },
+            .p_brake = { r[WT_HL_IN_pBrakeF], r[WT_HL_IN_pBrakeR] },
+            .a_long = r[WT_HL_IN_aLong], .a_lat = r[WT_HL_IN_aLat], .yaw_rate = r[WT_HL_IN_yawRate],
+            .throttle = r[WT_HL_IN_rThrottle], .t_air = r[WT_HL_IN_TAir], .t_track = r[WT_HL_IN_TTrack],
+            .blanking = { r[WT_HL_IN_blankingFL], r[WT_HL_IN_blankingFR], r[WT_HL_IN_blankingRL], r[WT_HL_IN_blankingRR] },
+            .imu_valid = (uint8_t)(r[WT_HL_IN_imuValid] != 0),
+        };
+        (void)wt_inputs_to_model(&raw, &inputs[k]);
+    }
+
+    wt_model_init(&model, &wt_params_default);
+    for (int c = 0; c < WT_CORNERS; c++) {
+        wt_x_t p_kpa, t_k;
+        (void)wt_tpms_to_model(rows[0][WT_HL_IN_pTyreFL + c], rows[0][WT_HL_IN_TTyreGasFL + c], &p_kpa, &t_k);
+        wt_model_start_corner(&model, c, t_k, p_kpa, inputs[0].t_air_k);
+    }
+    const int64_t t0 = now_ns();
+    for (long r = 0; r < repeat; r++) {
+        for (size_t k = 0; k < n; k++) { wt_model_step(&model, &inputs[k]); }
+    }
+    const int64_t t1 = now_ns();
+    const double ticks = (double)n * (double)repeat;
+    wt_corner_out_t out;
+    wt_model_output(&model, WT_FL, &out);  /* keep the work observable */
+    printf("ticks %.0f ns_per_tick %.1f model_bytes %zu liner_fl_raw %ld\n", ticks,
+           (double)(t1 - t0) / ticks, sizeof(wt_model_t), (long)out.t_liner_k);
+    return 0;
+}
