@@ -164,18 +164,11 @@ def car_from_phys(phys: Phys) -> Car:
 
 # --- scenario ----------------------------------------------------------------------
 
-@dataclass
-class Plan:
-    """The session as a list of driven runs, each a list of laps, with a blanking level."""
-    runs: list[tuple[float, list[Lap]]]
-
-
-def make_plan(blanking_levels: list[float], n_runs: int) -> Plan:
-    runs = []
-    for i in range(n_runs):
-        laps = ([WARMUP, WARMUP] if i == 0 else [OUTLAP]) + list(TEST_LAPS)
-        runs.append((blanking_levels[i % len(blanking_levels)], laps))
-    return Plan(runs)
+def run_plan(i: int, blanking_levels: list[float]) -> tuple[float, list[Lap]]:
+    """Run i (from 0): its blanking level and laps. The first run starts the
+    session with two warm-up laps, later runs leave the pits with an out-lap."""
+    laps = ([WARMUP, WARMUP] if i == 0 else [OUTLAP]) + list(TEST_LAPS)
+    return blanking_levels[i % len(blanking_levels)], laps
 
 
 def _circuit_grid() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -262,7 +255,7 @@ def build_scenario(car: Car, duration_s: float | None, blanking_levels: list[flo
     run = 0
     standstill(GRID_WAIT_S, blanking_levels[0], blanking_levels[0])
     while (n < n_total) if n_total is not None else (run < len(blanking_levels)):
-        blank, laps = make_plan(blanking_levels, run + 1).runs[run]
+        blank, laps = run_plan(run, blanking_levels)
         if run > 0:
             standstill(PIT_STOP_S, float(pieces[-1]["blank"][-1]), blank)
         prof = _run_profile(car, laps, rng)
@@ -270,7 +263,8 @@ def build_scenario(car: Car, duration_s: float | None, blanking_levels: list[flo
         pieces.append({"v": prof["v"], "kappa": prof["kappa"], "bb": prof["bb"],
                        "blank": np.full(k, blank)})
         n += k
-        log.info("run %d: blanking %.0f %%, %d laps, %.0f s", run + 1, blank, len(laps), k * DT_S)
+        log.info("run %d: blanking %.0f %%, %.0f s: %s", run + 1, blank, k * DT_S,
+                 ", ".join(lap.label for lap in laps))
         run += 1
     sc = {key: np.concatenate([p[key] for p in pieces])[:n_total] for key in pieces[0]}
     sc["t"] = np.arange(sc["v"].size) * DT_S
