@@ -1,8 +1,9 @@
 # tests.mk - C unit tests (cmocka).  Included by the top Makefile; `make test-c` builds and runs them all.
 #
 #   tests/c/test_core_*.c  built twice: the reference build (-DWT_REFERENCE_DOUBLE,
-#                          $(CORE_SRC), -lm) and the fixed build ($(CORE_SRC) and
-#                          the generated parameter table); both run.
+#                          $(CORE_SRC)) and the fixed build ($(CORE_SRC) and the
+#                          generated parameter table); both run.  Both link -lm:
+#                          a test may compute its expected values in double.
 #   other tests/c/test_*.c the fixed firmware without a port: core, app, the
 #                          generated CAN code and parameter table.  The test
 #                          defines wt_port_send() itself; the generated CAN code
@@ -26,7 +27,7 @@ $(TEST_CORE_REF): $(TEST_DIR)/%_ref: tests/c/%.c $(CORE_SRC) firmware/core/*.h $
 
 $(TEST_CORE_FIX): $(TEST_DIR)/%_fix: tests/c/%.c $(CORE_SRC) firmware/core/*.h $(TEST_C_HDR) $(GEN)/wt_params_table.c
 	@mkdir -p $(@D)
-	$(CC) $(CWARN) $(CFLAGS) $(TEST_INC) $< $(CORE_SRC) $(GEN)/wt_params_table.c -lcmocka -o $@
+	$(CC) $(CWARN) $(CFLAGS) $(TEST_INC) $< $(CORE_SRC) $(GEN)/wt_params_table.c -lcmocka -lm -o $@
 
 $(TEST_APP_BIN): $(TEST_DIR)/%: tests/c/%.c $(CORE_SRC) $(APP_SRC) firmware/core/*.h $(APP_HDR) $(TEST_C_HDR) \
                  $(CAN_GEN) $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
