@@ -37,14 +37,20 @@ $(GEN)/wt_params_table.c: $(CAR) $(PARAMS) tools/paramgen.py $(BUILD)/lib/libwhe
 	$(PY) tools/paramgen.py --car $(CAR) --params $(PARAMS) -o $@
 
 include firmware/firmware.mk
+include tools/truth/truth.mk
 include tests/c/tests.mk
+include tests/vcan.mk
 
-build: setup $(BUILD)/bin/wheeltherm-ecu $(BUILD)/lib/libwheeltherm_ref.so $(BUILD)/lib/libwheeltherm_fix.so
+build: setup $(BUILD)/bin/wheeltherm-ecu $(BUILD)/lib/libwheeltherm_ref.so $(BUILD)/lib/libwheeltherm_fix.so $(TRUTH_LIB)
 
-test: build test-c test-py
+test: build test-c test-py test-vcan
 
 test-py: build
-	$(PY) -m pytest -q tests/py
+	$(PY) -m pytest -q -m "not vcan" tests/py
+
+# --- the main job: replay the bundled session through the firmware binary
+demo: build
+	$(VENV)/bin/wheeltherm replay $(SESSION) --out out/demo
 
 # --- benchmark: figures printed and written to bench.json
 $(BUILD)/bench/bench_core: tools/bench/bench_core.c $(CORE_SRC) firmware/core/*.h firmware/app/wt_inputs.[ch] $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
