@@ -13,7 +13,7 @@ from test_session import make_session
 from wheeltherm import cli
 from wheeltherm.session import read_session, write_session
 
-REAL = Path("/work/shared/realdata")
+from realdata import REALDATA as REAL  # noqa: E402
 
 
 @pytest.fixture()

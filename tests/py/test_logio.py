@@ -15,7 +15,7 @@ from wheeltherm import logio
 from wheeltherm.errors import WheelthermError
 from wheeltherm.session import Session
 
-REAL = Path("/work/shared/realdata")
+from realdata import REALDATA as REAL  # noqa: E402
 DBC = logio.load_dbc()
 SIGNALS = {s.name: (m, s) for m in DBC.messages for s in m.signals}
 
