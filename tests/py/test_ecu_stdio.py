@@ -16,11 +16,12 @@ from pathlib import Path
 import cantools
 import pytest
 from cantools.autosar.end_to_end import compute_profile2_crc
+from realdata import REALDATA
 
 ROOT = Path(__file__).resolve().parents[2]
 ECU = ROOT / "build" / "bin" / "wheeltherm-ecu"
 DBC = ROOT / "dbc" / "wheeltherm.dbc"
-CIVIC_LOG = ROOT.parent / "shared" / "realdata" / "civic-type-r-turnonanddrive.log"
+CIVIC_LOG = REALDATA / "civic-type-r-turnonanddrive.log"
 
 T0_US = 1_700_000_000_000_000 + 123_456
 TICK_US = 10_000
