@@ -37,13 +37,16 @@ static void source(corner_flows_t *f, int node, wt_w_t p)
     f->q[node] += p;
 }
 
-/* What depends on the air speed alone, the same for the four corners. */
+/* What is the same for the four corners this tick. */
 typedef struct {
     wt_x_t v_air_ms;
+    wt_x_t v2_m2s2;         /* v_x^2, for the downforce */
+    wt_x_t v_slide_lat_ms;  /* v_x * |alpha|, alpha from a_y (same slip angle front and rear) */
+    wt_x_t ay_over_g;       /* Fy = a_y / g * Fz (no aero) */
     wt_x_t g_rim_air, g_rim_gas, g_liner_gas, g_surf_air, g_side_air;
     int32_t conv_iv;        /* k_conv table: air-speed segment and fraction */
     wt_x_t conv_fv;
-} air_state_t;
+} tick_common_t;
 
 /* Conductance growing linearly with air speed: g0 + g_per_v * v. */
 static wt_x_t g_speed(wt_x_t g0, wt_x_t g_per_v, wt_x_t v_ms)
@@ -66,9 +69,14 @@ static int32_t table_index(wt_x_t pos, int32_t n, wt_x_t *frac)
     return i;
 }
 
-static void air_state(const wt_params_t *p, wt_x_t v_air_ms, air_state_t *air)
+static void tick_common(const wt_model_t *m, tick_common_t *air)
 {
+    const wt_params_t *p = m->params;
+    const wt_x_t v_air_ms = wt_abs(m->v_x_ms);
     air->v_air_ms = v_air_ms;
+    air->v2_m2s2 = wt_mul(m->v_x_ms, m->v_x_ms);
+    air->v_slide_lat_ms = wt_mul(v_air_ms, wt_mul(wt_abs(m->a_y_ms2), p->alpha_per_ay[0]));
+    air->ay_over_g = wt_mul(m->a_y_ms2, p->inv_g_s2_per_m[0]);
     air->g_rim_air = g_speed(p->g_rim_air0[0], p->g_rim_air_per_v[0], v_air_ms);
     air->g_rim_gas = g_speed(p->g_rim_gas0[0], p->g_rim_gas_per_v[0], v_air_ms);
     air->g_liner_gas = g_speed(p->g_liner_gas0[0], p->g_liner_gas_per_v[0], v_air_ms);
@@ -78,7 +86,7 @@ static void air_state(const wt_params_t *p, wt_x_t v_air_ms, air_state_t *air)
 }
 
 /* k_conv(v_air, blanking) * A_disc by bilinear interpolation ([B] eq 7). */
-static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const air_state_t *air, wt_x_t blanking)
+static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const tick_common_t *air, wt_x_t blanking)
 {
     const wt_x_t *tab = &p->g_conv_disc[axle * WT_KCONV_NB * WT_KCONV_NV];
     const int32_t iv = air->conv_iv;
@@ -129,7 +137,8 @@ static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const w
 
 /* Fz, Fx, Fy, sliding speeds and heat sources of one corner. */
 static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_inputs_t *restrict in,
-                           wt_x_t v_wheel, wt_x_t p_gauge_kpa, wt_corner_loads_t *restrict ld)
+                           const tick_common_t *tc, wt_x_t v_wheel, wt_x_t p_gauge_kpa,
+                           wt_corner_loads_t *restrict ld)
 {
     const wt_params_t *p = m->params;
     const int a = CORNER_AXLE(c);
@@ -142,7 +151,7 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     wt_x_t fz_body = (a == 0) ? wt_sub(p->fz_static_n[a], d_long) : wt_add(p->fz_static_n[a], d_long);
     fz_body = CORNER_IS_RIGHT(c) ? wt_add(fz_body, d_lat) : wt_sub(fz_body, d_lat);
     fz_body = wt_max(fz_body, WT_X_INT(0));
-    ld->fz_n = wt_add(fz_body, wt_mul(p->fz_aero_per_v2[a], wt_mul(v_x, v_x)));
+    ld->fz_n = wt_add(fz_body, wt_mul(p->fz_aero_per_v2[a], tc->v2_m2s2));
 
     /* longitudinal force: brake torque over the rolling radius, drive share */
     const wt_x_t omega = in->omega_rad_s[c];
@@ -150,11 +159,11 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     wt_x_t fx = wt_sub(WT_X_INT(0), wt_mul(torque_nm, p->inv_r_tyre_per_m[0]));
     if (a_x > WT_X_INT(0)) { fx = wt_add(fx, wt_mul(p->fx_drive_per_ax[a], a_x)); }
     ld->fx_n = fx;
-    ld->fy_n = wt_mul(a_y, wt_mul(fz_body, p->inv_g_s2_per_m[0]));
+    ld->fy_n = wt_mul(tc->ay_over_g, fz_body);
 
     ld->v_wheel_ms = v_wheel;
     ld->v_slide_long_ms = wt_sub(v_wheel, v_x);
-    ld->v_slide_lat_ms = wt_mul(v_x, wt_mul(wt_abs(a_y), p->alpha_per_ay[0]));
+    ld->v_slide_lat_ms = tc->v_slide_lat_ms;
 
     /* [B] eqs 1, 6: Q_in = eta * M_brake * n_wheel */
     ld->q_brake_w = wt_w_scale(wt_power(torque_nm, omega), p->eta_disc[a]);
@@ -175,7 +184,7 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
 }
 
 /* Disc and rim ([B] eqs 5-9). */
-static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const air_state_t *air,
+static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *air,
                         const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
     const int a = CORNER_AXLE(c);
@@ -198,7 +207,7 @@ static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inp
 
 /* Mono-node tyre: surface, bulk, liner, gas ([T] eqs 5-8), sidewalls
  * ([T] eqs 9-12), exhaust ([T] eq 13), TPMS sensor lag. */
-static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const air_state_t *air,
+static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *air,
                        const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
     const wt_x_t *t = f->t;
@@ -254,7 +263,7 @@ static wt_x_t gauge_pressure_kpa(const wt_params_t *p, const wt_corner_state_t *
 }
 
 static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const wt_x_t *v_wheel,
-                        const air_state_t *air)
+                        const tick_common_t *air)
 {
     const wt_params_t *p = m->params;
     wt_corner_state_t *s = &m->corner[c];
@@ -263,7 +272,7 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
         f.q[n] = 0;
         f.t[n] = wt_tk_to_x(s->t_node[n]);
     }
-    estimate_loads(m, c, in, v_wheel[c], gauge_pressure_kpa(p, s), &s->loads);
+    estimate_loads(m, c, in, air, v_wheel[c], gauge_pressure_kpa(p, s), &s->loads);
     brake_flows(p, c, in, air, &s->loads, &f);
     tyre_flows(p, c, in, air, &s->loads, &f);
     /* nodes of disabled effects keep their start temperature */
@@ -296,8 +305,8 @@ void wt_model_step(wt_model_t *m, const wt_model_inputs_t *in)
     wt_x_t v_wheel[WT_CORNERS];
     for (int c = 0; c < WT_CORNERS; c++) { v_wheel[c] = wt_mul(in->omega_rad_s[c], m->params->r_tyre_m[0]); }
     estimate_vehicle(m, in, v_wheel);
-    air_state_t air;
-    air_state(m->params, wt_abs(m->v_x_ms), &air);
+    tick_common_t air;
+    tick_common(m, &air);
     for (int c = 0; c < WT_CORNERS; c++) {
         if (m->corner[c].started) { corner_step(m, c, in, v_wheel, &air); }
     }
