@@ -270,7 +270,7 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
     corner_flows_t f;
     for (int n = 0; n < WT_NODES; n++) {
         f.q[n] = 0;
-        f.t[n] = wt_tk_to_x(s->t_node[n]);
+        f.t[n] = wt_tk_to_x_floor(s->t_node[n]);
     }
     estimate_loads(m, c, in, air, v_wheel[c], gauge_pressure_kpa(p, s), &s->loads);
     brake_flows(p, c, in, air, &s->loads, &f);

@@ -54,6 +54,7 @@ static inline wt_w_t wt_w_scale(wt_w_t p, wt_x_t k) { return p * k; }
 static inline wt_x_t wt_w_to_x(wt_w_t p) { return p; }
 static inline wt_tk_t wt_tk_from_x(wt_x_t t_k) { return t_k; }
 static inline wt_x_t wt_tk_to_x(wt_tk_t t) { return t; }
+static inline wt_x_t wt_tk_to_x_floor(wt_tk_t t) { return t; }
 static inline void wt_integrate(wt_tk_t *t, wt_wsum_t p, wt_gain_t gain) { *t += p * gain; }
 static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r) { return a * r; }
 /* Raw CAN value to quantity: raw * num / den + offset_num / den. */
@@ -135,6 +136,11 @@ static inline wt_x_t wt_tk_to_x(wt_tk_t t)
 {
     return wt_sat32(wt_rshift_round(t, WT_Q_TK - WT_Q_X));
 }
+
+/* The state's upper word: Q48 -> Q16 by truncation, always in range (the
+ * state spans +-2^15 K).  For the fluxes of a tick, where a bias below
+ * 2^-16 K is immaterial and this conversion runs nine times a corner. */
+static inline wt_x_t wt_tk_to_x_floor(wt_tk_t t) { return (wt_x_t)(t >> (WT_Q_TK - WT_Q_X)); }
 
 /* T += P * dt/C: the power sum saturated to Q23.8, times Q-9.40 = Q48 exactly,
  * then a saturating add. */
