@@ -19,6 +19,7 @@ from .errors import WheelthermError
 
 VERB_MODULES: list[str] = [
     "wheeltherm.convert",
+    "wheeltherm.replay",
 ]
 
 EXIT_BAD_INPUT = 2
