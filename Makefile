@@ -49,8 +49,9 @@ test-py: build
 	$(PY) -m pytest -q -m "not vcan" tests/py
 
 # --- the main job: replay the bundled session through the firmware binary
+# (a new output folder each run: earlier results are never overwritten)
 demo: build
-	$(VENV)/bin/wheeltherm replay $(SESSION) --out out/demo
+	$(VENV)/bin/wheeltherm replay $(SESSION) --out out/demo-$$(date +%Y%m%d-%H%M%S)
 
 # --- benchmark: figures printed and written to bench.json
 $(BUILD)/bench/bench_core: tools/bench/bench_core.c $(CORE_SRC) firmware/core/*.h firmware/app/wt_inputs.[ch] $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
