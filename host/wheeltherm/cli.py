@@ -20,6 +20,7 @@ from .errors import WheelthermError
 VERB_MODULES: list[str] = [
     "wheeltherm.convert",
     "wheeltherm.replay",
+    "wheeltherm.diagnose",
 ]
 
 EXIT_BAD_INPUT = 2

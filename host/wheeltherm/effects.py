@@ -1,0 +1,158 @@
+"""What diagnose may change in a parameter set: calibration knobs and the
+coefficient that comes with each effect of the catalogue.
+
+A knob is one number the fit moves.  ``value`` knobs set one schema field;
+``scale`` knobs multiply a group of fields (both axles, a whole table) and
+start at 1.  The brake convection table ``kconv_w_m2k`` is shaped by two
+knobs at once, so it is rebuilt from the starting table every time:
+    k = s * (k_open + d * (k_b - k_open))
+with s = ``brake.front.kconv_scale`` or ``brake.rear.kconv_scale`` (the
+axle's whole table) and d =
+``brake.blanking_depth`` (how much of the tabled blanking loss is real;
+row 0, the open duct, is left alone).
+
+The effects and their names come from the core (``WT_EFFECTS`` through the
+reference library); ``EFFECT_COEFFICIENT`` only says which knob each one
+brings.  An effect the project adds without an entry here is still tried, as
+a plain switch with nothing fitted.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .core import library
+from .params import Phys
+
+AXLES = ("front", "rear")
+KCONV_FIELDS = tuple(f"brake.{a}.kconv_w_m2k" for a in AXLES)
+KCONV_SCALES = tuple(f"brake.{a}.kconv_scale" for a in AXLES)
+BLANKING_DEPTH = "brake.blanking_depth"
+KCONV_ROWS = 5  # WT_KCONV_NB: blanking 0, 25, ... 100 %; row 0 is the open duct
+# Bounds of a knob, as factors on its starting value.
+FACTOR_LO, FACTOR_HI = 0.2, 5.0
+
+
+@dataclass(frozen=True)
+class Knob:
+    name: str                 # label in reports and JSON
+    fields: tuple[str, ...]   # schema fields it moves
+    scale: bool               # True: multiplies the fields, starts at 1
+    hi_abs: float | None = None  # physical upper bound of the value (fractions)
+
+
+KNOBS: dict[str, Knob] = {k.name: k for k in (
+    Knob("tyre.h_in_w_m2k", ("tyre.h_in_w_m2k",), False),
+    Knob("tyre.h_out_per_v", ("tyre.h_out_per_v",), False),
+    Knob("brake.front.pad_mu", ("brake.front.pad_mu",), False),
+    Knob("brake.rear.pad_mu", ("brake.rear.pad_mu",), False),
+    Knob(KCONV_SCALES[0], KCONV_FIELDS[:1], True),
+    Knob(KCONV_SCALES[1], KCONV_FIELDS[1:], True),
+    Knob(BLANKING_DEPTH, KCONV_FIELDS, True),
+    Knob("brake.view_factor_scale", ("brake.front.view_factor", "brake.rear.view_factor"), True),
+    Knob("brake.k_cond_scale", ("brake.front.k_cond_w_k", "brake.rear.k_cond_w_k"), True),
+    Knob("rim.area_in_m2", ("rim.area_in_m2",), False),
+    Knob("tyre.fp_to_tyre", ("tyre.fp_to_tyre",), False, 1.0),
+    Knob("tyre.sel_coeff", ("tyre.sel_coeff",), False),
+    Knob("tyre.road_h_w_m2k", ("tyre.road_h_w_m2k",), False),
+    Knob("tyre.exhaust_h_w_m2k", ("tyre.exhaust_h_w_m2k",), False),
+    Knob("tyre.sel_to_side", ("tyre.sel_to_side",), False, 1.0),
+    Knob("tyre.tpms_tau_s", ("tyre.tpms_tau_s",), False),
+)}
+
+EFFECT_COEFFICIENT: dict[str, str] = {
+    "brake_radiation": "brake.view_factor_scale",
+    "brake_conduction": "brake.k_cond_scale",
+    "blanking_cooling": BLANKING_DEPTH,
+    "rim_to_gas": "rim.area_in_m2",
+    "friction_power": "tyre.fp_to_tyre",
+    "strain_energy_loss": "tyre.sel_coeff",
+    "road_conduction": "tyre.road_h_w_m2k",
+    "exhaust_heating": "tyre.exhaust_h_w_m2k",
+    "sidewall_heating": "tyre.sel_to_side",
+    "tpms_lag": "tyre.tpms_tau_s",
+}
+
+# Always calibrated: the convection coefficients and pad friction, which every
+# car file guesses and every session pins down; plus the strain-energy
+# coefficient when that effect is on (the largest tyre heat source).
+BASE_KNOBS: tuple[str, ...] = ("brake.front.pad_mu", "brake.rear.pad_mu", *KCONV_SCALES)
+BASE_IF_ENABLED: dict[str, str] = {}
+
+
+def effect_names() -> list[str]:
+    return list(library("ref").effect_names)
+
+
+def coefficient_of(effect: str) -> str | None:
+    return EFFECT_COEFFICIENT.get(effect)
+
+
+def base_knobs(effects: dict[str, bool]) -> list[str]:
+    out = list(BASE_KNOBS)
+    out += [k for e, k in BASE_IF_ENABLED.items() if effects.get(e)]
+    return out
+
+
+class KnobSpace:
+    """Knob values <-> parameter sets, relative to a starting parameter set.
+
+    The fit works on theta = log(value / start): positive values, steps of
+    comparable size for every knob, bounds as factors.
+    """
+
+    def __init__(self, start: Phys, names: list[str]) -> None:
+        self.start = start
+        self.names = list(names)
+        self.x0 = np.array([1.0 if KNOBS[n].scale else float(start[KNOBS[n].fields[0]])
+                            for n in self.names])
+        lo = np.full(len(self.names), math.log(FACTOR_LO))
+        hi = np.full(len(self.names), math.log(FACTOR_HI))
+        for i, n in enumerate(self.names):
+            knob = KNOBS[n]
+            top = self._hi_abs(knob)
+            if top is not None:
+                hi[i] = min(hi[i], math.log(top / self.x0[i]))
+        self.lo, self.hi = lo, hi
+
+    def _hi_abs(self, knob: Knob) -> float | None:
+        if knob.name == "tyre.sel_to_side":
+            return 1.0 - float(self.start["tyre.sel_to_liner"])
+        if knob.name == "brake.view_factor_scale":
+            return 1.0 / max(float(self.start[f]) for f in knob.fields)
+        if knob.name == BLANKING_DEPTH:
+            return 1.5
+        return knob.hi_abs
+
+    def values(self, theta: np.ndarray) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(self.names, self.x0 * np.exp(theta))}
+
+    def theta(self, values: dict[str, float]) -> np.ndarray:
+        t = np.array([math.log(values[n] / x0) if n in values else 0.0
+                      for n, x0 in zip(self.names, self.x0)])
+        return np.clip(t, self.lo, self.hi)
+
+    def phys(self, theta: np.ndarray) -> Phys:
+        return apply(self.start, self.values(theta))
+
+
+def apply(start: Phys, values: dict[str, float]) -> Phys:
+    """A copy of start with the knobs set (unlisted knobs keep their start)."""
+    phys = start.copy()
+    for name, v in values.items():
+        knob = KNOBS[name]
+        if knob.fields[0] in KCONV_FIELDS:
+            continue
+        for f in knob.fields:
+            phys[f] = start[f] * v if knob.scale else v
+    d = values.get(BLANKING_DEPTH, 1.0)
+    for f, scale in zip(KCONV_FIELDS, KCONV_SCALES):
+        s = values.get(scale, 1.0)
+        if s != 1.0 or d != 1.0:
+            table = np.asarray(start[f]).reshape(KCONV_ROWS, -1)
+            open_row = table[0:1, :]
+            phys[f] = (s * (open_row + d * (table - open_row))).reshape(-1)
+    return phys
