@@ -6,8 +6,9 @@ Figures (targets from issue 2 in brackets; reported met or not):
   core instructions per 4-corner tick under callgrind     [< 2000]
   RAM of the model state (sizeof wt_model_t, fixed build)
   fixed vs double, one-hour session: max |dT_liner|, |dp|  [0.05 degC, 0.5 mbar]
-Other sections are added by the tools that own them (replay, diagnose)
-through --section NAME=JSONFILE.
+  replay through vcan: frames/s with --fast, real-time jitter and latency
+    (wheeltherm.replay.bench_replay, inside tools/vcan-run)
+Further sections can be merged with --section NAME=JSONFILE.
 """
 
 from __future__ import annotations
@@ -86,6 +87,16 @@ def fixed_vs_double(car: Path, params: Path) -> dict:
     return result
 
 
+def replay_bench() -> dict:
+    """bench_replay() where vcan0 exists: on the host or in the micro-VM."""
+    with tempfile.TemporaryDirectory(dir=REPO / "build") as tmp:
+        out = Path(tmp) / "replay.json"
+        code = ("import json; from wheeltherm.replay import bench_replay; "
+                f"json.dump(bench_replay(), open({str(out)!r}, 'w'))")
+        subprocess.run([str(REPO / "tools" / "vcan-run"), sys.executable, "-c", code], check=True, cwd=REPO)
+        return {k: (round(v, 3) if isinstance(v, float) else v) for k, v in json.loads(out.read_text()).items()}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="wheeltherm benchmark")
     ap.add_argument("--session", type=Path, default=REPO / "data" / "sample_session.csv")
@@ -93,11 +104,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--params", type=Path, default=REPO / "data" / "params.toml")
     ap.add_argument("--section", action="append", default=[], metavar="NAME=JSON",
                     help="merge a JSON file of figures measured elsewhere")
+    ap.add_argument("--no-replay", action="store_true", help="skip the vcan replay figures")
     ap.add_argument("-o", "--output", type=Path, default=REPO / "bench.json")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
 
-    results: dict = {"core": core_cost(args.session), "fixed_vs_double_1h": fixed_vs_double(args.car, args.params)}
+    results: dict = {"core": core_cost(args.session),
+                     "fixed_vs_double_1h": fixed_vs_double(args.car, args.params)}
+    if not args.no_replay:
+        results["replay_vcan"] = replay_bench()
     for spec in args.section:
         name, _, path = spec.partition("=")
         results[name] = json.loads(Path(path).read_text())
