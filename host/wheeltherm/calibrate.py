@@ -7,10 +7,10 @@ firmware/core over it at 10 ms.  Only the comparison is decimated: the
 residuals are taken every ``sample_period_s`` (default 0.5 s, twice the
 TPMS rate), where the measured channel has a value.
 
-Residuals are normalised per channel by the channel's spread over the fit
-part (its standard deviation, floored by the sensor's resolution class in
-``ACCURACY``), so a brake disc at 500 degC and a tyre at 1.9 bar weigh the
-same, and divided by sqrt(samples) so that every channel counts once
+Residuals are normalised per channel (``Channel.scale``): by the channel's
+spread over the fit part at first, and by ``normalise_by(start)`` by the
+fit-part RMSE of the starting model (floored by the sensor class in
+``ACCURACY``), and divided by sqrt(samples) so that every channel counts once
 whatever its rate.  The fit uses the first ``fit_fraction`` of the session
 (the model runs only that far while fitting); the rest is held out.
 """

@@ -30,12 +30,18 @@ Method (what the numbers in the report mean)
    error level, and a candidate that helps one quantity by hurting another
    gains nothing.
 6. Selection.  The best candidate is named when its score is at least
-   ``SCORE_THRESHOLD`` (0.25, about a 22 % lower RMSE in one quantity with
-   the others unchanged) and exceeds the runner-up by ``SCORE_MARGIN`` (0.2).
-   It is enabled with its fitted coefficient, its coefficient joins the base
-   knobs, and the search repeats until no candidate qualifies.  On the
-   generated sessions the right effect scores 1.5-6 and the control's best
-   candidate scores below 0, so both rules have room.
+   ``SCORE_THRESHOLD`` (1.0: e.g. a 63 % lower RMSE in one quantity, or 28 %
+   in each of three, the others unchanged) and exceeds the runner-up by
+   ``SCORE_MARGIN`` (0.5).  It is enabled with its fitted coefficient, its
+   coefficient joins the knobs, and the search repeats until no candidate
+   qualifies.  Measured on 15-minute sessions of tools/gen_session.py: a
+   missing effect scores 1.6 (road_conduction) to 5.8 (strain_energy_loss);
+   what is not missing scores up to 0.6 -- exhaust_heating standing in for a
+   missing tyre heat source, and sidewall_heating soaking up the truth's
+   distributed carcass once the rest is right.  The threshold sits between.
+   The price: exhaust_heating (0.34) and tpms_lag (0.1-0.2) hidden in those
+   sessions stay below it, their signatures being smaller than what the
+   truth's extra structure leaves in any calibrated reduced model.
 7. Localisation.  Residuals (prediction minus measurement) of the calibrated
    start and of the final model by driving phase (``metrics.phases``), speed
    band, axle and corner, and per minute; tables and PNGs in the report.
@@ -59,36 +65,40 @@ Checks on input
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import logging
 import math
 import multiprocessing
 import os
-import shutil
 import subprocess
-import sys
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 from tqdm import tqdm
 
 from . import effects as fx
-from .calibrate import QUANTITIES, FitResult, Problem
+from .calibrate import FitResult, Problem
 from .core import CORNERS, REPO, Model
 from .errors import WheelthermError
-from .logio import LOG_SUFFIXES, frames_to_session, read_log
-from .metrics import PHASES, phases
+from .logio import LOG_SUFFIXES, DecodeStats, frames_to_session, is_input, load_dbc, read_log
+from .logio import log as logio_log
+from .logio import session_to_frames
+from .metrics import PHASES, compare, phases
 from .params import Phys, _line_of, apply_toml, schema
+from .replay import RunResult, Source, predictions, run_stdio, to_us
 from .session import Session, read_session, resample, write_atomic
 
 log = logging.getLogger(__name__)
 
-SCORE_THRESHOLD = 0.25
-SCORE_MARGIN = 0.2
+SCORE_THRESHOLD = 1.0
+SCORE_MARGIN = 0.5
 BASE_NFEV = 60
 CANDIDATE_NFEV = 40
 SPEED_BANDS_MS = (0.0, 1.0, 15.0, 25.0, 35.0, math.inf)
@@ -450,26 +460,48 @@ def build_firmware(build_dir: Path, car: Path, params: Path) -> Path:
     return ecu
 
 
-def firmware_rmse(session: Session, session_path: Path, ecu: Path, t_from: float,
+class _CounterJumps(logging.Filter):
+    """Decoding every 50th tick's frames makes every alive counter jump: expected here."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "alive-counter" not in record.getMessage()
+
+
+def firmware_rmse(src: Source, session: Session, ecu: Path, t_from: float,
                   every: int = 50) -> dict[str, float]:
     """Held-out RMSE of the firmware's own predictions, replayed on stdio."""
-    from .logio import DecodeStats, is_input, load_dbc, session_to_frames
-    from .metrics import compare
-    from .replay import RunResult, Source, predictions, run_stdio, to_us
-
-    dbc = load_dbc()
-    frames = [f for f in session_to_frames(session, dbc, predictions=False)
-              if is_input(dbc.get_message_by_frame_id(f.arbitration_id))]
-    src = Source(session_path, frames, session, to_us(frames[0].timestamp))
     run = run_stdio(src, ecu)
     if run.stopped:
         raise RuntimeError(run.stopped)
     kept = [o for o in run.outputs if o.tick % every == 0]
-    sub = RunResult(kept, [], run.sent, run.ticks, run.wall_s)
-    pred = predictions(src, sub, dbc, DecodeStats())
+    quiet = _CounterJumps()
+    logio_log.addFilter(quiet)
+    try:
+        pred = predictions(src, RunResult(kept, [], run.sent, run.ticks, run.wall_s), load_dbc(),
+                           DecodeStats())
+    finally:
+        logio_log.removeFilter(quiet)
     if pred is None:
         raise RuntimeError(f"{ecu}: no prediction frames decoded")
     return {r.measured: r.rmse for r in compare(pred, session, t_from=t_from)}
+
+
+def run_firmware(session: Session, session_path: Path, car: Path, start_params: Path,
+                 new_params: Path, t_from: float) -> dict[str, dict[str, float]]:
+    """Build the firmware from both parameter sets and replay the session through each."""
+    dbc = load_dbc()
+    with tempfile.TemporaryDirectory(prefix="wt-diagnose-") as tmp:
+        dirs = {"before": Path(tmp) / "before", "after": Path(tmp) / "after"}
+        params = {"before": start_params, "after": new_params}
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            builds = {k: pool.submit(build_firmware, dirs[k], car, params[k]) for k in dirs}
+            frames = [f for f in session_to_frames(session, dbc, predictions=False)
+                      if is_input(dbc.get_message_by_frame_id(f.arbitration_id))]
+            src = Source(session_path, frames, session, to_us(frames[0].timestamp))
+            ecus = {k: b.result() for k, b in builds.items()}
+            rmse = dict(zip(dirs, pool.map(lambda k: firmware_rmse(src, session, ecus[k], t_from),
+                                           dirs)))
+    return rmse
 
 
 # --- report ------------------------------------------------------------------------
@@ -492,11 +524,6 @@ UNITS = {"pTyre": "mbar", "TTyreGas": "°C", "TLiner": "°C", "TDisc": "°C"}
 
 def plot_residuals(before: Residuals, after: Residuals, quantity: str, t_split: float,
                    windows: list[tuple[float, float, str]], path: Path, overwrite: bool) -> None:
-    import io
-
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     names = [quantity + c for c in CORNERS if quantity + c in before.err]
     fig = Figure(figsize=(11, 2.2 * len(names) + 0.8), layout="constrained")
     FigureCanvasAgg(fig)
@@ -528,11 +555,6 @@ def plot_residuals(before: Residuals, after: Residuals, quantity: str, t_split: 
 
 def plot_phases(loc_before: dict, loc_after: dict, scales: dict[str, float], path: Path,
                 overwrite: bool) -> None:
-    import io
-
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     quantities = list(next(iter(loc_before["phase"].values())).keys())
     fig = Figure(figsize=(11, 3.2), layout="constrained")
     FigureCanvasAgg(fig)
@@ -581,7 +603,9 @@ def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagno
         md += [_table(["effect", "score", "coefficient", "fitted"], rows), ""]
     md += ["Calibrated knobs: " + ", ".join(f"`{k}` = {v:.4g}" for k, v in d.final.knobs.items()), ""]
     md += ["## Held-out RMSE per channel", "",
-           "before = starting model calibrated (base knobs), after = diagnosed model.", ""]
+           "start = the given parameters; before = start calibrated (base knobs); after = "
+           "diagnosed model; firmware = the fixed build with start / new parameters replayed "
+           "on stdio.", ""]
     rows = []
     for ch in problem.channels:
         q = ch.quantity
@@ -592,9 +616,9 @@ def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagno
             row += [_num(firmware["before"].get(ch.name, math.nan), q),
                     _num(firmware["after"].get(ch.name, math.nan), q)]
         rows.append(row)
-    header = ["channel", "unit", "uncalibrated", "before", "after"]
+    header = ["channel", "unit", "start", "before", "after"]
     if firmware:
-        header += ["firmware before", "firmware after"]
+        header += ["firmware start", "firmware after"]
     md += [_table(header, rows), ""]
     md += ["## Candidates per round", "",
            f"score = sum over quantities of ln(held-out error before / after); named when "
@@ -673,34 +697,23 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     write_report(args.report, session, problem, d, args, firmware, args.force)
     write_atomic(args.json, (json.dumps(result, indent=2) + "\n").encode(), args.force)
 
-    print(f"named: {', '.join(d.named) or 'none'}  (held-out from {problem.t_split:.0f} s)")
+    print(f"named: {', '.join(d.named) or 'none'}  (held-out RMSE from {problem.t_split:.0f} s: "
+          "start = the given parameters, calibr. = start calibrated, diagn. = diagnosed; "
+          "fw- = through the firmware)")
     width = max(len(n) for n in problem.names)
-    cols = "before    after" + ("   fw-before  fw-after" if firmware else "")
+    cols = "  start  calibr.  diagn." + ("  fw-start  fw-diagn." if firmware else "")
     print(f"{'channel':<{width}}  {cols}")
     for ch in problem.channels:
         q = ch.quantity
-        line = (f"{ch.name:<{width}}  {_num(d.baseline.evaluation.rmse_test[ch.name], q):>7}  "
-                f"{_num(d.final.evaluation.rmse_test[ch.name], q):>7}")
+        line = (f"{ch.name:<{width}}  {_num(d.default_rmse[ch.name], q):>7}  "
+                f"{_num(d.baseline.evaluation.rmse_test[ch.name], q):>7}  "
+                f"{_num(d.final.evaluation.rmse_test[ch.name], q):>6}")
         if firmware:
-            line += (f"  {_num(firmware['before'].get(ch.name, math.nan), q):>9}"
-                     f"  {_num(firmware['after'].get(ch.name, math.nan), q):>8}")
+            line += (f"  {_num(firmware['before'].get(ch.name, math.nan), q):>8}"
+                     f"  {_num(firmware['after'].get(ch.name, math.nan), q):>9}")
         print(line + ("  mbar" if q == "pTyre" else "  degC"))
     print(f"wrote {out_params}, {args.json}, {args.report / 'report.md'}")
     return 0
-
-
-def run_firmware(session: Session, session_path: Path, car: Path, start_params: Path,
-                 new_params: Path, t_from: float) -> dict[str, dict[str, float]]:
-    from concurrent.futures import ThreadPoolExecutor
-
-    with tempfile.TemporaryDirectory(prefix="wt-diagnose-") as tmp:
-        dirs = {"before": Path(tmp) / "before", "after": Path(tmp) / "after"}
-        params = {"before": start_params, "after": new_params}
-        with ThreadPoolExecutor(max_workers=2) as pool:
-            ecus = dict(zip(dirs, pool.map(lambda k: build_firmware(dirs[k], car, params[k]), dirs)))
-            rmse = dict(zip(dirs, pool.map(
-                lambda k: firmware_rmse(session, session_path, ecus[k], t_from), dirs)))
-    return rmse
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
