@@ -47,11 +47,12 @@ Method (what the numbers in the report mean)
    band, axle and corner, and per minute; tables and PNGs in the report.
 8. Firmware.  Unless ``--no-firmware``: the firmware is built twice with
    ``make BUILD=<tmp>/{before,after}``, once from the starting parameters and
-   once from the new ones, the session's input frames are replayed through
-   ``wheeltherm-ecu --stdio`` (``replay.run_stdio``), and the held-out RMSE of
-   the decoded predictions is printed side by side.  Only every 50th tick's
-   output frames are decoded (twice the TPMS rate): cantools decoding of all
-   800 000 frames of a 15-minute replay would dominate the run time.
+   once from the new ones, the session's input frames (``logio.session_to_frames``)
+   are replayed through ``wheeltherm-ecu --stdio``, and the held-out RMSE of
+   the decoded predictions (``replay.predictions``, ``metrics.compare``) is
+   printed side by side.  Only every 50th tick's output frames are parsed and
+   decoded (twice the TPMS rate): parsing and decoding all million output
+   frames of a 20-minute replay would take longer than the diagnosis.
 
 Checks on input
     A session without a measured channel that varies in both parts, a car file
@@ -78,6 +79,7 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import can
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -92,7 +94,7 @@ from .logio import log as logio_log
 from .logio import session_to_frames
 from .metrics import PHASES, compare, phases
 from .params import Phys, _line_of, apply_toml, schema
-from .replay import RunResult, Source, predictions, run_stdio, to_us
+from .replay import TICK_US, Output, RunResult, Source, candump_line, predictions, to_us
 from .session import Session, read_session, resample, write_atomic
 
 log = logging.getLogger(__name__)
@@ -467,18 +469,40 @@ class _CounterJumps(logging.Filter):
         return "alive-counter" not in record.getMessage()
 
 
+def replay_decimated(src: Source, ecu: Path, every: int) -> list[Output]:
+    """``wheeltherm-ecu --stdio`` over the input frames; the output frames of
+    every ``every``-th tick, parsed by python-can.  Unlike ``replay.run_stdio``
+    this does not parse the million output lines of a 20-minute session one
+    by one (most of the replay's time): lines are kept or dropped by their
+    timestamp text first."""
+    if not ecu.is_file():
+        raise WheelthermError(ecu, None, None, "firmware binary missing")
+    text = "".join(candump_line(f) for f in src.inputs)
+    proc = subprocess.run([str(ecu), "--stdio"], input=text, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{ecu} --stdio exited with {proc.returncode}: {proc.stderr[-500:]}")
+    kept = []
+    for line in proc.stdout.splitlines(keepends=True):
+        close = line.find(")")
+        if close < 0:
+            continue
+        sec, _, usec = line[1:close].partition(".")
+        tick = round((int(sec) * 1_000_000 + int(usec) - src.t0_us) / TICK_US)
+        if tick % every == 0:
+            kept.append(line)
+    return [Output(round((to_us(m.timestamp) - src.t0_us) / TICK_US), m)
+            for m in can.CanutilsLogReader(io.StringIO("".join(kept)))]
+
+
 def firmware_rmse(src: Source, session: Session, ecu: Path, t_from: float,
                   every: int = 50) -> dict[str, float]:
     """Held-out RMSE of the firmware's own predictions, replayed on stdio."""
-    run = run_stdio(src, ecu)
-    if run.stopped:
-        raise RuntimeError(run.stopped)
-    kept = [o for o in run.outputs if o.tick % every == 0]
+    outputs = replay_decimated(src, ecu, every)
     quiet = _CounterJumps()
     logio_log.addFilter(quiet)
     try:
-        pred = predictions(src, RunResult(kept, [], run.sent, run.ticks, run.wall_s), load_dbc(),
-                           DecodeStats())
+        pred = predictions(src, RunResult(outputs, [], len(src.inputs), len(outputs), 0.0),
+                           load_dbc(), DecodeStats())
     finally:
         logio_log.removeFilter(quiet)
     if pred is None:
@@ -486,9 +510,19 @@ def firmware_rmse(src: Source, session: Session, ecu: Path, t_from: float,
     return {r.measured: r.rmse for r in compare(pred, session, t_from=t_from)}
 
 
+def _firmware_worker(key: str) -> dict[str, float]:
+    src: Source = _WORK["src"]  # type: ignore[assignment]
+    ecus: dict[str, Path] = _WORK["ecus"]  # type: ignore[assignment]
+    return firmware_rmse(src, src.measured, ecus[key], _WORK["t_from"])  # type: ignore[arg-type]
+
+
 def run_firmware(session: Session, session_path: Path, car: Path, start_params: Path,
                  new_params: Path, t_from: float) -> dict[str, dict[str, float]]:
-    """Build the firmware from both parameter sets and replay the session through each."""
+    """Build the firmware from both parameter sets and replay the session through each.
+
+    The builds run as two make processes while the frames are encoded; the
+    replays run in two forked processes, because feeding and parsing candump
+    text is Python work that two threads would do one at a time."""
     dbc = load_dbc()
     with tempfile.TemporaryDirectory(prefix="wt-diagnose-") as tmp:
         dirs = {"before": Path(tmp) / "before", "after": Path(tmp) / "after"}
@@ -497,10 +531,14 @@ def run_firmware(session: Session, session_path: Path, car: Path, start_params: 
             builds = {k: pool.submit(build_firmware, dirs[k], car, params[k]) for k in dirs}
             frames = [f for f in session_to_frames(session, dbc, predictions=False)
                       if is_input(dbc.get_message_by_frame_id(f.arbitration_id))]
-            src = Source(session_path, frames, session, to_us(frames[0].timestamp))
             ecus = {k: b.result() for k, b in builds.items()}
-            rmse = dict(zip(dirs, pool.map(lambda k: firmware_rmse(src, session, ecus[k], t_from),
-                                           dirs)))
+        _WORK.update(src=Source(session_path, frames, session, to_us(frames[0].timestamp)),
+                     ecus=ecus, t_from=t_from)
+        try:
+            with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("fork")) as pp:
+                rmse = dict(zip(dirs, pp.map(_firmware_worker, dirs)))
+        finally:
+            _WORK.clear()
     return rmse
 
 
@@ -690,11 +728,14 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
             f"The starting parameter set of the diagnose of {args.session}."]).encode(), args.force)
         firmware = run_firmware(session, args.session, args.car, start_params, out_params,
                                 problem.t_split)
+    t_fw = time.perf_counter()
+    write_report(args.report, session, problem, d, args, firmware, args.force)
     result = result_json(problem, d)
-    result["seconds"] = {"diagnose": round(t_diag, 2), "total": round(time.perf_counter() - t_start, 2)}
+    result["seconds"] = {"diagnose": round(t_diag, 2), "firmware": round(t_fw - t_start - t_diag, 2),
+                         "report": round(time.perf_counter() - t_fw, 2),
+                         "total": round(time.perf_counter() - t_start, 2)}
     if firmware:
         result["firmware_rmse"] = firmware
-    write_report(args.report, session, problem, d, args, firmware, args.force)
     write_atomic(args.json, (json.dumps(result, indent=2) + "\n").encode(), args.force)
 
     print(f"named: {', '.join(d.named) or 'none'}  (held-out RMSE from {problem.t_split:.0f} s: "
