@@ -36,6 +36,7 @@ import argparse
 import logging
 import math
 import os
+import socket
 import subprocess
 import sys
 import tempfile
@@ -68,6 +69,7 @@ EXIT_OK, EXIT_FAIL = 0, 1
 # Under TCG emulation a tick can take far longer than on hardware.
 TICK_TIMEOUT_S = 5.0
 RT_TAIL_S = 0.1  # real time: how long to listen after the last frame
+RCVBUF_BYTES = 8 << 20
 
 PRED_PREFIXES: tuple[str, ...] = tuple(
     dict.fromkeys(n[:-2] for n, c in CHANNELS.items() if c.kind is Kind.PREDICTION)
@@ -359,6 +361,13 @@ def _wire(f: can.Message) -> can.Message:
                        timestamp=f.timestamp)
 
 
+def _deep_receive_queue(bus: can.BusABC) -> None:
+    """A listener that falls behind (slow host, emulated CPU) must not lose frames."""
+    sock = getattr(bus, "socket", None)
+    if sock is not None:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RCVBUF_BYTES)
+
+
 def run_bus_fast(src: Source, bus: can.BusABC, ecu: Ecu | None, ids: BusIds) -> RunResult:
     by_tick: dict[int, list[can.Message]] = {}
     for f in src.inputs:
@@ -383,9 +392,9 @@ def run_bus_fast(src: Source, bus: can.BusABC, ecu: Ecu | None, ids: BusIds) -> 
         got_status = False
         for msg in _bus_frames(bus, time.monotonic() + TICK_TIMEOUT_S):
             record.append(msg)
-            if msg.is_rx and msg.arbitration_id in ids.outputs:
+            if msg.arbitration_id in ids.outputs:
                 outputs.append(Output(k, msg))
-            if msg.is_rx and msg.arbitration_id == ids.status:
+            if msg.arbitration_id == ids.status:
                 got_status = True
                 break
         if not got_status:
@@ -405,14 +414,18 @@ def run_bus_fast(src: Source, bus: can.BusABC, ecu: Ecu | None, ids: BusIds) -> 
 
 
 def run_bus_realtime(src: Source, bus: can.BusABC, ecu: Ecu | None, ids: BusIds) -> RunResult:
+    _deep_receive_queue(bus)
     record: list[can.Message] = []
     done = threading.Event()
     failure: list[BaseException] = []
 
     def listen() -> None:
         try:
-            while not done.is_set():
-                msg = bus.recv(0.05)
+            while True:
+                # After done, empty what the socket still holds, then stop.
+                msg = bus.recv(0.0 if done.is_set() else 0.05)
+                if msg is None and done.is_set():
+                    return
                 if msg is not None and not msg.is_error_frame:
                     record.append(msg)
         except BaseException as exc:  # noqa: BLE001 - re-raised in the caller's thread
@@ -422,7 +435,7 @@ def run_bus_realtime(src: Source, bus: can.BusABC, ecu: Ecu | None, ids: BusIds)
     listener.start()
     # The ECU runs on its own timer: wait for its first Status, so that it sees every frame.
     deadline = time.monotonic() + TICK_TIMEOUT_S
-    while not any(m.arbitration_id == ids.status and m.is_rx for m in list(record)):
+    while not any(m.arbitration_id == ids.status for m in list(record)):
         if time.monotonic() > deadline or (ecu is not None and not ecu.alive()):
             done.set()
             listener.join()
@@ -449,8 +462,10 @@ def run_bus_realtime(src: Source, bus: can.BusABC, ecu: Ecu | None, ids: BusIds)
         raise failure[0]
     if ecu is not None and stopped is None:
         stopped = ecu.stop()
-    outputs = [Output(-1, m) for m in record if m.is_rx and m.arbitration_id in ids.outputs]
-    own = [m for m in record if not m.is_rx]
+    outputs = [Output(-1, m) for m in record if m.arbitration_id in ids.outputs]
+    # Which frames are ours is told by the ID: SocketCAN marks every frame made
+    # on this host (the ECU's too) as not received (MSG_DONTROUTE).
+    own = [m for m in record if m.arbitration_id not in ids.outputs and m.arbitration_id != SYNC_ID]
     t0_bus = own[0].timestamp if own else None
     timing = _timing(record, ids, t0_bus)
     if stopped is None and t0_bus is not None:
@@ -465,12 +480,12 @@ def _timing(record: Sequence[can.Message], ids: BusIds, t0_bus: float | None) ->
     timing = Timing()
     if t0_bus is None:
         return timing
-    t_end = max(m.timestamp for m in record if not m.is_rx)
+    in_t = np.array([m.timestamp for m in record if m.arbitration_id not in ids.outputs])
+    t_end = float(in_t.max())
     status = np.array([m.timestamp for m in record
-                       if m.is_rx and m.arbitration_id == ids.status and t0_bus <= m.timestamp <= t_end])
+                       if m.arbitration_id == ids.status and t0_bus <= m.timestamp <= t_end])
     timing.periods_s = np.diff(status).tolist()
-    out_t = np.array(sorted(m.timestamp for m in record if m.is_rx and m.arbitration_id in ids.outputs))
-    in_t = np.array([m.timestamp for m in record if not m.is_rx])
+    out_t = np.array(sorted(m.timestamp for m in record if m.arbitration_id in ids.outputs))
     idx = np.searchsorted(out_t, in_t, side="right")
     ok = idx < out_t.size
     timing.latencies_s = (out_t[idx[ok]] - in_t[ok]).tolist()
@@ -498,6 +513,16 @@ def predictions(src: Source, run: RunResult, dbc: Database, stats: DecodeStats) 
         return frames_to_session(frames, dbc, source="replay", t0=t0, require_inputs=False, stats=stats)
     except WheelthermError:
         return None
+
+
+def with_inputs(pred: Session, measured: Session | None) -> Session:
+    """The predictions with the log's channels beside them: a session CSV that
+    reads back (read_session wants the inputs) and serves as ``--expect``."""
+    chans = dict(pred.channels)
+    if measured is not None:
+        for name, values in measured.channels.items():
+            chans.setdefault(name, hold(measured.time, values, pred.time))
+    return Session(pred.time, chans, source=pred.source)
 
 
 def parse_tol(specs: Sequence[str]) -> dict[str, float]:
@@ -658,7 +683,7 @@ def replay(args: argparse.Namespace, emit: Callable[[str], None] | None = None) 
     if pred is None:
         fails.append("no predictions came out")
     else:
-        write_session(pred_csv, pred)
+        write_session(pred_csv, with_inputs(pred, src.measured))
         files.append(pred_csv)
         if src.measured is not None:
             rows = compare(pred, src.measured)

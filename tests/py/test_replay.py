@@ -1,0 +1,214 @@
+"""wheeltherm replay on the stdio back end: the real firmware binary, real python-can writers."""
+
+from __future__ import annotations
+
+import os
+import signal
+from collections.abc import Iterator
+from pathlib import Path
+
+import can
+import numpy as np
+import pytest
+
+from realdata import REALDATA
+from wheeltherm import cli, replay
+from wheeltherm.logio import is_input, load_dbc, read_log, session_to_frames, write_log
+from wheeltherm.session import Session, read_session, write_session
+
+ROOT = Path(__file__).resolve().parents[2]
+SAMPLE = ROOT / "data" / "sample_session.csv"
+DBC = load_dbc()
+
+
+@pytest.fixture(scope="session")
+def sample() -> Session:
+    return read_session(SAMPLE)
+
+
+def slice_csv(sample: Session, tmp: Path, t_from: float, seconds: float, name: str = "slice") -> Path:
+    """A stretch of the bundled session as its own CSV (time starting at 0)."""
+    m = (sample.time >= t_from) & (sample.time < t_from + seconds)
+    s = Session(sample.time[m] - sample.time[m][0], {k: v[m] for k, v in sample.channels.items()})
+    path = tmp / f"{name}.csv"
+    write_session(path, s)
+    return path
+
+
+def as_log(csv: Path, suffix: str) -> Path:
+    """The session as a log written by python-can's writer for the suffix (inputs and sensors)."""
+    path = csv.with_suffix(suffix)
+    write_log(session_to_frames(read_session(csv), DBC, predictions=False), path)
+    return path
+
+
+def wire(outputs: list[replay.Output]) -> list[tuple[int, int, bytes]]:
+    return [(o.tick, o.frame.arbitration_id, bytes(o.frame.data)) for o in outputs]
+
+
+def ecu_children() -> list[int]:
+    me = os.getpid()
+    pids = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            exe = os.readlink(f"/proc/{pid}/exe")
+            ppid = int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+        except OSError:
+            continue
+        if ppid == me and Path(exe) == replay.ECU_PATH.resolve():
+            pids.append(int(pid))
+    return pids
+
+
+class KillEcuAt(list):  # type: ignore[type-arg]
+    """Input frames that SIGKILL the running wheeltherm-ecu as frame n is taken."""
+
+    def __init__(self, frames: list[can.Message], n: int) -> None:
+        super().__init__(frames)
+        self.n = n
+        self.killed: list[int] = []
+
+    def __iter__(self) -> Iterator[can.Message]:
+        for i, f in enumerate(list.__iter__(self)):
+            if i == self.n:
+                self.killed = ecu_children()
+                for pid in self.killed:
+                    os.kill(pid, signal.SIGKILL)
+            yield f
+
+
+def kill_ecu_during(monkeypatch: pytest.MonkeyPatch, n: int) -> list[KillEcuAt]:
+    made: list[KillEcuAt] = []
+    real = replay.load_source
+
+    def load(*a, **kw):  # type: ignore[no-untyped-def]
+        src = real(*a, **kw)
+        src.inputs = KillEcuAt(src.inputs, n)
+        made.append(src.inputs)
+        return src
+
+    monkeypatch.setattr(replay, "load_source", load)
+    return made
+
+
+def test_stdio_replay_writes_record_predictions_plots(sample: Session, tmp_path: Path,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    csv = slice_csv(sample, tmp_path, 100.0, 20.0)
+    out = tmp_path / "out"
+    assert cli.main(["replay", str(csv), "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "0 CRC errors, 0 alive-counter jumps" in text
+    for name in ("pTyrePredFL", "TGasPredRR", "TLinerPredRL", "TDiscPredFR"):
+        assert name in text  # the summary table
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert pngs == ["slice_FL.png", "slice_FR.png", "slice_RL.png", "slice_RR.png"]
+    assert all((out / p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
+
+    rec = read_log(out / "slice.replay.log", DBC, require_inputs=False)
+    status = [f for f in rec.frames if f.arbitration_id == 0x210]
+    inputs = [f for f in rec.frames if is_input(DBC.get_message_by_frame_id(f.arbitration_id))]
+    src = replay.load_source(csv, DBC)
+    # One Status per tick: ticks 0 .. floor((t_last - t0) / 10 ms).
+    assert len(status) == (replay.to_us(src.inputs[-1].timestamp) - src.t0_us) // replay.TICK_US + 1
+    assert len(inputs) == len(src.inputs)
+
+    pred = read_session(out / "slice.pred.csv")
+    meas = read_session(csv)
+    # Compared with the measurement, not with itself: a cold-started model tracks the
+    # gas temperature within a few degrees over 20 s.
+    gas_err = np.nanmax(np.abs(pred["TGasPredFL"][200:] - meas["TTyreGasFL"][200: len(pred)]))
+    assert 0 < gas_err < 5.0
+
+
+def test_replay_never_overwrites(sample: Session, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    csv = slice_csv(sample, tmp_path, 0.0, 2.0)
+    out = tmp_path / "out"
+    assert cli.main(["replay", str(csv), "--out", str(out)]) == 0
+    before = {p: p.read_bytes() for p in out.iterdir()}
+    capsys.readouterr()
+    assert cli.main(["replay", str(csv), "--out", str(out)]) == 2
+    assert "exists; not overwritten" in capsys.readouterr().err
+    assert {p: p.read_bytes() for p in out.iterdir()} == before
+
+
+@pytest.mark.parametrize("suffix", [".log", ".asc", ".blf", ".trc"])
+def test_every_log_format_replays_to_the_same_outputs(sample: Session, tmp_path: Path, suffix: str) -> None:
+    csv = slice_csv(sample, tmp_path, 300.0, 5.0)
+    ref = replay.run_stdio(replay.load_source(csv, DBC))
+    got = replay.run_stdio(replay.load_source(as_log(csv, suffix), DBC))
+    assert ref.stopped is None and got.stopped is None
+    assert len(ref.outputs) > 500
+    assert wire(got.outputs) == wire(ref.outputs)
+
+
+def test_expect_passes_on_itself_and_catches_a_change(sample: Session, tmp_path: Path,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    csv = slice_csv(sample, tmp_path, 200.0, 5.0)
+    assert cli.main(["replay", str(csv), "--out", str(tmp_path / "a")]) == 0
+    golden = tmp_path / "a" / "slice.pred.csv"
+    assert cli.main(["replay", str(csv), "--out", str(tmp_path / "b"), "--expect", str(golden),
+                     "--tol", "0"]) == 0
+    g = read_session(golden)
+    g.channels["TLinerPredFL"] = g["TLinerPredFL"] + 0.5
+    shifted = tmp_path / "shifted.csv"
+    write_session(shifted, g)
+    capsys.readouterr()
+    assert cli.main(["replay", str(csv), "--out", str(tmp_path / "c"), "--expect", str(shifted)]) == 1
+    assert "tolerance exceeded: TLinerPredFL" in capsys.readouterr().out
+    assert cli.main(["replay", str(csv), "--out", str(tmp_path / "d"), "--expect", str(shifted),
+                     "--tol", "TLinerPred=0.6"]) == 0
+
+
+def test_bad_tolerance_is_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["replay", str(tmp_path / "x.csv"), "--tol", "TWhat=1"]) == 2
+    assert "--tol" in capsys.readouterr().err
+
+
+def test_foreign_log_has_no_input_frames(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out"
+    assert cli.main(["replay", str(REALDATA / "civic-type-r-turnonanddrive.log"), "--out", str(out)]) == 2
+    assert "no input frames for dbc/wheeltherm.dbc" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_corrupt_candump_line_is_named_and_what_came_before_is_kept(
+        sample: Session, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    log = as_log(slice_csv(sample, tmp_path, 50.0, 5.0), ".log")
+    lines = log.read_text().splitlines(keepends=True)
+    lines[999] = "(12.5) vcan0 1ZZ#0011\n"
+    log.write_text("".join(lines))
+    out = tmp_path / "out"
+    assert cli.main(["replay", str(log), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"{log}:1000:" in err
+    before = [ln.split()[2].split("#")[0] for ln in lines[:999]]
+    n_inputs = sum(is_input(DBC.get_message_by_frame_id(int(i, 16))) for i in before)
+    rec = read_log(out / "slice.replay.log", DBC, require_inputs=False).frames
+    assert sum(is_input(DBC.get_message_by_frame_id(f.arbitration_id)) for f in rec) == n_inputs
+    assert any(f.arbitration_id == 0x210 for f in rec)
+
+
+def test_truncated_blf_reports_the_offset_and_keeps_the_replay(
+        sample: Session, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    blf = as_log(slice_csv(sample, tmp_path, 50.0, 20.0), ".blf")
+    data = blf.read_bytes()
+    blf.write_bytes(data[: len(data) * 2 // 3])
+    out = tmp_path / "out"
+    assert cli.main(["replay", str(blf), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert str(blf) in err and ("truncated" in err or "broken at byte" in err)
+    assert any(ch.isdigit() for ch in err.split(str(blf), 1)[1])
+    rec = read_log(out / "slice.replay.log", DBC, require_inputs=False).frames
+    assert len([f for f in rec if f.arbitration_id == 0x210]) > 100
+
+
+def test_firmware_killed_mid_replay_is_reported(sample: Session, tmp_path: Path,
+                                                monkeypatch: pytest.MonkeyPatch,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    csv = slice_csv(sample, tmp_path, 0.0, 60.0)
+    made = kill_ecu_during(monkeypatch, 5000)
+    assert cli.main(["replay", str(csv), "--out", str(tmp_path / "out")]) == 1
+    assert made and made[0].killed, "the test did not find the ECU to kill"
+    text = capsys.readouterr().out
+    assert "firmware stopped" in text and "killed by signal 9" in text
+    assert (tmp_path / "out" / "slice.replay.log").exists()
