@@ -8,6 +8,8 @@ Figures (targets from issue 2 in brackets; reported met or not):
   fixed vs double, one-hour session: max |dT_liner|, |dp|  [0.05 degC, 0.5 mbar]
   replay through vcan: frames/s with --fast, real-time jitter and latency
     (wheeltherm.replay.bench_replay, inside tools/vcan-run)
+  diagnose of a 20-minute session: wall time                [< 60 s]
+    (tools/bench_diagnose.py)
 Further sections can be merged with --section NAME=JSONFILE.
 """
 
@@ -97,6 +99,14 @@ def replay_bench() -> dict:
         return {k: (round(v, 3) if isinstance(v, float) else v) for k, v in json.loads(out.read_text()).items()}
 
 
+def diagnose_bench() -> dict:
+    with tempfile.TemporaryDirectory(dir=REPO / "build") as tmp:
+        out = Path(tmp) / "diagnose.json"
+        subprocess.run([sys.executable, str(REPO / "tools" / "bench_diagnose.py"), "-o", str(out)],
+                       check=True, cwd=REPO)
+        return json.loads(out.read_text())
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="wheeltherm benchmark")
     ap.add_argument("--session", type=Path, default=REPO / "data" / "sample_session.csv")
@@ -113,6 +123,7 @@ def main(argv: list[str] | None = None) -> int:
                      "fixed_vs_double_1h": fixed_vs_double(args.car, args.params)}
     if not args.no_replay:
         results["replay_vcan"] = replay_bench()
+    results["diagnose_20min"] = diagnose_bench()
     for spec in args.section:
         name, _, path = spec.partition("=")
         results[name] = json.loads(Path(path).read_text())

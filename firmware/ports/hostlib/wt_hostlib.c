@@ -79,7 +79,7 @@ static void write_row(const wt_model_t *m, wt_hl_out_t *out)
 
 int wt_hl_run(const wt_params_t *params, const int32_t *in, int32_t n_ticks, wt_hl_out_t *out)
 {
-    static wt_model_t model;  /* the model is as large as in the firmware: no stack surprise */
+    wt_model_t model;  /* on the stack (about 1 KB): calls from several threads are safe */
     if (params == NULL || in == NULL || out == NULL || n_ticks < 0) { return -1; }
     wt_model_init(&model, params);
     for (int32_t k = 0; k < n_ticks; k++) {

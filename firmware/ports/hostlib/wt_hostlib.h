@@ -61,7 +61,7 @@ typedef double wt_hl_out_t;
 typedef int64_t wt_hl_out_t;
 #endif
 
-/* Returns 0, or -1 for bad arguments. */
+/* Returns 0, or -1 for bad arguments.  Reentrant: no state outlives a call. */
 int wt_hl_run(const wt_params_t *params, const int32_t *in, int32_t n_ticks, wt_hl_out_t *out);
 
 int wt_hl_is_double(void);
