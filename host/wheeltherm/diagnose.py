@@ -79,7 +79,6 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import can
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -94,7 +93,7 @@ from .logio import log as logio_log
 from .logio import session_to_frames
 from .metrics import PHASES, compare, phases
 from .params import Phys, _line_of, apply_toml, schema
-from .replay import TICK_US, Output, RunResult, Source, candump_line, predictions, to_us
+from .replay import RunResult, Source, predictions, run_stdio, to_us
 from .session import Session, read_session, resample, write_atomic
 
 log = logging.getLogger(__name__)
@@ -469,35 +468,13 @@ class _CounterJumps(logging.Filter):
         return "alive-counter" not in record.getMessage()
 
 
-def replay_decimated(src: Source, ecu: Path, every: int) -> list[Output]:
-    """``wheeltherm-ecu --stdio`` over the input frames; the output frames of
-    every ``every``-th tick, parsed by python-can.  Unlike ``replay.run_stdio``
-    this does not parse the million output lines of a 20-minute session one
-    by one (most of the replay's time): lines are kept or dropped by their
-    timestamp text first."""
-    if not ecu.is_file():
-        raise WheelthermError(ecu, None, None, "firmware binary missing")
-    text = "".join(candump_line(f) for f in src.inputs)
-    proc = subprocess.run([str(ecu), "--stdio"], input=text, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"{ecu} --stdio exited with {proc.returncode}: {proc.stderr[-500:]}")
-    kept = []
-    for line in proc.stdout.splitlines(keepends=True):
-        close = line.find(")")
-        if close < 0:
-            continue
-        sec, _, usec = line[1:close].partition(".")
-        tick = round((int(sec) * 1_000_000 + int(usec) - src.t0_us) / TICK_US)
-        if tick % every == 0:
-            kept.append(line)
-    return [Output(round((to_us(m.timestamp) - src.t0_us) / TICK_US), m)
-            for m in can.CanutilsLogReader(io.StringIO("".join(kept)))]
-
-
 def firmware_rmse(src: Source, session: Session, ecu: Path, t_from: float,
                   every: int = 50) -> dict[str, float]:
     """Held-out RMSE of the firmware's own predictions, replayed on stdio."""
-    outputs = replay_decimated(src, ecu, every)
+    run = run_stdio(src, ecu, every)
+    if run.stopped:
+        raise RuntimeError(run.stopped)
+    outputs = run.outputs
     quiet = _CounterJumps()
     logio_log.addFilter(quiet)
     try:

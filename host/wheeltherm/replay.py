@@ -33,6 +33,7 @@ firmware stopped, 2 bad input (from the CLI), after writing what was replayed.
 from __future__ import annotations
 
 import argparse
+import io
 import logging
 import math
 import os
@@ -42,7 +43,7 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -217,7 +218,20 @@ def candump_line(frame: can.Message) -> str:
     return f"({t // 1_000_000}.{t % 1_000_000:06d}) wt0 {frame.arbitration_id:03X}#{frame.data.hex().upper()}\n"
 
 
-def run_stdio(src: Source, ecu: Path = ECU_PATH) -> RunResult:
+def _line_tick(line: str, t0_us: int) -> int | None:
+    """Tick of a candump -L output line, read off its timestamp text."""
+    close = line.find(")")
+    if not line.startswith("(") or close < 0:
+        return None
+    sec, _, usec = line[1:close].partition(".")
+    return round((int(sec) * 1_000_000 + int(usec) - t0_us) / TICK_US)
+
+
+def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1) -> RunResult:
+    """The firmware on its stdio back end over the input frames.  With
+    every > 1 only every ``every``-th tick's output frames are parsed (picked
+    by their timestamp text: parsing a million lines is most of the time of a
+    long replay), and the record holds only those."""
     if not ecu.is_file():
         raise WheelthermError(ecu, None, None, "firmware binary missing (run `make build`)")
     proc = subprocess.Popen(
@@ -249,7 +263,11 @@ def run_stdio(src: Source, ecu: Path = ECU_PATH) -> RunResult:
     for t in threads:
         t.start()
     outputs: list[Output] = []
-    for msg in can.CanutilsLogReader(proc.stdout):
+    lines: Iterable[str] = proc.stdout
+    if every > 1:
+        lines = io.StringIO("".join(line for line in proc.stdout
+                                    if (k := _line_tick(line, src.t0_us)) is not None and k % every == 0))
+    for msg in can.CanutilsLogReader(lines):
         k = int(round((to_us(msg.timestamp) - src.t0_us) / TICK_US))
         outputs.append(Output(k, msg))
     rc = proc.wait()
