@@ -21,6 +21,7 @@ import pytest
 from wheeltherm import cli
 from wheeltherm.calibrate import Problem
 from wheeltherm.diagnose import AFFECTS, Diagnosis, diagnose
+from wheeltherm.logio import session_to_frames, write_log
 from wheeltherm.params import load_phys
 from wheeltherm.session import Session, write_session
 
@@ -152,6 +153,19 @@ def test_cli_end_to_end_with_firmware(sidewall_csv: Path, tmp_path: Path, capsys
                      "--json", str(out_json), "--no-firmware"]) == 2
     assert out_json.read_bytes() == before
     assert "not overwritten" in capsys.readouterr().err
+
+
+def test_can_log_input(sidewall: Session, tmp_path: Path) -> None:
+    """The same session as a recorded BLF log of the car's bus: decoded through the DBC,
+    diagnosed alike."""
+    log_path = tmp_path / "sidewall.blf"
+    write_log(session_to_frames(sidewall, predictions=False), log_path)
+    out_json = tmp_path / "d.json"
+    assert cli.main(["diagnose", str(log_path), "--car", str(CAR), "--report", str(tmp_path / "r"),
+                     "--json", str(out_json), "--no-firmware"]) == 0
+    res = json.loads(out_json.read_text())
+    assert res["named"] == ["sidewall_heating"]
+    assert res["final_rmse"]["pTyreRL"] < 0.5 * res["baseline_rmse"]["pTyreRL"]
 
 
 def _diag(tmp_path: Path, session: Path, *extra: str, car: Path = CAR) -> int:
