@@ -54,10 +54,10 @@ demo: build
 	$(VENV)/bin/wheeltherm replay $(SESSION) --out out/demo-$$(date +%Y%m%d-%H%M%S)
 
 # --- benchmark: figures printed and written to bench.json
-$(BUILD)/bench/bench_core: tools/bench/bench_core.c $(CORE_SRC) firmware/core/*.h firmware/app/wt_inputs.[ch] $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
+$(BUILD)/bench/bench_core: tools/bench/bench_core.c $(CORE_SRC) firmware/core/*.h firmware/ports/hostlib/*.[ch] firmware/app/wt_inputs.[ch] $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
 	@mkdir -p $(@D)
 	$(CC) $(CWARN) $(CFLAGS) -Ifirmware/core -Ifirmware/app -Ifirmware/ports/hostlib -I$(GEN) \
-	    $< $(CORE_SRC) firmware/app/wt_inputs.c $(GEN)/wt_params_table.c -o $@
+	    $< $(CORE_SRC) firmware/app/wt_inputs.c firmware/ports/hostlib/wt_hostlib.c $(GEN)/wt_params_table.c -o $@
 
 bench: build $(BUILD)/bench/bench_core
 	$(PY) tools/bench.py

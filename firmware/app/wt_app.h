@@ -66,10 +66,12 @@
  * STALE or MISSING; RUNNING otherwise.
  *
  * OverrunCount: ticks missed (wt_app_note_overrun), saturating at 255.
- * ClampCount: received input values that had to be clamped (counted once per
- * input and received frame, not per tick), saturating at 255.
- * AliveCounter: per output message, 0 in its first frame, +1 per frame sent,
- * wrapping 15 -> 0.  Crc: wt_crc.h.
+ * ClampCount: inputs that had to be clamped, counted once per input and tick
+ * in which a new frame of it arrived (the latest value of that tick decides,
+ * so a held value is not counted again), saturating at 255.
+ * AliveCounter: per output message, 0 in its first frame, +1 per frame handed
+ * to wt_port_send (whether or not the port got it onto the bus, so that a
+ * receiver sees the loss as a jump), wrapping 15 -> 0.  Crc: wt_crc.h.
  */
 
 /* Reset all state and the model; params must stay valid while the app runs. */

@@ -39,8 +39,9 @@ static void source(corner_flows_t *f, int node, wt_w_t p)
 
 /* What is the same for the four corners this tick. */
 typedef struct {
-    wt_x_t v_air_ms;
+    wt_x_t v_air_ms;        /* |v_x|, at most WT_V_AIR_MAX_MS */
     wt_x_t v2_m2s2;         /* v_x^2, for the downforce */
+    wt_x_t sel_to_bulk;     /* SEL share left to the bulk */
     wt_x_t v_slide_lat_ms;  /* v_x * |alpha|, alpha from a_y (same slip angle front and rear) */
     wt_x_t ay_over_g;       /* Fy = a_y / g * Fz (no aero) */
     wt_x_t g_rim_air, g_rim_gas, g_liner_gas, g_surf_air, g_side_air;
@@ -72,8 +73,10 @@ static int32_t table_index(wt_x_t pos, int32_t n, wt_x_t *frac)
 static void tick_common(const wt_model_t *m, tick_common_t *air)
 {
     const wt_params_t *p = m->params;
-    const wt_x_t v_air_ms = wt_abs(m->v_x_ms);
+    const wt_x_t v_air_ms = wt_min(wt_abs(m->v_x_ms), WT_X_INT(WT_V_AIR_MAX_MS));
     air->v_air_ms = v_air_ms;
+    const wt_x_t to_side = wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING)) ? p->sel_to_side[0] : WT_X_INT(0);
+    air->sel_to_bulk = wt_sub(wt_sub(WT_X_INT(1), p->sel_to_liner[0]), to_side);
     air->v2_m2s2 = wt_mul(m->v_x_ms, m->v_x_ms);
     air->v_slide_lat_ms = wt_mul(v_air_ms, wt_mul(wt_abs(m->a_y_ms2), p->alpha_per_ay[0]));
     air->ay_over_g = wt_mul(m->a_y_ms2, p->inv_g_s2_per_m[0]);
@@ -99,20 +102,30 @@ static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const tick_common_t *a
 
 static wt_x_t mean2(wt_x_t a, wt_x_t b) { return wt_mul(wt_add(a, b), WT_X_RATIO(1, 2)); }
 
-/* Vehicle speed, longitudinal and lateral acceleration (paper 000, Fig. 3). */
+/* Vehicle speed, yaw rate, longitudinal and lateral acceleration (paper 000, Fig. 3). */
 static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const wt_x_t *v_wheel)
 {
     const wt_params_t *p = m->params;
     const uint32_t driven = (uint32_t)p->driven_axle[0];
     const int braking = (in->p_brake_bar[0] > BRAKING_BAR) || (in->p_brake_bar[1] > BRAKING_BAR);
+    const int free_axle = (driven == 0u) ? 1 : 0;
+    /* yaw rate: the IMU's, or the free axle's right-minus-left speed over the track */
+    const wt_x_t yaw = in->imu_valid
+        ? in->yaw_rate_rad_s
+        : wt_mul(wt_sub(v_wheel[2 * free_axle + 1], v_wheel[2 * free_axle]), p->inv_track_per_m[0]);
+    /* in a left turn the right wheels run faster than the centre line by this */
+    const wt_x_t dv_side = wt_mul(yaw, p->half_track_m[0]);
+    wt_x_t v_centre[WT_CORNERS];
+    for (int c = 0; c < WT_CORNERS; c++) {
+        v_centre[c] = CORNER_IS_RIGHT(c) ? wt_sub(v_wheel[c], dv_side) : wt_add(v_wheel[c], dv_side);
+    }
     /* the undriven axle rolls freely except under braking, when the fastest
      * wheel slips least; with four driven wheels the slowest one is best */
-    const int free_axle = (driven == 0u) ? 1 : 0;
     wt_x_t v_x;
     if (braking) {
-        v_x = wt_max(wt_max(v_wheel[0], v_wheel[1]), wt_max(v_wheel[2], v_wheel[3]));
+        v_x = wt_max(wt_max(v_centre[0], v_centre[1]), wt_max(v_centre[2], v_centre[3]));
     } else if (driven == 2u) {
-        v_x = wt_min(wt_min(v_wheel[0], v_wheel[1]), wt_min(v_wheel[2], v_wheel[3]));
+        v_x = wt_min(wt_min(v_centre[0], v_centre[1]), wt_min(v_centre[2], v_centre[3]));
     } else {
         v_x = mean2(v_wheel[2 * free_axle], v_wheel[2 * free_axle + 1]);
     }
@@ -121,18 +134,16 @@ static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const w
         m->a_x_ms2 = in->a_long_ms2;
         m->a_y_ms2 = in->a_lat_ms2;
     } else {
-        /* a_x = d v_x / dt through a first-order filter; a_y = v_x * yaw rate
-         * from the free axle's wheel speed difference (right minus left) */
+        /* a_x = d v_x / dt through a first-order filter; a_y = v_x * yaw rate */
         const wt_x_t dv_dt = m->have_prev ? wt_mul(wt_sub(v_x, m->v_x_prev_ms), p->inv_dt_per_s[0])
                                           : WT_X_INT(0);
         m->a_x_ms2 = wt_add(m->a_x_ms2, wt_mul(wt_sub(dv_dt, m->a_x_ms2), p->ax_filter_alpha[0]));
-        const wt_x_t yaw = wt_mul(wt_sub(v_wheel[2 * free_axle + 1], v_wheel[2 * free_axle]),
-                                  p->inv_track_per_m[0]);
         m->a_y_ms2 = wt_mul(v_x, yaw);
     }
     m->v_x_prev_ms = v_x;
     m->have_prev = 1u;
     m->v_x_ms = v_x;
+    m->dv_side_ms = dv_side;
 }
 
 /* Fz, Fx, Fy, sliding speeds and heat sources of one corner. */
@@ -162,7 +173,9 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     ld->fy_n = wt_mul(tc->ay_over_g, fz_body);
 
     ld->v_wheel_ms = v_wheel;
-    ld->v_slide_long_ms = wt_sub(v_wheel, v_x);
+    /* against the ground speed of this wheel, not of the car's centre */
+    const wt_x_t v_ground = CORNER_IS_RIGHT(c) ? wt_add(v_x, m->dv_side_ms) : wt_sub(v_x, m->dv_side_ms);
+    ld->v_slide_long_ms = wt_sub(v_wheel, v_ground);
     ld->v_slide_lat_ms = tc->v_slide_lat_ms;
 
     /* [B] eqs 1, 6: Q_in = eta * M_brake * n_wheel */
@@ -177,10 +190,9 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     const wt_x_t p_factor = wt_clamp(
         wt_add(WT_X_INT(1), wt_mul(p->sel_p_sens_per_kpa[0], wt_sub(p->p_nom_kpa[0], p_gauge_kpa))),
         WT_X_RATIO(1, 2), WT_X_INT(2));
-    const wt_w_t sel_x1024 = wt_w_scale(wt_w_scale(wt_power(ld->fz_n, wt_abs(v_x)), p->sel_coeff_x1024[a]),
-                                        p_factor);
     ld->q_sel_w = wt_params_has(p, WT_EFFECT(STRAIN_ENERGY_LOSS))
-                      ? wt_w_scale(sel_x1024, WT_X_RATIO(1, 1024)) : 0;
+                      ? wt_w_ratio(wt_w_scale(wt_power(ld->fz_n, wt_abs(v_x)), p_factor), p->sel_coeff[a])
+                      : 0;
 }
 
 /* Disc and rim ([B] eqs 5-9). */
@@ -223,7 +235,7 @@ static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inpu
     flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(p->g_bulk_surf[0], t[WT_NODE_BULK], t[WT_NODE_SURF])); /* eq 7 */
     flow(f, WT_NODE_LINER, WT_NODE_BULK, wt_flux(p->g_liner_bulk[0], t[WT_NODE_LINER], t[WT_NODE_BULK])); /* eqs 7, 8 */
     flow(f, WT_NODE_GAS, WT_NODE_LINER, wt_flux(air->g_liner_gas, t[WT_NODE_GAS], t[WT_NODE_LINER])); /* eq 8 */
-    source(f, WT_NODE_BULK, wt_w_scale(ld->q_sel_w, p->sel_to_bulk[0]));          /* eq 5 */
+    source(f, WT_NODE_BULK, wt_w_scale(ld->q_sel_w, air->sel_to_bulk));           /* eq 5 */
     source(f, WT_NODE_LINER, wt_w_scale(ld->q_sel_w, p->sel_to_liner[0]));        /* eq 6 */
 
     if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) {
@@ -238,21 +250,6 @@ static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inpu
      * through the rim, which the lag parameter stands for. */
     if (wt_params_has(p, WT_EFFECT(TPMS_LAG))) {
         source(f, WT_NODE_TPMS, wt_flux(p->g_tpms[0], t[WT_NODE_GAS], t[WT_NODE_TPMS]));
-    }
-}
-
-static wt_gain_t node_gain(const wt_params_t *p, int c, int node)
-{
-    switch (node) {
-    case WT_NODE_DISC:      return p->gain_disc[CORNER_AXLE(c)];
-    case WT_NODE_RIM:       return p->gain_rim[0];
-    case WT_NODE_GAS:       return p->gain_gas[0];
-    case WT_NODE_LINER:     return p->gain_liner[0];
-    case WT_NODE_BULK:      return p->gain_bulk[0];
-    case WT_NODE_SURF:      return p->gain_surf[0];
-    case WT_NODE_SIDE_SURF: return p->gain_side_surf[0];
-    case WT_NODE_SIDE_BULK: return p->gain_side_bulk[0];
-    default:                return p->gain_tpms[0];
     }
 }
 
@@ -275,18 +272,27 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
     estimate_loads(m, c, in, air, v_wheel[c], gauge_pressure_kpa(p, s), &s->loads);
     brake_flows(p, c, in, air, &s->loads, &f);
     tyre_flows(p, c, in, air, &s->loads, &f);
-    /* nodes of disabled effects keep their start temperature */
-    const int last = wt_params_has(p, WT_EFFECT(TPMS_LAG)) ? WT_NODE_TPMS
-                     : wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING)) ? WT_NODE_SIDE_BULK : WT_NODE_SURF;
-    for (int n = 0; n <= last; n++) {
-        wt_integrate(&s->t_node[n], f.q[n], node_gain(p, c, n));
-    }
+    /* nodes of disabled effects get no flow and keep their start temperature */
+    const wt_gain_t *gain = m->gain[CORNER_AXLE(c)];
+    for (int n = 0; n < WT_NODES; n++) { wt_integrate(&s->t_node[n], f.q[n], gain[n]); }
 }
 
 void wt_model_init(wt_model_t *m, const wt_params_t *params)
 {
     memset(m, 0, sizeof *m);
     m->params = params;
+    for (int a = 0; a < WT_AXLES; a++) {
+        wt_gain_t *g = m->gain[a];
+        g[WT_NODE_DISC] = params->gain_disc[a];
+        g[WT_NODE_RIM] = params->gain_rim[0];
+        g[WT_NODE_GAS] = params->gain_gas[0];
+        g[WT_NODE_LINER] = params->gain_liner[0];
+        g[WT_NODE_BULK] = params->gain_bulk[0];
+        g[WT_NODE_SURF] = params->gain_surf[0];
+        g[WT_NODE_SIDE_SURF] = params->gain_side_surf[0];
+        g[WT_NODE_SIDE_BULK] = params->gain_side_bulk[0];
+        g[WT_NODE_TPMS] = params->gain_tpms[0];
+    }
 }
 
 void wt_model_start_corner(wt_model_t *m, int corner, wt_x_t t_gas_k, wt_x_t p_gauge_kpa,
@@ -332,7 +338,7 @@ double wt_model_corner_heat_j(const wt_model_t *m, int corner)
     double heat_j = 0.0;
     for (int n = 0; n < WT_NODES; n++) {
         if (n == WT_NODE_TPMS) { continue; }  /* an observer, not part of the corner */
-        heat_j += s->t_node[n] * ((double)WT_DT_MS / 1000.0) / node_gain(m->params, corner, n);
+        heat_j += s->t_node[n] * ((double)WT_DT_MS / 1000.0) / m->gain[CORNER_AXLE(corner)][n];
     }
     return heat_j;
 }

@@ -50,7 +50,7 @@ typedef struct {
     wt_x_t p_brake_bar[WT_AXLES];
     wt_x_t a_long_ms2;          /* used when imu_valid */
     wt_x_t a_lat_ms2;           /* used when imu_valid */
-    wt_x_t yaw_rate_rad_s;      /* reserved for estimators that use it */
+    wt_x_t yaw_rate_rad_s;      /* used when imu_valid */
     uint8_t imu_valid;
     wt_x_t throttle_frac;       /* 0..1 */
     wt_x_t t_air_k;
@@ -64,7 +64,7 @@ typedef struct {
     wt_x_t fz_n;
     wt_x_t fx_n;            /* < 0 braking */
     wt_x_t fy_n;
-    wt_x_t v_slide_long_ms; /* omega * R - v_x */
+    wt_x_t v_slide_long_ms; /* omega * R - ground speed of this wheel */
     wt_x_t v_slide_lat_ms;  /* v_x * |alpha| */
     wt_w_t q_brake_w;       /* friction power into the disc, eq 6 */
     wt_w_t q_fp_w;          /* friction power into the tread */
@@ -91,10 +91,12 @@ typedef struct {
 
 typedef struct {
     const wt_params_t *params;
+    wt_gain_t gain[WT_AXLES][WT_NODES];  /* dt/C per node, gathered from params at init */
     wt_corner_state_t corner[WT_CORNERS];
     wt_x_t v_x_ms;          /* vehicle speed estimate */
     wt_x_t a_x_ms2;         /* used longitudinal acceleration */
     wt_x_t a_y_ms2;         /* used lateral acceleration */
+    wt_x_t dv_side_ms;      /* yaw rate * track / 2: right wheels' excess speed */
     wt_x_t v_x_prev_ms;
     uint8_t have_prev;
 } wt_model_t;
@@ -111,8 +113,9 @@ void wt_model_step(wt_model_t *m, const wt_model_inputs_t *in);
 void wt_model_output(const wt_model_t *m, int corner, wt_corner_out_t *out);
 
 #ifdef WT_REFERENCE_DOUBLE
-/* Heat stored in a corner relative to 0 K, J: sum of C_i * T_i over all
- * nodes (C_i = dt / gain_i).  For the energy-conservation test. */
+/* Heat stored in a corner relative to 0 K, J: sum of C_i * T_i over the
+ * nodes of the corner (C_i = dt / gain_i), not the TPMS sensor, which only
+ * observes.  For the energy-conservation test. */
 double wt_model_corner_heat_j(const wt_model_t *m, int corner);
 #endif
 

@@ -22,9 +22,12 @@
  *   wt_gain_t   integration gain dt/C of a node, K/W    Q-9.40 in int32
  *                                                       (< 1.95e-3 K/W)
  *   wt_tk_t     temperature state of a node, K          Q15.48 in int64
- *   wt_ratio_t  fine ratio (p_ref/T_ref, kPa/K)         Q31.32 in int64
+ *   wt_ratio_t  fine ratio (p_ref/T_ref kPa/K, small    Q31.32 in int64
+ *               coefficients such as SEL / (Fz v))
  *
- * Rounding: every right shift adds half an LSB first (round half up).
+ * Rounding: every right shift of a result adds half an LSB first (round half
+ * up); the two exceptions are named where they are (wt_tk_to_x_floor, the low
+ * partial product of wt_ratio_mul), each below 2^-16 of its unit.
  * Saturation: every narrowing to int32 clamps to [INT32_MIN, INT32_MAX].
  */
 #ifndef WT_NUM_H
@@ -57,6 +60,7 @@ static inline wt_x_t wt_tk_to_x(wt_tk_t t) { return t; }
 static inline wt_x_t wt_tk_to_x_floor(wt_tk_t t) { return t; }
 static inline void wt_integrate(wt_tk_t *t, wt_wsum_t p, wt_gain_t gain) { *t += p * gain; }
 static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r) { return a * r; }
+static inline wt_w_t wt_w_ratio(wt_w_t p, wt_ratio_t r) { return p * r; }
 /* Raw CAN value to quantity: raw * num / den + offset_num / den. */
 static inline wt_x_t wt_x_from_raw(int32_t raw, int32_t num, int32_t den, int32_t offset_num)
 {
@@ -161,6 +165,12 @@ static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r)
     return wt_sat32(wt_rshift_round(hi + (lo >> 16), 16));
 }
 
+/* Q23.8 * Q31.32 -> Q23.8, for ratios below 0.5 (checked at compile time). */
+static inline wt_w_t wt_w_ratio(wt_w_t p, wt_ratio_t r)
+{
+    return wt_sat32(wt_rshift_round((int64_t)p * r, WT_Q_RATIO));
+}
+
 /* Raw CAN value to Q16.16: (raw * num + offset_num) / den, rounded. */
 static inline wt_x_t wt_x_from_raw(int32_t raw, int32_t num, int32_t den, int32_t offset_num)
 {
@@ -180,12 +190,22 @@ static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t of
 
 #endif /* WT_REFERENCE_DOUBLE */
 
+static inline wt_x_t wt_abs(wt_x_t a) { return (a < WT_X_INT(0)) ? wt_sub(WT_X_INT(0), a) : a; }
+static inline wt_x_t wt_min(wt_x_t a, wt_x_t b) { return (a < b) ? a : b; }
+static inline wt_x_t wt_max(wt_x_t a, wt_x_t b) { return (a > b) ? a : b; }
+static inline wt_x_t wt_clamp(wt_x_t a, wt_x_t lo, wt_x_t hi) { return wt_min(wt_max(a, lo), hi); }
+
 /* Radiative exchange (paper 000 eq 5): P = c * (T_a^4 - T_b^4) / 2^40, W, with
  * c = sigma / k_geom * 2^40 (so c fits Q16.16 with 5 significant digits).
  * Evaluated as (T_a^2 + T_b^2)(T_a + T_b)(T_a - T_b): keeps the sign and
  * avoids the cancellation and the 32-bit overflow of T^4 (7.4e9 at 20 degC). */
+#define WT_RAD_T_MAX_K 2048  /* radiating temperatures are clamped to [0, 2048] K */
+
 static inline wt_w_t wt_radiation(wt_x_t c, wt_x_t t_a_k, wt_x_t t_b_k)
 {
+    /* bounds the fixed-point products below 2^62 (a, b < 2^27 in Q16.16) */
+    t_a_k = wt_clamp(t_a_k, WT_X_INT(0), WT_X_INT(WT_RAD_T_MAX_K));
+    t_b_k = wt_clamp(t_b_k, WT_X_INT(0), WT_X_INT(WT_RAD_T_MAX_K));
 #ifdef WT_REFERENCE_DOUBLE
     return c * (t_a_k * t_a_k + t_b_k * t_b_k) * (t_a_k + t_b_k) * (t_a_k - t_b_k)
            / 1099511627776.0;
@@ -220,23 +240,18 @@ static inline int32_t wt_x_floor(wt_x_t x)
 }
 static inline wt_x_t wt_x_frac(wt_x_t x) { return wt_sub(x, WT_X_INT(wt_x_floor(x))); }
 
-static inline wt_x_t wt_abs(wt_x_t a) { return (a < WT_X_INT(0)) ? wt_sub(WT_X_INT(0), a) : a; }
-static inline wt_x_t wt_min(wt_x_t a, wt_x_t b) { return (a < b) ? a : b; }
-static inline wt_x_t wt_max(wt_x_t a, wt_x_t b) { return (a > b) ? a : b; }
-static inline wt_x_t wt_clamp(wt_x_t a, wt_x_t lo, wt_x_t hi) { return wt_min(wt_max(a, lo), hi); }
-
-/* Largest conductance a flux uses, W/K: bounds g * dT to 2^60 in the fixed
- * build (|dT| < 2^32 in Q16.16), so the product needs no overflow check. */
+/* Largest conductance a flux takes, W/K: bounds g * dT to 2^60 in the fixed
+ * build (|dT| < 2^32 in Q16.16), so the product needs no overflow check.
+ * wt_params_compile() holds every conductance, at the top air speed, below it. */
 #define WT_G_MAX_W_K 4096
 
 /* Heat flow from a to b through conductance g_w_per_k: g * (t_a - t_b), W. */
 static inline wt_w_t wt_flux(wt_x_t g_w_per_k, wt_x_t t_a_k, wt_x_t t_b_k)
 {
-    const wt_x_t g = wt_min(g_w_per_k, WT_X_INT(WT_G_MAX_W_K));
 #ifdef WT_REFERENCE_DOUBLE
-    return g * (t_a_k - t_b_k);
+    return g_w_per_k * (t_a_k - t_b_k);
 #else
-    return wt_sat32(wt_rshift_round((int64_t)g * ((int64_t)t_a_k - t_b_k), 2 * WT_Q_X - WT_Q_W));
+    return wt_sat32(wt_rshift_round((int64_t)g_w_per_k * ((int64_t)t_a_k - t_b_k), 2 * WT_Q_X - WT_Q_W));
 #endif
 }
 

@@ -50,7 +50,7 @@ int wt_param_info(int i, const char **name, int *kind, int *count, size_t *offse
 #define X_MAX        32767.0
 /* Explicit Euler at dt: keep dt * sum(G) / C well inside the stable range. */
 #define EULER_MAX    0.25
-#define V_MAX_MS     90.0
+#define V_MAX_MS     ((double)WT_V_AIR_MAX_MS)
 
 static const double effect_defaults[WT_EFFECT_COUNT] = {
 #define WT_X_ON(ID, name, on) (double)(on),
@@ -247,7 +247,9 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
     o->r_tyre_m[0] = r;
     o->inv_r_tyre_per_m[0] = 1.0 / r;
     o->inv_track_per_m[0] = 1.0 / track;
+    o->half_track_m[0] = track / 2.0;
     o->inv_dt_per_s[0] = 1.0 / DT_S;
+    need_positive(&c, "vehicle.accel_filter_tau_s", ph->vehicle_accel_filter_tau_s[0]);
     o->ax_filter_alpha[0] = DT_S / (ph->vehicle_accel_filter_tau_s[0] + DT_S);
     o->inv_g_s2_per_m[0] = 1.0 / G_MS2;
     const double axle_frac[WT_AXLES] = { ff, 1.0 - ff };
@@ -264,8 +266,11 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
         const int is_driven = (driven == 2.0) || ((int)driven == a);
         o->fx_drive_per_ax[a] = is_driven ? m / n_driven : 0.0;
         /* SEL grows with camber (paper 000 §4.2): camber factor folded in */
-        o->sel_coeff_x1024[a] = 1024.0 * ph->tyre_sel_coeff[0]
+        o->sel_coeff[a] = ph->tyre_sel_coeff[0]
             * (1.0 + ph->tyre_sel_camber_sens_per_rad2[0] * camber_rad[a] * camber_rad[a]);
+        if (!(o->sel_coeff[a] >= 0.0 && o->sel_coeff[a] < 0.5)) {
+            fail(&c, "tyre.sel_coeff (with camber)", o->sel_coeff[a], "must be within [0, 0.5)");
+        }
         o->g_exh_full[a] = (a == 1) ? ph->tyre_exhaust_h_w_m2k[0] * ph->tyre_exhaust_area_m2[0] : 0.0;
     }
     o->alpha_per_ay[0] = 1.0 / (G_MS2 * ph->vehicle_cornering_stiffness_per_load[0]);
@@ -315,15 +320,13 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
     o->sel_p_sens_per_kpa[0] = ph->tyre_sel_p_sens_per_bar[0] / 100.0;
 
     /* SEL split (paper 002 eqs 5-6, and "a large fraction of SEL is dissipated
-     * inside the sidewalls"): without sidewall nodes their share goes to bulk */
-    const double to_liner = ph->tyre_sel_to_liner[0];
-    const double to_side = (effects & WT_EFFECT(SIDEWALL_HEATING)) ? ph->tyre_sel_to_side[0] : 0.0;
+     * inside the sidewalls"); the model gives the bulk what is left */
+    const double to_liner = ph->tyre_sel_to_liner[0], to_side = ph->tyre_sel_to_side[0];
     need_fraction(&c, "tyre.sel_to_liner", to_liner);
-    need_fraction(&c, "tyre.sel_to_side", ph->tyre_sel_to_side[0]);
+    need_fraction(&c, "tyre.sel_to_side", to_side);
     if (to_liner + to_side > 1.0) { fail(&c, "tyre.sel_to_liner + sel_to_side", to_liner + to_side, "must be <= 1"); }
     o->sel_to_liner[0] = to_liner;
     o->sel_to_side[0] = to_side;
-    o->sel_to_bulk[0] = 1.0 - to_liner - to_side;
     o->t_exh_k[0] = ph->tyre_exhaust_temp_c[0] + C_TO_K;
 
     /* sidewalls: both walls lumped into one surface and one bulk node (eqs 9-12) */
@@ -375,27 +378,25 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
               o->g_side_air0[0] + o->g_side_air_per_v[0] * v + o->g_side_cond[0] + o->g_side_gas[0]);
     need_node(&c, "tpms sensor (tyre.tpms_tau_s)", o->gain_tpms[0], o->g_tpms[0]);
 
-    /* conductances within what a flux takes (wt_num.h) */
-    for (int i = 0; !c.failed; i++) {
-        const char *name; int kind, count; size_t off;
-        if (wt_param_info(i, &name, &kind, &count, &off) != 0) { break; }
-        if (strncmp(name, "g_", 2) != 0) { continue; }
-        const double *f = (const double *)(const void *)((const char *)o + off);
-        for (int j = 0; j < count; j++) {
-            if (f[j] * (name[strlen(name) - 1] == 'v' ? V_MAX_MS : 1.0) >= WT_G_MAX_W_K) {
-                fail(&c, name, f[j], "conductance beyond the W/K a flux takes (WT_G_MAX_W_K)");
-            }
-        }
+    /* every Q16.16 field must fit, and every conductance, at the top air
+     * speed, within what a flux takes (wt_num.h) */
+    const double g_at_v_max[] = {
+        o->g_rim_air0[0] + o->g_rim_air_per_v[0] * V_MAX_MS, o->g_rim_gas0[0] + o->g_rim_gas_per_v[0] * V_MAX_MS,
+        o->g_liner_gas0[0] + o->g_liner_gas_per_v[0] * V_MAX_MS, o->g_surf_air0[0] + o->g_surf_air_per_v[0] * V_MAX_MS,
+        o->g_side_air0[0] + o->g_side_air_per_v[0] * V_MAX_MS,
+    };
+    for (size_t i = 0; i < sizeof g_at_v_max / sizeof g_at_v_max[0]; i++) {
+        if (g_at_v_max[i] >= WT_G_MAX_W_K) { fail(&c, "air-speed conductance at WT_V_AIR_MAX_MS", g_at_v_max[i], "beyond WT_G_MAX_W_K"); }
     }
-
-    /* every Q16.16 field must fit */
     for (int i = 0; !c.failed; i++) {
         const char *name; int kind, count; size_t off;
         if (wt_param_info(i, &name, &kind, &count, &off) != 0) { break; }
         if (kind != WT_KIND_X) { continue; }
         const double *f = (const double *)(const void *)((const char *)o + off);
+        const int is_conductance = (strncmp(name, "g_", 2) == 0);
         for (int j = 0; j < count; j++) {
             if (!(fabs(f[j]) < X_MAX)) { fail(&c, name, f[j], "outside the Q16.16 range of the fixed build"); }
+            if (is_conductance && f[j] >= WT_G_MAX_W_K) { fail(&c, name, f[j], "conductance beyond WT_G_MAX_W_K"); }
         }
     }
     return c.failed ? -1 : 0;

@@ -29,6 +29,9 @@
 #define WT_KCONV_NB     5       /* blanking breakpoints 0, 25, ... 100 % */
 #define WT_KCONV_DV_MS  10
 #define WT_KCONV_DB_PCT 25
+/* Top air speed the model uses (400 rad/s, the DBC's top wheel speed, on a
+ * 0.3 m tyre); conductances are checked for it at compile time. */
+#define WT_V_AIR_MAX_MS 120
 
 /* Named physical effects: a parameter set enables or disables each. */
 #define WT_EFFECTS(X)                                                  \
@@ -65,6 +68,7 @@ enum wt_kind { WT_KIND_X = 0, WT_KIND_GAIN = 1, WT_KIND_RATIO = 2, WT_KIND_FLAGS
     X(r_tyre_m,           WT_KIND_X, 1)                                              \
     X(inv_r_tyre_per_m,   WT_KIND_X, 1)                                              \
     X(inv_track_per_m,    WT_KIND_X, 1)                                              \
+    X(half_track_m,       WT_KIND_X, 1)                                              \
     X(inv_dt_per_s,       WT_KIND_X, 1)                                              \
     X(ax_filter_alpha,    WT_KIND_X, 1)  /* first-order filter of dv/dt, per tick */ \
     X(fz_static_n,        WT_KIND_X, WT_AXLES)  /* per wheel                      */ \
@@ -97,12 +101,11 @@ enum wt_kind { WT_KIND_X = 0, WT_KIND_GAIN = 1, WT_KIND_RATIO = 2, WT_KIND_FLAGS
     X(g_surf_air0,        WT_KIND_X, 1)                                              \
     X(g_surf_air_per_v,   WT_KIND_X, 1)                                              \
     X(g_road,             WT_KIND_X, 1)                                              \
-    X(sel_coeff_x1024,    WT_KIND_X, WT_AXLES)  /* SEL/(Fz v) * 2^10, camber incl. */ \
+    X(sel_coeff,          WT_KIND_RATIO, WT_AXLES) /* SEL / (Fz v), camber included */ \
     X(sel_p_sens_per_kpa, WT_KIND_X, 1)                                              \
     X(p_nom_kpa,          WT_KIND_X, 1)         /* gauge                          */ \
-    X(sel_to_bulk,        WT_KIND_X, 1)                                              \
     X(sel_to_liner,       WT_KIND_X, 1)                                              \
-    X(sel_to_side,        WT_KIND_X, 1)                                              \
+    X(sel_to_side,        WT_KIND_X, 1)         /* with sidewall_heating; else bulk */ \
     X(g_exh_full,         WT_KIND_X, WT_AXLES)  /* at full throttle               */ \
     X(t_exh_k,            WT_KIND_X, 1)                                              \
     X(gain_side_surf,     WT_KIND_GAIN, 1)                                           \

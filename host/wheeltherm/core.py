@@ -73,7 +73,6 @@ class CoreLibrary:
         lib.wt_hl_out_name.argtypes = [ctypes.c_int]
         lib.wt_hl_out_q.argtypes = [ctypes.c_int]
         lib.wt_hl_params_size.restype = ctypes.c_size_t
-        lib.wt_hl_model_size.restype = ctypes.c_size_t
         lib.wt_hl_run.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int32, ctypes.c_void_p]
         lib.wt_hl_run.restype = ctypes.c_int
         lib.wt_param_info.argtypes = [ctypes.c_int, ctypes.POINTER(ctypes.c_char_p),
@@ -81,13 +80,19 @@ class CoreLibrary:
                                       ctypes.POINTER(ctypes.c_size_t)]
         lib.wt_effect_name.restype = ctypes.c_char_p
         lib.wt_effect_name.argtypes = [ctypes.c_int]
+        lib.wt_phys_info.argtypes = [ctypes.c_int, ctypes.POINTER(ctypes.c_char_p),
+                                     ctypes.POINTER(ctypes.c_char_p), ctypes.POINTER(ctypes.c_int),
+                                     ctypes.POINTER(ctypes.c_size_t), ctypes.POINTER(ctypes.c_int)]
+        lib.wt_phys_defaults.argtypes = [ctypes.c_void_p]
+        lib.wt_params_compile.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_char_p,
+                                          ctypes.c_size_t]
+        lib.wt_params_compile.restype = ctypes.c_int
         self.is_double = bool(lib.wt_hl_is_double())
         self.in_names = [lib.wt_hl_in_name(i).decode() for i in range(lib.wt_hl_in_cols())]
         n_out = lib.wt_hl_out_per_corner()
         self.out_names = [lib.wt_hl_out_name(i).decode() for i in range(n_out)]
         self.out_q = [lib.wt_hl_out_q(i) for i in range(n_out)]
         self.params_size = int(lib.wt_hl_params_size())
-        self.model_size = int(lib.wt_hl_model_size())
         self.param_fields = self._param_fields()
         self.effect_names = []
         while (name := lib.wt_effect_name(len(self.effect_names))) is not None:
@@ -123,23 +128,36 @@ def library(kind: str = "ref") -> CoreLibrary:
     return CoreLibrary(kind)
 
 
+def quantise_field(f: ParamField, values: np.ndarray) -> np.ndarray:
+    """One field's doubles as the fixed build's integers (round to nearest);
+    a value its type (int32, int64 for ratios, uint32 for flags) cannot hold
+    is refused."""
+    q = np.rint(np.asarray(values, dtype=np.float64) * float(1 << Q_SHIFT[f.kind]))
+    if f.kind == KIND_FLAGS:
+        lo, hi = 0.0, float(1 << 32)
+    elif f.kind == KIND_RATIO:
+        lo, hi = -float(1 << 63), float(1 << 63)
+    else:
+        lo, hi = -float(1 << 31), float(1 << 31)
+    # hi is exclusive: 2^63 - 1 is not a double, and a double below 2^63 fits.
+    if not np.isfinite(q).all() or (q < lo).any() or (q >= hi).any():
+        raise WheelthermError(None, None, f.name, f"{values} does not fit its fixed-point format")
+    return q.astype(np.int64)
+
+
 def quantise(compiled: ctypes.Array, ref: CoreLibrary, fix: CoreLibrary) -> ctypes.Array:
     """A reference (double) compiled parameter set in the fixed build's layout and
-    Q formats: round to nearest, refuse what the fixed build cannot hold."""
+    Q formats."""
     values = np.frombuffer(compiled, dtype=np.float64)
     buf = (ctypes.c_uint8 * fix.params_size)()
     fixed_fields = {f.name: f for f in fix.param_fields}
     for f in ref.param_fields:
         ff = fixed_fields[f.name]
-        v = values[f.offset // 8: f.offset // 8 + f.count]
-        q = np.rint(v * float(1 << Q_SHIFT[f.kind])).astype(np.int64)
-        width = 8 if f.kind == KIND_RATIO else 4
-        lo, hi = (-(1 << 63), (1 << 63) - 1) if width == 8 else (-(1 << 31), (1 << 31) - 1)
+        q = quantise_field(f, values[f.offset // 8: f.offset // 8 + f.count])
         if f.kind == KIND_FLAGS:
-            lo, hi = 0, (1 << 32) - 1
-        if (q < lo).any() or (q > hi).any():
-            raise WheelthermError(None, None, f.name, f"{v} does not fit the fixed-point format")
-        dtype = {8: np.int64, 4: np.uint32 if f.kind == KIND_FLAGS else np.int32}[width]
+            dtype: type[np.integer] = np.uint32
+        else:
+            dtype = np.int64 if f.kind == KIND_RATIO else np.int32
         np.frombuffer(buf, dtype=dtype, count=f.count, offset=ff.offset)[:] = q.astype(dtype)
     return buf
 

@@ -23,6 +23,7 @@ static wt_x_t dx(double v) { return v; }
 static double wd(wt_w_t v) { return v; }
 static double gd(wt_gain_t g) { return g; }
 static double td(wt_tk_t t) { return t; }
+static double rd(wt_ratio_t r) { return r; }
 #define REL_TOL 1e-9
 #define ABS_TOL_K 1e-9
 #else
@@ -31,6 +32,7 @@ static wt_x_t dx(double v) { return (wt_x_t)llround(v * 65536.0); }
 static double wd(wt_w_t v) { return (double)v / 256.0; }
 static double gd(wt_gain_t g) { return (double)g / 1099511627776.0; }
 static double td(wt_tk_t t) { return (double)t / 281474976710656.0; }
+static double rd(wt_ratio_t r) { return (double)r / 4294967296.0; }
 #define REL_TOL 2e-4
 #define ABS_TOL_K 2e-4
 #endif
@@ -258,9 +260,9 @@ static void test_strain_energy_loss(void **state)
     wt_model_step(&M, &IN);
     const wt_corner_loads_t *ld = &M.corner[WT_RR].loads;
     const double fz = xd(P.fz_static_n[1]);
-    const double sel = xd(P.sel_coeff_x1024[1]) / 1024.0 * fz * v;  /* at p = p_nom */
+    const double sel = rd(P.sel_coeff[1]) * fz * v;  /* at p = p_nom */
     assert_close(wd(ld->q_sel_w), sel, 0.05);
-    assert_close(node(WT_RR, WT_NODE_BULK) - 300.0, sel * xd(P.sel_to_bulk[0]) * gd(P.gain_bulk[0]), ABS_TOL_K);
+    assert_close(node(WT_RR, WT_NODE_BULK) - 300.0, sel * (1.0 - xd(P.sel_to_liner[0])) * gd(P.gain_bulk[0]), ABS_TOL_K);
     assert_close(node(WT_RR, WT_NODE_LINER) - 300.0, sel * xd(P.sel_to_liner[0]) * gd(P.gain_liner[0]), ABS_TOL_K);
 }
 
@@ -291,6 +293,23 @@ static void test_sidewall(void **state)
     assert_close(node(WT_FL, WT_NODE_GAS) - 300.0, -p_gas * gd(P.gain_gas[0]), ABS_TOL_K);
     assert_close(node(WT_FL, WT_NODE_SIDE_SURF) - 300.0, p_cond * gd(P.gain_side_surf[0]), ABS_TOL_K);
     assert_close(node(WT_FL, WT_NODE_SIDE_BULK) - 330.0, (p_gas - p_cond) * gd(P.gain_side_bulk[0]), ABS_TOL_K);
+}
+
+/* With sidewall_heating the sidewall bulk takes its share of SEL from the tread bulk. */
+static void test_sidewall_sel_share(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(STRAIN_ENERGY_LOSS) | WT_EFFECT(SIDEWALL_HEATING));
+    start(300.0);
+    const double v = 40.0;
+    for (int c = 0; c < WT_CORNERS; c++) { IN.omega_rad_s[c] = dx(v / xd(P.r_tyre_m[0])); }
+    wt_model_step(&M, &IN);
+    const double sel = wd(M.corner[WT_FL].loads.q_sel_w);
+    const double to_side = xd(P.sel_to_side[0]), to_liner = xd(P.sel_to_liner[0]);
+    assert_true(sel > 100.0 && to_side > 0.0);
+    assert_close(node(WT_FL, WT_NODE_SIDE_BULK) - 300.0, sel * to_side * gd(P.gain_side_bulk[0]), ABS_TOL_K);
+    assert_close(node(WT_FL, WT_NODE_BULK) - 300.0, sel * (1.0 - to_liner - to_side) * gd(P.gain_bulk[0]), ABS_TOL_K);
+    assert_close(node(WT_FL, WT_NODE_LINER) - 300.0, sel * to_liner * gd(P.gain_liner[0]), ABS_TOL_K);
 }
 
 /* tpms_lag: the reported gas temperature follows the gas with tau = C/G. */
@@ -381,18 +400,30 @@ static void test_steady_state_tyre(void **state)
     assert_close(node(WT_FL, WT_NODE_GAS), t_ss, 5e-3);
 }
 
-/* Saturation, not wrap: absurd inputs leave finite, bounded temperatures. */
+/* Saturation, not wrap: with the largest inputs the DBC allows and nothing to
+ * cool it, the disc heats until its state saturates (fixed build), and never
+ * once drops on the way; radiation to the rim stays a loss past 2048 K. */
 static void test_saturates(void **state)
 {
     (void)state;
-    P = base;
+    isolate(WT_EFFECT(BRAKE_RADIATION));
     start(300.0);
     for (int c = 0; c < WT_CORNERS; c++) { IN.omega_rad_s[c] = dx(400.0); }
     IN.p_brake_bar[0] = dx(250.0);
     IN.p_brake_bar[1] = dx(250.0);
-    for (int i = 0; i < 1000; i++) { wt_model_step(&M, &IN); }
-    const double t = node(WT_FL, WT_NODE_DISC);
-    assert_true(t > 300.0 && t < 32768.0);
+    double t_prev = node(WT_FL, WT_NODE_DISC), rim_prev = node(WT_FL, WT_NODE_RIM);
+    for (int i = 0; i < 12000; i++) {
+        wt_model_step(&M, &IN);
+        const double t = node(WT_FL, WT_NODE_DISC), rim = node(WT_FL, WT_NODE_RIM);
+        if (t < t_prev || rim < rim_prev) { fail_msg("tick %d: disc %.3f -> %.3f K, rim %.3f -> %.3f K", i, t_prev, t, rim_prev, rim); }
+        t_prev = t;
+        rim_prev = rim;
+    }
+#ifdef WT_REFERENCE_DOUBLE
+    assert_true(t_prev > 32768.0 && isfinite(t_prev));
+#else
+    assert_true(t_prev > 32767.0 && t_prev <= 32768.0);  /* the top of Q15.48 */
+#endif
 }
 
 int main(void)
@@ -410,6 +441,7 @@ int main(void)
         cmocka_unit_test(test_strain_energy_loss),
         cmocka_unit_test(test_exhaust_heating),
         cmocka_unit_test(test_sidewall),
+        cmocka_unit_test(test_sidewall_sel_share),
         cmocka_unit_test(test_tpms_lag),
         cmocka_unit_test(test_energy_conservation),
         cmocka_unit_test(test_steady_state_disc),

@@ -20,19 +20,22 @@ TEST_CORE_FIX := $(patsubst tests/c/%.c,$(TEST_DIR)/%_fix,$(TEST_CORE_SRC))
 TEST_APP_BIN  := $(patsubst tests/c/%.c,$(TEST_DIR)/%,$(TEST_APP_SRC))
 TEST_C_BINS   := $(TEST_CORE_REF) $(TEST_CORE_FIX) $(TEST_APP_BIN)
 TEST_INC      := -Ifirmware/core -Ifirmware/app -I$(GEN) -Itests/c
+# Undefined behaviour (signed overflow above all) fails a test instead of
+# passing unseen: the fixed-point code promises to saturate, never to wrap.
+TEST_SAN      := -fsanitize=undefined -fno-sanitize-recover=undefined
 
 $(TEST_CORE_REF): $(TEST_DIR)/%_ref: tests/c/%.c $(CORE_SRC) firmware/core/*.h $(TEST_C_HDR)
 	@mkdir -p $(@D)
-	$(CC) $(CWARN) $(CFLAGS) -DWT_REFERENCE_DOUBLE $(TEST_INC) $< $(CORE_SRC) -lcmocka -lm -o $@
+	$(CC) $(CWARN) $(CFLAGS) $(TEST_SAN) -DWT_REFERENCE_DOUBLE $(TEST_INC) $< $(CORE_SRC) -lcmocka -lm -o $@
 
 $(TEST_CORE_FIX): $(TEST_DIR)/%_fix: tests/c/%.c $(CORE_SRC) firmware/core/*.h $(TEST_C_HDR) $(GEN)/wt_params_table.c
 	@mkdir -p $(@D)
-	$(CC) $(CWARN) $(CFLAGS) $(TEST_INC) $< $(CORE_SRC) $(GEN)/wt_params_table.c -lcmocka -lm -o $@
+	$(CC) $(CWARN) $(CFLAGS) $(TEST_SAN) $(TEST_INC) $< $(CORE_SRC) $(GEN)/wt_params_table.c -lcmocka -lm -o $@
 
 $(TEST_APP_BIN): $(TEST_DIR)/%: tests/c/%.c $(CORE_SRC) $(APP_SRC) firmware/core/*.h $(APP_HDR) $(TEST_C_HDR) \
                  $(CAN_GEN) $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
 	@mkdir -p $(@D)
-	$(CC) $(CWARN) $(CFLAGS) $(TEST_INC) $< $(CORE_SRC) $(APP_SRC) $(GEN)/wheeltherm_can.c \
+	$(CC) $(CWARN) $(CFLAGS) $(TEST_SAN) $(TEST_INC) $< $(CORE_SRC) $(APP_SRC) $(GEN)/wheeltherm_can.c \
 	    $(GEN)/wt_params_table.c -lcmocka -o $@
 
 # Run every test, report each failure, fail at the end if any failed.

@@ -47,21 +47,18 @@ int main(int argc, char **argv)
 
     for (size_t k = 0; k < n; k++) {
         const int32_t *r = rows[k];
-        wt_raw_inputs_t raw = {
-            .n_wheel = { r[WT_HL_IN_nWheelFL], r[WT_HL_IN_nWheelFR], r[WT_HL_IN_nWheelRL], r[WT_HL_IN_nWheelRR] },
-            .p_brake = { r[WT_HL_IN_pBrakeF], r[WT_HL_IN_pBrakeR] },
-            .a_long = r[WT_HL_IN_aLong], .a_lat = r[WT_HL_IN_aLat], .yaw_rate = r[WT_HL_IN_yawRate],
-            .throttle = r[WT_HL_IN_rThrottle], .t_air = r[WT_HL_IN_TAir], .t_track = r[WT_HL_IN_TTrack],
-            .blanking = { r[WT_HL_IN_blankingFL], r[WT_HL_IN_blankingFR], r[WT_HL_IN_blankingRL], r[WT_HL_IN_blankingRR] },
-            .imu_valid = (uint8_t)(r[WT_HL_IN_imuValid] != 0),
-        };
+        wt_raw_inputs_t raw;
+        wt_hl_raw_row(r, &raw);
         (void)wt_inputs_to_model(&raw, &inputs[k]);
     }
 
     wt_model_init(&model, &wt_params_default);
+    /* every corner starts at once, from the first row's TPMS when it has one */
     for (int c = 0; c < WT_CORNERS; c++) {
-        wt_x_t p_kpa, t_k;
-        (void)wt_tpms_to_model(rows[0][WT_HL_IN_pTyreFL + c], rows[0][WT_HL_IN_TTyreGasFL + c], &p_kpa, &t_k);
+        wt_x_t p_kpa = wt_params_default.p_cold_kpa[0], t_k = wt_params_default.t_cold_k[0];
+        if (rows[0][WT_HL_IN_tpmsValidFL + c] != 0) {
+            (void)wt_tpms_to_model(rows[0][WT_HL_IN_pTyreFL + c], rows[0][WT_HL_IN_TTyreGasFL + c], &p_kpa, &t_k);
+        }
         wt_model_start_corner(&model, c, t_k, p_kpa, inputs[0].t_air_k);
     }
     const int64_t t0 = now_ns();

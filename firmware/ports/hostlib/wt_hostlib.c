@@ -3,6 +3,7 @@
  */
 #include "wt_hostlib.h"
 
+#include "wt_app.h"
 #include "wt_inputs.h"
 #include "wt_model.h"
 
@@ -24,7 +25,7 @@ static const int out_q[WT_HL_OUT_PER_CORNER] = {
 #undef WT_HL_X_OUT
 };
 
-static void raw_row(const int32_t *row, wt_raw_inputs_t *raw)
+void wt_hl_raw_row(const int32_t *row, wt_raw_inputs_t *raw)
 {
     for (int c = 0; c < WT_CORNERS; c++) {
         raw->n_wheel[c] = row[WT_HL_IN_nWheelFL + c];
@@ -41,14 +42,22 @@ static void raw_row(const int32_t *row, wt_raw_inputs_t *raw)
     raw->t_track = row[WT_HL_IN_TTrack];
 }
 
-static void start_corners(wt_model_t *m, const int32_t *row, const wt_model_inputs_t *in)
+/* As the app: a corner starts on its first valid TPMS reading, or, with none
+ * WT_APP_TPMS_WAIT_MS after the first input, from the parameters' cold fill. */
+static void start_corners(wt_model_t *m, const int32_t *row, int32_t row_index,
+                          const wt_model_inputs_t *in)
 {
+    const int32_t wait_rows = (int32_t)(WT_APP_TPMS_WAIT_MS / WT_DT_MS);
     for (int c = 0; c < WT_CORNERS; c++) {
-        if (m->corner[c].started || row[WT_HL_IN_tpmsValidFL + c] == 0) { continue; }
-        wt_x_t p_gauge_kpa, t_gas_k;
-        (void)wt_tpms_to_model(row[WT_HL_IN_pTyreFL + c], row[WT_HL_IN_TTyreGasFL + c],
-                               &p_gauge_kpa, &t_gas_k);
-        wt_model_start_corner(m, c, t_gas_k, p_gauge_kpa, in->t_air_k);
+        if (m->corner[c].started) { continue; }
+        if (row[WT_HL_IN_tpmsValidFL + c] != 0) {
+            wt_x_t p_gauge_kpa, t_gas_k;
+            (void)wt_tpms_to_model(row[WT_HL_IN_pTyreFL + c], row[WT_HL_IN_TTyreGasFL + c],
+                                   &p_gauge_kpa, &t_gas_k);
+            wt_model_start_corner(m, c, t_gas_k, p_gauge_kpa, in->t_air_k);
+        } else if (row_index >= wait_rows) {
+            wt_model_start_corner(m, c, m->params->t_cold_k[0], m->params->p_cold_kpa[0], in->t_air_k);
+        }
     }
 }
 
@@ -81,14 +90,16 @@ int wt_hl_run(const wt_params_t *params, const int32_t *in, int32_t n_ticks, wt_
 {
     wt_model_t model;  /* on the stack (about 1 KB): calls from several threads are safe */
     if (params == NULL || in == NULL || out == NULL || n_ticks < 0) { return -1; }
+    static const int32_t nothing_received[WT_HL_IN_COLS];
     wt_model_init(&model, params);
     for (int32_t k = 0; k < n_ticks; k++) {
-        const int32_t *row = &in[(size_t)k * WT_HL_IN_COLS];
+        /* the firmware's tick rule: what arrived at row k's time is applied at tick k + 1 */
+        const int32_t *row = (k == 0) ? nothing_received : &in[(size_t)(k - 1) * WT_HL_IN_COLS];
         wt_raw_inputs_t raw;
         wt_model_inputs_t mi;
-        raw_row(row, &raw);
+        wt_hl_raw_row(row, &raw);
         (void)wt_inputs_to_model(&raw, &mi);
-        start_corners(&model, row, &mi);
+        if (k > 0) { start_corners(&model, row, k - 1, &mi); }
         wt_model_step(&model, &mi);
         write_row(&model, &out[(size_t)k * WT_HL_OUT_COLS]);
     }
@@ -113,4 +124,3 @@ const char *wt_hl_out_name(int col)
 }
 int wt_hl_out_q(int col) { return (col >= 0 && col < WT_HL_OUT_PER_CORNER) ? out_q[col] : -1; }
 size_t wt_hl_params_size(void) { return sizeof(wt_params_t); }
-size_t wt_hl_model_size(void) { return sizeof(wt_model_t); }

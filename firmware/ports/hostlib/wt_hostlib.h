@@ -11,8 +11,14 @@
  *     tick, sample-and-hold already applied by the caller, in raw DBC units,
  *     so both builds see bit-identical inputs.  They go through the same
  *     wt_inputs_to_model() clamping and conversion as the firmware.
+ *   - Row k holds what arrived at t0 + 10 ms * k; as in the firmware (tick
+ *     rule of docs/ARCHITECTURE.md) it is applied at tick k + 1, and tick 0
+ *     runs with nothing received.  Output row k is tick k, at t0 + 10 ms * k,
+ *     so host and firmware predictions line up sample for sample.
  *   - A corner starts on the first row whose tpms_valid column is nonzero,
- *     from that row's TPMS pressure and gas temperature (as the app does).
+ *     from that row's TPMS pressure and gas temperature, or from the cold
+ *     fill of the parameters when none came within WT_APP_TPMS_WAIT_MS (as
+ *     the app does).
  *   - Output: n_ticks rows of WT_HL_OUT_COLS values (wt_hl_out_t).  Reference
  *     build: doubles in model units (K, kPa gauge, N, W, m/s).  Fixed build:
  *     the integers of the Q format of wt_hl_out_q(col).
@@ -23,6 +29,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include "wt_inputs.h"
 #include "wt_params.h"
 
 #define WT_HL_INPUTS(X)                                                    \
@@ -61,6 +68,9 @@ typedef double wt_hl_out_t;
 typedef int64_t wt_hl_out_t;
 #endif
 
+/* One input row into the raw input struct of firmware/app/wt_inputs.h. */
+void wt_hl_raw_row(const int32_t *row, wt_raw_inputs_t *raw);
+
 /* Returns 0, or -1 for bad arguments.  Reentrant: no state outlives a call. */
 int wt_hl_run(const wt_params_t *params, const int32_t *in, int32_t n_ticks, wt_hl_out_t *out);
 
@@ -71,6 +81,5 @@ int wt_hl_out_per_corner(void);
 const char *wt_hl_out_name(int col);  /* col < wt_hl_out_per_corner() */
 int wt_hl_out_q(int col);
 size_t wt_hl_params_size(void);
-size_t wt_hl_model_size(void);        /* RAM of the model state, bytes */
 
 #endif /* WT_HOSTLIB_H */

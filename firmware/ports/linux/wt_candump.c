@@ -76,7 +76,6 @@ int wt_candump_parse(const char *line, wt_candump_frame_t *f, const char **what)
 
     if (*p == '\r') { p++; }
     if (*p == '\0') { return 0; }
-    p = skip_blanks(line);
     p = parse_time(p, &f->t_us, what);
     if (p == NULL) { return -1; }
     if (!is_blank(*p)) { *what = "expected a blank after the timestamp"; return -1; }
