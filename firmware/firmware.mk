@@ -8,24 +8,25 @@ APP_HDR   := $(wildcard firmware/app/*.h)
 LINUX_SRC := $(wildcard firmware/ports/linux/*.c)
 LINUX_HDR := $(wildcard firmware/ports/linux/*.h)
 FW_INC    := -Ifirmware/core -Ifirmware/app -Ifirmware/ports/linux -I$(GEN)
-# Sections per function, collected at link time: drops what nothing calls,
-# notably the generated _is_in_phys_range(double) helpers.  -mgeneral-regs-only
+# Sections per function, collected at link time: drops what nothing calls.
+# -mgeneral-regs-only
 # (x86-64 and AArch64 GCC and clang) keeps the compiler itself from using
 # vector or x87 registers, so that "no FP instruction in the binary" holds by
 # construction and tests/py/test_ecu_stdio.py can check it strictly.
 FW_GC_CFLAGS  := -ffunction-sections -fdata-sections -mgeneral-regs-only
 FW_GC_LDFLAGS := -Wl,--gc-sections
 
-# Pack and unpack for every message.  `--node WheelTherm` would keep only what
-# the ECU uses (unpack the inputs, pack the outputs), but cantools 45.1 still
+# Pack and unpack for every message, by cantools' C generator without floating
+# point (tools/can_gen.py: as `generate_c_source --no-floating-point-numbers
+# --use-round`, less the _is_in_phys_range(double) helpers it still emits).
+# `--node WheelTherm` would keep only what the ECU uses, but cantools 45.1 then
 # emits pack/unpack for the signal-less Sync message while leaving its struct
 # out of the header, which does not compile with -Werror.  --gc-sections drops
 # the unused functions from the binary instead; the tests use the rest to play
 # the other nodes of the bus.
-$(CAN_GEN) &: $(DBC) firmware/firmware.mk | setup
+$(CAN_GEN) &: $(DBC) tools/can_gen.py firmware/firmware.mk | setup
 	@mkdir -p $(GEN)
-	$(VENV)/bin/cantools generate_c_source $(DBC) --database-name wheeltherm_can \
-	    --no-floating-point-numbers --use-round -o $(GEN)
+	$(PY) tools/can_gen.py $(DBC) --database-name wheeltherm_can -o $(GEN)
 
 $(GEN)/wt_can_scale.h: $(DBC) tools/dbc_scale.py | setup
 	@mkdir -p $(@D)

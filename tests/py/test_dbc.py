@@ -73,3 +73,16 @@ def test_status_has_a_state_for_every_input():
         assert s.length == 2 and s.choices is not None
         assert {str(v) for v in s.choices.values()} == {"OK", "STALE", "CLAMPED", "MISSING"}
     assert {"ModelState", "OverrunCount", "ClampCount"} <= {s.name for s in status.signals}
+
+
+def test_generated_firmware_code_has_no_floating_point():
+    """The CAN code the fixed firmware compiles comes from cantools (tools/can_gen.py)
+    and holds no float or double, not even in functions the linker would drop."""
+    import re
+
+    gen = ROOT / "build" / "gen"
+    for name in ("wheeltherm_can.c", "wheeltherm_can.h"):
+        text = (gen / name).read_text()
+        assert "cantools" in text  # generated, not hand-written
+        assert "_pack(" in text and "_unpack(" in text
+        assert not re.search(r"\b(double|float)\b", text), name
