@@ -5,8 +5,24 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# The kernel virtme-ng boots for the vcan tests: its package name differs by distribution.
+kernel_pkg() {
+    local f=${OS_RELEASE:-/etc/os-release} id="" id_like=""
+    if [ -r "$f" ]; then
+        id=$(. "$f" && echo "${ID:-}")
+        id_like=$(. "$f" && echo "${ID_LIKE:-}")
+    fi
+    case " $id $id_like " in
+        *" ubuntu "*) echo linux-image-generic ;;
+        *" debian "*) echo "linux-image-$(dpkg --print-architecture)" ;;
+        *) echo "setup: not Debian or Ubuntu (ID=$id ID_LIKE=$id_like): install a kernel image for" \
+                "virtme-ng and the packages of tools/setup.sh by hand" >&2
+           return 1 ;;
+    esac
+}
+
 APT_PKGS=(build-essential pkg-config libcmocka-dev valgrind cppcheck python3-venv
-          iproute2 kmod qemu-system-x86 linux-image-amd64 busybox-static)
+          iproute2 kmod qemu-system-x86 "$(kernel_pkg)" busybox-static)
 
 missing=()
 for p in "${APT_PKGS[@]}"; do
