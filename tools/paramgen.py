@@ -23,7 +23,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
 
-from wheeltherm.core import KIND_FLAGS, KIND_RATIO, Q_SHIFT, library  # noqa: E402
+from wheeltherm.core import KIND_FLAGS, KIND_RATIO, library, quantise_field  # noqa: E402
 from wheeltherm.errors import WheelthermError  # noqa: E402
 from wheeltherm.params import load_phys  # noqa: E402
 
@@ -34,13 +34,10 @@ def render(compiled: ctypes.Array, sources: list[str]) -> str:
     fixed_lines, double_lines = [], []
     for f in ref.param_fields:
         v = values[f.offset // 8: f.offset // 8 + f.count]
+        ints = quantise_field(f, v)
         if f.kind == KIND_FLAGS:
-            q = [f"0x{int(x):X}u" for x in v]
+            q = [f"0x{int(x):X}u" for x in ints]
         else:
-            ints = np.rint(v * float(1 << Q_SHIFT[f.kind])).astype(np.int64)
-            lim = (1 << 63) if f.kind == KIND_RATIO else (1 << 31)
-            if (np.abs(ints) >= lim).any():
-                raise WheelthermError(None, None, f.name, f"{v} does not fit its fixed-point format")
             suffix = "LL" if f.kind == KIND_RATIO else ""
             q = [f"{int(x)}{suffix}" for x in ints]
         fixed_lines.append(f"    .{f.name} = {{ {', '.join(q)} }},")

@@ -66,7 +66,6 @@ class Evaluation:
     rmse_fit: dict[str, float]
     rmse_test: dict[str, float]
     cost_fit: float                      # sum of squared normalised residuals
-    ok: bool = True
 
 
 @dataclass
@@ -75,7 +74,6 @@ class FitResult:
     phys: Phys
     evaluation: Evaluation
     nfev: int
-    message: str = ""
 
 
 class Problem:
@@ -159,7 +157,7 @@ class Problem:
         out = self.run(phys)
         if out is None:
             nan = {ch.name: math.nan for ch in self.channels}
-            return Evaluation({}, nan, dict(nan), math.inf, ok=False)
+            return Evaluation({}, nan, dict(nan), math.inf)
         pred = self.predictions(out)
         rmse_fit, rmse_test = {}, {}
         cost = 0.0
@@ -186,4 +184,4 @@ class Problem:
                             max_nfev=max_nfev)
         values = space.values(res.x)
         phys = space.phys(res.x)
-        return FitResult(values, phys, self.evaluate(phys), int(res.nfev), str(res.message))
+        return FitResult(values, phys, self.evaluate(phys), int(res.nfev))

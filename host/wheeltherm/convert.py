@@ -12,7 +12,7 @@ from pathlib import Path
 from .errors import WheelthermError
 from .logio import DecodeStats, EncodeStats, check_log_suffix, frames_to_session, load_dbc
 from .logio import read_log, session_to_frames, write_log
-from .session import read_session, write_session
+from .session import check_new, read_session, write_session
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -35,15 +35,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     q.set_defaults(func=log2csv)
 
 
-def _check_out(path: Path, force: bool) -> None:
-    # Fail before the work, not after it.
-    if path.exists() and not force:
-        raise WheelthermError(path, None, None, "exists; not overwritten (use --force)")
-
-
 def csv2log(args: argparse.Namespace) -> int:
     check_log_suffix(args.out)
-    _check_out(args.out, args.force)
+    check_new(args.out, args.force)
     session = read_session(args.session)
     stats = EncodeStats()
     frames = session_to_frames(session, load_dbc(), epoch=args.epoch,
@@ -54,7 +48,7 @@ def csv2log(args: argparse.Namespace) -> int:
 
 
 def log2csv(args: argparse.Namespace) -> int:
-    _check_out(args.out, args.force)
+    check_new(args.out, args.force)
     dbc = load_dbc()
     result = read_log(args.log, dbc)
     if result.partial and not args.allow_partial:
@@ -63,6 +57,5 @@ def log2csv(args: argparse.Namespace) -> int:
     stats = DecodeStats()
     session = frames_to_session(result.frames, dbc, source=str(args.log), stats=stats)
     write_session(args.out, session, overwrite=args.force)
-    print(f"{args.log}: {result.stats.summary()}; {stats.crc_errors} CRC errors, "
-          f"{stats.counter_errors} alive-counter jumps; {args.out}: {len(session)} rows")
+    print(f"{args.log}: {result.stats.summary()}; {stats.summary()}; {args.out}: {len(session)} rows")
     return 0

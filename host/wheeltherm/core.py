@@ -80,14 +80,16 @@ class CoreLibrary:
                                       ctypes.POINTER(ctypes.c_size_t)]
         lib.wt_effect_name.restype = ctypes.c_char_p
         lib.wt_effect_name.argtypes = [ctypes.c_int]
-        lib.wt_phys_info.argtypes = [ctypes.c_int, ctypes.POINTER(ctypes.c_char_p),
-                                     ctypes.POINTER(ctypes.c_char_p), ctypes.POINTER(ctypes.c_int),
-                                     ctypes.POINTER(ctypes.c_size_t), ctypes.POINTER(ctypes.c_int)]
-        lib.wt_phys_defaults.argtypes = [ctypes.c_void_p]
-        lib.wt_params_compile.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_char_p,
-                                          ctypes.c_size_t]
-        lib.wt_params_compile.restype = ctypes.c_int
         self.is_double = bool(lib.wt_hl_is_double())
+        if self.is_double:
+            # The physical schema and its compiler are only in the reference build.
+            lib.wt_phys_info.argtypes = [ctypes.c_int, ctypes.POINTER(ctypes.c_char_p),
+                                         ctypes.POINTER(ctypes.c_char_p), ctypes.POINTER(ctypes.c_int),
+                                         ctypes.POINTER(ctypes.c_size_t), ctypes.POINTER(ctypes.c_int)]
+            lib.wt_phys_defaults.argtypes = [ctypes.c_void_p]
+            lib.wt_params_compile.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_char_p,
+                                              ctypes.c_size_t]
+            lib.wt_params_compile.restype = ctypes.c_int
         self.in_names = [lib.wt_hl_in_name(i).decode() for i in range(lib.wt_hl_in_cols())]
         n_out = lib.wt_hl_out_per_corner()
         self.out_names = [lib.wt_hl_out_name(i).decode() for i in range(n_out)]

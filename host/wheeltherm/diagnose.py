@@ -22,8 +22,9 @@ Method (what the numbers in the report mean)
 4. Candidates.  Every effect of the catalogue that is off is switched on with
    its coefficient (``effects.EFFECT_COEFFICIENT``), and the coefficient is
    fitted together with the base knobs, on the fit part.  Candidates run in
-   parallel in forked worker processes (the core's batch runner keeps its
-   model state in a static, so threads would share it).
+   parallel in forked worker processes: the core is reentrant, but a fit's
+   Python side (scipy's least_squares, the residuals) holds the GIL, so
+   threads would take turns.
 5. Score.  Per measured quantity q (pTyre, TTyreGas, TLiner, TDisc) the
    held-out normalised RMS over the corners, E_q; the score of a candidate is
    sum_q ln(E_q before / E_q after).  Each quantity counts once whatever its
@@ -47,7 +48,7 @@ Method (what the numbers in the report mean)
    band, axle and corner, and per minute; tables and PNGs in the report.
 8. Firmware.  Unless ``--no-firmware``: the firmware is built twice with
    ``make BUILD=<tmp>/{before,after}``, once from the starting parameters and
-   once from the new ones, the session's input frames (``logio.session_to_frames``)
+   once from the new ones, the session's input frames (``replay.Source.from_session``)
    are replayed through ``wheeltherm-ecu --stdio``, and the held-out RMSE of
    the decoded predictions (``replay.predictions``, ``metrics.compare``) is
    printed side by side.  Only every 50th tick's output frames are parsed and
@@ -55,11 +56,11 @@ Method (what the numbers in the report mean)
    frames of a 20-minute replay would take longer than the diagnosis.
 
 Checks on input
-    A session without a measured channel that varies in both parts, a car file
-    whose tyre radius does not match the session (wheel speed x radius against
-    aLat / yawRate in corners, and a top speed no car reaches), a car file whose
-    cold pressure is far from the session's first TPMS readings, and unknown
-    effect names are WheelthermErrors (exit 2).  Outputs that exist are not
+    A truncated CAN log, a session without a measured channel that varies in
+    both parts, a car file whose tyre radius does not match the session (wheel
+    speed x radius against aLat / yawRate in corners, and a top speed no car
+    reaches), a car file whose cold pressure is far from the session's first
+    TPMS readings, and unknown effect names are WheelthermErrors (exit 2).  Outputs that exist are not
     overwritten without ``--force``.
 """
 
@@ -88,13 +89,12 @@ from . import effects as fx
 from .calibrate import FitResult, Problem
 from .core import CORNERS, REPO, Model
 from .errors import WheelthermError
-from .logio import LOG_SUFFIXES, DecodeStats, frames_to_session, is_input, load_dbc, read_log
+from .logio import LOG_SUFFIXES, DecodeStats, frames_to_session, load_dbc, read_log
 from .logio import log as logio_log
-from .logio import session_to_frames
 from .metrics import PHASES, compare, phases
 from .params import Phys, _line_of, apply_toml, schema
-from .replay import RunResult, Source, predictions, run_stdio, to_us
-from .session import Session, read_session, resample, write_atomic
+from .replay import NoPredictions, RunResult, Source, no_overlap, predictions, run_stdio
+from .session import Session, check_new, read_session, resample, write_atomic
 
 log = logging.getLogger(__name__)
 
@@ -130,8 +130,10 @@ AFFECTS: dict[str, tuple[str, ...]] = {
 def load_session(path: Path) -> Session:
     """A session CSV or a CAN log, on the 100 Hz grid the model steps on."""
     if path.suffix.lower() in LOG_SUFFIXES:
-        frames = read_log(path).frames
-        session = frames_to_session(frames, source=str(path))
+        result = read_log(path)
+        if result.partial:
+            raise WheelthermError(path, None, None, f"{result.partial_reason}: diagnose needs the whole log")
+        session = frames_to_session(result.frames, source=str(path))
     else:
         session = read_session(path)
     if len(session) < 2:
@@ -200,7 +202,6 @@ class Step:
     rmse_after: dict[str, float]
     coefficient: str | None
     value: float | None
-    candidates: list[tuple[str, float]]
 
 
 @dataclass
@@ -211,7 +212,6 @@ class Diagnosis:
     final: FitResult
     steps: list[Step] = field(default_factory=list)
     rounds: list[list[tuple[str, float]]] = field(default_factory=list)
-    knobs: list[str] = field(default_factory=list)
 
     @property
     def named(self) -> list[str]:
@@ -283,12 +283,12 @@ def _run_candidates(problem: Problem, start: Phys, current: FitResult, knobs: li
 def diagnose(problem: Problem, start: Phys, *, workers: int = 2) -> Diagnosis:
     problem.normalise_by(start)
     default_eval = problem.evaluate(start)
-    knobs = fx.base_knobs(start.effects())
+    knobs = list(fx.BASE_KNOBS)
     t0 = time.perf_counter()
     current = problem.fit(start, knobs, max_nfev=BASE_NFEV)
     log.info("base calibration (%s): %s in %.1f s", ", ".join(knobs),
              ", ".join(f"{k}={v:.4g}" for k, v in current.knobs.items()), time.perf_counter() - t0)
-    result = Diagnosis(start, default_eval.rmse_test, current, current, knobs=list(knobs))
+    result = Diagnosis(start, default_eval.rmse_test, current, current)
     for round_no in range(1, len(fx.effect_names()) + 1):
         off = [e for e, on in current.phys.effects().items() if not on]
         if not off:
@@ -305,12 +305,11 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2) -> Diagnosis:
             break
         value = best.fit.knobs.get(best.coefficient) if best.coefficient else None
         result.steps.append(Step(best.effect, best.score, current.evaluation.rmse_test,
-                                 best.fit.evaluation.rmse_test, best.coefficient, value, table))
+                                 best.fit.evaluation.rmse_test, best.coefficient, value))
         if best.coefficient:
             knobs = knobs + [best.coefficient]
         current = best.fit
     result.final = current
-    result.knobs = knobs
     return result
 
 
@@ -468,9 +467,10 @@ class _CounterJumps(logging.Filter):
         return "alive-counter" not in record.getMessage()
 
 
-def firmware_rmse(src: Source, session: Session, ecu: Path, t_from: float,
-                  every: int = 50) -> dict[str, float]:
-    """Held-out RMSE of the firmware's own predictions, replayed on stdio."""
+def firmware_rmse(src: Source, ecu: Path, t_from: float, every: int = 50) -> dict[str, float]:
+    """RMSE from ``t_from`` (time of ``src.measured``) of the firmware's own
+    predictions, replayed on stdio."""
+    assert src.measured is not None
     run = run_stdio(src, ecu, every)
     if run.stopped:
         raise RuntimeError(run.stopped)
@@ -480,17 +480,21 @@ def firmware_rmse(src: Source, session: Session, ecu: Path, t_from: float,
     try:
         pred = predictions(src, RunResult(outputs, [], len(src.inputs), len(outputs), 0.0),
                            load_dbc(), DecodeStats())
+    except NoPredictions as exc:
+        raise RuntimeError(f"{ecu}: no prediction frames decoded: {exc}") from None
     finally:
         logio_log.removeFilter(quiet)
-    if pred is None:
-        raise RuntimeError(f"{ecu}: no prediction frames decoded")
-    return {r.measured: r.rmse for r in compare(pred, session, t_from=t_from)}
+    rows = compare(pred, src.measured, t_from=t_from)
+    why = no_overlap(rows, pred, src.measured)
+    if why:
+        raise RuntimeError(f"{ecu}: {why}")
+    return {r.measured: r.rmse for r in rows}
 
 
 def _firmware_worker(key: str) -> dict[str, float]:
     src: Source = _WORK["src"]  # type: ignore[assignment]
     ecus: dict[str, Path] = _WORK["ecus"]  # type: ignore[assignment]
-    return firmware_rmse(src, src.measured, ecus[key], _WORK["t_from"])  # type: ignore[arg-type]
+    return firmware_rmse(src, ecus[key], _WORK["t_from"])  # type: ignore[arg-type]
 
 
 def run_firmware(session: Session, session_path: Path, car: Path, start_params: Path,
@@ -506,11 +510,10 @@ def run_firmware(session: Session, session_path: Path, car: Path, start_params: 
         params = {"before": start_params, "after": new_params}
         with ThreadPoolExecutor(max_workers=2) as pool:
             builds = {k: pool.submit(build_firmware, dirs[k], car, params[k]) for k in dirs}
-            frames = [f for f in session_to_frames(session, dbc, predictions=False)
-                      if is_input(dbc.get_message_by_frame_id(f.arbitration_id))]
+            src = Source.from_session(session, session_path, dbc)
             ecus = {k: b.result() for k, b in builds.items()}
-        _WORK.update(src=Source(session_path, frames, session, to_us(frames[0].timestamp)),
-                     ecus=ecus, t_from=t_from)
+        # t_from is session time; the replay's time starts at the first input frame.
+        _WORK.update(src=src, ecus=ecus, t_from=t_from - src.t0_us / 1e6)
         try:
             with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("fork")) as pp:
                 rmse = dict(zip(dirs, pp.map(_firmware_worker, dirs)))
@@ -568,8 +571,7 @@ def plot_residuals(before: Residuals, after: Residuals, quantity: str, t_split: 
     write_atomic(path, buf.getvalue(), overwrite)
 
 
-def plot_phases(loc_before: dict, loc_after: dict, scales: dict[str, float], path: Path,
-                overwrite: bool) -> None:
+def plot_phases(loc_before: dict, loc_after: dict, path: Path, overwrite: bool) -> None:
     quantities = list(next(iter(loc_before["phase"].values())).keys())
     fig = Figure(figsize=(11, 3.2), layout="constrained")
     FigureCanvasAgg(fig)
@@ -603,7 +605,7 @@ def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagno
     for q in quantities:
         plot_residuals(res_b, res_a, q, problem.t_split, windows, report_dir / f"residuals_{q}.png",
                        overwrite)
-    plot_phases(loc_b, loc_a, scales, report_dir / "phases.png", overwrite)
+    plot_phases(loc_b, loc_a, report_dir / "phases.png", overwrite)
 
     md = [f"# wheeltherm diagnose: {args.session}", "",
           f"Car `{args.car}`, parameters `{args.params or 'defaults'}`"
@@ -664,8 +666,7 @@ def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagno
 def _prepare_outputs(args: argparse.Namespace) -> Path:
     out_params = args.params_out or args.report / "params.toml"
     for p in (args.json, out_params):
-        if p.exists() and not args.force:
-            raise WheelthermError(p, None, None, "exists; not overwritten (use --force)")
+        check_new(p, args.force)
     if args.report.exists() and any(args.report.iterdir()) and not args.force:
         raise WheelthermError(args.report, None, None, "not empty; not overwritten (use --force)")
     return out_params

@@ -77,10 +77,8 @@ EFFECT_COEFFICIENT: dict[str, str] = {
 }
 
 # Always calibrated: the convection coefficients and pad friction, which every
-# car file guesses and every session pins down; plus the strain-energy
-# coefficient when that effect is on (the largest tyre heat source).
+# car file guesses and every session pins down.
 BASE_KNOBS: tuple[str, ...] = ("brake.front.pad_mu", "brake.rear.pad_mu", *KCONV_SCALES)
-BASE_IF_ENABLED: dict[str, str] = {}
 
 
 def effect_names() -> list[str]:
@@ -89,12 +87,6 @@ def effect_names() -> list[str]:
 
 def coefficient_of(effect: str) -> str | None:
     return EFFECT_COEFFICIENT.get(effect)
-
-
-def base_knobs(effects: dict[str, bool]) -> list[str]:
-    out = list(BASE_KNOBS)
-    out += [k for e, k in BASE_IF_ENABLED.items() if effects.get(e)]
-    return out
 
 
 class KnobSpace:

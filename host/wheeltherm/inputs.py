@@ -3,43 +3,27 @@ takes, so the host feeds the model exactly what the firmware would decode."""
 
 from __future__ import annotations
 
-import functools
-from pathlib import Path
 from typing import Mapping
 
-import cantools
 import numpy as np
 
 from .errors import WheelthermError
+from .logio import EncodeStats, signal
+from .logio import to_raw as dbc_to_raw
 
-REPO = Path(__file__).resolve().parents[2]
-DBC_PATH = REPO / "dbc" / "wheeltherm.dbc"
 CORNERS = ("FL", "FR", "RL", "RR")
 OPTIONAL_ZERO = ("aLong", "aLat", "yawRate", "rThrottle")
 TPMS_OK_STATUS = (0, 1)  # OK, LOW_BATTERY
 
 
-@functools.cache
-def dbc() -> cantools.database.Database:
-    return cantools.database.load_file(str(DBC_PATH))
-
-
-@functools.cache
-def signal(name: str) -> cantools.database.can.Signal:
-    for message in dbc().messages:
-        for sig in message.signals:
-            if sig.name == name:
-                return sig
-    raise KeyError(name)
-
-
 def to_raw(name: str, values: np.ndarray) -> np.ndarray:
-    """Physical values of a DBC signal to raw integers (round to nearest);
-    NaN becomes 0 (the caller marks validity separately)."""
-    sig = signal(name)
-    v = np.nan_to_num(np.asarray(values, dtype=np.float64), nan=sig.offset)
-    raw = np.rint((v - sig.offset) / sig.scale)
-    return np.clip(raw, -(2**31), 2**31 - 1).astype(np.int32)
+    """Physical values of a DBC signal to raw integers as a CAN frame carries
+    them (rounded, clamped into the DBC range); NaN becomes 0 (the caller marks
+    validity separately)."""
+    v = np.asarray(values, dtype=np.float64)
+    raw, _ = dbc_to_raw(signal(name), v, EncodeStats())
+    raw[~np.isfinite(v)] = 0
+    return raw.astype(np.int32)
 
 
 def _present(channels: Mapping[str, np.ndarray], name: str, n: int) -> np.ndarray:

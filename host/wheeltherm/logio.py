@@ -51,7 +51,7 @@ from cantools.database.can import Message as DbcMessage
 from cantools.database.can import Signal
 
 from .errors import WheelthermError
-from .session import CHANNELS, REQUIRED, Kind, Session, commit_temp, grid, hold
+from .session import CHANNELS, REQUIRED, Kind, Session, check_new, commit_temp, grid, hold
 
 log = logging.getLogger(__name__)
 
@@ -88,6 +88,26 @@ def is_input(msg: DbcMessage) -> bool:
         s.name in CHANNELS and CHANNELS[s.name].kind in (Kind.INPUT, Kind.TPMS)
         for s in msg.signals
     )
+
+
+def input_frames(frames: Iterable[can.Message], dbc: Database) -> list[can.Message]:
+    """The frames of input messages: what goes to the firmware."""
+    out = []
+    for f in frames:
+        msg = _dbc_message(dbc, f)
+        if msg is not None and is_input(msg):
+            out.append(f)
+    return out
+
+
+@functools.lru_cache(maxsize=4)
+def _signals_by_name(db: Database) -> dict[str, Signal]:
+    return {s.name: s for m in db.messages for s in m.signals}
+
+
+def signal(name: str, dbc: Database | None = None) -> Signal:
+    """The DBC signal of that name (KeyError if there is none)."""
+    return _signals_by_name(dbc if dbc is not None else load_dbc())[name]
 
 
 def _data_signals(msg: DbcMessage) -> list[Signal]:
@@ -128,10 +148,11 @@ class EncodeStats:
     skipped: Counter[str] = field(default_factory=Counter)  # frames with an unsendable NaN
 
 
-def _to_raw(
+def to_raw(
     sig: Signal, values: np.ndarray, stats: EncodeStats
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Raw integers for physical values, and a mask of instants that cannot be sent."""
+    """Raw integers for physical values, clamped into the DBC range, NaN as the
+    not-available code; and a mask of instants that cannot be sent."""
     lo_raw, hi_raw = _raw_limits(sig)
     nan = ~np.isfinite(values)
     lo = sig.minimum if sig.minimum is not None else float(_phys(sig, lo_raw))
@@ -210,7 +231,7 @@ def session_to_frames(
                 values = np.zeros(len(t))
             else:
                 values = np.full(len(t), np.nan)
-            raws[s.name], unsendable = _to_raw(s, values, st)
+            raws[s.name], unsendable = to_raw(s, values, st)
             bad |= unsendable
         rows = (
             _tpms_rows(list(raws.values()), t)
@@ -268,6 +289,13 @@ class DecodeStats:
     bad_length: int = 0
     out_of_range: Counter[str] = field(default_factory=Counter)
     trimmed_s: float = 0.0  # dropped from the start until every required channel had a value
+
+    def summary(self) -> str:
+        return (
+            f"{self.crc_errors} CRC errors, {self.counter_errors} alive-counter jumps, "
+            f"{self.bad_length} frames shorter than their message, "
+            f"{sum(self.out_of_range.values())} values outside the DBC range"
+        )
 
 
 def _dbc_message(db: Database, frame: can.Message) -> DbcMessage | None:
@@ -334,6 +362,8 @@ def frames_to_session(
             "%s: %d CRC errors, %d alive-counter jumps in output frames",
             source, st.crc_errors, st.counter_errors,
         )
+    if st.bad_length:
+        log.warning("%s: %d frames shorter than their DBC message, skipped", source, st.bad_length)
     if first_any is None:
         raise WheelthermError(source, None, None, f"no frames of {DBC_NAME}")
     origin = t0 if t0 is not None else (first_input if first_input is not None else first_any)
@@ -360,6 +390,8 @@ def frames_to_session(
                 st.out_of_range[sig.name] += int(np.count_nonzero(outside))
             channel_series[sig.name] = (t_arr, values)
 
+    for name, n in st.out_of_range.items():
+        log.warning("%s: %s: %d values outside the DBC range", source, name, n)
     start = origin
     if require_inputs:
         for name in REQUIRED:
@@ -640,8 +672,7 @@ def write_log(
     """Write frames with python-can's writer for the suffix; atomic, no overwrite unless asked."""
     p = Path(path)
     suffix = check_log_suffix(p)
-    if not overwrite and p.exists():
-        raise WheelthermError(p, None, None, "exists; not overwritten (use --force)")
+    check_new(p, overwrite)
     # The temp file keeps the suffix: some writers look at the name.
     fd, tmp = tempfile.mkstemp(prefix=f".{p.stem}.", suffix=suffix, dir=p.parent or ".")
     os.close(fd)

@@ -48,9 +48,6 @@ class PhysField:
 @functools.cache
 def schema() -> dict[str, PhysField]:
     lib = library("ref").lib
-    lib.wt_phys_info.argtypes = [ctypes.c_int, ctypes.POINTER(ctypes.c_char_p),
-                                 ctypes.POINTER(ctypes.c_char_p), ctypes.POINTER(ctypes.c_int),
-                                 ctypes.POINTER(ctypes.c_size_t), ctypes.POINTER(ctypes.c_int)]
     fields: dict[str, PhysField] = {}
     sec, key = ctypes.c_char_p(), ctypes.c_char_p()
     count, off, flags = ctypes.c_int(), ctypes.c_size_t(), ctypes.c_int()
@@ -114,7 +111,6 @@ class Phys:
         lib = lib or library("ref")
         out = (ctypes.c_uint8 * lib.params_size)()
         err = ctypes.create_string_buffer(256)
-        lib.lib.wt_params_compile.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_size_t]
         rc = lib.lib.wt_params_compile(self.values.ctypes.data_as(ctypes.c_void_p), ctypes.addressof(out),
                                        err, ctypes.sizeof(err))
         if rc != 0:

@@ -53,11 +53,12 @@ from cantools.database.can import Database
 from tqdm import tqdm
 
 from .errors import WheelthermError
-from .logio import DBC_NAME, DecodeStats, frames_to_session, is_e2e, is_input, load_dbc
-from .logio import read_log, session_to_frames, write_log
-from .metrics import compare, format_table
+from .logio import DBC_NAME, DecodeStats, check_log_suffix, frames_to_session, input_frames, is_e2e
+from .logio import load_dbc, read_log, session_to_frames, write_log
+from .metrics import ErrorRow, compare, format_table
 from .plots import plot_corners
-from .session import CHANNELS, CORNERS, Kind, Session, hold, read_session, write_session
+from .session import CHANNELS, CORNERS, Kind, Session, check_new, hold, read_session
+from .session import write_session
 
 log = logging.getLogger(__name__)
 
@@ -81,6 +82,10 @@ class FirmwareStopped(Exception):
     """The ECU process ended, or went silent, before the replay was done."""
 
 
+class NoPredictions(Exception):
+    """No prediction could be decoded from the ECU's output frames."""
+
+
 @dataclass(frozen=True)
 class BusIds:
     status: int
@@ -99,13 +104,31 @@ class BusIds:
 class Source:
     path: Path
     inputs: list[can.Message]  # sorted by time, only input messages of the DBC
-    measured: Session | None
-    t0_us: int
+    measured: Session | None  # session time = time since the first input frame, as predictions()
+    t0_us: int  # frame time of the first input frame
     broken: WheelthermError | None = None  # the log broke here; inputs hold what came before
+
+    @classmethod
+    def from_session(cls, session: Session, path: Path, dbc: Database) -> Source:
+        """The session's input frames (frame time = session time) and the session
+        itself as the measurement, moved to start where the first input frame is."""
+        inputs = input_frames(session_to_frames(session, dbc, predictions=False), dbc)
+        if not inputs:
+            raise WheelthermError(path, None, None, f"no input frames for {DBC_NAME}")
+        t0_us = to_us(inputs[0].timestamp)
+        measured = Session(session.time - t0_us / 1e6, session.channels, source=session.source)
+        return cls(path, inputs, measured, t0_us)
 
 
 def to_us(ts: float) -> int:
     return int(round(ts * 1e6))
+
+
+def last_tick(t_us: int, t0_us: int) -> int:
+    """The last tick run at or before t: tick k runs at t0 + 10 ms * k, a frame
+    at t goes before tick last_tick(t) + 1, and an output stamped at tick k's
+    time belongs to tick k."""
+    return (t_us - t0_us) // TICK_US
 
 
 def _read_prefix(path: Path, err: WheelthermError, dbc: Database) -> list[can.Message]:
@@ -127,13 +150,7 @@ def _read_prefix(path: Path, err: WheelthermError, dbc: Database) -> list[can.Me
 def load_source(path: Path, dbc: Database, *, allow_partial: bool = False) -> Source:
     broken: WheelthermError | None = None
     if path.suffix.lower() == ".csv":
-        session = read_session(path)
-        frames = session_to_frames(session, dbc, predictions=False)
-        measured: Session | None = session
-        inputs = [f for f in frames if is_input(dbc.get_message_by_frame_id(f.arbitration_id))]
-        if not inputs:
-            raise WheelthermError(path, None, None, f"no input frames for {DBC_NAME}")
-        return Source(path, inputs, measured, to_us(inputs[0].timestamp))
+        return Source.from_session(read_session(path), path, dbc)
     try:
         result = read_log(path, dbc)
         frames = result.frames
@@ -146,23 +163,19 @@ def load_source(path: Path, dbc: Database, *, allow_partial: bool = False) -> So
         frames = _read_prefix(path, exc, dbc)
         broken = exc
     frames = sorted(frames, key=lambda f: f.timestamp)
-    inputs = [f for f in frames if is_input(dbc.get_message_by_frame_id(f.arbitration_id))]
+    inputs = input_frames(frames, dbc)
     if not inputs:
         if broken is not None:
             raise broken
         raise WheelthermError(path, None, None, f"no input frames for {DBC_NAME}")
     t0 = inputs[0].timestamp
+    measured: Session | None
     try:
         measured = frames_to_session(frames, dbc, source=str(path), t0=t0, require_inputs=False)
     except WheelthermError as exc:
         log.warning("%s: no measured channels to compare with (%s)", path, exc.message)
         measured = None
     return Source(path, inputs, measured, to_us(t0), broken)
-
-
-def tick_of(t_us: int, t0_us: int) -> int:
-    """The tick a frame goes before: the first k with t < t0 + 10 ms * k."""
-    return (t_us - t0_us) // TICK_US + 1
 
 
 # --- results ------------------------------------------------------------------------
@@ -224,7 +237,7 @@ def _line_tick(line: str, t0_us: int) -> int | None:
     if not line.startswith("(") or close < 0:
         return None
     sec, _, usec = line[1:close].partition(".")
-    return round((int(sec) * 1_000_000 + int(usec) - t0_us) / TICK_US)
+    return last_tick(int(sec) * 1_000_000 + int(usec), t0_us)
 
 
 def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1) -> RunResult:
@@ -268,8 +281,7 @@ def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1) -> RunResult:
         lines = io.StringIO("".join(line for line in proc.stdout
                                     if (k := _line_tick(line, src.t0_us)) is not None and k % every == 0))
     for msg in can.CanutilsLogReader(lines):
-        k = int(round((to_us(msg.timestamp) - src.t0_us) / TICK_US))
-        outputs.append(Output(k, msg))
+        outputs.append(Output(last_tick(to_us(msg.timestamp), src.t0_us), msg))
     rc = proc.wait()
     for t in threads:
         t.join()
@@ -284,7 +296,7 @@ def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1) -> RunResult:
     elif err:
         log.warning("wheeltherm-ecu: %s", err)
     # The stdio record interleaves as the ECU saw it: tick k's outputs, then the frames due before k+1.
-    keyed = [((tick_of(to_us(f.timestamp), src.t0_us) - 1, 1, i), f) for i, f in enumerate(src.inputs[: written[0]])]
+    keyed = [((last_tick(to_us(f.timestamp), src.t0_us), 1, i), f) for i, f in enumerate(src.inputs[: written[0]])]
     keyed += [((o.tick, 0, i), o.frame) for i, o in enumerate(outputs)]
     record = [f for _, f in sorted(keyed, key=lambda x: x[0])]
     ticks = len({o.tick for o in outputs})
@@ -389,8 +401,8 @@ def _deep_receive_queue(bus: can.BusABC) -> None:
 def run_bus_fast(src: Source, bus: can.BusABC, ecu: Ecu | None, ids: BusIds) -> RunResult:
     by_tick: dict[int, list[can.Message]] = {}
     for f in src.inputs:
-        by_tick.setdefault(tick_of(to_us(f.timestamp), src.t0_us), []).append(f)
-    last_tick = (to_us(src.inputs[-1].timestamp) - src.t0_us) // TICK_US
+        by_tick.setdefault(last_tick(to_us(f.timestamp), src.t0_us) + 1, []).append(f)
+    end = last_tick(to_us(src.inputs[-1].timestamp), src.t0_us)
     record: list[can.Message] = []
     outputs: list[Output] = []
     sent = 0
@@ -399,12 +411,12 @@ def run_bus_fast(src: Source, bus: can.BusABC, ecu: Ecu | None, ids: BusIds) -> 
     bar = _progress(len(src.inputs), "replay --fast")
     start = time.perf_counter()
     k = 0
-    for k in range(last_tick + 2):
+    for k in range(end + 2):
         for f in by_tick.get(k, ()):
             bus.send(_wire(f))
             sent += 1
         bar.update(len(by_tick.get(k, ())))
-        if k > last_tick:
+        if k > end:
             break  # the frames after the last tick: applied, as stdio does, but no tick follows
         bus.send(sync)
         got_status = False
@@ -513,10 +525,11 @@ def _timing(record: Sequence[can.Message], ids: BusIds, t0_bus: float | None) ->
 # --- analysis -------------------------------------------------------------------------
 
 
-def predictions(src: Source, run: RunResult, dbc: Database, stats: DecodeStats) -> Session | None:
-    """Predictions on the log's time axis (session time from the first input frame)."""
+def predictions(src: Source, run: RunResult, dbc: Database, stats: DecodeStats) -> Session:
+    """Predictions on the time axis of ``src.measured`` (time since the first
+    input frame); NoPredictions says why there are none."""
     if not run.outputs:
-        return None
+        raise NoPredictions("the ECU sent no output frames")
     if run.outputs[0].tick >= 0:
         t0 = src.t0_us / 1e6
         frames = [_wire(o.frame) for o in run.outputs]
@@ -524,13 +537,22 @@ def predictions(src: Source, run: RunResult, dbc: Database, stats: DecodeStats) 
             f.timestamp = t0 + o.tick * TICK_US / 1e6
     else:
         if run.t0_bus is None:
-            return None
+            raise NoPredictions("no input frame of ours on the bus to start the time axis")
         t0 = run.t0_bus
         frames = [o.frame for o in run.outputs]
     try:
         return frames_to_session(frames, dbc, source="replay", t0=t0, require_inputs=False, stats=stats)
-    except WheelthermError:
+    except WheelthermError as exc:
+        raise NoPredictions(exc.message) from None
+
+
+def no_overlap(rows: list[ErrorRow], pred: Session, measured: Session) -> str | None:
+    """Why nothing was compared although the measurement has values, or None."""
+    rows = [r for r in rows if measured.has_values(r.measured)]
+    if not rows or any(r.n > 0 for r in rows):
         return None
+    return (f"no prediction overlaps a measured value: predictions {pred.time[0]:.2f}..{pred.time[-1]:.2f} s, "
+            f"measurement {measured.time[0]:.2f}..{measured.time[-1]:.2f} s")
 
 
 def with_inputs(pred: Session, measured: Session | None) -> Session:
@@ -635,9 +657,9 @@ def _out_paths(args: argparse.Namespace) -> tuple[Path, Path, Path, list[Path]]:
     record = args.record if args.record is not None else out_dir / f"{stem}.replay.log"
     pred_csv = out_dir / f"{stem}.pred.csv"
     pngs = [out_dir / f"{stem}_{c}.png" for c in CORNERS]
+    check_log_suffix(record)
     for p in [record, pred_csv, *pngs]:
-        if p.exists():
-            raise WheelthermError(p, None, None, "exists; not overwritten (choose another --out)")
+        check_new(p, hint="choose another --out")
     return out_dir, record, pred_csv, pngs
 
 
@@ -683,8 +705,13 @@ def replay(args: argparse.Namespace, emit: Callable[[str], None] | None = None) 
     files = [record_path]
     write_log(run.record, record_path)
     e2e = DecodeStats()
-    pred = predictions(src, run, dbc, e2e)
     fails: list[str] = []
+    pred: Session | None
+    try:
+        pred = predictions(src, run, dbc, e2e)
+    except NoPredictions as exc:
+        pred = None
+        fails.append(f"no predictions came out: {exc}")
     out(f"replay {src.path} ({mode}): {run.sent} of {len(src.inputs)} input frames, "
         f"{len(run.outputs)} output frames, {run.ticks} ticks, {run.wall_s:.2f} s "
         f"({run.sent / run.wall_s if run.wall_s > 0 else math.nan:.0f} frames/s)")
@@ -698,9 +725,7 @@ def replay(args: argparse.Namespace, emit: Callable[[str], None] | None = None) 
     out(f"output frames: {e2e.crc_errors} CRC errors, {e2e.counter_errors} alive-counter jumps")
     if e2e.crc_errors or e2e.counter_errors:
         fails.append(f"{e2e.crc_errors} CRC errors and {e2e.counter_errors} alive-counter jumps in output frames")
-    if pred is None:
-        fails.append("no predictions came out")
-    else:
+    if pred is not None:
         write_session(pred_csv, with_inputs(pred, src.measured))
         files.append(pred_csv)
         if src.measured is not None:
@@ -708,6 +733,9 @@ def replay(args: argparse.Namespace, emit: Callable[[str], None] | None = None) 
             if rows:
                 out("")
                 out(format_table(rows))
+            why = no_overlap(rows, pred, src.measured)
+            if why:
+                fails.append(why)
             files += plot_corners(pred, src.measured, out_dir, args.log.stem)
         if expected is not None:
             devs, problems = check_expected(pred, expected, tol)
@@ -774,11 +802,9 @@ def bench_replay(session_csv: Path = ROOT / "data" / "sample_session.csv", secon
     full = read_session(session_csv)
     n = int(np.searchsorted(full.time, full.time[0] + seconds))
     session = Session(full.time[:n], {k: v[:n] for k, v in full.channels.items()}, source=str(session_csv))
-    frames = [f for f in session_to_frames(session, dbc, predictions=False)
-              if is_input(dbc.get_message_by_frame_id(f.arbitration_id))]
-    src = Source(session_csv, frames, session, to_us(frames[0].timestamp))
+    src = Source.from_session(session, session_csv, dbc)
     ids = BusIds.of(dbc)
-    result: dict[str, float] = {"bench_seconds_of_log": seconds, "input_frames": float(len(frames))}
+    result: dict[str, float] = {"bench_seconds_of_log": seconds, "input_frames": float(len(src.inputs))}
     for fast in (True, False):
         with can.Bus(interface="socketcan", channel=ifname, receive_own_messages=True) as bus:
             ecu = Ecu(ifname, sync=fast)

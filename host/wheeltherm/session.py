@@ -89,10 +89,6 @@ CHANNELS: dict[str, Channel] = _expand()
 REQUIRED: tuple[str, ...] = tuple(n for n, c in CHANNELS.items() if c.required)
 
 
-def channels_of_kind(kind: Kind) -> tuple[str, ...]:
-    return tuple(n for n, c in CHANNELS.items() if c.kind is kind and n != "time")
-
-
 @dataclass
 class Session:
     """Channels over time. ``channels`` never holds ``time``; index with [] for both."""
@@ -244,10 +240,20 @@ def write_session(
     log.info("wrote %s: %d rows, %d channels", p, len(session), len(session.names) - 1)
 
 
+def exists_error(path: str | os.PathLike[str], hint: str = "use --force") -> WheelthermError:
+    return WheelthermError(path, None, None, f"exists; not overwritten ({hint})")
+
+
+def check_new(path: Path, overwrite: bool = False, hint: str = "use --force") -> None:
+    """Refuse an output that exists unless overwrite is set; called before the
+    work, so that bad input fails fast, and again when the file is written."""
+    if not overwrite and path.exists():
+        raise exists_error(path, hint)
+
+
 def write_atomic(path: Path, data: bytes, overwrite: bool) -> None:
     """Put ``data`` at ``path`` in one step, so a failure never leaves half a file."""
-    if not overwrite and path.exists():
-        raise WheelthermError(path, None, None, "exists; not overwritten (use --force)")
+    check_new(path, overwrite)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
     try:
         with os.fdopen(fd, "wb") as fh:
@@ -267,7 +273,7 @@ def commit_temp(tmp: Path, path: Path, overwrite: bool) -> None:
     try:
         os.link(tmp, path)
     except FileExistsError:
-        raise WheelthermError(path, None, None, "exists; not overwritten (use --force)") from None
+        raise exists_error(path) from None
     os.unlink(tmp)
 
 

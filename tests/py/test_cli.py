@@ -142,3 +142,15 @@ def test_console_script_runs() -> None:
     done = subprocess.run([str(script), "--help"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0
     assert "csv2log" in done.stdout and "log2csv" in done.stdout
+
+
+def test_log2csv_summary_counts_decode_problems(
+    tmp_path: Path, csv_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    log = tmp_path / "s.log"
+    assert cli.main(["csv2log", str(csv_path), str(log)]) == 0
+    capsys.readouterr()
+    assert cli.main(["log2csv", str(log), str(tmp_path / "back.csv")]) == 0
+    out = capsys.readouterr().out
+    assert ("0 CRC errors, 0 alive-counter jumps, 0 frames shorter than their message, "
+            "0 values outside the DBC range") in out

@@ -20,10 +20,11 @@ import pytest
 
 from wheeltherm import cli
 from wheeltherm.calibrate import Problem
-from wheeltherm.diagnose import AFFECTS, Diagnosis, diagnose
-from wheeltherm.logio import session_to_frames, write_log
+from wheeltherm.diagnose import AFFECTS, Diagnosis, diagnose, firmware_rmse
+from wheeltherm.logio import load_dbc, session_to_frames, write_log
 from wheeltherm.params import load_phys
-from wheeltherm.session import Session, write_session
+from wheeltherm.replay import ECU_PATH, Source
+from wheeltherm.session import Session, read_session, write_session
 
 ROOT = Path(__file__).resolve().parents[2]
 CAR = ROOT / "data" / "car.toml"
@@ -208,3 +209,37 @@ def test_car_that_does_not_match_the_session(short_csv: Path, tmp_path: Path, ca
     err = capsys.readouterr().err
     assert "other_car.toml:" in err and field in err
     assert not (tmp_path / "d.json").exists()
+
+
+SAMPLE = ROOT / "data" / "sample_session.csv"
+
+
+def _stretch(t_from: float, seconds: float, zero: bool) -> Session:
+    s = read_session(SAMPLE)
+    m = (s.time >= t_from) & (s.time < t_from + seconds)
+    return Session(s.time[m] - (s.time[m][0] if zero else 0.0), {k: v[m] for k, v in s.channels.items()})
+
+
+def test_truncated_log_is_bad_input(tmp_path: Path, capsys) -> None:
+    blf = tmp_path / "cut.blf"
+    write_log(session_to_frames(_stretch(100.0, 30.0, zero=True), predictions=False), blf)
+    data = blf.read_bytes()
+    blf.write_bytes(data[: len(data) // 2])
+    assert _diag(tmp_path, blf) == 2
+    err = capsys.readouterr().err
+    assert f"{blf}: " in err and ("truncated" in err or "broken at byte" in err)
+    assert not (tmp_path / "d.json").exists()
+
+
+def test_firmware_rmse_of_a_session_that_does_not_start_at_zero() -> None:
+    """The firmware's predictions and the measurement on one time base, wherever the session starts."""
+    dbc = load_dbc()
+    late = Source.from_session(_stretch(200.0, 30.0, zero=False), SAMPLE, dbc)
+    zero = Source.from_session(_stretch(200.0, 30.0, zero=True), SAMPLE, dbc)
+    assert late.t0_us == 200_000_000 and zero.t0_us == 0
+    got = firmware_rmse(late, ECU_PATH, 10.0, every=10)
+    ref = firmware_rmse(zero, ECU_PATH, 10.0, every=10)
+    assert {"pTyreFL", "TTyreGasRR"} <= set(got)
+    assert all(math.isfinite(got[n]) for n in ("pTyreFL", "TTyreGasRR"))
+    assert got == ref
+    assert 0 < got["TTyreGasRR"] < 5.0

@@ -281,3 +281,36 @@ def test_extended_id_is_not_our_standard_id() -> None:
     frames = [can.Message(timestamp=0.0, arbitration_id=0x100, is_extended_id=True, data=bytes(8))]
     with pytest.raises(WheelthermError, match="no frames of"):
         logio.frames_to_session(frames, DBC)
+
+
+def test_short_frames_and_out_of_range_values_are_counted_and_logged(
+        frames: list[can.Message], caplog: pytest.LogCaptureFixture) -> None:
+    msg, sig = SIGNALS["pBrakeF"]
+    marker = logio.not_available_raw(sig)
+    assert marker is not None
+    raw = marker - 1 if marker == logio._raw_limits(sig)[1] else marker + 1
+    assert not sig.minimum <= float(logio._phys(sig, raw)) <= sig.maximum
+    edited = list(frames)
+    idx = [i for i, f in enumerate(edited) if f.arbitration_id == msg.frame_id]
+    values = msg.decode(edited[idx[3]].data, decode_choices=False, scaling=False)
+    values[sig.name] = raw
+    edited[idx[3]] = can.Message(timestamp=edited[idx[3]].timestamp, arbitration_id=msg.frame_id,
+                                 is_extended_id=False, data=msg.encode(values, scaling=False, strict=False))
+    short = edited[idx[4]]
+    edited[idx[4]] = can.Message(timestamp=short.timestamp, arbitration_id=msg.frame_id,
+                                 is_extended_id=False, data=bytes(short.data[:2]))
+    stats = logio.DecodeStats()
+    logio.frames_to_session(edited, DBC, source="x.log", stats=stats)
+    assert stats.bad_length == 1 and stats.out_of_range["pBrakeF"] == 1
+    assert "1 frames shorter than their message, 1 values outside the DBC range" in stats.summary()
+    text = caplog.text
+    assert "x.log: 1 frames shorter than their DBC message" in text
+    assert "x.log: pBrakeF: 1 values outside the DBC range" in text
+
+
+def test_input_frames_keeps_only_what_the_firmware_consumes(frames: list[can.Message]) -> None:
+    kept = logio.input_frames(frames + [can.Message(arbitration_id=0x7FF, data=b"\0" * 8)], DBC)
+    names = {DBC.get_message_by_frame_id(f.arbitration_id).name for f in kept}
+    assert kept and all(logio.is_input(DBC.get_message_by_name(n)) for n in names)
+    assert not any(logio.is_e2e(DBC.get_message_by_name(n)) for n in names)
+    assert len(kept) == sum(logio.is_input(DBC.get_message_by_frame_id(f.arbitration_id)) for f in frames)

@@ -212,3 +212,66 @@ def test_firmware_killed_mid_replay_is_reported(sample: Session, tmp_path: Path,
     text = capsys.readouterr().out
     assert "firmware stopped" in text and "killed by signal 9" in text
     assert (tmp_path / "out" / "slice.replay.log").exists()
+
+
+def test_session_csv_whose_time_does_not_start_at_zero(sample: Session, tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    """Measured and predicted on one time base: the table compares, the .pred.csv reads back."""
+    m = (sample.time >= 100.0) & (sample.time < 110.0)
+    late = tmp_path / "late.csv"
+    write_session(late, Session(sample.time[m], {k: v[m] for k, v in sample.channels.items()}))
+    assert read_session(late).time[0] == pytest.approx(100.0)
+    assert cli.main(["replay", str(late), "--out", str(tmp_path / "a")]) == 0
+    table = capsys.readouterr().out
+    rows = [ln.split() for ln in table.splitlines() if ln.startswith(("FL ", "RR "))]
+    assert rows and all(int(r[4]) > 900 for r in rows if r[1] in ("pTyreFL", "TTyreGasRR")), table
+    # the same stretch starting at 0 gives the same predictions on the same times
+    assert cli.main(["replay", str(slice_csv(sample, tmp_path, 100.0, 10.0)), "--out", str(tmp_path / "z")]) == 0
+    late_pred, zero_pred = read_session(tmp_path / "a" / "late.pred.csv"), read_session(tmp_path / "z" / "slice.pred.csv")
+    np.testing.assert_array_equal(late_pred.time, zero_pred.time)
+    np.testing.assert_array_equal(late_pred["TLinerPredFL"], zero_pred["TLinerPredFL"])
+    capsys.readouterr()
+    assert cli.main(["replay", str(late), "--out", str(tmp_path / "b"),
+                     "--expect", str(tmp_path / "a" / "late.pred.csv"), "--tol", "0"]) == 0
+    assert "EXCEEDED" not in capsys.readouterr().out
+
+
+def test_no_overlap_with_the_measurement_fails(sample: Session, tmp_path: Path,
+                                               monkeypatch: pytest.MonkeyPatch,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    real = replay.load_source
+
+    def shifted(*a, **kw):  # type: ignore[no-untyped-def]
+        src = real(*a, **kw)
+        m = src.measured
+        src.measured = Session(m.time + 1000.0, m.channels, source=m.source)
+        return src
+
+    monkeypatch.setattr(replay, "load_source", shifted)
+    assert cli.main(["replay", str(slice_csv(sample, tmp_path, 0.0, 3.0)), "--out", str(tmp_path / "o")]) == 1
+    assert "FAIL: no prediction overlaps a measured value" in capsys.readouterr().out
+
+
+def test_record_suffix_is_checked_before_the_replay(sample: Session, tmp_path: Path,
+                                                    monkeypatch: pytest.MonkeyPatch,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    def never(*a, **kw):  # type: ignore[no-untyped-def]
+        raise AssertionError("replayed although the record path is bad")
+
+    monkeypatch.setattr(replay, "run_stdio", never)
+    csv = slice_csv(sample, tmp_path, 0.0, 2.0)
+    assert cli.main(["replay", str(csv), "--out", str(tmp_path / "o"), "--record", str(tmp_path / "x.csv")]) == 2
+    assert f"{tmp_path / 'x.csv'}: not a CAN log format" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_no_predictions_says_why(sample: Session, tmp_path: Path) -> None:
+    src = replay.load_source(slice_csv(sample, tmp_path, 0.0, 2.0), DBC)
+    run = replay.run_stdio(src)
+    foreign = [replay.Output(o.tick, can.Message(arbitration_id=0x7FF, data=o.frame.data,
+                                                 is_extended_id=False, timestamp=o.frame.timestamp))
+               for o in run.outputs]
+    with pytest.raises(replay.NoPredictions, match="no frames of dbc/wheeltherm.dbc"):
+        replay.predictions(src, replay.RunResult(foreign, [], 0, 0, 0.0), DBC, replay.DecodeStats())
+    with pytest.raises(replay.NoPredictions, match="no output frames"):
+        replay.predictions(src, replay.RunResult([], [], 0, 0, 0.0), DBC, replay.DecodeStats())
