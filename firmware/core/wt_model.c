@@ -70,30 +70,30 @@ static int32_t table_index(wt_x_t pos, int32_t n, wt_x_t *frac)
     return i;
 }
 
-static void tick_common(const wt_model_t *m, tick_common_t *air)
+static void tick_common(const wt_model_t *m, tick_common_t *tc)
 {
     const wt_params_t *p = m->params;
     const wt_x_t v_air_ms = wt_min(wt_abs(m->v_x_ms), WT_X_INT(WT_V_AIR_MAX_MS));
-    air->v_air_ms = v_air_ms;
+    tc->v_air_ms = v_air_ms;
     const wt_x_t to_side = wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING)) ? p->sel_to_side[0] : WT_X_INT(0);
-    air->sel_to_bulk = wt_sub(wt_sub(WT_X_INT(1), p->sel_to_liner[0]), to_side);
-    air->v2_m2s2 = wt_mul(m->v_x_ms, m->v_x_ms);
-    air->v_slide_lat_ms = wt_mul(v_air_ms, wt_mul(wt_abs(m->a_y_ms2), p->alpha_per_ay[0]));
-    air->ay_over_g = wt_mul(m->a_y_ms2, p->inv_g_s2_per_m[0]);
-    air->g_rim_air = g_speed(p->g_rim_air0[0], p->g_rim_air_per_v[0], v_air_ms);
-    air->g_rim_gas = g_speed(p->g_rim_gas0[0], p->g_rim_gas_per_v[0], v_air_ms);
-    air->g_liner_gas = g_speed(p->g_liner_gas0[0], p->g_liner_gas_per_v[0], v_air_ms);
-    air->g_surf_air = g_speed(p->g_surf_air0[0], p->g_surf_air_per_v[0], v_air_ms);
-    air->g_side_air = g_speed(p->g_side_air0[0], p->g_side_air_per_v[0], v_air_ms);
-    air->conv_iv = table_index(wt_mul(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &air->conv_fv);
+    tc->sel_to_bulk = wt_sub(wt_sub(WT_X_INT(1), p->sel_to_liner[0]), to_side);
+    tc->v2_m2s2 = wt_mul(m->v_x_ms, m->v_x_ms);
+    tc->v_slide_lat_ms = wt_mul(v_air_ms, wt_mul(wt_abs(m->a_y_ms2), p->alpha_per_ay[0]));
+    tc->ay_over_g = wt_mul(m->a_y_ms2, p->inv_g_s2_per_m[0]);
+    tc->g_rim_air = g_speed(p->g_rim_air0[0], p->g_rim_air_per_v[0], v_air_ms);
+    tc->g_rim_gas = g_speed(p->g_rim_gas0[0], p->g_rim_gas_per_v[0], v_air_ms);
+    tc->g_liner_gas = g_speed(p->g_liner_gas0[0], p->g_liner_gas_per_v[0], v_air_ms);
+    tc->g_surf_air = g_speed(p->g_surf_air0[0], p->g_surf_air_per_v[0], v_air_ms);
+    tc->g_side_air = g_speed(p->g_side_air0[0], p->g_side_air_per_v[0], v_air_ms);
+    tc->conv_iv = table_index(wt_mul(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &tc->conv_fv);
 }
 
 /* k_conv(v_air, blanking) * A_disc by bilinear interpolation ([B] eq 7). */
-static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const tick_common_t *air, wt_x_t blanking)
+static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const tick_common_t *tc, wt_x_t blanking)
 {
     const wt_x_t *tab = &p->g_conv_disc[axle * WT_KCONV_NB * WT_KCONV_NV];
-    const int32_t iv = air->conv_iv;
-    const wt_x_t fv = air->conv_fv;
+    const int32_t iv = tc->conv_iv;
+    const wt_x_t fv = tc->conv_fv;
     wt_x_t fb;
     const int32_t ib = table_index(wt_mul(blanking, WT_X_RATIO(100, WT_KCONV_DB_PCT)), WT_KCONV_NB, &fb);
     const wt_x_t *row0 = &tab[ib * WT_KCONV_NV], *row1 = &tab[(ib + 1) * WT_KCONV_NV];
@@ -196,14 +196,14 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
 }
 
 /* Disc and rim ([B] eqs 5-9). */
-static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *air,
+static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *tc,
                         const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
     const int a = CORNER_AXLE(c);
     const wt_x_t *t = f->t;
     source(f, WT_NODE_DISC, ld->q_brake_w);                                       /* eq 6 */
     const wt_x_t blanking = wt_params_has(p, WT_EFFECT(BLANKING_COOLING)) ? in->blanking_frac[c] : 0;
-    source(f, WT_NODE_DISC, wt_flux(g_conv_disc(p, a, air, blanking),             /* eq 7 */
+    source(f, WT_NODE_DISC, wt_flux(g_conv_disc(p, a, tc, blanking),             /* eq 7 */
                                     in->t_air_k, t[WT_NODE_DISC]));
     if (wt_params_has(p, WT_EFFECT(BRAKE_RADIATION))) {                          /* eq 8 */
         flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_radiation(p->rad_disc_rim[a], t[WT_NODE_RIM], t[WT_NODE_DISC]));
@@ -211,20 +211,20 @@ static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inp
     if (wt_params_has(p, WT_EFFECT(BRAKE_CONDUCTION))) {                         /* eq 9 */
         flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_flux(p->g_disc_rim[a], t[WT_NODE_RIM], t[WT_NODE_DISC]));
     }
-    source(f, WT_NODE_RIM, wt_flux(air->g_rim_air, in->t_air_k, t[WT_NODE_RIM]));
+    source(f, WT_NODE_RIM, wt_flux(tc->g_rim_air, in->t_air_k, t[WT_NODE_RIM]));
     if (wt_params_has(p, WT_EFFECT(RIM_TO_GAS))) {
-        flow(f, WT_NODE_RIM, WT_NODE_GAS, wt_flux(air->g_rim_gas, t[WT_NODE_RIM], t[WT_NODE_GAS]));
+        flow(f, WT_NODE_RIM, WT_NODE_GAS, wt_flux(tc->g_rim_gas, t[WT_NODE_RIM], t[WT_NODE_GAS]));
     }
 }
 
 /* Mono-node tyre: surface, bulk, liner, gas ([T] eqs 5-8), sidewalls
  * ([T] eqs 9-12), exhaust ([T] eq 13), TPMS sensor lag. */
-static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *air,
+static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *tc,
                        const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
     const wt_x_t *t = f->t;
     source(f, WT_NODE_SURF, ld->q_fp_w);
-    source(f, WT_NODE_SURF, wt_flux(air->g_surf_air, in->t_air_k, t[WT_NODE_SURF]));
+    source(f, WT_NODE_SURF, wt_flux(tc->g_surf_air, in->t_air_k, t[WT_NODE_SURF]));
     if (wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION))) {
         source(f, WT_NODE_SURF, wt_flux(p->g_road[0], in->t_track_k, t[WT_NODE_SURF]));
     }
@@ -234,13 +234,13 @@ static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inpu
     }
     flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(p->g_bulk_surf[0], t[WT_NODE_BULK], t[WT_NODE_SURF])); /* eq 7 */
     flow(f, WT_NODE_LINER, WT_NODE_BULK, wt_flux(p->g_liner_bulk[0], t[WT_NODE_LINER], t[WT_NODE_BULK])); /* eqs 7, 8 */
-    flow(f, WT_NODE_GAS, WT_NODE_LINER, wt_flux(air->g_liner_gas, t[WT_NODE_GAS], t[WT_NODE_LINER])); /* eq 8 */
-    source(f, WT_NODE_BULK, wt_w_scale(ld->q_sel_w, air->sel_to_bulk));           /* eq 5 */
+    flow(f, WT_NODE_GAS, WT_NODE_LINER, wt_flux(tc->g_liner_gas, t[WT_NODE_GAS], t[WT_NODE_LINER])); /* eq 8 */
+    source(f, WT_NODE_BULK, wt_w_scale(ld->q_sel_w, tc->sel_to_bulk));           /* eq 5 */
     source(f, WT_NODE_LINER, wt_w_scale(ld->q_sel_w, p->sel_to_liner[0]));        /* eq 6 */
 
     if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) {
         source(f, WT_NODE_SIDE_BULK, wt_w_scale(ld->q_sel_w, p->sel_to_side[0]));
-        source(f, WT_NODE_SIDE_SURF, wt_flux(air->g_side_air, in->t_air_k, t[WT_NODE_SIDE_SURF])); /* eq 9 */
+        source(f, WT_NODE_SIDE_SURF, wt_flux(tc->g_side_air, in->t_air_k, t[WT_NODE_SIDE_SURF])); /* eq 9 */
         flow(f, WT_NODE_SIDE_BULK, WT_NODE_SIDE_SURF,                              /* eqs 9, 10 */
              wt_flux(p->g_side_cond[0], t[WT_NODE_SIDE_BULK], t[WT_NODE_SIDE_SURF]));
         flow(f, WT_NODE_GAS, WT_NODE_SIDE_BULK,                                    /* eq 10 */
@@ -260,7 +260,7 @@ static wt_x_t gauge_pressure_kpa(const wt_params_t *p, const wt_corner_state_t *
 }
 
 static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const wt_x_t *v_wheel,
-                        const tick_common_t *air)
+                        const tick_common_t *tc)
 {
     const wt_params_t *p = m->params;
     wt_corner_state_t *s = &m->corner[c];
@@ -269,9 +269,9 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
         f.q[n] = 0;
         f.t[n] = wt_tk_to_x_floor(s->t_node[n]);
     }
-    estimate_loads(m, c, in, air, v_wheel[c], gauge_pressure_kpa(p, s), &s->loads);
-    brake_flows(p, c, in, air, &s->loads, &f);
-    tyre_flows(p, c, in, air, &s->loads, &f);
+    estimate_loads(m, c, in, tc, v_wheel[c], gauge_pressure_kpa(p, s), &s->loads);
+    brake_flows(p, c, in, tc, &s->loads, &f);
+    tyre_flows(p, c, in, tc, &s->loads, &f);
     /* nodes of disabled effects get no flow and keep their start temperature */
     const wt_gain_t *gain = m->gain[CORNER_AXLE(c)];
     for (int n = 0; n < WT_NODES; n++) { wt_integrate(&s->t_node[n], f.q[n], gain[n]); }
@@ -311,10 +311,10 @@ void wt_model_step(wt_model_t *m, const wt_model_inputs_t *in)
     wt_x_t v_wheel[WT_CORNERS];
     for (int c = 0; c < WT_CORNERS; c++) { v_wheel[c] = wt_mul(in->omega_rad_s[c], m->params->r_tyre_m[0]); }
     estimate_vehicle(m, in, v_wheel);
-    tick_common_t air;
-    tick_common(m, &air);
+    tick_common_t tc;
+    tick_common(m, &tc);
     for (int c = 0; c < WT_CORNERS; c++) {
-        if (m->corner[c].started) { corner_step(m, c, in, v_wheel, &air); }
+        if (m->corner[c].started) { corner_step(m, c, in, v_wheel, &tc); }
     }
 }
 
