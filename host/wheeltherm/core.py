@@ -187,7 +187,8 @@ class Model:
     def run(self, channels: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Run over a 100 Hz session (CSV channel names, CSV units) and return the
         prediction channels (``TLinerPredFL`` ...) in CSV units, NaN before a
-        corner started, plus the estimator's loads (``FzFL``, ``qBrakeFL`` ...)."""
+        corner started, plus the estimator's loads (``FzFL``, ``qBrakeFL`` ...)
+        and vehicle state (``vVehicle``, ``aLatVehicle``)."""
         from .inputs import raw_input_matrix
 
         out = self.run_raw(raw_input_matrix(channels, self.lib.in_names))
@@ -198,6 +199,8 @@ LOAD_CHANNELS = {
     "fz_n": "Fz", "fx_n": "Fx", "fy_n": "Fy", "v_slide_long_ms": "vSlideLong",
     "q_brake_w": "qBrake", "q_fp_w": "qFP", "q_sel_w": "qSEL",
 }
+# the estimator's vehicle speed [m/s] and lateral acceleration [m/s^2]
+VEHICLE_CHANNELS = {"v_x_ms": "vVehicle", "a_y_ms2": "aLatVehicle"}
 
 
 def outputs_to_channels(out: np.ndarray, out_names: list[str]) -> dict[str, np.ndarray]:
@@ -212,4 +215,6 @@ def outputs_to_channels(out: np.ndarray, out_names: list[str]) -> dict[str, np.n
             result[f"{channel}{corner}"] = v
         for name, channel in LOAD_CHANNELS.items():
             result[f"{channel}{corner}"] = out[:, c, col[name]].copy()
+    for name, channel in VEHICLE_CHANNELS.items():
+        result[channel] = out[:, 0, col[name]].copy()
     return result

@@ -327,9 +327,8 @@ class Residuals:
 
 def residuals_of(session: Session, phys: Phys) -> Residuals:
     pred = Model(phys, "ref").run(session)
-    r = float(phys["vehicle.tyre_radius_m"])
-    ph = phases(session, tyre_radius_m=r, track_m=float(phys["vehicle.track_m"]))
-    speed = np.mean([session[f"nWheel{c}"] for c in CORNERS], axis=0) * r
+    speed = pred["vVehicle"]
+    ph = phases(session, speed, pred["aLatVehicle"])
     pred_prefix = {"pTyre": "pTyrePred", "TTyreGas": "TGasPred", "TLiner": "TLinerPred",
                    "TDisc": "TDiscPred"}
     err = {}

@@ -107,33 +107,22 @@ STANDSTILL, BRAKING, CORNER, STRAIGHT = "standstill", "braking", "corner", "stra
 PHASES: tuple[str, ...] = (STANDSTILL, BRAKING, CORNER, STRAIGHT)
 
 
-def lateral_acceleration(session: Session, tyre_radius_m: float, track_m: float) -> np.ndarray:
-    """aLat where the IMU has it, else speed x yaw rate from the wheel-speed difference."""
-    n = np.stack([session[f"nWheel{c}"] for c in CORNERS])
-    v = np.mean(n, axis=0) * tyre_radius_m
-    # Left turn (positive, as in the model): the right wheels are outside and faster.
-    yaw = ((n[1] + n[3]) - (n[0] + n[2])) / 2 * tyre_radius_m / track_m
-    estimate = v * yaw
-    if "aLat" in session:
-        return np.where(np.isfinite(session["aLat"]), session["aLat"], estimate)
-    return estimate
-
-
 def phases(
     session: Session,
+    speed_ms: np.ndarray,
+    a_lat_ms2: np.ndarray,
     *,
-    tyre_radius_m: float,
-    track_m: float,
     brake_bar: float = 2.0,
     standstill_mps: float = 1.0,
     corner_mps2: float = 3.0,
 ) -> np.ndarray:
-    """One label per instant, in this priority: standstill, braking, corner, straight."""
-    speed = np.mean([session[f"nWheel{c}"] for c in CORNERS], axis=0) * tyre_radius_m
+    """One label per instant, in this priority: standstill, braking, corner, straight.
+
+    Speed and lateral acceleration are the core estimator's (``Model.run``:
+    ``vVehicle``, ``aLatVehicle``), so that there is one estimator, in C."""
     brake = np.maximum(session["pBrakeF"], session["pBrakeR"])
-    a_lat = lateral_acceleration(session, tyre_radius_m, track_m)
     return np.select(
-        [speed < standstill_mps, brake > brake_bar, np.abs(a_lat) > corner_mps2],
+        [speed_ms < standstill_mps, brake > brake_bar, np.abs(a_lat_ms2) > corner_mps2],
         [STANDSTILL, BRAKING, CORNER],
         default=STRAIGHT,
     )

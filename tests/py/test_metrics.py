@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 from test_session import make_session
 
+from wheeltherm.core import Model
 from wheeltherm.errors import WheelthermError
+from wheeltherm.params import load_phys
 from wheeltherm.metrics import (
     BRAKING,
     CORNER,
@@ -16,11 +18,12 @@ from wheeltherm.metrics import (
     STRAIGHT,
     compare,
     format_table,
-    lateral_acceleration,
     phases,
 )
 from wheeltherm.plots import braking_spans, plot_corner, plot_corners
 from wheeltherm.session import Session
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _pair(n: int = 100) -> tuple[Session, Session]:
@@ -86,23 +89,37 @@ def test_phases_from_brake_speed_and_lateral_acceleration() -> None:
     ch = {f"nWheel{c}": np.array([0.0, 100, 100, 100, 100, 100]) for c in ("FL", "FR", "RL", "RR")}
     ch["pBrakeF"] = np.array([0.0, 0, 30, 0, 0, 0])
     ch["pBrakeR"] = np.zeros(6)
-    ch["aLat"] = np.array([0.0, 0, 8, 8, np.nan, -1])
     s = Session(t, ch)
-    got = phases(s, tyre_radius_m=0.3, track_m=1.6)
-    assert list(got) == [STANDSTILL, STRAIGHT, BRAKING, CORNER, STRAIGHT, STRAIGHT]
+    speed = np.array([0.0, 30, 30, 30, 30, 30])
+    a_lat = np.array([0.0, 0, 8, 8, 2.9, -3.5])
+    got = phases(s, speed, a_lat)
+    assert list(got) == [STANDSTILL, STRAIGHT, BRAKING, CORNER, STRAIGHT, CORNER]
 
 
-def test_lateral_acceleration_from_wheel_speeds_without_imu() -> None:
-    t = np.arange(3) / 100.0
-    r, track = 0.3, 1.6
-    # Left turn: right wheels faster. v = 30 m/s, yaw = 2 rad/s * 0.3 m / 1.6 m
-    ch = {"nWheelFL": np.full(3, 99.0), "nWheelRL": np.full(3, 99.0),
-          "nWheelFR": np.full(3, 101.0), "nWheelRR": np.full(3, 101.0),
-          "pBrakeF": np.zeros(3), "pBrakeR": np.zeros(3)}
+def test_phases_use_the_core_estimator_without_imu() -> None:
+    """No IMU: the core derives a_y = v x yaw rate from the free axle's wheel speeds,
+    and the phases come from that, not from a second estimator in Python."""
+    car = ROOT / "data" / "car.toml"
+    phys = load_phys(car, ROOT / "data" / "params.toml")
+    r, track = phys["vehicle.tyre_radius_m"], phys["vehicle.track_m"]
+    n = 300
+    t = np.arange(n) / 100.0
+    # left turn: the right wheels are faster; the front axle rolls freely on this car
+    ch = {"nWheelFL": np.full(n, 99.0), "nWheelRL": np.full(n, 99.0),
+          "nWheelFR": np.full(n, 101.0), "nWheelRR": np.full(n, 101.0),
+          "pBrakeF": np.zeros(n), "pBrakeR": np.zeros(n), "TAir": np.full(n, 20.0),
+          "TTrack": np.full(n, 30.0)}
+    for c in ("FL", "FR", "RL", "RR"):
+        ch[f"blanking{c}"] = np.zeros(n)
+        ch[f"pTyre{c}"] = np.full(n, 1.6)
+        ch[f"TTyreGas{c}"] = np.full(n, 20.0)
     s = Session(t, ch)
-    a = lateral_acceleration(s, r, track)
-    assert a == pytest.approx(np.full(3, 30.0 * 2 * r / track))
-    assert list(phases(s, tyre_radius_m=r, track_m=track)) == [CORNER] * 3
+    out = Model(phys, "ref").run(s)
+    v = 100.0 * r
+    yaw = 2.0 * r / track
+    assert out["vVehicle"][-1] == pytest.approx(v, rel=1e-6)
+    assert out["aLatVehicle"][-1] == pytest.approx(v * yaw, rel=1e-6)
+    assert list(phases(s, out["vVehicle"], out["aLatVehicle"])[1:]) == [CORNER] * (n - 1)
 
 
 def test_braking_spans() -> None:

@@ -83,6 +83,8 @@ static void write_row(const wt_model_t *m, wt_hl_out_t *out)
         r[WT_HL_OUT_q_fp_w] = ld->q_fp_w;
         r[WT_HL_OUT_q_sel_w] = ld->q_sel_w;
         r[WT_HL_OUT_started] = m->corner[c].started;
+        r[WT_HL_OUT_v_x_ms] = m->v_x_ms;
+        r[WT_HL_OUT_a_y_ms2] = m->a_y_ms2;
     }
 }
 

@@ -45,7 +45,8 @@
     X(t_liner_k, 16) X(p_gauge_kpa, 16) X(t_gas_k, 16) X(t_disc_k, 16)     \
     X(t_rim_k, 16) X(t_bulk_k, 16) X(t_surf_k, 16)                         \
     X(fz_n, 16) X(fx_n, 16) X(fy_n, 16) X(v_slide_long_ms, 16)             \
-    X(q_brake_w, 8) X(q_fp_w, 8) X(q_sel_w, 8) X(started, 0)
+    X(q_brake_w, 8) X(q_fp_w, 8) X(q_sel_w, 8) X(started, 0)                \
+    X(v_x_ms, 16) X(a_y_ms2, 16)  /* the vehicle's, the same in every corner */
 
 enum {
 #define WT_HL_X_IN(name) WT_HL_IN_##name,
