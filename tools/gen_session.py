@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from wheeltherm.core import C_TO_K
 from wheeltherm.errors import WheelthermError
 from wheeltherm.params import Phys, load_phys
 from wheeltherm.session import CORNERS, Session, write_session
@@ -43,7 +44,6 @@ TRUTH_LIB = ROOT / "build" / "lib" / "libwheeltherm_truth.so"
 RATE_HZ = 100.0
 DT_S = 1.0 / RATE_HZ
 G = 9.80665
-C_TO_K = 273.15
 
 # --- contract with tools/truth/wt_truth.h --------------------------------------
 TIN_OMEGA, TIN_P_BRAKE, TIN_A_LONG, TIN_A_LAT, TIN_YAW, TIN_THROTTLE = 0, 4, 6, 7, 8, 9

@@ -52,9 +52,7 @@ static inline wt_x_t wt_sub(wt_x_t a, wt_x_t b) { return a - b; }
 static inline wt_x_t wt_mul(wt_x_t a, wt_x_t b) { return a * b; }
 static inline wt_w_t wt_power(wt_x_t a, wt_x_t b) { return a * b; }
 static inline wt_w_t wt_w_add(wt_w_t a, wt_w_t b) { return a + b; }
-static inline wt_w_t wt_w_sub(wt_w_t a, wt_w_t b) { return a - b; }
 static inline wt_w_t wt_w_scale(wt_w_t p, wt_x_t k) { return p * k; }
-static inline wt_x_t wt_w_to_x(wt_w_t p) { return p; }
 static inline wt_tk_t wt_tk_from_x(wt_x_t t_k) { return t_k; }
 static inline wt_x_t wt_tk_to_x(wt_tk_t t) { return t; }
 static inline wt_x_t wt_tk_to_x_floor(wt_tk_t t) { return t; }
@@ -123,16 +121,12 @@ static inline wt_w_t wt_power(wt_x_t a, wt_x_t b)
 }
 
 static inline wt_w_t wt_w_add(wt_w_t a, wt_w_t b) { return wt_sat32((int64_t)a + b); }
-static inline wt_w_t wt_w_sub(wt_w_t a, wt_w_t b) { return wt_sat32((int64_t)a - b); }
 
 /* Q23.8 * Q16.16 -> Q23.8 */
 static inline wt_w_t wt_w_scale(wt_w_t p, wt_x_t k)
 {
     return wt_sat32(wt_rshift_round((int64_t)p * k, WT_Q_X));
 }
-
-/* Q23.8 -> Q16.16 (saturating) */
-static inline wt_x_t wt_w_to_x(wt_w_t p) { return wt_sat32((int64_t)p * 256); }
 
 static inline wt_tk_t wt_tk_from_x(wt_x_t t_k) { return (int64_t)t_k << (WT_Q_TK - WT_Q_X); }
 
@@ -229,7 +223,7 @@ static inline wt_ratio_t wt_ratio_div(wt_x_t num, wt_x_t den)
 #endif
 }
 
-/* Integer part (floor) and fraction of a non-negative quantity: table lookup. */
+/* Integer part (floor) of a non-negative quantity: table lookup. */
 static inline int32_t wt_x_floor(wt_x_t x)
 {
 #ifdef WT_REFERENCE_DOUBLE
@@ -238,7 +232,6 @@ static inline int32_t wt_x_floor(wt_x_t x)
     return x >> WT_Q_X;
 #endif
 }
-static inline wt_x_t wt_x_frac(wt_x_t x) { return wt_sub(x, WT_X_INT(wt_x_floor(x))); }
 
 /* Largest conductance a flux takes, W/K: bounds g * dT to 2^60 in the fixed
  * build (|dT| < 2^32 in Q16.16), so the product needs no overflow check.

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from .core import C_TO_K, CORNERS, Model, library
+from .core import CORNERS, Model, library, model_to_csv_units
 from .errors import WheelthermError
 from .effects import KnobSpace
 from .inputs import TPMS_OK_STATUS, raw_input_matrix
@@ -33,7 +33,7 @@ from .session import Session
 
 log = logging.getLogger(__name__)
 
-# measured prefix -> (core output, unit conversion from model units)
+# measured prefix -> the core output it is compared with
 QUANTITIES: dict[str, str] = {
     "pTyre": "p_gauge_kpa",
     "TTyreGas": "t_gas_k",
@@ -43,10 +43,6 @@ QUANTITIES: dict[str, str] = {
 # Floors of the normalising spread: about what the sensors resolve and drift.
 ACCURACY: dict[str, float] = {"pTyre": 0.005, "TTyreGas": 0.5, "TLiner": 1.0, "TDisc": 3.0}
 BAD_POINT = 1e3  # residual of a parameter set the core refuses to compile
-
-
-def _to_csv_units(quantity: str, values: np.ndarray) -> np.ndarray:
-    return values / 100.0 if quantity == "pTyre" else values - C_TO_K
 
 
 @dataclass
@@ -142,7 +138,7 @@ class Problem:
     def predictions_of(self, out: np.ndarray, ch: Channel) -> np.ndarray:
         """Predicted values at the channel's samples (NaN before its corner started)."""
         idx = ch.idx[ch.idx < out.shape[0]]
-        v = _to_csv_units(ch.quantity, out[idx, ch.corner, self.col[QUANTITIES[ch.quantity]]])
+        v = model_to_csv_units(QUANTITIES[ch.quantity], out[idx, ch.corner, self.col[QUANTITIES[ch.quantity]]])
         v[out[idx, ch.corner, self.col["started"]] <= 0] = np.nan
         return v
 

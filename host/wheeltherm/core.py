@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Mapping
 import numpy as np
 
 from .errors import WheelthermError
+from .session import CORNERS
 
 if TYPE_CHECKING:
     from .params import Phys
@@ -24,7 +25,6 @@ if TYPE_CHECKING:
 log = logging.getLogger(__name__)
 
 REPO = Path(__file__).resolve().parents[2]
-CORNERS = ("FL", "FR", "RL", "RR")
 KIND_X, KIND_GAIN, KIND_RATIO, KIND_FLAGS = 0, 1, 2, 3
 Q_SHIFT = {KIND_X: 16, KIND_GAIN: 40, KIND_RATIO: 32, KIND_FLAGS: 0}
 C_TO_K = 273.15
@@ -203,14 +203,18 @@ LOAD_CHANNELS = {
 VEHICLE_CHANNELS = {"v_x_ms": "vVehicle", "a_y_ms2": "aLatVehicle"}
 
 
+def model_to_csv_units(output: str, values: np.ndarray) -> np.ndarray:
+    """A prediction output of the core (K, kPa gauge) in CSV units (degC, bar gauge)."""
+    return values / 100.0 if output == "p_gauge_kpa" else values - C_TO_K
+
+
 def outputs_to_channels(out: np.ndarray, out_names: list[str]) -> dict[str, np.ndarray]:
     col = {name: i for i, name in enumerate(out_names)}
     result: dict[str, np.ndarray] = {}
     for c, corner in enumerate(CORNERS):
         started = out[:, c, col["started"]] > 0
         for name, channel in PREDICTION_CHANNELS.items():
-            v = out[:, c, col[name]].copy()
-            v = v / 100.0 if name == "p_gauge_kpa" else v - C_TO_K
+            v = model_to_csv_units(name, out[:, c, col[name]])
             v[~started] = np.nan
             result[f"{channel}{corner}"] = v
         for name, channel in LOAD_CHANNELS.items():

@@ -11,7 +11,6 @@ from .errors import WheelthermError
 from .logio import EncodeStats, signal
 from .logio import to_raw as dbc_to_raw
 
-CORNERS = ("FL", "FR", "RL", "RR")
 OPTIONAL_ZERO = ("aLong", "aLat", "yawRate", "rThrottle")
 TPMS_OK_STATUS = (0, 1)  # OK, LOW_BATTERY
 
