@@ -7,23 +7,25 @@ then per run one out-lap and test laps whose two main straights are held at
 pits between runs where the brake-duct blanking changes (100, 67, 33, 0 %
 by default). Runs repeat, cycling the blanking levels, until --duration.
 
-Truth: tools/truth/libwheeltherm_truth (the double build of firmware/core
-plus structure the reduced model lacks, see tools/truth/wt_truth.c), driven
-through ctypes. No thermal physics in this file: it computes vehicle
-kinematics, driver inputs and sensor sampling only.
+Truth: tools/truth/ (libwheeltherm_truth, an independent simulator that
+shares nothing with firmware/core; equations in tools/truth/README.md),
+driven through tools/truth/wtruth.py. This file holds no thermal physics: it
+plans the driver's speed, accelerations, brake balance and throttle, hands
+them to the truth (which finds wheel loads, slips, wheel speeds and the brake
+pressure the driver needs), and samples the truth's sensors.
 
-Sensors: TPMS sample-and-hold at ~1 Hz with jitter (1 mbar and 0.1 degC
-resolution, calibrated-sensor noise and offsets), IR liner and disc
-thermocouple at 10 Hz; inputs at 100 Hz rounded to the DBC resolutions.
+Sensors: TPMS sample-and-hold at ~1 Hz with jitter and 0.25 s radio latency
+(1 mbar and 0.1 degC resolution, calibrated-sensor noise and offsets), IR
+liner and disc thermocouple at 10 Hz; inputs at 100 Hz rounded to the DBC
+resolutions.
 
-    .venv/bin/python tools/gen_session.py --duration 600 --seed 3 \
+    .venv/bin/python tools/gen_session.py --duration 1200 --seed 3 --air-temp 15 \
         --hidden-effect exhaust_heating --out /tmp/x.csv
 """
 
 from __future__ import annotations
 
 import argparse
-import ctypes
 import logging
 import sys
 import time
@@ -32,26 +34,21 @@ from pathlib import Path
 
 import numpy as np
 
-from wheeltherm.core import C_TO_K
-from wheeltherm.errors import WheelthermError
-from wheeltherm.params import Phys, load_phys
-from wheeltherm.session import CORNERS, Session, write_session
+sys.path.insert(0, str(Path(__file__).resolve().parent / "truth"))
+
+import wtruth  # noqa: E402  (tools/truth/wtruth.py)
+from wtruth import Params, Truth  # noqa: E402
+
+from wheeltherm.core import C_TO_K  # noqa: E402
+from wheeltherm.errors import WheelthermError  # noqa: E402
+from wheeltherm.session import CORNERS, Session, write_session  # noqa: E402
 
 log = logging.getLogger("gen_session")
 
 ROOT = Path(__file__).resolve().parents[1]
-TRUTH_LIB = ROOT / "build" / "lib" / "libwheeltherm_truth.so"
 RATE_HZ = 100.0
 DT_S = 1.0 / RATE_HZ
 G = 9.80665
-
-# --- contract with tools/truth/wt_truth.h --------------------------------------
-TIN_OMEGA, TIN_P_BRAKE, TIN_A_LONG, TIN_A_LAT, TIN_YAW, TIN_THROTTLE = 0, 4, 6, 7, 8, 9
-TIN_T_AIR, TIN_T_TRACK, TIN_BLANKING, TIN_COUNT = 10, 11, 12, 16
-(TOUT_LINER, TOUT_P_GAUGE, TOUT_TPMS, TOUT_DISC_TC, TOUT_GAS, TOUT_DISC, TOUT_DISC_SURF,
- TOUT_RIM, TOUT_BULK, TOUT_RIB0, TOUT_MU, TOUT_HEAT, TOUT_Q_BRAKE, TOUT_Q_TYRE) = (
-    0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 12, 13, 14, 15)
-TOUT_COUNT = 16
 
 # --- vehicle dynamics of the scenario (not thermal physics) ----------------------
 POWER_W = 180e3
@@ -59,7 +56,6 @@ CDA_M2 = 0.70
 RHO_AIR = 1.2
 ROLL_RESIST = 0.015
 A_TRACTION_MS2 = 5.0
-SLIP_STIFFNESS = 20.0       # Fx / Fz per unit slip ratio
 V_FREE_MS = 60.0            # cap where the lap sets no straight speed
 DS_M = 1.0
 PIT_STOP_S = 20.0
@@ -109,57 +105,14 @@ TEST_LAPS: tuple[Lap, ...] = (
 
 @dataclass(frozen=True)
 class Car:
+    """What the driver's plan needs of the car (the truth's own numbers)."""
     mass_kg: float
-    wheelbase_m: float
-    cg_height_m: float
-    track_m: float
-    front_frac: float
     r_tyre_m: float
-    driven_axle: int
-    torque_per_bar: tuple[float, float]     # nominal mu * A_pistons * r_disc, N*m/bar
     cold_pressure_bar: float
 
 
-# --- the truth library -----------------------------------------------------------
-
-class Truth:
-    """ctypes binding of tools/truth/wt_truth.h."""
-
-    def __init__(self, path: Path = TRUTH_LIB) -> None:
-        if not path.exists():
-            raise WheelthermError(path, None, None,
-                                  "missing; build it with `make build/lib/libwheeltherm_truth.so`")
-        self.lib = ctypes.CDLL(str(path))
-        self.lib.wt_truth_phys_size.restype = ctypes.c_size_t
-        self.lib.wt_truth_run.restype = ctypes.c_int
-        self.lib.wt_truth_run.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
-                                          ctypes.c_size_t, ctypes.c_void_p, ctypes.c_char_p,
-                                          ctypes.c_size_t]
-        self.phys_size = int(self.lib.wt_truth_phys_size())
-
-    def run(self, phys: ctypes.Array, start: np.ndarray, inputs: np.ndarray) -> np.ndarray:
-        if ctypes.sizeof(phys) != self.phys_size:
-            raise ValueError(f"phys buffer of {ctypes.sizeof(phys)} bytes, wt_phys_t has {self.phys_size}")
-        inputs = np.ascontiguousarray(inputs, dtype=np.float64)
-        start = np.ascontiguousarray(start, dtype=np.float64)
-        n = inputs.shape[0]
-        out = np.empty((n, 4, TOUT_COUNT), dtype=np.float64)
-        err = ctypes.create_string_buffer(256)
-        rc = self.lib.wt_truth_run(ctypes.addressof(phys), start.ctypes.data, inputs.ctypes.data,
-                                   n, out.ctypes.data, err, len(err))
-        if rc != 0:
-            raise ValueError(f"truth parameters: {err.value.decode()}")
-        return out
-
-
-def car_from_phys(phys: Phys) -> Car:
-    def f(name: str) -> float:
-        return float(phys[name])
-    torque = [1e5 * f(f"{a}.pad_mu") * f(f"{a}.piston_area_cm2") * 1e-4
-              * f(f"{a}.effective_radius_mm") * 1e-3 for a in ("brake.front", "brake.rear")]
-    return Car(f("vehicle.mass_kg"), f("vehicle.wheelbase_m"), f("vehicle.cg_height_m"),
-               f("vehicle.track_m"), f("vehicle.front_mass_fraction"), f("vehicle.tyre_radius_m"),
-               int(f("vehicle.driven_axle")), (torque[0], torque[1]), f("tyre.cold_pressure_bar"))
+def car_from_truth(par: Params) -> Car:
+    return Car(par["vehicle.mass_kg"], par["tyre.radius_free_m"], par["tyre.reference_pressure_bar"])
 
 
 # --- scenario ----------------------------------------------------------------------
@@ -271,62 +224,34 @@ def build_scenario(car: Car, duration_s: float | None, blanking_levels: list[flo
     return sc
 
 
-def driver_and_wheels(car: Car, sc: dict[str, np.ndarray], rng: np.random.Generator
-                      ) -> dict[str, np.ndarray]:
-    """Accelerations, wheel speeds with slip, brake pressures and throttle from the speed profile."""
+def driver(car: Car, sc: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Accelerations, yaw rate and throttle from the speed profile. Wheel speeds
+    and brake pressures are the truth's: they follow from its loads, slips and pads."""
     v = sc["v"]
-    m = car.mass_kg
     a_long = _smooth(np.gradient(v, DT_S), 15)
     a_lat = v ** 2 * sc["kappa"]
     yaw = v * sc["kappa"]
-    resist = 0.5 * RHO_AIR * CDA_M2 * v ** 2 + np.where(v > 0.1, ROLL_RESIST * m * G, 0.0)
-    f_long = m * a_long + resist            # what tyres must provide, + drive, - brake
-    moving = v > 0.1
-    brake = np.where(moving, np.maximum(-f_long, 0.0), 0.0)
-    drive = np.where(moving, np.maximum(f_long, 0.0), 0.0)
-    bb = sc["bb"]
-    r = car.r_tyre_m
-    p_brake = np.empty((v.size, 2))
-    for a, share in enumerate((bb, 1.0 - bb)):
-        p_brake[:, a] = brake * share / 2.0 * r / car.torque_per_bar[a]
-    p_brake = np.clip(p_brake + np.where(p_brake > 0.5, 0.3 * rng.standard_normal(p_brake.shape), 0.0),
-                      0.0, 250.0)
+    resist = 0.5 * RHO_AIR * CDA_M2 * v ** 2 + np.where(v > 0.1, ROLL_RESIST * car.mass_kg * G, 0.0)
+    drive = np.where(v > 0.1, np.maximum(car.mass_kg * a_long + resist, 0.0), 0.0)
     throttle = np.clip(drive * np.maximum(v, 8.0) / POWER_W, 0.0, 1.0)
-
-    # per-corner rolling speed (inner/outer in corners) and longitudinal slip
-    fz_static = np.array([car.front_frac, car.front_frac, 1 - car.front_frac, 1 - car.front_frac]) * m * G / 2
-    omega = np.empty((v.size, 4))
-    for c in range(4):
-        left = c % 2 == 0
-        axle = c // 2
-        side = -1.0 if left else 1.0                       # + on the right wheels
-        v_wheel = v * (1.0 + side * sc["kappa"] * car.track_m / 2.0)
-        fz = (fz_static[c] + (1 if axle else -1) * m * a_long * car.cg_height_m / (2 * car.wheelbase_m)
-              + side * m * a_lat * car.cg_height_m * 0.5 / car.track_m)
-        fz = np.maximum(fz, 500.0)
-        share = bb if axle == 0 else 1.0 - bb
-        fx = -brake * share / 2.0
-        if car.driven_axle == axle or car.driven_axle == 2:
-            fx = fx + drive / (4.0 if car.driven_axle == 2 else 2.0)
-        slip = np.clip(fx / (SLIP_STIFFNESS * fz), -0.15, 0.15)
-        omega[:, c] = np.maximum(v_wheel * (1.0 + slip), 0.0) / r
-    return {"a_long": a_long, "a_lat": a_lat, "yaw": yaw, "p_brake": p_brake,
-            "throttle": throttle, "omega": omega}
+    return {"a_long": a_long, "a_lat": a_lat, "yaw": yaw, "throttle": throttle}
 
 
-def environment(t: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Air 20-25 degC and a warmer track, both drifting slowly."""
+def environment(t: np.ndarray, rng: np.random.Generator, air_c: float = 22.5,
+                track_above_air_c: float = 9.0) -> tuple[np.ndarray, np.ndarray]:
+    """Air within 2.5 degC of air_c and a warmer track, both drifting slowly."""
     knots_s = np.arange(0.0, t[-1] + 240.0, 120.0)
     drift = np.interp(t, knots_s, rng.normal(0.0, 0.4, knots_s.size))
     phase = rng.uniform(0.0, 2 * np.pi)
-    t_air = 22.5 + 1.2 * np.sin(2 * np.pi * t / 7200.0 + phase) + drift
-    t_track = t_air + 9.0 + 2.0 * np.sin(2 * np.pi * t / 5400.0 + phase + 1.0)
-    return np.clip(t_air, 20.0, 25.0), t_track
+    t_air = air_c + 1.2 * np.sin(2 * np.pi * t / 7200.0 + phase) + drift
+    t_track = t_air + track_above_air_c + 2.0 * np.sin(2 * np.pi * t / 5400.0 + phase + 1.0)
+    return np.clip(t_air, air_c - 2.5, air_c + 2.5), t_track
 
 
 # --- sensors ------------------------------------------------------------------------
 
 TPMS_PERIOD_S, TPMS_JITTER_S = 1.0, 0.15
+TPMS_LATENCY_TICKS = 25     # a reading goes on air ~0.25 s after the sensor took it
 TPMS_P_NOISE_BAR, TPMS_P_OFFSET_BAR = 0.0015, 0.002
 TPMS_T_NOISE_C, TPMS_T_OFFSET_C = 0.12, 0.3
 IR_NOISE_C = 0.5
@@ -357,14 +282,15 @@ def sensors(truth_out: np.ndarray, rng: np.random.Generator) -> dict[str, np.nda
     ch: dict[str, np.ndarray] = {}
     for c, name in enumerate(CORNERS):
         tk = tpms_ticks(n, rng)
-        p_bar = truth_out[tk, c, TOUT_P_GAUGE] / 100.0
+        taken = np.maximum(tk - TPMS_LATENCY_TICKS, 0)
+        p_bar = truth_out[taken, c, wtruth.OUT_P_GAUGE] / 100.0
         p_bar = p_bar + rng.normal(0, TPMS_P_OFFSET_BAR) + rng.normal(0, TPMS_P_NOISE_BAR, tk.size)
-        t_c = truth_out[tk, c, TOUT_TPMS] - C_TO_K
+        t_c = truth_out[taken, c, wtruth.OUT_TPMS] - C_TO_K
         t_c = t_c + rng.normal(0, TPMS_T_OFFSET_C) + rng.normal(0, TPMS_T_NOISE_C, tk.size)
         ch[f"pTyre{name}"] = _hold_at(n, tk, _quant(p_bar, 0.001))
         ch[f"TTyreGas{name}"] = _hold_at(n, tk, _quant(t_c, 0.1))
-        for chan, col, noise in ((f"TLiner{name}", TOUT_LINER, IR_NOISE_C),
-                                 (f"TDisc{name}", TOUT_DISC_TC, TC_NOISE_C)):
+        for chan, col, noise in ((f"TLiner{name}", wtruth.OUT_LINER_IR, IR_NOISE_C),
+                                 (f"TDisc{name}", wtruth.OUT_DISC_TC, TC_NOISE_C)):
             ticks = np.arange(int(rng.integers(0, 10)), n, 10)
             vals = truth_out[ticks, c, col] - C_TO_K + rng.normal(0, noise, ticks.size)
             ch[chan] = _hold_at(n, ticks, _quant(vals, 0.1))
@@ -373,53 +299,64 @@ def sensors(truth_out: np.ndarray, rng: np.random.Generator) -> dict[str, np.nda
 
 # --- the session --------------------------------------------------------------------
 
+def truth_inputs(sc: dict[str, np.ndarray], dyn: dict[str, np.ndarray], t_air: np.ndarray,
+                 t_track: np.ndarray) -> np.ndarray:
+    """The truth's input matrix [n][wtruth.IN_COUNT] (SI units, K)."""
+    n = sc["t"].size
+    inputs = np.zeros((n, wtruth.IN_COUNT))
+    inputs[:, wtruth.IN_V] = sc["v"]
+    inputs[:, wtruth.IN_A_LONG] = dyn["a_long"]
+    inputs[:, wtruth.IN_A_LAT] = dyn["a_lat"]
+    inputs[:, wtruth.IN_YAW] = dyn["yaw"]
+    inputs[:, wtruth.IN_BRAKE_BAL] = sc["bb"]
+    inputs[:, wtruth.IN_THROTTLE] = dyn["throttle"]
+    inputs[:, wtruth.IN_T_AIR] = t_air + C_TO_K
+    inputs[:, wtruth.IN_T_TRACK] = t_track + C_TO_K
+    inputs[:, wtruth.IN_BLANKING:wtruth.IN_BLANKING + 4] = (sc["blank"] / 100.0)[:, None]
+    return inputs
+
+
 def generate(duration_s: float | None, seed: int, blanking_levels: list[float],
-             hidden_effects: list[str], car_path: Path, params_path: Path,
-             truth: Truth | None = None) -> tuple[Session, np.ndarray]:
-    """The session and the raw truth output [n][corner][WT_TOUT_*]."""
+             hidden_effects: list[str], car_path: Path | None, params_path: Path | None,
+             truth: Truth | None = None, air_c: float = 22.5, track_above_air_c: float = 9.0,
+             overrides: dict[str, float] | None = None) -> tuple[Session, np.ndarray]:
+    """The session and the raw truth output [n][corner][wtruth.OUT_*].
+
+    hidden_effects are switched on in the truth (the catalogue is the truth's:
+    Truth().effect_names); car_path is the model's car sheet, whose hardware
+    keys (wheelbase, track, pistons, disc radii) the truth takes unless
+    params_path gives its own; overrides set truth parameters by full key."""
     truth = truth or Truth()
-    phys = load_phys(car_path, params_path)
-    known = phys.effects()
+    as_given = truth.load_params(params_path, car_sheet=car_path).effects()
     for name in hidden_effects:
-        if name not in known:
-            raise ValueError(f"unknown effect {name!r}; known: {', '.join(known)}")
-        if known[name]:
+        if as_given.get(name):
             log.warning("effect %s is already on in the truth (%s)", name, params_path)
-        phys[f"effects.{name}"] = True
-    car = car_from_phys(phys)
+    par = truth.load_params(params_path, car_sheet=car_path, hidden=hidden_effects, overrides=overrides)
+    car = car_from_truth(par)
     rng = np.random.default_rng(seed)
 
     sc = build_scenario(car, duration_s, blanking_levels, rng)
-    dyn = driver_and_wheels(car, sc, rng)
+    dyn = driver(car, sc)
     t = sc["t"]
-    t_air, t_track = environment(t, rng)
+    t_air, t_track = environment(t, rng, air_c, track_above_air_c)
     n = t.size
-
-    inputs = np.zeros((n, TIN_COUNT))
-    inputs[:, TIN_OMEGA:TIN_OMEGA + 4] = dyn["omega"]
-    inputs[:, TIN_P_BRAKE:TIN_P_BRAKE + 2] = dyn["p_brake"]
-    inputs[:, TIN_A_LONG] = dyn["a_long"]
-    inputs[:, TIN_A_LAT] = dyn["a_lat"]
-    inputs[:, TIN_YAW] = dyn["yaw"]
-    inputs[:, TIN_THROTTLE] = dyn["throttle"]
-    inputs[:, TIN_T_AIR] = t_air + C_TO_K
-    inputs[:, TIN_T_TRACK] = t_track + C_TO_K
-    inputs[:, TIN_BLANKING:TIN_BLANKING + 4] = (sc["blank"] / 100.0)[:, None]
 
     # tyres soaked in the garage a little above the air, set to the cold pressure there
     t_soak_k = t_air[0] + C_TO_K + 2.0 + rng.normal(0, 0.3, 4)
     p_set_kpa = 100.0 * (car.cold_pressure_bar + rng.normal(0, 0.01, 4))
     start = np.stack([t_soak_k, p_set_kpa], axis=1)
-    out = truth.run(phys.to_ctypes(), start, inputs)
+    out = truth.run(par, start, truth_inputs(sc, dyn, t_air, t_track))
 
     ch: dict[str, np.ndarray] = {}
     for c, name in enumerate(CORNERS):
-        omega = dyn["omega"][:, c]
+        omega = out[:, c, wtruth.OUT_OMEGA]
         ch[f"nWheel{name}"] = _quant(omega + np.where(omega > 0.5, rng.normal(0, 0.02, n), 0.0),
                                      0.01).clip(0, 400)
         ch[f"blanking{name}"] = _quant(sc["blank"], 0.5)
-    ch["pBrakeF"] = _quant(dyn["p_brake"][:, 0], 0.01)
-    ch["pBrakeR"] = _quant(dyn["p_brake"][:, 1], 0.01)
+    noise = rng.standard_normal((n, 2))
+    for a, name in enumerate(("pBrakeF", "pBrakeR")):
+        p = out[:, 2 * a, wtruth.OUT_P_BRAKE]
+        ch[name] = _quant(np.clip(p + np.where(p > 0.5, 0.3 * noise[:, a], 0.0), 0.0, 250.0), 0.01)
     ch["aLong"] = _quant(dyn["a_long"] + rng.normal(0, 0.08, n), 0.001)
     ch["aLat"] = _quant(dyn["a_lat"] + rng.normal(0, 0.08, n), 0.001)
     ch["yawRate"] = _quant(dyn["yaw"] + rng.normal(0, 0.003, n), 0.0001)
@@ -438,8 +375,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--blanking", type=float, nargs="+", default=[100.0, 67.0, 33.0, 0.0],
                     help="blanking per run, %% (0 open, 100 closed), cycled")
     ap.add_argument("--hidden-effect", action="append", default=[], metavar="NAME",
-                    help="enable this WT_EFFECTS effect in the truth (repeatable)")
-    ap.add_argument("--car", type=Path, default=ROOT / "data" / "car.toml")
+                    help="switch this catalogued effect on in the truth (repeatable)")
+    ap.add_argument("--without-effect", action="append", default=[], metavar="NAME",
+                    help="switch this effect off in the truth (repeatable)")
+    ap.add_argument("--air-temp", type=float, default=22.5, help="mean air temperature, degC")
+    ap.add_argument("--track-above-air", type=float, default=9.0, help="track minus air, degC")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="set a truth parameter, e.g. brake.front.disc_mass_kg=8.2 (repeatable)")
+    ap.add_argument("--car", type=Path, default=ROOT / "data" / "car.toml",
+                    help="the model's car sheet: hardware keys the truth file does not give")
     ap.add_argument("--truth-params", type=Path, default=ROOT / "data" / "truth_params.toml")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--force", action="store_true", help="overwrite --out")
@@ -450,9 +394,28 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError("--duration must be > 0")
         if any(not 0.0 <= b <= 100.0 for b in args.blanking):
             raise ValueError("--blanking levels must be within 0..100 %")
+        if not -30.0 <= args.air_temp <= 50.0:
+            raise ValueError("--air-temp must be within -30..50 degC")
+        overrides: dict[str, float] = {}
+        for item in args.set:
+            key, sep, value = item.partition("=")
+            try:
+                overrides[key.strip()] = float(value)
+            except ValueError:
+                raise ValueError(f"--set {item!r}: want KEY=NUMBER") from None
+            if not sep:
+                raise ValueError(f"--set {item!r}: want KEY=NUMBER")
+        truth = Truth()
+        for name in args.without_effect:
+            if name not in truth.effect_names:
+                raise ValueError(f"unknown effect {name!r}; known: {', '.join(truth.effect_names)}")
+            overrides[f"effects.{name}"] = 0.0
+        if args.out.exists() and not args.force:
+            raise ValueError(f"{args.out}: exists; not overwritten (use --force)")
         t0 = time.perf_counter()
         session, _ = generate(args.duration, args.seed, args.blanking, args.hidden_effect,
-                              args.car, args.truth_params)
+                              args.car, args.truth_params, truth, args.air_temp, args.track_above_air,
+                              overrides)
         t1 = time.perf_counter()
         write_session(args.out, session, overwrite=args.force)
         log.info("generated %.0f s in %.1f s, written in %.1f s", session.time[-1], t1 - t0,
