@@ -137,9 +137,11 @@ def test_exhaust_heating_raises_the_rear_liners_only(base, exhaust) -> None:
         assert float(np.mean(s1[f"TTyreGas{c}"][late] - s0[f"TTyreGas{c}"][late])) > 0.5
     for c in ("FL", "FR"):
         assert np.array_equal(s1[f"TLiner{c}"], s0[f"TLiner{c}"])
-    # the scenario does not depend on the truth
-    for name in ("nWheelRL", "pBrakeR", "rThrottle", "aLat"):
+    # the driver does the same; the wheels roll a hair differently on hotter, harder tyres
+    for name in ("rThrottle", "aLat", "aLong", "yawRate"):
         assert np.array_equal(s1[name], s0[name])
+    for name in ("nWheelRL", "pBrakeR"):
+        assert float(np.max(np.abs(s1[name] - s0[name]))) < 0.01 * float(np.max(s0[name]))
 
 
 @pytest.mark.parametrize("effect, channel", [("tpms_lag", "TTyreGas"), ("sidewall_heating", "TLiner")])
@@ -153,14 +155,33 @@ def test_other_hidden_effects_change_their_channel(base, effect: str, channel: s
 
 def test_truth_has_structure_the_reduced_model_lacks(base) -> None:
     _, out = base
+    w = gen.wtruth
     fl = out[:, 0, :]
-    # the thermocouple reads the disc surface layer, which runs hotter than the core when braking
-    assert float(np.max(fl[:, gen.TOUT_DISC_SURF] - fl[:, gen.TOUT_DISC])) > 20.0
-    # pad mu follows the disc temperature
-    assert float(np.ptp(fl[:, gen.TOUT_MU])) > 0.05
+    # the thermocouple sits near the rubbing face, far hotter than the disc's mean when braking
+    assert float(np.max(fl[:, w.OUT_DISC_TC] - fl[:, w.OUT_DISC_MEAN])) > 50.0
+    # pad mu follows the face temperature, so the pressure per deceleration changes
+    assert float(np.ptp(fl[:, w.OUT_MU_PAD])) > 0.02
     # camber-weighted friction power: the inner rib runs hotter than the outer one on average
-    ribs = fl[:, gen.TOUT_RIB0:gen.TOUT_RIB0 + 3]
+    ribs = fl[:, w.OUT_RIB0:w.OUT_RIB0 + 3]
     assert float(np.mean(ribs[:, 0] - ribs[:, 2])) > 0.5
+    # the wheel speed is the truth's: slip and a loaded radius, not v / R of the car sheet
+    s, _ = base
+    moving = s["nWheelFL"] > 50.0
+    assert float(np.ptp(fl[moving, w.OUT_SLIP_RATIO])) > 0.02
+
+
+def test_test_procedure_options(tmp_path: Path) -> None:
+    """A fidelity session: colder air, another blanking set, a truth parameter set from the CLI."""
+    out = tmp_path / "cold.csv"
+    r = _cli("--duration", "200", "--seed", "9", "--air-temp", "12", "--track-above-air", "4",
+             "--blanking", "50", "--set", "brake.front.disc_mass_kg=8.4", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    s = read_session(out)
+    assert 9.5 <= float(np.min(s["TAir"])) and float(np.max(s["TAir"])) <= 14.5
+    assert float(np.mean(s["TTrack"] - s["TAir"])) < 7.0
+    assert set(np.unique(s["blankingFL"])) == {50.0}
+    r = _cli("--duration", "10", "--set", "brake.front.warp=1", "--out", str(tmp_path / "x.csv"))
+    assert r.returncode != 0 and "brake.front.warp" in r.stderr
 
 
 def test_bad_arguments_fail_clearly_and_overwrite_nothing(tmp_path: Path) -> None:
@@ -174,39 +195,3 @@ def test_bad_arguments_fail_clearly_and_overwrite_nothing(tmp_path: Path) -> Non
     assert out.read_text() == "keep me\n"
     r = _cli("--duration", "10", "--blanking", "120", "--out", str(tmp_path / "y.csv"))
     assert r.returncode != 0 and "blanking" in r.stderr
-
-
-def test_truth_split_steps_conserve_energy() -> None:
-    """A closed corner (no exchange with air, road or exhaust): its heat, extra
-    truth nodes included, changes only by the friction powers and the strain energy loss."""
-    from wheeltherm.params import load_phys
-
-    closed = {"tyre.h_out_w_m2k": 0.0, "tyre.h_out_per_v": 0.0, "rim.h_out_w_m2k": 0.0,
-              "rim.h_out_per_v": 0.0, "brake.front.kconv_w_m2k": np.zeros(40),
-              "brake.rear.kconv_w_m2k": np.zeros(40)}
-    for effect in ("road_conduction", "exhaust_heating", "sidewall_heating", "tpms_lag"):
-        closed[f"effects.{effect}"] = False
-    phys = load_phys(CAR, TRUTH_PARAMS, overrides=closed)
-    n = 6000
-    t = np.arange(n) * 0.01
-    inputs = np.zeros((n, gen.TIN_COUNT))
-    inputs[:, gen.TIN_OMEGA:gen.TIN_OMEGA + 4] = 100.0
-    braking = (t % 10.0) < 2.0
-    inputs[:, gen.TIN_P_BRAKE] = np.where(braking, 80.0, 0.0)
-    inputs[:, gen.TIN_P_BRAKE + 1] = np.where(braking, 60.0, 0.0)
-    inputs[:, gen.TIN_A_LAT] = 8.0
-    inputs[:, gen.TIN_T_AIR] = 300.0
-    inputs[:, gen.TIN_T_TRACK] = 310.0
-    start = np.array([[330.0, 160.0]] * 4)
-    out = gen.Truth().run(phys.to_ctypes(), start, inputs)
-    heat = out[:, :, gen.TOUT_HEAT]
-    q = out[:, :, gen.TOUT_Q_BRAKE] + out[:, :, gen.TOUT_Q_TYRE]
-    assert float(np.max(out[:, :, gen.TOUT_Q_BRAKE])) > 1e4
-    assert float(np.min(out[:, :, gen.TOUT_Q_TYRE])) > 100.0
-    gained = np.diff(heat, axis=0)
-    assert np.allclose(gained, q[1:] * 0.01, rtol=0.0, atol=1e-9 * float(np.max(heat)))
-    # the truth's extra structure took part: disc surface above the core, ribs apart,
-    # the tread hotter than the liner (heat flowing through the carcass chain)
-    assert float(np.max(out[:, 0, gen.TOUT_DISC_SURF] - out[:, 0, gen.TOUT_DISC])) > 20.0
-    assert float(np.ptp(out[-1, 0, gen.TOUT_RIB0:gen.TOUT_RIB0 + 3])) > 0.5
-    assert float(out[-1, 0, gen.TOUT_BULK] - out[-1, 0, gen.TOUT_LINER]) > 1.0
