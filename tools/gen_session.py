@@ -367,6 +367,43 @@ def generate(duration_s: float | None, seed: int, blanking_levels: list[float],
     return Session(np.round(t, 2), ch, source=f"gen_session seed {seed}"), out
 
 
+# Sessions for the fidelity targets (issue 7): 20 minutes each, the test
+# procedure cycling its blanking levels, on different days. Calibrate on one
+# part (a session's first half, or some sessions) and score on the rest.
+FIDELITY_SUITE: tuple[dict, ...] = (
+    {"name": "fid_s11_air22", "seed": 11, "air_c": 22.5, "track_above_air_c": 9.0,
+     "blanking": [100.0, 67.0, 33.0, 0.0]},
+    {"name": "fid_s12_air14", "seed": 12, "air_c": 14.0, "track_above_air_c": 5.0,
+     "blanking": [0.0, 33.0, 67.0, 100.0]},
+    {"name": "fid_s13_air30", "seed": 13, "air_c": 30.0, "track_above_air_c": 16.0,
+     "blanking": [100.0, 50.0, 0.0]},
+    {"name": "fid_s14_air18", "seed": 14, "air_c": 18.0, "track_above_air_c": 7.0,
+     "blanking": [67.0, 0.0, 100.0, 33.0]},
+)
+
+
+def write_suite(out_dir: Path, duration_s: float, hidden_effects: list[str], car_path: Path | None,
+                params_path: Path | None, overrides: dict[str, float] | None, force: bool,
+                truth: Truth | None = None) -> Path:
+    """Write FIDELITY_SUITE's sessions and a manifest.json describing them; returns the manifest."""
+    import json
+
+    truth = truth or Truth()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    entries = []
+    for spec in FIDELITY_SUITE:
+        path = out_dir / f"{spec['name']}.csv"
+        session, _ = generate(duration_s, spec["seed"], spec["blanking"], hidden_effects, car_path,
+                              params_path, truth, spec["air_c"], spec["track_above_air_c"], overrides)
+        write_session(path, session, overwrite=force)
+        entries.append({**spec, "file": path.name, "duration_s": duration_s, "hidden_effects": hidden_effects,
+                        "overrides": overrides or {}, "truth_params": str(params_path) if params_path else None})
+        log.info("suite: wrote %s", path)
+    manifest = out_dir / "manifest.json"
+    manifest.write_text(json.dumps({"sessions": entries}, indent=2) + "\n")
+    return manifest
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float,
@@ -385,7 +422,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--car", type=Path, default=ROOT / "data" / "car.toml",
                     help="the model's car sheet: hardware keys the truth file does not give")
     ap.add_argument("--truth-params", type=Path, default=ROOT / "data" / "truth_params.toml")
-    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--out", type=Path, help="the session CSV")
+    ap.add_argument("--suite", type=Path, metavar="DIR",
+                    help="instead of --out: write the fidelity suite (FIDELITY_SUITE, 20 min each "
+                         "unless --duration) and manifest.json into DIR")
     ap.add_argument("--force", action="store_true", help="overwrite --out")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
@@ -410,6 +450,17 @@ def main(argv: list[str] | None = None) -> int:
             if name not in truth.effect_names:
                 raise ValueError(f"unknown effect {name!r}; known: {', '.join(truth.effect_names)}")
             overrides[f"effects.{name}"] = 0.0
+        if (args.out is None) == (args.suite is None):
+            raise ValueError("give one of --out FILE or --suite DIR")
+        if args.suite is not None:
+            clash = [args.suite / f"{s['name']}.csv" for s in FIDELITY_SUITE]
+            clash = [p for p in clash if p.exists()]
+            if clash and not args.force:
+                raise ValueError(f"{clash[0]}: exists; not overwritten (use --force)")
+            manifest = write_suite(args.suite, args.duration or 1200.0, args.hidden_effect, args.car,
+                                   args.truth_params, overrides, args.force, truth)
+            log.info("suite written: %s", manifest)
+            return 0
         if args.out.exists() and not args.force:
             raise ValueError(f"{args.out}: exists; not overwritten (use --force)")
         t0 = time.perf_counter()

@@ -195,3 +195,25 @@ def test_bad_arguments_fail_clearly_and_overwrite_nothing(tmp_path: Path) -> Non
     assert out.read_text() == "keep me\n"
     r = _cli("--duration", "10", "--blanking", "120", "--out", str(tmp_path / "y.csv"))
     assert r.returncode != 0 and "blanking" in r.stderr
+
+
+def test_fidelity_suite_writes_sessions_and_manifest(tmp_path: Path) -> None:
+    import json
+
+    r = _cli("--suite", str(tmp_path), "--duration", "30")
+    assert r.returncode == 0, r.stderr
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    names = [e["file"] for e in manifest["sessions"]]
+    assert len(names) == len(gen.FIDELITY_SUITE) >= 4
+    airs = set()
+    for e in manifest["sessions"]:
+        s = read_session(tmp_path / e["file"])
+        assert len(s) == 3000
+        airs.add(round(float(np.mean(s["TAir"]))))
+        assert float(s["blankingFL"][0]) == e["blanking"][0]
+    assert len(airs) == len(names)          # different days
+    # nothing overwritten without --force
+    before = (tmp_path / names[0]).read_bytes()
+    r = _cli("--suite", str(tmp_path), "--duration", "20")
+    assert r.returncode != 0 and "exists" in r.stderr
+    assert (tmp_path / names[0]).read_bytes() == before
