@@ -476,7 +476,7 @@ static double brake_step(const double *par, int c, corner_t *k, const wheel_t *w
 
     /* friction power (eqs 1-2 of [B]), split by effusivity ([D] eqs 3-4) */
     const double q_f = w->m_brake_nm * w->omega;
-    const double xi_d = sqrt(BP(par, a, DISC_K) * 7150.0 * BP(par, a, DISC_CP0));
+    const double xi_d = sqrt(BP(par, a, DISC_K) * BP(par, a, DISC_RHO) * BP(par, a, DISC_CP0));
     const double eta = (xi_d * a_rub) / ((xi_d * a_rub) + (BP(par, a, PAD_XI) * a_pad));
     source(k, N_CHEEK0, eta * q_f);
     source(k, N_PAD, (1.0 - eta) * q_f);

@@ -166,8 +166,9 @@
     X(TC_DEPTH_##A, sec ".thermocouple_depth_m", 0.0015, "below the rubbing face")             \
     X(TC_TAU_##A, sec ".thermocouple_tau_s", 0.6, "")                                          \
     X(DISC_K_##A, sec ".disc_k_w_mk", 50.0, "grey iron")                                       \
-    X(DISC_CP0_##A, sec ".disc_cp_j_kgk", 445.0, "at 20 degC ...")                             \
-    X(DISC_CP1_##A, sec ".disc_cp_per_k", 0.32, "... rising per K")                            \
+    X(DISC_RHO_##A, sec ".disc_density_kg_m3", 7150.0, "for the effusivity only")                \
+    X(DISC_CP0_##A, sec ".disc_cp_j_kgk", 470.0, "at 20 degC ...")                             \
+    X(DISC_CP1_##A, sec ".disc_cp_per_k", 0.30, "... rising per K")                            \
     X(DISC_EMISS_##A, sec ".disc_emissivity", 0.64, "oxidised iron")                           \
     X(VIEW_RIM_##A, sec ".view_factor_rim", 0.42, "k_v of [B] eq 4")                           \
     X(VIEW_AMB_##A, sec ".view_factor_ambient", 0.22, "")                                      \
