@@ -292,3 +292,15 @@ def test_bad_parameter_file_names_file_line_and_field(truth: Truth, tmp_path: Pa
     assert ":2: brake.front.pad_mu" in str(e.value)
     with pytest.raises(ValueError, match="tyre.radius_free_m"):
         truth.run(truth.load_params(None, overrides={"tyre.radius_free_m": -1.0}), START, _drive(10))
+
+
+def test_cavity_convection_grows_with_rotation(truth: Truth) -> None:
+    """Liner-to-gas convection h = a + b (omega R)^0.8: without the rotation term the
+    liner runs further above the gas at speed."""
+    inp = _drive(12000, v=45.0)
+    spun = truth.run(truth.load_params(TRUTH_PARAMS, car_sheet=CAR), START, inp)
+    still = truth.run(truth.load_params(TRUTH_PARAMS, car_sheet=CAR, overrides={"tyre.h_in_per_v08": 0.0}),
+                      START, inp)
+    late = slice(6000, None)
+    gap = [float(np.mean(o[late, 0, wtruth.OUT_LINER] - o[late, 0, wtruth.OUT_GAS])) for o in (spun, still)]
+    assert 0.0 < gap[0] < 0.6 * gap[1], gap
