@@ -304,3 +304,15 @@ def test_cavity_convection_grows_with_rotation(truth: Truth) -> None:
     late = slice(6000, None)
     gap = [float(np.mean(o[late, 0, wtruth.OUT_LINER] - o[late, 0, wtruth.OUT_GAS])) for o in (spun, still)]
     assert 0.0 < gap[0] < 0.6 * gap[1], gap
+
+
+def test_runs_are_deterministic_and_reentrant(truth: Truth) -> None:
+    """No state between calls: the same answer every time, also from threads at once."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    par = truth.load_params(TRUTH_PARAMS, car_sheet=CAR)
+    inp = _drive(3000)
+    ref = truth.run(par, START, inp)
+    with ThreadPoolExecutor(4) as ex:
+        outs = list(ex.map(lambda _: truth.run(par, START, inp), range(6)))
+    assert all(np.array_equal(o, ref) for o in outs)

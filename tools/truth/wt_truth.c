@@ -692,7 +692,7 @@ static double corner_energy(const corner_t *k)
 int wtt_run(const double par[WTT_PAR_COUNT], const double start[WTT_CORNERS][2],
             const double *in, size_t n, double *out, char *err, size_t err_len)
 {
-    static corner_t k[WTT_CORNERS];     /* host tool: static keeps the stack small */
+    corner_t k[WTT_CORNERS];            /* ~10 KB on the stack: re-entrant, callers may run in threads */
     geom_t g[WTT_CORNERS];
     if (check(par, err, err_len) != 0) { return -1; }
     const int isolated = par[WTT_P_ISOLATED] > 0.5;
