@@ -23,7 +23,7 @@
  *   - Sensor physics (thermal lags, the IR spot, the thermocouple depth) is
  *     here; sampling, latency, quantisation and noise are the caller's.
  *   - Returns 0, or -1 with a message in err.  Deterministic, no state
- *     between calls, no allocation.
+ *     between calls (re-entrant), no heap; ~10 KB of stack.
  */
 #ifndef WT_TRUTH_H
 #define WT_TRUTH_H
