@@ -40,6 +40,7 @@ include firmware/firmware.mk
 include tools/truth/truth.mk
 include tests/c/tests.mk
 include tests/vcan.mk
+include tools/arm/arm.mk
 
 build: setup $(BUILD)/bin/wheeltherm-ecu $(BUILD)/lib/libwheeltherm_ref.so $(BUILD)/lib/libwheeltherm_fix.so $(TRUTH_LIB)
 

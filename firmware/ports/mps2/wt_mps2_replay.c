@@ -1,0 +1,125 @@
+/*
+ * wt_mps2_replay.c - the firmware's core and application on a Cortex-M4
+ * under QEMU (-M mps2-an386 -semihosting), replaying recorded input frames
+ * from a file and writing every output frame to another (layout:
+ * wt_replay.h).  Files go through newlib's rdimon semihosting, so they are
+ * read and written on the host running QEMU.
+ *
+ *   qemu-system-arm -M mps2-an386 -nographic -kernel wt_mps2_replay.elf \
+ *       -semihosting-config enable=on,target=native,arg=replay,arg=IN,arg=OUT
+ *
+ * Exit status: 0 done, 2 bad arguments or a malformed record, 1 I/O error.
+ */
+#include <stdio.h>
+#include <string.h>
+
+#include "wt_app.h"
+#include "wt_params.h"
+#include "wt_port.h"
+#include "wt_replay.h"
+
+#define IO_BUF_BYTES 65536u
+
+static FILE *s_out;
+static uint32_t s_tick;          /* the tick being run */
+static int s_io_error;
+static char s_in_buf[IO_BUF_BYTES];
+static char s_out_buf[IO_BUF_BYTES];
+
+static void put_u32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v; p[1] = (uint8_t)(v >> 8); p[2] = (uint8_t)(v >> 16); p[3] = (uint8_t)(v >> 24);
+}
+
+static uint32_t get_u32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+
+int wt_port_send(uint32_t id, const uint8_t *data, uint8_t len)
+{
+    uint8_t rec[WT_REPLAY_RECORD_BYTES] = { 0 };
+    if (len > WT_REPLAY_DATA_MAX) { return -1; }
+    put_u32(rec, s_tick);
+    rec[4] = (uint8_t)id;
+    rec[5] = (uint8_t)(id >> 8);
+    rec[6] = len;
+    memcpy(&rec[8], data, len);
+    if (fwrite(rec, sizeof rec, 1u, s_out) != 1u) {
+        s_io_error = 1;
+        return -1;
+    }
+    return 0;
+}
+
+/* The measured unit of `make bench` (tools/arm/wt_icount.c counts the
+ * instructions of every call): kept out of line so that it has an address. */
+__attribute__((noinline)) void wt_replay_tick(uint32_t k);
+__attribute__((noinline)) void wt_replay_tick(uint32_t k)
+{
+    s_tick = k;
+    wt_app_tick(k * (uint32_t)WT_DT_MS);
+}
+
+static int replay(FILE *in)
+{
+    uint8_t rec[WT_REPLAY_RECORD_BYTES];
+    uint32_t next_tick = 0u;
+    unsigned long n = 0u;
+
+    while (fread(rec, sizeof rec, 1u, in) == 1u) {
+        const uint32_t tick = get_u32(rec);
+        const uint32_t id = (uint32_t)rec[4] | ((uint32_t)rec[5] << 8);
+        const uint8_t len = rec[6];
+        n++;
+        if (len > WT_REPLAY_DATA_MAX || tick + 1u < next_tick) {
+            fprintf(stderr, "replay: record %lu: %s\n", n,
+                    len > WT_REPLAY_DATA_MAX ? "len > 8" : "tick goes back in time");
+            return 2;
+        }
+        while (next_tick <= tick) {
+            wt_replay_tick(next_tick);
+            next_tick++;
+        }
+        wt_app_on_frame(id, &rec[8], len, tick * (uint32_t)WT_DT_MS);
+    }
+    if (ferror(in)) {
+        fputs("replay: read error\n", stderr);
+        return 1;
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    FILE *in;
+    int status;
+
+    if (argc != 3) {
+        fputs("usage: replay IN OUT (semihosting arguments)\n", stderr);
+        return 2;
+    }
+    in = fopen(argv[1], "rb");
+    if (in == NULL) {
+        fprintf(stderr, "replay: cannot open %s\n", argv[1]);
+        return 1;
+    }
+    s_out = fopen(argv[2], "wb");
+    if (s_out == NULL) {
+        fprintf(stderr, "replay: cannot create %s\n", argv[2]);
+        (void)fclose(in);
+        return 1;
+    }
+    (void)setvbuf(in, s_in_buf, _IOFBF, sizeof s_in_buf);
+    (void)setvbuf(s_out, s_out_buf, _IOFBF, sizeof s_out_buf);
+
+    wt_app_init(&wt_params_default);
+    status = replay(in);
+    (void)fclose(in);
+    if (fclose(s_out) != 0) { s_io_error = 1; }
+    if (status == 0 && s_io_error) {
+        fprintf(stderr, "replay: cannot write %s\n", argv[2]);
+        status = 1;
+    }
+    return status;
+}

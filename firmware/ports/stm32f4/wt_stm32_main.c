@@ -1,0 +1,75 @@
+/*
+ * wt_stm32_main.c - the firmware on an STM32F4 ECU.
+ *
+ * Start-up: clocks, reset cause, parameter table (flash sector or built-in
+ * defaults), application, CAN, watchdog, then the 100 Hz tick.  The main
+ * loop drains received frames into the application, runs each due tick,
+ * reloads the watchdog after it, and sleeps (WFI) until the next interrupt.
+ * Ticks that came while the task was still running are not run late: the
+ * application is told it missed them (wt_app_note_overrun), as on Linux.
+ */
+#include "stm32f4_regs.h"
+#include "wt_app.h"
+#include "wt_params.h"
+#include "wt_stm32.h"
+
+volatile wt_stm32_diag_t wt_stm32_diag;
+
+#ifdef WT_STM32_TEST_HANG_AT_TICK
+/* Test build only (tests/py/test_arm_stm32.py): the task hangs at this tick,
+ * so that the watchdog is seen to stop being reloaded. */
+static void test_hang(uint32_t tick)
+{
+    if (tick >= (uint32_t)WT_STM32_TEST_HANG_AT_TICK) {
+        for (;;) { }
+    }
+}
+#else
+static void test_hang(uint32_t tick) { (void)tick; }
+#endif
+
+int main(void)
+{
+    uint32_t hclk_hz;
+    uint32_t params_source = 0u;
+    const wt_params_t *params;
+    uint32_t done = 0u;       /* ticks handled, run or missed */
+
+    wt_stm32_diag.magic = WT_STM32_DIAG_MAGIC;
+    wt_stm32_diag.reset_flags = RCC->CSR;
+    RCC->CSR |= RCC_CSR_RMVF;
+
+    hclk_hz = wt_stm32_clock_init();
+    wt_stm32_diag.hclk_hz = hclk_hz;
+
+    params = wt_stm32_params_load(&params_source);
+    wt_stm32_diag.params_source = params_source;
+    wt_app_init(params);
+
+    wt_stm32_can_init(WT_STM32_APB1_HZ(hclk_hz));
+    wt_stm32_wdt_start();
+    wt_stm32_tick_start(hclk_hz);
+
+    for (;;) {
+        const uint32_t due = wt_stm32_tick_count();
+        const uint32_t now_ms = done * (uint32_t)WT_DT_MS;
+        wt_stm32_can_poll(now_ms);
+        if (due != done) {
+            const uint32_t missed = due - done - 1u;
+            if (missed != 0u) {
+                wt_app_note_overrun(missed);
+                wt_stm32_diag.overruns += missed;
+            }
+            done = due;
+            test_hang(wt_stm32_diag.ticks);
+            wt_app_tick(done * (uint32_t)WT_DT_MS);
+            wt_stm32_diag.ticks++;
+            wt_stm32_wdt_reload();
+        } else {
+            /* masked, so that a tick between the check and the WFI still wakes it */
+            const uint32_t primask = wt_stm32_irq_save();
+            if (wt_stm32_tick_count() == done) { __asm volatile("wfi"); }
+            wt_stm32_irq_restore(primask);
+        }
+    }
+}

@@ -1,0 +1,102 @@
+# arm.mk - the Cortex-M4 builds (included by the top Makefile after firmware.mk).
+#
+#   make firmware-arm   the STM32F4 image: .elf .bin .hex, size report and
+#                       the budgets checked (tools/arm/budget.py)
+#   make flash          write it with openocd (default) or st-flash:
+#                       make flash FLASH_TOOL=stlink
+#   make mps2-replay    the core and app under QEMU's mps2-an386 (semihosting),
+#                       used by tests/py/test_arm_qemu.py and make bench
+#
+# Build configuration: CAN_BITRATE=500000 (default) or 1000000.
+
+ARM_PREFIX  ?= arm-none-eabi-
+ARM_CC      := $(ARM_PREFIX)gcc
+ARM_OBJCOPY := $(ARM_PREFIX)objcopy
+ARM_DIR     := $(BUILD)/arm
+CAN_BITRATE ?= 500000
+ARM_OPT     ?= -O2
+# Soft-float ABI and no FPU instructions: the firmware is fixed-point, and
+# budget.py checks that no floating-point symbol made it into the image.
+ARM_CPU     := -mcpu=cortex-m4 -mthumb -mfloat-abi=soft
+ARM_CFLAGS  := $(CWARN) $(ARM_OPT) -g $(ARM_CPU) -ffunction-sections -fdata-sections -fno-common \
+               -fstack-usage -fcallgraph-info=su
+ARM_INC     := -Ifirmware/core -Ifirmware/app -I$(GEN)
+ARM_GEN     := $(CAN_GEN) $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
+ARM_HDR     := firmware/core/*.h $(APP_HDR)
+ARM_FW_SRC  := $(CORE_SRC) $(APP_SRC) $(GEN)/wheeltherm_can.c $(GEN)/wt_params_table.c
+
+STM32_DIR   := $(ARM_DIR)/stm32f4
+STM32_SRC   := $(wildcard firmware/ports/stm32f4/*.c)
+STM32_LD    := firmware/ports/stm32f4/stm32f405.ld
+STM32_ELF   := $(STM32_DIR)/wheeltherm-stm32f4.elf
+STM32_DEFS  := -DWT_CAN_BITRATE=$(CAN_BITRATE)u
+STM32_LDFLAGS := -T $(STM32_LD) -nostartfiles --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections
+# The budgets of issue 9, checked after every link.
+ARM_BUDGET  := --flash-max 32768 --ram-max 8192 --stack-max 1024
+
+MPS2_DIR    := $(ARM_DIR)/mps2
+MPS2_SRC    := $(wildcard firmware/ports/mps2/*.c)
+MPS2_ELF    := $(MPS2_DIR)/wt_mps2_replay.elf
+MPS2_LDFLAGS := -T firmware/ports/mps2/mps2_an386.ld --specs=rdimon.specs --specs=nano.specs -Wl,--gc-sections
+
+ARM_ICOUNT  := $(ARM_DIR)/wt_icount.so
+
+.PHONY: firmware-arm flash mps2-replay arm-icount
+
+# obj(dir, source, object name, extra flags): one object with its .su and .ci beside it
+define arm_obj
+$(1)/obj/$(3).o: $(2) $(ARM_HDR) $(ARM_GEN) $(wildcard $(dir $(2))*.h) tools/arm/arm.mk | setup
+	@mkdir -p $$(@D)
+	$(ARM_CC) $(ARM_CFLAGS) $(4) $(ARM_INC) -I$(dir $(2)) -c $$< -o $$@
+endef
+arm_objname = $(basename $(notdir $(1)))
+
+$(foreach s,$(ARM_FW_SRC) $(STM32_SRC),$(eval $(call arm_obj,$(STM32_DIR),$(s),$(call arm_objname,$(s)),$(STM32_DEFS))))
+# The table again, under its own name, for the parameter sector (wt_stm32_params.h).
+$(eval $(call arm_obj,$(STM32_DIR),$(GEN)/wt_params_table.c,wt_params_sector,-Dwt_params_default=wt_stm32_params_sector_table))
+STM32_OBJ := $(foreach s,$(ARM_FW_SRC) $(STM32_SRC),$(STM32_DIR)/obj/$(call arm_objname,$(s)).o) \
+             $(STM32_DIR)/obj/wt_params_sector.o
+
+$(foreach s,$(ARM_FW_SRC) $(MPS2_SRC),$(eval $(call arm_obj,$(MPS2_DIR),$(s),$(call arm_objname,$(s)),)))
+MPS2_OBJ := $(foreach s,$(ARM_FW_SRC) $(MPS2_SRC),$(MPS2_DIR)/obj/$(call arm_objname,$(s)).o)
+
+# Linked, the sector's CRC written in, then .bin/.hex and the budgets.
+$(STM32_ELF): $(STM32_OBJ) $(STM32_LD) tools/arm/params_crc.py tools/arm/budget.py
+	$(ARM_CC) $(ARM_CPU) $(STM32_LDFLAGS) -Wl,-Map=$(STM32_DIR)/wheeltherm-stm32f4.map $(STM32_OBJ) -o $@.tmp
+	$(PY) tools/arm/params_crc.py $@.tmp
+	$(PY) tools/arm/budget.py $@.tmp --objdir $(STM32_DIR)/obj $(ARM_BUDGET) \
+	    --entry wt_stm32_reset --isr wt_stm32_systick_irq,wt_stm32_can_tx_irq,wt_stm32_can_rx0_irq,wt_stm32_can_sce_irq,wt_stm32_fault
+	mv $@.tmp $@
+
+$(STM32_DIR)/wheeltherm-stm32f4.bin: $(STM32_ELF)
+	$(ARM_OBJCOPY) -O binary $< $@
+$(STM32_DIR)/wheeltherm-stm32f4.hex: $(STM32_ELF)
+	$(ARM_OBJCOPY) -O ihex $< $@
+
+firmware-arm: $(STM32_ELF) $(STM32_DIR)/wheeltherm-stm32f4.bin $(STM32_DIR)/wheeltherm-stm32f4.hex
+	@$(PY) tools/arm/budget.py $(STM32_ELF) --objdir $(STM32_DIR)/obj $(ARM_BUDGET) --quiet-ok \
+	    --entry wt_stm32_reset --isr wt_stm32_systick_irq,wt_stm32_can_tx_irq,wt_stm32_can_rx0_irq,wt_stm32_can_sce_irq,wt_stm32_fault
+
+# No board here: documented, not run by any test.  The .hex carries the
+# parameter sector at 0x0800C000 with the code; st-flash takes the .bin at
+# the start of flash.
+FLASH_TOOL ?= openocd
+flash: firmware-arm
+ifeq ($(FLASH_TOOL),stlink)
+	st-flash --reset write $(STM32_DIR)/wheeltherm-stm32f4.bin 0x08000000
+else
+	openocd -f interface/stlink.cfg -f target/stm32f4x.cfg \
+	    -c "program $(STM32_ELF) verify reset exit"
+endif
+
+$(MPS2_ELF): $(MPS2_OBJ) firmware/ports/mps2/mps2_an386.ld
+	$(ARM_CC) $(ARM_CPU) $(MPS2_LDFLAGS) $(MPS2_OBJ) -o $@
+
+mps2-replay: $(MPS2_ELF)
+
+# The instruction-counting TCG plugin (host code, loaded by qemu-system-arm).
+$(ARM_ICOUNT): tools/arm/wt_icount.c tools/arm/qemu_plugin_api.h
+	@mkdir -p $(@D)
+	$(CC) -std=c11 -Wall -Wextra -Werror -O2 -fPIC -shared -fvisibility=hidden $< -o $@
+
+arm-icount: $(ARM_ICOUNT)
