@@ -17,7 +17,7 @@ void wt_mps2_fault(void);
 void wt_mps2_reset(void) { _start(); }
 
 /* HardFault, MemManage, BusFault, UsageFault: a bug, report it through the exit status */
-void wt_mps2_fault(void) { _exit(70); }
+void wt_mps2_fault(void) { _Exit(70); }
 
 typedef void (*wt_vector_t)(void);
 
