@@ -100,3 +100,17 @@ $(ARM_ICOUNT): tools/arm/wt_icount.c tools/arm/qemu_plugin_api.h
 	$(CC) -std=c11 -Wall -Wextra -Werror -O2 -fPIC -shared -fvisibility=hidden $< -o $@
 
 arm-icount: $(ARM_ICOUNT)
+
+# Test image: the task hangs at tick 50, so that the watchdog is seen to
+# stop being reloaded (tests/py/test_arm_stm32.py).
+STM32_HANG_ELF := $(STM32_DIR)/test/wheeltherm-stm32f4-hang.elf
+$(eval $(call arm_obj,$(STM32_DIR)/test,firmware/ports/stm32f4/wt_stm32_main.c,wt_stm32_main,$(STM32_DEFS) -DWT_STM32_TEST_HANG_AT_TICK=50))
+$(STM32_HANG_ELF): $(filter-out %/wt_stm32_main.o,$(STM32_OBJ)) $(STM32_DIR)/test/obj/wt_stm32_main.o $(STM32_LD) tools/arm/params_crc.py
+	$(ARM_CC) $(ARM_CPU) $(STM32_LDFLAGS) $(filter %.o,$^) -o $@
+	$(PY) tools/arm/params_crc.py $@
+
+# What the tests under tests/py/test_arm_*.py run.
+ARM_TEST_IMAGES := $(STM32_ELF) $(STM32_HANG_ELF) $(MPS2_ELF) $(ARM_ICOUNT)
+arm-test-images: $(ARM_TEST_IMAGES)
+test-py: $(ARM_TEST_IMAGES)
+.PHONY: arm-test-images
