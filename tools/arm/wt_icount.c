@@ -5,14 +5,17 @@
  *
  *   qemu-system-arm ... -plugin build/arm/wt_icount.so,fn=0x1234:wt_model_step,skip=600 -d plugin
  *
- * fn=ADDR:NAME  (up to 8) the function entered at ADDR (Thumb bit clear)
- * skip=N        leave out the first N calls of each function (start-up)
+ * fn=ADDR:NAME[:SKIP]  (up to 8) the function entered at ADDR (the Thumb
+ *                bit is ignored); its first SKIP calls are left out
+ * skip=N        the default SKIP (start-up ticks differ from the rest)
  *
  * A call starts when the function's first instruction executes; the return
  * address is the end of the instruction executed just before it (the BL or
  * BLX), and the call ends when execution reaches that address.  So callees,
  * libgcc helpers included, count towards their caller, and a tail call out
- * of the function still ends at the original return.  Exceptions are not
+ * of the function still ends at the original return.  A function entered
+ * by a plain branch (a tail call into it) has no known return: such entries
+ * are only counted (untracked=).  Exceptions are not
  * told apart: the image measured (firmware/ports/mps2) takes none.
  *
  * Cycle estimate, Cortex-M4 TRM (ARM DDI 0439B) 3.3.1, zero-wait memory:
@@ -46,6 +49,7 @@ typedef struct {
     uint8_t cls;
     uint8_t nregs;      /* LDM/STM/PUSH/POP */
     uint8_t writes_pc;  /* POP {..pc}: always a taken branch */
+    uint8_t is_call;    /* BL, BLX */
     int8_t fn;          /* index of the function entered here, or -1 */
 } insn_t;
 
@@ -56,7 +60,7 @@ typedef struct {
 typedef struct {
     char name[64];
     uint64_t entry;
-    uint64_t calls, skipped;
+    uint64_t calls, skipped, skip, untracked;
     uint64_t min, max;
     counters_t sum;
 } fn_t;
@@ -144,6 +148,7 @@ static void classify(insn_t *in, const char *disas)
         in->cls = C_DIV;
     } else if (is_branch(m)) {
         in->cls = C_BRANCH;
+        in->is_call = (uint8_t)(!strcmp(m, "bl") || !strcmp(m, "blx"));
     }
 }
 
@@ -163,7 +168,7 @@ static void finish(const frame_t *f)
     fn_t *fn = &s_fn[f->fn];
     uint64_t d = s_now.insns - f->at_entry.insns;
     int k;
-    if (fn->skipped < s_skip) { fn->skipped++; return; }
+    if (fn->skipped < fn->skip) { fn->skipped++; return; }
     fn->calls++;
     if (fn->calls == 1 || d < fn->min) { fn->min = d; }
     if (d > fn->max) { fn->max = d; }
@@ -187,7 +192,9 @@ static void on_exec(unsigned int vcpu, void *userdata)
     while (s_depth > 0 && in->vaddr == s_stack[s_depth - 1].ret) {
         finish(&s_stack[--s_depth]);
     }
-    if (in->fn >= 0 && s_prev != NULL && s_depth < MAX_DEPTH) {
+    if (in->fn >= 0 && (s_prev == NULL || !s_prev->is_call)) {
+        s_fn[in->fn].untracked++;   /* entered by a jump (tail call): no return address known */
+    } else if (in->fn >= 0 && s_depth < MAX_DEPTH) {
         frame_t *f = &s_stack[s_depth++];
         f->fn = in->fn;
         f->ret = s_prev->vaddr + s_prev->size;
@@ -246,10 +253,10 @@ static void report(qemu_plugin_id_t id, void *userdata)
                  "icount %s calls=%" PRIu64 " insns=%" PRIu64 " min=%" PRIu64 " max=%" PRIu64
                  " cycles=%" PRIu64 " alu=%" PRIu64 " loads=%" PRIu64 " stores=%" PRIu64 " ldrd=%" PRIu64
                  " multi=%" PRIu64 " mul=%" PRIu64 " mull=%" PRIu64 " div=%" PRIu64 " branches=%" PRIu64
-                 " taken=%" PRIu64 "\n",
+                 " taken=%" PRIu64 " untracked=%" PRIu64 "\n",
                  f->name, f->calls, c->insns, f->min, f->max, c->cycles, c->n[C_ALU], c->n[C_LOAD],
                  c->n[C_STORE], c->n[C_LDRD], c->n[C_MULTI], c->n[C_MUL], c->n[C_MULL], c->n[C_DIV],
-                 c->n[C_BRANCH], c->taken);
+                 c->n[C_BRANCH], c->taken, f->untracked);
         qemu_plugin_outs(line);
     }
 }
@@ -269,6 +276,11 @@ WT_QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const qemu_in
             f->entry = strtoull(argv[i] + 3, &colon, 0) & ~(uint64_t)1;
             if (*colon != ':') { fprintf(stderr, "wt_icount: fn=ADDR:NAME, not %s\n", argv[i]); return -1; }
             snprintf(f->name, sizeof f->name, "%s", colon + 1);
+            f->skip = UINT64_MAX;
+            {
+                char *skip = strchr(f->name, ':');
+                if (skip != NULL) { *skip = '\0'; f->skip = strtoull(skip + 1, NULL, 0); }
+            }
             s_nfn++;
         } else if (starts_with(argv[i], "skip=")) {
             s_skip = strtoull(argv[i] + 5, NULL, 0);
@@ -276,6 +288,9 @@ WT_QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const qemu_in
             fprintf(stderr, "wt_icount: unknown argument %s\n", argv[i]);
             return -1;
         }
+    }
+    for (i = 0; i < s_nfn; i++) {
+        if (s_fn[i].skip == UINT64_MAX) { s_fn[i].skip = s_skip; }
     }
     qemu_plugin_register_vcpu_tb_trans_cb(id, on_translate);
     qemu_plugin_register_atexit_cb(id, report, NULL);

@@ -23,6 +23,7 @@
 static FILE *s_out;
 static uint32_t s_tick;          /* the tick being run */
 static int s_io_error;
+static volatile uint32_t s_ticks_run;
 static char s_in_buf[IO_BUF_BYTES];
 static char s_out_buf[IO_BUF_BYTES];
 
@@ -52,13 +53,13 @@ int wt_port_send(uint32_t id, const uint8_t *data, uint8_t len)
     return 0;
 }
 
-/* The measured unit of `make bench` (tools/arm/wt_icount.c counts the
- * instructions of every call): kept out of line so that it has an address. */
-__attribute__((noinline)) void wt_replay_tick(uint32_t k);
-__attribute__((noinline)) void wt_replay_tick(uint32_t k)
+static void run_tick(uint32_t k)
 {
     s_tick = k;
+    /* called, not jumped to: tools/arm/wt_icount.c measures wt_app_tick
+     * from its call to its return address */
     wt_app_tick(k * (uint32_t)WT_DT_MS);
+    s_ticks_run++;
 }
 
 static int replay(FILE *in)
@@ -78,7 +79,7 @@ static int replay(FILE *in)
             return 2;
         }
         while (next_tick <= tick) {
-            wt_replay_tick(next_tick);
+            run_tick(next_tick);
             next_tick++;
         }
         wt_app_on_frame(id, &rec[8], len, tick * (uint32_t)WT_DT_MS);

@@ -1,0 +1,106 @@
+#!/usr/bin/env python3
+"""Cortex-M4 figures for `make bench`: instructions per 100 Hz tick under
+QEMU (tools/arm/wt_icount.c on the mps2 replay image), a cycle estimate from
+the instruction mix, and the STM32F4 image's size, RAM and stack
+(tools/arm/budget.py).
+
+The tick measured is wt_app_tick() of the bundled session's first
+``seconds`` (default 120 s), leaving out the first 600 ticks (corners wait
+for their TPMS reading up to 5 s, and those ticks are cheaper).  The whole
+tick excludes the replay image's own wt_port_send() (a semihosting file
+write, not what a port costs on a bus); the other figures are parts of it.
+Targets of issue 9: whole tick <= 1500 instructions, core <= 1000.
+"""
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "host"))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import mps2_replay  # noqa: E402
+from wheeltherm.logio import load_dbc  # noqa: E402
+from wheeltherm.replay import load_source  # noqa: E402
+
+PLUGIN = ROOT / "build" / "arm" / "wt_icount.so"
+STM32_ELF = ROOT / "build" / "arm" / "stm32f4" / "wheeltherm-stm32f4.elf"
+SKIP_TICKS = 600
+FRAMES_PER_TICK = 9
+CPU_HZ = 168e6
+TARGET_TICK, TARGET_CORE = 1500, 1000
+# function, calls per tick
+MEASURED = [("wt_app_tick", 1), ("wt_model_step", 1), ("wt_inputs_to_model", 1), ("wt_model_output", 4),
+            ("wt_crc8_e2e", FRAMES_PER_TICK), ("wt_port_send", FRAMES_PER_TICK)]
+LINE = re.compile(r"^icount (\S+) (.*)$", re.M)
+
+
+def symbols(elf: Path) -> dict[str, int]:
+    out = subprocess.run(["arm-none-eabi-nm", str(elf)], check=True, capture_output=True, text=True).stdout
+    return {p[2]: int(p[0], 16) for p in (line.split() for line in out.splitlines()) if len(p) == 3}
+
+
+def per_tick(session: Path, seconds: float) -> dict[str, dict[str, float]]:
+    src = mps2_replay.truncated(load_source(session, load_dbc()), seconds)
+    syms = symbols(mps2_replay.MPS2_ELF)
+    args = [str(PLUGIN)] + [f"fn=0x{syms[name]:x}:{name}:{SKIP_TICKS * n}" for name, n in MEASURED]
+    _, log = mps2_replay.run_target(src, plugin=args)
+    res: dict[str, dict[str, float]] = {}
+    for name, fields in LINE.findall(log):
+        kv = {k: int(v) for k, v in (f.split("=") for f in fields.split())}
+        n = dict(MEASURED)[name]
+        ticks = kv["calls"] / n
+        res[name] = {k: v / ticks for k, v in kv.items() if k not in ("calls", "min", "max")}
+        res[name]["max_per_call"] = kv["max"]
+        res[name]["ticks"] = ticks
+    return res
+
+
+def image_budget() -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        j = Path(tmp) / "b.json"
+        subprocess.run([sys.executable, str(ROOT / "tools" / "arm" / "budget.py"), str(STM32_ELF),
+                        "--objdir", str(STM32_ELF.parent / "obj"), "--flash-max", "32768", "--ram-max", "8192",
+                        "--stack-max", "1024", "--entry", "wt_stm32_reset", "--isr",
+                        "wt_stm32_systick_irq,wt_stm32_can_tx_irq,wt_stm32_can_rx0_irq,wt_stm32_can_sce_irq,"
+                        "wt_stm32_fault", "--json", str(j)], check=True, capture_output=True, text=True)
+        return json.loads(j.read_text())
+
+
+def measure(session: Path = ROOT / "data" / "sample_session.csv", seconds: float = 120.0) -> dict:
+    t = per_tick(session, seconds)
+    tick, core, send = t["wt_app_tick"], t["wt_model_step"], t["wt_port_send"]
+    whole = tick["insns"] - send["insns"]
+    whole_cycles = tick["cycles"] - send["cycles"]
+    b = image_budget()
+    return {
+        "ticks_measured": int(tick["ticks"]),
+        "tick_instructions": round(whole, 1),
+        "tick_instructions_max": int(tick["max_per_call"] - send["insns"]),
+        "tick_cycles_estimated": round(whole_cycles, 1),
+        "tick_us_at_168MHz": round(whole_cycles / CPU_HZ * 1e6, 2),
+        "tick_target": TARGET_TICK,
+        "tick_met": whole <= TARGET_TICK,
+        "core_instructions": round(core["insns"], 1),
+        "core_cycles_estimated": round(core["cycles"], 1),
+        "core_target": TARGET_CORE,
+        "core_met": core["insns"] <= TARGET_CORE,
+        "core_mix": {k: round(core[k], 1) for k in ("alu", "loads", "stores", "ldrd", "multi", "mul", "mull",
+                                                     "div", "branches", "taken")},
+        "inputs_instructions": round(t["wt_inputs_to_model"]["insns"], 1),
+        "output_conversion_instructions": round(t["wt_model_output"]["insns"], 1),
+        "crc_instructions": round(t["wt_crc8_e2e"]["insns"], 1),
+        "flash_bytes": b["flash_bytes"],
+        "ram_bytes": b["ram_bytes"],
+        "stack_worst_bytes": b["stack_bytes"],
+        "float_symbols": len(b["float_symbols"]),
+    }
+
+
+if __name__ == "__main__":
+    print(json.dumps(measure(), indent=2))
