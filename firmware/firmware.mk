@@ -38,3 +38,12 @@ $(BUILD)/bin/wheeltherm-ecu: $(CORE_SRC) $(APP_SRC) $(LINUX_SRC) firmware/core/*
 	$(CC) $(CWARN) $(CFLAGS) $(FW_GC_CFLAGS) $(FW_INC) \
 	    $(CORE_SRC) $(APP_SRC) $(LINUX_SRC) $(GEN)/wheeltherm_can.c $(GEN)/wt_params_table.c \
 	    $(FW_GC_LDFLAGS) -o $@
+
+# The skeleton of a new port (firmware/ports/template): built and run by
+# test-c, so the port contract it implements stays complete.
+TEMPLATE_SRC := firmware/ports/template/wt_port_template.c
+$(BUILD)/bin/wt-port-template: $(CORE_SRC) $(APP_SRC) $(TEMPLATE_SRC) firmware/core/*.h $(APP_HDR) \
+                               $(CAN_GEN) $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
+	@mkdir -p $(@D)
+	$(CC) $(CWARN) $(CFLAGS) -Ifirmware/core -Ifirmware/app -I$(GEN) \
+	    $(CORE_SRC) $(APP_SRC) $(TEMPLATE_SRC) $(GEN)/wheeltherm_can.c $(GEN)/wt_params_table.c -o $@

@@ -6,6 +6,8 @@ For each signal the header defines, with NAME the signal name upper-cased,
     WT_CAN_<NAME>_NUM, _DEN, _OFF   model = (raw * NUM + OFF) / DEN, exactly
     WT_CAN_<NAME>_RAW_MIN, _RAW_MAX the DBC [min|max] in raw units (ceil/floor),
                                     intersected with what the raw field holds
+    WT_CAN_<NAME>_RAW_NA            "not available": the field's all-ones top (or
+                                    its bottom) when it lies outside [min|max]
 
 and for each message WT_CAN_<MSG>_FRAME_ID (cantools' --node output omits the
 messages the node does not use, such as Sync).  The maps are built with
@@ -43,6 +45,7 @@ class Scale:
     off: int
     raw_min: int
     raw_max: int
+    raw_na: int | None = None  # the "not available" code: an extreme of the field outside [min|max]
 
 
 class DbcScaleError(Exception):
@@ -106,7 +109,10 @@ def signal_scale(sig: cantools.database.can.Signal) -> Scale:
         raw_hi = min(type_max, math.floor(hi))
         if raw_lo > raw_hi:
             raise DbcScaleError(f"signal {sig.name}: [min|max] holds no raw value")
+    # the same rule as wheeltherm.logio.not_available_raw: the field's top, else its bottom
+    raw_na = next((r for r in (type_max, type_min) if not raw_lo <= r <= raw_hi), None)
     return Scale(
+        raw_na=raw_na,
         num=_int32(sig.name, "NUM", int(num)),
         den=_int32(sig.name, "DEN", den),
         off=_int32(sig.name, "OFF", int(off)),
@@ -161,6 +167,8 @@ def render(dbc_path: Path) -> str:
                 f"#define WT_CAN_{key}_RAW_MIN {_c_int(sc.raw_min)}",
                 f"#define WT_CAN_{key}_RAW_MAX {_c_int(sc.raw_max)}",
             ]
+            if sc.raw_na is not None:
+                lines.append(f"#define WT_CAN_{key}_RAW_NA  {_c_int(sc.raw_na)}")
         lines.append("")
     lines += ["#endif /* WT_CAN_SCALE_H */", ""]
     return "\n".join(lines)

@@ -1,10 +1,10 @@
+/*
+ * wt_app.c - the 100 Hz application task (contract: wt_app.h, wt_port.h).
+ */
 #include <stddef.h>
 #include "wt_app.h"
 #include "wt_can_scale.h"
 #include "wt_crc.h"
-#include "wt_inputs.h"
-#include "wt_model.h"
-#include "wt_port.h"
 #include "wheeltherm_can.h"
 
 /* Status values: the DBC's VAL_ tables, one table shared by every st* signal. */
@@ -16,27 +16,14 @@
 #define MS_RUNNING   ((uint8_t)WHEELTHERM_CAN_STATUS_MODEL_STATE_RUNNING_CHOICE)
 #define MS_DEGRADED  ((uint8_t)WHEELTHERM_CAN_STATUS_MODEL_STATE_DEGRADED_CHOICE)
 
-#define TPMS_SENSOR_FAULT WHEELTHERM_CAN_TPMS_FL_TPMS_STATUS_FL_SENSOR_FAULT_CHOICE
-#define TPMS_NO_SIGNAL    WHEELTHERM_CAN_TPMS_FL_TPMS_STATUS_FL_NO_SIGNAL_CHOICE
+#define TPMS_OK          WHEELTHERM_CAN_TPMS_FL_TPMS_STATUS_FL_OK_CHOICE
+#define TPMS_LOW_BATTERY WHEELTHERM_CAN_TPMS_FL_TPMS_STATUS_FL_LOW_BATTERY_CHOICE
 
-#define COUNTER_MAX 255u
 #define ALIVE_MODULO 16u
+#define BRAKING_BAR WT_X_INT(2)   /* as the model's speed estimate */
 
 /* output messages, for their alive counters */
-enum { OUT_PRED_A = 0, OUT_PRED_B = WT_CORNERS, OUT_STATUS = 2 * WT_CORNERS, OUT_COUNT };
-
-typedef struct {
-    uint32_t last_ms;   /* time of the last valid frame */
-    uint8_t received;   /* a valid frame has been seen */
-    uint8_t fresh;      /* a valid frame arrived since the last tick */
-} rx_t;
-
-typedef struct {
-    int32_t p_raw, t_raw;   /* last valid reading */
-    uint8_t fault;          /* the latest frame reported SENSOR_FAULT or NO_SIGNAL */
-    uint8_t clamped;        /* the last valid reading was out of range */
-    uint8_t fallback;       /* corner started from the parameters */
-} tpms_t;
+enum { OUT_PRED_A = 0, OUT_PRED_B = WT_CORNERS, OUT_STATUS = 2 * WT_CORNERS };
 
 static const uint32_t s_timeout_ms[WT_IN_COUNT] = {
     WT_APP_TIMEOUT_WHEEL_MS, WT_APP_TIMEOUT_WHEEL_MS, WT_APP_TIMEOUT_WHEEL_MS, WT_APP_TIMEOUT_WHEEL_MS,
@@ -48,229 +35,436 @@ static const uint32_t s_timeout_ms[WT_IN_COUNT] = {
     WT_APP_TIMEOUT_BLANKING_MS,
 };
 
-static const wt_params_t *s_params;
-static wt_model_t s_model;
-static wt_raw_inputs_t s_raw;           /* latest raw values received */
-static rx_t s_rx[WT_IN_COUNT];
-static tpms_t s_tpms[WT_CORNERS];
-static uint32_t s_first_frame_ms;
-static uint8_t s_have_first_frame;
-static uint8_t s_alive[OUT_COUNT];
-static uint8_t s_overrun_count;
-static uint8_t s_clamp_count;
-
-void wt_app_init(const wt_params_t *params)
+void wt_app_init(wt_app_t *app, const wt_params_t *params, wt_port_t *port)
 {
-    static const wt_raw_inputs_t zero_raw;
-    static const rx_t zero_rx;
-    static const tpms_t zero_tpms;
-    int i;
-
-    s_params = params;
-    wt_model_init(&s_model, params);
-    s_raw = zero_raw;
-    for (i = 0; i < WT_IN_COUNT; i++) { s_rx[i] = zero_rx; }
-    for (i = 0; i < WT_CORNERS; i++) { s_tpms[i] = zero_tpms; }
-    for (i = 0; i < OUT_COUNT; i++) { s_alive[i] = 0u; }
-    s_first_frame_ms = 0u;
-    s_have_first_frame = 0u;
-    s_overrun_count = 0u;
-    s_clamp_count = 0u;
+    static const wt_app_t zero;
+    *app = zero;
+    app->params = params;
+    app->port = port;
+    wt_model_init(&app->model, params);
 }
 
-static uint8_t sat_add_u8(uint8_t count, uint32_t n)
+void wt_app_note_outage(wt_app_t *app) { app->count.outages++; }
+
+static void mark_rx(wt_app_t *app, int id, uint32_t now_ms)
 {
-    uint32_t sum = (uint32_t)count + n;
-    /* n alone may be huge (a stalled port): compare before narrowing */
-    return (n >= COUNTER_MAX || sum >= COUNTER_MAX) ? (uint8_t)COUNTER_MAX : (uint8_t)sum;
+    app->rx[id].last_ms = now_ms;
+    app->rx[id].received = 1u;
+    app->rx[id].fresh = 1u;
 }
 
-void wt_app_note_overrun(uint32_t missed_ticks)
-{
-    s_overrun_count = sat_add_u8(s_overrun_count, missed_ticks);
-}
+/* --- reception ---------------------------------------------------------------- */
 
-static void mark_rx(int first, int n, uint32_t now_ms)
+static void tpms_rx(wt_app_t *app, int corner, int32_t p_raw, int32_t t_raw, uint8_t status, uint32_t now_ms)
 {
-    int i;
-    for (i = first; i < first + n; i++) {
-        s_rx[i].last_ms = now_ms;
-        s_rx[i].received = 1u;
-        s_rx[i].fresh = 1u;
-    }
-}
-
-static void tpms_rx(int corner, int32_t p_raw, int32_t t_raw, uint8_t status, uint32_t now_ms)
-{
-    tpms_t *t = &s_tpms[corner];
-    if ((status == TPMS_SENSOR_FAULT) || (status == TPMS_NO_SIGNAL)) {
+    wt_app_tpms_t *t = &app->tpms[corner];
+    const int na = (p_raw == WT_CAN_PTYREFL_RAW_NA) || (t_raw == WT_CAN_TTYREGASFL_RAW_NA)
+                   || (status == WT_CAN_TPMSSTATUSFL_RAW_NA);
+    if (na) { app->count.not_available++; }
+    if (na || ((status != TPMS_OK) && (status != TPMS_LOW_BATTERY))) {
         t->fault = 1u;
         return;
     }
     t->fault = 0u;
     t->p_raw = p_raw;
     t->t_raw = t_raw;
-    mark_rx(WT_IN_TPMS_FL + corner, 1, now_ms);
+    mark_rx(app, WT_IN_TPMS_FL + corner, now_ms);
 }
+
+static wt_x_t wheel_speed_ms(const wt_params_t *p, int32_t raw)
+{
+    static const wt_raw_inputs_t zero;
+    wt_raw_inputs_t r = zero;
+    wt_model_inputs_t in;
+    r.n_wheel[0] = raw;
+    (void)wt_inputs_to_model(&r, &in);
+    return wt_mul(in.omega_rad_s[0], p->r_tyre_m[0]);
+}
+
+/* The free axle's wheels roll unless braking: their difference is yaw * track. */
+static int wheels_plausible(const wt_app_t *app, const int32_t raw[WT_CORNERS], const uint8_t na[WT_CORNERS])
+{
+    const wt_params_t *p = app->params;
+    const int axle = (p->driven_axle[0] == 0u) ? 1 : 0;
+    const int l = 2 * axle, r = l + 1;
+    wt_raw_inputs_t brake = app->raw;
+    wt_model_inputs_t in;
+    int i;
+    for (i = 0; i < WT_AXLES; i++) {
+        if (!app->rx[WT_IN_BRAKE_F + i].received) { brake.p_brake[i] = 0; }
+    }
+    (void)wt_inputs_to_model(&brake, &in);
+    if ((in.p_brake_bar[0] > BRAKING_BAR) || (in.p_brake_bar[1] > BRAKING_BAR) || na[l] || na[r]) { return 1; }
+    {
+        const wt_x_t v_l = wheel_speed_ms(p, raw[l]);
+        const wt_x_t v_r = wheel_speed_ms(p, raw[r]);
+        const wt_x_t yaw = wt_mul(wt_sub(v_r, v_l), p->inv_track_per_m[0]);
+        const wt_x_t a_y = wt_mul(wt_mul(wt_add(v_l, v_r), WT_X_RATIO(1, 2)), yaw);
+        return (wt_abs(yaw) <= WT_X_INT(WT_APP_YAW_MAX_RAD_S)) && (wt_abs(a_y) <= WT_X_INT(WT_APP_A_LAT_MAX_MS2));
+    }
+}
+
+static void wheels_rx(wt_app_t *app, const int32_t raw[WT_CORNERS], uint32_t now_ms)
+{
+    uint8_t na[WT_CORNERS];
+    int c;
+    for (c = 0; c < WT_CORNERS; c++) {
+        na[c] = (uint8_t)(raw[c] == WT_CAN_NWHEELFL_RAW_NA);
+        if (na[c]) { app->count.not_available++; }
+    }
+    if (!wheels_plausible(app, raw, na)) {
+        app->wheels_implausible = 1u;
+        app->count.implausible++;
+        return;
+    }
+    app->wheels_implausible = 0u;
+    for (c = 0; c < WT_CORNERS; c++) {
+        if (!na[c]) {
+            app->raw.n_wheel[c] = raw[c];
+            mark_rx(app, WT_IN_WHEEL_FL + c, now_ms);
+        }
+    }
+}
+
+/* A value is used only when it is not its signal's "not available" code. */
+static int available(wt_app_t *app, int32_t v, int32_t na)
+{
+    if (v != na) { return 1; }
+    app->count.not_available++;
+    return 0;
+}
+#define AVAILABLE(v, SIG) available(app, (int32_t)(v), WT_CAN_##SIG##_RAW_NA)
 
 /* The frame is one of ours only with exactly the DBC length: another car's
  * frame under the same identifier is not decoded as if it were. */
 #define UNPACK(msg, MSG, m) ((len == WHEELTHERM_CAN_##MSG##_LENGTH) \
                              && (wheeltherm_can_##msg##_unpack(&(m), data, len) == 0))
 
-void wt_app_on_frame(uint32_t id, const uint8_t *data, uint8_t len, uint32_t now_ms)
+/* Returns 1 when the frame is an input frame of the right length. */
+static int on_input_frame(wt_app_t *app, uint32_t id, const uint8_t *data, uint8_t len, uint32_t now_ms)
 {
-    if ((id & ~(uint32_t)0x7FFu) != 0u) {
-        return;
-    }
     switch (id) {
     case WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID: {
         struct wheeltherm_can_wheel_speeds_t m;
-        if (!UNPACK(wheel_speeds, WHEEL_SPEEDS, m)) { return; }
-        s_raw.n_wheel[WT_FL] = m.n_wheel_fl;
-        s_raw.n_wheel[WT_FR] = m.n_wheel_fr;
-        s_raw.n_wheel[WT_RL] = m.n_wheel_rl;
-        s_raw.n_wheel[WT_RR] = m.n_wheel_rr;
-        mark_rx(WT_IN_WHEEL_FL, WT_CORNERS, now_ms);
-        break;
+        int32_t raw[WT_CORNERS];
+        if (!UNPACK(wheel_speeds, WHEEL_SPEEDS, m)) { return 0; }
+        raw[WT_FL] = m.n_wheel_fl;
+        raw[WT_FR] = m.n_wheel_fr;
+        raw[WT_RL] = m.n_wheel_rl;
+        raw[WT_RR] = m.n_wheel_rr;
+        wheels_rx(app, raw, now_ms);
+        return 1;
     }
     case WHEELTHERM_CAN_BRAKE_PRESSURE_FRAME_ID: {
         struct wheeltherm_can_brake_pressure_t m;
-        if (!UNPACK(brake_pressure, BRAKE_PRESSURE, m)) { return; }
-        s_raw.p_brake[0] = m.p_brake_f;
-        s_raw.p_brake[1] = m.p_brake_r;
-        mark_rx(WT_IN_BRAKE_F, WT_AXLES, now_ms);
-        break;
+        if (!UNPACK(brake_pressure, BRAKE_PRESSURE, m)) { return 0; }
+        if (AVAILABLE(m.p_brake_f, PBRAKEF)) { app->raw.p_brake[0] = m.p_brake_f; mark_rx(app, WT_IN_BRAKE_F, now_ms); }
+        if (AVAILABLE(m.p_brake_r, PBRAKER)) { app->raw.p_brake[1] = m.p_brake_r; mark_rx(app, WT_IN_BRAKE_R, now_ms); }
+        return 1;
     }
     case WHEELTHERM_CAN_IMU_FRAME_ID: {
         struct wheeltherm_can_imu_t m;
-        if (!UNPACK(imu, IMU, m)) { return; }
-        s_raw.a_long = m.a_long;
-        s_raw.a_lat = m.a_lat;
-        s_raw.yaw_rate = m.yaw_rate;
-        mark_rx(WT_IN_IMU, 1, now_ms);
-        break;
+        if (!UNPACK(imu, IMU, m)) { return 0; }
+        /* one input: all three or none (& not &&: every code is counted) */
+        if (AVAILABLE(m.a_long, ALONG) & AVAILABLE(m.a_lat, ALAT) & AVAILABLE(m.yaw_rate, YAWRATE)) {
+            app->raw.a_long = m.a_long;
+            app->raw.a_lat = m.a_lat;
+            app->raw.yaw_rate = m.yaw_rate;
+            mark_rx(app, WT_IN_IMU, now_ms);
+        }
+        return 1;
     }
     case WHEELTHERM_CAN_DRIVER_FRAME_ID: {
         struct wheeltherm_can_driver_t m;
-        if (!UNPACK(driver, DRIVER, m)) { return; }
-        s_raw.throttle = m.r_throttle;
-        mark_rx(WT_IN_THROTTLE, 1, now_ms);
-        break;
+        if (!UNPACK(driver, DRIVER, m)) { return 0; }
+        if (AVAILABLE(m.r_throttle, RTHROTTLE)) { app->raw.throttle = m.r_throttle; mark_rx(app, WT_IN_THROTTLE, now_ms); }
+        return 1;
     }
     case WHEELTHERM_CAN_TPMS_FL_FRAME_ID: {
         struct wheeltherm_can_tpms_fl_t m;
-        if (!UNPACK(tpms_fl, TPMS_FL, m)) { return; }
-        tpms_rx(WT_FL, m.p_tyre_fl, m.t_tyre_gas_fl, m.tpms_status_fl, now_ms);
-        break;
+        if (!UNPACK(tpms_fl, TPMS_FL, m)) { return 0; }
+        tpms_rx(app, WT_FL, m.p_tyre_fl, m.t_tyre_gas_fl, m.tpms_status_fl, now_ms);
+        return 1;
     }
     case WHEELTHERM_CAN_TPMS_FR_FRAME_ID: {
         struct wheeltherm_can_tpms_fr_t m;
-        if (!UNPACK(tpms_fr, TPMS_FR, m)) { return; }
-        tpms_rx(WT_FR, m.p_tyre_fr, m.t_tyre_gas_fr, m.tpms_status_fr, now_ms);
-        break;
+        if (!UNPACK(tpms_fr, TPMS_FR, m)) { return 0; }
+        tpms_rx(app, WT_FR, m.p_tyre_fr, m.t_tyre_gas_fr, m.tpms_status_fr, now_ms);
+        return 1;
     }
     case WHEELTHERM_CAN_TPMS_RL_FRAME_ID: {
         struct wheeltherm_can_tpms_rl_t m;
-        if (!UNPACK(tpms_rl, TPMS_RL, m)) { return; }
-        tpms_rx(WT_RL, m.p_tyre_rl, m.t_tyre_gas_rl, m.tpms_status_rl, now_ms);
-        break;
+        if (!UNPACK(tpms_rl, TPMS_RL, m)) { return 0; }
+        tpms_rx(app, WT_RL, m.p_tyre_rl, m.t_tyre_gas_rl, m.tpms_status_rl, now_ms);
+        return 1;
     }
     case WHEELTHERM_CAN_TPMS_RR_FRAME_ID: {
         struct wheeltherm_can_tpms_rr_t m;
-        if (!UNPACK(tpms_rr, TPMS_RR, m)) { return; }
-        tpms_rx(WT_RR, m.p_tyre_rr, m.t_tyre_gas_rr, m.tpms_status_rr, now_ms);
-        break;
+        if (!UNPACK(tpms_rr, TPMS_RR, m)) { return 0; }
+        tpms_rx(app, WT_RR, m.p_tyre_rr, m.t_tyre_gas_rr, m.tpms_status_rr, now_ms);
+        return 1;
     }
     case WHEELTHERM_CAN_ENVIRONMENT_FRAME_ID: {
         struct wheeltherm_can_environment_t m;
-        if (!UNPACK(environment, ENVIRONMENT, m)) { return; }
-        s_raw.t_air = m.t_air;
-        s_raw.t_track = m.t_track;
-        mark_rx(WT_IN_ENV, 1, now_ms);
-        break;
+        if (!UNPACK(environment, ENVIRONMENT, m)) { return 0; }
+        if (AVAILABLE(m.t_air, TAIR) & AVAILABLE(m.t_track, TTRACK)) {
+            app->raw.t_air = m.t_air;
+            app->raw.t_track = m.t_track;
+            mark_rx(app, WT_IN_ENV, now_ms);
+        }
+        return 1;
     }
     case WHEELTHERM_CAN_BLANKING_FRAME_ID: {
         struct wheeltherm_can_blanking_t m;
-        if (!UNPACK(blanking, BLANKING, m)) { return; }
-        s_raw.blanking[WT_FL] = m.blanking_fl;
-        s_raw.blanking[WT_FR] = m.blanking_fr;
-        s_raw.blanking[WT_RL] = m.blanking_rl;
-        s_raw.blanking[WT_RR] = m.blanking_rr;
-        mark_rx(WT_IN_BLANKING, 1, now_ms);
-        break;
+        if (!UNPACK(blanking, BLANKING, m)) { return 0; }
+        if (AVAILABLE(m.blanking_fl, BLANKINGFL) & AVAILABLE(m.blanking_fr, BLANKINGFR)
+            & AVAILABLE(m.blanking_rl, BLANKINGRL) & AVAILABLE(m.blanking_rr, BLANKINGRR)) {
+            app->raw.blanking[WT_FL] = m.blanking_fl;
+            app->raw.blanking[WT_FR] = m.blanking_fr;
+            app->raw.blanking[WT_RL] = m.blanking_rl;
+            app->raw.blanking[WT_RR] = m.blanking_rr;
+            mark_rx(app, WT_IN_BLANKING, now_ms);
+        }
+        return 1;
     }
     default:
-        return;
-    }
-    if (!s_have_first_frame) {
-        s_have_first_frame = 1u;
-        s_first_frame_ms = now_ms;
+        return 0;
     }
 }
 
-/* OK, STALE or MISSING from reception alone; CLAMPED is decided later. */
-static uint8_t rx_status(int i, uint32_t now_ms)
+void wt_app_on_frame(wt_app_t *app, uint32_t id, const uint8_t *data, uint8_t len, uint32_t now_ms)
 {
-    if (!s_rx[i].received) {
-        return ST_MISSING;
+    app->count.rx_frames++;
+    if ((data == NULL) || ((id & ~(uint32_t)0x7FFu) != 0u)) { return; }
+    if (!on_input_frame(app, id, data, len, now_ms)) { return; }
+    app->count.rx_used++;
+    if (!app->have_first_frame) {
+        app->have_first_frame = 1u;
+        app->first_frame_ms = now_ms;
     }
-    if ((uint32_t)(now_ms - s_rx[i].last_ms) > s_timeout_ms[i]) {
-        return ST_STALE;
-    }
+}
+
+/* --- the tick ------------------------------------------------------------------- */
+
+/* OK, STALE or MISSING from reception alone; CLAMPED is decided later. */
+static uint8_t rx_status(const wt_app_t *app, int i, uint32_t now_ms)
+{
+    if (!app->rx[i].received) { return ST_MISSING; }
+    if ((uint32_t)(now_ms - app->rx[i].last_ms) > s_timeout_ms[i]) { return ST_STALE; }
     return ST_OK;
 }
 
-static int32_t to_raw(wt_x_t x, int32_t num, int32_t den, int32_t off, int32_t lo, int32_t hi)
+static int usable(uint8_t st) { return (st == ST_OK) || (st == ST_CLAMPED); }
+
+/* A wheel without a valid speed takes its axle partner's, else the other
+ * axle's mean, else 0: an estimate that makes no slip and no heat of its own. */
+static void wheel_fallbacks(const uint8_t st[WT_IN_COUNT], wt_model_inputs_t *in)
+{
+    wt_x_t axle_mean[WT_AXLES];
+    uint8_t axle_ok[WT_AXLES];
+    int a, c;
+    for (a = 0; a < WT_AXLES; a++) {
+        const int l = WT_IN_WHEEL_FL + 2 * a, r = l + 1;
+        axle_ok[a] = (uint8_t)(usable(st[l]) || usable(st[r]));
+        if (usable(st[l]) && usable(st[r])) {
+            axle_mean[a] = wt_mul(wt_add(in->omega_rad_s[2 * a], in->omega_rad_s[2 * a + 1]), WT_X_RATIO(1, 2));
+        } else {
+            axle_mean[a] = usable(st[l]) ? in->omega_rad_s[2 * a] : in->omega_rad_s[2 * a + 1];
+        }
+    }
+    for (c = 0; c < WT_CORNERS; c++) {
+        if (usable(st[WT_IN_WHEEL_FL + c])) { continue; }
+        a = c >> 1;
+        if (axle_ok[a]) {
+            in->omega_rad_s[c] = axle_mean[a];
+        } else if (axle_ok[1 - a]) {
+            in->omega_rad_s[c] = axle_mean[1 - a];
+        } else {
+            in->omega_rad_s[c] = WT_X_INT(0);
+        }
+    }
+}
+
+/* Build what the model receives from the latest values, statuses and
+ * fallbacks.  Returns the clamp bits. */
+static uint32_t model_inputs(wt_app_t *app, const uint8_t st[WT_IN_COUNT], wt_model_inputs_t *in)
+{
+    wt_raw_inputs_t raw = app->raw;
+    uint32_t clamped;
+    int i;
+    for (i = 0; i < WT_AXLES; i++) {
+        if (st[WT_IN_BRAKE_F + i] != ST_OK) { raw.p_brake[i] = 0; }
+    }
+    raw.imu_valid = (uint8_t)(st[WT_IN_IMU] == ST_OK);
+    if (st[WT_IN_THROTTLE] != ST_OK) { raw.throttle = 0; }
+    if (st[WT_IN_BLANKING] == ST_MISSING) {
+        for (i = 0; i < WT_CORNERS; i++) { raw.blanking[i] = 0; }
+    }
+    clamped = wt_inputs_to_model(&raw, in);
+    wheel_fallbacks(st, in);
+    if (st[WT_IN_ENV] == ST_MISSING) {
+        in->t_air_k = app->params->t_cold_k[0];
+        in->t_track_k = app->params->t_cold_k[0];
+    }
+    return clamped;
+}
+
+/* Start corners on their first valid reading, or from the parameters once the
+ * wait is over.  Returns the clamp bits of the TPMS readings that arrived. */
+static uint32_t start_corners(wt_app_t *app, uint32_t now_ms, wt_x_t t_air_k)
+{
+    uint32_t clamped_fresh = 0u;
+    int c;
+    for (c = 0; c < WT_CORNERS; c++) {
+        wt_app_tpms_t *t = &app->tpms[c];
+        const int id = WT_IN_TPMS_FL + c;
+        if (app->rx[id].fresh) {
+            wt_x_t p_kpa;
+            wt_x_t t_gas_k;
+            t->clamped = (uint8_t)(wt_tpms_to_model(t->p_raw, t->t_raw, &p_kpa, &t_gas_k) != 0);
+            if (t->clamped) { clamped_fresh |= WT_IN_BIT(id); }
+            if (!app->model.corner[c].started) {
+                wt_model_start_corner(&app->model, c, t_gas_k, p_kpa, t_air_k);
+            }
+        }
+        if (!app->model.corner[c].started && app->have_first_frame
+            && ((uint32_t)(now_ms - app->first_frame_ms) >= WT_APP_TPMS_WAIT_MS)) {
+            wt_model_start_corner(&app->model, c, app->params->t_cold_k[0], app->params->p_cold_kpa[0], t_air_k);
+            t->fallback = 1u;
+        }
+    }
+    return clamped_fresh;
+}
+
+/* Model steps due at now_ms: the time since the last integrated step, in
+ * ticks (rounded), at most WT_APP_CATCHUP_TICKS; the rest is counted. */
+static uint32_t steps_due(wt_app_t *app, uint32_t now_ms)
+{
+    uint32_t due;
+    if (!app->have_tick) {
+        app->have_tick = 1u;
+        app->tick_ms = now_ms;
+        return 1u;
+    }
+    due = (uint32_t)(((uint64_t)(uint32_t)(now_ms - app->tick_ms) + WT_DT_MS / 2u) / WT_DT_MS);
+    app->tick_ms += due * WT_DT_MS;
+    if (due > 1u) { app->count.overrun_ticks += due - 1u; }
+    if (due > WT_APP_CATCHUP_TICKS) {
+        app->count.lost_ticks += due - WT_APP_CATCHUP_TICKS;
+        app->count.overrun_ticks -= due - WT_APP_CATCHUP_TICKS;
+        due = WT_APP_CATCHUP_TICKS;
+    }
+    return due;
+}
+
+static wt_tk_t tk_from_ck(int32_t centi_deg_c) { return wt_tk_from_x(WT_X_RATIO(centi_deg_c + 27315, 100)); }
+
+/* Hold every node of every started corner inside its physical range.
+ * Returns nonzero when one had to be held. */
+static int bound_states(wt_model_t *m)
+{
+    const wt_tk_t lo = tk_from_ck(WT_APP_T_MIN_CK);
+    const wt_tk_t hi_disc = tk_from_ck(WT_APP_T_DISC_MAX_CK);
+    const wt_tk_t hi_tyre = tk_from_ck(WT_APP_T_TYRE_MAX_CK);
+    int held = 0;
+    int c, n;
+    for (c = 0; c < WT_CORNERS; c++) {
+        wt_corner_state_t *s = &m->corner[c];
+        if (!s->started) { continue; }
+        for (n = 0; n < WT_NODES; n++) {
+            const wt_tk_t hi = (n == WT_NODE_DISC) ? hi_disc : hi_tyre;
+            if (!(s->t_node[n] >= lo)) { s->t_node[n] = lo; held = 1; }  /* also NaN, double build */
+            if (s->t_node[n] > hi) { s->t_node[n] = hi; held = 1; }
+        }
+    }
+    return held;
+}
+
+static uint8_t model_state(const wt_app_t *app, const uint8_t st[WT_IN_COUNT])
+{
+    static const int required[] = {
+        WT_IN_WHEEL_FL, WT_IN_WHEEL_FR, WT_IN_WHEEL_RL, WT_IN_WHEEL_RR, WT_IN_BRAKE_F, WT_IN_BRAKE_R,
+        WT_IN_TPMS_FL, WT_IN_TPMS_FR, WT_IN_TPMS_RL, WT_IN_TPMS_RR,
+    };
+    uint8_t degraded = (uint8_t)(app->wheels_implausible || app->bounded);
+    size_t i;
+    int c;
+    for (c = 0; c < WT_CORNERS; c++) {
+        if (!app->model.corner[c].started) { return MS_WAIT_TPMS; }
+        if (app->tpms[c].fallback) { degraded = 1u; }
+    }
+    for (i = 0; i < sizeof required / sizeof required[0]; i++) {
+        if (!usable(st[required[i]])) { degraded = 1u; }
+    }
+    return degraded ? MS_DEGRADED : MS_RUNNING;
+}
+
+static unsigned popcount(uint32_t v)
+{
+    unsigned n = 0u;
+    while (v != 0u) { v &= v - 1u; n++; }
+    return n;
+}
+
+/* --- sending ------------------------------------------------------------------ */
+
+static int32_t to_raw(wt_app_t *app, wt_x_t x, int32_t num, int32_t den, int32_t off, int32_t lo, int32_t hi)
 {
     int32_t r = wt_x_to_raw(x, num, den, off);
-    if (r < lo) { return lo; }
-    if (r > hi) { return hi; }
+    if (r < lo) { app->bounded = 1u; return lo; }
+    if (r > hi) { app->bounded = 1u; return hi; }
     return r;
 }
-#define TO_RAW(x, SIG) to_raw((x), WT_CAN_##SIG##_NUM, WT_CAN_##SIG##_DEN, WT_CAN_##SIG##_OFF, \
+#define TO_RAW(x, SIG) to_raw(app, (x), WT_CAN_##SIG##_NUM, WT_CAN_##SIG##_DEN, WT_CAN_##SIG##_OFF, \
                               WT_CAN_##SIG##_RAW_MIN, WT_CAN_##SIG##_RAW_MAX)
 
-static uint8_t next_alive(int out)
+static uint8_t next_alive(wt_app_t *app, int out)
 {
-    uint8_t a = s_alive[out];
-    s_alive[out] = (uint8_t)((a + 1u) % ALIVE_MODULO);
+    uint8_t a = app->alive[out];
+    app->alive[out] = (uint8_t)((a + 1u) % ALIVE_MODULO);
     return a;
 }
 
-static void send(uint32_t id, uint8_t *buf, uint8_t len)
+static void send(wt_app_t *app, uint32_t id, uint8_t *buf, uint8_t len)
 {
     buf[0] = wt_crc8_e2e(buf, len, (uint8_t)(id & 0xFFu));
-    (void)wt_port_send(id, buf, len);
+    if (wt_port_send(app->port, id, buf, len) != WT_PORT_OK) { app->count.tx_fail++; }
 }
 
 /* The generated code has one struct and one pack function per message, so the
- * senders of one corner are stamped out per corner from one definition. */
+ * senders of one corner are stamped out per corner from one definition.  The
+ * raw values are computed first (they may set Bounded) and packed later. */
 #define DEFINE_PRED_SENDERS(cl, CU, CORNER)                                              \
-    static void send_pred_a_##cl(const wt_corner_out_t *o)                               \
+    static void pack_pred_a_##cl(wt_app_t *app, struct wheeltherm_can_pred_a##cl##_t *m) \
     {                                                                                    \
-        struct wheeltherm_can_pred_a##cl##_t m;                                          \
-        uint8_t buf[WHEELTHERM_CAN_PRED_A##CU##_LENGTH];                                 \
-        (void)wheeltherm_can_pred_a##cl##_init(&m);                                      \
-        m.alive_counter = next_alive(OUT_PRED_A + (CORNER));                             \
-        m.t_liner_pred_##cl = (int16_t)TO_RAW(o->t_liner_k, TLINERPRED##CU);             \
-        m.p_tyre_pred_##cl = (uint16_t)TO_RAW(o->p_gauge_kpa, PTYREPRED##CU);            \
-        m.t_gas_pred_##cl = (int16_t)TO_RAW(o->t_gas_k, TGASPRED##CU);                   \
-        if (wheeltherm_can_pred_a##cl##_pack(buf, &m, sizeof buf) < 0) { return; }       \
-        send(WHEELTHERM_CAN_PRED_A##CU##_FRAME_ID, buf, (uint8_t)sizeof buf);            \
+        const wt_corner_out_t *o = &app->out[CORNER];                                    \
+        (void)wheeltherm_can_pred_a##cl##_init(m);                                       \
+        m->t_liner_pred_##cl = (int16_t)TO_RAW(o->t_liner_k, TLINERPRED##CU);            \
+        m->p_tyre_pred_##cl = (uint16_t)TO_RAW(o->p_gauge_kpa, PTYREPRED##CU);           \
+        m->t_gas_pred_##cl = (int16_t)TO_RAW(o->t_gas_k, TGASPRED##CU);                  \
     }                                                                                    \
-    static void send_pred_b_##cl(const wt_corner_out_t *o)                               \
+    static void send_pred_a_##cl(wt_app_t *app, struct wheeltherm_can_pred_a##cl##_t *m) \
     {                                                                                    \
-        struct wheeltherm_can_pred_b##cl##_t m;                                          \
+        uint8_t buf[WHEELTHERM_CAN_PRED_A##CU##_LENGTH];                                 \
+        m->alive_counter = next_alive(app, OUT_PRED_A + (CORNER));                       \
+        if (wheeltherm_can_pred_a##cl##_pack(buf, m, sizeof buf) < 0) { return; }        \
+        send(app, WHEELTHERM_CAN_PRED_A##CU##_FRAME_ID, buf, (uint8_t)sizeof buf);       \
+    }                                                                                    \
+    static void pack_pred_b_##cl(wt_app_t *app, struct wheeltherm_can_pred_b##cl##_t *m) \
+    {                                                                                    \
+        const wt_corner_out_t *o = &app->out[CORNER];                                    \
+        (void)wheeltherm_can_pred_b##cl##_init(m);                                       \
+        m->t_disc_pred_##cl = (int16_t)TO_RAW(o->t_disc_k, TDISCPRED##CU);               \
+        m->t_rim_pred_##cl = (uint16_t)TO_RAW(o->t_rim_k, TRIMPRED##CU);                 \
+        m->t_bulk_pred_##cl = (uint16_t)TO_RAW(o->t_bulk_k, TBULKPRED##CU);              \
+        m->t_surf_pred_##cl = (uint16_t)TO_RAW(o->t_surf_k, TSURFPRED##CU);              \
+    }                                                                                    \
+    static void send_pred_b_##cl(wt_app_t *app, struct wheeltherm_can_pred_b##cl##_t *m) \
+    {                                                                                    \
         uint8_t buf[WHEELTHERM_CAN_PRED_B##CU##_LENGTH];                                 \
-        (void)wheeltherm_can_pred_b##cl##_init(&m);                                      \
-        m.alive_counter = next_alive(OUT_PRED_B + (CORNER));                             \
-        m.t_disc_pred_##cl = (int16_t)TO_RAW(o->t_disc_k, TDISCPRED##CU);                \
-        m.t_rim_pred_##cl = (uint16_t)TO_RAW(o->t_rim_k, TRIMPRED##CU);                  \
-        m.t_bulk_pred_##cl = (uint16_t)TO_RAW(o->t_bulk_k, TBULKPRED##CU);               \
-        m.t_surf_pred_##cl = (uint16_t)TO_RAW(o->t_surf_k, TSURFPRED##CU);               \
-        if (wheeltherm_can_pred_b##cl##_pack(buf, &m, sizeof buf) < 0) { return; }       \
-        send(WHEELTHERM_CAN_PRED_B##CU##_FRAME_ID, buf, (uint8_t)sizeof buf);            \
+        m->alive_counter = next_alive(app, OUT_PRED_B + (CORNER));                       \
+        if (wheeltherm_can_pred_b##cl##_pack(buf, m, sizeof buf) < 0) { return; }        \
+        send(app, WHEELTHERM_CAN_PRED_B##CU##_FRAME_ID, buf, (uint8_t)sizeof buf);       \
     }
 
 DEFINE_PRED_SENDERS(fl, FL, WT_FL)
@@ -278,20 +472,46 @@ DEFINE_PRED_SENDERS(fr, FR, WT_FR)
 DEFINE_PRED_SENDERS(rl, RL, WT_RL)
 DEFINE_PRED_SENDERS(rr, RR, WT_RR)
 
-typedef void (*pred_sender_t)(const wt_corner_out_t *o);
-static const pred_sender_t s_send_pred_a[WT_CORNERS] = {
-    send_pred_a_fl, send_pred_a_fr, send_pred_a_rl, send_pred_a_rr
-};
-static const pred_sender_t s_send_pred_b[WT_CORNERS] = {
-    send_pred_b_fl, send_pred_b_fr, send_pred_b_rl, send_pred_b_rr
-};
+typedef struct {
+    struct wheeltherm_can_pred_afl_t a_fl;
+    struct wheeltherm_can_pred_afr_t a_fr;
+    struct wheeltherm_can_pred_arl_t a_rl;
+    struct wheeltherm_can_pred_arr_t a_rr;
+    struct wheeltherm_can_pred_bfl_t b_fl;
+    struct wheeltherm_can_pred_bfr_t b_fr;
+    struct wheeltherm_can_pred_brl_t b_rl;
+    struct wheeltherm_can_pred_brr_t b_rr;
+} preds_t;
 
-static void send_status(const uint8_t st[WT_IN_COUNT], uint8_t model_state)
+static void pack_preds(wt_app_t *app, preds_t *p)
 {
+    const wt_corner_state_t *c = app->model.corner;
+    if (c[WT_FL].started) { pack_pred_a_fl(app, &p->a_fl); pack_pred_b_fl(app, &p->b_fl); }
+    if (c[WT_FR].started) { pack_pred_a_fr(app, &p->a_fr); pack_pred_b_fr(app, &p->b_fr); }
+    if (c[WT_RL].started) { pack_pred_a_rl(app, &p->a_rl); pack_pred_b_rl(app, &p->b_rl); }
+    if (c[WT_RR].started) { pack_pred_a_rr(app, &p->a_rr); pack_pred_b_rr(app, &p->b_rr); }
+}
+
+static void send_preds(wt_app_t *app, preds_t *p)
+{
+    const wt_corner_state_t *c = app->model.corner;
+    if (c[WT_FL].started) { send_pred_a_fl(app, &p->a_fl); }
+    if (c[WT_FR].started) { send_pred_a_fr(app, &p->a_fr); }
+    if (c[WT_RL].started) { send_pred_a_rl(app, &p->a_rl); }
+    if (c[WT_RR].started) { send_pred_a_rr(app, &p->a_rr); }
+    if (c[WT_FL].started) { send_pred_b_fl(app, &p->b_fl); }
+    if (c[WT_FR].started) { send_pred_b_fr(app, &p->b_fr); }
+    if (c[WT_RL].started) { send_pred_b_rl(app, &p->b_rl); }
+    if (c[WT_RR].started) { send_pred_b_rr(app, &p->b_rr); }
+}
+
+static void send_status(wt_app_t *app)
+{
+    const uint8_t *st = app->st;
     struct wheeltherm_can_status_t m;
     uint8_t buf[WHEELTHERM_CAN_STATUS_LENGTH];
     (void)wheeltherm_can_status_init(&m);
-    m.alive_counter = next_alive(OUT_STATUS);
+    m.alive_counter = next_alive(app, OUT_STATUS);
     m.st_wheel_fl = st[WT_IN_WHEEL_FL];
     m.st_wheel_fr = st[WT_IN_WHEEL_FR];
     m.st_wheel_rl = st[WT_IN_WHEEL_RL];
@@ -306,119 +526,67 @@ static void send_status(const uint8_t st[WT_IN_COUNT], uint8_t model_state)
     m.st_tpms_rr = st[WT_IN_TPMS_RR];
     m.st_env = st[WT_IN_ENV];
     m.st_blanking = st[WT_IN_BLANKING];
-    m.model_state = model_state;
-    m.overrun_count = s_overrun_count;
-    m.clamp_count = s_clamp_count;
+    m.model_state = app->model_state;
+    /* free-running: a receiver takes differences modulo the field */
+    m.overrun_count = (uint8_t)((app->count.overrun_ticks + app->count.lost_ticks) & 0xFFu);
+    m.clamp_count = (uint8_t)(app->count.clamps & 0xFFu);
+    m.tx_fail_count = (uint8_t)(app->count.tx_fail & 0xFu);
+    m.implausible = app->wheels_implausible;
+    m.bounded = app->bounded;
     if (wheeltherm_can_status_pack(buf, &m, sizeof buf) < 0) { return; }
-    send(WHEELTHERM_CAN_STATUS_FRAME_ID, buf, (uint8_t)sizeof buf);
+    send(app, WHEELTHERM_CAN_STATUS_FRAME_ID, buf, (uint8_t)sizeof buf);
 }
 
-static unsigned popcount(uint32_t v)
+void wt_app_tick(wt_app_t *app, uint32_t now_ms)
 {
-    unsigned n = 0u;
-    while (v != 0u) { v &= v - 1u; n++; }
-    return n;
-}
-
-/* Start corners on their first valid reading, or from the parameters once the
- * wait is over.  Returns the clamp bits of the TPMS readings that arrived. */
-static uint32_t start_corners(uint32_t now_ms, wt_x_t t_air_k)
-{
-    uint32_t clamped_fresh = 0u;
-    int c;
-    for (c = 0; c < WT_CORNERS; c++) {
-        tpms_t *t = &s_tpms[c];
-        const int id = WT_IN_TPMS_FL + c;
-        if (s_rx[id].fresh) {
-            wt_x_t p_kpa;
-            wt_x_t t_gas_k;
-            t->clamped = (uint8_t)(wt_tpms_to_model(t->p_raw, t->t_raw, &p_kpa, &t_gas_k) != 0);
-            if (t->clamped) { clamped_fresh |= WT_IN_BIT(id); }
-            if (!s_model.corner[c].started) {
-                wt_model_start_corner(&s_model, c, t_gas_k, p_kpa, t_air_k);
-            }
-        }
-        if (!s_model.corner[c].started && s_have_first_frame
-            && ((uint32_t)(now_ms - s_first_frame_ms) >= WT_APP_TPMS_WAIT_MS)) {
-            wt_model_start_corner(&s_model, c, s_params->t_cold_k[0], s_params->p_cold_kpa[0], t_air_k);
-            t->fallback = 1u;
-        }
-    }
-    return clamped_fresh;
-}
-
-static uint8_t model_state(const uint8_t st[WT_IN_COUNT])
-{
-    static const int required[] = {
-        WT_IN_WHEEL_FL, WT_IN_WHEEL_FR, WT_IN_WHEEL_RL, WT_IN_WHEEL_RR, WT_IN_BRAKE_F, WT_IN_BRAKE_R,
-        WT_IN_TPMS_FL, WT_IN_TPMS_FR, WT_IN_TPMS_RL, WT_IN_TPMS_RR,
-    };
-    uint8_t degraded = 0u;
-    size_t i;
-    int c;
-    for (c = 0; c < WT_CORNERS; c++) {
-        if (!s_model.corner[c].started) { return MS_WAIT_TPMS; }
-        if (s_tpms[c].fallback) { degraded = 1u; }
-    }
-    for (i = 0; i < sizeof required / sizeof required[0]; i++) {
-        if ((st[required[i]] == ST_STALE) || (st[required[i]] == ST_MISSING)) { degraded = 1u; }
-    }
-    return degraded ? MS_DEGRADED : MS_RUNNING;
-}
-
-void wt_app_tick(uint32_t now_ms)
-{
-    wt_raw_inputs_t raw = s_raw;
-    wt_model_inputs_t in;
-    uint8_t st[WT_IN_COUNT];
+    uint8_t *st = app->st;
+    wt_model_inputs_t *in = &app->model_in;
     uint32_t clamped;
     uint32_t fresh = 0u;
+    uint32_t steps;
+    uint8_t wheels_valid = 0u;
+    preds_t preds;
     int i;
 
+    app->count.ticks++;
+    steps = steps_due(app, now_ms);
     for (i = 0; i < WT_IN_COUNT; i++) {
-        st[i] = rx_status(i, now_ms);
-        if (s_rx[i].fresh) { fresh |= WT_IN_BIT(i); }
+        st[i] = rx_status(app, i, now_ms);
+        if (app->rx[i].fresh) { fresh |= WT_IN_BIT(i); }
     }
     for (i = 0; i < WT_CORNERS; i++) {
-        if (s_tpms[i].fault && (st[WT_IN_TPMS_FL + i] == ST_OK)) { st[WT_IN_TPMS_FL + i] = ST_STALE; }
+        if (app->tpms[i].fault && (st[WT_IN_TPMS_FL + i] == ST_OK)) { st[WT_IN_TPMS_FL + i] = ST_STALE; }
+        if (usable(st[WT_IN_WHEEL_FL + i])) { wheels_valid = 1u; }
     }
-
-    for (i = 0; i < WT_AXLES; i++) {
-        if (st[WT_IN_BRAKE_F + i] != ST_OK) { raw.p_brake[i] = 0; }
+    /* wheel speeds back after a gap (or for the first time: an ECU booting in
+     * a moving car): the estimator starts afresh, no derivative across it */
+    if (wheels_valid && !app->wheels_were_valid) {
+        app->model.have_prev = 0u;
+        app->model.a_x_ms2 = WT_X_INT(0);
     }
-    raw.imu_valid = (uint8_t)(st[WT_IN_IMU] == ST_OK);
-    if (st[WT_IN_THROTTLE] != ST_OK) { raw.throttle = 0; }
+    app->wheels_were_valid = wheels_valid;
 
-    clamped = wt_inputs_to_model(&raw, &in);
-    if (st[WT_IN_ENV] == ST_MISSING) {
-        in.t_air_k = s_params->t_cold_k[0];
-        in.t_track_k = s_params->t_cold_k[0];
-    }
-
-    s_clamp_count = sat_add_u8(s_clamp_count, popcount((clamped | start_corners(now_ms, in.t_air_k)) & fresh));
+    clamped = model_inputs(app, st, in);
+    clamped |= start_corners(app, now_ms, in->t_air_k);
+    app->count.clamps += popcount(clamped & fresh);
     for (i = 0; i < WT_CORNERS; i++) {
-        if (s_tpms[i].clamped) { clamped |= WT_IN_BIT(WT_IN_TPMS_FL + i); }
+        if (app->tpms[i].clamped) { clamped |= WT_IN_BIT(WT_IN_TPMS_FL + i); }
     }
 
-    wt_model_step(&s_model, &in);
+    for (i = 0; i < (int)steps; i++) { wt_model_step(&app->model, in); }
+    app->count.steps += steps;
+    app->bounded = (uint8_t)bound_states(&app->model);
 
     for (i = 0; i < WT_IN_COUNT; i++) {
         if ((st[i] == ST_OK) && ((clamped & WT_IN_BIT(i)) != 0u)) { st[i] = ST_CLAMPED; }
-        s_rx[i].fresh = 0u;
+        app->rx[i].fresh = 0u;
     }
-
-    {
-        wt_corner_out_t out[WT_CORNERS];
-        int c;
-        for (c = 0; c < WT_CORNERS; c++) {
-            if (s_model.corner[c].started) { wt_model_output(&s_model, c, &out[c]); }
-        }
-        for (c = 0; c < WT_CORNERS; c++) {
-            if (s_model.corner[c].started) { s_send_pred_a[c](&out[c]); }
-        }
-        for (c = 0; c < WT_CORNERS; c++) {
-            if (s_model.corner[c].started) { s_send_pred_b[c](&out[c]); }
-        }
+    for (i = 0; i < WT_CORNERS; i++) {
+        if (app->model.corner[i].started) { wt_model_output(&app->model, i, &app->out[i]); }
     }
-    send_status(st, model_state(st));
+    pack_preds(app, &preds);   /* may set Bounded */
+    if (app->bounded) { app->count.bounded++; }
+    app->model_state = model_state(app, st);
+    send_preds(app, &preds);
+    send_status(app);
 }

@@ -2,36 +2,46 @@
  * wt_app.h - the 100 Hz application task: CAN inputs in, predictions out.
  *
  * Contract
- *   - All state is static inside wt_app.c; no allocation.  Single-threaded:
- *     the port calls every function below from one context (a microcontroller
- *     port queues received frames from its interrupt and hands them over from
- *     the main loop).
+ *   - All state lives in a wt_app_t the caller owns (like CANopenNode's
+ *     CO_CANmodule_t): no file statics, no allocation, any number of
+ *     instances.  The port drives it as wt_port.h says, from one context.
  *   - wt_app_on_frame() stores the latest raw values of an input frame of
  *     dbc/wheeltherm.dbc, decoded by the cantools-generated unpack functions.
  *     A frame is used only when its identifier is a standard (11-bit) one of
  *     an input message and its length is that message's DBC length; anything
- *     else (other cars' frames, extended identifiers: id with bit 31 set, as
- *     SocketCAN's CAN_EFF_FLAG) is ignored.
- *   - wt_app_tick() runs one 10 ms step: it builds the model inputs from the
- *     latest values and the fallbacks below, steps the model, and sends
- *     through wt_port_send() PredA<corner> and PredB<corner> for every started
- *     corner (FL FR RL RR, all PredA then all PredB) and then Status, every
- *     tick.  Values are converted with the generated scale maps and clamped to
- *     each signal's DBC range before packing, so nothing wraps.
+ *     else (other cars' frames, extended identifiers) is ignored.
+ *   - wt_app_tick() integrates the time since the previous tick in model
+ *     steps of WT_DT_MS (catching up missed ticks, at most
+ *     WT_APP_CATCHUP_TICKS per call: the rest of a longer gap is counted, not
+ *     integrated), then sends through wt_port_send() PredA<corner> and
+ *     PredB<corner> for every started corner (FL FR RL RR, all PredA then all
+ *     PredB) and Status, once per call.  Values are converted with the
+ *     generated scale maps and clamped to each signal's DBC range before
+ *     packing, so nothing wraps.
  *   - now_ms is any monotonic millisecond clock (wrap-around is harmless:
  *     only differences are used).
  *
- * Input status (Status frame, DBC VAL_ tables): MISSING never received (a
- * TPMS never with a valid reading); STALE no frame within the timeout, or the
- * TPMS sensor reports SENSOR_FAULT or NO_SIGNAL; CLAMPED the latest value was
- * outside its DBC [min|max] and is used clamped; OK otherwise.  An input is
- * stale once more than its timeout has passed since its last frame.
+ * Input status (Status frame, DBC VAL_ tables):
+ *   MISSING  never received (a TPMS never with a valid reading);
+ *   STALE    no valid value within the timeout: no frame, or frames carrying
+ *            the signal's "not available" code (the raw extreme outside the
+ *            DBC range, WT_CAN_<SIG>_RAW_NA), or wheel speeds that contradict
+ *            each other (Implausible), or a TPMS status other than OK and
+ *            LOW_BATTERY;
+ *   CLAMPED  the latest value was outside its DBC [min|max] and is used
+ *            clamped;
+ *   OK       otherwise.
+ * A "not available" value is never clamped and used: the input keeps its
+ * last valid value until its timeout, then takes its fallback.
  */
 #ifndef WT_APP_H
 #define WT_APP_H
 
 #include <stdint.h>
+#include "wt_inputs.h"
+#include "wt_model.h"
 #include "wt_params.h"
+#include "wt_port.h"
 
 #define WT_APP_TIMEOUT_WHEEL_MS     100u   /* 100 Hz frame: 10 frames lost */
 #define WT_APP_TIMEOUT_BRAKE_MS     100u
@@ -42,8 +52,15 @@
 #define WT_APP_TIMEOUT_BLANKING_MS  5000u
 
 /*
- * Fallbacks, so that the model never runs on garbage:
- *   wheel speeds  stale: last good value held; missing: 0 rad/s
+ * Fallbacks, so that the model never runs on garbage and no fallback makes
+ * heat that the car did not make:
+ *   wheel speeds  within the timeout: the last valid value; one wheel stale
+ *                 or missing: the other wheel of its axle, else the mean of
+ *                 the other axle (an estimate, marked STALE/MISSING); all
+ *                 four: 0 rad/s (no rolling loss, no slip, no brake power:
+ *                 only cooling).  When they come back the speed estimator
+ *                 restarts (no derivative across the gap: an ECU that boots
+ *                 in a moving car sees no step)
  *   brake         stale or missing: 0 bar (a lost frame must not make heat)
  *   IMU           stale or missing: imu_valid = 0, the model derives the
  *                 accelerations from the wheel speeds
@@ -52,36 +69,125 @@
  *                 parameters for air and track
  *   blanking      stale: last good value held; missing: 0 (ducts open)
  *   TPMS          used only to start its corner: on the first valid reading
- *                 (status OK or LOW_BATTERY), wt_model_start_corner() with its
- *                 gas temperature and gauge pressure and the air temperature.
- *                 A corner without a valid reading WT_APP_TPMS_WAIT_MS after
- *                 the first input frame starts from p_cold_kpa and t_cold_k.
+ *                 (status OK or LOW_BATTERY, no "not available" value),
+ *                 wt_model_start_corner() with its gas temperature and gauge
+ *                 pressure and the air temperature.  A corner without a
+ *                 valid reading WT_APP_TPMS_WAIT_MS after the first input
+ *                 frame starts from p_cold_kpa and t_cold_k.
  */
 #define WT_APP_TPMS_WAIT_MS 5000u
 
 /*
+ * Plausibility across inputs (before the model): while no brake circuit is
+ * above WT_APP_BRAKING_RAW, the wheels of the free (undriven) axle roll, so
+ * their speed difference is the yaw rate times the track.  Wheel speeds whose
+ * free axle implies |yaw rate| > WT_APP_YAW_MAX_RAD_S or |a_y| = v * yaw >
+ * WT_APP_A_LAT_MAX_MS2 are implausible: not used (as a lost frame), Status
+ * Implausible = 1 while the latest wheel frame is.  (With four driven wheels
+ * the front axle is checked.)
+ */
+#define WT_APP_YAW_MAX_RAD_S  3     /* the IMU's DBC range */
+#define WT_APP_A_LAT_MAX_MS2  60    /* 6 g: no car corners at that */
+
+/*
+ * Physical bounds (after the model): every node temperature of a started
+ * corner is held inside [WT_APP_T_MIN_CK, its maximum] (centi-degC: disc
+ * WT_APP_T_DISC_MAX_CK, all others WT_APP_T_TYRE_MAX_CK); each prediction is
+ * clamped into its DBC range when packed.  Either sets Status Bounded = 1 for
+ * that tick.  A model held at a bound is an estimate, not a prediction:
+ * ModelState is DEGRADED in that tick.
+ */
+#define WT_APP_T_MIN_CK        (-5000)    /* -50 degC */
+#define WT_APP_T_DISC_MAX_CK   150000     /* 1500 degC: the DBC's disc range */
+#define WT_APP_T_TYRE_MAX_CK   35950      /* 359.5 degC: the DBC's rim/tread range */
+
+/* Most model steps one wt_app_tick() integrates (1 s): a longer gap (a
+ * stalled port, a time jump in a log) is counted, not integrated. */
+#define WT_APP_CATCHUP_TICKS 100u
+
+/* Frames wt_app_tick() sends at most: PredA, PredB per corner, Status. */
+#define WT_APP_FRAMES_PER_TICK (2u * WT_CORNERS + 1u)
+
+/*
  * ModelState: WAIT_TPMS until every corner has started; then DEGRADED while
  * a corner was started by the fallback (for good: its gas-law reference came
- * from the parameters) or any of wheel speeds, brake pressures, TPMS is
- * STALE or MISSING; RUNNING otherwise.
+ * from the parameters), or any of wheel speeds, brake pressures, TPMS is
+ * STALE or MISSING, or Implausible or Bounded is set; RUNNING otherwise.
  *
- * OverrunCount: ticks missed (wt_app_note_overrun), saturating at 255.
- * ClampCount: inputs that had to be clamped, counted once per input and tick
- * in which a new frame of it arrived (the latest value of that tick decides,
- * so a held value is not counted again), saturating at 255.
+ * Counters in Status are free-running (a receiver takes differences modulo
+ * the field): OverrunCount (8 bits) adds the ticks integrated late plus the
+ * ticks not integrated; ClampCount (8 bits) adds, per tick, the inputs that
+ * had to be clamped and had a new frame; TxFailCount (4 bits) adds the
+ * frames wt_port_send() refused.  The full 32-bit totals are in
+ * wt_app_t.count.
  * AliveCounter: per output message, 0 in its first frame, +1 per frame handed
  * to wt_port_send (whether or not the port got it onto the bus, so that a
  * receiver sees the loss as a jump), wrapping 15 -> 0.  Crc: wt_crc.h.
  */
 
-/* Reset all state and the model; params must stay valid while the app runs. */
-void wt_app_init(const wt_params_t *params);
+typedef struct {
+    uint32_t last_ms;   /* time of the last valid value */
+    uint8_t received;   /* a valid value has been seen */
+    uint8_t fresh;      /* a valid value arrived since the last tick */
+} wt_app_rx_t;
 
-void wt_app_on_frame(uint32_t id, const uint8_t *data, uint8_t len, uint32_t now_ms);
+typedef struct {
+    int32_t p_raw, t_raw;   /* last valid reading */
+    uint8_t fault;          /* the latest frame was not a valid reading */
+    uint8_t clamped;        /* the last valid reading was out of range */
+    uint8_t fallback;       /* corner started from the parameters */
+} wt_app_tpms_t;
 
-void wt_app_tick(uint32_t now_ms);
+/* Totals since wt_app_init() (uint32: at 100 Hz none wraps within a year
+ * of one event per tick). */
+typedef struct {
+    uint32_t ticks;             /* wt_app_tick() calls */
+    uint32_t steps;             /* model steps integrated */
+    uint32_t overrun_ticks;     /* steps integrated late (catch-up) */
+    uint32_t lost_ticks;        /* steps of a gap beyond WT_APP_CATCHUP_TICKS */
+    uint32_t clamps;            /* see ClampCount */
+    uint32_t not_available;     /* input values received as "not available" */
+    uint32_t implausible;       /* wheel frames rejected as implausible */
+    uint32_t bounded;           /* ticks with Bounded set */
+    uint32_t tx_fail;           /* frames wt_port_send() refused */
+    uint32_t outages;           /* wt_app_note_outage() calls */
+    uint32_t rx_frames;         /* frames handed to wt_app_on_frame() */
+    uint32_t rx_used;           /* of which input frames used */
+} wt_app_counters_t;
 
-/* The port missed this many 10 ms ticks (it does not run them late). */
-void wt_app_note_overrun(uint32_t missed_ticks);
+typedef struct {
+    const wt_params_t *params;
+    wt_port_t *port;
+    wt_model_t model;
+    wt_raw_inputs_t raw;                /* latest valid raw values */
+    wt_app_rx_t rx[WT_IN_COUNT];
+    wt_app_tpms_t tpms[WT_CORNERS];
+    uint32_t first_frame_ms;
+    uint32_t tick_ms;                   /* time the model has been integrated to */
+    uint8_t have_first_frame;
+    uint8_t have_tick;
+    uint8_t wheels_implausible;         /* the latest wheel frame was */
+    uint8_t wheels_were_valid;          /* at the previous step */
+    uint8_t alive[WT_APP_FRAMES_PER_TICK];
+    wt_app_counters_t count;
+    /* What the last tick did (tests, the host reference): */
+    wt_model_inputs_t model_in;         /* what the model received */
+    wt_corner_out_t out[WT_CORNERS];    /* predictions before DBC clamping */
+    uint8_t st[WT_IN_COUNT];            /* input status sent */
+    uint8_t model_state;
+    uint8_t bounded;
+} wt_app_t;
+
+/* Reset all state and the model; params and port must stay valid while the
+ * app runs (port is handed back to wt_port_send, and may be NULL for a port
+ * that needs no handle). */
+void wt_app_init(wt_app_t *app, const wt_params_t *params, wt_port_t *port);
+
+void wt_app_on_frame(wt_app_t *app, uint32_t id, const uint8_t *data, uint8_t len, uint32_t now_ms);
+
+void wt_app_tick(wt_app_t *app, uint32_t now_ms);
+
+/* The bus went away (link down, bus-off, controller restart). */
+void wt_app_note_outage(wt_app_t *app);
 
 #endif /* WT_APP_H */

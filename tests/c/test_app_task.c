@@ -27,22 +27,25 @@ typedef struct {
 } sent_t;
 static sent_t s_sent[MAX_SENT];
 static int s_nsent;
+static wt_app_t s_app;
+static wt_port_rc_t s_port_rc = WT_PORT_OK;   /* what the port answers */
 
-int wt_port_send(uint32_t id, const uint8_t *data, uint8_t len)
+wt_port_rc_t wt_port_send(wt_port_t *port, uint32_t id, const uint8_t *data, uint8_t len)
 {
+    assert_null(port);
     assert_true(s_nsent < MAX_SENT);
     assert_true(len <= 8u);
     s_sent[s_nsent].id = id;
     s_sent[s_nsent].len = len;
     memcpy(s_sent[s_nsent].data, data, len);
     s_nsent++;
-    return 0;
+    return s_port_rc;
 }
 
 static void tick(uint32_t now_ms)
 {
     s_nsent = 0;
-    wt_app_tick(now_ms);
+    wt_app_tick(&s_app, now_ms);
 }
 
 static const sent_t *find(uint32_t id)
@@ -89,7 +92,7 @@ static void car_wheels(uint16_t raw, uint32_t now_ms)
     struct wheeltherm_can_wheel_speeds_t m = { raw, raw, raw, raw };
     uint8_t buf[WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH];
     assert_int_equal(wheeltherm_can_wheel_speeds_pack(buf, &m, sizeof buf), sizeof buf);
-    wt_app_on_frame(WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, buf, sizeof buf, now_ms);
+    wt_app_on_frame(&s_app, WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, buf, sizeof buf, now_ms);
 }
 
 static void car_brake(uint16_t raw_f, uint16_t raw_r, uint32_t now_ms)
@@ -97,7 +100,7 @@ static void car_brake(uint16_t raw_f, uint16_t raw_r, uint32_t now_ms)
     struct wheeltherm_can_brake_pressure_t m = { raw_f, raw_r };
     uint8_t buf[WHEELTHERM_CAN_BRAKE_PRESSURE_LENGTH];
     assert_int_equal(wheeltherm_can_brake_pressure_pack(buf, &m, sizeof buf), sizeof buf);
-    wt_app_on_frame(WHEELTHERM_CAN_BRAKE_PRESSURE_FRAME_ID, buf, sizeof buf, now_ms);
+    wt_app_on_frame(&s_app, WHEELTHERM_CAN_BRAKE_PRESSURE_FRAME_ID, buf, sizeof buf, now_ms);
 }
 
 static void car_imu(int16_t a_long, int16_t a_lat, int16_t yaw, uint32_t now_ms)
@@ -105,7 +108,7 @@ static void car_imu(int16_t a_long, int16_t a_lat, int16_t yaw, uint32_t now_ms)
     struct wheeltherm_can_imu_t m = { a_long, a_lat, yaw };
     uint8_t buf[WHEELTHERM_CAN_IMU_LENGTH];
     assert_int_equal(wheeltherm_can_imu_pack(buf, &m, sizeof buf), sizeof buf);
-    wt_app_on_frame(WHEELTHERM_CAN_IMU_FRAME_ID, buf, sizeof buf, now_ms);
+    wt_app_on_frame(&s_app, WHEELTHERM_CAN_IMU_FRAME_ID, buf, sizeof buf, now_ms);
 }
 
 static void car_throttle(uint16_t raw, uint32_t now_ms)
@@ -113,7 +116,7 @@ static void car_throttle(uint16_t raw, uint32_t now_ms)
     struct wheeltherm_can_driver_t m = { raw };
     uint8_t buf[WHEELTHERM_CAN_DRIVER_LENGTH];
     assert_int_equal(wheeltherm_can_driver_pack(buf, &m, sizeof buf), sizeof buf);
-    wt_app_on_frame(WHEELTHERM_CAN_DRIVER_FRAME_ID, buf, sizeof buf, now_ms);
+    wt_app_on_frame(&s_app, WHEELTHERM_CAN_DRIVER_FRAME_ID, buf, sizeof buf, now_ms);
 }
 
 /* The four TPMS frames share one layout: pack FL's and send it under each id. */
@@ -126,7 +129,7 @@ static void car_tpms(int corner, uint16_t p_raw, int16_t t_raw, uint8_t sensor_s
     struct wheeltherm_can_tpms_fl_t m = { p_raw, t_raw, sensor_status };
     uint8_t buf[WHEELTHERM_CAN_TPMS_FL_LENGTH];
     assert_int_equal(wheeltherm_can_tpms_fl_pack(buf, &m, sizeof buf), sizeof buf);
-    wt_app_on_frame(ids[corner], buf, sizeof buf, now_ms);
+    wt_app_on_frame(&s_app, ids[corner], buf, sizeof buf, now_ms);
 }
 
 static void car_env(int16_t t_air_raw, int16_t t_track_raw, uint32_t now_ms)
@@ -134,7 +137,7 @@ static void car_env(int16_t t_air_raw, int16_t t_track_raw, uint32_t now_ms)
     struct wheeltherm_can_environment_t m = { t_air_raw, t_track_raw };
     uint8_t buf[WHEELTHERM_CAN_ENVIRONMENT_LENGTH];
     assert_int_equal(wheeltherm_can_environment_pack(buf, &m, sizeof buf), sizeof buf);
-    wt_app_on_frame(WHEELTHERM_CAN_ENVIRONMENT_FRAME_ID, buf, sizeof buf, now_ms);
+    wt_app_on_frame(&s_app, WHEELTHERM_CAN_ENVIRONMENT_FRAME_ID, buf, sizeof buf, now_ms);
 }
 
 static void car_blanking(uint8_t raw, uint32_t now_ms)
@@ -142,7 +145,7 @@ static void car_blanking(uint8_t raw, uint32_t now_ms)
     struct wheeltherm_can_blanking_t m = { raw, raw, raw, raw };
     uint8_t buf[WHEELTHERM_CAN_BLANKING_LENGTH];
     assert_int_equal(wheeltherm_can_blanking_pack(buf, &m, sizeof buf), sizeof buf);
-    wt_app_on_frame(WHEELTHERM_CAN_BLANKING_FRAME_ID, buf, sizeof buf, now_ms);
+    wt_app_on_frame(&s_app, WHEELTHERM_CAN_BLANKING_FRAME_ID, buf, sizeof buf, now_ms);
 }
 
 #define TPMS_P_RAW 1600     /* 1.6 bar gauge */
@@ -175,8 +178,9 @@ static void car_all(uint32_t now_ms)
 static int setup(void **state)
 {
     (void)state;
-    wt_app_init(&wt_params_default);
+    wt_app_init(&s_app, &wt_params_default, NULL);
     s_nsent = 0;
+    s_port_rc = WT_PORT_OK;
     return 0;
 }
 
@@ -251,9 +255,9 @@ static void test_foreign_frames_ignored(void **state)
     const uint8_t three[3] = { 0xFF, 0x00, 0x15 };  /* a Civic's 0x112 */
     const uint8_t eight[8] = { 0 };
     (void)state;
-    wt_app_on_frame(WHEELTHERM_CAN_TPMS_RL_FRAME_ID, three, sizeof three, 0);
-    wt_app_on_frame(0x80000000u | WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, eight, sizeof eight, 0);
-    wt_app_on_frame(WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, eight, 7, 0);
+    wt_app_on_frame(&s_app, WHEELTHERM_CAN_TPMS_RL_FRAME_ID, three, sizeof three, 0);
+    wt_app_on_frame(&s_app, 0x80000000u | WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, eight, sizeof eight, 0);
+    wt_app_on_frame(&s_app, WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, eight, 7, 0);
     tick(10);
     assert_int_equal(status().st_tpms_rl, ST_MISSING);
     assert_int_equal(status().st_wheel_fl, ST_MISSING);
@@ -371,8 +375,10 @@ static void test_stale_brake_makes_no_heat(void **state)
     assert_true(d2 <= d1);                    /* no heat without fresh pressure */
 }
 
-/* Stale wheel speeds hold their last value: braking still heats the disc. */
-static void test_stale_wheels_hold_last_value(void **state)
+/* Stale wheel speeds are not held beyond their timeout: with all four lost
+ * the model gets 0 rad/s, so braking makes no heat and the tread gets no
+ * rolling loss (a held speed would invent energy). */
+static void test_stale_wheels_make_no_heat(void **state)
 {
     uint32_t t;
     int32_t d0, d1;
@@ -384,18 +390,22 @@ static void test_stale_wheels_hold_last_value(void **state)
         car_brake(10000, 10000, t - 10);
         tick(t);
     }
+    assert_true(s_app.model_in.omega_rad_s[WT_FL] == WT_X_INT(100));
     for (; t <= 2000; t += 10) {
         car_brake(10000, 10000, t - 10);      /* wheel frames stop */
         tick(t);
     }
     d0 = disc_fl();
     assert_int_equal(status().st_wheel_fl, ST_STALE);
+    assert_int_equal(status().model_state, MS_DEGRADED);
+    assert_true(s_app.model_in.omega_rad_s[WT_FL] == WT_X_INT(0));
+    assert_true(s_app.model_in.omega_rad_s[WT_RR] == WT_X_INT(0));
     for (; t <= 4000; t += 10) {
         car_brake(10000, 10000, t - 10);
         tick(t);
     }
     d1 = disc_fl();
-    assert_true(d1 > d0 + 10);
+    assert_true(d1 <= d0);
 }
 
 /* Missing environment: the corners start with air at t_cold_k of the parameters. */
@@ -466,7 +476,8 @@ static void test_clamped_tpms_used_clamped(void **state)
     assert_in_range(a.p_tyre_pred_fl, 60000 - 5, 60000 + 5);   /* 6 bar, in 0.0001 bar */
 }
 
-static void test_clamp_count_saturates(void **state)
+/* ClampCount is free-running modulo 256; the total is kept in full. */
+static void test_clamp_count_wraps_not_saturates(void **state)
 {
     uint32_t t;
     (void)state;
@@ -476,7 +487,8 @@ static void test_clamp_count_saturates(void **state)
         car_wheels(50000, t - 10);            /* 4 clamped values per frame */
         tick(t);
     }
-    assert_int_equal(status().clamp_count, 255);
+    assert_int_equal(s_app.count.clamps, 400u);
+    assert_int_equal(status().clamp_count, 400 % 256);
 }
 
 static void test_tpms_fault_is_not_valid(void **state)
@@ -621,25 +633,26 @@ static void test_every_frame_carries_its_crc(void **state)
     }
 }
 
-static void test_overrun_count_saturates(void **state)
+/* A late tick integrates the time that passed (missed ticks lose no heat),
+ * counts the ticks it caught up, and never more than WT_APP_CATCHUP_TICKS. */
+static void test_late_ticks_caught_up_and_counted(void **state)
 {
     (void)state;
-    wt_app_note_overrun(3);
     tick(0);
+    assert_int_equal(s_app.count.steps, 1u);
+    tick(40);                                 /* three ticks missed */
+    assert_int_equal(s_app.count.steps, 5u);
     assert_int_equal(status().overrun_count, 3);
-    wt_app_note_overrun(251);
-    tick(10);
-    assert_int_equal(status().overrun_count, 254);
-    wt_app_note_overrun(2);
-    tick(20);
-    assert_int_equal(status().overrun_count, 255);
-    wt_app_note_overrun(1);
-    tick(30);
-    assert_int_equal(status().overrun_count, 255);
-    wt_app_init(&wt_params_default);
-    wt_app_note_overrun(UINT32_MAX);
-    tick(0);
-    assert_int_equal(status().overrun_count, 255);
+    tick(44);                                 /* early: nothing to integrate */
+    assert_int_equal(s_app.count.steps, 5u);
+    tick(50);
+    assert_int_equal(s_app.count.steps, 6u);
+    assert_int_equal(status().overrun_count, 3);
+    tick(50u + 10u * 1000u);                  /* a 10 s stall: 1 s integrated, the rest counted */
+    assert_int_equal(s_app.count.steps, 6u + WT_APP_CATCHUP_TICKS);
+    assert_int_equal(s_app.count.lost_ticks, 1000u - WT_APP_CATCHUP_TICKS);
+    assert_int_equal(s_app.count.overrun_ticks + s_app.count.lost_ticks, 3u + 999u);
+    assert_int_equal(status().overrun_count, (3 + 999) % 256);
 }
 
 /* Timeouts compare clock differences: a wrap of the millisecond clock is harmless. */
@@ -664,17 +677,17 @@ int main(void)
         cmocka_unit_test_setup(test_all_ok_running, setup),
         cmocka_unit_test_setup(test_timeouts_make_inputs_stale, setup),
         cmocka_unit_test_setup(test_stale_brake_makes_no_heat, setup),
-        cmocka_unit_test_setup(test_stale_wheels_hold_last_value, setup),
+        cmocka_unit_test_setup(test_stale_wheels_make_no_heat, setup),
         cmocka_unit_test_setup(test_missing_environment_uses_t_cold, setup),
         cmocka_unit_test_setup(test_clamped_inputs_flagged_and_counted, setup),
         cmocka_unit_test_setup(test_clamped_tpms_used_clamped, setup),
-        cmocka_unit_test_setup(test_clamp_count_saturates, setup),
+        cmocka_unit_test_setup(test_clamp_count_wraps_not_saturates, setup),
         cmocka_unit_test_setup(test_tpms_fault_is_not_valid, setup),
         cmocka_unit_test_setup(test_corner_fallback_start_degraded, setup),
         cmocka_unit_test_setup(test_outputs_clamped_before_packing, setup),
         cmocka_unit_test_setup(test_alive_counters, setup),
         cmocka_unit_test_setup(test_every_frame_carries_its_crc, setup),
-        cmocka_unit_test_setup(test_overrun_count_saturates, setup),
+        cmocka_unit_test_setup(test_late_ticks_caught_up_and_counted, setup),
         cmocka_unit_test_setup(test_clock_wrap, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -7,11 +7,13 @@
 
 #include "wt_inputs.h"
 
+#include "wt_port.h"
+
 /* The app's port hook is not used here, but the app is linked in. */
-int wt_port_send(uint32_t id, const uint8_t *data, uint8_t len)
+wt_port_rc_t wt_port_send(wt_port_t *port, uint32_t id, const uint8_t *data, uint8_t len)
 {
-    (void)id; (void)data; (void)len;
-    return 0;
+    (void)port; (void)id; (void)data; (void)len;
+    return WT_PORT_OK;
 }
 
 static wt_raw_inputs_t nominal(void)

@@ -38,6 +38,7 @@ $(TEST_APP_BIN): $(TEST_DIR)/%: tests/c/%.c $(CORE_SRC) $(APP_SRC) firmware/core
 	$(CC) $(CWARN) $(CFLAGS) $(TEST_SAN) $(TEST_INC) $< $(CORE_SRC) $(APP_SRC) $(GEN)/wheeltherm_can.c \
 	    $(GEN)/wt_params_table.c -lcmocka -o $@
 
-# Run every test, report each failure, fail at the end if any failed.
-test-c: $(TEST_C_BINS)
-	@fail=0; for t in $(TEST_C_BINS); do echo "== $$t"; "$$t" || { echo "FAILED: $$t"; fail=1; }; done; exit $$fail
+# Run every test, report each failure, fail at the end if any failed.  The
+# template port runs too: a simulated second through the whole port contract.
+test-c: $(TEST_C_BINS) $(BUILD)/bin/wt-port-template
+	@fail=0; for t in $(TEST_C_BINS) $(BUILD)/bin/wt-port-template; do echo "== $$t"; "$$t" || { echo "FAILED: $$t"; fail=1; }; done; exit $$fail

@@ -244,12 +244,32 @@ def test_usage(ecu: Path, args: list[str], rc: int, text: str) -> None:
         assert "usage:" in res.stderr
 
 
+GAP_TICKS_RUN = 500
+
+
+def bounded_tick_count(log: Path) -> int:
+    """Ticks wheeltherm-ecu --stdio runs for a log, by its rule: tick k at
+    t0 + 10 ms k, run before the first frame at or after it, at most
+    GAP_TICKS_RUN ticks of a gap and then one tick at its end."""
+    times = [int(m.group(1)) * 1_000_000 + int(m.group(2).ljust(6, "0"))
+             for line in log.read_text().splitlines() if (m := re.match(r"\((\d+)\.(\d+)\)", line))]
+    k = ticks = 0
+    for t in times:
+        last = (t - times[0]) // 10_000
+        if last >= k:
+            ticks += min(last - k + 1, GAP_TICKS_RUN + 1)
+            k = last + 1
+    return ticks
+
+
 def test_foreign_car_log(ecu: Path, db: cantools.database.can.Database) -> None:
     """A real Honda log (candump -l) holds none of our frames, only a same-ID frame of another length."""
     res = subprocess.run([str(ecu), "--stdio"], stdin=CIVIC_LOG.open("rb"), capture_output=True, timeout=60)
     assert res.returncode == 0, res.stderr
     frames = parse_output(res.stdout.decode())
-    assert len(frames) > 6000                      # about 65 s of ticks
+    # one Status per tick; its gaps of 3-10 s are run for at most 5 s each (500
+    # ticks), then jumped in one tick that counts the ticks it skipped
+    assert len(frames) == bounded_tick_count(CIVIC_LOG) > 5000
     assert {f.frame_id for f in frames} == {STATUS}
     assert {f.iface for f in frames} == {"can0"}
     last = db.decode_message(STATUS, frames[-1].data)

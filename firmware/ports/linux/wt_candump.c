@@ -135,7 +135,11 @@ int wt_candump_parse(const char *line, wt_candump_frame_t *f, const char **what)
             p += 2;
         }
     }
-    p = skip_blanks(p);
+    if (is_blank(*p)) {
+        p = skip_blanks(p);
+        /* candump -x and python-can write the direction: R received, T sent */
+        if ((*p == 'R' || *p == 'T') && (p[1] == '\0' || p[1] == '\r' || is_blank(p[1]))) { p = skip_blanks(p + 1); }
+    }
     if (*p == '\r') { p++; }
     if (*p != '\0') { *what = "unexpected characters after the data"; return -1; }
     return 1;

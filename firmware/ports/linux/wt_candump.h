@@ -9,7 +9,8 @@
  * extended (with SocketCAN's flag bits, so error frames read as such).
  * Data: 0 to 8 bytes as hex pairs, optionally followed by _<dlc> (len8_dlc);
  * "R" or "R<dlc>" a remote frame; "#<flags><data>" after the '#' a CAN FD
- * frame of up to 64 bytes.
+ * frame of up to 64 bytes.  An optional direction field after a blank
+ * ("R" received, "T" sent: candump -x, python-can's writer) is accepted.
  */
 #ifndef WT_CANDUMP_H
 #define WT_CANDUMP_H

@@ -6,13 +6,9 @@
 #include "wt_linux.h"
 #include "wt_port.h"
 
-static wt_linux_sender_t s_sender;
-
-void wt_linux_set_sender(wt_linux_sender_t sender) { s_sender = sender; }
-
-int wt_port_send(uint32_t id, const uint8_t *data, uint8_t len)
+wt_port_rc_t wt_port_send(wt_port_t *port, uint32_t id, const uint8_t *data, uint8_t len)
 {
-    return (s_sender != NULL) ? s_sender(id, data, len) : -1;
+    return (port != NULL && port->send != NULL) ? port->send(port, id, data, len) : WT_PORT_ERROR;
 }
 
 static const char usage_text[] =
@@ -66,6 +62,9 @@ int main(int argc, char **argv)
     if (sync && ifname == NULL) { return usage_error("--sync needs --can (with --stdio the log's timestamps give the time)", NULL); }
     if (!use_stdio && ifname == NULL) { return usage_error("choose a back end: --stdio or --can IFACE", NULL); }
 
-    wt_app_init(&wt_params_default);
-    return use_stdio ? wt_stdio_run() : wt_socketcan_run(ifname, sync);
+    {
+        static wt_app_t app;   /* about 2 KB: static, as on a microcontroller */
+        return use_stdio ? wt_stdio_run(&app, &wt_params_default)
+                         : wt_socketcan_run(&app, &wt_params_default, ifname, sync);
+    }
 }
