@@ -99,10 +99,13 @@ static inline int32_t wt_sat32(int64_t v)
     return (int32_t)v;
 }
 
-/* Arithmetic right shift of a signed value, rounding half up. */
+/* Arithmetic right shift of a signed value, rounding half up:
+ * floor((v + 2^(s-1)) / 2^s), written as the floor plus the first bit shifted
+ * out, so that no intermediate overflows (v + 2^(s-1) does for v near
+ * INT64_MAX: a saturated Q48 node temperature reached wt_tk_to_x with it). */
 static inline int64_t wt_rshift_round(int64_t v, unsigned s)
 {
-    return (v + ((int64_t)1 << (s - 1u))) >> s;
+    return (v >> s) + ((v >> (s - 1u)) & 1);
 }
 
 static inline wt_x_t wt_add(wt_x_t a, wt_x_t b) { return wt_sat32((int64_t)a + b); }

@@ -1,0 +1,109 @@
+/*
+ * wt_num.h at the edges of its types (fixed build, under UBSan): the rounding
+ * shift against an exact 128-bit reference, and every narrowing at +-INT64 and
+ * +-INT32, where a saturated node temperature used to overflow.
+ */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include "wt_num.h"
+#include "wt_port.h"
+
+wt_port_rc_t wt_port_send(wt_port_t *port, uint32_t id, const uint8_t *data, uint8_t len)
+{
+    (void)port; (void)id; (void)data; (void)len;
+    return WT_PORT_OK;
+}
+
+__extension__ typedef __int128 i128_t;
+
+/* floor((v + 2^(s-1)) / 2^s) in 128 bits */
+static int64_t rshift_round_exact(int64_t v, unsigned s)
+{
+    i128_t n = (i128_t)v + ((i128_t)1 << (s - 1u));
+    i128_t d = (i128_t)1 << s;
+    i128_t q = n / d;
+    if ((n % d != 0) && (n < 0)) { q -= 1; }
+    return (int64_t)q;
+}
+
+static uint64_t s_rng = 0x9E3779B97F4A7C15u;
+static int64_t next_random(void)
+{
+    s_rng ^= s_rng << 13;
+    s_rng ^= s_rng >> 7;
+    s_rng ^= s_rng << 17;
+    return (int64_t)s_rng;
+}
+
+static void test_rshift_round_matches_exact(void **state)
+{
+    static const int64_t edges[] = { INT64_MAX, INT64_MIN, INT64_MAX - 1, INT64_MIN + 1, 0, 1, -1,
+                                     ((int64_t)1 << 31), -((int64_t)1 << 31), ((int64_t)1 << 31) - 1 };
+    static const unsigned shifts[] = { 1u, 8u, 16u, 24u, 32u, 40u, 48u, 62u };
+    size_t i, j;
+    int n;
+    (void)state;
+    for (i = 0; i < sizeof edges / sizeof edges[0]; i++) {
+        for (j = 0; j < sizeof shifts / sizeof shifts[0]; j++) {
+            assert_true(wt_rshift_round(edges[i], shifts[j]) == rshift_round_exact(edges[i], shifts[j]));
+        }
+    }
+    for (n = 0; n < 100000; n++) {
+        const int64_t v = next_random();
+        const unsigned s = 1u + (unsigned)((uint64_t)next_random() % 62u);
+        assert_true(wt_rshift_round(v, s) == rshift_round_exact(v, s));
+    }
+}
+
+static void test_narrowings_saturate(void **state)
+{
+    (void)state;
+    assert_int_equal(wt_tk_to_x(INT64_MAX), INT32_MAX);
+    assert_int_equal(wt_tk_to_x(INT64_MIN), INT32_MIN);
+    assert_int_equal(wt_tk_to_x_floor(INT64_MAX), INT32_MAX);
+    assert_int_equal(wt_tk_to_x_floor(INT64_MIN), INT32_MIN);
+    assert_int_equal(wt_sat32((int64_t)INT32_MAX + 1), INT32_MAX);
+    assert_int_equal(wt_sat32((int64_t)INT32_MIN - 1), INT32_MIN);
+    assert_int_equal(wt_sat32(INT64_MAX), INT32_MAX);
+    assert_int_equal(wt_sat32(INT64_MIN), INT32_MIN);
+    assert_int_equal(wt_add(INT32_MAX, 1), INT32_MAX);
+    assert_int_equal(wt_sub(INT32_MIN, 1), INT32_MIN);
+    assert_int_equal(wt_mul(INT32_MAX, INT32_MAX), INT32_MAX);
+    assert_int_equal(wt_mul(INT32_MIN, INT32_MAX), INT32_MIN);
+    assert_int_equal(wt_mul(INT32_MIN, INT32_MIN), INT32_MAX);
+    assert_int_equal(wt_power(INT32_MAX, INT32_MAX), INT32_MAX);
+    assert_int_equal(wt_w_scale(INT32_MIN, INT32_MAX), INT32_MIN);
+    assert_int_equal(wt_flux(WT_X_INT(WT_G_MAX_W_K), INT32_MAX, INT32_MIN), INT32_MAX);
+    assert_int_equal(wt_flux(WT_X_INT(WT_G_MAX_W_K), INT32_MIN, INT32_MAX), INT32_MIN);
+    assert_int_equal(wt_x_to_raw(INT32_MAX, 1, 100, 0), 3276800);   /* 32768 K at 0.01 K per raw */
+    assert_int_equal(wt_x_from_raw(INT32_MAX, 1, 1, 0), INT32_MAX);
+    assert_int_equal(wt_x_from_raw(INT32_MIN, 1, 1, 0), INT32_MIN);
+}
+
+/* The state integrates into saturation and stays there (no wrap), both ways. */
+static void test_integrate_saturates(void **state)
+{
+    wt_tk_t t = INT64_MAX - 10;
+    (void)state;
+    wt_integrate(&t, INT64_MAX, INT32_MAX);
+    assert_true(t == INT64_MAX);
+    assert_int_equal(wt_tk_to_x(t), INT32_MAX);
+    t = INT64_MIN + 10;
+    wt_integrate(&t, INT64_MIN, INT32_MAX);
+    assert_true(t == INT64_MIN);
+    assert_int_equal(wt_tk_to_x(t), INT32_MIN);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_rshift_round_matches_exact),
+        cmocka_unit_test(test_narrowings_saturate),
+        cmocka_unit_test(test_integrate_saturates),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
