@@ -19,10 +19,20 @@
 #include "wt_replay.h"
 
 #define IO_BUF_BYTES 65536u
+/* Consecutive ticks run for one gap in the input before the rest of it is
+ * jumped over in one wt_app_tick() call: GAP_TICKS_RUN of the Linux stdio
+ * back end (firmware/ports/linux/wt_stdio.c), so that both builds make the
+ * same calls. */
+#define GAP_TICKS_RUN 500u
 
-static FILE *s_out;
-static uint32_t s_tick;          /* the tick being run */
-static int s_io_error;
+struct wt_port {
+    FILE *out;
+    uint32_t tick;          /* the tick being run */
+    int io_error;
+};
+
+static struct wt_port s_port;
+static wt_app_t s_app;
 static volatile uint32_t s_ticks_run;
 static char s_in_buf[IO_BUF_BYTES];
 static char s_out_buf[IO_BUF_BYTES];
@@ -37,28 +47,28 @@ static uint32_t get_u32(const uint8_t *p)
     return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
 }
 
-int wt_port_send(uint32_t id, const uint8_t *data, uint8_t len)
+wt_port_rc_t wt_port_send(wt_port_t *port, uint32_t id, const uint8_t *data, uint8_t len)
 {
     uint8_t rec[WT_REPLAY_RECORD_BYTES] = { 0 };
-    if (len > WT_REPLAY_DATA_MAX) { return -1; }
-    put_u32(rec, s_tick);
+    if (port == NULL || len > WT_REPLAY_DATA_MAX) { return WT_PORT_ERROR; }
+    put_u32(rec, port->tick);
     rec[4] = (uint8_t)id;
     rec[5] = (uint8_t)(id >> 8);
     rec[6] = len;
     memcpy(&rec[8], data, len);
-    if (fwrite(rec, sizeof rec, 1u, s_out) != 1u) {
-        s_io_error = 1;
-        return -1;
+    if (fwrite(rec, sizeof rec, 1u, port->out) != 1u) {
+        port->io_error = 1;
+        return WT_PORT_ERROR;
     }
-    return 0;
+    return WT_PORT_OK;
 }
 
 static void run_tick(uint32_t k)
 {
-    s_tick = k;
+    s_port.tick = k;
     /* called, not jumped to: tools/arm/wt_icount.c measures wt_app_tick
      * from its call to its return address */
-    wt_app_tick(k * (uint32_t)WT_DT_MS);
+    wt_app_tick(&s_app, k * (uint32_t)WT_DT_MS);
     s_ticks_run++;
 }
 
@@ -78,11 +88,16 @@ static int replay(FILE *in)
                     len > WT_REPLAY_DATA_MAX ? "len > 8" : "tick goes back in time");
             return 2;
         }
-        while (next_tick <= tick) {
-            run_tick(next_tick);
-            next_tick++;
+        {
+            uint32_t run = 0u;
+            while (next_tick <= tick) {
+                if (run == GAP_TICKS_RUN && next_tick < tick) { next_tick = tick; }
+                run_tick(next_tick);
+                next_tick++;
+                run++;
+            }
         }
-        wt_app_on_frame(id, &rec[8], len, tick * (uint32_t)WT_DT_MS);
+        wt_app_on_frame(&s_app, id, &rec[8], len, tick * (uint32_t)WT_DT_MS);
     }
     if (ferror(in)) {
         fputs("replay: read error\n", stderr);
@@ -105,20 +120,20 @@ int main(int argc, char **argv)
         fprintf(stderr, "replay: cannot open %s\n", argv[1]);
         return 1;
     }
-    s_out = fopen(argv[2], "wb");
-    if (s_out == NULL) {
+    s_port.out = fopen(argv[2], "wb");
+    if (s_port.out == NULL) {
         fprintf(stderr, "replay: cannot create %s\n", argv[2]);
         (void)fclose(in);
         return 1;
     }
     (void)setvbuf(in, s_in_buf, _IOFBF, sizeof s_in_buf);
-    (void)setvbuf(s_out, s_out_buf, _IOFBF, sizeof s_out_buf);
+    (void)setvbuf(s_port.out, s_out_buf, _IOFBF, sizeof s_out_buf);
 
-    wt_app_init(&wt_params_default);
+    wt_app_init(&s_app, &wt_params_default, &s_port);
     status = replay(in);
     (void)fclose(in);
-    if (fclose(s_out) != 0) { s_io_error = 1; }
-    if (status == 0 && s_io_error) {
+    if (fclose(s_port.out) != 0) { s_port.io_error = 1; }
+    if (status == 0 && s_port.io_error) {
         fprintf(stderr, "replay: cannot write %s\n", argv[2]);
         status = 1;
     }

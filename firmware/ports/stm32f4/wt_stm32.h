@@ -17,7 +17,9 @@
 #define WT_STM32_H
 
 #include <stdint.h>
+#include "wt_app.h"
 #include "wt_params.h"
+#include "wt_port.h"
 
 #define WT_STM32_DIAG_MAGIC 0x57544447u   /* "WTDG" */
 
@@ -28,7 +30,7 @@ enum wt_stm32_can_state { WT_CAN_OFF = 0, WT_CAN_INIT_TIMEOUT = 1, WT_CAN_ON = 2
 typedef struct {
     uint32_t magic;
     uint32_t ticks;              /* 10 ms tasks run */
-    uint32_t overruns;           /* ticks missed */
+    uint32_t late_ticks;         /* ticks that came while the task still ran (the app catches up) */
     uint32_t reset_flags;        /* RCC_CSR at start-up, before RMVF */
     uint32_t clock_source;       /* wt_stm32_clock_source */
     uint32_t hclk_hz;
@@ -60,10 +62,12 @@ uint32_t wt_stm32_clock_init(void);
 void wt_stm32_tick_start(uint32_t hclk_hz);
 uint32_t wt_stm32_tick_count(void);    /* SysTick interrupts so far */
 
-/* can: wt_port_send() is the port contract (wt_port.h) */
+/* can: wt_port_send() is the port contract (wt_port.h); the handle is CAN1's */
 void wt_stm32_can_init(uint32_t apb1_hz);
-/* Hand every frame received since the last call to wt_app_on_frame(). */
-void wt_stm32_can_poll(uint32_t now_ms);
+wt_port_t *wt_stm32_can_port(void);
+/* Hand every frame received since the last call to wt_app_on_frame(), retry
+ * a failed initialisation, tell the application of an outage. */
+void wt_stm32_can_poll(wt_app_t *app, uint32_t now_ms);
 
 /* wdt */
 void wt_stm32_wdt_start(void);

@@ -9,13 +9,16 @@
  *              DBC's input messages (wheeltherm_can.h), all into FIFO 0:
  *              the CPU never sees another frame
  *   receive    FIFO 0 message-pending interrupt -> ring of RX_RING frames;
- *              the main loop drains it into wt_app_on_frame()
+ *              the main loop drains it into wt_app_on_frame() before
+ *              every tick (wt_port.h, point 3)
  *   transmit   wt_port_send() queues into a ring of TX_RING frames, the
  *              mailbox-empty interrupt moves them into the three mailboxes
  *              in request order (TXFP), so the 9 frames of a tick go out in
  *              the order the application sent them
  *   bus-off    ABOM: the controller rejoins by itself after 128 x 11
- *              recessive bits; the status-change interrupt counts events
+ *              recessive bits; the status-change interrupt counts events,
+ *              the poll tells the application (wt_app_note_outage) and
+ *              sends return WT_PORT_DOWN until the controller is back
  *
  * Every wait on the controller is bounded.  When initialisation times out
  * (no transceiver, bus stuck dominant, or QEMU, which has no bxCAN and
@@ -41,7 +44,7 @@ _Static_assert(WT_CAN_BITRATE == 500000u || WT_CAN_BITRATE == 1000000u || WT_CAN
 
 #define RX_RING 32u     /* power of two; 4 input frames per 10 ms at 100 Hz, TPMS and environment at 1 Hz */
 #define TX_RING 16u     /* power of two; 9 frames per tick */
-#define WAIT_LOOPS 100000u
+#define WAIT_LOOPS 20000u     /* ~1 ms at 168 MHz; INAK follows 11 recessive bits after the frame on the bus */
 #define RETRY_MS 1000u
 #define CAN_IRQ_PRIORITY 0x80u
 
@@ -61,12 +64,22 @@ static const uint16_t s_input_ids[] = {
 #define INPUT_IDS (sizeof s_input_ids / sizeof s_input_ids[0])
 #define FILTER_BANKS ((INPUT_IDS + 3u) / 4u)
 
-static frame_t s_rx[RX_RING];
-static volatile uint32_t s_rx_head, s_rx_tail;   /* head written by the ISR, tail by the main loop */
-static frame_t s_tx[TX_RING];
-static volatile uint32_t s_tx_head, s_tx_tail;   /* head by wt_port_send, tail by the TX ISR */
-static uint32_t s_apb1_hz;
-static uint32_t s_last_try_ms;
+/* The port handle of wt_port.h: bxCAN1 and its queues. */
+struct wt_port {
+    frame_t rx[RX_RING];
+    volatile uint32_t rx_head;      /* written by the RX interrupt only */
+    volatile uint32_t rx_tail;      /* by the main loop only */
+    frame_t tx[TX_RING];
+    volatile uint32_t tx_head;      /* by wt_port_send only */
+    volatile uint32_t tx_tail;      /* by fill_mailboxes, interrupts masked */
+    uint32_t apb1_hz;
+    uint32_t last_try_ms;
+    uint8_t was_down;               /* the application was told of this outage */
+};
+
+static struct wt_port s_can1;
+
+wt_port_t *wt_stm32_can_port(void) { return &s_can1; }
 
 static int wait_msr(uint32_t mask, uint32_t value)
 {
@@ -115,7 +128,7 @@ static uint32_t btr(uint32_t apb1_hz)
     return CAN_BTR_BRP(brp - 1u) | CAN_BTR_TS1(TS1_TQ - 1u) | CAN_BTR_TS2(TS2_TQ - 1u) | CAN_BTR_SJW(0u);
 }
 
-static void try_init(void)
+static void try_init(struct wt_port *p)
 {
     wt_stm32_diag.can_init_attempts++;
     CAN1->MCR = CAN_MCR_INRQ;                      /* leaves sleep, requests initialisation */
@@ -124,7 +137,7 @@ static void try_init(void)
         return;
     }
     CAN1->MCR = CAN_MCR_INRQ | CAN_MCR_ABOM | CAN_MCR_TXFP | CAN_MCR_DBF;
-    CAN1->BTR = btr(s_apb1_hz);
+    CAN1->BTR = btr(p->apb1_hz);
     filters_init();
     CAN1->IER = CAN_IER_TMEIE | CAN_IER_FMPIE0 | CAN_IER_FOVIE0 | CAN_IER_BOFIE | CAN_IER_ERRIE;
     CAN1->MCR &= ~CAN_MCR_INRQ;                    /* normal mode after 11 recessive bits */
@@ -137,26 +150,27 @@ static void try_init(void)
 
 void wt_stm32_can_init(uint32_t apb1_hz)
 {
-    s_apb1_hz = apb1_hz;
+    s_can1.apb1_hz = apb1_hz;
     RCC->APB1ENR |= RCC_APB1ENR_CAN1EN;
     pins_init();
     nvic_enable(IRQ_CAN1_TX, CAN_IRQ_PRIORITY);
     nvic_enable(IRQ_CAN1_RX0, CAN_IRQ_PRIORITY);
     nvic_enable(IRQ_CAN1_SCE, CAN_IRQ_PRIORITY);
-    try_init();
+    try_init(&s_can1);
 }
 
 void wt_stm32_can_rx0_irq(void);
 void wt_stm32_can_rx0_irq(void)
 {
+    struct wt_port *p = &s_can1;
     uint32_t guard;
     /* bounded: at most the three frames FIFO 0 holds, even if FMP0 misreads */
     for (guard = 0u; guard < 3u && (CAN1->RF0R & CAN_RF0R_FMP0_MASK) != 0u; guard++) {
         const stm32_can_rx_fifo_t *m = &CAN1->RX[0];
         const uint32_t rir = m->RIR;
-        const uint32_t head = s_rx_head;
-        if ((rir & (CAN_RIR_IDE | CAN_RIR_RTR)) == 0u && head - s_rx_tail < RX_RING) {
-            frame_t *f = &s_rx[head & (RX_RING - 1u)];
+        const uint32_t head = p->rx_head;
+        if ((rir & (CAN_RIR_IDE | CAN_RIR_RTR)) == 0u && head - p->rx_tail < RX_RING) {
+            frame_t *f = &p->rx[head & (RX_RING - 1u)];
             const uint32_t lo = m->RDLR, hi = m->RDHR;
             uint32_t dlc = m->RDTR & 0xFu;
             f->id = (uint16_t)(rir >> CAN_RIR_STID_SHIFT);
@@ -165,7 +179,7 @@ void wt_stm32_can_rx0_irq(void)
             f->data[2] = (uint8_t)(lo >> 16); f->data[3] = (uint8_t)(lo >> 24);
             f->data[4] = (uint8_t)hi; f->data[5] = (uint8_t)(hi >> 8);
             f->data[6] = (uint8_t)(hi >> 16); f->data[7] = (uint8_t)(hi >> 24);
-            s_rx_head = head + 1u;
+            p->rx_head = head + 1u;      /* published after the copy */
         } else if ((rir & (CAN_RIR_IDE | CAN_RIR_RTR)) == 0u) {
             wt_stm32_diag.can_rx_overflows++;
         }
@@ -177,12 +191,12 @@ void wt_stm32_can_rx0_irq(void)
     }
 }
 
-static void fill_mailboxes(void)
+static void fill_mailboxes(struct wt_port *p)
 {
     uint32_t tsr = CAN1->TSR;
-    while (s_tx_tail != s_tx_head && (tsr & CAN_TSR_TME_ALL) != 0u) {
+    while (p->tx_tail != p->tx_head && (tsr & CAN_TSR_TME_ALL) != 0u) {
         const uint32_t box = (tsr >> 24) & 3u;     /* CODE: the next empty mailbox */
-        const frame_t *f = &s_tx[s_tx_tail & (TX_RING - 1u)];
+        const frame_t *f = &p->tx[p->tx_tail & (TX_RING - 1u)];
         stm32_can_tx_mailbox_t *m;
         if (box > 2u) { break; }
         m = &CAN1->TX[box];
@@ -192,7 +206,7 @@ static void fill_mailboxes(void)
         m->TDHR = (uint32_t)f->data[4] | ((uint32_t)f->data[5] << 8) | ((uint32_t)f->data[6] << 16)
                 | ((uint32_t)f->data[7] << 24);
         m->TIR = ((uint32_t)f->id << CAN_TIR_STID_SHIFT) | CAN_TIR_TXRQ;
-        s_tx_tail++;
+        p->tx_tail++;
         wt_stm32_diag.can_tx_frames++;
         tsr = CAN1->TSR;
     }
@@ -202,7 +216,7 @@ void wt_stm32_can_tx_irq(void);
 void wt_stm32_can_tx_irq(void)
 {
     CAN1->TSR = (1u << 0) | (1u << 8) | (1u << 16);   /* RQCP0..2, rc_w1: acknowledges the interrupt */
-    fill_mailboxes();
+    fill_mailboxes(&s_can1);
 }
 
 void wt_stm32_can_sce_irq(void);
@@ -216,38 +230,53 @@ void wt_stm32_can_sce_irq(void)
     CAN1->MSR = CAN_MSR_ERRI;                      /* rc_w1 */
 }
 
-int wt_port_send(uint32_t id, const uint8_t *data, uint8_t len)
+static int can_down(void)
 {
-    uint32_t head = s_tx_head;
+    const uint32_t st = wt_stm32_diag.can_state;
+    return st == WT_CAN_OFF || st == WT_CAN_INIT_TIMEOUT || st == WT_CAN_BUS_OFF;
+}
+
+wt_port_rc_t wt_port_send(wt_port_t *port, uint32_t id, const uint8_t *data, uint8_t len)
+{
+    uint32_t head;
     frame_t *f;
     uint8_t i;
-    if (wt_stm32_diag.can_state == WT_CAN_OFF || wt_stm32_diag.can_state == WT_CAN_INIT_TIMEOUT
-        || len > 8u || head - s_tx_tail >= TX_RING) {
+    if (port == NULL || len > 8u || id > 0x7FFu || (data == NULL && len > 0u)) {
         wt_stm32_diag.can_tx_dropped++;
-        return -1;
+        return WT_PORT_ERROR;
     }
-    f = &s_tx[head & (TX_RING - 1u)];
-    f->id = (uint16_t)(id & 0x7FFu);
+    if (can_down()) {
+        wt_stm32_diag.can_tx_dropped++;
+        return WT_PORT_DOWN;
+    }
+    head = port->tx_head;
+    if (head - port->tx_tail >= TX_RING) {
+        wt_stm32_diag.can_tx_dropped++;
+        return WT_PORT_BUSY;
+    }
+    f = &port->tx[head & (TX_RING - 1u)];
+    f->id = (uint16_t)id;
     f->len = len;
     for (i = 0u; i < len; i++) { f->data[i] = data[i]; }
-    s_tx_head = head + 1u;
+    port->tx_head = head + 1u;
     /* the mailboxes may all be empty, with no interrupt to come: fill them
      * here, with interrupts masked so that this and the TX interrupt do not
      * both take one frame */
     {
         const uint32_t primask = wt_stm32_irq_save();
-        fill_mailboxes();
+        fill_mailboxes(port);
         wt_stm32_irq_restore(primask);
     }
-    return 0;
+    return WT_PORT_OK;
 }
 
-void wt_stm32_can_poll(uint32_t now_ms)
+void wt_stm32_can_poll(wt_app_t *app, uint32_t now_ms)
 {
-    while (s_rx_tail != s_rx_head) {
-        const frame_t *f = &s_rx[s_rx_tail & (RX_RING - 1u)];
-        wt_app_on_frame(f->id, f->data, f->len, now_ms);
-        s_rx_tail++;
+    struct wt_port *p = &s_can1;
+    while (p->rx_tail != p->rx_head) {
+        const frame_t *f = &p->rx[p->rx_tail & (RX_RING - 1u)];
+        wt_app_on_frame(app, f->id, f->data, f->len, now_ms);
+        p->rx_tail++;
         wt_stm32_diag.can_rx_frames++;
     }
     if (wt_stm32_diag.can_state == WT_CAN_BUS_OFF && (CAN1->ESR & CAN_ESR_BOFF) == 0u) {
@@ -256,8 +285,11 @@ void wt_stm32_can_poll(uint32_t now_ms)
         CAN1->IER |= CAN_IER_BOFIE;
         wt_stm32_irq_restore(primask);
     }
-    if (wt_stm32_diag.can_state == WT_CAN_INIT_TIMEOUT && (uint32_t)(now_ms - s_last_try_ms) >= RETRY_MS) {
-        s_last_try_ms = now_ms;
-        try_init();
+    if (wt_stm32_diag.can_state == WT_CAN_INIT_TIMEOUT && (uint32_t)(now_ms - p->last_try_ms) >= RETRY_MS) {
+        p->last_try_ms = now_ms;
+        try_init(p);
     }
+    /* contract, point 5: the application hears of each outage once */
+    if (can_down() && !p->was_down) { wt_app_note_outage(app); }
+    p->was_down = (uint8_t)can_down();
 }

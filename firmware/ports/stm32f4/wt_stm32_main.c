@@ -3,10 +3,11 @@
  *
  * Start-up: clocks, reset cause, parameter table (flash sector or built-in
  * defaults), application, CAN, watchdog, then the 100 Hz tick.  The main
- * loop drains received frames into the application, runs each due tick,
- * reloads the watchdog after it, and sleeps (WFI) until the next interrupt.
- * Ticks that came while the task was still running are not run late: the
- * application is told it missed them (wt_app_note_overrun), as on Linux.
+ * loop drains received frames into the application, runs the tick when
+ * one is due, reloads the watchdog after it, and sleeps (WFI) until the
+ * next interrupt.  A tick that comes while the task still runs is not run
+ * twice: the next wt_app_tick() gets the later time and the application
+ * integrates the gap (wt_port.h, point 4).
  */
 #include "stm32f4_regs.h"
 #include "wt_app.h"
@@ -14,6 +15,7 @@
 #include "wt_stm32.h"
 
 volatile wt_stm32_diag_t wt_stm32_diag;
+static wt_app_t s_app;
 
 #ifdef WT_STM32_TEST_HANG_AT_TICK
 /* Test build only (tests/py/test_arm_stm32.py): the task hangs at this tick,
@@ -33,7 +35,7 @@ int main(void)
     uint32_t hclk_hz;
     uint32_t params_source = 0u;
     const wt_params_t *params;
-    uint32_t done = 0u;       /* ticks handled, run or missed */
+    uint32_t done = 0u;       /* SysTick periods handled */
 
     wt_stm32_diag.magic = WT_STM32_DIAG_MAGIC;
     wt_stm32_diag.reset_flags = RCC->CSR;
@@ -44,25 +46,19 @@ int main(void)
 
     params = wt_stm32_params_load(&params_source);
     wt_stm32_diag.params_source = params_source;
-    wt_app_init(params);
-
     wt_stm32_can_init(WT_STM32_APB1_HZ(hclk_hz));
+    wt_app_init(&s_app, params, wt_stm32_can_port());
     wt_stm32_wdt_start();
     wt_stm32_tick_start(hclk_hz);
 
     for (;;) {
         const uint32_t due = wt_stm32_tick_count();
-        const uint32_t now_ms = done * (uint32_t)WT_DT_MS;
-        wt_stm32_can_poll(now_ms);
+        wt_stm32_can_poll(&s_app, done * (uint32_t)WT_DT_MS);
         if (due != done) {
-            const uint32_t missed = due - done - 1u;
-            if (missed != 0u) {
-                wt_app_note_overrun(missed);
-                wt_stm32_diag.overruns += missed;
-            }
+            wt_stm32_diag.late_ticks += due - done - 1u;
             done = due;
             test_hang(wt_stm32_diag.ticks);
-            wt_app_tick(done * (uint32_t)WT_DT_MS);
+            wt_app_tick(&s_app, done * (uint32_t)WT_DT_MS);
             wt_stm32_diag.ticks++;
             wt_stm32_wdt_reload();
         } else {
