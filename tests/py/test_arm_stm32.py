@@ -1,0 +1,229 @@
+"""The STM32F4 image (build/arm/stm32f4) on QEMU's netduinoplus2, an
+STM32F405: it boots, runs its 100 Hz loop without faulting, reloads the
+watchdog once per tick, and checks its parameter sector.
+
+QEMU models the core, SysTick, flash and SRAM of this part, but neither its
+RCC nor bxCAN nor IWDG (they read 0 and ignore writes, "unimplemented
+devices").  So the firmware here runs on its HSI fallback clock (the
+crystal never reports ready), its CAN initialisation times out and is
+retried, and the watchdog is shown through the register writes QEMU logs
+(-d unimp) and the firmware's own counters: reloads stop when the task
+hangs.  That a stopped reload resets the part is the IWDG's hardware
+behaviour, which QEMU does not model.
+
+The firmware's state is read through the QEMU monitor (QMP, `xp`) from the
+diag block wt_stm32_diag (firmware/ports/stm32f4/wt_stm32.h) and other
+symbols, at the addresses nm gives.
+"""
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+ELF = ROOT / "build" / "arm" / "stm32f4" / "wheeltherm-stm32f4.elf"
+HANG_ELF = ROOT / "build" / "arm" / "stm32f4" / "test" / "wheeltherm-stm32f4-hang.elf"
+HEADER = ROOT / "firmware" / "ports" / "stm32f4" / "wt_stm32.h"
+PARAMS_CRC = ROOT / "tools" / "arm" / "params_crc.py"
+WAIT_S = 180  # a bound on waiting for the guest, not a timing assertion
+
+
+def header_fields() -> list[str]:
+    body = re.search(r"typedef struct \{(.*?)\} wt_stm32_diag_t;", HEADER.read_text(), re.S)
+    assert body
+    return re.findall(r"uint32_t (\w+);", body[1])
+
+
+def header_enum(name: str) -> int:
+    m = re.search(rf"\b{name} = (\d+)", HEADER.read_text())
+    assert m, name
+    return int(m[1])
+
+
+def symbols(elf: Path) -> dict[str, int]:
+    out = subprocess.run(["arm-none-eabi-nm", str(elf)], capture_output=True, text=True, check=True).stdout
+    return {p[2]: int(p[0], 16) for p in (line.split() for line in out.splitlines()) if len(p) == 3}
+
+
+class Board:
+    """qemu-system-arm -M netduinoplus2 with a QMP socket."""
+
+    def __init__(self, elf: Path, tmp: Path, log_unimp: bool = False) -> None:
+        self.elf = elf
+        self.sym = symbols(elf)
+        self.sock_path = tmp / "qmp.sock"
+        self.log = tmp / "qemu.log"
+        cmd = ["qemu-system-arm", "-M", "netduinoplus2", "-nographic", "-serial", "none", "-monitor", "none",
+               "-kernel", str(elf), "-qmp", f"unix:{self.sock_path},server=on,wait=off"]
+        if log_unimp:
+            cmd += ["-d", "unimp,guest_errors", "-D", str(self.log)]
+        self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        deadline = time.monotonic() + WAIT_S
+        while not self.sock_path.exists():
+            assert self.proc.poll() is None, self.proc.stderr.read().decode() if self.proc.stderr else ""
+            assert time.monotonic() < deadline, "QEMU did not open its QMP socket"
+            time.sleep(0.05)
+        self.sock = socket.socket(socket.AF_UNIX)
+        self.sock.connect(str(self.sock_path))
+        self.buf = b""
+        self._reply()  # greeting
+        self._cmd({"execute": "qmp_capabilities"})
+
+    def _reply(self) -> dict:
+        while True:
+            while b"\n" not in self.buf:
+                chunk = self.sock.recv(65536)
+                assert chunk, "QMP closed"
+                self.buf += chunk
+            line, self.buf = self.buf.split(b"\n", 1)
+            msg = json.loads(line)
+            if "event" not in msg:
+                return msg
+
+    def _cmd(self, c: dict) -> dict:
+        self.sock.sendall(json.dumps(c).encode() + b"\n")
+        r = self._reply()
+        assert "error" not in r, r
+        return r
+
+    def words(self, addr: int, n: int) -> list[int]:
+        text = self._cmd({"execute": "human-monitor-command",
+                          "arguments": {"command-line": f"xp /{n}wx 0x{addr:x}"}})["return"]
+        return [int(w, 16) for line in text.splitlines() if ":" in line
+                for w in re.findall(r"0x([0-9a-f]{8})", line.split(":", 1)[1])]
+
+    def diag(self) -> dict[str, int]:
+        names = header_fields()
+        return dict(zip(names, self.words(self.sym["wt_stm32_diag"], len(names))))
+
+    def wait(self, pred, what: str) -> dict[str, int]:
+        deadline = time.monotonic() + WAIT_S
+        while True:
+            d = self.diag()
+            if pred(d):
+                return d
+            assert self.proc.poll() is None, f"QEMU exited: {self.proc.stderr.read().decode()}"
+            assert time.monotonic() < deadline, f"waited {WAIT_S} s for {what}: {d}"
+            time.sleep(0.1)
+
+    def close(self) -> None:
+        self.proc.kill()
+        self.proc.wait()
+        self.sock.close()
+
+
+@pytest.fixture
+def board(tmp_path: Path):
+    boards: list[Board] = []
+
+    def start(elf: Path = ELF, log_unimp: bool = False) -> Board:
+        assert elf.is_file(), f"{elf} missing: run `make arm-test-images`"
+        b = Board(elf, tmp_path, log_unimp)
+        boards.append(b)
+        return b
+
+    yield start
+    for b in boards:
+        b.close()
+
+
+def image_copy(tmp_path: Path, *params_crc_args: str) -> Path:
+    elf = tmp_path / "image.elf"
+    shutil.copy(ELF, elf)
+    if params_crc_args:
+        subprocess.run([sys.executable, str(PARAMS_CRC), str(elf), *params_crc_args], check=True,
+                       capture_output=True)
+    return elf
+
+
+# QEMU 7.2 registers its "I2S2ext" placeholder at 0x40003000 too (RM0090 puts
+# I2S2ext at 0x40003400), over IWDG's, so its log may name either.
+IWDG_WRITE = re.compile(r"(?:IWDG|I2S2ext): unimplemented device write \(size 4, offset 0x(\w+), value 0x(\w+)\)")
+
+
+def iwdg_writes(log: Path) -> list[tuple[int, int]]:
+    return [(int(o, 16), int(v, 16)) for o, v in IWDG_WRITE.findall(log.read_text(errors="replace"))]
+
+
+def test_boots_and_runs_the_100hz_loop_without_faulting(board) -> None:
+    b = board()
+    d = b.wait(lambda d: d["ticks"] >= 300, "300 ticks")
+    assert d["magic"] == 0x57544447
+    later = b.wait(lambda x: x["ticks"] >= d["ticks"] + 100, "100 more ticks")
+    assert later["ticks"] > d["ticks"]
+    fault = b.words(b.sym["wt_stm32_last_fault"], 5)
+    assert fault[0] != 0x57544447, f"the fault handler ran: CFSR/HFSR/PC/LR {fault[1:]}"
+    # QEMU has no RCC model: the crystal never comes up, the part stays on its HSI
+    assert later["clock_source"] == header_enum("WT_CLOCK_HSI") and later["hclk_hz"] == 16_000_000
+    # ... and no bxCAN: initialisation times out, is retried once a second, sends are dropped
+    assert later["can_state"] == header_enum("WT_CAN_INIT_TIMEOUT")
+    assert later["can_init_attempts"] >= 1 + later["ticks"] // 100 - 1
+    assert later["can_tx_frames"] == 0 and later["can_tx_dropped"] >= later["ticks"]
+    assert later["params_source"] == header_enum("WT_PARAMS_FLASH")
+
+
+def test_watchdog_started_and_reloaded_once_per_tick(board) -> None:
+    b = board(log_unimp=True)
+    d = b.wait(lambda d: d["ticks"] >= 60, "60 ticks")
+    b.close()
+    writes = iwdg_writes(b.log)
+    # RM0090 21.3: start (KR 0xCCCC), unlock (0x5555), prescaler /8 (PR 1), reload 399, first reload
+    assert writes[:5] == [(0x0, 0xCCCC), (0x0, 0x5555), (0x4, 1), (0x8, 399), (0x0, 0xAAAA)]
+    reloads = sum(1 for w in writes[5:] if w == (0x0, 0xAAAA))
+    assert reloads >= d["ticks"] and all(w == (0x0, 0xAAAA) for w in writes[5:])
+    assert d["wdt_reloads"] in (d["ticks"], d["ticks"] - 1)
+
+
+def test_watchdog_not_reloaded_while_the_task_hangs(board) -> None:
+    """The test image hangs inside its 50th tick: the SysTick interrupt still
+    counts, but neither the task nor the watchdog reload runs again."""
+    b = board(HANG_ELF, log_unimp=True)
+    b.wait(lambda d: d["ticks"] >= 50, "the 50 ticks before the hang")
+    ticks_addr = b.sym["s_ticks"]
+    systick_then = b.words(ticks_addr, 1)[0]
+    deadline = time.monotonic() + WAIT_S
+    while b.words(ticks_addr, 1)[0] < systick_then + 100:   # another second of SysTick
+        assert time.monotonic() < deadline
+        time.sleep(0.1)
+    d = b.diag()
+    b.close()
+    assert d["ticks"] == 50 and d["wdt_reloads"] == 50
+    assert iwdg_writes(b.log).count((0x0, 0xAAAA)) == 51   # the one at start, then one per tick
+
+
+@pytest.mark.parametrize("change, source, uses_sector", [
+    ((), "WT_PARAMS_FLASH", True),
+    (("--corrupt",), "WT_PARAMS_DEFAULTS_BAD_CRC", False),
+    (("--set-word", "0", "0x12345678"), "WT_PARAMS_DEFAULTS_BAD_HEADER", False),   # bad magic, good CRC
+    (("--set-word", "32", "0x1"), "WT_PARAMS_FLASH", True),                        # edited, CRC rewritten
+])
+def test_parameter_sector_crc_and_fallback(board, tmp_path: Path, change: tuple[str, ...], source: str,
+                                           uses_sector: bool) -> None:
+    elf = image_copy(tmp_path, *change)
+    b = board(elf)
+    d = b.wait(lambda d: d["ticks"] >= 20, "20 ticks")
+    assert d["params_source"] == header_enum(source)
+    params_ptr = b.words(b.sym["s_app"], 1)[0]   # wt_app_t.params, its first member
+    expect = b.sym["wt_stm32_params_sector_table"] if uses_sector else b.sym["wt_params_default"]
+    assert params_ptr == expect
+
+
+def test_linked_crc_is_zlib_crc32_of_the_sector(tmp_path: Path) -> None:
+    import zlib
+    dump = tmp_path / "p.bin"
+    crc = tmp_path / "c.bin"
+    subprocess.run(["arm-none-eabi-objcopy", "-O", "binary", "--only-section=.wt_params", str(ELF), str(dump)],
+                   check=True)
+    subprocess.run(["arm-none-eabi-objcopy", "-O", "binary", "--only-section=.wt_params_crc", str(ELF), str(crc)],
+                   check=True)
+    body = dump.read_bytes()
+    assert body[:4] == b"WTP1"
+    assert int.from_bytes(crc.read_bytes(), "little") == zlib.crc32(body) != 0
