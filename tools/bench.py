@@ -10,6 +10,9 @@ Figures (targets from issue 2 in brackets; reported met or not):
     (wheeltherm.replay.bench_replay, inside tools/vcan-run)
   diagnose of a 20-minute session: wall time                [< 60 s]
     (tools/bench_diagnose.py)
+  Cortex-M4 under QEMU: instructions per tick, whole and core, cycles
+    estimated from the instruction mix, image size/RAM/stack  [1500, 1000]
+    (tools/arm/arm_bench.py; beside core.instructions_per_tick, the host's)
 Further sections can be merged with --section NAME=JSONFILE.
 """
 
@@ -107,6 +110,12 @@ def diagnose_bench() -> dict:
         return json.loads(out.read_text())
 
 
+def cortex_m4_bench() -> dict:
+    sys.path.insert(0, str(REPO / "tools" / "arm"))
+    import arm_bench
+    return arm_bench.measure()
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="wheeltherm benchmark")
     ap.add_argument("--session", type=Path, default=REPO / "data" / "sample_session.csv")
@@ -124,6 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_replay:
         results["replay_vcan"] = replay_bench()
     results["diagnose_20min"] = diagnose_bench()
+    results["cortex_m4"] = cortex_m4_bench()
     for spec in args.section:
         name, _, path = spec.partition("=")
         results[name] = json.loads(Path(path).read_text())

@@ -113,4 +113,5 @@ $(STM32_HANG_ELF): $(filter-out %/wt_stm32_main.o,$(STM32_OBJ)) $(STM32_DIR)/tes
 ARM_TEST_IMAGES := $(STM32_ELF) $(STM32_HANG_ELF) $(MPS2_ELF) $(ARM_ICOUNT)
 arm-test-images: $(ARM_TEST_IMAGES)
 test-py: $(ARM_TEST_IMAGES)
+bench: $(ARM_TEST_IMAGES)
 .PHONY: arm-test-images
