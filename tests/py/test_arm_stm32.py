@@ -227,3 +227,33 @@ def test_linked_crc_is_zlib_crc32_of_the_sector(tmp_path: Path) -> None:
     body = dump.read_bytes()
     assert body[:4] == b"WTP1"
     assert int.from_bytes(crc.read_bytes(), "little") == zlib.crc32(body) != 0
+
+
+@pytest.mark.parametrize("pclk_hz, bitrate, brp, ts1", [
+    (42_000_000, 500_000, 6, 11),    # 168 MHz HCLK / 4: 14 quanta
+    (42_000_000, 1_000_000, 3, 11),
+    (16_000_000, 500_000, 2, 13),    # the HSI fallback: 16 quanta
+    (16_000_000, 1_000_000, 1, 13),
+    (7_000_000, 1_000_000, None, None),   # 7 quanta per bit: too few, no timing
+])
+def test_can_bit_timing(tmp_path: Path, pclk_hz: int, bitrate: int, brp: int | None, ts1: int | None) -> None:
+    import ctypes
+    lib_path = tmp_path / "libbt.so"
+    subprocess.run(["cc", "-std=c11", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC",
+                    str(ROOT / "firmware" / "ports" / "stm32f4" / "wt_stm32_bittiming.c"), "-o", str(lib_path)],
+                   check=True)
+
+    class Timing(ctypes.Structure):
+        _fields_ = [("brp", ctypes.c_uint32), ("ts1_tq", ctypes.c_uint32), ("ts2_tq", ctypes.c_uint32),
+                    ("sjw_tq", ctypes.c_uint32)]
+
+    t = Timing()
+    rc = ctypes.CDLL(str(lib_path)).wt_can_timing(ctypes.c_uint32(pclk_hz), ctypes.c_uint32(bitrate),
+                                                  ctypes.byref(t))
+    if brp is None:
+        assert rc == -1
+        return
+    assert rc == 0 and (t.brp, t.ts1_tq, t.ts2_tq, t.sjw_tq) == (brp, ts1, 2, 1)
+    quanta = 1 + t.ts1_tq + t.ts2_tq
+    assert pclk_hz == bitrate * t.brp * quanta                      # exact bit rate
+    assert 0.85 <= (1 + t.ts1_tq) / quanta <= 0.875                 # sample point

@@ -60,6 +60,16 @@ STM32_OBJ := $(foreach s,$(ARM_FW_SRC) $(STM32_SRC),$(STM32_DIR)/obj/$(call arm_
 $(foreach s,$(ARM_FW_SRC) $(MPS2_SRC),$(eval $(call arm_obj,$(MPS2_DIR),$(s),$(call arm_objname,$(s)),)))
 MPS2_OBJ := $(foreach s,$(ARM_FW_SRC) $(MPS2_SRC),$(MPS2_DIR)/obj/$(call arm_objname,$(s)).o)
 
+# The build configuration as a file whose date changes only with its value,
+# so that `make firmware-arm CAN_BITRATE=1000000` rebuilds what depends on it.
+STM32_CONFIG := $(STM32_DIR)/config.txt
+$(STM32_CONFIG): FORCE
+	@mkdir -p $(@D)
+	@echo "CAN_BITRATE=$(CAN_BITRATE)" > $@.new; cmp -s $@.new $@ || mv $@.new $@; rm -f $@.new
+$(STM32_DIR)/obj/wt_stm32_can.o: $(STM32_CONFIG)
+.PHONY: FORCE
+FORCE:
+
 # Linked, the sector's CRC written in, then .bin/.hex and the budgets.
 $(STM32_ELF): $(STM32_OBJ) $(STM32_LD) tools/arm/params_crc.py tools/arm/budget.py
 	$(ARM_CC) $(ARM_CPU) $(STM32_LDFLAGS) -Wl,-Map=$(STM32_DIR)/wheeltherm-stm32f4.map $(STM32_OBJ) -o $@.tmp

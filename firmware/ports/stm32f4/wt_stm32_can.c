@@ -2,9 +2,9 @@
  * bxCAN1 driver, RM0090 32.
  *
  *   pins       PB8 CAN1_RX, PB9 CAN1_TX, alternate function 9
- *   bit rate   WT_CAN_BITRATE (build config, 500000 or 1000000): 14 time
- *              quanta per bit, sample point 12/14 = 85.7 %, SJW 1; the
- *              prescaler is derived from the APB1 clock actually running
+ *   bit rate   WT_CAN_BITRATE (build config, 500000 or 1000000), timing
+ *              from the APB1 clock actually running (wt_stm32_bittiming.h);
+ *              a clock with no exact timing leaves the controller off
  *   filters    16-bit list mode, four identifiers per bank, exactly the
  *              DBC's input messages (wheeltherm_can.h), all into FIFO 0:
  *              the CPU never sees another frame
@@ -31,14 +31,11 @@
 #include "wt_app.h"
 #include "wt_port.h"
 #include "wt_stm32.h"
+#include "wt_stm32_bittiming.h"
 
 #ifndef WT_CAN_BITRATE
 #define WT_CAN_BITRATE 500000u
 #endif
-#define TQ_PER_BIT   14u
-#define TS1_TQ       11u
-#define TS2_TQ       2u
-_Static_assert(1u + TS1_TQ + TS2_TQ == TQ_PER_BIT, "bit time");
 _Static_assert(WT_CAN_BITRATE == 500000u || WT_CAN_BITRATE == 1000000u || WT_CAN_BITRATE == 250000u,
                "WT_CAN_BITRATE: 250000, 500000 or 1000000");
 
@@ -122,14 +119,13 @@ static void filters_init(void)
     CAN1->FMR &= ~CAN_FMR_FINIT;
 }
 
-static uint32_t btr(uint32_t apb1_hz)
-{
-    const uint32_t brp = apb1_hz / (WT_CAN_BITRATE * TQ_PER_BIT);
-    return CAN_BTR_BRP(brp - 1u) | CAN_BTR_TS1(TS1_TQ - 1u) | CAN_BTR_TS2(TS2_TQ - 1u) | CAN_BTR_SJW(0u);
-}
-
 static void try_init(struct wt_port *p)
 {
+    wt_can_timing_t t;
+    if (wt_can_timing(p->apb1_hz, WT_CAN_BITRATE, &t) != 0) {
+        wt_stm32_diag.can_state = WT_CAN_OFF;      /* no exact bit timing at this clock */
+        return;
+    }
     wt_stm32_diag.can_init_attempts++;
     CAN1->MCR = CAN_MCR_INRQ;                      /* leaves sleep, requests initialisation */
     if (!wait_msr(CAN_MSR_INAK | CAN_MSR_SLAK, CAN_MSR_INAK)) {
@@ -137,7 +133,8 @@ static void try_init(struct wt_port *p)
         return;
     }
     CAN1->MCR = CAN_MCR_INRQ | CAN_MCR_ABOM | CAN_MCR_TXFP | CAN_MCR_DBF;
-    CAN1->BTR = btr(p->apb1_hz);
+    CAN1->BTR = CAN_BTR_BRP(t.brp - 1u) | CAN_BTR_TS1(t.ts1_tq - 1u) | CAN_BTR_TS2(t.ts2_tq - 1u)
+              | CAN_BTR_SJW(t.sjw_tq - 1u);
     filters_init();
     CAN1->IER = CAN_IER_TMEIE | CAN_IER_FMPIE0 | CAN_IER_FOVIE0 | CAN_IER_BOFIE | CAN_IER_ERRIE;
     CAN1->MCR &= ~CAN_MCR_INRQ;                    /* normal mode after 11 recessive bits */
