@@ -102,5 +102,45 @@ def measure(session: Path = ROOT / "data" / "sample_session.csv", seconds: float
     }
 
 
+def profile(session: Path = ROOT / "data" / "sample_session.csv", seconds: float = 60.0, top: int = 25) -> str:
+    """Where one tick's instructions go: per innermost (inlined) function and
+    source line, from the plugin's per-instruction counts and addr2line."""
+    src = mps2_replay.truncated(load_source(session, load_dbc()), seconds)
+    syms = symbols(mps2_replay.MPS2_ELF)
+    with tempfile.TemporaryDirectory() as tmp:
+        prof = Path(tmp) / "profile.txt"
+        args = [str(PLUGIN), f"fn=0x{syms['wt_app_tick']:x}:wt_app_tick:0", f"profile={prof}"]
+        out, _ = mps2_replay.run_target(src, plugin=args)
+        rows = [line.split() for line in prof.read_text().splitlines()]
+    ticks = len({o.tick for o in out})
+    addrs = [r[0] for r in rows]
+    a2l = subprocess.run(["arm-none-eabi-addr2line", "-e", str(mps2_replay.MPS2_ELF), "-f", "-i", "-a", *addrs],
+                         check=True, capture_output=True, text=True).stdout.splitlines()
+    where: dict[str, tuple[str, str]] = {}
+    i = 0
+    while i < len(a2l):
+        addr = a2l[i].removeprefix("0x").lstrip("0") or "0"
+        func, line = a2l[i + 1], a2l[i + 2]      # the innermost inlined frame comes first
+        where[addr] = (func, line.split(" (")[0].replace(str(ROOT) + "/", ""))
+        i += 3
+        while i < len(a2l) and not a2l[i].startswith("0x"):
+            i += 1
+    by_func: dict[str, float] = {}
+    by_line: dict[str, float] = {}
+    for addr, n in rows:
+        func, line = where.get(addr.lstrip("0") or "0", ("?", "?"))
+        by_func[func] = by_func.get(func, 0.0) + int(n) / ticks
+        by_line[line] = by_line.get(line, 0.0) + int(n) / ticks
+    total = sum(by_func.values())
+    lines = [f"{total:.0f} instructions per tick (wt_app_tick, callees included, {ticks} ticks)", "", "by function:"]
+    lines += [f"  {v:8.1f}  {k}" for k, v in sorted(by_func.items(), key=lambda kv: -kv[1])[:top]]
+    lines += ["", "by source line:"]
+    lines += [f"  {v:8.1f}  {k}" for k, v in sorted(by_line.items(), key=lambda kv: -kv[1])[:top]]
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
-    print(json.dumps(measure(), indent=2))
+    if "--profile" in sys.argv:
+        print(profile())
+    else:
+        print(json.dumps(measure(), indent=2))

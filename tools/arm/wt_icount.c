@@ -8,6 +8,9 @@
  * fn=ADDR:NAME[:SKIP]  (up to 8) the function entered at ADDR (the Thumb
  *                bit is ignored); its first SKIP calls are left out
  * skip=N        the default SKIP (start-up ticks differ from the rest)
+ * profile=FILE  at exit, write "vaddr count" for every instruction executed
+ *                inside a measured call (skipped calls included), for a
+ *                per-source-line profile (tools/arm/arm_bench.py --profile)
  *
  * A call starts when the function's first instruction executes; the return
  * address is the end of the instruction executed just before it (the BL or
@@ -51,6 +54,7 @@ typedef struct {
     uint8_t writes_pc;  /* POP {..pc}: always a taken branch */
     uint8_t is_call;    /* BL, BLX */
     int8_t fn;          /* index of the function entered here, or -1 */
+    uint64_t execs;     /* times executed while a measured call was open (profile=) */
 } insn_t;
 
 typedef struct {
@@ -74,6 +78,7 @@ typedef struct {
 static fn_t s_fn[MAX_FN];
 static int s_nfn;
 static uint64_t s_skip;
+static const char *s_profile;   /* profile=FILE: "vaddr count" per instruction */
 static insn_t *s_table[HASH_SIZE];
 static counters_t s_now;
 static const insn_t *s_prev;
@@ -200,6 +205,7 @@ static void on_exec(unsigned int vcpu, void *userdata)
         f->ret = s_prev->vaddr + s_prev->size;
         f->at_entry = s_now;
     }
+    if (s_depth > 0) { ((insn_t *)userdata)->execs++; }
     s_now.insns++;
     s_now.cycles += cost(in);
     s_now.n[in->cls]++;
@@ -259,6 +265,17 @@ static void report(qemu_plugin_id_t id, void *userdata)
                  c->n[C_BRANCH], c->taken, f->untracked);
         qemu_plugin_outs(line);
     }
+    if (s_profile != NULL) {
+        FILE *f = fopen(s_profile, "w");
+        uint32_t h;
+        if (f == NULL) { qemu_plugin_outs("wt_icount: cannot write the profile\n"); return; }
+        for (h = 0; h < HASH_SIZE; h++) {
+            if (s_table[h] != NULL && s_table[h]->execs != 0u) {
+                fprintf(f, "%" PRIx64 " %" PRIu64 "\n", s_table[h]->vaddr, s_table[h]->execs);
+            }
+        }
+        fclose(f);
+    }
 }
 
 WT_QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const qemu_info_t *info, int argc,
@@ -282,6 +299,8 @@ WT_QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const qemu_in
                 if (skip != NULL) { *skip = '\0'; f->skip = strtoull(skip + 1, NULL, 0); }
             }
             s_nfn++;
+        } else if (starts_with(argv[i], "profile=")) {
+            s_profile = argv[i] + 8;
         } else if (starts_with(argv[i], "skip=")) {
             s_skip = strtoull(argv[i] + 5, NULL, 0);
         } else {
