@@ -72,6 +72,7 @@ void wt_stm32_can_poll(wt_app_t *app, uint32_t now_ms);
 /* wdt */
 void wt_stm32_wdt_start(void);
 void wt_stm32_wdt_reload(void);
+int wt_stm32_wdt_running(void);
 
 /* params: the table to run on, and where it came from */
 const wt_params_t *wt_stm32_params_load(uint32_t *source);

@@ -5,8 +5,9 @@
  * Reset: copy .data from flash, clear .bss, enable the configurable fault
  * handlers and divide-by-zero trapping, then main().  Every fault records
  * its status registers and the stacked PC in wt_stm32_last_fault (.noinit,
- * survives the reset) and waits for the watchdog: a fault is a reset, and
- * the next start reports it.  Interrupts this port never enables have no
+ * survives the reset) and waits for the watchdog (or, before it is
+ * started, resets at once): a fault is a reset, and the next start reports
+ * it.  Interrupts this port never enables have no
  * vector (0): taking one is a HardFault, recorded the same way.
  */
 #include <stdint.h>
@@ -58,6 +59,9 @@ __attribute__((used, noreturn)) void wt_stm32_fault_record(const uint32_t *frame
     wt_stm32_last_fault.lr = frame[5];
     wt_stm32_last_fault.pc = frame[6];
     wt_stm32_last_fault.magic = WT_STM32_DIAG_MAGIC;
+    if (!wt_stm32_wdt_running()) {
+        SCB->AIRCR = SCB_AIRCR_RESET;   /* before the watchdog runs: reset now */
+    }
     for (;;) { }   /* the IWDG resets us */
 }
 

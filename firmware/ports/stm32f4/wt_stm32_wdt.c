@@ -14,9 +14,14 @@
 #define IWDG_RELOAD     399u
 #define WAIT_LOOPS      100000u
 
+static volatile uint8_t s_running;
+
+int wt_stm32_wdt_running(void) { return s_running; }
+
 void wt_stm32_wdt_start(void)
 {
     uint32_t n;
+    s_running = 1u;
     DBGMCU->APB1_FZ |= DBGMCU_APB1_FZ_IWDG_STOP;
     IWDG->KR = IWDG_KEY_START;
     IWDG->KR = IWDG_KEY_UNLOCK;
