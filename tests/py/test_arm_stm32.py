@@ -257,3 +257,20 @@ def test_can_bit_timing(tmp_path: Path, pclk_hz: int, bitrate: int, brp: int | N
     quanta = 1 + t.ts1_tq + t.ts2_tq
     assert pclk_hz == bitrate * t.brp * quanta                      # exact bit rate
     assert 0.85 <= (1 + t.ts1_tq) / quanta <= 0.875                 # sample point
+
+
+def test_stack_use_on_the_running_part_within_the_static_bound(board, tmp_path: Path) -> None:
+    """The firmware paints its stack and measures the deepest use once a
+    second; the static worst case of tools/arm/budget.py must bound it."""
+    j = tmp_path / "budget.json"
+    subprocess.run([sys.executable, str(ROOT / "tools" / "arm" / "budget.py"), str(ELF), "--objdir",
+                    str(ELF.parent / "obj"), "--flash-max", "32768", "--ram-max", "8192", "--stack-max", "1024",
+                    "--entry", "wt_stm32_reset", "--isr", "wt_stm32_systick_irq,wt_stm32_can_tx_irq,"
+                    "wt_stm32_can_rx0_irq,wt_stm32_can_sce_irq,wt_stm32_fault", "--json", str(j)],
+                   check=True, capture_output=True)
+    static = json.loads(j.read_text())
+    b = board()
+    d = b.wait(lambda d: d["ticks"] >= 1000 and d["stack_peak_bytes"] > 0, "1000 ticks and a stack measurement")
+    # main's path without the interrupts (only SysTick fires under QEMU, 32 B frame, no locals)
+    assert 200 < d["stack_peak_bytes"] <= static["stack_main_bytes"] + 64
+    assert d["stack_peak_bytes"] <= static["stack_bytes"]

@@ -43,6 +43,7 @@ typedef struct {
     uint32_t can_tx_dropped;     /* queue full or controller off */
     uint32_t can_bus_off_events;
     uint32_t wdt_reloads;
+    uint32_t stack_peak_bytes;   /* deepest stack use seen (painted stack, checked once a second) */
 } wt_stm32_diag_t;
 
 extern volatile wt_stm32_diag_t wt_stm32_diag;

@@ -17,6 +17,27 @@
 volatile wt_stm32_diag_t wt_stm32_diag;
 static wt_app_t s_app;
 
+/* The stack is painted at start-up and its deepest use measured once a
+ * second, to check tools/arm/budget.py's static bound on a running part. */
+#define STACK_PAINT 0x5354414Bu   /* "STAK" */
+#define STACK_CHECK_TICKS 100u
+extern uint32_t __stack_bottom[], __stack_top[];
+
+static void stack_paint(void)
+{
+    uint32_t *p;
+    uint32_t *sp;
+    __asm volatile("mov %0, sp" : "=r"(sp));
+    for (p = __stack_bottom; p < sp - 16; p++) { *p = STACK_PAINT; }   /* 64 bytes below the live frame */
+}
+
+static void stack_measure(void)
+{
+    const uint32_t *p = __stack_bottom;
+    while (p < __stack_top && *p == STACK_PAINT) { p++; }
+    wt_stm32_diag.stack_peak_bytes = (uint32_t)((uintptr_t)__stack_top - (uintptr_t)p);
+}
+
 #ifdef WT_STM32_TEST_HANG_AT_TICK
 /* Test build only (tests/py/test_arm_stm32.py): the task hangs at this tick,
  * so that the watchdog is seen to stop being reloaded. */
@@ -37,6 +58,7 @@ int main(void)
     const wt_params_t *params;
     uint32_t done = 0u;       /* SysTick periods handled */
 
+    stack_paint();
     wt_stm32_diag.magic = WT_STM32_DIAG_MAGIC;
     wt_stm32_diag.reset_flags = RCC->CSR;
     RCC->CSR |= RCC_CSR_RMVF;
@@ -61,6 +83,7 @@ int main(void)
             wt_app_tick(&s_app, done * (uint32_t)WT_DT_MS);
             wt_stm32_diag.ticks++;
             wt_stm32_wdt_reload();
+            if (wt_stm32_diag.ticks % STACK_CHECK_TICKS == 0u) { stack_measure(); }
         } else {
             /* masked, so that a tick between the check and the WFI still wakes it */
             const uint32_t primask = wt_stm32_irq_save();
