@@ -274,3 +274,25 @@ def test_stack_use_on_the_running_part_within_the_static_bound(board, tmp_path: 
     # main's path without the interrupts (only SysTick fires under QEMU, 32 B frame, no locals)
     assert 200 < d["stack_peak_bytes"] <= static["stack_main_bytes"] + 64
     assert d["stack_peak_bytes"] <= static["stack_bytes"]
+
+
+def test_fault_is_recorded_and_stops_the_task(board) -> None:
+    """The test image executes an undefined instruction in its 50th tick: the
+    fault handler records it in .noinit (UsageFault UNDEFINSTR, the PC in the
+    faulting function) and spins, so neither the task nor the watchdog
+    reload runs again (on the part, the IWDG then resets it)."""
+    elf = ROOT / "build" / "arm" / "stm32f4" / "test" / "wheeltherm-stm32f4-fault.elf"
+    b = board(elf)
+    fault_addr = b.sym["wt_stm32_last_fault"]
+    deadline = time.monotonic() + WAIT_S
+    while b.words(fault_addr, 1)[0] != 0x57544447:
+        assert time.monotonic() < deadline, "no fault recorded"
+        time.sleep(0.1)
+    magic, cfsr, hfsr, pc, lr = b.words(fault_addr, 5)
+    assert cfsr & (1 << 16), f"CFSR 0x{cfsr:08x}: UNDEFINSTR expected"
+    main_start = b.sym["main"]
+    assert main_start <= pc < main_start + 0x400, f"PC 0x{pc:08x} outside main (0x{main_start:08x})"
+    d1 = b.diag()
+    time.sleep(0.5)
+    d2 = b.diag()
+    assert d1["ticks"] == d2["ticks"] == 50 and d2["wdt_reloads"] == 50

@@ -119,8 +119,15 @@ $(STM32_HANG_ELF): $(filter-out %/wt_stm32_main.o,$(STM32_OBJ)) $(STM32_DIR)/tes
 	$(ARM_CC) $(ARM_CPU) $(STM32_LDFLAGS) $(filter %.o,$^) -o $@
 	$(PY) tools/arm/params_crc.py $@
 
+# Test image: an undefined instruction at tick 50, for the fault handler.
+STM32_FAULT_ELF := $(STM32_DIR)/test/wheeltherm-stm32f4-fault.elf
+$(eval $(call arm_obj,$(STM32_DIR)/test,firmware/ports/stm32f4/wt_stm32_main.c,wt_stm32_main_fault,$(STM32_DEFS) -DWT_STM32_TEST_FAULT_AT_TICK=50))
+$(STM32_FAULT_ELF): $(filter-out %/wt_stm32_main.o,$(STM32_OBJ)) $(STM32_DIR)/test/obj/wt_stm32_main_fault.o $(STM32_LD) tools/arm/params_crc.py
+	$(ARM_CC) $(ARM_CPU) $(STM32_LDFLAGS) $(filter %.o,$^) -o $@
+	$(PY) tools/arm/params_crc.py $@
+
 # What the tests under tests/py/test_arm_*.py run.
-ARM_TEST_IMAGES := $(STM32_ELF) $(STM32_HANG_ELF) $(MPS2_ELF) $(ARM_ICOUNT)
+ARM_TEST_IMAGES := $(STM32_ELF) $(STM32_HANG_ELF) $(STM32_FAULT_ELF) $(MPS2_ELF) $(ARM_ICOUNT)
 arm-test-images: $(ARM_TEST_IMAGES)
 test-py: $(ARM_TEST_IMAGES)
 bench: $(ARM_TEST_IMAGES)

@@ -38,17 +38,26 @@ static void stack_measure(void)
     wt_stm32_diag.stack_peak_bytes = (uint32_t)((uintptr_t)__stack_top - (uintptr_t)p);
 }
 
-#ifdef WT_STM32_TEST_HANG_AT_TICK
+#if defined(WT_STM32_TEST_HANG_AT_TICK)
 /* Test build only (tests/py/test_arm_stm32.py): the task hangs at this tick,
  * so that the watchdog is seen to stop being reloaded. */
-static void test_hang(uint32_t tick)
+static void test_hook(uint32_t tick)
 {
     if (tick >= (uint32_t)WT_STM32_TEST_HANG_AT_TICK) {
         for (;;) { }
     }
 }
+#elif defined(WT_STM32_TEST_FAULT_AT_TICK)
+/* Test build only: an undefined instruction at this tick, so that the fault
+ * handler is seen to record the fault and stop the task. */
+static void test_hook(uint32_t tick)
+{
+    if (tick >= (uint32_t)WT_STM32_TEST_FAULT_AT_TICK) {
+        __asm volatile("udf #0");
+    }
+}
 #else
-static void test_hang(uint32_t tick) { (void)tick; }
+static void test_hook(uint32_t tick) { (void)tick; }
 #endif
 
 int main(void)
@@ -79,7 +88,7 @@ int main(void)
         if (due != done) {
             wt_stm32_diag.late_ticks += due - done - 1u;
             done = due;
-            test_hang(wt_stm32_diag.ticks);
+            test_hook(wt_stm32_diag.ticks);
             wt_app_tick(&s_app, done * (uint32_t)WT_DT_MS);
             wt_stm32_diag.ticks++;
             wt_stm32_wdt_reload();
