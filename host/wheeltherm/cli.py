@@ -21,6 +21,7 @@ VERB_MODULES: list[str] = [
     "wheeltherm.convert",
     "wheeltherm.replay",
     "wheeltherm.diagnose",
+    "wheeltherm.blanking",
 ]
 
 EXIT_BAD_INPUT = 2
