@@ -1,0 +1,406 @@
+"""The blanking planner against the truth it did not make.
+
+The truth is tools/gen_session.py's simulator (tools/truth): a session of it
+is calibrated by ``wheeltherm diagnose`` and the planner, on that calibration,
+plans another day (warmer air and track) on a track profile; the truth is
+swept over the same plan and blanking levels, and its own optimum under the
+same targets is what the planner's recommendation must come within one step
+of.  Plans are short (ten laps of the stop-and-go circuit, about 12 minutes:
+long enough for blanking to move the hot pressure) and sweeps coarse (10 %
+steps) to keep the run time down.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wheeltherm import blanking as bk
+from wheeltherm import cli
+from wheeltherm.core import C_TO_K, Model
+from wheeltherm.params import load_phys
+from wheeltherm.session import CORNERS, Session, write_session
+
+ROOT = Path(__file__).resolve().parents[2]
+CAR = ROOT / "data" / "car.toml"
+PARAMS = ROOT / "data" / "params.toml"
+TRUTH = ROOT / "data" / "truth_params.toml"
+CLUB = ROOT / "data" / "tracks" / "club.csv"
+STOPGO = ROOT / "data" / "tracks" / "stopgo.csv"
+CAL_SECONDS = 600.0
+CAL_BLANKING = [100.0, 50.0, 0.0]
+STEP = 10.0
+PLAN_LAPS = 10
+DAY_AIR_C, DAY_TRACK_C = 31.0, 47.0     # the calibration session's air is 20-25 degC
+
+
+def _load_generator():
+    spec = importlib.util.spec_from_file_location("gen_session", ROOT / "tools" / "gen_session.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["gen_session"] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+gen = _load_generator()
+
+
+# --- the truth on a plan ------------------------------------------------------------
+
+
+def truth_rows(channels: dict[str, np.ndarray], plan: bk.Plan, targets: bk.Targets,
+               levels: list[float]) -> dict[str, dict[float, bk.AxleFigures]]:
+    """The truth driven through the plan on the day at each blanking level, its
+    sensors' disc (thermocouple), liner and pressure turned into the planner's
+    figures (``axle_figures``: the same arithmetic, the truth's traces)."""
+    truth = gen.Truth()
+    phys = load_phys(CAR, TRUTH)
+    n = channels["time"].size
+    inp = np.zeros((n, gen.TIN_COUNT))
+    for c, corner in enumerate(CORNERS):
+        inp[:, gen.TIN_OMEGA + c] = channels[f"nWheel{corner}"]
+    inp[:, gen.TIN_P_BRAKE] = channels["pBrakeF"]
+    inp[:, gen.TIN_P_BRAKE + 1] = channels["pBrakeR"]
+    inp[:, gen.TIN_A_LONG] = channels["aLong"]
+    inp[:, gen.TIN_A_LAT] = channels["aLat"]
+    inp[:, gen.TIN_YAW] = channels["yawRate"]
+    inp[:, gen.TIN_THROTTLE] = channels["rThrottle"] / 100.0
+    inp[:, gen.TIN_T_AIR] = channels["TAir"] + C_TO_K
+    inp[:, gen.TIN_T_TRACK] = channels["TTrack"] + C_TO_K
+    start = np.array([[channels[f"TTyreGas{c}"][0] + C_TO_K, 100.0 * channels[f"pTyre{c}"][0]]
+                      for c in CORNERS])
+    r = float(phys["vehicle.tyre_radius_m"])
+    moving = np.mean([channels[f"nWheel{c}"] for c in CORNERS], axis=0) * r > bk.MOVING_MS
+    rows: dict[str, dict[float, bk.AxleFigures]] = {a: {} for a in bk.AXLES}
+    for pct in levels:
+        inp[:, gen.TIN_BLANKING:gen.TIN_BLANKING + 4] = pct / 100.0
+        out = truth.run(phys.to_ctypes(), start, inp)
+        for axle, cs in bk.AXLE_CORNERS.items():
+            idx = list(cs)
+            rows[axle][pct] = bk.axle_figures(
+                out[:, idx, gen.TOUT_LINER] - C_TO_K, out[:, idx, gen.TOUT_P_GAUGE] / 100.0,
+                out[:, idx, gen.TOUT_DISC_TC] - C_TO_K, moving, plan.lap_starts, targets)
+    return rows
+
+
+# --- fixtures -------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def calibration_session(tmp_path_factory) -> Path:
+    session = gen.generate(CAL_SECONDS, 11, CAL_BLANKING, [], CAR, TRUTH)[0]
+    path = tmp_path_factory.mktemp("cal") / "cal.csv"
+    write_session(path, session)
+    return path
+
+
+@pytest.fixture(scope="module")
+def calibrated(calibration_session: Path, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("diag")
+    rc = cli.main(["diagnose", str(calibration_session), "--car", str(CAR), "--params", str(PARAMS),
+                   "--report", str(out / "report"), "--json", str(out / "diag.json"),
+                   "--params-out", str(out / "params.toml"), "--no-firmware"])
+    assert rc == 0
+    return out / "params.toml"
+
+
+@pytest.fixture(scope="module")
+def day(calibrated: Path):
+    phys = load_phys(CAR, calibrated)
+    plan = bk.plan_from_profile(STOPGO, phys, PLAN_LAPS)
+    channels = bk.day_channels(plan, phys, DAY_AIR_C, DAY_TRACK_C)
+    return phys, plan, channels
+
+
+# --- against the truth ------------------------------------------------------------------
+
+
+def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float, bound: str) -> bk.Targets:
+    """Targets a team would set, placed so that the truth's own optimum is ``at``.
+
+    pressure: hot pressure and liner aimed at the truth's at ``at``, the disc
+    window wide open.  disc: the pressure aimed at the truth's fully blanked,
+    so more blanking is always better, and the disc limit half-way between the
+    truth's peaks at ``at`` and one step more."""
+    rows = truth[axle]
+    f = rows[at]
+    liner = (f.mean_liner_c - 15.0, f.mean_liner_c + 15.0)
+    if bound == "pressure":
+        return bk.Targets(f.hot_pressure_bar, 0.05, liner, (200.0, 2000.0), 2)
+    p_top = rows[100.0].hot_pressure_bar
+    hi = 0.5 * (rows[at].peak_disc_c + rows[at + STEP].peak_disc_c)
+    return bk.Targets(p_top, p_top - rows[0.0].hot_pressure_bar, (0.0, 200.0), (200.0, hi), 2)
+
+
+@pytest.mark.parametrize("axle,at,bound", [
+    ("front", 50.0, "disc"), ("rear", 60.0, "disc"), ("front", 30.0, "disc"),
+    ("front", 40.0, "pressure"),
+    # Known miss, kept as a test that must start passing: the truth's duct
+    # saturates (a half-blanked duct cools almost like an open one) while the
+    # calibrated model keeps the tabled linear loss, so its rear disc and hot
+    # pressure rise twice as fast over 0-50 % and it picks 20 % for the truth's
+    # 50 %.  diagnose's base knobs scale the k_conv table per axle but cannot
+    # bend its blanking shape; the fix belongs in the calibration.
+    pytest.param("rear", 50.0, "pressure", marks=pytest.mark.xfail(
+        strict=True, reason="calibration does not fit the duct's blanking response shape")),
+])
+def test_recommendation_within_one_step_of_the_truths_optimum(day, axle: str, at: float, bound: str) -> None:
+    phys, plan, channels = day
+    levels = bk.levels(STEP)
+    truth = truth_rows(channels, plan, bk.Targets(), levels)
+    targets = _targets(truth, axle, at, bound)
+    truth = truth_rows(channels, plan, targets, levels)
+    truth_rec = bk.recommend(axle, truth[axle], targets, STEP)
+    assert truth_rec.blanking_pct == at, truth_rec.reason
+
+    runner = bk.Runner(plan, channels, [Model(phys)], targets)
+    result = bk.plan_blanking(runner, targets, step_pct=STEP, refine=False, workers=2)
+    rec = result.recommendations[axle]
+    assert rec.blanking_pct is not None, rec.reason
+    model, true = result.rows[axle], truth[axle]
+    assert abs(rec.blanking_pct - at) <= STEP, (
+        f"planner {rec.blanking_pct} %, truth {at} % ({targets.describe()}): hot pressure "
+        f"model {[round(f.hot_pressure_bar, 3) for f in model.values()]}, "
+        f"truth {[round(f.hot_pressure_bar, 3) for f in true.values()]}; peak disc "
+        f"model {[round(f.peak_disc_c) for f in model.values()]}, "
+        f"truth {[round(f.peak_disc_c) for f in true.values()]}")
+
+
+def test_more_blanking_never_cools_the_disc(day) -> None:
+    phys, plan, channels = day
+    targets = bk.Targets()
+    runner = bk.Runner(plan, channels, [Model(phys)], targets)
+    levels = bk.levels(STEP)
+    rows = bk._axle_rows(levels, bk.run_jobs(runner, [(0, p, p) for p in levels], 2))
+    truth = truth_rows(channels, plan, targets, levels)
+    for source, table in (("model", rows), ("truth", truth)):
+        for axle in bk.AXLES:
+            peaks = [f.peak_disc_c for f in table[axle].values()]
+            medians = [f.lap_peak_disc_median_c for f in table[axle].values()]
+            assert np.all(np.diff(peaks) > 0), (source, axle, peaks)
+            assert np.all(np.diff(medians) > 0), (source, axle, medians)
+        # the closed duct heats the disc by tens of degrees: the sweep is not flat
+        assert table["front"][100.0].peak_disc_c - table["front"][0.0].peak_disc_c > 50.0
+
+
+def test_axles_are_independent_in_the_model(day) -> None:
+    """One run answers both axles: the front's figures do not depend on the rear's blanking."""
+    phys, plan, channels = day
+    runner = bk.Runner(plan, channels, [Model(phys)], bk.Targets())
+    a, b, c = bk.sweep_pairs(runner, [(50.0, 0.0), (50.0, 100.0), (0.0, 100.0)], workers=1)
+    assert a["front"] == b["front"]
+    assert b["rear"] == c["rear"]
+    assert a["rear"].peak_disc_c < b["rear"].peak_disc_c
+
+
+def test_parallel_sweep_equals_serial(day) -> None:
+    phys, plan, channels = day
+    runner = bk.Runner(plan, channels, [Model(phys)], bk.Targets())
+    pairs = [(p, 100.0 - p) for p in (0.0, 25.0, 50.0, 75.0, 100.0)]
+    assert bk.sweep_pairs(runner, pairs, workers=2) == bk.sweep_pairs(runner, pairs, workers=1)
+
+
+# --- impossible targets -------------------------------------------------------------------
+
+
+def _plan_rows(day, targets: bk.Targets) -> bk.PlanResult:
+    phys, plan, channels = day
+    runner = bk.Runner(plan, channels, [Model(phys)], targets)
+    return bk.plan_blanking(runner, targets, step_pct=STEP, workers=2)
+
+
+def test_unreachable_pressure_is_no_blanking_can(day) -> None:
+    targets = bk.Targets(pressure_bar=2.60, band_bar=0.05, liner_c=(0.0, 200.0), disc_c=(0.0, 2000.0))
+    result = _plan_rows(day, targets)
+    for axle in bk.AXLES:
+        rec = result.recommendations[axle]
+        assert rec.blanking_pct is None
+        assert rec.binding == ["pressure"]
+        assert rec.reason.startswith("no blanking can: hot pressure in band at no level")
+
+
+def test_disc_limit_against_pressure_names_both(day) -> None:
+    """Pressure needs the duct nearly closed, the disc limit needs it open: two
+    constraints met separately, never together."""
+    phys, plan, channels = day
+    runner = bk.Runner(plan, channels, [Model(phys)], bk.Targets())
+    levels = bk.levels(STEP)
+    rows = bk._axle_rows(levels, bk.run_jobs(runner, [(0, p, p) for p in levels], 2))["front"]
+    p_hi = rows[100.0].hot_pressure_bar
+    targets = bk.Targets(pressure_bar=p_hi, band_bar=0.5 * (p_hi - rows[80.0].hot_pressure_bar),
+                         liner_c=(0.0, 200.0),
+                         disc_c=(0.0, 0.5 * (rows[20.0].peak_disc_c + rows[30.0].peak_disc_c)))
+    rec = bk.recommend("front", {p: rows[p] for p in levels}, targets, STEP)
+    assert rec.blanking_pct is None
+    assert rec.binding == ["pressure", "disc_max"]
+    ok_p = [p for p in levels if rows[p].meets(targets)["pressure"]]
+    ok_disc = [p for p in levels if rows[p].meets(targets)["disc_max"]]
+    assert ok_disc == [0.0, 10.0, 20.0] and ok_p[-1] == 100.0
+    assert rec.reason == (f"no blanking can: hot pressure in band needs {bk._spans(ok_p, STEP)}, "
+                          f"disc below its limit needs 0-20 %")
+
+
+def test_cli_plan_writes_table_json_plot(day, tmp_path: Path, capsys) -> None:
+    out = tmp_path / "plan"
+    rc = cli.main(["blanking", str(STOPGO), "--car", str(CAR), "--params", str(PARAMS), "--air", "25",
+                   "--track", "35", "--laps", "4", "--warmup-laps", "1", "--target-pressure", "1.70",
+                   "--band", "0.1", "--liner", "20-90", "--disc", "300-700", "--out", str(out)])
+    assert rc == 0
+    text = capsys.readouterr().out
+    doc = json.loads((out / "blanking.json").read_text())
+    assert (out / "blanking.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert doc["plan"]["laps"] == 4
+    for axle in bk.AXLES:
+        rec = doc["recommendation"][axle]
+        levels = [r["blanking_pct"] for r in doc["sweep"][axle]]
+        assert levels[0] == 0.0 and levels[-1] == 100.0
+        if rec["blanking_pct"] is not None:
+            b = rec["blanking_pct"]
+            # refined around the choice in 1 % steps
+            assert sum(1 for x in levels if abs(x - b) < bk.STEP_PCT) >= 5
+            assert f"{axle}: {b:g} %" in text
+        else:
+            assert f"{axle}: no blanking can" in text
+    assert "peak disc °C" in text and "laps to window" in text
+
+
+def test_cli_impossible_target_says_so(tmp_path: Path, capsys) -> None:
+    rc = cli.main(["blanking", str(CLUB), "--car", str(CAR), "--air", "25", "--track", "35", "--laps", "3",
+                   "--warmup-laps", "1", "--target-pressure", "3.5", "--step", "25", "--out", str(tmp_path / "o")])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "front: no blanking can: hot pressure in band at no level" in text
+    assert "rear: no blanking can: hot pressure in band at no level" in text
+    doc = json.loads((tmp_path / "o" / "blanking.json").read_text())
+    assert doc["recommendation"]["front"]["blanking_pct"] is None
+    assert "pressure" in doc["recommendation"]["front"]["binding"]
+
+
+# --- uncertainty -----------------------------------------------------------------------------
+
+
+def test_uncertainty_gives_a_range(day, calibrated: Path, tmp_path: Path) -> None:
+    phys, plan, channels = day
+    levels = bk.levels(STEP)
+    runner = bk.Runner(plan, channels, [Model(phys)], bk.Targets())
+    rows = bk._axle_rows(levels, bk.run_jobs(runner, [(0, p, p) for p in levels], 2))["front"]
+    f = rows[50.0]
+    targets = bk.Targets(round(f.hot_pressure_bar, 3), 0.05, (f.mean_liner_c - 10, f.mean_liner_c + 10),
+                         (200.0, 0.5 * (rows[50.0].peak_disc_c + rows[60.0].peak_disc_c)), 2)
+    params = tmp_path / "params.toml"
+    params.write_text(calibrated.read_text() + '\n[uncertainty]\n"brake.front.pad_mu" = 0.03\n'
+                      '"brake.front.kconv_scale" = 0.10\n')
+    phys_u, sigma = bk.load_parameters(CAR, params)
+    assert sigma == {"brake.front.pad_mu": 0.03, "brake.front.kconv_scale": 0.10}
+    assert np.array_equal(phys_u.values, phys.values)
+    models, labels = bk._models(phys_u, sigma)
+    assert len(models) == 5
+    runner = bk.Runner(plan, channels, models, targets)
+    result = bk.plan_blanking(runner, targets, step_pct=STEP, refine=False, workers=2, labels=labels)
+    assert result.recommendations["front"].blanking_pct == 50.0
+    u = result.uncertainty["front"]
+    lo, hi = u["recommended_range_pct"]
+    assert lo < 50.0 < hi                    # more pad mu or less cooling: less blanking, and back
+    assert set(u["cases"]) == set(labels)
+    assert set(u["meets_in_every_case_pct"]) <= set(result.recommendations["front"].feasible_pct)
+
+
+def test_bad_uncertainty_names_file_line_field(tmp_path: Path, capsys) -> None:
+    params = tmp_path / "p.toml"
+    params.write_text(PARAMS.read_text() + "\n[uncertainty]\n\"brake.front.pad_mu\" = -0.1\n")
+    line = len(params.read_text().splitlines())
+    out = tmp_path / "o"
+    rc = cli.main(["blanking", str(CLUB), "--car", str(CAR), "--params", str(params), "--air", "25",
+                   "--track", "35", "--laps", "3", "--out", str(out)])
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"wheeltherm: {params}:{line}: uncertainty.brake.front.pad_mu: expected a sigma >= 0, got -0.1"]
+    assert not out.exists()
+
+
+# --- recorded sessions, what-if ------------------------------------------------------------------
+
+
+def test_plan_from_session_finds_its_laps(calibration_session: Path) -> None:
+    from wheeltherm.diagnose import load_session
+    phys = load_phys(CAR, PARAMS)
+    plan = bk.plan_from_session(load_session(calibration_session), calibration_session, Model(phys), None)
+    lap_m = sum(s.length_m for s in gen.CIRCUIT)
+    assert plan.lap_length_m == pytest.approx(lap_m, rel=0.02)
+    assert plan.n_laps >= 12
+
+
+def test_what_if_changes_only_the_axle_set(calibration_session: Path, tmp_path: Path, capsys) -> None:
+    out = tmp_path / "wi"
+    rc = cli.main(["blanking", "--what-if", str(calibration_session), "--set", "front=100", "--car", str(CAR),
+                   "--params", str(PARAMS), "--out", str(out)])
+    assert rc == 0
+    text = capsys.readouterr().out
+    doc = json.loads((out / "whatif.json").read_text())
+    front, rear = doc["summary"]["front"], doc["summary"]["rear"]
+    # logged 100, 50, 0 %: closing the duct throughout heats the front disc
+    assert front["peak disc °C"]["what_if"] >= front["peak disc °C"]["logged"]
+    assert front["peak disc °C"]["max_change"] > 50.0
+    assert front["mean pressure bar"]["what_if"] > front["mean pressure bar"]["logged"]
+    assert all(v["max_change"] == 0.0 for v in rear.values())
+    assert doc["logged_blanking"]["front"] == "0-100 %"
+    assert "front axle: blanking 0-100 % -> 100 %" in text
+    assert (out / "whatif.png").read_bytes()[:4] == b"\x89PNG"
+
+
+# --- bad input --------------------------------------------------------------------------------------
+
+
+def test_bad_profile_cell_names_file_line_field(tmp_path: Path, capsys) -> None:
+    lines = CLUB.read_text().splitlines()
+    cells = lines[10].split(",")
+    cells[3] = "lots"
+    lines[10] = ",".join(cells)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "o"
+    rc = cli.main(["blanking", str(bad), "--car", str(CAR), "--air", "25", "--track", "35", "--out", str(out)])
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"wheeltherm: {bad}:11: pBrakeF: not a number: 'lots'"]
+    assert not out.exists()
+
+
+def test_existing_outputs_are_kept(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "blanking.json").write_text("keep me\n")
+    rc = cli.main(["blanking", str(CLUB), "--car", str(CAR), "--air", "25", "--track", "35", "--laps", "3",
+                   "--out", str(out)])
+    assert rc == 2
+    assert "blanking.json: exists; not overwritten" in capsys.readouterr().err
+    assert (out / "blanking.json").read_text() == "keep me\n"
+    assert sorted(p.name for p in out.iterdir()) == ["blanking.json"]
+
+
+@pytest.mark.parametrize("args,field", [
+    (["--liner", "100-80"], "--liner"),
+    (["--disc", "hot"], "--disc"),
+    (["--step", "0"], "--step"),
+    (["--warmup-laps", "5", "--laps", "3"], "--warmup-laps"),
+])
+def test_bad_options_name_the_option(tmp_path: Path, capsys, args: list[str], field: str) -> None:
+    rc = cli.main(["blanking", str(CLUB), "--car", str(CAR), "--air", "25", "--track", "35",
+                   "--out", str(tmp_path / "o"), *args])
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f": {field}: " in err[0], err
+    assert not (tmp_path / "o").exists()
+
+
+def test_what_if_bad_set(tmp_path: Path, capsys) -> None:
+    rc = cli.main(["blanking", "--what-if", str(ROOT / "data" / "sample_session.csv"), "--set", "middle=40",
+                   "--car", str(CAR), "--out", str(tmp_path / "o")])
+    assert rc == 2
+    assert "--set: expected front=PCT or rear=PCT" in capsys.readouterr().err
