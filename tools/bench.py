@@ -10,6 +10,8 @@ Figures (targets from issue 2 in brackets; reported met or not):
     (wheeltherm.replay.bench_replay, inside tools/vcan-run)
   diagnose of a 20-minute session: wall time                [< 60 s]
     (tools/bench_diagnose.py)
+  blanking planner: 21 x 21 (front, rear) pairs on a 20-lap plan, and the
+    verb's own sweep (wheeltherm.blanking.bench_blanking)
 Further sections can be merged with --section NAME=JSONFILE.
 """
 
@@ -124,6 +126,8 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_replay:
         results["replay_vcan"] = replay_bench()
     results["diagnose_20min"] = diagnose_bench()
+    from wheeltherm.blanking import bench_blanking
+    results["blanking_21x21_20laps"] = bench_blanking()
     for spec in args.section:
         name, _, path = spec.partition("=")
         results[name] = json.loads(Path(path).read_text())

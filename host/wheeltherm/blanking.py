@@ -1045,3 +1045,26 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1))
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
     p.set_defaults(func=cmd_blanking)
+
+
+# --- benchmark ----------------------------------------------------------------------------------
+
+
+def bench_blanking(profile: Path | None = None, laps: int = 20, workers: int = 2) -> dict[str, float]:
+    """``make bench``: the full 21 x 21 (front, rear) grid on a 20-lap plan, and
+    the verb's own sweep (21 levels, both axles per run, then refinement)."""
+    from .core import REPO
+    profile = profile or REPO / "data" / "tracks" / "stopgo.csv"
+    phys = load_phys(REPO / "data" / "car.toml", REPO / "data" / "params.toml")
+    plan = plan_from_profile(profile, phys, laps)
+    targets = Targets()
+    runner = Runner(plan, day_channels(plan, phys, 25.0, 35.0), [Model(phys)], targets)
+    grid = [(f, r) for f in levels(STEP_PCT) for r in levels(STEP_PCT)]
+    t0 = time.perf_counter()
+    sweep_pairs(runner, grid, workers)
+    grid_s = time.perf_counter() - t0
+    result = plan_blanking(runner, targets, workers=workers)
+    return {"plan_laps": laps, "plan_s": round(plan.duration_s, 1), "workers": workers,
+            "grid_pairs": len(grid), "grid_sweep_s": round(grid_s, 2),
+            "grid_ms_per_run": round(1000.0 * grid_s / len(grid), 1),
+            "verb_runs": result.runs, "verb_sweep_s": round(result.sweep_s, 2)}
