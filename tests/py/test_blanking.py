@@ -1,6 +1,7 @@
 """The blanking planner against the truth it did not make.
 
-The truth is tools/gen_session.py's simulator (tools/truth): a session of it
+The truth is the independent simulator of tools/truth (through its own
+Python side, tools/truth/wtruth.py, as tools/gen_session.py uses it): a session of it
 is calibrated by ``wheeltherm diagnose`` and the planner, on that calibration,
 plans another day (warmer air and track) on a track profile; the truth is
 swept over the same plan and blanking levels, and its own optimum under the
@@ -49,44 +50,77 @@ def _load_generator():
 
 
 gen = _load_generator()
+wtruth = sys.modules["wtruth"]     # tools/truth/wtruth.py, as gen_session imports it
 
 
 # --- the truth on a plan ------------------------------------------------------------
 
+BRAKE_BALANCE = 0.60    # the flying lap of data/tracks/*.csv
 
-def truth_rows(channels: dict[str, np.ndarray], plan: bk.Plan, targets: bk.Targets,
-               levels: list[float]) -> dict[str, dict[float, bk.AxleFigures]]:
-    """The truth driven through the plan on the day at each blanking level, its
-    sensors' disc (thermocouple), liner and pressure turned into the planner's
-    figures (``axle_figures``: the same arithmetic, the truth's traces)."""
-    truth = gen.Truth()
-    phys = load_phys(CAR, TRUTH)
-    n = channels["time"].size
-    inp = np.zeros((n, gen.TIN_COUNT))
-    for c, corner in enumerate(CORNERS):
-        inp[:, gen.TIN_OMEGA + c] = channels[f"nWheel{corner}"]
-    inp[:, gen.TIN_P_BRAKE] = channels["pBrakeF"]
-    inp[:, gen.TIN_P_BRAKE + 1] = channels["pBrakeR"]
-    inp[:, gen.TIN_A_LONG] = channels["aLong"]
-    inp[:, gen.TIN_A_LAT] = channels["aLat"]
-    inp[:, gen.TIN_YAW] = channels["yawRate"]
-    inp[:, gen.TIN_THROTTLE] = channels["rThrottle"] / 100.0
-    inp[:, gen.TIN_T_AIR] = channels["TAir"] + C_TO_K
-    inp[:, gen.TIN_T_TRACK] = channels["TTrack"] + C_TO_K
-    start = np.array([[channels[f"TTyreGas{c}"][0] + C_TO_K, 100.0 * channels[f"pTyre{c}"][0]]
-                      for c in CORNERS])
-    r = float(phys["vehicle.tyre_radius_m"])
-    moving = np.mean([channels[f"nWheel{c}"] for c in CORNERS], axis=0) * r > bk.MOVING_MS
-    rows: dict[str, dict[float, bk.AxleFigures]] = {a: {} for a in bk.AXLES}
-    for pct in levels:
-        inp[:, gen.TIN_BLANKING:gen.TIN_BLANKING + 4] = pct / 100.0
-        out = truth.run(phys.to_ctypes(), start, inp)
-        for axle, cs in bk.AXLE_CORNERS.items():
-            idx = list(cs)
-            rows[axle][pct] = bk.axle_figures(
-                out[:, idx, gen.TOUT_LINER] - C_TO_K, out[:, idx, gen.TOUT_P_GAUGE] / 100.0,
-                out[:, idx, gen.TOUT_DISC_TC] - C_TO_K, moving, plan.lap_starts, targets)
-    return rows
+
+class TruthDay:
+    """A track profile driven through the independent truth on the day.
+
+    The truth takes the driver's inputs (speed, accelerations, yaw, brake
+    balance, throttle) and makes its own wheel speeds and brake pressures;
+    those, from its run with the duct open, are the plan the model is given,
+    so model and truth drive the same laps."""
+
+    def __init__(self, profile: Path, phys, laps: int, air_c: float, track_c: float) -> None:
+        self.truth = wtruth.Truth()
+        self.par = self.truth.load_params(TRUTH, car_sheet=CAR)
+        shape = bk.plan_from_profile(profile, phys, laps)
+        ch = shape.channels
+        r = float(phys["vehicle.tyre_radius_m"])
+        v = 0.5 * (ch["nWheelFL"] + ch["nWheelFR"]) * r    # the left/right split is symmetric
+        n = v.size
+        self.inputs = np.zeros((n, wtruth.IN_COUNT))
+        self.inputs[:, wtruth.IN_V] = v
+        self.inputs[:, wtruth.IN_A_LONG] = ch["aLong"]
+        self.inputs[:, wtruth.IN_A_LAT] = ch["aLat"]
+        self.inputs[:, wtruth.IN_YAW] = ch["yawRate"]
+        self.inputs[:, wtruth.IN_BRAKE_BAL] = BRAKE_BALANCE
+        self.inputs[:, wtruth.IN_THROTTLE] = ch["rThrottle"] / 100.0
+        self.inputs[:, wtruth.IN_T_AIR] = air_c + C_TO_K
+        self.inputs[:, wtruth.IN_T_TRACK] = track_c + C_TO_K
+        # tyres cold-set to the car sheet's pressure, soaked at the air (as day_channels)
+        self.start = np.array([[air_c + C_TO_K, 100.0 * float(phys["tyre.cold_pressure_bar"])]] * 4)
+        self.moving = v > bk.MOVING_MS
+        self._traces: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        out = self.run(0.0)
+        driving: dict[str, np.ndarray] = {"time": ch["time"]}
+        for c, corner in enumerate(CORNERS):
+            driving[f"nWheel{corner}"] = out[:, c, wtruth.OUT_OMEGA]
+        driving["pBrakeF"] = out[:, 0, wtruth.OUT_P_BRAKE]
+        driving["pBrakeR"] = out[:, 2, wtruth.OUT_P_BRAKE]
+        for name in ("aLong", "aLat", "yawRate", "rThrottle"):
+            driving[name] = ch[name]
+        self.plan = bk.Plan(driving, shape.lap_starts, f"the truth's driving of {profile.name}")
+        self.channels = bk.day_channels(self.plan, phys, air_c, track_c)
+
+    def run(self, pct: float) -> np.ndarray:
+        self.inputs[:, wtruth.IN_BLANKING:wtruth.IN_BLANKING + 4] = pct / 100.0
+        return self.truth.run(self.par, self.start, self.inputs)
+
+    def traces(self, pct: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The truth's sensors at one level (IR liner and disc thermocouple [°C],
+        pressure [bar]), run once per level."""
+        if pct not in self._traces:
+            out = self.run(pct)
+            self._traces[pct] = (out[:, :, wtruth.OUT_LINER_IR] - C_TO_K, out[:, :, wtruth.OUT_P_GAUGE] / 100.0,
+                                 out[:, :, wtruth.OUT_DISC_TC] - C_TO_K)
+        return self._traces[pct]
+
+    def rows(self, targets: bk.Targets, levels: list[float]) -> dict[str, dict[float, bk.AxleFigures]]:
+        """The truth's figures at each level through the planner's arithmetic (axle_figures)."""
+        rows: dict[str, dict[float, bk.AxleFigures]] = {a: {} for a in bk.AXLES}
+        for pct in levels:
+            liner, p, disc = self.traces(pct)
+            for axle, cs in bk.AXLE_CORNERS.items():
+                idx = list(cs)
+                rows[axle][pct] = bk.axle_figures(liner[:, idx], p[:, idx], disc[:, idx], self.moving,
+                                                  self.plan.lap_starts, targets)
+        return rows
 
 
 # --- fixtures -------------------------------------------------------------------------
@@ -111,11 +145,13 @@ def calibrated(calibration_session: Path, tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def day(calibrated: Path):
-    phys = load_phys(CAR, calibrated)
-    plan = bk.plan_from_profile(STOPGO, phys, PLAN_LAPS)
-    channels = bk.day_channels(plan, phys, DAY_AIR_C, DAY_TRACK_C)
-    return phys, plan, channels
+def truth_day(calibrated: Path) -> TruthDay:
+    return TruthDay(STOPGO, load_phys(CAR, calibrated), PLAN_LAPS, DAY_AIR_C, DAY_TRACK_C)
+
+
+@pytest.fixture(scope="module")
+def day(calibrated: Path, truth_day: TruthDay):
+    return load_phys(CAR, calibrated), truth_day.plan, truth_day.channels
 
 
 # --- against the truth ------------------------------------------------------------------
@@ -150,12 +186,13 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
     pytest.param("rear", 50.0, "pressure", marks=pytest.mark.xfail(
         strict=True, reason="calibration does not fit the duct's blanking response shape")),
 ])
-def test_recommendation_within_one_step_of_the_truths_optimum(day, axle: str, at: float, bound: str) -> None:
+def test_recommendation_within_one_step_of_the_truths_optimum(day, truth_day: TruthDay, axle: str, at: float,
+                                                             bound: str) -> None:
     phys, plan, channels = day
     levels = bk.levels(STEP)
-    truth = truth_rows(channels, plan, bk.Targets(), levels)
+    truth = truth_day.rows(bk.Targets(), levels)
     targets = _targets(truth, axle, at, bound)
-    truth = truth_rows(channels, plan, targets, levels)
+    truth = truth_day.rows(targets, levels)
     truth_rec = bk.recommend(axle, truth[axle], targets, STEP)
     assert truth_rec.blanking_pct == at, truth_rec.reason
 
@@ -172,13 +209,13 @@ def test_recommendation_within_one_step_of_the_truths_optimum(day, axle: str, at
         f"truth {[round(f.peak_disc_c) for f in true.values()]}")
 
 
-def test_more_blanking_never_cools_the_disc(day) -> None:
+def test_more_blanking_never_cools_the_disc(day, truth_day: TruthDay) -> None:
     phys, plan, channels = day
     targets = bk.Targets()
     runner = bk.Runner(plan, channels, [Model(phys)], targets)
     levels = bk.levels(STEP)
     rows = bk._axle_rows(levels, bk.run_jobs(runner, [(0, p, p) for p in levels], 2))
-    truth = truth_rows(channels, plan, targets, levels)
+    truth = truth_day.rows(targets, levels)
     for source, table in (("model", rows), ("truth", truth)):
         for axle in bk.AXLES:
             peaks = [f.peak_disc_c for f in table[axle].values()]
