@@ -35,14 +35,17 @@ Method
    sweep is refined in 1 % steps around it.  When none meets them the answer
    says so and names the binding constraint: one no level meets, or two whose
    ranges of blanking do not overlap.
-4. Uncertainty.  A parameter file may carry ``[uncertainty]``: one standard
-   deviation per calibrated knob of ``effects.KNOBS`` (scale knobs as a
-   fraction of the file's value) or per scalar schema field, as
-   ``name = sigma`` or ``name = { sigma = s }``; e.g.
-   ``"brake.front.pad_mu" = 0.02``, ``"brake.front.kconv_scale" = 0.08``.
-   The sweep is repeated with each knob at -1 and +1 sigma; the report gives
-   the range of recommendations and the levels that meet the targets in every
-   case.
+4. Uncertainty.  From diagnose's JSON (``--uncertainty DIAG.json``: its
+   ``calibration`` table, each knob's ``rel_sigma``; knobs it marks not
+   determined or on a bound are listed, not propagated), or from an
+   ``[uncertainty]`` table in the parameter file: one standard deviation per
+   calibrated knob of ``effects.KNOBS`` or scalar schema field, as
+   ``name = sigma`` (the knob's unit; a scale knob's is a fraction) or
+   ``name = { rel_sigma = r }``; e.g. ``"brake.front.pad_mu" = 0.02``,
+   ``"brake.front.kconv_scale" = 0.08``.  The sweep is repeated with each
+   knob at -1 and +1 sigma (one at a time, the rest nominal); the report
+   gives the range of recommendations and the levels that meet the targets
+   in every case.
 
 ``--what-if`` replays a logged session as it was (its air, track, TPMS start)
 once with its own blanking and once with ``--set`` blanking, and shows how
@@ -97,6 +100,7 @@ PROFILE_REQUIRED = ("time", "speed_ms", "pBrakeF", "pBrakeR")
 PROFILE_OPTIONAL = ("aLat", "rThrottle")
 PROFILE_MAX_SPEED_MS = 110.0
 PROFILE_MAX_BRAKE_BAR = 250.0
+MIN_FACTOR = 0.05               # a -1 sigma step never takes a knob below 5 % of its value
 INPUT_CHANNELS = ("nWheel", "pBrake", "aLong", "aLat", "yawRate", "rThrottle")
 
 
@@ -568,7 +572,7 @@ def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     out: dict[str, Any] = {}
     for k, v in table.items():
         name = f"{prefix}{k}"
-        if isinstance(v, dict) and not ({"sigma", "std"} & set(v)):
+        if isinstance(v, dict) and not ({"sigma", "std", "rel_sigma"} & set(v)):
             out.update(_flatten(v, name + "."))
         else:
             out[name] = v
@@ -583,62 +587,121 @@ def _line_with(text: str, key: str) -> int | None:
     return None
 
 
-def read_uncertainty(path: Path) -> dict[str, float]:
-    """The [uncertainty] table of a parameter file: {knob or field: sigma}."""
+@dataclass
+class Uncertainty:
+    """Relative 1-sigma per knob or field, and what the calibration left undetermined."""
+
+    rel_sigma: dict[str, float] = field(default_factory=dict)
+    undetermined: list[str] = field(default_factory=list)
+    source: str | None = None
+
+
+def _knob_value(phys: Phys, name: str) -> float:
+    return float(phys[fx.KNOBS[name].fields[0] if name in fx.KNOBS else name])
+
+
+def _is_scale(name: str) -> bool:
+    return name in fx.KNOBS and fx.KNOBS[name].scale
+
+
+def _check_name(path: Path, line: int | None, name: str) -> None:
+    if name not in fx.KNOBS and (name not in schema() or schema()[name].count != 1):
+        raise WheelthermError(path, line, f"uncertainty.{name}", "not a calibrated knob nor a scalar parameter")
+
+
+def read_uncertainty(path: Path, phys: Phys) -> Uncertainty:
+    """The [uncertainty] table of a parameter file.  ``name = sigma`` is in the
+    knob's unit (a scale knob's is the factor, so a fraction);
+    ``name = { rel_sigma = r }`` is relative, as diagnose reports it."""
     text = path.read_text()
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError:
-        return {}  # the schema reader names the line
-    out: dict[str, float] = {}
+        return Uncertainty()  # the schema reader names the line
+    unc = Uncertainty(source=str(path))
     for name, v in _flatten(doc.get("uncertainty", {})).items():
-        sigma = v.get("sigma", v.get("std")) if isinstance(v, dict) else v
         line = _line_with(text, name)
-        if name not in fx.KNOBS and (name not in schema() or schema()[name].count != 1):
-            raise WheelthermError(path, line, f"uncertainty.{name}",
-                                  "not a calibrated knob nor a scalar parameter")
+        _check_name(path, line, name)
+        relative = isinstance(v, dict) and "rel_sigma" in v
+        sigma = (v.get("rel_sigma", v.get("sigma", v.get("std"))) if isinstance(v, dict) else v)
         if isinstance(sigma, bool) or not isinstance(sigma, (int, float)) or not sigma >= 0:
             raise WheelthermError(path, line, f"uncertainty.{name}", f"expected a sigma >= 0, got {sigma!r}")
-        if sigma > 0:
-            out[name] = float(sigma)
-    return out
+        rel = float(sigma) if relative or _is_scale(name) else float(sigma) / abs(_knob_value(phys, name))
+        if rel > 0:
+            unc.rel_sigma[name] = rel
+    return unc
 
 
-def load_parameters(car: Path, params: Path | None) -> tuple[Phys, dict[str, float]]:
-    """Car and parameter files, and the parameter file's uncertainty (if any)."""
-    if params is None:
-        return load_phys(car), {}
+def read_calibration_json(path: Path) -> Uncertainty:
+    """diagnose's JSON ``"calibration": {knob: {"rel_sigma", "determined", "at_bound"}}``:
+    determined knobs are propagated, the others listed as undetermined."""
     try:
-        text = params.read_text()
+        doc = json.loads(path.read_text())
     except OSError as e:
-        raise WheelthermError(params, None, None, f"cannot read: {e.strerror}") from None
-    stripped, blanked = _strip_uncertainty(text)
-    if not blanked:
-        return load_phys(car, params), {}
-    with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as fh:
-        fh.write(stripped)
-    try:
-        phys = load_phys(car, fh.name)
-    except WheelthermError as e:
-        raise WheelthermError(params if e.path == fh.name else e.path, e.line, e.field, e.message) from None
-    finally:
-        os.unlink(fh.name)
-    phys.sources[-1] = str(params)
-    return phys, read_uncertainty(params)
+        raise WheelthermError(path, None, None, f"cannot read: {e.strerror}") from None
+    except json.JSONDecodeError as e:
+        raise WheelthermError(path, e.lineno, None, f"not JSON: {e.msg}") from None
+    cal = doc.get("calibration") if isinstance(doc, dict) else None
+    if not isinstance(cal, dict):
+        raise WheelthermError(path, None, "calibration", "missing: not a diagnose JSON with uncertainty")
+    unc = Uncertainty(source=str(path))
+    for name, est in cal.items():
+        _check_name(path, None, name)
+        if not isinstance(est, dict):
+            raise WheelthermError(path, None, f"calibration.{name}", "expected an object")
+        rel = est.get("rel_sigma")
+        if rel is None or not est.get("determined", True) or est.get("at_bound", False):
+            unc.undetermined.append(name)
+        elif isinstance(rel, bool) or not isinstance(rel, (int, float)) or rel < 0:
+            raise WheelthermError(path, None, f"calibration.{name}.rel_sigma", f"expected >= 0, got {rel!r}")
+        elif rel > 0:
+            unc.rel_sigma[name] = float(rel)
+    return unc
 
 
-def perturbed(phys: Phys, sigma: dict[str, float]) -> list[tuple[str, Phys]]:
-    """The parameter set with each uncertain knob at -1 and +1 sigma."""
+def load_parameters(car: Path, params: Path | None,
+                    calibration_json: Path | None = None) -> tuple[Phys, Uncertainty]:
+    """Car and parameter files, and the uncertainty of the parameter file's
+    [uncertainty] table or of diagnose's JSON (the JSON wins)."""
+    unc = Uncertainty()
+    if params is None:
+        phys = load_phys(car)
+    else:
+        try:
+            text = params.read_text()
+        except OSError as e:
+            raise WheelthermError(params, None, None, f"cannot read: {e.strerror}") from None
+        stripped, blanked = _strip_uncertainty(text)
+        if not blanked:
+            phys = load_phys(car, params)
+        else:
+            with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as fh:
+                fh.write(stripped)
+            try:
+                phys = load_phys(car, fh.name)
+            except WheelthermError as e:
+                raise WheelthermError(params if e.path == fh.name else e.path, e.line, e.field, e.message) from None
+            finally:
+                os.unlink(fh.name)
+            phys.sources[-1] = str(params)
+            unc = read_uncertainty(params, phys)
+    if calibration_json is not None:
+        unc = read_calibration_json(calibration_json)
+    return phys, unc
+
+
+def perturbed(phys: Phys, unc: Uncertainty) -> list[tuple[str, Phys]]:
+    """The parameter set with each uncertain knob at -1 and +1 sigma (relative)."""
     out = []
-    for name, s in sigma.items():
+    for name, rel in unc.rel_sigma.items():
         for sign in (-1.0, 1.0):
-            if name in fx.KNOBS and fx.KNOBS[name].scale:
-                p = fx.apply(phys, {name: max(1.0 + sign * s, 0.05)})
+            factor = max(1.0 + sign * rel, MIN_FACTOR)
+            if _is_scale(name):
+                p = fx.apply(phys, {name: factor})
             else:
                 p = phys.copy()
-                fields = fx.KNOBS[name].fields if name in fx.KNOBS else (name,)
-                for f in fields:
-                    p[f] = max(float(phys[f]) + sign * s, 1e-9)
+                for f in (fx.KNOBS[name].fields if name in fx.KNOBS else (name,)):
+                    p[f] = float(phys[f]) * factor
             out.append((f"{name} {'+' if sign > 0 else '-'}1σ", p))
     return out
 
@@ -782,7 +845,7 @@ def plot_sweep(result: PlanResult) -> bytes:
     return _png(fig)
 
 
-def result_json(result: PlanResult, day: dict[str, float]) -> dict[str, Any]:
+def result_json(result: PlanResult, day: dict[str, float], unc: Uncertainty | None = None) -> dict[str, Any]:
     def clean(x: Any) -> Any:
         if isinstance(x, float):
             return round(x, 4) if math.isfinite(x) else None
@@ -797,7 +860,8 @@ def result_json(result: PlanResult, day: dict[str, float]) -> dict[str, Any]:
         "day": day,
         "targets": asdict(result.targets),
         "recommendation": {a: asdict(r) for a, r in result.recommendations.items()},
-        "uncertainty": result.uncertainty,
+        "uncertainty": dict(result.uncertainty, **({"source": unc.source, "rel_sigma": unc.rel_sigma,
+                                                        "undetermined": unc.undetermined} if unc else {})),
         "sweep": {a: [dict(blanking_pct=p, **asdict(f)) for p, f in rows.items()]
                   for a, rows in result.rows.items()},
         "sweep_s": result.sweep_s,
@@ -930,8 +994,8 @@ def _write(paths: dict[str, Path], name: str, data: bytes, force: bool) -> None:
     write_atomic(path, data, force)
 
 
-def _models(phys: Phys, sigma: dict[str, float]) -> tuple[list[Model], list[str]]:
-    sets = [("nominal", phys)] + perturbed(phys, sigma)
+def _models(phys: Phys, unc: Uncertainty) -> tuple[list[Model], list[str]]:
+    sets = [("nominal", phys)] + perturbed(phys, unc)
     return [Model(p) for _, p in sets], [label for label, _ in sets[1:]]
 
 
@@ -952,8 +1016,8 @@ def cmd_blanking(args: argparse.Namespace) -> int:
     targets = Targets(args.target_pressure, args.band, parse_range(args.liner, "--liner"),
                       parse_range(args.disc, "--disc"), args.warmup_laps)
     paths = _outputs(args, args.plan.stem, ("blanking.json", "blanking.png", "blanking.txt"))
-    phys, sigma = load_parameters(args.car, args.params)
-    models, labels = _models(phys, sigma)
+    phys, unc = load_parameters(args.car, args.params, args.uncertainty)
+    models, labels = _models(phys, unc)
     if _is_profile(args.plan):
         plan = plan_from_profile(args.plan, phys, args.laps)
     else:
@@ -981,11 +1045,13 @@ def cmd_blanking(args: argparse.Namespace) -> int:
                         + f"; targets met in every case at {_spans(u['meets_in_every_case_pct'], args.step)}"
                         + (f"; no blanking can with {', '.join(u['no_blanking_cases'])}"
                            if u["no_blanking_cases"] else ""))
+    if unc.undetermined:
+        text.append(f"not propagated (the calibration did not determine them): {', '.join(unc.undetermined)}")
     text.append(f"\n{result.runs} runs in {result.sweep_s:.1f} s")
     report = "\n".join(text)
     print(report)
     day = {"air_c": args.air, "track_c": args.track}
-    _write(paths, "blanking.json", (json.dumps(result_json(result, day), indent=1) + "\n").encode(), args.force)
+    _write(paths, "blanking.json", (json.dumps(result_json(result, day, unc), indent=1) + "\n").encode(), args.force)
     _write(paths, "blanking.png", plot_sweep(result), args.force)
     _write(paths, "blanking.txt", (report + "\n").encode(), args.force)
     print(f"wrote {', '.join(str(p) for p in paths.values())}")
@@ -998,7 +1064,7 @@ def cmd_what_if(args: argparse.Namespace) -> int:
     paths.pop("blanking.json", None)
     if args.json is not None:
         paths["whatif.json"] = args.json
-    phys, _ = load_parameters(args.car, args.params)
+    phys, _ = load_parameters(args.car, args.params, args.uncertainty)
     session = _load_recorded(args.what_if)
     model = Model(phys)
     w = what_if(session, model, blanking)
@@ -1027,6 +1093,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                    help="recorded session (CSV or CAN log) or track profile (data/tracks/*.csv)")
     p.add_argument("--car", type=Path, required=True)
     p.add_argument("--params", type=Path, help="parameter TOML, e.g. diagnose's (may carry [uncertainty])")
+    p.add_argument("--uncertainty", type=Path, metavar="DIAG.json",
+                   help="diagnose's JSON: propagate its calibration's per-knob uncertainty")
     p.add_argument("--air", type=float, help="air temperature of the day [°C]")
     p.add_argument("--track", type=float, help="track temperature of the day [°C]")
     p.add_argument("--target-pressure", type=float, default=1.90, help="hot gauge pressure [bar]")

@@ -340,10 +340,11 @@ def test_uncertainty_gives_a_range(day, calibrated: Path, tmp_path: Path) -> Non
     params = tmp_path / "params.toml"
     params.write_text(calibrated.read_text() + '\n[uncertainty]\n"brake.front.pad_mu" = 0.03\n'
                       '"brake.front.kconv_scale" = 0.10\n')
-    phys_u, sigma = bk.load_parameters(CAR, params)
-    assert sigma == {"brake.front.pad_mu": 0.03, "brake.front.kconv_scale": 0.10}
+    phys_u, unc = bk.load_parameters(CAR, params)
+    pad_mu = float(phys["brake.front.pad_mu"])
+    assert unc.rel_sigma == pytest.approx({"brake.front.pad_mu": 0.03 / pad_mu, "brake.front.kconv_scale": 0.10})
     assert np.array_equal(phys_u.values, phys.values)
-    models, labels = bk._models(phys_u, sigma)
+    models, labels = bk._models(phys_u, unc)
     assert len(models) == 5
     runner = bk.Runner(plan, channels, models, targets)
     result = bk.plan_blanking(runner, targets, step_pct=STEP, refine=False, workers=2, labels=labels)
@@ -448,3 +449,37 @@ def test_what_if_bad_set(tmp_path: Path, capsys) -> None:
                    "--car", str(CAR), "--out", str(tmp_path / "o")])
     assert rc == 2
     assert "--set: expected front=PCT or rear=PCT" in capsys.readouterr().err
+
+
+def test_uncertainty_from_diagnose_json(tmp_path: Path, capsys) -> None:
+    """diagnose's calibration table: determined knobs are propagated, the rest named."""
+    diag = tmp_path / "diag.json"
+    diag.write_text(json.dumps({"calibration": {
+        "brake.front.pad_mu": {"value": 0.45, "rel_sigma": 0.04, "determined": True, "at_bound": False},
+        "brake.rear.kconv_scale": {"value": 0.7, "rel_sigma": 0.08, "determined": True, "at_bound": False},
+        "tyre.h_in_w_m2k": {"value": 5.0, "rel_sigma": None, "determined": False, "at_bound": True}}}))
+    phys, unc = bk.load_parameters(CAR, PARAMS, diag)
+    assert unc.rel_sigma == {"brake.front.pad_mu": 0.04, "brake.rear.kconv_scale": 0.08}
+    assert unc.undetermined == ["tyre.h_in_w_m2k"]
+    cases = dict(bk.perturbed(phys, unc))
+    assert cases["brake.front.pad_mu +1σ"]["brake.front.pad_mu"] == pytest.approx(1.04 * phys["brake.front.pad_mu"])
+    assert np.allclose(cases["brake.rear.kconv_scale -1σ"]["brake.rear.kconv_w_m2k"],
+                       0.92 * phys["brake.rear.kconv_w_m2k"])
+    out = tmp_path / "o"
+    rc = cli.main(["blanking", str(CLUB), "--car", str(CAR), "--params", str(PARAMS), "--uncertainty", str(diag),
+                   "--air", "25", "--track", "35", "--laps", "4", "--warmup-laps", "1", "--step", "25",
+                   "--target-pressure", "1.75", "--band", "0.1", "--liner", "20-90", "--disc", "200-900",
+                   "--out", str(out)])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "not propagated (the calibration did not determine them): tyre.h_in_w_m2k" in text
+    doc = json.loads((out / "blanking.json").read_text())
+    assert doc["uncertainty"]["undetermined"] == ["tyre.h_in_w_m2k"]
+    assert len(doc["uncertainty"]["front"]["cases"]) == 4
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"calibration": {"brake.front.pad_mu": {"rel_sigma": "big"}}}')
+    rc = cli.main(["blanking", str(CLUB), "--car", str(CAR), "--uncertainty", str(bad), "--air", "25",
+                   "--track", "35", "--out", str(tmp_path / "o2")])
+    assert rc == 2
+    assert capsys.readouterr().err.strip() == (
+        f"wheeltherm: {bad}: calibration.brake.front.pad_mu.rel_sigma: expected >= 0, got 'big'")
