@@ -125,9 +125,9 @@ def main(argv: list[str] | None = None) -> int:
                      "fixed_vs_double_1h": fixed_vs_double(args.car, args.params)}
     if not args.no_replay:
         results["replay_vcan"] = replay_bench()
-    results["diagnose_20min"] = diagnose_bench()
     from wheeltherm.blanking import bench_blanking
     results["blanking_21x21_20laps"] = bench_blanking()
+    results["diagnose_20min"] = diagnose_bench()
     for spec in args.section:
         name, _, path = spec.partition("=")
         results[name] = json.loads(Path(path).read_text())
