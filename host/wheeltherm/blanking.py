@@ -82,8 +82,8 @@ from tqdm import tqdm
 from . import effects as fx
 from .core import Model, model_to_csv_units
 from .errors import WheelthermError
-from .inputs import raw_input_matrix, to_raw
-from .logio import LOG_SUFFIXES
+from .inputs import raw_input_matrix
+from .logio import LOG_SUFFIXES, load_dbc
 from .params import Phys, load_phys, schema
 from .session import CORNERS, Session, check_new, write_atomic
 
@@ -390,15 +390,27 @@ class Runner:
         self.targets = targets
         self.models = list(models)
         lib = self.models[0].lib
+        self.in_names = lib.in_names
         self.raw = raw_input_matrix(channels, lib.in_names)
         self.blank_cols = [lib.in_names.index(f"blanking{c}") for c in CORNERS]
+        # the ticks a blanking frame arrives in, where the rows say (an rx<Message> column)
+        msg = next(m for m in load_dbc().messages if any(s.name == "blankingFL" for s in m.signals))
+        rx = f"rx{msg.name}"
+        self.blank_rows = (self.raw[:, lib.in_names.index(rx)] != 0) if rx in lib.in_names else slice(None)
+        self.probe = {name: values[:2] for name, values in channels.items()}
         self.col = {name: i for i, name in enumerate(lib.out_names)}
+
+    def blanking_raw(self, front_pct: float, rear_pct: float) -> np.ndarray:
+        """The blanking columns' raw values, encoded as the inputs are (two ticks of the plan)."""
+        probe = dict(self.probe)
+        for c, corner in enumerate(CORNERS):
+            probe[f"blanking{corner}"] = np.full(2, front_pct if c < 2 else rear_pct)
+        return raw_input_matrix(probe, self.in_names)[0, self.blank_cols]
 
     def outputs(self, model_index: int, front_pct: float, rear_pct: float) -> np.ndarray:
         raw = self.raw.copy()
-        for c, col in enumerate(self.blank_cols):
-            pct = front_pct if c < 2 else rear_pct
-            raw[:, col] = to_raw(f"blanking{CORNERS[c]}", np.array([pct]))[0]
+        for col, value in zip(self.blank_cols, self.blanking_raw(front_pct, rear_pct)):
+            raw[self.blank_rows, col] = value
         return self.models[model_index].run_raw(raw)
 
     def traces(self, out: np.ndarray) -> dict[str, np.ndarray]:
