@@ -85,7 +85,7 @@ from .errors import WheelthermError
 from .inputs import raw_input_matrix
 from .logio import LOG_SUFFIXES, load_dbc
 from .params import Phys, load_phys, schema
-from .session import CORNERS, Session, check_new, write_atomic
+from .session import CHANNELS, CORNERS, Kind, Session, check_new, write_atomic
 
 AXLES = ("front", "rear")
 AXLE_CORNERS = {"front": (0, 1), "rear": (2, 3)}
@@ -501,13 +501,16 @@ class Recommendation:
     reason: str
 
 
-def _spans(pcts: list[float], step: float) -> str:
-    """[0, 5, 10, 30] -> '0-10 %, 30 %'."""
+def _spans(pcts: list[float], swept: Sequence[float]) -> str:
+    """The levels as runs of neighbours in the sweep: with 0, 5, ... 100 swept,
+    [0, 5, 10, 30] -> '0-10 %, 30 %'."""
     if not pcts:
         return "no level"
-    out, start, prev = [], pcts[0], pcts[0]
-    for p in pcts[1:] + [math.inf]:
-        if p - prev > step + 1e-6:
+    order = {p: i for i, p in enumerate(sorted(swept))}
+    picked = sorted(pcts)
+    out, start, prev = [], picked[0], picked[0]
+    for p in picked[1:] + [math.nan]:
+        if p != p or order[p] != order[prev] + 1:
             out.append(f"{start:g}-{prev:g} %" if prev > start else f"{start:g} %")
             start = p
         prev = p
@@ -530,7 +533,7 @@ def _metric_range(rows: dict[float, AxleFigures], constraint: str, t: Targets) -
     return f"peak disc spans {span([f.peak_disc_c for f in figs], '{:.0f}', '°C')} against {t.disc_c[1]:g} °C"
 
 
-def recommend(axle: str, rows: dict[float, AxleFigures], t: Targets, step: float = STEP_PCT) -> Recommendation:
+def recommend(axle: str, rows: dict[float, AxleFigures], t: Targets) -> Recommendation:
     """The level meeting every target nearest their middle, or why none can."""
     pcts = sorted(rows)
     meets = {p: rows[p].meets(t) for p in pcts}
@@ -541,7 +544,7 @@ def recommend(axle: str, rows: dict[float, AxleFigures], t: Targets, step: float
         return Recommendation(axle, best, feasible, [],
                               f"{best:g} %: hot pressure {f.hot_pressure_bar:.3f} bar, liner "
                               f"{f.mean_liner_c:.1f} °C, disc peak {f.peak_disc_c:.0f} °C "
-                              f"(targets met at {_spans(feasible, step)})")
+                              f"(targets met at {_spans(feasible, pcts)})")
     ok = {c: [p for p in pcts if meets[p][c]] for c in CONSTRAINT_TEXT}
     never = [c for c in CONSTRAINT_TEXT if not ok[c]]
     if never:
@@ -554,11 +557,11 @@ def recommend(axle: str, rows: dict[float, AxleFigures], t: Targets, step: float
             if not set(ok[a]) & set(ok[b]):
                 return Recommendation(
                     axle, None, [], [a, b],
-                    f"no blanking can: {CONSTRAINT_TEXT[a]} needs {_spans(ok[a], step)}, "
-                    f"{CONSTRAINT_TEXT[b]} needs {_spans(ok[b], step)}")
+                    f"no blanking can: {CONSTRAINT_TEXT[a]} needs {_spans(ok[a], pcts)}, "
+                    f"{CONSTRAINT_TEXT[b]} needs {_spans(ok[b], pcts)}")
     return Recommendation(axle, None, [], names,
                           "no blanking can: no level meets " + ", ".join(
-                              f"{CONSTRAINT_TEXT[c]} ({_spans(ok[c], step)})" for c in names))
+                              f"{CONSTRAINT_TEXT[c]} ({_spans(ok[c], pcts)})" for c in names))
 
 
 # --- uncertainty -----------------------------------------------------------------------
@@ -748,7 +751,7 @@ def plan_blanking(runner: Runner, targets: Targets, *, step_pct: float = STEP_PC
     per_set = [_axle_rows(coarse, results[m * len(coarse):(m + 1) * len(coarse)]) for m in range(n_sets)]
     rows = per_set[0]
     runs = len(jobs)
-    rec = {axle: recommend(axle, rows[axle], targets, step_pct) for axle in AXLES}
+    rec = recommend_all(rows, targets)
     if refine and step_pct > FINE_STEP_PCT:
         fine: dict[str, list[float]] = {}
         for axle in AXLES:
@@ -771,11 +774,10 @@ def plan_blanking(runner: Runner, targets: Targets, *, step_pct: float = STEP_PC
                 rows["front"].setdefault(f, res["front"])
                 rows["rear"].setdefault(r, res["rear"])
             rows = {axle: dict(sorted(rows[axle].items())) for axle in AXLES}
-            rec = {axle: recommend(axle, rows[axle], targets, FINE_STEP_PCT if axle in fine else step_pct)
-                   for axle in AXLES}
+            rec = recommend_all(rows, targets)
     unc: dict[str, Any] = {}
     if n_sets > 1:
-        cases = [recommend_all(per_set[m], targets, step_pct) for m in range(1, n_sets)]
+        cases = [recommend_all(per_set[m], targets) for m in range(1, n_sets)]
         for axle in AXLES:
             picks = [c[axle].blanking_pct for c in cases]
             all_sets = [per_set[0][axle]] + [per_set[m][axle] for m in range(1, n_sets)]
@@ -790,8 +792,8 @@ def plan_blanking(runner: Runner, targets: Targets, *, step_pct: float = STEP_PC
     return PlanResult(targets, runner.plan, rows, rec, unc, time.perf_counter() - t0, runs)
 
 
-def recommend_all(rows: dict[str, dict[float, AxleFigures]], t: Targets, step: float) -> dict[str, Recommendation]:
-    return {axle: recommend(axle, rows[axle], t, step) for axle in AXLES}
+def recommend_all(rows: dict[str, dict[float, AxleFigures]], t: Targets) -> dict[str, Recommendation]:
+    return {axle: recommend(axle, rows[axle], t) for axle in AXLES}
 
 
 # --- report -------------------------------------------------------------------------------
@@ -845,9 +847,9 @@ def plot_sweep(result: PlanResult) -> bytes:
                 k = list(rows).index(rec.blanking_pct)
                 ax.plot([x[k]], [y[k]], "*", color="tab:red", ms=14, zorder=5)
                 ax.axvline(x[k], color="tab:red", lw=0.8, ls=":")
-            for name, u in result.uncertainty.get(axle, {}).items():
-                if name == "recommended_range_pct" and u:
-                    ax.axvspan(u[0], u[1], color="tab:red", alpha=0.08)
+            span = result.uncertainty.get(axle, {}).get("recommended_range_pct")
+            if span:
+                ax.axvspan(span[0], span[1], color="tab:red", alpha=0.08)
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
         title = f"{axle}: " + (f"{rec.blanking_pct:g} %" if rec.blanking_pct is not None else "no blanking can")
@@ -929,8 +931,7 @@ def what_if(session: Session, model: Model, blanking: dict[str, float]) -> WhatI
             per[f"{'peak' if pred == 'TDiscPred' else 'mean'} {label}"] = {
                 "logged": agg(la), "what_if": agg(lb), "max_change": _nanmax(np.abs(lb - la))}
         summary[axle] = per
-    measured = {n: session[n] for n in session.channels if n.startswith(("TDisc", "TLiner", "pTyre", "TTyreGas"))
-                and not n.startswith(("TDiscPred", "TLinerPred"))}
+    measured = {n: session[n] for n in session.channels if CHANNELS[n].kind in (Kind.MEASURED, Kind.TPMS)}
     return WhatIf(session.time, a, b, measured, blanking, summary)
 
 
@@ -1013,6 +1014,8 @@ def _models(phys: Phys, unc: Uncertainty) -> tuple[list[Model], list[str]]:
 
 def cmd_blanking(args: argparse.Namespace) -> int:
     if args.what_if is not None:
+        if args.plan is not None:
+            raise WheelthermError(None, None, "--what-if", "give a PLAN or --what-if LOG, not both")
         return cmd_what_if(args)
     if args.plan is None:
         raise WheelthermError(None, None, "PLAN", "give a plan (session, log or track profile) or --what-if LOG")
@@ -1054,7 +1057,7 @@ def cmd_blanking(args: argparse.Namespace) -> int:
             rng = u["recommended_range_pct"]
             text.append(f"  with the parameters' uncertainty (±1σ per knob): recommended "
                         + (f"{rng[0]:g}-{rng[1]:g} %" if rng else "nowhere")
-                        + f"; targets met in every case at {_spans(u['meets_in_every_case_pct'], args.step)}"
+                        + f"; targets met in every case at {_spans(u['meets_in_every_case_pct'], levels(args.step))}"
                         + (f"; no blanking can with {', '.join(u['no_blanking_cases'])}"
                            if u["no_blanking_cases"] else ""))
     if unc.undetermined:

@@ -200,7 +200,7 @@ def test_recommendation_within_one_step_of_the_truths_optimum(day, truth_day: Tr
     truth = truth_day.rows(bk.Targets(), levels)
     targets = _targets(truth, axle, at, bound)
     truth = truth_day.rows(targets, levels)
-    truth_rec = bk.recommend(axle, truth[axle], targets, STEP)
+    truth_rec = bk.recommend(axle, truth[axle], targets)
     assert truth_rec.blanking_pct == at, truth_rec.reason
 
     runner = bk.Runner(plan, channels, [Model(phys)], targets)
@@ -280,13 +280,13 @@ def test_disc_limit_against_pressure_names_both(day) -> None:
     targets = bk.Targets(pressure_bar=p_hi, band_bar=0.5 * (p_hi - rows[80.0].hot_pressure_bar),
                          liner_c=(0.0, 200.0),
                          disc_c=(0.0, 0.5 * (rows[20.0].peak_disc_c + rows[30.0].peak_disc_c)))
-    rec = bk.recommend("front", {p: rows[p] for p in levels}, targets, STEP)
+    rec = bk.recommend("front", {p: rows[p] for p in levels}, targets)
     assert rec.blanking_pct is None
     assert rec.binding == ["pressure", "disc_max"]
     ok_p = [p for p in levels if rows[p].meets(targets)["pressure"]]
     ok_disc = [p for p in levels if rows[p].meets(targets)["disc_max"]]
     assert ok_disc == [0.0, 10.0, 20.0] and ok_p[-1] == 100.0
-    assert rec.reason == (f"no blanking can: hot pressure in band needs {bk._spans(ok_p, STEP)}, "
+    assert rec.reason == (f"no blanking can: hot pressure in band needs {bk._spans(ok_p, levels)}, "
                           f"disc below its limit needs 0-20 %")
 
 
