@@ -483,3 +483,24 @@ def test_uncertainty_from_diagnose_json(tmp_path: Path, capsys) -> None:
     assert rc == 2
     assert capsys.readouterr().err.strip() == (
         f"wheeltherm: {bad}: calibration.brake.front.pad_mu.rel_sigma: expected >= 0, got 'big'")
+
+
+def test_plan_from_a_can_log(calibration_session: Path, tmp_path: Path, capsys) -> None:
+    """A recorded CAN log is a plan too, read as diagnose reads it."""
+    from wheeltherm.logio import session_to_frames, write_log
+    from wheeltherm.session import read_session
+    s = read_session(calibration_session)
+    keep = s.time < 300.0
+    short = Session(s.time[keep], {k: v[keep] for k, v in s.channels.items()}, source=s.source)
+    log_path = tmp_path / "short.blf"
+    write_log(session_to_frames(short, predictions=False), log_path)
+    lap_m = sum(seg.length_m for seg in gen.CIRCUIT)
+    rc = cli.main(["blanking", str(log_path), "--car", str(CAR), "--params", str(PARAMS), "--air", "28",
+                   "--track", "40", "--lap-length", str(lap_m), "--warmup-laps", "2", "--step", "50",
+                   "--out", str(tmp_path / "o")])
+    assert rc == 0
+    doc = json.loads((tmp_path / "o" / "blanking.json").read_text())
+    assert doc["plan"]["lap_length_m"] == lap_m
+    assert doc["plan"]["laps"] >= 5
+    assert doc["day"] == {"air_c": 28.0, "track_c": 40.0}
+    assert [r["blanking_pct"] for r in doc["sweep"]["front"]][:1] == [0.0]
