@@ -415,13 +415,15 @@ class Runner:
 
     def traces(self, out: np.ndarray) -> dict[str, np.ndarray]:
         """(n, 4) traces in CSV units, NaN before a corner started, and the speed."""
-        started = out[:, :, self.col["started"]] > 0
+        names = ("t_liner_k", "p_gauge_kpa", "t_disc_k", "started", "v_x_ms")
+        sub = out[:, :, [self.col[n] for n in names]]    # one pass over the wide output
+        started = sub[:, :, 3] > 0
         tr = {}
-        for name in ("t_liner_k", "p_gauge_kpa", "t_disc_k", "t_gas_k"):
-            v = model_to_csv_units(name, out[:, :, self.col[name]])
+        for i, name in enumerate(names[:3]):
+            v = model_to_csv_units(name, sub[:, :, i])
             v[~started] = np.nan
             tr[name] = v
-        tr["v_x_ms"] = out[:, 0, self.col["v_x_ms"]]
+        tr["v_x_ms"] = sub[:, 0, 4]
         return tr
 
     def figures(self, job: tuple[int, float, float]) -> dict[str, AxleFigures]:
