@@ -176,12 +176,17 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
 
 # Known misses, kept as tests that must start passing (strict xfail: a pass
 # fails the run, so the marker goes when the calibration is fixed).  Measured
-# on the stop-and-go plan, truth vs model calibrated by diagnose: the truth's
-# duct saturates (two orifices in series: a half-blanked duct still cools),
-# so 0 -> 100 % raises its front disc peak by ~205 °C and hot pressure by
-# ~0.11 bar; the calibrated model, whose k_conv table diagnose scales per axle
-# but cannot bend in blanking, rises by ~375 °C and ~0.34 bar, and its liner
-# runs ~20 °C below the truth's IR liner.  Its optimum lands 2-3 steps off.
+# on this plan with the model calibrated by diagnose on the 10-minute session:
+# the truth's disc and pressure respond to blanking about half as much as the
+# calibrated model's (front disc peak 0 -> 100 %: truth ~+205 °C, model
+# ~+375 °C; hot pressure ~+0.11 bar against ~+0.34 bar), and the model's
+# liner runs ~20 °C below the truth's IR liner.  The planner picks 70 % for
+# the truth's 50 (front, disc), 90 for 60 (rear, disc), 60 for 30 (front,
+# disc), and "no blanking can" where the truth's optimum is 40 (front,
+# pressure: the liner binds) and 50 (rear, pressure).  A blanking-shape knob
+# on the k_conv table fitted on a 20-minute four-level session went to its
+# bound on the wrong side: the miss is in the disc's structure and the
+# calibration (issue 7), not in the table's shape alone.
 CALIBRATION_MISS = pytest.mark.xfail(
     strict=True, reason="diagnose's calibration does not fit the duct's blanking response (see above)")
 
