@@ -753,7 +753,7 @@ def plan_blanking(runner: Runner, targets: Targets, *, step_pct: float = STEP_PC
     per_set = [_axle_rows(coarse, results[m * len(coarse):(m + 1) * len(coarse)]) for m in range(n_sets)]
     rows = per_set[0]
     runs = len(jobs)
-    rec = recommend_all(rows, targets)
+    rec = coarse_rec = recommend_all(rows, targets)
     if refine and step_pct > FINE_STEP_PCT:
         fine: dict[str, list[float]] = {}
         for axle in AXLES:
@@ -782,9 +782,10 @@ def plan_blanking(runner: Runner, targets: Targets, *, step_pct: float = STEP_PC
         cases = [recommend_all(per_set[m], targets) for m in range(1, n_sets)]
         for axle in AXLES:
             picks = [c[axle].blanking_pct for c in cases]
+            nominal = coarse_rec[axle].blanking_pct
             all_sets = [per_set[0][axle]] + [per_set[m][axle] for m in range(1, n_sets)]
             robust = [p for p in coarse if all(all(s[p].meets(targets).values()) for s in all_sets)]
-            chosen = [p for p in picks if p is not None]
+            chosen = [p for p in [nominal, *picks] if p is not None]
             unc[axle] = {
                 "cases": {label: pick for label, pick in zip(labels, picks)},
                 "recommended_range_pct": [min(chosen), max(chosen)] if chosen else None,
