@@ -13,6 +13,8 @@ Figures (targets from issue 2 in brackets; reported met or not):
   Cortex-M4 under QEMU: instructions per tick, whole and core, cycles
     estimated from the instruction mix, image size/RAM/stack  [1500, 1000]
     (tools/arm/arm_bench.py; beside core.instructions_per_tick, the host's)
+  blanking planner: 21 x 21 (front, rear) pairs on a 20-lap plan, and the
+    verb's own sweep (wheeltherm.blanking.bench_blanking)
 Further sections can be merged with --section NAME=JSONFILE.
 """
 
@@ -132,6 +134,8 @@ def main(argv: list[str] | None = None) -> int:
                      "fixed_vs_double_1h": fixed_vs_double(args.car, args.params)}
     if not args.no_replay:
         results["replay_vcan"] = replay_bench()
+    from wheeltherm.blanking import bench_blanking
+    results["blanking_21x21_20laps"] = bench_blanking()
     results["diagnose_20min"] = diagnose_bench()
     results["cortex_m4"] = cortex_m4_bench()
     for spec in args.section:
