@@ -167,12 +167,13 @@ static void need_node(check_t *c, const char *what, double gain, double g_sum_w_
 }
 
 typedef struct {
+    const char *sec;  /* as the TOML spells it ("brake.front"), for messages */
     double piston_m2, r_m, mu, m_disc, cp, a_disc, k_disc, rho_disc, rub_m2;
     double k_pad, rho_pad, cp_pad, pad_m2, e_disc, view, k_cond;
     const double *kconv_w_m2k;
 } brake_phys_t;
 
-#define BRAKE_PHYS(ph, sec) {                                                   \
+#define BRAKE_PHYS(ph, sec, toml_sec) { toml_sec,                               \
     (ph)->sec##_piston_area_cm2[0] * 1e-4, (ph)->sec##_effective_radius_mm[0] / 1000.0, \
     (ph)->sec##_pad_mu[0], (ph)->sec##_disc_mass_kg[0], (ph)->sec##_disc_cp_j_kgk[0], \
     (ph)->sec##_disc_area_m2[0], (ph)->sec##_disc_k_w_mk[0], (ph)->sec##_disc_density_kg_m3[0], \
@@ -181,15 +182,23 @@ typedef struct {
     (ph)->sec##_pad_area_cm2[0] * 1e-4, (ph)->sec##_disc_emissivity[0],           \
     (ph)->sec##_view_factor[0], (ph)->sec##_k_cond_w_k[0], (ph)->sec##_kconv_w_m2k }
 
+/* A brake check named by the brake's own section and key, in the file's units. */
+static const char *brake_key(const brake_phys_t *b, const char *key, char *buf, size_t len)
+{
+    snprintf(buf, len, "%s.%s", b->sec, key);
+    return buf;
+}
+
 static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
                           wt_params_t *o, check_t *c)
 {
-    need_positive(c, "brake.piston_area_cm2", b->piston_m2);
-    need_positive(c, "brake.effective_radius_mm", b->r_m);
-    need_positive(c, "brake.disc_mass_kg", b->m_disc);
-    need_positive(c, "brake.disc_area_m2", b->a_disc);
-    need_fraction(c, "brake.disc_emissivity", b->e_disc);
-    need_fraction(c, "brake.view_factor", b->view);
+    char k[64];
+    need_positive(c, brake_key(b, "piston_area_cm2", k, sizeof k), b->piston_m2 * 1e4);
+    need_positive(c, brake_key(b, "effective_radius_mm", k, sizeof k), b->r_m * 1000.0);
+    need_positive(c, brake_key(b, "disc_mass_kg", k, sizeof k), b->m_disc);
+    need_positive(c, brake_key(b, "disc_area_m2", k, sizeof k), b->a_disc);
+    need_fraction(c, brake_key(b, "disc_emissivity", k, sizeof k), b->e_disc);
+    need_fraction(c, brake_key(b, "view_factor", k, sizeof k), b->view);
 
     o->brake_torque_per_bar[axle] = 1e5 * b->mu * b->piston_m2 * b->r_m;     /* eq 2 */
     const double xs_d = effusivity(b->k_disc, b->rho_disc, b->cp) * b->rub_m2;
@@ -199,7 +208,7 @@ static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
     for (int i = 0; i < WT_KCONV_NB * WT_KCONV_NV; i++) {
         const double g = b->kconv_w_m2k[i] * b->a_disc;                       /* eq 7 */
         o->g_conv_disc[(axle * WT_KCONV_NB * WT_KCONV_NV) + i] = g;
-        if (b->kconv_w_m2k[i] < 0.0) { fail(c, "brake.kconv_w_m2k", b->kconv_w_m2k[i], "must be >= 0"); }
+        if (b->kconv_w_m2k[i] < 0.0) { fail(c, brake_key(b, "kconv_w_m2k", k, sizeof k), b->kconv_w_m2k[i], "must be >= 0"); }
         g_conv_max = fmax(g_conv_max, g);
     }
     const double sigma_over_kgeom = SIGMA_W_M2K4
@@ -209,7 +218,7 @@ static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
     o->gain_disc[axle] = DT_S / (b->m_disc * b->cp);                          /* eq 5 */
     /* radiation linearised at a 1000 K disc bounds its conductance */
     const double g_rad_max = 4.0 * sigma_over_kgeom * 1e9;
-    need_node(c, "brake.disc_mass_kg * disc_cp_j_kgk", o->gain_disc[axle],
+    need_node(c, brake_key(b, "disc_mass_kg * disc_cp_j_kgk", k, sizeof k), o->gain_disc[axle],
               g_conv_max + b->k_cond + g_rad_max);
 }
 
@@ -358,7 +367,8 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
     o->g_rim_gas0[0] = h_in * a_rim_in;
     o->g_rim_gas_per_v[0] = h_in_v * a_rim_in;
 
-    const brake_phys_t brake[WT_AXLES] = { BRAKE_PHYS(ph, brake_front), BRAKE_PHYS(ph, brake_rear) };
+    const brake_phys_t brake[WT_AXLES] = { BRAKE_PHYS(ph, brake_front, "brake.front"),
+                                               BRAKE_PHYS(ph, brake_rear, "brake.rear") };
     for (int a = 0; a < WT_AXLES; a++) { brake_compile(&brake[a], a, ph, o, &c); }
 
     /* stability and representability of every node at the top speed */
