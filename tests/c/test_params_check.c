@@ -1,0 +1,213 @@
+/*
+ * test_params_check.c - every validation check of wt_params_compile(), one
+ * row each: the bad input, and the one message it must give (field, value,
+ * reason).  Values derived from the input (a gain, a ratio) are computed here
+ * by hand from the defaults of wt_params.h.
+ *
+ * Reference build only (tests/c/tests.mk).
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "wt_params.h"
+
+#define PI_D 3.14159265358979323846
+#define NONE NAN
+
+typedef struct {
+    const char *field;      /* schema spelling: section.key (brake_front.pad_mu) */
+    int index;
+    double value;
+    const char *field2;     /* optional second input */
+    double value2;
+    const char *name;       /* expected message: "<name> = <got>: <reason>" */
+    double got;
+    const char *reason;
+} bad_row_t;
+
+#define POS "must be > 0"
+#define FRAC "must be within [0, 1]"
+#define GAIN "dt/C outside the fixed-point gain range (heat capacity too small)"
+
+/* Defaults (wt_params.h) the derived values below are computed from. */
+#define R_TYRE   0.31
+#define W_TYRE   0.20
+#define A_TREAD  (W_TYRE * 2.0 * PI_D * R_TYRE)
+#define CAMBER_F (2.5 * PI_D / 180.0)
+
+static const bad_row_t rows[] = {
+    { "vehicle.mass_kg", 0, -1.0, NULL, 0, "vehicle.mass_kg", -1.0, POS },
+    { "vehicle.wheelbase_m", 0, 0.0, NULL, 0, "vehicle.wheelbase_m", 0.0, POS },
+    { "vehicle.cg_height_m", 0, -0.1, NULL, 0, "vehicle.cg_height_m", -0.1, POS },
+    { "vehicle.track_m", 0, 0.0, NULL, 0, "vehicle.track_m", 0.0, POS },
+    { "vehicle.tyre_radius_m", 0, -0.3, NULL, 0, "vehicle.tyre_radius_m", -0.3, POS },
+    { "vehicle.front_mass_fraction", 0, 1.2, NULL, 0, "vehicle.front_mass_fraction", 1.2, FRAC },
+    { "vehicle.roll_front_fraction", 0, -0.1, NULL, 0, "vehicle.roll_front_fraction", -0.1, FRAC },
+    { "vehicle.aero_front_fraction", 0, 1.5, NULL, 0, "vehicle.aero_front_fraction", 1.5, FRAC },
+    { "vehicle.cornering_stiffness_per_load", 0, 0.0, NULL, 0, "vehicle.cornering_stiffness_per_load", 0.0, POS },
+    { "vehicle.driven_axle", 0, 3.0, NULL, 0, "vehicle.driven_axle", 3.0, "must be 0 (front), 1 (rear) or 2 (both)" },
+    { "vehicle.driven_axle", 0, -1.0, NULL, 0, "vehicle.driven_axle", -1.0, "must be 0 (front), 1 (rear) or 2 (both)" },
+    { "vehicle.driven_axle", 0, 0.5, NULL, 0, "vehicle.driven_axle", 0.5, "must be 0 (front), 1 (rear) or 2 (both)" },
+    { "vehicle.accel_filter_tau_s", 0, 0.0, NULL, 0, "vehicle.accel_filter_tau_s", 0.0, POS },
+    /* the camber factor is folded in: front camber 2.5 deg, 5 per rad^2 */
+    { "tyre.sel_coeff", 0, 0.6, NULL, 0, "tyre.sel_coeff (with camber)",
+      0.6 * (1.0 + 5.0 * CAMBER_F * CAMBER_F), "must be within [0, 0.5)" },
+    { "tyre.sel_coeff", 0, -0.01, NULL, 0, "tyre.sel_coeff (with camber)",
+      -0.01 * (1.0 + 5.0 * CAMBER_F * CAMBER_F), "must be within [0, 0.5)" },
+    { "tyre.fp_to_tyre", 0, 1.1, NULL, 0, "tyre.fp_to_tyre", 1.1, FRAC },
+    { "tyre.width_m", 0, 0.0, NULL, 0, "tyre.width_m", 0.0, POS },
+    { "tyre.surf_thickness_m", 0, 0.0, NULL, 0, "tyre.surf_thickness_m", 0.0, POS },
+    { "tyre.tread_thickness_m", 0, -1.0, NULL, 0, "tyre.tread_thickness_m", -1.0, POS },
+    { "tyre.carcass_thickness_m", 0, 0.0, NULL, 0, "tyre.carcass_thickness_m", 0.0, POS },
+    { "tyre.cavity_volume_l", 0, 0.0, NULL, 0, "tyre.cavity_volume_l", 0.0, POS },
+    { "tyre.patch_length_m", 0, 3.0, NULL, 0, "tyre.patch_length_m / circumference",
+      3.0 / (2.0 * PI_D * R_TYRE), FRAC },
+    { "tyre.sel_to_liner", 0, 1.2, NULL, 0, "tyre.sel_to_liner", 1.2, FRAC },
+    { "tyre.sel_to_side", 0, -0.1, NULL, 0, "tyre.sel_to_side", -0.1, FRAC },
+    { "tyre.sel_to_liner", 0, 0.7, "tyre.sel_to_side", 0.4, "tyre.sel_to_liner + sel_to_side", 1.1, "must be <= 1" },
+    { "tyre.sidewall_thickness_m", 0, 0.0, NULL, 0, "tyre.sidewall_thickness_m", 0.0, POS },
+    { "tyre.sidewall_height_m", 0, 0.0, NULL, 0, "tyre.sidewall_height_m", 0.0, POS },
+    { "tyre.tpms_tau_s", 0, 0.0, NULL, 0, "tyre.tpms_tau_s", 0.0, POS },
+    { "rim.mass_kg", 0, 0.0, NULL, 0, "rim.mass_kg", 0.0, POS },
+    { "rim.area_out_m2", 0, 0.0, NULL, 0, "rim.area_out_m2", 0.0, POS },
+    { "rim.area_in_m2", 0, -1.0, NULL, 0, "rim.area_in_m2", -1.0, POS },
+    { "rim.emissivity", 0, 1.5, NULL, 0, "rim.emissivity", 1.5, FRAC },
+    /* each brake named by its own section, in the file's units */
+    { "brake_front.piston_area_cm2", 0, -1.0, NULL, 0, "brake.front.piston_area_cm2", -1.0, POS },
+    { "brake_rear.piston_area_cm2", 0, 0.0, NULL, 0, "brake.rear.piston_area_cm2", 0.0, POS },
+    { "brake_rear.effective_radius_mm", 0, -105.0, NULL, 0, "brake.rear.effective_radius_mm", -105.0, POS },
+    { "brake_rear.disc_mass_kg", 0, -4.5, NULL, 0, "brake.rear.disc_mass_kg", -4.5, POS },
+    { "brake_front.disc_area_m2", 0, 0.0, NULL, 0, "brake.front.disc_area_m2", 0.0, POS },
+    { "brake_rear.disc_emissivity", 0, 1.2, NULL, 0, "brake.rear.disc_emissivity", 1.2, FRAC },
+    { "brake_front.view_factor", 0, -0.2, NULL, 0, "brake.front.view_factor", -0.2, FRAC },
+    { "brake_rear.kconv_w_m2k", 7, -5.0, NULL, 0, "brake.rear.kconv_w_m2k", -5.0, "must be >= 0" },
+    /* node gain dt/C beyond Q-9.40 (1.95e-3 K/W) */
+    { "brake_front.disc_mass_kg", 0, 0.001, NULL, 0, "brake.front.disc_mass_kg * disc_cp_j_kgk",
+      0.01 / (0.001 * 500.0), GAIN },
+    { "tyre.surf_thickness_m", 0, 1e-6, NULL, 0, "tyre surface", 0.01 / (1150.0 * 2000.0 * A_TREAD * 1e-6), GAIN },
+    { "tyre.tread_thickness_m", 0, 1e-6, NULL, 0, "tyre bulk", 0.01 / (1150.0 * 2000.0 * A_TREAD * 1e-6), GAIN },
+    { "tyre.carcass_thickness_m", 0, 1e-6, NULL, 0, "tyre liner", 0.01 / (1300.0 * 1650.0 * A_TREAD * 1e-6), GAIN },
+    /* 1 cm^3 of air at 1.6 bar gauge, 20 degC */
+    { "tyre.cavity_volume_l", 0, 0.001, NULL, 0, "inflation gas",
+      0.01 / ((160e3 + 101325.0) * 1e-6 / (287.05 * 293.15) * 718.0), GAIN },
+    { "rim.mass_kg", 0, 0.001, NULL, 0, "rim", 0.01 / (0.001 * 900.0), GAIN },
+    { "tyre.sidewall_thickness_m", 0, 1e-6, NULL, 0, "sidewall",
+      0.01 / (1300.0 * 1650.0 * 2.0 * 2.0 * PI_D * R_TYRE * 0.10 * 0.5e-6), GAIN },
+    { "tyre.tpms_tau_s", 0, 0.001, NULL, 0, "tpms sensor (tyre.tpms_tau_s)", 0.01 / (0.001 * 5.0), GAIN },
+    /* explicit Euler: dt G / C = 0.01 / (0.05 * 500) * (k_conv max 295 * 0.30 +
+     * k_cond 1000 + radiation at 1000 K) */
+    { "brake_rear.disc_mass_kg", 0, 0.05, "brake_rear.k_cond_w_k", 1000.0,
+      "brake.rear.disc_mass_kg * disc_cp_j_kgk", NONE, "dt*G/C too large for explicit Euler at 10 ms" },
+    /* representability at the top air speed: 8 * 0.25 + 200 * 0.25 * 120 W/K */
+    { "rim.h_out_per_v", 0, 200.0, NULL, 0, "air-speed conductance at WT_V_AIR_MAX_MS", 6002.0,
+      "beyond WT_G_MAX_W_K" },
+    { "vehicle.mass_kg", 0, 20000.0, NULL, 0, "fz_static_n", 20000.0 * 9.80665 * 0.55 / 2.0,
+      "outside the Q16.16 range of the fixed build" },
+    { "tyre.road_h_w_m2k", 0, 200000.0, NULL, 0, "g_road", 200000.0 * W_TYRE * 0.12,
+      "conductance beyond WT_G_MAX_W_K" },
+};
+
+static double *phys_field(wt_phys_t *ph, const char *name, int index)
+{
+    const char *sec, *key;
+    int count, flags;
+    size_t off;
+    for (int j = 0; wt_phys_info(j, &sec, &key, &count, &off, &flags) == 0; j++) {
+        char full[80];
+        snprintf(full, sizeof full, "%s.%s", sec, key);
+        if (strcmp(full, name) == 0) {
+            assert_true(index < count);
+            return (double *)(void *)((char *)ph + off) + index;
+        }
+    }
+    fail_msg("no field %s", name);
+    return NULL;
+}
+
+/* The euler row's value, by hand: radiation linearised at 1000 K,
+ * 4 sigma T^3 / k_geom (paper 000 eq 4 with the rear defaults). */
+static double euler_row_value(void)
+{
+    const double e_d = 0.60, a_d = 0.30, k_v = 0.35, e_w = 0.30, a_w = 0.25;
+    const double k_geom = (1.0 - e_d) / (a_d * e_d) + 1.0 / (a_d * k_v) + (1.0 - e_w) / (a_w * e_w);
+    const double g_rad = 4.0 * 5.670374419e-8 * 1e9 / k_geom;
+    return 0.01 / (0.05 * 500.0) * (295.0 * 0.30 + 1000.0 + g_rad);
+}
+
+static void test_defaults_pass(void **state)
+{
+    (void)state;
+    wt_phys_t ph;
+    wt_params_t p;
+    char err[200] = "x";
+    wt_phys_defaults(&ph);
+    assert_int_equal(wt_params_compile(&ph, &p, err, sizeof err), 0);
+    assert_string_equal(err, "");
+}
+
+static void test_each_check_has_its_message(void **state)
+{
+    (void)state;
+    for (size_t i = 0; i < sizeof rows / sizeof rows[0]; i++) {
+        const bad_row_t *r = &rows[i];
+        wt_phys_t ph;
+        wt_params_t p;
+        char err[256] = "";
+        wt_phys_defaults(&ph);
+        *phys_field(&ph, r->field, r->index) = r->value;
+        if (r->field2 != NULL) { *phys_field(&ph, r->field2, 0) = r->value2; }
+        if (wt_params_compile(&ph, &p, err, sizeof err) != -1) {
+            fail_msg("row %zu (%s = %g): accepted", i, r->field, r->value);
+        }
+        /* "<name> = <got>: <reason>" */
+        const char *eq = strstr(err, " = ");
+        const char *colon = eq ? strstr(eq, ": ") : NULL;
+        if (eq == NULL || colon == NULL) { fail_msg("row %zu: malformed message '%s'", i, err); }
+        if (strncmp(err, r->name, (size_t)(eq - err)) != 0 || strlen(r->name) != (size_t)(eq - err)) {
+            fail_msg("row %zu: message '%s' does not name '%s'", i, err, r->name);
+        }
+        if (strcmp(colon + 2, r->reason) != 0) { fail_msg("row %zu: message '%s', want reason '%s'", i, err, r->reason); }
+        const double want = isnan(r->got) ? euler_row_value() : r->got;
+        const double got = strtod(eq + 3, NULL);
+        if (!(fabs(got - want) <= 1e-5 * fabs(want) + 1e-12)) {  /* %g: 6 digits */
+            fail_msg("row %zu: message '%s', want value %g", i, err, want);
+        }
+    }
+}
+
+/* Two bad values: the first check in the file's order is the one reported;
+ * a short buffer truncates, never overflows. */
+static void test_first_failure_and_short_buffer(void **state)
+{
+    (void)state;
+    wt_phys_t ph;
+    wt_params_t p;
+    wt_phys_defaults(&ph);
+    ph.vehicle_mass_kg[0] = -2.0;
+    ph.tyre_width_m[0] = 0.0;
+    char err[200];
+    assert_int_equal(wt_params_compile(&ph, &p, err, sizeof err), -1);
+    assert_string_equal(err, "vehicle.mass_kg = -2: must be > 0");
+    char small[9];
+    memset(small, 'z', sizeof small);
+    assert_int_equal(wt_params_compile(&ph, &p, small, 8), -1);
+    assert_string_equal(small, "vehicle");
+    assert_int_equal(small[8], 'z');
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_defaults_pass),
+        cmocka_unit_test(test_each_check_has_its_message),
+        cmocka_unit_test(test_first_failure_and_short_buffer),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
