@@ -128,7 +128,8 @@ static inline wt_w_t wt_w_scale(wt_w_t p, wt_x_t k)
     return wt_sat32(wt_rshift_round((int64_t)p * k, WT_Q_X));
 }
 
-static inline wt_tk_t wt_tk_from_x(wt_x_t t_k) { return (int64_t)t_k << (WT_Q_TK - WT_Q_X); }
+/* a product, not a left shift: shifting a negative value is undefined */
+static inline wt_tk_t wt_tk_from_x(wt_x_t t_k) { return (int64_t)t_k * ((int64_t)1 << (WT_Q_TK - WT_Q_X)); }
 
 static inline wt_x_t wt_tk_to_x(wt_tk_t t)
 {
@@ -219,7 +220,7 @@ static inline wt_ratio_t wt_ratio_div(wt_x_t num, wt_x_t den)
 #ifdef WT_REFERENCE_DOUBLE
     return num / den;
 #else
-    return (den == 0) ? 0 : (((int64_t)num << 32) / den);
+    return (den == 0) ? 0 : (((int64_t)num * ((int64_t)1 << 32)) / den);  /* no shift of a negative */
 #endif
 }
 
