@@ -6,6 +6,7 @@
 #                          a test may compute its expected values in double.
 #   tests/c/test_params_*.c the parameter compiler (reference build only);
 #                          run from the repository root (they read tests/data).
+#   tests/c/test_num.c     the fixed-point layer, wt_num.h alone.
 #   other tests/c/test_*.c the fixed firmware without a port: core, app, the
 #                          generated CAN code and parameter table.  The test
 #                          defines wt_port_send() itself; the generated CAN code
@@ -17,12 +18,14 @@ TEST_C_SRC    := $(wildcard tests/c/test_*.c)
 TEST_C_HDR    := $(wildcard tests/c/*.h)
 TEST_CORE_SRC := $(filter tests/c/test_core_%.c,$(TEST_C_SRC))
 TEST_PREF_SRC := $(filter tests/c/test_params_%.c,$(TEST_C_SRC))
-TEST_APP_SRC  := $(filter-out $(TEST_CORE_SRC) $(TEST_PREF_SRC),$(TEST_C_SRC))
+TEST_NUM_SRC  := $(filter tests/c/test_num.c,$(TEST_C_SRC))
+TEST_APP_SRC  := $(filter-out $(TEST_CORE_SRC) $(TEST_PREF_SRC) $(TEST_NUM_SRC),$(TEST_C_SRC))
 TEST_CORE_REF := $(patsubst tests/c/%.c,$(TEST_DIR)/%_ref,$(TEST_CORE_SRC))
 TEST_CORE_FIX := $(patsubst tests/c/%.c,$(TEST_DIR)/%_fix,$(TEST_CORE_SRC))
 TEST_APP_BIN  := $(patsubst tests/c/%.c,$(TEST_DIR)/%,$(TEST_APP_SRC))
 TEST_PREF_BIN := $(patsubst tests/c/%.c,$(TEST_DIR)/%,$(TEST_PREF_SRC))
-TEST_C_BINS   := $(TEST_CORE_REF) $(TEST_CORE_FIX) $(TEST_PREF_BIN) $(TEST_APP_BIN)
+TEST_NUM_BIN  := $(patsubst tests/c/%.c,$(TEST_DIR)/%,$(TEST_NUM_SRC))
+TEST_C_BINS   := $(TEST_CORE_REF) $(TEST_CORE_FIX) $(TEST_PREF_BIN) $(TEST_NUM_BIN) $(TEST_APP_BIN)
 TEST_INC      := -Ifirmware/core -Ifirmware/app -I$(GEN) -Itests/c
 # Undefined behaviour (signed overflow above all) fails a test instead of
 # passing unseen: the fixed-point code promises to saturate, never to wrap.
@@ -40,6 +43,11 @@ $(TEST_CORE_FIX): $(TEST_DIR)/%_fix: tests/c/%.c $(CORE_SRC) firmware/core/*.h $
 $(TEST_PREF_BIN): $(TEST_DIR)/%: tests/c/%.c $(CORE_SRC) firmware/core/*.h $(TEST_C_HDR) tests/data/*.toml
 	@mkdir -p $(@D)
 	$(CC) $(CWARN) $(CFLAGS) $(TEST_SAN) -DWT_REFERENCE_DOUBLE $(TEST_INC) $< $(CORE_SRC) -lcmocka -lm -o $@
+
+# tests/c/test_num.c: the fixed-point header alone.
+$(TEST_NUM_BIN): $(TEST_DIR)/%: tests/c/%.c firmware/core/wt_num.h $(TEST_C_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(CWARN) $(CFLAGS) $(TEST_SAN) $(TEST_INC) $< -lcmocka -lm -o $@
 
 $(TEST_APP_BIN): $(TEST_DIR)/%: tests/c/%.c $(CORE_SRC) $(APP_SRC) firmware/core/*.h $(APP_HDR) $(TEST_C_HDR) \
                  $(CAN_GEN) $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
