@@ -1,0 +1,509 @@
+/*
+ * test_core_estimator.c - every path of the kinematic and load estimator
+ * (paper 000, Fig. 3) and every per-axle parameter, on a car whose front and
+ * rear differ in each of them (an axle-index mistake changes a result):
+ *   vehicle speed by driven axle (0 front, 1 rear, 2 both) and under braking,
+ *   yaw rate from the IMU or the free axle, longitudinal acceleration from
+ *   the IMU or the filtered derivative of the speed, lateral from the IMU or
+ *   v * yaw; per-corner load transfer, aero downforce, drive force share,
+ *   sliding speeds against each wheel's ground speed; SEL's pressure factor
+ *   (its sign and its clamps); the k_conv table at and beyond its edges;
+ *   brake torque, heat partition, radiation, conduction, exhaust per axle.
+ *
+ * Built twice (tests/c/tests.mk).  Expectations are computed here in double
+ * from the parameters in use (after quantisation in the fixed build) and the
+ * inputs; tolerances: reference to rounding, fixed to a few LSB of the
+ * quantity's Q format, about 3x the measured worst case (below).
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "wt_model.h"
+
+#ifdef WT_REFERENCE_DOUBLE
+static double xd(wt_x_t v) { return v; }
+static wt_x_t dx(double v) { return v; }
+static double wd(wt_w_t v) { return v; }
+static double gd(wt_gain_t g) { return g; }
+static wt_gain_t dg(double g) { return g; }
+static double td(wt_tk_t t) { return t; }
+static double rd(wt_ratio_t r) { return r; }
+static wt_ratio_t dr(double r) { return r; }
+#define TOL_MS   1e-9   /* speeds, m/s */
+#define TOL_MS2  1e-9   /* accelerations, m/s^2 */
+#define TOL_N    1e-9   /* forces, N */
+#define TOL_W    1e-9   /* powers, W */
+#define TOL_REL_K 1e-9  /* one-tick temperature changes, relative */
+#else
+static double xd(wt_x_t v) { return (double)v / 65536.0; }
+static wt_x_t dx(double v) { return (wt_x_t)llround(v * 65536.0); }
+static double wd(wt_w_t v) { return (double)v / 256.0; }
+static double gd(wt_gain_t g) { return (double)g / 1099511627776.0; }
+static wt_gain_t dg(double g) { return (wt_gain_t)llround(g * 1099511627776.0); }
+static double td(wt_tk_t t) { return (double)t / 281474976710656.0; }
+static double rd(wt_ratio_t r) { return (double)r / 4294967296.0; }
+static wt_ratio_t dr(double r) { return (wt_ratio_t)llround(r * 4294967296.0); }
+/* Fixed build, worst errors measured (WT_TEST_MEASURE=1): speeds 7.1e-6 m/s,
+ * accelerations 1.6e-4 m/s^2 (a_y = v * yaw), forces 5.1e-6 N, powers
+ * 6.7e-3 W (q_fp), one-tick temperature changes 8.3e-5 of the change (the
+ * k_conv lookup); limits about 3x. */
+#define TOL_MS   2e-5
+#define TOL_MS2  5e-4
+#define TOL_N    2e-5
+#define TOL_W    0.02
+#define TOL_REL_K 2.5e-4
+#endif
+
+static wt_params_t base, P;
+static wt_model_t M;
+static wt_model_inputs_t IN;
+
+#define NKC (WT_KCONV_NB * WT_KCONV_NV)
+
+static void load_base(void)
+{
+#ifdef WT_REFERENCE_DOUBLE
+    wt_phys_t phys;
+    char err[200];
+    wt_phys_defaults(&phys);
+    assert_int_equal(wt_params_compile(&phys, &base, err, sizeof err), 0);
+#else
+    base = wt_params_default;
+#endif
+}
+
+/* Front and rear different in every per-axle field. */
+static void asym(uint32_t effects, double driven)
+{
+    P = base;
+    P.effects[0] = (wt_flags_t)effects;
+    P.driven_axle[0] = (wt_flags_t)driven;
+    P.fz_static_n[0] = dx(3600.0);       P.fz_static_n[1] = dx(2300.0);
+    P.fz_per_ax[0] = dx(101.0);          P.fz_per_ax[1] = dx(93.0);
+    P.fz_per_ay[0] = dx(180.0);          P.fz_per_ay[1] = dx(130.0);
+    P.fz_aero_per_v2[0] = dx(0.22);      P.fz_aero_per_v2[1] = dx(0.33);
+    P.fx_drive_per_ax[0] = dx(driven == 1.0 ? 0.0 : (driven == 2.0 ? 312.5 : 625.0));
+    P.fx_drive_per_ax[1] = dx(driven == 0.0 ? 0.0 : (driven == 2.0 ? 287.5 : 575.0));
+    P.brake_torque_per_bar[0] = dx(11.3); P.brake_torque_per_bar[1] = dx(7.4);
+    P.eta_disc[0] = dx(0.92);            P.eta_disc[1] = dx(0.87);
+    P.sel_coeff[0] = dr(0.0122);         P.sel_coeff[1] = dr(0.0104);
+    P.g_exh_full[0] = dx(1.5);           P.g_exh_full[1] = dx(3.0);
+    P.rad_disc_rim[0] = dx(150000.0);    P.rad_disc_rim[1] = dx(110000.0);
+    P.g_disc_rim[0] = dx(1.6);           P.g_disc_rim[1] = dx(1.1);
+    P.gain_disc[0] = dg(0.01 / 3570.0);  P.gain_disc[1] = dg(0.01 / 2160.0);
+    for (int i = 0; i < NKC; i++) {
+        P.g_conv_disc[i] = 0;
+        P.g_conv_disc[NKC + i] = 0;
+    }
+}
+
+/* Only the listed conductances: every other exchange off. */
+static void no_exchange(void)
+{
+    for (int i = 0; i < 2 * NKC; i++) { P.g_conv_disc[i] = 0; }
+    P.g_rim_air0[0] = 0; P.g_rim_air_per_v[0] = 0;
+    P.g_surf_air0[0] = 0; P.g_surf_air_per_v[0] = 0;
+    P.g_side_air0[0] = 0; P.g_side_air_per_v[0] = 0;
+    P.g_liner_gas0[0] = 0; P.g_liner_gas_per_v[0] = 0;
+    P.g_liner_bulk[0] = 0; P.g_bulk_surf[0] = 0;
+    P.g_rim_gas0[0] = 0; P.g_rim_gas_per_v[0] = 0;
+}
+
+static void start(double t_k)
+{
+    wt_model_init(&M, &P);
+    for (int c = 0; c < WT_CORNERS; c++) { wt_model_start_corner(&M, c, dx(t_k), P.p_nom_kpa[0], dx(t_k)); }
+    memset(&IN, 0, sizeof IN);
+    IN.imu_valid = 1;
+    IN.t_air_k = dx(t_k);
+    IN.t_track_k = dx(t_k);
+}
+
+static void wheels(double fl, double fr, double rl, double rr)
+{
+    const double v[4] = { fl, fr, rl, rr };
+    for (int c = 0; c < 4; c++) { IN.omega_rad_s[c] = dx(v[c] / xd(P.r_tyre_m[0])); }
+}
+
+/* The wheel speed the model sees: omega * r of the quantised omega. */
+static double vw(int c) { return xd(IN.omega_rad_s[c]) * xd(P.r_tyre_m[0]); }
+
+/* WT_TEST_MEASURE=1 in the environment prints every error against its limit
+ * (how the fixed-build figures above were measured). */
+static void near(const char *what, double got, double want, double tol)
+{
+    if (getenv("WT_TEST_MEASURE") != NULL) {
+        fprintf(stderr, "measure %s %.3g of %.3g (rel %.3g)\n", what, fabs(got - want), tol, fabs(got - want) / fmax(fabs(want), 1e-300));
+    }
+    if (!(fabs(got - want) <= tol)) { fail_msg("%s: got %.9g, want %.9g (tol %.3g)", what, got, want, tol); }
+}
+
+static double node(int c, int n) { return td(M.corner[c].t_node[n]); }
+static void set_node(int c, int n, double t_k) { M.corner[c].t_node[n] = wt_tk_from_x(dx(t_k)); }
+
+/* A one-tick temperature change against its expected value, relative to the change. */
+static void near_change(const char *what, double got, double want)
+{
+    near(what, got, want, TOL_REL_K * fabs(want) + 1e-12);
+}
+
+/* IMU valid: accelerations and yaw are the IMU's; speed from the free axle. */
+static void test_imu_path(void **state)
+{
+    (void)state;
+    asym(0, 1.0);
+    start(300.0);
+    wheels(30.0, 30.0, 31.0, 31.6);  /* rear (driven) spinning faster */
+    IN.a_long_ms2 = dx(3.0);
+    IN.a_lat_ms2 = dx(-4.0);
+    IN.yaw_rate_rad_s = dx(0.3);
+    wt_model_step(&M, &IN);
+    near("a_x", xd(M.a_x_ms2), 3.0, TOL_MS2);
+    near("a_y", xd(M.a_y_ms2), -4.0, TOL_MS2);
+    near("v_x (front, free axle)", xd(M.v_x_ms), 0.5 * (vw(0) + vw(1)), TOL_MS);
+    /* the IMU's yaw, not the wheels' (the front wheels turn equally) */
+    near("dv_side", xd(M.dv_side_ms), 0.3 * xd(P.half_track_m[0]), TOL_MS);
+}
+
+/* No IMU: yaw rate from the free axle's right-minus-left over the track,
+ * a_y = v_x * yaw; the driven axle's speeds are not used. */
+static void test_no_imu_yaw_from_free_axle(void **state)
+{
+    (void)state;
+    const double drv[3] = { 0.0, 1.0, 2.0 };
+    for (int k = 0; k < 3; k++) {
+        asym(0, drv[k]);
+        start(300.0);
+        IN.imu_valid = 0;
+        IN.a_long_ms2 = dx(9.0);  /* ignored without the IMU */
+        IN.a_lat_ms2 = dx(9.0);
+        IN.yaw_rate_rad_s = dx(9.0);
+        wheels(20.0, 20.4, 21.0, 22.2);
+        wt_model_step(&M, &IN);
+        const int free_axle = (drv[k] == 0.0) ? 1 : 0;
+        const double yaw = (vw(2 * free_axle + 1) - vw(2 * free_axle)) * xd(P.inv_track_per_m[0]);
+        near("dv_side", xd(M.dv_side_ms), yaw * xd(P.half_track_m[0]), TOL_MS);
+        near("a_y = v yaw", xd(M.a_y_ms2), xd(M.v_x_ms) * yaw, TOL_MS2);
+        near("a_x first tick", xd(M.a_x_ms2), 0.0, TOL_MS2);  /* no previous speed yet */
+    }
+}
+
+/* No IMU: a_x is dv/dt through the first-order filter a += alpha (dv/dt - a). */
+static void test_no_imu_accel_filter(void **state)
+{
+    (void)state;
+    asym(0, 1.0);
+    start(300.0);
+    IN.imu_valid = 0;
+    const double alpha = xd(P.ax_filter_alpha[0]);
+    assert_true(alpha > 0.01 && alpha < 0.5);
+    double v = 20.0, a_prev = 0.0, v_prev = 0.0;
+    const int n = 60;
+    for (int i = 0; i < n; i++) {
+        wheels(v, v, v, v);
+        wt_model_step(&M, &IN);
+        const double v_now = xd(M.v_x_ms);
+        const double want = (i == 0) ? 0.0 : a_prev + alpha * ((v_now - v_prev) * 100.0 - a_prev);
+        near("a_x one step", xd(M.a_x_ms2), want, TOL_MS2);
+        a_prev = xd(M.a_x_ms2);
+        v_prev = v_now;
+        v += 0.05;  /* 5 m/s^2 */
+    }
+    /* closed form after n - 1 steps of the ramp */
+    near("a_x ramp", a_prev, 5.0 * (1.0 - pow(1.0 - alpha, n - 1)), 3.0 * TOL_MS2);
+    /* and down again: braking-free deceleration reads negative */
+    for (int i = 0; i < 200; i++) {
+        v -= 0.03;
+        wheels(v, v, v, v);
+        wt_model_step(&M, &IN);
+    }
+    near("a_x decel", xd(M.a_x_ms2), -3.0, 3.0 * TOL_MS2 + 1e-6);  /* 8 (1 - alpha)^200 is left */
+}
+
+/* Vehicle speed: the free axle's mean (rear driven: front; front driven:
+ * rear); four driven: the slowest centre-line speed; braking: the fastest. */
+static void test_speed_rules(void **state)
+{
+    (void)state;
+    const double yaw = 0.2;
+    for (int drv = 0; drv <= 2; drv++) {
+        for (int braking = 0; braking <= 1; braking++) {
+            asym(0, drv);
+            start(300.0);
+            IN.yaw_rate_rad_s = dx(yaw);
+            wheels(30.0, 30.9, 31.4, 30.2);
+            if (braking) { IN.p_brake_bar[1] = dx(2.5); }  /* rear alone, just above 2 bar */
+            else { IN.p_brake_bar[0] = dx(2.0); }         /* at the threshold: not braking */
+            wt_model_step(&M, &IN);
+            const double ds = yaw * xd(P.half_track_m[0]);
+            const double centre[4] = { vw(0) + ds, vw(1) - ds, vw(2) + ds, vw(3) - ds };
+            double want;
+            if (braking) {
+                want = fmax(fmax(centre[0], centre[1]), fmax(centre[2], centre[3]));
+            } else if (drv == 2) {
+                want = fmin(fmin(centre[0], centre[1]), fmin(centre[2], centre[3]));
+            } else {
+                const int fa = (drv == 0) ? 1 : 0;
+                want = 0.5 * (vw(2 * fa) + vw(2 * fa + 1));
+            }
+            if (!(fabs(xd(M.v_x_ms) - want) <= TOL_MS)) {
+                fail_msg("driven %d braking %d: v_x %.6f, want %.6f", drv, braking, xd(M.v_x_ms), want);
+            }
+        }
+    }
+}
+
+/* Fz per corner: static + longitudinal transfer (rear gains when
+ * accelerating) + lateral (right gains in a left turn) + downforce (v^2). */
+static void test_loads_per_corner(void **state)
+{
+    (void)state;
+    asym(0, 1.0);
+    start(300.0);
+    const double v = 50.0, ax = 4.0, ay = 6.0;
+    wheels(v, v, v, v);
+    IN.a_long_ms2 = dx(ax);
+    IN.a_lat_ms2 = dx(ay);
+    wt_model_step(&M, &IN);
+    const double vx = xd(M.v_x_ms);
+    const double sgn_x[4] = { -1, -1, 1, 1 }, sgn_y[4] = { -1, 1, -1, 1 };
+    for (int c = 0; c < 4; c++) {
+        const int a = c / 2;
+        const double body = xd(P.fz_static_n[a]) + sgn_x[c] * xd(P.fz_per_ax[a]) * ax
+                            + sgn_y[c] * xd(P.fz_per_ay[a]) * ay;
+        const double fz = body + xd(P.fz_aero_per_v2[a]) * vx * vx;
+        near("Fz", xd(M.corner[c].loads.fz_n), fz, TOL_N);
+        /* Fy from the body load (no aero): a_y / g * Fz */
+        near("Fy", xd(M.corner[c].loads.fy_n), ay * xd(P.inv_g_s2_per_m[0]) * body, TOL_N);
+    }
+    /* downforce at 50 m/s is hundreds of newtons, and more at the rear */
+    assert_true(xd(M.corner[WT_RL].loads.fz_n) - (xd(P.fz_static_n[1]) + 4.0 * xd(P.fz_per_ax[1]) - 6.0 * xd(P.fz_per_ay[1])) > 800.0);
+    /* a lateral load transfer beyond the static load: the inner wheel's body
+     * load stops at zero, the downforce still pushes */
+    IN.a_lat_ms2 = dx(40.0);
+    IN.a_long_ms2 = 0;
+    wt_model_step(&M, &IN);
+    near("Fz inner, unloaded", xd(M.corner[WT_FL].loads.fz_n), xd(P.fz_aero_per_v2[0]) * vx * vx, TOL_N);
+    near("Fy inner, unloaded", xd(M.corner[WT_FL].loads.fy_n), 0.0, TOL_N);
+    near("Fz outer", xd(M.corner[WT_RR].loads.fz_n),
+         xd(P.fz_static_n[1]) + 40.0 * xd(P.fz_per_ay[1]) + xd(P.fz_aero_per_v2[1]) * vx * vx, TOL_N);
+}
+
+/* Fx: minus brake torque over the radius, plus the drive share when accelerating. */
+static void test_drive_and_brake_force(void **state)
+{
+    (void)state;
+    for (int drv = 0; drv <= 2; drv++) {
+        asym(0, drv);
+        start(300.0);
+        wheels(25.0, 25.0, 25.0, 25.0);
+        IN.a_long_ms2 = dx(3.0);
+        IN.p_brake_bar[0] = dx(10.0);
+        IN.p_brake_bar[1] = dx(0.0);
+        wt_model_step(&M, &IN);
+        for (int c = 0; c < 4; c++) {
+            const int a = c / 2;
+            const double brake = -xd(IN.p_brake_bar[a]) * xd(P.brake_torque_per_bar[a]) * xd(P.inv_r_tyre_per_m[0]);
+            near("Fx accelerating", xd(M.corner[c].loads.fx_n), brake + xd(P.fx_drive_per_ax[a]) * 3.0, TOL_N);
+        }
+        assert_true(xd(M.corner[drv == 0 ? WT_RL : WT_FL].loads.fx_n) <= 0.0 || drv == 2);
+        IN.a_long_ms2 = dx(-3.0);  /* decelerating: no drive force */
+        wt_model_step(&M, &IN);
+        for (int c = 0; c < 4; c++) {
+            const int a = c / 2;
+            const double brake = -xd(IN.p_brake_bar[a]) * xd(P.brake_torque_per_bar[a]) * xd(P.inv_r_tyre_per_m[0]);
+            near("Fx decelerating", xd(M.corner[c].loads.fx_n), brake, TOL_N);
+        }
+    }
+}
+
+/* Sliding: longitudinal against this wheel's ground speed (v_x -+ yaw * t/2),
+ * lateral v_air * |a_y| * alpha_per_ay; FP from both with the tread's share. */
+static void test_sliding_and_friction_power(void **state)
+{
+    (void)state;
+    asym(WT_EFFECT(FRICTION_POWER), 1.0);
+    start(300.0);
+    const double yaw = 0.4;
+    wheels(27.0, 28.6, 27.9, 28.4);
+    IN.yaw_rate_rad_s = dx(yaw);
+    IN.a_lat_ms2 = dx(-7.0);
+    IN.a_long_ms2 = dx(-6.0);
+    IN.p_brake_bar[0] = dx(20.0);
+    IN.p_brake_bar[1] = dx(14.0);
+    wt_model_step(&M, &IN);
+    const double vx = xd(M.v_x_ms), ds = yaw * xd(P.half_track_m[0]);
+    const double ground[4] = { vx - ds, vx + ds, vx - ds, vx + ds };
+    const double v_lat = vx * 7.0 * xd(P.alpha_per_ay[0]);
+    for (int c = 0; c < 4; c++) {
+        const wt_corner_loads_t *ld = &M.corner[c].loads;
+        near("v_slide_long", xd(ld->v_slide_long_ms), vw(c) - ground[c], TOL_MS);
+        near("v_slide_lat", xd(ld->v_slide_lat_ms), v_lat, TOL_MS);
+        const double fp = xd(P.fp_to_tyre[0]) * (fabs(xd(ld->fx_n)) * fabs(vw(c) - ground[c])
+                                                 + fabs(xd(ld->fy_n)) * v_lat);
+        near("q_fp", wd(ld->q_fp_w), fp, TOL_W);
+    }
+    /* friction_power off: no tread heat */
+    P.effects[0] = 0;
+    wt_model_step(&M, &IN);
+    assert_true(M.corner[WT_FL].loads.q_fp_w == 0);
+}
+
+/* SEL = c_axle Fz v * clamp(1 + k (p_nom - p), 0.5, 2): more below nominal
+ * pressure, less above, per axle coefficient. */
+static void test_sel_pressure_factor(void **state)
+{
+    (void)state;
+    asym(WT_EFFECT(STRAIN_ENERGY_LOSS), 1.0);
+    P.sel_p_sens_per_kpa[0] = dx(0.02);
+    const double p_nom = xd(P.p_nom_kpa[0]);
+    const double p_start[4] = { p_nom - 20.0, p_nom + 20.0, p_nom - 80.0, p_nom + 40.0 };
+    wt_model_init(&M, &P);
+    for (int c = 0; c < 4; c++) { wt_model_start_corner(&M, c, dx(300.0), dx(p_start[c]), dx(300.0)); }
+    memset(&IN, 0, sizeof IN);
+    IN.imu_valid = 1;
+    IN.t_air_k = dx(300.0);
+    IN.t_track_k = dx(300.0);
+    const double v = 40.0;
+    wheels(v, v, v, v);
+    wt_model_step(&M, &IN);
+    const double vx = xd(M.v_x_ms);
+    const double k = xd(P.sel_p_sens_per_kpa[0]);
+    for (int c = 0; c < 4; c++) {
+        const int a = c / 2;
+        const double factor = fmin(fmax(1.0 + k * (p_nom - p_start[c]), 0.5), 2.0);
+        const double sel = rd(P.sel_coeff[a]) * xd(M.corner[c].loads.fz_n) * vx * factor;
+        near("q_sel", wd(M.corner[c].loads.q_sel_w), sel, TOL_W);
+    }
+    /* the sign: FL (below nominal) 1.4x, FR (above) 0.6x, same axle and load */
+    const double ratio = wd(M.corner[WT_FL].loads.q_sel_w) / wd(M.corner[WT_FR].loads.q_sel_w);
+    near("SEL ratio below/above", ratio, 1.4 / 0.6, 1.5e-3);  /* measured 4.8e-4 */
+    /* the clamps: RL at 2x, RR at 0.5x */
+    const double rl = rd(P.sel_coeff[1]) * xd(M.corner[WT_RL].loads.fz_n) * vx;
+    near("SEL clamp 2", wd(M.corner[WT_RL].loads.q_sel_w) / rl, 2.0, 1e-3);
+    const double rr = rd(P.sel_coeff[1]) * xd(M.corner[WT_RR].loads.fz_n) * vx;
+    near("SEL clamp 0.5", wd(M.corner[WT_RR].loads.q_sel_w) / rr, 0.5, 1e-3);
+    /* the effect off: none */
+    P.effects[0] = 0;
+    wt_model_step(&M, &IN);
+    assert_true(M.corner[WT_FL].loads.q_sel_w == 0);
+}
+
+/* k_conv: bilinear in air speed (0..70 m/s) and blanking (0..100 %), clamped
+ * at both edges; air speed itself clamped to WT_V_AIR_MAX_MS.  A table that
+ * is not linear (so that a segment or fraction mistake shows), per axle. */
+static double kc(int axle, int b, int v) { return (axle ? 3.0 : 1.0) + 0.05 * v * v + (axle ? 0.9 : 0.4) * b * b + 0.1 * b * v; }
+
+static double bilinear(int axle, double v_ms, double blank)
+{
+    double pv = fmin(fmax(v_ms / 10.0, 0.0), 7.0), pb = fmin(fmax(blank * 4.0, 0.0), 4.0);
+    int iv = (int)pv, ib = (int)pb;
+    if (iv > 6) { iv = 6; }
+    if (ib > 3) { ib = 3; }
+    const double fv = pv - iv, fb = pb - ib;
+    const double g0 = xd(P.g_conv_disc[axle * NKC + ib * 8 + iv]) * (1 - fv) + xd(P.g_conv_disc[axle * NKC + ib * 8 + iv + 1]) * fv;
+    const double g1 = xd(P.g_conv_disc[axle * NKC + (ib + 1) * 8 + iv]) * (1 - fv) + xd(P.g_conv_disc[axle * NKC + (ib + 1) * 8 + iv + 1]) * fv;
+    return g0 * (1 - fb) + g1 * fb;
+}
+
+static void test_kconv_table_edges(void **state)
+{
+    (void)state;
+    const double speeds[] = { 0.0, 3.0, 25.0, 38.0, 65.0, 70.0, 90.0, 135.0 };
+    const double blank[4] = { 0.0, 0.6, 1.0, 1.3 };
+    for (size_t s = 0; s < sizeof speeds / sizeof speeds[0]; s++) {
+        asym(WT_EFFECT(BLANKING_COOLING), 1.0);
+        no_exchange();
+        for (int a = 0; a < 2; a++) {
+            for (int b = 0; b < 5; b++) {
+                for (int v = 0; v < 8; v++) { P.g_conv_disc[a * NKC + b * 8 + v] = dx(kc(a, b, v)); }
+            }
+        }
+        start(300.0);
+        for (int c = 0; c < 4; c++) { set_node(c, WT_NODE_DISC, 600.0); IN.blanking_frac[c] = dx(blank[c]); }
+        wheels(speeds[s], speeds[s], speeds[s], speeds[s]);
+        wt_model_step(&M, &IN);
+        /* beyond the table, air speed counts at 70 m/s; beyond WT_V_AIR_MAX_MS, there */
+        const double v_air = fmin(fabs(xd(M.v_x_ms)), WT_V_AIR_MAX_MS);
+        for (int c = 0; c < 4; c++) {
+            const int a = c / 2;
+            const double g = bilinear(a, v_air, fmin(fmax(blank[c], 0.0), 1.0));
+            const double want = g * (300.0 - 600.0) * gd(P.gain_disc[a]);
+            if (getenv("WT_TEST_MEASURE") != NULL) {
+                fprintf(stderr, "measure kconv rel %.3g of %.3g\n", fabs((node(c, WT_NODE_DISC) - 600.0) - want) / fabs(want), TOL_REL_K);
+            }
+            if (!(fabs((node(c, WT_NODE_DISC) - 600.0) - want) <= TOL_REL_K * fabs(want))) {
+                fail_msg("v %.0f m/s corner %d blanking %.2f: dT %.9g, want %.9g (g %.4f)",
+                         speeds[s], c, blank[c], node(c, WT_NODE_DISC) - 600.0, want, g);
+            }
+        }
+    }
+    /* blanking_cooling off: every duct counts as open, whatever the input */
+    asym(0, 1.0);
+    no_exchange();
+    for (int i = 0; i < 2 * NKC; i++) { P.g_conv_disc[i] = dx(kc(i / NKC, (i % NKC) / 8, i % 8)); }
+    start(300.0);
+    set_node(WT_RR, WT_NODE_DISC, 600.0);
+    IN.blanking_frac[WT_RR] = dx(1.0);
+    wheels(45.0, 45.0, 45.0, 45.0);
+    wt_model_step(&M, &IN);
+    near_change("open duct", node(WT_RR, WT_NODE_DISC) - 600.0,
+                bilinear(1, xd(M.v_x_ms), 0.0) * -300.0 * gd(P.gain_disc[1]));
+}
+
+/* Brake heat, radiation, conduction and exhaust, each with its own axle's
+ * parameters: every corner from the same state, expected per corner. */
+static void test_brake_and_exhaust_per_axle(void **state)
+{
+    (void)state;
+    asym(WT_EFFECT(BRAKE_RADIATION) | WT_EFFECT(BRAKE_CONDUCTION) | WT_EFFECT(EXHAUST_HEATING), 1.0);
+    no_exchange();
+    start(300.0);
+    for (int c = 0; c < 4; c++) {
+        set_node(c, WT_NODE_DISC, 700.0);
+        set_node(c, WT_NODE_RIM, 350.0);
+        set_node(c, WT_NODE_SURF, 320.0);
+    }
+    const double omega = 60.0;
+    for (int c = 0; c < 4; c++) { IN.omega_rad_s[c] = dx(omega); }
+    IN.p_brake_bar[0] = dx(20.0);
+    IN.p_brake_bar[1] = dx(12.0);
+    IN.throttle_frac = dx(0.75);
+    wt_model_step(&M, &IN);
+    for (int c = 0; c < 4; c++) {
+        const int a = c / 2;
+        const double q = xd(P.eta_disc[a]) * xd(IN.p_brake_bar[a]) * xd(P.brake_torque_per_bar[a]) * omega;
+        near("q_brake", wd(M.corner[c].loads.q_brake_w), q, TOL_W);
+        const double rad = xd(P.rad_disc_rim[a]) / 1099511627776.0 * (pow(350.0, 4) - pow(700.0, 4));
+        const double cond = xd(P.g_disc_rim[a]) * (350.0 - 700.0);
+        near_change("disc", node(c, WT_NODE_DISC) - 700.0, (q + rad + cond) * gd(P.gain_disc[a]));
+        near_change("rim", node(c, WT_NODE_RIM) - 350.0, -(rad + cond) * gd(P.gain_rim[0]));
+        const double exh = xd(P.g_exh_full[a]) * 0.75 * (xd(P.t_exh_k[0]) - 320.0);
+        near_change("surface (exhaust)", node(c, WT_NODE_SURF) - 320.0, exh * gd(P.gain_surf[0]));
+    }
+}
+
+int main(void)
+{
+    load_base();
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_imu_path),
+        cmocka_unit_test(test_no_imu_yaw_from_free_axle),
+        cmocka_unit_test(test_no_imu_accel_filter),
+        cmocka_unit_test(test_speed_rules),
+        cmocka_unit_test(test_loads_per_corner),
+        cmocka_unit_test(test_drive_and_brake_force),
+        cmocka_unit_test(test_sliding_and_friction_power),
+        cmocka_unit_test(test_sel_pressure_factor),
+        cmocka_unit_test(test_kconv_table_edges),
+        cmocka_unit_test(test_brake_and_exhaust_per_axle),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
