@@ -3,8 +3,9 @@
  * conservation of a closed corner, steady states against closed forms.
  *
  * Built twice (tests/c/tests.mk): reference build, where the expectations
- * hold to rounding; fixed build, where they hold to the documented Q-format
- * resolution.  Expectations are computed here from the parameter struct in
+ * hold to rounding; fixed build, where a one-tick change holds relative to
+ * the change (CHG_REL) and every other figure to about 3x its measured error.
+ * A node no flow reaches must keep its temperature exactly.  Expectations are computed here from the parameter struct in
  * use, in double, independently of the model's code path.
  */
 #include <math.h>
@@ -12,6 +13,8 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <cmocka.h>
 
@@ -24,8 +27,8 @@ static double wd(wt_w_t v) { return v; }
 static double gd(wt_gain_t g) { return g; }
 static double td(wt_tk_t t) { return t; }
 static double rd(wt_ratio_t r) { return r; }
-#define REL_TOL 1e-9
-#define ABS_TOL_K 1e-9
+#define CHG_REL 1e-9     /* a one-tick change, relative to the change */
+#define NEAR_TOL(tol, want) (1e-9 * (1.0 + fabs(want)))  /* any other quantity: to rounding */
 #else
 static double xd(wt_x_t v) { return (double)v / 65536.0; }
 static wt_x_t dx(double v) { return (wt_x_t)llround(v * 65536.0); }
@@ -33,8 +36,12 @@ static double wd(wt_w_t v) { return (double)v / 256.0; }
 static double gd(wt_gain_t g) { return (double)g / 1099511627776.0; }
 static double td(wt_tk_t t) { return (double)t / 281474976710656.0; }
 static double rd(wt_ratio_t r) { return (double)r / 4294967296.0; }
-#define REL_TOL 2e-4
-#define ABS_TOL_K 2e-4
+/* Fixed build, measured with WT_TEST_MEASURE=1: a one-tick change is off by
+ * at most 8.3e-5 of itself (Q23.8 powers times the Q-9.40 gain; the tread
+ * bulk and liner, with the smallest changes, worst); limit 3x.  Other limits: 3x the measured error,
+ * beside each check. */
+#define CHG_REL 2.5e-4
+#define NEAR_TOL(tol, want) (tol)
 #endif
 
 static wt_params_t base;
@@ -83,11 +90,22 @@ static void start(double t_k)
 static void set_node(int c, int node, double t_k) { M.corner[c].t_node[node] = wt_tk_from_x(dx(t_k)); }
 static double node(int c, int n) { return td(M.corner[c].t_node[n]); }
 
-static void assert_close(double got, double want, double abs_tol)
+/* WT_TEST_MEASURE=1 in the environment prints each check's error and limit. */
+static void check(int line, double got, double want, double tol)
 {
-    const double tol = abs_tol + REL_TOL * fabs(want);
-    if (fabs(got - want) > tol) { fail_msg("got %.9g, want %.9g (tol %.3g)", got, want, tol); }
+    if (getenv("WT_TEST_MEASURE") != NULL) {
+        fprintf(stderr, "measure line %d err %.3g tol %.3g rel %.3g\n", line, fabs(got - want), tol,
+                fabs(got - want) / fmax(fabs(want), 1e-300));
+    }
+    if (!(fabs(got - want) <= tol)) { fail_msg("line %d: got %.9g, want %.9g (tol %.3g)", line, got, want, tol); }
 }
+
+/* A quantity to an absolute limit (fixed build: tol; reference: rounding). */
+#define assert_near(got, want, tol) check(__LINE__, (got), (want), NEAR_TOL(tol, want))
+/* A one-tick temperature change, relative to the change itself. */
+#define assert_change(got, want) check(__LINE__, (got), (want), CHG_REL * fabs(want) + 1e-15)
+/* A node no flow reaches keeps its temperature exactly, in both builds. */
+#define assert_same(got, want) check(__LINE__, (got), (want), 0.0)
 
 /* [B] eqs 1, 2, 6: Q_in = eta * p * mu * A_pistons * r_disc * omega into the disc. */
 static void test_brake_friction_power(void **state)
@@ -99,11 +117,11 @@ static void test_brake_friction_power(void **state)
     IN.p_brake_bar[0] = dx(50.0);
     wt_model_step(&M, &IN);
     const double q = xd(P.eta_disc[0]) * 50.0 * xd(P.brake_torque_per_bar[0]) * 100.0;
-    assert_close(wd(M.corner[WT_FL].loads.q_brake_w), q, 0.01);
-    assert_close(node(WT_FL, WT_NODE_DISC) - 300.0, q * gd(P.gain_disc[0]), ABS_TOL_K);
+    assert_near(wd(M.corner[WT_FL].loads.q_brake_w), q, 5e-3);  /* measured 1.5e-3 W */
+    assert_change(node(WT_FL, WT_NODE_DISC) - 300.0, q * gd(P.gain_disc[0]));
     /* torque per bar is eq 2 of the car's front brake: mu * A * r * 1e5 */
-    assert_true(xd(P.brake_torque_per_bar[0]) > 1.0);
-    assert_close(node(WT_FR, WT_NODE_DISC), 300.0, ABS_TOL_K);  /* no omega: no heat */
+    check(__LINE__, xd(P.brake_torque_per_bar[0]), 1e5 * 0.45 * 18.74e-4 * 0.134, 1e-5);  /* 11.30 N*m/bar */
+    assert_same(node(WT_FR, WT_NODE_DISC), 300.0);  /* no omega: no heat */
 }
 
 /* [B] eq 7 with the k_conv lookup, bilinear in air speed and blanking. */
@@ -120,13 +138,13 @@ static void test_disc_convection_lookup(void **state)
     wt_model_step(&M, &IN);
     /* g(b, v) = 1 + 0.5 * (b_idx * NV + v_idx) is linear in both: exact at any point */
     const double g = 1.0 + 0.5 * (1.5 * WT_KCONV_NV + 2.5);
-    assert_close(node(WT_FL, WT_NODE_DISC) - 500.0, g * (300.0 - 500.0) * gd(P.gain_disc[0]), ABS_TOL_K);
+    assert_change(node(WT_FL, WT_NODE_DISC) - 500.0, g * (300.0 - 500.0) * gd(P.gain_disc[0]));
     /* blanking_cooling off: the duct counts as open (row 0) */
     P.effects[0] = 0;
     set_node(WT_FL, WT_NODE_DISC, 500.0);
     wt_model_step(&M, &IN);
     const double g_open = 1.0 + 0.5 * 2.5;
-    assert_close(node(WT_FL, WT_NODE_DISC) - 500.0, g_open * (300.0 - 500.0) * gd(P.gain_disc[0]), ABS_TOL_K);
+    assert_change(node(WT_FL, WT_NODE_DISC) - 500.0, g_open * (300.0 - 500.0) * gd(P.gain_disc[0]));
 }
 
 /* [B] eq 8: sigma (T_rim^4 - T_disc^4) / k_geom, leaving the disc, reaching the rim. */
@@ -140,8 +158,8 @@ static void test_radiation(void **state)
     wt_model_step(&M, &IN);
     const double p = xd(P.rad_disc_rim[1]) / 1099511627776.0 * (pow(350.0, 4) - pow(800.0, 4));
     assert_true(p < -500.0);  /* a hot disc loses a kilowatt or so */
-    assert_close(node(WT_RL, WT_NODE_DISC) - 800.0, p * gd(P.gain_disc[1]), ABS_TOL_K);
-    assert_close(node(WT_RL, WT_NODE_RIM) - 350.0, -p * gd(P.gain_rim[0]), ABS_TOL_K);
+    assert_change(node(WT_RL, WT_NODE_DISC) - 800.0, p * gd(P.gain_disc[1]));
+    assert_change(node(WT_RL, WT_NODE_RIM) - 350.0, -p * gd(P.gain_rim[0]));
 }
 
 /* [B] eq 9: k_cond (T_rim - T_disc). */
@@ -154,8 +172,8 @@ static void test_conduction(void **state)
     set_node(WT_FR, WT_NODE_DISC, 600.0);
     wt_model_step(&M, &IN);
     const double p = xd(P.g_disc_rim[0]) * (300.0 - 600.0);
-    assert_close(node(WT_FR, WT_NODE_DISC) - 600.0, p * gd(P.gain_disc[0]), ABS_TOL_K);
-    assert_close(node(WT_FR, WT_NODE_RIM) - 300.0, -p * gd(P.gain_rim[0]), ABS_TOL_K);
+    assert_change(node(WT_FR, WT_NODE_DISC) - 600.0, p * gd(P.gain_disc[0]));
+    assert_change(node(WT_FR, WT_NODE_RIM) - 300.0, -p * gd(P.gain_rim[0]));
 }
 
 /* rim <-> gas, h growing with speed; and the ideal gas law at constant volume. */
@@ -172,12 +190,12 @@ static void test_rim_to_gas_and_gas_law(void **state)
     wt_model_step(&M, &IN);
     const double g = xd(P.g_rim_gas0[0]) + xd(P.g_rim_gas_per_v[0]) * v;
     const double p = g * (360.0 - 300.0);
-    assert_close(node(WT_RR, WT_NODE_GAS) - 300.0, p * gd(P.gain_gas[0]), ABS_TOL_K);
+    assert_change(node(WT_RR, WT_NODE_GAS) - 300.0, p * gd(P.gain_gas[0]));
     /* p_abs / T constant: started at 160 kPa gauge and 300 K */
     wt_corner_out_t o;
     wt_model_output(&M, WT_RR, &o);
     const double p_abs0 = 160.0 + xd(P.p_atm_kpa[0]);
-    assert_close(xd(o.p_gauge_kpa), p_abs0 * node(WT_RR, WT_NODE_GAS) / 300.0 - xd(P.p_atm_kpa[0]), 2e-3);
+    assert_near(xd(o.p_gauge_kpa), p_abs0 * node(WT_RR, WT_NODE_GAS) / 300.0 - xd(P.p_atm_kpa[0]), 3e-5);  /* 8.4e-6 kPa */
 }
 
 /* [T] eqs 5-8: conduction surface-bulk-liner, convection liner-gas. */
@@ -196,10 +214,10 @@ static void test_tyre_layers(void **state)
     const double p_bs = xd(P.g_bulk_surf[0]) * (330.0 - 340.0);
     const double p_lb = xd(P.g_liner_bulk[0]) * (320.0 - 330.0);
     const double p_gl = xd(P.g_liner_gas0[0]) * (300.0 - 320.0);
-    assert_close(node(WT_FL, WT_NODE_SURF) - 340.0, p_bs * gd(P.gain_surf[0]), ABS_TOL_K);
-    assert_close(node(WT_FL, WT_NODE_BULK) - 330.0, (p_lb - p_bs) * gd(P.gain_bulk[0]), ABS_TOL_K);
-    assert_close(node(WT_FL, WT_NODE_LINER) - 320.0, (p_gl - p_lb) * gd(P.gain_liner[0]), ABS_TOL_K);
-    assert_close(node(WT_FL, WT_NODE_GAS) - 300.0, -p_gl * gd(P.gain_gas[0]), ABS_TOL_K);
+    assert_change(node(WT_FL, WT_NODE_SURF) - 340.0, p_bs * gd(P.gain_surf[0]));
+    assert_change(node(WT_FL, WT_NODE_BULK) - 330.0, (p_lb - p_bs) * gd(P.gain_bulk[0]));
+    assert_change(node(WT_FL, WT_NODE_LINER) - 320.0, (p_gl - p_lb) * gd(P.gain_liner[0]));
+    assert_change(node(WT_FL, WT_NODE_GAS) - 300.0, -p_gl * gd(P.gain_gas[0]));
 }
 
 /* road conduction over the patch and speed-dependent forced convection. */
@@ -217,7 +235,7 @@ static void test_road_and_air(void **state)
     wt_model_step(&M, &IN);
     const double p = xd(P.g_road[0]) * 20.0
                      + (xd(P.g_surf_air0[0]) + xd(P.g_surf_air_per_v[0]) * v) * (290.0 - 300.0);
-    assert_close(node(WT_RL, WT_NODE_SURF) - 300.0, p * gd(P.gain_surf[0]), ABS_TOL_K);
+    assert_change(node(WT_RL, WT_NODE_SURF) - 300.0, p * gd(P.gain_surf[0]));
 }
 
 /* [T] FP = |Fx| |v_slide_long| + |Fy| v_slide_lat, tread share; Fz from load transfer. */
@@ -236,15 +254,15 @@ static void test_friction_power_and_loads(void **state)
     wt_model_step(&M, &IN);
     const wt_corner_loads_t *ld = &M.corner[WT_FL].loads;
     const double fz = xd(P.fz_static_n[0]) + xd(P.fz_per_ax[0]) * 8.0 - xd(P.fz_per_ay[0]) * 6.0;
-    assert_close(xd(ld->fz_n), fz, 0.05);
+    assert_near(xd(ld->fz_n), fz, 2e-5);  /* exact; one Q16.16 LSB */
     const double fx = -30.0 * xd(P.brake_torque_per_bar[0]) * xd(P.inv_r_tyre_per_m[0]);
-    assert_close(xd(ld->fx_n), fx, 0.05);
+    assert_near(xd(ld->fx_n), fx, 2e-5);  /* 3.3e-8 N */
     const double fy = 6.0 * fz * xd(P.inv_g_s2_per_m[0]);
-    assert_close(xd(ld->fy_n), fy, 0.1);
+    assert_near(xd(ld->fy_n), fy, 2e-5);  /* 5.2e-6 N */
     const double v_lat = 30.0 * 6.0 * xd(P.alpha_per_ay[0]);
     const double fp = xd(P.fp_to_tyre[0]) * (fabs(fx) * 1.5 + fy * v_lat);
-    assert_close(wd(ld->q_fp_w), fp, 0.1);
-    assert_close(node(WT_FL, WT_NODE_SURF) - 300.0, wd(ld->q_fp_w) * gd(P.gain_surf[0]), ABS_TOL_K);
+    assert_near(wd(ld->q_fp_w), fp, 6e-3);  /* 2.0e-3 W */
+    assert_change(node(WT_FL, WT_NODE_SURF) - 300.0, wd(ld->q_fp_w) * gd(P.gain_surf[0]));
     /* the outer (right) front wheel carries more than the inner one */
     assert_true(xd(M.corner[WT_FR].loads.fz_n) > xd(ld->fz_n));
 }
@@ -261,9 +279,9 @@ static void test_strain_energy_loss(void **state)
     const wt_corner_loads_t *ld = &M.corner[WT_RR].loads;
     const double fz = xd(P.fz_static_n[1]);
     const double sel = rd(P.sel_coeff[1]) * fz * v;  /* at p = p_nom */
-    assert_close(wd(ld->q_sel_w), sel, 0.05);
-    assert_close(node(WT_RR, WT_NODE_BULK) - 300.0, sel * (1.0 - xd(P.sel_to_liner[0])) * gd(P.gain_bulk[0]), ABS_TOL_K);
-    assert_close(node(WT_RR, WT_NODE_LINER) - 300.0, sel * xd(P.sel_to_liner[0]) * gd(P.gain_liner[0]), ABS_TOL_K);
+    assert_near(wd(ld->q_sel_w), sel, 5e-3);  /* 1.6e-3 W */
+    assert_change(node(WT_RR, WT_NODE_BULK) - 300.0, sel * (1.0 - xd(P.sel_to_liner[0])) * gd(P.gain_bulk[0]));
+    assert_change(node(WT_RR, WT_NODE_LINER) - 300.0, sel * xd(P.sel_to_liner[0]) * gd(P.gain_liner[0]));
 }
 
 /* [T] eq 13: exhaust gas heats the rear treads with the throttle. */
@@ -276,8 +294,8 @@ static void test_exhaust_heating(void **state)
     wt_model_step(&M, &IN);
     const double p = xd(P.g_exh_full[1]) * 0.5 * (xd(P.t_exh_k[0]) - 300.0);
     assert_true(p > 1.0);
-    assert_close(node(WT_RL, WT_NODE_SURF) - 300.0, p * gd(P.gain_surf[0]), ABS_TOL_K);
-    assert_close(node(WT_FL, WT_NODE_SURF), 300.0, ABS_TOL_K);  /* fronts untouched */
+    assert_change(node(WT_RL, WT_NODE_SURF) - 300.0, p * gd(P.gain_surf[0]));
+    assert_same(node(WT_FL, WT_NODE_SURF), 300.0);  /* fronts untouched */
 }
 
 /* [T] eqs 9-12: sidewall nodes between outside air and the gas. */
@@ -290,9 +308,9 @@ static void test_sidewall(void **state)
     wt_model_step(&M, &IN);
     const double p_gas = xd(P.g_side_gas[0]) * (300.0 - 330.0);
     const double p_cond = xd(P.g_side_cond[0]) * (330.0 - 300.0);
-    assert_close(node(WT_FL, WT_NODE_GAS) - 300.0, -p_gas * gd(P.gain_gas[0]), ABS_TOL_K);
-    assert_close(node(WT_FL, WT_NODE_SIDE_SURF) - 300.0, p_cond * gd(P.gain_side_surf[0]), ABS_TOL_K);
-    assert_close(node(WT_FL, WT_NODE_SIDE_BULK) - 330.0, (p_gas - p_cond) * gd(P.gain_side_bulk[0]), ABS_TOL_K);
+    assert_change(node(WT_FL, WT_NODE_GAS) - 300.0, -p_gas * gd(P.gain_gas[0]));
+    assert_change(node(WT_FL, WT_NODE_SIDE_SURF) - 300.0, p_cond * gd(P.gain_side_surf[0]));
+    assert_change(node(WT_FL, WT_NODE_SIDE_BULK) - 330.0, (p_gas - p_cond) * gd(P.gain_side_bulk[0]));
 }
 
 /* With sidewall_heating the sidewall bulk takes its share of SEL from the tread bulk. */
@@ -307,9 +325,9 @@ static void test_sidewall_sel_share(void **state)
     const double sel = wd(M.corner[WT_FL].loads.q_sel_w);
     const double to_side = xd(P.sel_to_side[0]), to_liner = xd(P.sel_to_liner[0]);
     assert_true(sel > 100.0 && to_side > 0.0);
-    assert_close(node(WT_FL, WT_NODE_SIDE_BULK) - 300.0, sel * to_side * gd(P.gain_side_bulk[0]), ABS_TOL_K);
-    assert_close(node(WT_FL, WT_NODE_BULK) - 300.0, sel * (1.0 - to_liner - to_side) * gd(P.gain_bulk[0]), ABS_TOL_K);
-    assert_close(node(WT_FL, WT_NODE_LINER) - 300.0, sel * to_liner * gd(P.gain_liner[0]), ABS_TOL_K);
+    assert_change(node(WT_FL, WT_NODE_SIDE_BULK) - 300.0, sel * to_side * gd(P.gain_side_bulk[0]));
+    assert_change(node(WT_FL, WT_NODE_BULK) - 300.0, sel * (1.0 - to_liner - to_side) * gd(P.gain_bulk[0]));
+    assert_change(node(WT_FL, WT_NODE_LINER) - 300.0, sel * to_liner * gd(P.gain_liner[0]));
 }
 
 /* tpms_lag: the reported gas temperature follows the gas with tau = C/G. */
@@ -326,8 +344,8 @@ static void test_tpms_lag(void **state)
     wt_model_output(&M, WT_FL, &o);
     /* after one time constant, 1 - 1/e of the step (explicit Euler: (1 - dt/tau)^n) */
     const double want = 300.0 + 10.0 * (1.0 - pow(1.0 - 0.01 / tau_s, n));
-    assert_close(xd(o.t_gas_k), want, 2e-3);
-    assert_close(node(WT_FL, WT_NODE_GAS), 310.0, ABS_TOL_K);  /* an observer: gas untouched */
+    check(__LINE__, xd(o.t_gas_k), want, 4e-6);  /* fixed 1.3e-6 K, reference 3e-13 K */
+    assert_same(node(WT_FL, WT_NODE_GAS), 310.0);  /* an observer: gas untouched */
 }
 
 /* Closed corner: internal links only, no sources, no losses: heat constant. */
@@ -354,12 +372,12 @@ static void test_energy_conservation(void **state)
     assert_true(node(WT_FL, WT_NODE_DISC) < 600.0);  /* it did exchange heat */
     assert_true(node(WT_FL, WT_NODE_GAS) > 300.5);
 #ifdef WT_REFERENCE_DOUBLE
-    assert_close(wt_model_corner_heat_j(&M, WT_FL), heat1, 1e-6);
-    assert_close(heat1, heat0, 1e-6 * heat0);
+    check(__LINE__, wt_model_corner_heat_j(&M, WT_FL), heat1, 1e-6);
+    check(__LINE__, heat1, heat0, 3e-14 * heat0);  /* measured 7.8e-15 of it */
 #else
     /* fixed: each flow is applied with both signs; only the Q48 rounding of
      * P * gain per node remains: far below 1 mK of mean temperature */
-    assert_close(heat1, heat0, 1e-3 * c_sum);
+    check(__LINE__, heat1, heat0, 1e-9 * c_sum);  /* measured 0: the gains multiply exactly */
 #endif
 }
 
@@ -376,7 +394,7 @@ static void test_steady_state_disc(void **state)
     IN.p_brake_bar[0] = dx(p_bar);
     const double q = xd(P.eta_disc[0]) * p_bar * xd(P.brake_torque_per_bar[0]) * omega;
     for (int i = 0; i < 100 * 1200; i++) { wt_model_step(&M, &IN); }  /* 20 tau */
-    assert_close(node(WT_FL, WT_NODE_DISC), 300.0 + q / g, 2e-3);
+    check(__LINE__, node(WT_FL, WT_NODE_DISC), 300.0 + q / g, 1.5e-6);  /* fixed 5e-7 K, reference 1e-8 K */
 }
 
 /* Tyre chain losing heat only at the surface, to air and road:
@@ -395,9 +413,10 @@ static void test_steady_state_tyre(void **state)
     const double ga = xd(P.g_surf_air0[0]), gr = xd(P.g_road[0]);
     const double t_ss = (ga * 290.0 + gr * 320.0) / (ga + gr);
     for (int i = 0; i < 100 * 6000; i++) { wt_model_step(&M, &IN); }
-    assert_close(node(WT_FL, WT_NODE_SURF), t_ss, 5e-3);
-    assert_close(node(WT_FL, WT_NODE_LINER), t_ss, 5e-3);
-    assert_close(node(WT_FL, WT_NODE_GAS), t_ss, 5e-3);
+    /* not quite settled after 6000 s (the residual, same in both builds, is most of the error) */
+    check(__LINE__, node(WT_FL, WT_NODE_SURF), t_ss, 2e-3);  /* 6.7e-4 K */
+    check(__LINE__, node(WT_FL, WT_NODE_LINER), t_ss, 6e-3);  /* 1.9e-3 K */
+    check(__LINE__, node(WT_FL, WT_NODE_GAS), t_ss, 6.5e-3);  /* 2.1e-3 K */
 }
 
 /* Saturation, not wrap: with the largest inputs the DBC allows and nothing to
