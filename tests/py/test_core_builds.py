@@ -1,7 +1,9 @@
 """The two builds of firmware/core through ctypes, and the parameter files.
 
 - fixed vs double agreement over a one-hour session (issue 2 §7, targets
-  0.05 degC liner and 0.5 mbar pressure);
+  0.05 degC liner and 0.5 mbar pressure), and over ten minutes with every
+  effect on and off, with and without the IMU: all seven outputs, limits
+  about 3x the measured difference, each far below what a stuck model misses;
 - car/parameter files: a missing, mistyped or ill-typed key is one clear
   error naming file, line and field; paramgen exits non-zero and keeps its
   output file;
@@ -42,6 +44,37 @@ def hour_session():
     return session
 
 
+# Largest |fixed - double| measured over all four corners (values in CSV
+# units: degC, bar); the limits are about 3x these.
+OUTPUTS = ("TLinerPred", "pTyrePred", "TGasPred", "TDiscPred", "TRimPred", "TBulkPred", "TSurfPred")
+# one hour, default effects, IMU: measured 0.0057, 1.65e-5, 0.0019, 0.025, 0.0079, 0.0076, 0.0071
+HOUR_LIMITS = dict(zip(OUTPUTS, (0.017, 5e-5, 6e-3, 0.08, 0.024, 0.023, 0.021)))
+# ten minutes, every effect configuration below, worst of them:
+# with the IMU  0.0038, 2.7e-5, 0.0031, 0.027, 0.0043, 0.0055, 0.0082
+# without it    0.035, 2.2e-4, 0.026, 0.027, 0.0083, 0.071, 0.90 -- the wheel-speed
+#   yaw estimate reaches 31 m/s^2 of lateral acceleration under braking in this
+#   session, and Fy then saturates at the Q16.16 top (32768 N) in the fixed build
+#   (an estimator limit, reported on issue 13), which moves the tread surface
+LIMITS = {
+    "imu": dict(zip(OUTPUTS, (0.012, 9e-5, 0.01, 0.08, 0.013, 0.017, 0.025))),
+    "no_imu": dict(zip(OUTPUTS, (0.1, 7e-4, 0.08, 0.08, 0.025, 0.21, 2.7))),
+}
+
+
+def max_diff(fix: dict, ref: dict, out: str) -> float:
+    return max(float(np.nanmax(np.abs(fix[f"{out}{c}"] - ref[f"{out}{c}"]))) for c in CORNERS)
+
+
+def stuck_diff(ref: dict, out: str) -> float:
+    """What a model that never moves from its first prediction would score."""
+    worst = []
+    for c in CORNERS:
+        v = ref[f"{out}{c}"]
+        first = v[~np.isnan(v)][0]
+        worst.append(float(np.nanmax(np.abs(v - first))))
+    return min(worst)
+
+
 def test_fixed_matches_double_over_one_hour(hour_session):
     phys = load_phys(CAR, PARAMS)
     ref = Model(phys, "ref").run(hour_session)
@@ -50,14 +83,51 @@ def test_fixed_matches_double_over_one_hour(hour_session):
     for c in CORNERS:
         live = ~np.isnan(ref[f"TLinerPred{c}"])
         assert live.mean() > 0.99
-        # the session heats the tyres: the comparison is not of two flat lines
-        assert np.nanmax(ref[f"TLinerPred{c}"]) - np.nanmin(ref[f"TLinerPred{c}"]) > 10.0
-        d_liner = np.nanmax(np.abs(fix[f"TLinerPred{c}"] - ref[f"TLinerPred{c}"]))
-        d_p_mbar = 1000.0 * np.nanmax(np.abs(fix[f"pTyrePred{c}"] - ref[f"pTyrePred{c}"]))
-        d_disc = np.nanmax(np.abs(fix[f"TDiscPred{c}"] - ref[f"TDiscPred{c}"]))
-        assert d_liner <= 0.05, (c, d_liner)
-        assert d_p_mbar <= 0.5, (c, d_p_mbar)
-        assert d_disc <= 0.5, (c, d_disc)
+    for out in OUTPUTS:
+        d = max_diff(fix, ref, out)
+        assert d <= HOUR_LIMITS[out], (out, d)
+        # a fixed build stuck at its start would fail by far
+        assert stuck_diff(ref, out) > 100 * HOUR_LIMITS[out], out
+    # issue 2's targets: 0.05 degC liner, 0.5 mbar
+    assert max_diff(fix, ref, "TLinerPred") <= 0.05
+    assert 1000.0 * max_diff(fix, ref, "pTyrePred") <= 0.5
+
+
+@pytest.fixture(scope="module")
+def ten_minutes(hour_session):
+    with_imu = {k: hour_session[k][:60000] for k in hour_session.names}
+    # without the IMU the estimator takes accelerations and yaw from the wheels
+    no_imu = {k: v for k, v in with_imu.items() if k not in ("aLong", "aLat", "yawRate")}
+    return {"imu": with_imu, "no_imu": no_imu}
+
+
+def effect_configs() -> dict[str, dict[str, bool]]:
+    names = library("ref").effect_names
+    default = load_phys(CAR, PARAMS).effects()
+    configs = {"default": {}, "all_on": {f"effects.{e}": True for e in names},
+               "all_off": {f"effects.{e}": False for e in names}}
+    for e in names:
+        configs[f"{e}_{'off' if default[e] else 'on'}"] = {f"effects.{e}": not default[e]}
+    return configs
+
+
+@pytest.mark.parametrize("imu", ["imu", "no_imu"])
+@pytest.mark.parametrize("config", list(effect_configs()))
+def test_fixed_matches_double_every_effect(ten_minutes, config, imu):
+    """All seven outputs, each effect switched from its default, all on, all
+    off; with and without the IMU."""
+    session = ten_minutes[imu]
+    phys = load_phys(CAR, PARAMS, effect_configs()[config])
+    ref = Model(phys, "ref").run(session)
+    fix = Model(phys, "fix").run(session)
+    assert (fix["aLatVehicle"] != 0).any()
+    for out in OUTPUTS:
+        d = max_diff(fix, ref, out)
+        assert d <= LIMITS[imu][out], (config, imu, out, d)
+        # the limit is far below how much the output moves whenever it moves
+        # (all effects off leaves the tyre nodes flat: nothing to fall short of)
+        moved = stuck_diff(ref, out)
+        assert moved > 3 * LIMITS[imu][out] or (config == "all_off" and out != "TDiscPred"), (config, out, moved)
 
 
 def test_effects_switch_terms(hour_session):
@@ -114,6 +184,14 @@ def test_car_wrong_type_and_bad_value(tmp_path):
     with pytest.raises(WheelthermError) as e:
         load_phys(neg).compile()
     assert e.value.field == "vehicle.mass_kg" and "> 0" in e.value.message
+
+
+def test_brake_check_names_its_section(tmp_path):
+    car = write(tmp_path, "car.toml", car_text(replace=("piston_area_cm2 = 17.62", "piston_area_cm2 = -1.0")))
+    with pytest.raises(WheelthermError) as e:
+        load_phys(car).compile()
+    assert e.value.field == "brake.rear.piston_area_cm2" and e.value.message == "must be > 0"
+    assert e.value.path == str(car)
 
 
 def test_params_unknown_section_and_table_shape(tmp_path):
