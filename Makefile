@@ -62,5 +62,14 @@ $(BUILD)/bench/bench_core: tools/bench/bench_core.c $(CORE_SRC) firmware/core/*.
 bench: build $(BUILD)/bench/bench_core
 	$(PY) tools/bench.py
 
+# --- mutation score (issue 13): universalmutator over firmware/core and
+# firmware/app against the C tests, mutmut over the host log readers; a seeded
+# sample per file (tools/mutate.py --help).  Writes build/mutation/results.json.
+.PHONY: mutate
+mutate: build $(VENV)/.mutate-installed
+	nice -n 19 $(PY) tools/mutate.py --host $(MUTATE_ARGS)
+$(VENV)/.mutate-installed: host/pyproject.toml | setup
+	$(VENV)/bin/pip install -q -e "host[mutate]" && touch $@
+
 clean:
 	rm -rf $(BUILD)

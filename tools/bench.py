@@ -10,6 +10,8 @@ Figures (targets from issue 2 in brackets; reported met or not):
     (wheeltherm.replay.bench_replay, inside tools/vcan-run)
   diagnose of a 20-minute session: wall time                [< 60 s]
     (tools/bench_diagnose.py)
+  mutation score per directory, from the last `make mutate`   [>= 90 % firmware/]
+    (read from build/mutation/results.json, not run here: it takes tens of minutes)
 Further sections can be merged with --section NAME=JSONFILE.
 """
 
@@ -107,6 +109,25 @@ def diagnose_bench() -> dict:
         return json.loads(out.read_text())
 
 
+MUTATION_RESULTS = REPO / "build" / "mutation" / "results.json"
+
+
+def mutation_score() -> dict:
+    """The last `make mutate` (tools/mutate.py): mutation runs take tens of
+    minutes, so the bench reads their results instead of running them."""
+    if not MUTATION_RESULTS.exists():
+        return {"note": "no build/mutation/results.json: run `make mutate`"}
+    r = json.loads(MUTATION_RESULTS.read_text())
+    figures = {f"{d}.score": v["score"] for d, v in r["directories"].items()}
+    figures.update({f"{d}.killed_of_valid": f"{v['killed']}/{v['killed'] + v['survived']}"
+                    for d, v in r["directories"].items()})
+    if "host" in r and "score" in r["host"]:
+        figures[f"{r['host']['file']}.score"] = r["host"]["score"]
+    figures["sampling_per_file"] = r["sampling"]["per_file"]
+    figures["age_h"] = round((time.time() - MUTATION_RESULTS.stat().st_mtime) / 3600.0, 1)
+    return figures
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="wheeltherm benchmark")
     ap.add_argument("--session", type=Path, default=REPO / "data" / "sample_session.csv")
@@ -124,6 +145,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_replay:
         results["replay_vcan"] = replay_bench()
     results["diagnose_20min"] = diagnose_bench()
+    results["mutation"] = mutation_score()
     for spec in args.section:
         name, _, path = spec.partition("=")
         results[name] = json.loads(Path(path).read_text())

@@ -42,7 +42,7 @@
 #define MAX_KEYS 160
 #define MAX_VALS 40
 typedef struct {
-    char name[80];          /* "brake_front.pad_mu" (schema spelling) */
+    char name[128];         /* "brake_front.pad_mu" (schema spelling) */
     double v[MAX_VALS];
     int n;
 } toml_kv_t;

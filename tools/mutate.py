@@ -1,0 +1,366 @@
+#!/usr/bin/env python3
+"""`make mutate`: mutation score of firmware/core and firmware/app against the
+fast C tests (universalmutator), and of the host log readers against their
+pytest file (mutmut).
+
+C part.  universalmutator (PyPI) writes every mutant of each source file;
+mutants that change only a comment are dropped, identical ones merged, and a
+seeded sample is drawn per file (--per-file; the whole set with 0).  Each
+mutant is compiled like the tests (-Werror, UBSan, both builds) into only the
+objects it touches, linked into the test binaries that use them, and those
+are run (tests/c/test_*.c, the same binaries as `make test-c`).  A mutant that
+does not compile is stillborn and not counted; one that fails or crashes a
+test, or runs past the time limit, is killed; one that passes every test
+survived.  The score is killed / (killed + survived) per directory.
+
+Python part (--host): mutmut over host/wheeltherm/logio.py (the CAN log
+readers and writers) against tests/py/test_logio.py, in a scratch copy laid
+out as mutmut expects; a seeded sample (--host-sample).
+
+Writes build/mutation/results.json (read by tools/bench.py) and prints the
+score and every surviving mutant.  Runs at nice 19, one mutant at a time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import hashlib
+import json
+import logging
+import os
+import random
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+VENV_BIN = REPO / ".venv" / "bin"
+GEN = REPO / "build" / "gen"
+OUT = REPO / "build" / "mutation"
+log = logging.getLogger("mutate")
+
+CC = os.environ.get("CC", "cc")
+CWARN = ["-Wall", "-Wextra", "-Wconversion", "-Werror", "-std=c11", "-pedantic"]
+CFLAGS = ["-O1", "-g0", "-fsanitize=undefined", "-fno-sanitize-recover=undefined"]
+REF = ["-DWT_REFERENCE_DOUBLE"]
+TEST_TIMEOUT_S = 60
+
+CORE = ["firmware/core/wt_model.c", "firmware/core/wt_params.c"]
+APP = ["firmware/app/wt_app.c", "firmware/app/wt_inputs.c", "firmware/app/wt_crc.c"]
+GENERATED = [str(GEN / "wt_params_table.c"), str(GEN / "wheeltherm_can.c")]
+MUTATED = CORE + ["firmware/core/wt_num.h"] + APP
+
+
+@dataclass
+class Obj:
+    """One translation unit in one build (ref or fix)."""
+    src: str
+    ref: bool
+
+    @property
+    def key(self) -> str:
+        return f"{Path(self.src).stem}_{'ref' if self.ref else 'fix'}"
+
+
+def test_binaries() -> dict[str, list[Obj]]:
+    """Test binary -> its objects, as tests/c/tests.mk builds them."""
+    bins: dict[str, list[Obj]] = {}
+    for t in sorted((REPO / "tests" / "c").glob("test_*.c")):
+        src = str(t.relative_to(REPO))
+        name = t.stem
+        if name.startswith("test_core_"):
+            bins[name + "_ref"] = [Obj(src, True)] + [Obj(s, True) for s in CORE]
+            bins[name + "_fix"] = [Obj(src, False)] + [Obj(s, False) for s in CORE] + [Obj(GENERATED[0], False)]
+        elif name.startswith("test_params_"):
+            bins[name] = [Obj(src, True)] + [Obj(s, True) for s in CORE]
+        elif name == "test_num":
+            bins[name] = [Obj(src, False)]
+        else:
+            bins[name] = ([Obj(src, False)] + [Obj(s, False) for s in CORE + APP]
+                          + [Obj(g, False) for g in GENERATED])
+    return bins
+
+
+def compile_obj(o: Obj, src_path: Path, out: Path, inc_root: Path) -> bool:
+    inc = [f"-I{inc_root / 'firmware/core'}", f"-I{inc_root / 'firmware/app'}", f"-I{GEN}",
+           f"-I{REPO / 'tests/c'}"]
+    cmd = [CC, *CWARN, *CFLAGS, *(REF if o.ref else []), *inc, "-c", str(src_path), "-o", str(out)]
+    return subprocess.run(cmd, cwd=REPO, capture_output=True).returncode == 0
+
+
+def link(objs: list[Path], out: Path) -> bool:
+    cmd = [CC, *CFLAGS, *map(str, objs), "-lcmocka", "-lm", "-o", str(out)]
+    return subprocess.run(cmd, capture_output=True).returncode == 0
+
+
+def run_test(binary: Path) -> bool:
+    """True if the test binary passes."""
+    try:
+        r = subprocess.run([str(binary)], cwd=REPO, capture_output=True, timeout=TEST_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        return False
+    return r.returncode == 0
+
+
+def strip_comments(text: str) -> str:
+    text = re.sub(r"/\*.*?\*/", " ", text, flags=re.S)
+    text = re.sub(r"//[^\n]*", " ", text)
+    return re.sub(r"\s+", " ", text).strip()
+
+
+@dataclass
+class Mutant:
+    file: str
+    path: Path
+    line: int = 0
+    before: str = ""
+    after: str = ""
+    status: str = ""
+
+
+@dataclass
+class Result:
+    generated: int = 0
+    comment_only: int = 0
+    duplicate: int = 0
+    sampled: int = 0
+    stillborn: int = 0
+    killed: int = 0
+    survived: list = field(default_factory=list)
+
+
+def generate(src: str, work: Path) -> list[Mutant]:
+    d = work / (Path(src).name + ".mutants")
+    d.mkdir(parents=True)
+    subprocess.run([str(VENV_BIN / "mutate"), str(REPO / src), "c", "--noCheck", "--mutantDir", str(d)],
+                   cwd=work, check=True, capture_output=True)
+    return [Mutant(src, p) for p in sorted(d.iterdir())]
+
+
+def describe(m: Mutant, original: list[str]) -> None:
+    new = m.path.read_text().splitlines()
+    for op in difflib.SequenceMatcher(a=original, b=new, autojunk=False).get_opcodes():
+        if op[0] != "equal":
+            m.line = op[1] + 1
+            m.before = " ".join(original[op[1]:op[2]]).strip()
+            m.after = " ".join(new[op[3]:op[4]]).strip()
+            return
+
+
+class Builder:
+    """Objects of the unmutated tree, built once; a mutant rebuilds what it touches."""
+
+    def __init__(self, work: Path) -> None:
+        self.work = work
+        self.base = work / "base"
+        self.base.mkdir()
+        self.bins = test_binaries()
+        self.objs = {o.key: o for objs in self.bins.values() for o in objs}
+        for o in self.objs.values():
+            if not compile_obj(o, REPO / o.src, self.base / f"{o.key}.o", REPO):
+                raise SystemExit(f"mutate: the unmutated tree does not compile ({o.src})")
+        for name, objs in self.bins.items():
+            exe = self.base / name
+            if not link([self.base / f"{o.key}.o" for o in objs], exe) or not run_test(exe):
+                raise SystemExit(f"mutate: {name} fails on the unmutated tree: fix that first")
+
+    def try_mutant(self, m: Mutant) -> str:
+        mdir = self.work / "m"
+        shutil.rmtree(mdir, ignore_errors=True)
+        mdir.mkdir()
+        rebuilt: dict[str, Path] = {}
+        if m.file.endswith(".h"):
+            # a header: a private copy of the firmware tree, everything recompiled from it
+            tree = mdir / "tree"
+            shutil.copytree(REPO / "firmware", tree / "firmware")
+            shutil.copy(m.path, tree / m.file)
+            for key, o in self.objs.items():
+                src = tree / o.src if o.src.startswith("firmware/") else REPO / o.src
+                if not compile_obj(o, src, mdir / f"{key}.o", tree):
+                    return "stillborn"
+                rebuilt[key] = mdir / f"{key}.o"
+        else:
+            src = mdir / Path(m.file).name
+            shutil.copy(m.path, src)
+            for key, o in self.objs.items():
+                if o.src == m.file:
+                    if not compile_obj(o, src, mdir / f"{key}.o", REPO):
+                        return "stillborn"
+                    rebuilt[key] = mdir / f"{key}.o"
+        for name, objs in self.bins.items():
+            if not any(o.key in rebuilt for o in objs):
+                continue
+            exe = mdir / name
+            if not link([rebuilt.get(o.key, self.base / f"{o.key}.o") for o in objs], exe):
+                return "stillborn"
+            if not run_test(exe):
+                return "killed"
+        return "survived"
+
+
+def c_mutation(per_file: int, seed: int, only: list[str] | None) -> dict:
+    results: dict[str, Result] = {}
+    survivors = []
+    with tempfile.TemporaryDirectory(prefix="wt-mutate-") as tmp:
+        work = Path(tmp)
+        builder = Builder(work)
+        for src in MUTATED:
+            if only and src not in only:
+                continue
+            directory = str(Path(src).parent)
+            r = results.setdefault(directory, Result())
+            original_text = (REPO / src).read_text()
+            original = original_text.splitlines()
+            base_code = strip_comments(original_text)
+            mutants = generate(src, work)
+            r.generated += len(mutants)
+            seen: set[str] = set()
+            kept: list[Mutant] = []
+            for m in mutants:
+                text = m.path.read_text()
+                code = strip_comments(text)
+                if code == base_code:
+                    r.comment_only += 1
+                    continue
+                h = hashlib.sha1(code.encode()).hexdigest()
+                if h in seen:
+                    r.duplicate += 1
+                    continue
+                seen.add(h)
+                kept.append(m)
+            if per_file and len(kept) > per_file:
+                kept = random.Random(f"{seed}:{src}").sample(kept, per_file)
+            r.sampled += len(kept)
+            t0 = time.monotonic()
+            for i, m in enumerate(kept):
+                describe(m, original)
+                m.status = builder.try_mutant(m)
+                if m.status == "stillborn":
+                    r.stillborn += 1
+                elif m.status == "killed":
+                    r.killed += 1
+                else:
+                    r.survived.append(m)
+                    survivors.append({"file": m.file, "line": m.line, "before": m.before, "after": m.after})
+                if sys.stderr.isatty():
+                    print(f"\r{src}: {i + 1}/{len(kept)}", end="", file=sys.stderr)
+            if sys.stderr.isatty():
+                print(file=sys.stderr)
+            log.info("%s: %d sampled of %d, %.0f s", src, len(kept), len(mutants), time.monotonic() - t0)
+    per_dir = {}
+    for d, r in results.items():
+        valid = r.killed + len(r.survived)
+        per_dir[d] = {"generated": r.generated, "comment_only": r.comment_only, "duplicate": r.duplicate,
+                      "sampled": r.sampled, "stillborn": r.stillborn, "killed": r.killed,
+                      "survived": len(r.survived), "score": round(r.killed / valid, 4) if valid else None}
+    return {"directories": per_dir, "survivors": survivors,
+            "sampling": {"per_file": per_file, "seed": seed}}
+
+
+HOST_FILE = "host/wheeltherm/logio.py"
+HOST_TESTS = ("test_logio.py", "test_session.py", "realdata.py", "pytest.ini")  # the readers' tests and their helpers
+
+
+def host_mutation(sample: int, seed: int) -> dict:
+    """mutmut over the log readers in a scratch copy laid out as mutmut expects
+    (src/wheeltherm), against tests/py/test_logio.py only.  mutmut generates
+    every mutant on a first call that matches none; a seeded sample of them is
+    then run."""
+    with tempfile.TemporaryDirectory(prefix="wt-mutmut-") as tmp:
+        root = Path(tmp)
+        shutil.copytree(REPO / "host" / "wheeltherm", root / "src" / "wheeltherm",
+                        ignore=shutil.ignore_patterns("__pycache__"))
+        (root / "tests" / "py").mkdir(parents=True)
+        for name in HOST_TESTS:
+            shutil.copy(REPO / "tests" / "py" / name, root / "tests" / "py" / name)
+        for d in ("data", "dbc"):
+            shutil.copytree(REPO / d, root / d)
+        (root / "setup.cfg").write_text(
+            "[mutmut]\nsource_paths=src/wheeltherm/logio.py\n"
+            "pytest_add_cli_args_test_selection=tests/py/test_logio.py\n"
+            "also_copy=\n    src/wheeltherm\n    data\n    dbc\n    tests\n")
+        env = dict(os.environ, WHEELTHERM_LIB_REF=str(REPO / "build/lib/libwheeltherm_ref.so"),
+                   WHEELTHERM_LIB_FIX=str(REPO / "build/lib/libwheeltherm_fix.so"))
+        mutmut = [str(VENV_BIN / "mutmut"), "run", "--max-children", "1"]
+        first = subprocess.run(mutmut + ["wheeltherm.logio.x_no_such_function*"], cwd=root, env=env,
+                               capture_output=True, text=True)
+        meta_path = root / "mutants" / "src" / "wheeltherm" / "logio.py.meta"
+        if not meta_path.exists():
+            return {"file": HOST_FILE, "error": (first.stdout[-1500:] + first.stderr[-1500:]).strip()}
+        names = sorted(json.loads(meta_path.read_text())["exit_code_by_key"])
+        chosen = sorted(random.Random(f"{seed}:{HOST_FILE}").sample(names, min(sample, len(names)))) \
+            if sample else names
+        subprocess.run(mutmut + chosen, cwd=root, env=env, capture_output=True, text=True)
+        meta = json.loads(meta_path.read_text())
+        codes = meta["exit_code_by_key"]
+        spans = meta.get("source_span_by_key", {})
+        counts = {"killed": 0, "survived": 0, "no_tests": 0, "not_run": 0}
+        survivors = []
+        for n in chosen:
+            code = codes.get(n)
+            if code is None:
+                counts["not_run"] += 1
+            elif code == 0:
+                counts["survived"] += 1
+                survivors.append({"name": n, "line": (spans.get(n) or [None])[0]})
+            elif code == 5:
+                counts["no_tests"] += 1
+            else:
+                counts["killed"] += 1
+        valid = counts["killed"] + counts["survived"]
+        return {"file": HOST_FILE, "tests": "tests/py/test_logio.py", "generated": len(names),
+                "sampled": len(chosen), **counts,
+                "score": round(counts["killed"] / valid, 4) if valid else None, "survivors": survivors}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--per-file", type=int, default=60, help="mutants sampled per source file (0: all)")
+    ap.add_argument("--seed", type=int, default=13)
+    ap.add_argument("--only", nargs="*", help="only these source files (repository paths)")
+    ap.add_argument("--host", action="store_true", help="also mutmut over the host log readers")
+    ap.add_argument("--host-sample", type=int, default=200, help="host mutants sampled (0: all)")
+    ap.add_argument("-o", "--output", type=Path, default=OUT / "results.json")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
+    try:
+        os.nice(19)
+    except OSError:
+        pass
+    t0 = time.monotonic()
+    results = c_mutation(args.per_file, args.seed, args.only)
+    if args.host:
+        results["host"] = host_mutation(args.host_sample, args.seed)
+    results["seconds"] = round(time.monotonic() - t0, 1)
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    args.output.write_text(json.dumps(results, indent=2) + "\n")
+    print(f"{'directory':<16} {'sampled':>8} {'stillborn':>9} {'killed':>7} {'survived':>8} {'score':>7}")
+    for d, r in results["directories"].items():
+        score = f"{100 * r['score']:.1f} %" if r["score"] is not None else "-"
+        print(f"{d:<16} {r['sampled']:>8} {r['stillborn']:>9} {r['killed']:>7} {r['survived']:>8} {score:>7}")
+    if "host" in results:
+        h = results["host"]
+        if "error" in h:
+            print(f"host (mutmut) {h['file']}: failed: {h['error']}")
+        else:
+            score = f"{100 * h['score']:.1f} %" if h["score"] is not None else "-"
+            print(f"{'host (mutmut)':<16} {h['sampled']:>8} {'-':>9} {h['killed']:>7} {h['survived']:>8} {score:>7}"
+                  f"  ({h['no_tests']} without a covering test, of {h['generated']} generated in {h['file']})")
+    print(f"sampling: {args.per_file or 'all'} per file, seed {args.seed}; {results['seconds']} s")
+    print("surviving mutants:")
+    for s in results["survivors"]:
+        print(f"  {s['file']}:{s['line']}: {s['before']}  ->  {s['after']}")
+    for s in results.get("host", {}).get("survivors", []):
+        print(f"  {HOST_FILE}:{s['line']}: {s['name']}")
+    print(f"written {args.output}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
