@@ -314,6 +314,12 @@ static void test_drive_and_brake_force(void **state)
             near("Fx accelerating", xd(M.corner[c].loads.fx_n), brake + xd(P.fx_drive_per_ax[a]) * 3.0, TOL_N);
         }
         assert_true(xd(M.corner[drv == 0 ? WT_RL : WT_FL].loads.fx_n) <= 0.0 || drv == 2);
+        IN.a_long_ms2 = dx(0.25);  /* any acceleration above zero drives */
+        wt_model_step(&M, &IN);
+        near("Fx drive at 0.25 m/s^2", xd(M.corner[drv == 0 ? WT_FL : WT_RR].loads.fx_n),
+             -xd(IN.p_brake_bar[drv == 0 ? 0 : 1]) * xd(P.brake_torque_per_bar[drv == 0 ? 0 : 1]) * xd(P.inv_r_tyre_per_m[0])
+             + xd(P.fx_drive_per_ax[drv == 0 ? 0 : 1]) * 0.25, TOL_N);
+        assert_true(P.fx_drive_per_ax[drv == 0 ? 0 : 1] > 0);
         IN.a_long_ms2 = dx(-3.0);  /* decelerating: no drive force */
         wt_model_step(&M, &IN);
         for (int c = 0; c < 4; c++) {
@@ -490,6 +496,53 @@ static void test_brake_and_exhaust_per_axle(void **state)
     }
 }
 
+/* A corner starts soaked, with no loads; its outputs are its nodes (the gas
+ * as the TPMS reads it with tpms_lag) and the gas law's pressure. */
+static void test_start_and_outputs(void **state)
+{
+    (void)state;
+    asym(0, 1.0);
+    wt_model_init(&M, &P);
+    memset(&M.corner[WT_RL].loads, 0x5A, sizeof M.corner[WT_RL].loads);
+    wt_model_start_corner(&M, WT_RL, dx(295.0), dx(150.0), dx(290.0));
+    const wt_corner_loads_t *ld = &M.corner[WT_RL].loads;
+    assert_true(ld->fz_n == 0 && ld->fx_n == 0 && ld->fy_n == 0 && ld->v_wheel_ms == 0 && ld->v_slide_long_ms == 0
+                && ld->v_slide_lat_ms == 0 && ld->q_brake_w == 0 && ld->q_fp_w == 0 && ld->q_sel_w == 0);
+    assert_true(M.corner[WT_RL].started && !M.corner[WT_FL].started);
+    const double t_k[WT_NODES] = { 610.0, 350.0, 305.0, 320.0, 330.0, 340.0, 315.0, 318.0, 301.0 };
+    for (int n = 0; n < WT_NODES; n++) { set_node(WT_RL, n, t_k[n]); }
+    wt_corner_out_t o;
+    for (int lag = 0; lag <= 1; lag++) {
+        P.effects[0] = lag ? WT_EFFECT(TPMS_LAG) : 0;
+        wt_model_output(&M, WT_RL, &o);
+        near("t_liner", xd(o.t_liner_k), 320.0, 2e-5);
+        near("t_disc", xd(o.t_disc_k), 610.0, 2e-5);
+        near("t_rim", xd(o.t_rim_k), 350.0, 2e-5);
+        near("t_bulk", xd(o.t_bulk_k), 330.0, 2e-5);
+        near("t_surf", xd(o.t_surf_k), 340.0, 2e-5);
+        near("t_gas", xd(o.t_gas_k), lag ? 301.0 : 305.0, 2e-5);
+        const double p_atm = xd(P.p_atm_kpa[0]);
+        near("p_gauge", xd(o.p_gauge_kpa), (150.0 + p_atm) * 305.0 / 295.0 - p_atm, 1e-3);
+    }
+}
+
+/* Raw CAN values to model units and back, in both builds (the reference
+ * build's conversion is what the host's replay through hostlib uses). */
+static void test_raw_conversions(void **state)
+{
+    (void)state;
+    near("from_raw", xd(wt_x_from_raw(1234, 1, 10, -400)), 83.4, 2e-5);
+    near("from_raw neg", xd(wt_x_from_raw(-1234, 3, 20, 7)), (-1234.0 * 3.0 + 7.0) / 20.0, 2e-5);
+    assert_int_equal(wt_x_to_raw(dx(83.4), 1, 10, -400), 1234);
+    assert_int_equal(wt_x_to_raw(dx(83.4), 3, 20, 7), 554);    /* (1668 - 7) / 3 = 553.67 */
+    assert_int_equal(wt_x_to_raw(dx(-0.24), 1, 10, 0), -2);    /* to nearest, both signs */
+    assert_int_equal(wt_x_to_raw(dx(-0.26), 1, 10, 0), -3);
+    assert_int_equal(wt_x_to_raw(dx(0.26), 1, 10, 0), 3);
+    assert_int_equal(wt_x_to_raw(dx(30000.0), 1, 1000000, 0), INT32_MAX);
+    assert_int_equal(wt_x_to_raw(dx(-30000.0), 1, 1000000, 0), INT32_MIN);
+    assert_int_equal(wt_x_to_raw(dx(0.0), 1, 1, -100000), 100000);
+}
+
 int main(void)
 {
     load_base();
@@ -504,6 +557,8 @@ int main(void)
         cmocka_unit_test(test_sel_pressure_factor),
         cmocka_unit_test(test_kconv_table_edges),
         cmocka_unit_test(test_brake_and_exhaust_per_axle),
+        cmocka_unit_test(test_start_and_outputs),
+        cmocka_unit_test(test_raw_conversions),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

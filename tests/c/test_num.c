@@ -164,6 +164,12 @@ static void test_integrate(void **state)
     t = INT64_MIN + 10;
     wt_integrate(&t, -256, 1 << 20);
     assert_true(t == INT64_MIN);
+    t = INT64_MAX;
+    wt_integrate(&t, 1, 1);  /* the smallest step past the top */
+    assert_true(t == INT64_MAX);
+    t = INT64_MIN;
+    wt_integrate(&t, -1, 1);
+    assert_true(t == INT64_MIN);
     t = INT64_MAX - 10;
     wt_integrate(&t, -256, 1 << 20);  /* away from the edge: exact */
     assert_true(t == INT64_MAX - 10 - ((int64_t)256 << 20));
@@ -205,6 +211,8 @@ static void test_raw_conversions(void **state)
     assert_int_equal(wt_x_from_raw(2, 1, 3, 0), 43691);    /* 43690.67 */
     assert_int_equal(wt_x_from_raw(-2, 1, 3, 0), -43691);  /* to nearest, both signs */
     assert_int_equal(wt_x_from_raw(-1, 1, 3, 0), -21845);
+    assert_int_equal(wt_x_from_raw(-1, 1, 6, 0), -10923);  /* -10922.67: half of an even den */
+    assert_int_equal(wt_x_from_raw(1, 1, 6, 0), 10923);
     assert_int_equal(wt_x_from_raw(3, 7, 2, 1), WT_X_INT(11));
     assert_int_equal(wt_x_from_raw(40000, 1, 1, 0), MAX32);
     assert_int_equal(wt_x_from_raw(-40000, 1, 1, 0), MIN32);
@@ -216,6 +224,8 @@ static void test_raw_conversions(void **state)
     assert_int_equal(wt_x_to_raw(WT_X_RATIO(1, 20), 1, 10, 0), 1);    /* 0.5 away from 0 */
     assert_int_equal(wt_x_to_raw(-WT_X_RATIO(1, 20), 1, 10, 0), -1);
     assert_int_equal(wt_x_to_raw(WT_X_RATIO(1, 25), 1, 10, 0), 0);    /* 0.4 */
+    assert_int_equal(wt_x_to_raw(0, 1, 1, -100000), 100000);  /* the offset is in raw units x den */
+    assert_int_equal(wt_x_to_raw(WT_X_INT(2), 1, 4, 100000), -99992);
     assert_int_equal(wt_x_to_raw(MAX32, 1, 1000000, 0), MAX32);
     assert_int_equal(wt_x_to_raw(MIN32, 1, 1000000, 0), MIN32);
     assert_int_equal(wt_x_to_raw(MAX32, 1, 1, 0), 32768);

@@ -41,6 +41,7 @@ typedef struct {
 #define W_TYRE   0.20
 #define A_TREAD  (W_TYRE * 2.0 * PI_D * R_TYRE)
 #define CAMBER_F (2.5 * PI_D / 180.0)
+#define A_SIDE   (2.0 * 2.0 * PI_D * R_TYRE * 0.10)  /* both sidewalls */
 
 static const bad_row_t rows[] = {
     { "vehicle.mass_kg", 0, -1.0, NULL, 0, "vehicle.mass_kg", -1.0, POS },
@@ -108,6 +109,21 @@ static const bad_row_t rows[] = {
     /* representability at the top air speed: 8 * 0.25 + 200 * 0.25 * 120 W/K */
     { "rim.h_out_per_v", 0, 200.0, NULL, 0, "air-speed conductance at WT_V_AIR_MAX_MS", 6002.0,
       "beyond WT_G_MAX_W_K" },
+    /* the sidewalls' air conductance at the top speed (a tall sidewall):
+     * (5.9 + 30 * 120) W/m^2K * 2 walls * 2 pi r * 0.5 m */
+    { "tyre.h_out_per_v", 0, 30.0, "tyre.sidewall_height_m", 0.5, "air-speed conductance at WT_V_AIR_MAX_MS",
+      (5.9 + 30.0 * 120.0) * 2.0 * 2.0 * PI_D * R_TYRE * 0.5, "beyond WT_G_MAX_W_K" },
+    /* a conductance at WT_G_MAX_W_K exactly is refused */
+    { "brake_front.k_cond_w_k", 0, 4096.0, NULL, 0, "g_disc_rim", 4096.0, "conductance beyond WT_G_MAX_W_K" },
+    /* rim node: dt / (0.058 kg * 900) * (air 8 * 0.25 + 1.5 * 0.25 * 120, gas 25 * 0.18
+     * + 0.4 * 0.18 * 120, both discs 1500 + 1.5) */
+    { "rim.mass_kg", 0, 0.058, "brake_front.k_cond_w_k", 1500.0, "rim",
+      0.01 / (0.058 * 900.0) * (2.0 + 45.0 + 4.5 + 8.64 + 1500.0 + 1.5), "dt*G/C too large for explicit Euler at 10 ms" },
+    /* sidewall node, 0.1 mm thick: dt / C * (air at 120 m/s + the wall across + the gas) */
+    { "tyre.sidewall_thickness_m", 0, 1e-4, NULL, 0, "sidewall",
+      0.01 / (1300.0 * 1650.0 * A_SIDE * 0.5e-4)
+      * ((5.9 + 3.7 * 120.0) * A_SIDE + 0.40 * A_SIDE / 0.5e-4 + 25.0 * A_SIDE),
+      "dt*G/C too large for explicit Euler at 10 ms" },
     { "vehicle.mass_kg", 0, 20000.0, NULL, 0, "fz_static_n", 20000.0 * 9.80665 * 0.55 / 2.0,
       "outside the Q16.16 range of the fixed build" },
     { "tyre.road_h_w_m2k", 0, 200000.0, NULL, 0, "g_road", 200000.0 * W_TYRE * 0.12,
