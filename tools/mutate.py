@@ -267,6 +267,43 @@ HOST_FILE = "host/wheeltherm/logio.py"
 HOST_TESTS = ("test_logio.py", "test_session.py", "realdata.py", "pytest.ini")  # the readers' tests and their helpers
 
 
+def recheck(results: dict) -> dict:
+    """Run the survivors of an earlier run again, against the tests as they are
+    now (the same mutants: regenerated, matched by line and text).  Valid when
+    the firmware is unchanged and tests were only added: a killed mutant stays
+    killed."""
+    survivors = results["survivors"]
+    left = []
+    with tempfile.TemporaryDirectory(prefix="wt-mutate-") as tmp:
+        work = Path(tmp)
+        builder = Builder(work)
+        for src in sorted({s["file"] for s in survivors}):
+            original = (REPO / src).read_text().splitlines()
+            wanted = [s for s in survivors if s["file"] == src]
+            for m in generate(src, work):
+                describe(m, original)
+                match = next((s for s in wanted if s["line"] == m.line and s["after"] == m.after
+                              and s["before"] == m.before), None)
+                if match is None:
+                    continue
+                wanted.remove(match)
+                status = builder.try_mutant(m)
+                d = results["directories"][str(Path(src).parent)]
+                if status == "killed":
+                    d["killed"] += 1
+                    d["survived"] -= 1
+                    log.info("now killed: %s:%d %s", src, m.line, m.after)
+                else:
+                    left.append(match)
+            left.extend(wanted)  # not regenerated: the source changed; kept as survivors
+    for d in results["directories"].values():
+        valid = d["killed"] + d["survived"]
+        d["score"] = round(d["killed"] / valid, 4) if valid else None
+    results["survivors"] = left
+    results["rechecked"] = True
+    return results
+
+
 def host_mutation(sample: int, seed: int) -> dict:
     """mutmut over the log readers in a scratch copy laid out as mutmut expects
     (src/wheeltherm), against tests/py/test_logio.py only.  mutmut generates
@@ -326,6 +363,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", nargs="*", help="only these source files (repository paths)")
     ap.add_argument("--host", action="store_true", help="also mutmut over the host log readers")
     ap.add_argument("--host-sample", type=int, default=200, help="host mutants sampled (0: all)")
+    ap.add_argument("--host-only", action="store_true",
+                    help="only the host part, added to the C results already in --output")
+    ap.add_argument("--recheck", action="store_true",
+                    help="run only the survivors in --output again (after adding tests)")
     ap.add_argument("-o", "--output", type=Path, default=OUT / "results.json")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
@@ -334,10 +375,16 @@ def main(argv: list[str] | None = None) -> int:
     except OSError:
         pass
     t0 = time.monotonic()
-    results = c_mutation(args.per_file, args.seed, args.only)
-    if args.host:
+    if args.host_only:
+        results = json.loads(args.output.read_text())
+    elif args.recheck:
+        results = recheck(json.loads(args.output.read_text()))
+    else:
+        results = c_mutation(args.per_file, args.seed, args.only)
+    if args.host or args.host_only:
         results["host"] = host_mutation(args.host_sample, args.seed)
-    results["seconds"] = round(time.monotonic() - t0, 1)
+    earlier = results.get("seconds", 0.0) if (args.host_only or args.recheck) else 0.0
+    results["seconds"] = round(time.monotonic() - t0 + earlier, 1)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(results, indent=2) + "\n")
     print(f"{'directory':<16} {'sampled':>8} {'stillborn':>9} {'killed':>7} {'survived':>8} {'score':>7}")
@@ -352,7 +399,8 @@ def main(argv: list[str] | None = None) -> int:
             score = f"{100 * h['score']:.1f} %" if h["score"] is not None else "-"
             print(f"{'host (mutmut)':<16} {h['sampled']:>8} {'-':>9} {h['killed']:>7} {h['survived']:>8} {score:>7}"
                   f"  ({h['no_tests']} without a covering test, of {h['generated']} generated in {h['file']})")
-    print(f"sampling: {args.per_file or 'all'} per file, seed {args.seed}; {results['seconds']} s")
+    per_file = results["sampling"]["per_file"]
+    print(f"sampling: {per_file or 'all'} per file, seed {results['sampling']['seed']}; {results['seconds']} s")
     print("surviving mutants:")
     for s in results["survivors"]:
         print(f"  {s['file']}:{s['line']}: {s['before']}  ->  {s['after']}")
