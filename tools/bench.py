@@ -119,6 +119,8 @@ def mutation_score() -> dict:
         return {"note": "no build/mutation/results.json: run `make mutate`"}
     r = json.loads(MUTATION_RESULTS.read_text())
     figures = {f"{d}.score": v["score"] for d, v in r["directories"].items()}
+    figures.update({f"{d}.score_non_equivalent": v.get("score_non_equivalent")
+                    for d, v in r["directories"].items()})
     figures.update({f"{d}.killed_of_valid": f"{v['killed']}/{v['killed'] + v['survived']}"
                     for d, v in r["directories"].items()})
     if "host" in r and "score" in r["host"]:

@@ -356,6 +356,27 @@ def host_mutation(sample: int, seed: int) -> dict:
                 "score": round(counts["killed"] / valid, 4) if valid else None, "survivors": survivors}
 
 
+EQUIVALENT = REPO / "tests" / "mutation" / "equivalent.tsv"
+
+
+def mark_equivalent(results: dict) -> None:
+    """Split the survivors into those judged equivalent (EQUIVALENT, matched by
+    file and text) and the rest; score per directory over the non-equivalent."""
+    known = set()
+    if EQUIVALENT.exists():
+        for line in EQUIVALENT.read_text().splitlines():
+            if line and not line.startswith("#"):
+                known.add(tuple(line.split("\t")))
+    for d, v in results["directories"].items():
+        eq = [s for s in results["survivors"] if str(Path(s["file"]).parent) == d
+              and (s["file"], s["before"], s["after"]) in known]
+        v["survived_equivalent"] = len(eq)
+        valid = v["killed"] + v["survived"] - len(eq)
+        v["score_non_equivalent"] = round(v["killed"] / valid, 4) if valid else None
+    for s in results["survivors"]:
+        s["equivalent"] = (s["file"], s["before"], s["after"]) in known
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--per-file", type=int, default=60, help="mutants sampled per source file (0: all)")
@@ -383,14 +404,19 @@ def main(argv: list[str] | None = None) -> int:
         results = c_mutation(args.per_file, args.seed, args.only)
     if args.host or args.host_only:
         results["host"] = host_mutation(args.host_sample, args.seed)
+    mark_equivalent(results)
     earlier = results.get("seconds", 0.0) if (args.host_only or args.recheck) else 0.0
     results["seconds"] = round(time.monotonic() - t0 + earlier, 1)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"{'directory':<16} {'sampled':>8} {'stillborn':>9} {'killed':>7} {'survived':>8} {'score':>7}")
+    print(f"{'directory':<16} {'sampled':>8} {'stillborn':>9} {'killed':>7} {'survived':>8} {'score':>7}"
+          f" {'equivalent':>10} {'non-equivalent score':>21}")
     for d, r in results["directories"].items():
         score = f"{100 * r['score']:.1f} %" if r["score"] is not None else "-"
-        print(f"{d:<16} {r['sampled']:>8} {r['stillborn']:>9} {r['killed']:>7} {r['survived']:>8} {score:>7}")
+        ne = r["score_non_equivalent"]
+        ne_text = f"{100 * ne:.1f} %" if ne is not None else "-"
+        print(f"{d:<16} {r['sampled']:>8} {r['stillborn']:>9} {r['killed']:>7} {r['survived']:>8} {score:>7}"
+              f" {r['survived_equivalent']:>10} {ne_text:>21}")
     if "host" in results:
         h = results["host"]
         if "error" in h:
@@ -401,9 +427,9 @@ def main(argv: list[str] | None = None) -> int:
                   f"  ({h['no_tests']} without a covering test, of {h['generated']} generated in {h['file']})")
     per_file = results["sampling"]["per_file"]
     print(f"sampling: {per_file or 'all'} per file, seed {results['sampling']['seed']}; {results['seconds']} s")
-    print("surviving mutants:")
+    print("surviving mutants (= judged equivalent in tests/mutation/equivalent.tsv):")
     for s in results["survivors"]:
-        print(f"  {s['file']}:{s['line']}: {s['before']}  ->  {s['after']}")
+        print(f"  {'=' if s['equivalent'] else '!'} {s['file']}:{s['line']}: {s['before']}  ->  {s['after']}")
     for s in results.get("host", {}).get("survivors", []):
         print(f"  {HOST_FILE}:{s['line']}: {s['name']}")
     print(f"written {args.output}")
