@@ -15,6 +15,8 @@ Figures (targets from issue 2 in brackets; reported met or not):
     (tools/arm/arm_bench.py; beside core.instructions_per_tick, the host's)
   blanking planner: 21 x 21 (front, rear) pairs on a 20-lap plan, and the
     verb's own sweep (wheeltherm.blanking.bench_blanking)
+  mutation score per directory, from the last `make mutate`   [>= 90 % firmware/]
+    (read from build/mutation/results.json, not run here: it takes tens of minutes)
 Further sections can be merged with --section NAME=JSONFILE.
 """
 
@@ -116,6 +118,25 @@ def cortex_m4_bench() -> dict:
     sys.path.insert(0, str(REPO / "tools" / "arm"))
     import arm_bench
     return arm_bench.measure()
+MUTATION_RESULTS = REPO / "build" / "mutation" / "results.json"
+
+
+def mutation_score() -> dict:
+    """The last `make mutate` (tools/mutate.py): mutation runs take tens of
+    minutes, so the bench reads their results instead of running them."""
+    if not MUTATION_RESULTS.exists():
+        return {"note": "no build/mutation/results.json: run `make mutate`"}
+    r = json.loads(MUTATION_RESULTS.read_text())
+    figures = {f"{d}.score": v["score"] for d, v in r["directories"].items()}
+    figures.update({f"{d}.score_non_equivalent": v.get("score_non_equivalent")
+                    for d, v in r["directories"].items()})
+    figures.update({f"{d}.killed_of_valid": f"{v['killed']}/{v['killed'] + v['survived']}"
+                    for d, v in r["directories"].items()})
+    if "host" in r and "score" in r["host"]:
+        figures[f"{r['host']['file']}.score"] = r["host"]["score"]
+    figures["sampling_per_file"] = r["sampling"]["per_file"]
+    figures["age_h"] = round((time.time() - MUTATION_RESULTS.stat().st_mtime) / 3600.0, 1)
+    return figures
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -138,6 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     results["blanking_21x21_20laps"] = bench_blanking()
     results["diagnose_20min"] = diagnose_bench()
     results["cortex_m4"] = cortex_m4_bench()
+    results["mutation"] = mutation_score()
     for spec in args.section:
         name, _, path = spec.partition("=")
         results[name] = json.loads(Path(path).read_text())
