@@ -60,11 +60,43 @@ static void test_crc_field_not_covered(void **state)
     assert_int_not_equal(wt_crc8_e2e(a, 8, 0x04), wt_crc8_e2e(a, 8, 0x05));
 }
 
+/* The definition, bit by bit, to check the table against. */
+static uint8_t crc8_bitwise(const uint8_t *bytes, size_t n)
+{
+    unsigned c = 0xFFu;
+    size_t i;
+    int bit;
+    for (i = 0; i < n; i++) {
+        c ^= bytes[i];
+        for (bit = 0; bit < 8; bit++) {
+            c = (c & 0x80u) ? ((c << 1) ^ 0x2Fu) : (c << 1);
+        }
+        c &= 0xFFu;
+    }
+    return (uint8_t)(c ^ 0xFFu);
+}
+
+/* Every table entry is reached: byte 1 after the initial 0xFF takes all 256
+ * indices, and the data id after each of them. */
+static void test_every_table_entry(void **state)
+{
+    unsigned b, id;
+    (void)state;
+    for (b = 0; b < 256u; b++) {
+        for (id = 0; id < 256u; id += 51u) {
+            uint8_t frame[2] = { 0x00, (uint8_t)b };
+            uint8_t covered[2] = { (uint8_t)b, (uint8_t)id };
+            assert_int_equal(wt_crc8_e2e(frame, 2, (uint8_t)id), crc8_bitwise(covered, 2));
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_profile2_vectors),
         cmocka_unit_test(test_crc_field_not_covered),
+        cmocka_unit_test(test_every_table_entry),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
