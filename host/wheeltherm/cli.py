@@ -21,6 +21,7 @@ VERB_MODULES: list[str] = [
     "wheeltherm.convert",
     "wheeltherm.replay",
     "wheeltherm.diagnose",
+    "wheeltherm.display",
 ]
 
 EXIT_BAD_INPUT = 2

@@ -25,6 +25,8 @@ from .core import CoreLibrary, library
 from .errors import WheelthermError
 
 REQUIRED, INTEGER = 1, 2
+# Sections of the car file that are not model parameters: each is read by the tool it names.
+HOST_SECTIONS = frozenset({"display"})
 
 
 @dataclass(frozen=True)
@@ -189,6 +191,8 @@ def apply_toml(phys: Phys, path: str | Path, required: bool = False) -> set[str]
     sections = {f.toml_section for f in fields.values()}
     seen: set[str] = set()
     for section, table in _flatten_sections(doc).items():
+        if section in HOST_SECTIONS:
+            continue
         if section not in sections:
             hint = difflib.get_close_matches(section, sorted(sections), n=1)
             raise WheelthermError(path, _line_of(text, section, None), f"[{section}]",
