@@ -22,7 +22,8 @@ kernel_pkg() {
 }
 
 APT_PKGS=(build-essential pkg-config libcmocka-dev valgrind cppcheck python3-venv
-          iproute2 kmod qemu-system-x86 "$(kernel_pkg)" busybox-static)
+          iproute2 kmod qemu-system-x86 "$(kernel_pkg)" busybox-static
+          libcairo2)  # libcairo2: cairosvg turns the display's SVG screenshot into PNG
 
 missing=()
 for p in "${APT_PKGS[@]}"; do
