@@ -44,12 +44,12 @@ class CornerPanel(Vertical):
         with Grid(classes="values"):
             for label, fld, label2, fld2 in ROWS:
                 yield Static(label, classes="label")
-                yield Static("---", id=f"{self.corner}-{fld}", classes="value na")
+                yield Static("---", id=f"{self.corner}-{fld}", classes="value na", markup=False)
                 yield Static(label2, classes="label")
                 if fld2 is None:
                     yield Static("", classes="value")
                 else:
-                    yield Static("---", id=f"{self.corner}-{fld2}", classes="value na")
+                    yield Static("---", id=f"{self.corner}-{fld2}", classes="value na", markup=False)
         yield PlotextPlot(id=f"{self.corner}-trend", classes="trend")
 
 
@@ -94,13 +94,13 @@ class DisplayApp(App[int]):
         self._refreshes = 0
 
     def compose(self) -> ComposeResult:
-        yield Static("", id="alarm")
+        yield Static("", id="alarm", markup=False)
         with Grid(id="car"):
             for c in CORNERS:
                 yield CornerPanel(c)
-        yield Static("", id="status", classes="line")
-        yield Static("", id="checks", classes="line")
-        yield Static("", id="link", classes="line")
+        yield Static("", id="status", classes="line", markup=False)
+        yield Static("", id="checks", classes="line", markup=False)
+        yield Static("", id="link", classes="line", markup=False)
         yield Footer()
 
     def on_mount(self) -> None:

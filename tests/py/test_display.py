@@ -1,0 +1,438 @@
+"""wheeltherm display: textual's headless pilot on python-can's virtual bus.
+
+Frames are encoded through the DBC (display_frames); the display's clock is a
+ManualClock the tests move, so nothing here depends on how fast the machine is:
+a test waits until the display has taken the frames it was sent, then looks.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import itertools
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import can
+import numpy as np
+import pytest
+from display_frames import CORNERS, DBC, ManualClock, corner_frames, frame, status, tick, tpms
+from test_replay import slice_csv
+
+from wheeltherm import cli
+from wheeltherm.display import _serve_command, add_parser
+from wheeltherm.display import feed as feed_mod
+from wheeltherm.display.app import DisplayApp
+from wheeltherm.display.config import DisplayConfig, load_config
+from wheeltherm.display.feed import BusFeed, Recorder, ReplayFeed
+from wheeltherm.display.state import DisplayState
+from wheeltherm.display.units import IMPERIAL, METRIC
+from wheeltherm.errors import WheelthermError
+from wheeltherm.session import Session, read_session
+
+ROOT = Path(__file__).resolve().parents[2]
+CAR = ROOT / "data" / "car.toml"
+# The colours of the classes, as the app's CSS spells them.
+GREEN, BLUE, RED, GREY = "#3FCF5F", "#5FAFFF", "#FF4040", "#6C6C6C"
+WAIT_S = 60.0  # a hang guard, not a timing assertion
+_channels = itertools.count()
+
+
+class Rig:
+    """The display app on a virtual bus, and a sender on the same channel."""
+
+    def __init__(self, units=METRIC, cfg: DisplayConfig | None = None, record: Path | None = None) -> None:
+        self.channel = f"display-test-{next(_channels)}"
+        self.clock = ManualClock()
+        self.state = DisplayState(DBC, cfg or load_config(CAR), units)
+        self.open = lambda: can.Bus(interface="virtual", channel=self.channel)
+        self.feed = BusFeed(self.state, self.open, f"virtual:{self.channel}", clock=self.clock,
+                            recorder=Recorder(record) if record else None, bus=self.open())
+        self.sender = can.Bus(interface="virtual", channel=self.channel)
+        self.app = DisplayApp(self.state, self.feed, timer=False)
+        self.sent = 0
+
+    async def send(self, pilot, frames: list[can.Message], t: float | None = None) -> None:
+        """Send at display time t and wait until the display has taken every frame."""
+        if t is not None:
+            self.clock.t = t
+        for f in frames:
+            self.sender.send(f)
+        self.sent += len(frames)
+        await self.wait(pilot, lambda: self.state.counts.frames >= self.sent)
+
+    async def wait(self, pilot, cond) -> None:
+        deadline = time.monotonic() + WAIT_S
+        while not cond():
+            assert time.monotonic() < deadline, "the display did not take the frames"
+            await pilot.pause(0.01)
+
+    def show(self, t: float | None = None):
+        if t is not None:
+            self.clock.t = t
+        return self.app.refresh_view(plots=True)
+
+    def text(self, wid: str) -> str:
+        return str(self.app.query_one(f"#{wid}").render())
+
+    def color(self, wid: str) -> str:
+        return self.app.query_one(f"#{wid}").styles.color.hex.upper()
+
+    def classes(self, wid: str) -> set[str]:
+        return set(self.app.query_one(f"#{wid}").classes)
+
+    def close(self) -> None:
+        self.sender.shutdown()
+
+
+def run(coro):
+    return asyncio.run(coro)
+
+
+async def _with_rig(body, **kw) -> Rig:
+    rig = Rig(**kw)
+    try:
+        async with rig.app.run_test(size=(130, 44)) as pilot:
+            await body(rig, pilot)
+    finally:
+        rig.close()
+    return rig
+
+
+def test_values_and_colours_against_the_windows() -> None:
+    async def body(rig: Rig, pilot) -> None:
+        corners = {"FL": {"liner": 72.3, "pressure": 1.952, "disc": 450.0},
+                   "FR": {"liner": 99.5, "pressure": 2.10, "disc": 750.0},
+                   "RL": {"liner": 50.0, "pressure": 1.70, "disc": 150.0},
+                   "RR": {"liner": 80.0, "pressure": 1.95, "disc": 400.0}}
+        await rig.send(pilot, [tpms(c, 1.948) for c in CORNERS] + tick(0, corners), t=1000.0)
+        rig.show(1000.32)
+        assert rig.text("FL-liner") == "72.3 °C" and rig.classes("FL-liner") >= {"ok"}
+        assert rig.color("FL-liner") == GREEN
+        assert rig.text("FL-pressure") == "1.952 bar" and rig.color("FL-pressure") == GREEN
+        assert rig.text("FL-tpms_p") == "1.948 bar" and rig.color("FL-tpms_p") == GREEN
+        assert rig.text("FL-disc") == "450 °C" and rig.color("FL-disc") == GREEN
+        assert rig.text("FL-gas") == "70.0 °C"
+        assert rig.text("FR-liner") == "99.5 °C" and rig.color("FR-liner") == RED
+        assert rig.color("FR-pressure") == RED and rig.color("FR-disc") == RED  # front disc window 300..700
+        assert rig.color("RL-liner") == BLUE and rig.color("RL-pressure") == BLUE
+        assert rig.color("RL-disc") == BLUE  # rear disc window 200..600
+        assert rig.text("FL-tpms_age") == "0.3 s"
+        v = rig.show()
+        assert "model RUNNING" in v.status and "inputs OK" in v.status
+        assert "CRC errors 0" in v.checks and "counter jumps 0" in v.checks
+        # None was inside its window before: nothing is alarmed on the first values.
+        assert v.alarm == "" and "on" not in rig.classes("alarm")
+
+    run(_with_rig(body))
+
+
+def test_imperial_units() -> None:
+    async def body(rig: Rig, pilot) -> None:
+        await rig.send(pilot, [tpms("FL", 1.948)] + tick(0, {"FL": {"liner": 72.3, "pressure": 1.952}}),
+                       t=1000.0)
+        rig.show()
+        assert rig.text("FL-liner") == "162.1 °F"  # 72.3 * 9/5 + 32
+        assert rig.text("FL-pressure") == "28.31 psi"  # 1.952 bar
+        assert rig.text("FL-tpms_p") == "28.25 psi"
+        assert rig.color("FL-liner") == GREEN  # the windows stay in the car file's units
+
+    run(_with_rig(body, units=IMPERIAL))
+
+
+def test_alarm_banner_with_hysteresis_and_acknowledge() -> None:
+    async def body(rig: Rig, pilot) -> None:
+        steps = [(80.0, False), (96.0, True), (94.0, True), (93.5, True), (92.9, False), (95.5, True)]
+        for k, (liner, expect) in enumerate(steps):
+            await rig.send(pilot, tick(k, {"FL": {"liner": liner}}), t=1000.0 + k * 0.01)
+            v = rig.show()
+            assert ("FL liner HIGH" in v.alarm) is expect, (liner, v.alarm)
+            assert ("on" in rig.classes("alarm")) is expect
+            assert ("alarm" in rig.classes("corner-FL")) is expect
+            assert "FR" not in v.alarm
+        assert "FL liner HIGH 96 °C > 95" in rig.text("alarm") and "(a: acknowledge)" in rig.text("alarm")
+        await pilot.press("a")
+        assert "acknowledged" in rig.classes("alarm") and "[acknowledged]" in rig.text("alarm")
+        # A new alarm elsewhere is not acknowledged.
+        await rig.send(pilot, tick(6, {"RR": {"pressure": 1.95}}), t=1000.06)
+        await rig.send(pilot, tick(7, {"FL": {"liner": 95.5}, "RR": {"pressure": 2.2}}), t=1000.07)
+        v = rig.show()
+        assert "RR pressure HIGH 2.200 bar > 2.050" in v.alarm and not v.alarm_acknowledged
+        assert "acknowledged" not in rig.classes("alarm")
+
+    run(_with_rig(body))
+
+
+def test_stale_values_are_greyed_not_shown_as_fresh() -> None:
+    async def body(rig: Rig, pilot) -> None:
+        await rig.send(pilot, [tpms(c) for c in CORNERS] + tick(0), t=1000.0)
+        rig.show(1000.2)
+        assert rig.color("FL-liner") == GREEN and "stale" not in rig.classes("FL-liner")
+        v = rig.show(1001.0)  # 1 s without a prediction frame: stale after 0.5 s
+        for c in CORNERS:
+            assert "stale" in rig.classes(f"{c}-liner") and rig.color(f"{c}-liner") == GREY
+            assert "stale" in rig.classes(f"{c}-disc")
+        assert rig.text("FL-liner") == "80.0 °C"  # the last value, greyed
+        assert "Status STALE (1.0 s old)" in v.status and v.status_cls == "stale"
+        assert "SILENT" in v.checks and "PredAFL" in v.checks
+        assert "stale" not in rig.classes("FL-tpms_p")  # TPMS is stale after 5 s
+        # Fresh predictions again, but TPMS 6 s old.
+        await rig.send(pilot, tick(1), t=1006.0)
+        rig.show(1006.0)
+        assert "stale" not in rig.classes("FL-liner")
+        assert "stale" in rig.classes("FL-tpms_p") and rig.color("FL-tpms_p") == GREY
+        assert rig.text("FL-tpms_age") == "6.0 s"
+
+    run(_with_rig(body))
+
+
+def test_status_frame_decoded_through_the_dbc() -> None:
+    async def body(rig: Rig, pilot) -> None:
+        await rig.send(pilot, [tpms(c) for c in CORNERS] + tick(0, stWheelFL=1, stImu=2, stTpmsRR=3, ModelState=2,
+                                                                OverrunCount=3, ClampCount=7), t=1000.0)
+        v = rig.show()
+        assert "model DEGRADED" in v.status
+        assert "stale WheelFL" in v.status and "clamped Imu" in v.status and "missing TpmsRR" in v.status
+        assert "overruns 3" in v.status and "clamps 7" in v.status and v.status_cls == "warn"
+        assert "stale" in rig.classes("RR-tpms_p") and "stale" not in rig.classes("FL-tpms_p")
+        # Waiting for TPMS: the predictions are not valid yet and are greyed.
+        await rig.send(pilot, tick(1, ModelState=0), t=1000.01)
+        v = rig.show()
+        assert "model WAIT_TPMS" in v.status and "stale" in rig.classes("FL-liner")
+        # A TPMS sensor that says it has a fault is greyed, with what it said.
+        await rig.send(pilot, [tpms("FR", st=2)] + tick(2), t=1000.02)
+        rig.show()
+        assert "stale" in rig.classes("FR-tpms_p") and "SENSOR_FAULT" in rig.text("FR-tpms_age")
+
+    run(_with_rig(body))
+
+
+def test_crc_and_alive_counter_complaints() -> None:
+    async def body(rig: Rig, pilot) -> None:
+        await rig.send(pilot, tick(0, {"FL": {"liner": 80.0}}), t=1000.0)
+        bad = corner_frames("FL", 1, liner=120.0)
+        bad[0] = frame("PredAFL", {"TLinerPredFL": 120.0}, 1, corrupt=True)
+        await rig.send(pilot, bad, t=1000.01)
+        v = rig.show()
+        assert "CRC errors 1" in v.checks and "CORRUPT PredAFL" in v.checks and v.checks_cls == "warn"
+        assert rig.text("FL-liner") == "80.0 °C"  # the corrupt value is not shown
+        # Counter 1 of PredAFL was lost (corrupt): 0 -> 4 misses three frames.
+        await rig.send(pilot, corner_frames("FL", 4, liner=81.0), t=1000.04)
+        v = rig.show()
+        assert "counter jumps 2 (5 frames missing)" in v.checks  # PredAFL 0->4 (3), PredBFL 1->4 (2)
+        assert rig.text("FL-liner") == "81.0 °C"
+        await rig.send(pilot, corner_frames("FL", 4, liner=82.0), t=1000.05)
+        assert "counter repeated 2" in rig.show().checks
+
+    run(_with_rig(body))
+
+
+def test_frames_that_do_not_decode_are_counted_not_fatal() -> None:
+    async def body(rig: Rig, pilot) -> None:
+        short = frame("PredAFL", {"TLinerPredFL": 70.0})
+        junk = [can.Message(arbitration_id=0x7FF, data=b"\x01\x02", is_extended_id=False),
+                can.Message(arbitration_id=short.arbitration_id, data=short.data[:4], is_extended_id=False),
+                can.Message(arbitration_id=0x200, data=bytes(8), is_extended_id=True),
+                can.Message(is_error_frame=True)]
+        await rig.send(pilot, junk + tick(0), t=1000.0)
+        v = rig.show()
+        assert "not in DBC 2" in v.checks and "DBC mismatch (too short) 1" in v.checks
+        assert "error frames 1" in v.checks
+        assert rig.text("FL-liner") == "80.0 °C"
+        # A value outside its DBC range (the not-available code) shows as ---.
+        msg = DBC.get_message_by_name("TpmsFL")
+        raw = bytearray(msg.encode({"pTyreFL": 0, "TTyreGasFL": 0, "TpmsStatusFL": 0}))
+        raw[0:2] = b"\xff\xff"
+        await rig.send(pilot, [can.Message(arbitration_id=msg.frame_id, data=bytes(raw), is_extended_id=False)])
+        v = rig.show()
+        assert rig.text("FL-tpms_p") == "--- bar" and "na" in rig.classes("FL-tpms_p")
+        assert "n/a values 1" in v.checks
+
+    run(_with_rig(body))
+
+
+def test_bus_going_away_is_shown_and_the_display_reconnects(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(feed_mod, "REOPEN_S", 0.05)
+
+    async def body(rig: Rig, pilot) -> None:
+        await rig.send(pilot, tick(0), t=1000.0)
+        assert rig.show().link_cls == "ok"
+        gone = rig.feed.bus
+        assert gone is not None
+        rig.clock.t = 1001.0
+        gone.shutdown()  # the bus under the display closes: recv raises
+        await rig.wait(pilot, lambda: not rig.state.link_up or rig.feed.reopened > 0)
+        rig.clock.t = 1002.0
+        await rig.wait(pilot, lambda: rig.feed.reopened > 0)
+        v = rig.show()
+        assert "reconnected 1x" in v.link and v.link_cls == "ok"
+        await rig.send(pilot, tick(1, {"FL": {"liner": 77.0}}), t=1002.5)
+        assert rig.show().link_cls == "ok" and rig.text("FL-liner") == "77.0 °C"
+
+    rig = run(_with_rig(body))
+    assert rig.feed.reopened == 1
+
+
+def test_bus_down_text() -> None:
+    state = DisplayState(DBC, DisplayConfig())
+    state.set_link(False, "virtual:x: Network is down; reconnecting", 10.0)
+    v = state.view(12.5)
+    assert v.link == "BUS DOWN for 2.5 s: virtual:x: Network is down; reconnecting" and v.link_cls == "down"
+
+
+def test_record_while_displaying(tmp_path: Path) -> None:
+    out = tmp_path / "rec.blf"
+
+    async def body(rig: Rig, pilot) -> None:
+        for k in range(5):
+            await rig.send(pilot, tick(k), t=1000.0 + k / 100)
+
+    rig = run(_with_rig(body, record=out))
+    assert rig.feed.recorder is not None and rig.feed.recorder.frames == 5 * 9
+    back = list(can.LogReader(str(out)))
+    assert len(back) == 45 and back[-1].arbitration_id == DBC.get_message_by_name("Status").frame_id
+    with pytest.raises(WheelthermError, match="exists"):
+        Recorder(out)
+
+
+def test_memory_is_bounded() -> None:
+    cfg = DisplayConfig(trend_s=5.0, trend_step_s=0.5)
+    state = DisplayState(DBC, cfg)
+    frames = tick(0)
+    for k in range(3000):  # 30 s at 100 Hz
+        state.ingest_many([(f, 1000.0 + k / 100) for f in frames])
+    for corner in state.corners.values():
+        assert len(corner.trend) == corner.trend.maxlen == 11
+    v = state.view(1030.0)
+    assert len(v.corners["FL"].trend_t) == 11 and v.corners["FL"].trend_t[0] >= -5.5
+
+
+def test_cli_interface_that_cannot_open(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["display", "--interface", "socketcan", "--channel", "nosuchcan0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot open socketcan channel nosuchcan0" in err[0]
+    assert cli.main(["display", "--interface", "nosuchinterface", "--channel", "x"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "nosuchinterface" in err[0]
+
+
+def test_cli_bad_car_and_replay_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    car = tmp_path / "car.toml"
+    car.write_text(CAR.read_text().replace("hot_pressure_band_bar = 0.10", "hot_pressure_bandwidth = 0.10"))
+    assert cli.main(["display", "--replay", str(tmp_path / "none.log"), "--car", str(car)]) == 2
+    err = capsys.readouterr().err
+    line = next(n for n, s in enumerate(car.read_text().splitlines(), 1) if s.startswith("hot_pressure_bandwidth"))
+    assert f"car.toml:{line}: display.hot_pressure_bandwidth: unknown key" in err
+    assert cli.main(["display", "--replay", str(tmp_path / "none.log")]) == 2
+    assert "none.log: no such file" in capsys.readouterr().err
+    car.write_text("[display]\nliner_window_c = [90.0, 80.0]\n")
+    with pytest.raises(WheelthermError, match="not below high"):
+        load_config(car)
+
+
+def test_serve_command_runs_the_display_without_serve() -> None:
+    import argparse
+
+    p = argparse.ArgumentParser()
+    add_parser(p.add_subparsers())
+    args = p.parse_args(["display", "--interface", "socketcan", "--channel", "can0", "--bitrate", "500000",
+                         "--units", "imperial", "--serve", "--port", "8123"])
+    cmd = _serve_command(args)
+    assert "--serve" not in cmd and "--port" not in cmd
+    assert cmd.endswith("-m wheeltherm.cli display --interface socketcan --channel can0 --bitrate 500000 "
+                        "--units imperial")
+
+
+def test_serve_gives_a_browser_page(tmp_path: Path) -> None:
+    """textual-serve answers HTTP with the page that runs the display in the browser."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    proc = subprocess.Popen([sys.executable, "-m", "wheeltherm.cli", "display", "--interface", "virtual",
+                             "--serve", "--host", "127.0.0.1", "--port", str(port)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + WAIT_S
+        while True:
+            try:
+                page = urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=5).read().decode()
+                break
+            except OSError:
+                assert proc.poll() is None, proc.stderr.read().decode() if proc.stderr else ""
+                assert time.monotonic() < deadline
+                time.sleep(0.2)
+        assert "wheeltherm display" in page and "ws" in page
+    finally:
+        proc.terminate()
+        proc.wait()
+
+
+# --- replay ------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def sample() -> Session:
+    return read_session(ROOT / "data" / "sample_session.csv")
+
+
+def _cells_at(feed: ReplayFeed, state: DisplayState, t_log: float) -> dict[str, dict[str, str]]:
+    feed.feed_until(t_log)
+    v = state.view(t_log)
+    return {c: {k: cell.text for k, cell in cv.cells.items()} for c, cv in v.corners.items()}
+
+
+def _expected(pred: Session, t: float) -> dict[str, dict[str, str]]:
+    i = int(np.searchsorted(pred.time, t + 1e-9, side="right")) - 1
+    u = METRIC
+    return {c: {"liner": f"{u.fmt_temp(pred[f'TLinerPred{c}'][i])} °C",
+                "pressure": f"{u.fmt_pressure(pred[f'pTyrePred{c}'][i])} bar",
+                "gas": f"{u.fmt_temp(pred[f'TGasPred{c}'][i])} °C",
+                "disc": f"{u.fmt_temp(pred[f'TDiscPred{c}'][i], 0)} °C"} for c in CORNERS}
+
+
+def test_replay_of_inputs_runs_the_firmware_and_shows_its_predictions(sample: Session, tmp_path: Path) -> None:
+    csv = slice_csv(sample, tmp_path, 300.0, 6.0)
+    assert cli.main(["replay", str(csv), "--out", str(tmp_path / "r")]) == 0
+    pred = read_session(tmp_path / "r" / "slice.pred.csv")
+    for path in (csv, tmp_path / "r" / "slice.replay.log"):  # inputs only; inputs and outputs
+        state = DisplayState(DBC, load_config(CAR))
+        feed = ReplayFeed(state, path, DBC, speed=4.0)
+        assert feed.with_firmware is (path.suffix == ".csv")
+        try:
+            for t in (0.5, 2.37, 5.0):
+                got = _cells_at(feed, state, feed.t_start + t)
+                want = _expected(pred, t)
+                for c in CORNERS:
+                    assert {k: got[c][k] for k in want[c]} == want[c], (path.name, t, c)
+                    assert got[c]["tpms_p"].endswith(" bar") and got[c]["tpms_p"] != "--- bar"
+            v = state.view(feed.t_start + 5.0)
+            assert "CRC errors 0" in v.checks and "counter jumps 0" in v.checks and "model RUNNING" in v.status
+        finally:
+            feed.stop()
+
+
+def test_replay_app_paced_by_a_clock(sample: Session, tmp_path: Path) -> None:
+    """The replay thread feeds what the (manual) clock says is due, at --speed."""
+    csv = slice_csv(sample, tmp_path, 300.0, 3.0)
+    clock = ManualClock(0.0)
+    state = DisplayState(DBC, load_config(CAR))
+    feed = ReplayFeed(state, csv, DBC, speed=4.0, clock=clock)
+
+    async def body() -> None:
+        app = DisplayApp(state, feed, timer=False)
+        async with app.run_test(size=(130, 44)) as pilot:
+            clock.t = 0.25  # 1 s of log at x4
+            deadline = time.monotonic() + WAIT_S
+            while state.status_t < feed.t_start + 0.99:
+                assert time.monotonic() < deadline
+                await pilot.pause(0.01)
+            assert state.status_t <= feed.t_start + 1.0 + 1e-9
+            v = app.refresh_view()
+            assert "through wheeltherm-ecu --stdio x4" in v.link
+            assert str(app.query_one("#FL-liner").render()).endswith("°C")
+
+    run(body())
