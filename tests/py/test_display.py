@@ -379,19 +379,22 @@ def sample() -> Session:
     return read_session(ROOT / "data" / "sample_session.csv")
 
 
-def _cells_at(feed: ReplayFeed, state: DisplayState, t_log: float) -> dict[str, dict[str, str]]:
-    feed.feed_until(t_log)
+FIELDS = {"liner": ("TLinerPred", 0.05), "pressure": ("pTyrePred", 0.0005), "gas": ("TGasPred", 0.05),
+          "disc": ("TDiscPred", 0.5)}  # channel, half the last digit shown
+
+
+def check_shown(state: DisplayState, t_log: float, pred: Session, t: float, where: str) -> None:
+    """What the display shows at t_log is the prediction CSV's row at t, to the digits shown;
+    the value it holds is the CSV's to 1e-6."""
     v = state.view(t_log)
-    return {c: {k: cell.text for k, cell in cv.cells.items()} for c, cv in v.corners.items()}
-
-
-def _expected(pred: Session, t: float) -> dict[str, dict[str, str]]:
-    i = int(np.searchsorted(pred.time, t + 1e-9, side="right")) - 1
-    u = METRIC
-    return {c: {"liner": f"{u.fmt_temp(pred[f'TLinerPred{c}'][i])} °C",
-                "pressure": f"{u.fmt_pressure(pred[f'pTyrePred{c}'][i])} bar",
-                "gas": f"{u.fmt_temp(pred[f'TGasPred{c}'][i])} °C",
-                "disc": f"{u.fmt_temp(pred[f'TDiscPred{c}'][i], 0)} °C"} for c in CORNERS}
+    i = int(np.searchsorted(pred.time, t + 1e-6, side="right")) - 1
+    assert abs(pred.time[i] - t) < 1e-6
+    for c in CORNERS:
+        for fld, (prefix, half) in FIELDS.items():
+            want = float(pred[f"{prefix}{c}"][i])
+            shown = float(v.corners[c].cells[fld].text.split()[0])
+            held = state.corners[c].values[fld].value
+            assert abs(shown - want) <= half + 1e-9 and abs(held - want) < 1e-6, (where, t, c, fld, shown, want)
 
 
 def test_replay_of_inputs_runs_the_firmware_and_shows_its_predictions(sample: Session, tmp_path: Path) -> None:
@@ -404,11 +407,10 @@ def test_replay_of_inputs_runs_the_firmware_and_shows_its_predictions(sample: Se
         assert feed.with_firmware is (path.suffix == ".csv")
         try:
             for t in (0.5, 2.37, 5.0):
-                got = _cells_at(feed, state, feed.t_start + t)
-                want = _expected(pred, t)
-                for c in CORNERS:
-                    assert {k: got[c][k] for k in want[c]} == want[c], (path.name, t, c)
-                    assert got[c]["tpms_p"].endswith(" bar") and got[c]["tpms_p"] != "--- bar"
+                feed.feed_until(feed.t_start + t)
+                check_shown(state, feed.t_start + t, pred, t, path.name)
+                tpms_p = state.view(feed.t_start + t).corners["FL"].cells["tpms_p"]
+                assert tpms_p.text.endswith(" bar") and tpms_p.cls != "na"
             v = state.view(feed.t_start + 5.0)
             assert "CRC errors 0" in v.checks and "counter jumps 0" in v.checks and "model RUNNING" in v.status
         finally:
