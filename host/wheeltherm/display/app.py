@@ -14,6 +14,8 @@ from typing import Protocol
 
 from textual.app import App, ComposeResult
 from textual.containers import Grid, Vertical
+from textual.css.query import NoMatches
+from textual.timer import Timer
 from textual.widgets import Footer, Static
 from textual_plotext import PlotextPlot
 
@@ -65,7 +67,8 @@ class DisplayApp(App[int]):
     .corner.alarm { border: heavy #ff3030; }
     .values { grid-size: 4 4; grid-columns: 9 14 9 1fr; height: 4; }
     .label { color: #8a8a8a; }
-    .value { text-style: bold; }
+    .value { text-style: bold; height: 1; }
+    .label { height: 1; }
     .ok { color: #3fcf5f; }
     .low { color: #5fafff; }
     .high { color: #ff4040; }
@@ -91,7 +94,9 @@ class DisplayApp(App[int]):
         self.sub_title = feed.describe
         self.last_view: View | None = None
         self._shown: dict[str, tuple[str, str]] = {}
-        self._refreshes = 0
+        self._widgets: dict[str, Static] = {}
+        self.refreshes = 0
+        self._timer: Timer | None = None
 
     def compose(self) -> ComposeResult:
         yield Static("", id="alarm", markup=False)
@@ -109,10 +114,18 @@ class DisplayApp(App[int]):
         if self.start_feed:
             self.feed.start()
         if self.timer:
-            self.set_interval(1.0 / self.refresh_hz, self.refresh_view)
+            self._timer = self.set_interval(1.0 / self.refresh_hz, self._tick)
         self.refresh_view()
 
+    def _tick(self) -> None:
+        try:
+            self.refresh_view()
+        except NoMatches:
+            pass  # the screen is being torn down
+
     def on_unmount(self) -> None:
+        if self._timer is not None:
+            self._timer.stop()
         if self.start_feed:
             self.feed.stop()
 
@@ -130,14 +143,22 @@ class DisplayApp(App[int]):
     # --- drawing ---------------------------------------------------------------------
 
     def _set(self, widget_id: str, text: str, cls: str) -> None:
-        if self._shown.get(widget_id) == (text, cls):
+        old_text, old_cls = self._shown.get(widget_id, (None, None))
+        if (text, cls) == (old_text, old_cls):
             return
         self._shown[widget_id] = (text, cls)
-        w = self.query_one(f"#{widget_id}", Static)
-        w.update(text)
-        w.remove_class(*CLASSES)
-        if cls:
-            w.add_class(cls)
+        w = self._widgets.get(widget_id)
+        if w is None:
+            w = self._widgets[widget_id] = self.query_one(f"#{widget_id}", Static)
+        if text != old_text:
+            w.update(text, layout=False)  # every cell has a fixed size
+        if cls != old_cls:
+            if old_cls:
+                w.remove_class(old_cls)
+            else:
+                w.remove_class(*CLASSES)
+            if cls:
+                w.add_class(cls)
 
     def refresh_view(self, now: float | None = None, plots: bool | None = None) -> View:
         """Redraw from the state at ``now`` (default: the feed's clock)."""
@@ -157,10 +178,10 @@ class DisplayApp(App[int]):
         self._set("status", view.status, view.status_cls)
         self._set("checks", view.checks, view.checks_cls)
         self._set("link", view.link, view.link_cls)
-        if plots or (plots is None and self._refreshes % self.plot_every == 0):
+        if plots or (plots is None and self.refreshes % self.plot_every == 0):
             for c, cv in view.corners.items():
                 self._draw_plot(c, cv.trend_t, cv.trend_liner, cv.trend_pressure)
-        self._refreshes += 1
+        self.refreshes += 1
         return view
 
     def _setup_plot(self, corner: str) -> None:

@@ -1,0 +1,136 @@
+"""CPU use of the display at the firmware's 100 Hz output (``make bench``).
+
+The app runs headless (textual's pilot: layout and compositing as on a
+terminal, the output thrown away) with its real 10 Hz refresh, on python-can's
+virtual bus; a sender thread puts out what the ECU does every 10 ms (8
+prediction frames and Status, DBC-encoded with their CRC) and the four TPMS
+frames once a second, on an absolute schedule.  Reported: the display's CPU
+(process CPU time less the sender thread's, as a share of one core), the frames
+it took against those sent, the refresh rate it kept, and how much its memory
+grew between the first and last quarter of the run.
+
+    python -m wheeltherm.display.bench [--seconds 20] [-o out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import can
+from cantools.autosar.end_to_end import compute_profile2_crc
+
+from ..logio import is_e2e, load_dbc
+from ..session import CORNERS
+from .app import DisplayApp
+from .config import DisplayConfig
+from .feed import BusFeed
+from .state import DisplayState
+
+
+def _frames(k: int) -> list[can.Message]:
+    """Tick k of ECU output (values that move), and TPMS once a second."""
+    dbc = load_dbc()
+    out = []
+    names = [f"PredA{c}" for c in CORNERS] + [f"PredB{c}" for c in CORNERS] + ["Status"]
+    if k % 100 == 0:
+        names += [f"Tpms{c}" for c in CORNERS]
+    for name in names:
+        msg = dbc.get_message_by_name(name)
+        values: dict[str, Any] = {}
+        for s in msg.signals:
+            lo = s.minimum if s.minimum is not None else 0.0
+            hi = s.maximum if s.maximum is not None else 1.0
+            values[s.name] = lo + (hi - lo) * (0.3 + 0.2 * ((k % 1000) / 1000.0))
+        if name == "Status":
+            values = {s.name: 0 for s in msg.signals} | {"ModelState": 1}
+        if is_e2e(msg):
+            values["Crc"], values["AliveCounter"] = 0, k % 16
+        data = bytearray(msg.encode(values, padding=False))
+        if is_e2e(msg):
+            data[0] = compute_profile2_crc(bytes(data), msg.frame_id & 0xFF) or 0
+        out.append(can.Message(arbitration_id=msg.frame_id, data=bytes(data), is_extended_id=False))
+    return out
+
+
+def _rss_kb() -> int:
+    with open(f"/proc/{os.getpid()}/statm") as fh:
+        return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") // 1024
+
+
+def bench_display(seconds: float = 20.0) -> dict[str, float]:
+    channel = f"display-bench-{os.getpid()}"
+    state = DisplayState(load_dbc(), DisplayConfig())
+    open_bus = lambda: can.Bus(interface="virtual", channel=channel)  # noqa: E731
+    feed = BusFeed(state, open_bus, f"virtual:{channel}", bus=open_bus())
+    app = DisplayApp(state, feed)
+    ticks = int(seconds * 100)
+    # One 10 s cycle of distinct frames (values and counters move), sent round and round.
+    cycle = [_frames(k) for k in range(1000)]
+    sent = [0]
+    sender_cpu = [0.0]
+    rss: list[int] = []
+
+    def send() -> None:
+        bus = can.Bus(interface="virtual", channel=channel)
+        t_cpu = time.thread_time()
+        start = time.perf_counter()
+        for k in range(ticks):
+            due = start + k * 0.01
+            while (left := due - time.perf_counter()) > 0:
+                time.sleep(left)
+            for f in cycle[k % len(cycle)]:
+                bus.send(f)
+                sent[0] += 1
+            if k in (ticks // 4, ticks - 1):
+                rss.append(_rss_kb())
+        sender_cpu[0] = time.thread_time() - t_cpu
+        bus.shutdown()
+
+    async def main() -> dict[str, float]:
+        async with app.run_test(size=(130, 44)) as pilot:
+            sender = threading.Thread(target=send)
+            wall0, cpu0, r0 = time.perf_counter(), time.process_time(), app.refreshes
+            sender.start()
+            while sender.is_alive():
+                await pilot.pause(0.05)
+            await pilot.pause(0.2)
+            wall = time.perf_counter() - wall0
+            cpu = time.process_time() - cpu0 - sender_cpu[0]
+            return {
+                "seconds": round(wall, 2),
+                "input_frames_per_s": round(sent[0] / wall, 1),
+                "display_cpu_percent_of_one_core": round(100.0 * cpu / wall, 1),
+                "frames_sent": float(sent[0]),
+                "frames_taken": float(state.counts.frames),
+                "kept_up": float(state.counts.frames == sent[0]),
+                "refresh_hz": round((app.refreshes - r0) / wall, 1),
+                "rss_growth_kb_last_three_quarters": float(rss[-1] - rss[0]) if len(rss) == 2 else float("nan"),
+                "crc_errors": float(sum(state.counts.crc_errors.values())),
+                "counter_jumps": float(sum(state.counts.counter_jumps.values())),
+            }
+
+    return asyncio.run(main())
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=20.0)
+    ap.add_argument("-o", "--output", type=Path)
+    args = ap.parse_args()
+    result = bench_display(args.seconds)
+    text = json.dumps(result, indent=2)
+    if args.output:
+        args.output.write_text(text + "\n")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
