@@ -10,6 +10,8 @@ Figures (targets from issue 2 in brackets; reported met or not):
     (wheeltherm.replay.bench_replay, inside tools/vcan-run)
   diagnose of a 20-minute session: wall time                [< 60 s]
     (tools/bench_diagnose.py)
+  display: CPU use at the firmware's 100 Hz output, refresh rate, memory growth
+    (wheeltherm.display.bench, headless textual app on python-can's virtual bus)
 Further sections can be merged with --section NAME=JSONFILE.
 """
 
@@ -107,6 +109,15 @@ def diagnose_bench() -> dict:
         return json.loads(out.read_text())
 
 
+def display_bench(seconds: float = 20.0) -> dict:
+    """In its own process, so that its CPU time is the display's alone."""
+    with tempfile.TemporaryDirectory(dir=REPO / "build") as tmp:
+        out = Path(tmp) / "display.json"
+        subprocess.run([sys.executable, "-m", "wheeltherm.display.bench", "--seconds", str(seconds),
+                        "-o", str(out)], check=True, cwd=REPO, stdout=subprocess.DEVNULL)
+        return json.loads(out.read_text())
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="wheeltherm benchmark")
     ap.add_argument("--session", type=Path, default=REPO / "data" / "sample_session.csv")
@@ -124,6 +135,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_replay:
         results["replay_vcan"] = replay_bench()
     results["diagnose_20min"] = diagnose_bench()
+    results["display_100hz"] = display_bench()
     for spec in args.section:
         name, _, path = spec.partition("=")
         results[name] = json.loads(Path(path).read_text())
