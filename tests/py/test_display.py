@@ -438,3 +438,11 @@ def test_replay_app_paced_by_a_clock(sample: Session, tmp_path: Path) -> None:
             assert str(app.query_one("#FL-liner").render()).endswith("°C")
 
     run(body())
+
+
+def test_a_dbc_without_the_predictions_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    dbc = tmp_path / "other.dbc"
+    dbc.write_text((ROOT / "dbc" / "wheeltherm.dbc").read_text().replace("TLinerPredFL", "TLinerPredictFL"))
+    assert cli.main(["display", "--interface", "virtual", "--channel", "x", "--dbc", str(dbc)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not the wheeltherm DBC: no TLinerPredFL" in err[0]
