@@ -36,6 +36,12 @@ IDS = replay.BusIds.of(DBC)
 SYNC = can.Message(arbitration_id=replay.SYNC_ID, data=b"", is_extended_id=False)
 
 
+@pytest.fixture(scope="module", autouse=True)
+def can_raw() -> None:
+    """Load CAN_RAW before the first socket: module autoload has failed in the micro-VM."""
+    subprocess.run(["modprobe", "can_raw"], check=False, capture_output=True)
+
+
 @pytest.fixture(scope="module")
 def sample() -> Session:
     return read_session(ROOT / "data" / "sample_session.csv")
