@@ -365,7 +365,7 @@ def test_serve_gives_a_browser_page(tmp_path: Path) -> None:
                 assert proc.poll() is None, proc.stderr.read().decode() if proc.stderr else ""
                 assert time.monotonic() < deadline
                 time.sleep(0.2)
-        assert "wheeltherm display" in page and "ws" in page
+        assert "wheeltherm display" in page and f"ws://127.0.0.1:{port}/ws" in page
     finally:
         proc.terminate()
         proc.wait()

@@ -95,6 +95,7 @@ class DisplayApp(App[int]):
         self.last_view: View | None = None
         self._shown: dict[str, tuple[str, str]] = {}
         self._widgets: dict[str, Static] = {}
+        self._panels: dict[str, CornerPanel] = {}
         self.refreshes = 0
         self._timer: Timer | None = None
 
@@ -109,6 +110,7 @@ class DisplayApp(App[int]):
         yield Footer()
 
     def on_mount(self) -> None:
+        self._panels = {c: self.query_one(f"#corner-{c}", CornerPanel) for c in CORNERS}
         for c in CORNERS:
             self._setup_plot(c)
         if self.start_feed:
@@ -167,8 +169,7 @@ class DisplayApp(App[int]):
         for c, cv in view.corners.items():
             for fld, cell in cv.cells.items():
                 self._set(f"{c}-{fld}", cell.text, cell.cls)
-            panel = self.query_one(f"#corner-{c}")
-            panel.set_class(bool(cv.alarms), "alarm")
+            self._panels[c].set_class(bool(cv.alarms), "alarm")
         banner = self.query_one("#alarm", Static)
         if self._shown.get("alarm") != (view.alarm, str(view.alarm_acknowledged)):
             self._shown["alarm"] = (view.alarm, str(view.alarm_acknowledged))
