@@ -206,9 +206,8 @@ class ReplayFeed:
     def _open(self, path: Path, dbc: Database, ecu: Path) -> tuple[Iterator[can.Message], float, bool]:
         if path.suffix.lower() != ".csv":
             frames = sorted(read_log(path, dbc, require_inputs=False).frames, key=lambda f: f.timestamp)
-            outputs = [f for f in frames if any(is_e2e(m) for m in dbc.messages
-                                                if m.frame_id == f.arbitration_id)]
-            if outputs:
+            output_ids = {m.frame_id for m in dbc.messages if is_e2e(m)}
+            if any(f.arbitration_id in output_ids for f in frames):
                 return iter(frames), frames[0].timestamp, False
             if not input_frames(frames, dbc):
                 raise WheelthermError(path, None, None, "neither input nor output frames of the DBC")
