@@ -6,8 +6,8 @@ virtual bus; a sender thread puts out what the ECU does every 10 ms (8
 prediction frames and Status, DBC-encoded with their CRC) and the four TPMS
 frames once a second, on an absolute schedule.  Reported: the display's CPU
 (process CPU time less the sender thread's, as a share of one core), the frames
-it took against those sent, the refresh rate it kept, and how much its memory
-grew between the first and last quarter of the run.
+it took against those sent, the refresh rate it kept, and how much its resident
+memory grew from a quarter to half of the run and from half to the end.
 
     python -m wheeltherm.display.bench [--seconds 20] [-o out.json]
 """
@@ -71,8 +71,9 @@ def bench_display(seconds: float = 20.0) -> dict[str, float]:
     feed = BusFeed(state, open_bus, f"virtual:{channel}", bus=open_bus())
     app = DisplayApp(state, feed)
     ticks = int(seconds * 100)
-    # One 10 s cycle of distinct frames (values and counters move), sent round and round.
-    cycle = [_frames(k) for k in range(1000)]
+    # About 10 s of distinct frames (values and counters move), sent round and round:
+    # a whole number of alive-counter periods, so that the counters run on across the seam.
+    cycle = [_frames(k) for k in range(63 * 16)]
     sent = [0]
     sender_cpu = [0.0]
     rss: list[int] = []
@@ -88,7 +89,7 @@ def bench_display(seconds: float = 20.0) -> dict[str, float]:
             for f in cycle[k % len(cycle)]:
                 bus.send(f)
                 sent[0] += 1
-            if k in (ticks // 4, ticks - 1):
+            if k in (ticks // 4, ticks // 2, ticks - 1):
                 rss.append(_rss_kb())
         sender_cpu[0] = time.thread_time() - t_cpu
         bus.shutdown()
@@ -111,7 +112,9 @@ def bench_display(seconds: float = 20.0) -> dict[str, float]:
                 "frames_taken": float(state.counts.frames),
                 "kept_up": float(state.counts.frames == sent[0]),
                 "refresh_hz": round((app.refreshes - r0) / wall, 1),
-                "rss_growth_kb_last_three_quarters": float(rss[-1] - rss[0]) if len(rss) == 2 else float("nan"),
+                "rss_kb_at_quarter": float(rss[0]),
+                "rss_growth_kb_quarter_to_half": float(rss[1] - rss[0]),
+                "rss_growth_kb_half_to_end": float(rss[2] - rss[1]),
                 "crc_errors": float(sum(state.counts.crc_errors.values())),
                 "counter_jumps": float(sum(state.counts.counter_jumps.values())),
             }
