@@ -18,7 +18,7 @@ from pathlib import Path
 import can
 import numpy as np
 import pytest
-from display_frames import CORNERS, DBC, ManualClock, corner_frames, frame, status, tick, tpms
+from display_frames import CORNERS, DBC, ManualClock, corner_frames, frame, tick, tpms
 from test_replay import slice_csv
 
 from wheeltherm import cli

@@ -14,7 +14,6 @@ Modules: :mod:`.state` (decode, checks, windows, alarms: no UI),
 from __future__ import annotations
 
 import argparse
-import logging
 import math
 import shlex
 import sys
@@ -26,8 +25,6 @@ import can
 from ..errors import WheelthermError
 from ..logio import load_dbc
 from ..replay import ECU_PATH, ROOT
-
-log = logging.getLogger(__name__)
 
 DEFAULT_CAR = ROOT / "data" / "car.toml"
 

@@ -41,7 +41,6 @@ PREDICTED = {"liner": "TLinerPred", "pressure": "pTyrePred", "gas": "TGasPred", 
 MEASURED = {"tpms_p": "pTyre", "tpms_gas": "TTyreGas", "tpms_status": "TpmsStatus"}
 STATUS = "Status"
 ALARMED = ("liner", "pressure", "disc")  # the predictions that have a window
-LABELS = {"liner": "liner", "pressure": "pressure", "disc": "disc"}
 
 NAN = math.nan
 
@@ -373,7 +372,7 @@ class DisplayState:
                     lim = f"{u.fmt_temp(w.hi if a.side == 'high' else w.lo, 0)}"
                 rel = ">" if a.side == "high" else "<"
                 stale = " (stale)" if now - r.t > self.cfg.stale_after_s else ""
-                parts.append(f"{c} {LABELS[fld]} {a.side.upper()} {val} {rel} {lim}{stale}")
+                parts.append(f"{c} {fld} {a.side.upper()} {val} {rel} {lim}{stale}")
         return ("ALARM " + "; ".join(parts) if parts else "", acked)
 
     def _status_text(self, now: float) -> tuple[str, str]:
