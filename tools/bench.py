@@ -17,6 +17,8 @@ Figures (targets from issue 2 in brackets; reported met or not):
     verb's own sweep (wheeltherm.blanking.bench_blanking)
   mutation score per directory, from the last `make mutate`   [>= 90 % firmware/]
     (read from build/mutation/results.json, not run here: it takes tens of minutes)
+  display: CPU use at the firmware's 100 Hz output, refresh rate, memory growth
+    (wheeltherm.display.bench, headless textual app on python-can's virtual bus)
 Further sections can be merged with --section NAME=JSONFILE.
 """
 
@@ -139,6 +141,15 @@ def mutation_score() -> dict:
     return figures
 
 
+def display_bench(seconds: float = 20.0) -> dict:
+    """In its own process, so that its CPU time is the display's alone."""
+    with tempfile.TemporaryDirectory(dir=REPO / "build") as tmp:
+        out = Path(tmp) / "display.json"
+        subprocess.run([sys.executable, "-m", "wheeltherm.display.bench", "--seconds", str(seconds),
+                        "-o", str(out)], check=True, cwd=REPO, stdout=subprocess.DEVNULL)
+        return json.loads(out.read_text())
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="wheeltherm benchmark")
     ap.add_argument("--session", type=Path, default=REPO / "data" / "sample_session.csv")
@@ -160,6 +171,7 @@ def main(argv: list[str] | None = None) -> int:
     results["diagnose_20min"] = diagnose_bench()
     results["cortex_m4"] = cortex_m4_bench()
     results["mutation"] = mutation_score()
+    results["display_100hz"] = display_bench()
     for spec in args.section:
         name, _, path = spec.partition("=")
         results[name] = json.loads(Path(path).read_text())

@@ -23,7 +23,8 @@ kernel_pkg() {
 
 APT_PKGS=(build-essential pkg-config libcmocka-dev valgrind cppcheck python3-venv
           iproute2 kmod qemu-system-x86 "$(kernel_pkg)" busybox-static
-          gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)
+          gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+          libcairo2)  # libcairo2: cairosvg turns the display's SVG screenshot into PNG
 
 missing=()
 for p in "${APT_PKGS[@]}"; do

@@ -22,6 +22,7 @@ VERB_MODULES: list[str] = [
     "wheeltherm.replay",
     "wheeltherm.diagnose",
     "wheeltherm.blanking",
+    "wheeltherm.display",
 ]
 
 EXIT_BAD_INPUT = 2
