@@ -20,16 +20,7 @@ setup: $(VENV)/.wheeltherm-installed
 $(VENV)/.wheeltherm-installed: tools/setup.sh host/pyproject.toml
 	tools/setup.sh
 
-# --- reference (double) library for the host, and the fixed library for tests
-$(BUILD)/lib/libwheeltherm_ref.so: $(CORE_SRC) firmware/core/*.h firmware/ports/hostlib/*.[ch] $(GEN)/wt_can_scale.h firmware/app/wt_inputs.[ch]
-	@mkdir -p $(@D)
-	$(CC) $(CWARN) $(CFLAGS) -fPIC -shared -DWT_REFERENCE_DOUBLE -Ifirmware/core -Ifirmware/app -I$(GEN) \
-	    $(CORE_SRC) firmware/app/wt_inputs.c firmware/ports/hostlib/wt_hostlib.c -lm -o $@
-
-$(BUILD)/lib/libwheeltherm_fix.so: $(CORE_SRC) firmware/core/*.h firmware/ports/hostlib/*.[ch] $(GEN)/wt_can_scale.h firmware/app/wt_inputs.[ch] $(GEN)/wt_params_table.c
-	@mkdir -p $(@D)
-	$(CC) $(CWARN) $(CFLAGS) -fPIC -shared -Ifirmware/core -Ifirmware/app -I$(GEN) \
-	    $(CORE_SRC) firmware/app/wt_inputs.c firmware/ports/hostlib/wt_hostlib.c $(GEN)/wt_params_table.c -o $@
+# --- the host libraries (reference and fixed): firmware/firmware.mk
 
 # --- the parameter table the fixed firmware links, from TOML through the reference library
 $(GEN)/wt_params_table.c: $(CAR) $(PARAMS) tools/paramgen.py $(BUILD)/lib/libwheeltherm_ref.so | setup
@@ -40,10 +31,11 @@ include firmware/firmware.mk
 include tools/truth/truth.mk
 include tests/c/tests.mk
 include tests/vcan.mk
+include tests/fuzz/fuzz.mk
 
 build: setup $(BUILD)/bin/wheeltherm-ecu $(BUILD)/lib/libwheeltherm_ref.so $(BUILD)/lib/libwheeltherm_fix.so $(TRUTH_LIB)
 
-test: build test-c test-py test-vcan
+test: build test-c test-py test-vcan test-fuzz
 
 test-py: build
 	$(PY) -m pytest -q -m "not vcan" tests/py
@@ -54,11 +46,7 @@ demo: build
 	$(VENV)/bin/wheeltherm replay $(SESSION) --out out/demo-$$(date +%Y%m%d-%H%M%S)
 
 # --- benchmark: figures printed and written to bench.json
-$(BUILD)/bench/bench_core: tools/bench/bench_core.c $(CORE_SRC) firmware/core/*.h firmware/ports/hostlib/*.[ch] firmware/app/wt_inputs.[ch] $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
-	@mkdir -p $(@D)
-	$(CC) $(CWARN) $(CFLAGS) -Ifirmware/core -Ifirmware/app -Ifirmware/ports/hostlib -I$(GEN) \
-	    $< $(CORE_SRC) firmware/app/wt_inputs.c firmware/ports/hostlib/wt_hostlib.c $(GEN)/wt_params_table.c -o $@
-
+# $(BUILD)/bench/bench_core: firmware/firmware.mk
 bench: build $(BUILD)/bench/bench_core
 	$(PY) tools/bench.py
 

@@ -47,3 +47,22 @@ $(BUILD)/bin/wt-port-template: $(CORE_SRC) $(APP_SRC) $(TEMPLATE_SRC) firmware/c
 	@mkdir -p $(@D)
 	$(CC) $(CWARN) $(CFLAGS) -Ifirmware/core -Ifirmware/app -I$(GEN) \
 	    $(CORE_SRC) $(APP_SRC) $(TEMPLATE_SRC) $(GEN)/wheeltherm_can.c $(GEN)/wt_params_table.c -o $@
+
+# --- the host port (firmware/ports/hostlib): the app and the core as shared
+# libraries for ctypes, the reference (double) build and the fixed one.
+# Saturations of the fixed build are counted through wt_num.h's hook.
+HOSTLIB_SRC := $(CORE_SRC) $(APP_SRC) firmware/ports/hostlib/wt_hostlib.c $(GEN)/wheeltherm_can.c
+HOSTLIB_DEP := $(HOSTLIB_SRC) firmware/core/*.h $(APP_HDR) firmware/ports/hostlib/*.h $(GEN)/wt_can_scale.h $(CAN_GEN)
+HOSTLIB_FLAGS := -Ifirmware/core -Ifirmware/app -Ifirmware/ports/hostlib -I$(GEN) -DWT_NUM_SATURATE_HOOK=wt_hl_on_saturate
+
+$(BUILD)/lib/libwheeltherm_ref.so: $(HOSTLIB_DEP)
+	@mkdir -p $(@D)
+	$(CC) $(CWARN) $(CFLAGS) -fPIC -shared -DWT_REFERENCE_DOUBLE $(HOSTLIB_FLAGS) $(HOSTLIB_SRC) -lm -o $@
+
+$(BUILD)/lib/libwheeltherm_fix.so: $(HOSTLIB_DEP) $(GEN)/wt_params_table.c
+	@mkdir -p $(@D)
+	$(CC) $(CWARN) $(CFLAGS) -fPIC -shared $(HOSTLIB_FLAGS) $(HOSTLIB_SRC) $(GEN)/wt_params_table.c -o $@
+
+$(BUILD)/bench/bench_core: tools/bench/bench_core.c $(HOSTLIB_DEP) $(GEN)/wt_params_table.c
+	@mkdir -p $(@D)
+	$(CC) $(CWARN) $(CFLAGS) $(HOSTLIB_FLAGS) $< $(HOSTLIB_SRC) $(GEN)/wt_params_table.c -o $@

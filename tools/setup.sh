@@ -22,7 +22,8 @@ kernel_pkg() {
 }
 
 APT_PKGS=(build-essential pkg-config libcmocka-dev valgrind cppcheck python3-venv
-          iproute2 kmod qemu-system-x86 "$(kernel_pkg)" busybox-static)
+          iproute2 kmod qemu-system-x86 "$(kernel_pkg)" busybox-static
+          clang libclang-rt-14-dev)   # libFuzzer with ASan and UBSan: tests/fuzz
 
 missing=()
 for p in "${APT_PKGS[@]}"; do

@@ -91,11 +91,25 @@ typedef int64_t wt_wsum_t;  /* a sum of wt_w_t: exact, saturated once, when inte
 #define WT_X_INT(n)           ((wt_x_t)((n) * 65536))
 #define WT_X_RATIO(num, den)  ((wt_x_t)(((int64_t)(num) * 65536 + (den) / 2) / (den)))
 
+/* A build may count saturations (the host library, property tests) by
+ * defining WT_NUM_SATURATE_HOOK as the name of a void (void) function. */
+#ifdef WT_NUM_SATURATE_HOOK
+void WT_NUM_SATURATE_HOOK(void);
+#define WT_NUM_SATURATED() WT_NUM_SATURATE_HOOK()
+#else
+#define WT_NUM_SATURATED() ((void)0)
+#endif
+
 /* Narrow to int32, saturating.  Written as "does it survive the round trip"
- * so that the common, in-range case is one compare and a predictable branch. */
+ * so that the common, in-range case is one compare and a predictable branch.
+ * (v >= 0 rather than a cast: converting an out-of-range value to int32 is
+ * implementation-defined, which UBSan cannot see.) */
 static inline int32_t wt_sat32(int64_t v)
 {
-    if (__builtin_expect((int64_t)(int32_t)v != v, 0)) { return (v > 0) ? INT32_MAX : INT32_MIN; }
+    if (__builtin_expect((v < INT32_MIN) || (v > INT32_MAX), 0)) {
+        WT_NUM_SATURATED();
+        return (v > 0) ? INT32_MAX : INT32_MIN;
+    }
     return (int32_t)v;
 }
 
@@ -149,7 +163,10 @@ static inline void wt_integrate(wt_tk_t *t, wt_wsum_t p, wt_gain_t gain)
 {
     const int64_t dt_q48 = (int64_t)wt_sat32(p) * gain;
     int64_t sum;
-    if (__builtin_add_overflow(*t, dt_q48, &sum)) { sum = (dt_q48 > 0) ? INT64_MAX : INT64_MIN; }
+    if (__builtin_add_overflow(*t, dt_q48, &sum)) {
+        WT_NUM_SATURATED();
+        sum = (dt_q48 > 0) ? INT64_MAX : INT64_MIN;
+    }
     *t = sum;
 }
 

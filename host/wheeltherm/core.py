@@ -1,7 +1,10 @@
 """The model, through ctypes: the reference (double) and fixed builds of
-``firmware/core`` behind the batch runner of ``firmware/ports/hostlib``.
+``firmware/core`` and the firmware's application (``firmware/app``) behind the
+host port ``firmware/ports/hostlib``, which runs the app exactly as the ECU
+does (timeouts, fallbacks, validity, bounds).
 
-No equation of the model lives here: this module moves arrays in and out.
+No equation of the model and no rule of the app lives here: this module moves
+arrays in and out.
 """
 
 from __future__ import annotations
@@ -187,8 +190,9 @@ class Model:
     def run(self, channels: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Run over a 100 Hz session (CSV channel names, CSV units) and return the
         prediction channels (``TLinerPredFL`` ...) in CSV units, NaN before a
-        corner started, plus the estimator's loads (``FzFL``, ``qBrakeFL`` ...)
-        and vehicle state (``vVehicle``, ``aLatVehicle``)."""
+        corner started, plus the estimator's loads (``FzFL``, ``qBrakeFL`` ...),
+        vehicle state (``vVehicle``, ``aLatVehicle``) and the app's Status
+        (``ModelState``, ``stWheelFL`` ..., ``Bounded``, ``satCount`` ...)."""
         from .inputs import raw_input_matrix
 
         out = self.run_raw(raw_input_matrix(channels, self.lib.in_names))
@@ -201,6 +205,15 @@ LOAD_CHANNELS = {
 }
 # the estimator's vehicle speed [m/s] and lateral acceleration [m/s^2]
 VEHICLE_CHANNELS = {"v_x_ms": "vVehicle", "a_y_ms2": "aLatVehicle"}
+# the app's Status of each tick: per corner (input statuses as the DBC's VAL_
+# numbers, what the model received) ...
+STATUS_CORNER_CHANNELS = {"st_wheel": "stWheel", "st_tpms": "stTpms", "omega_in_rad_s": "nWheelIn"}
+# ... and of the vehicle (flags; the app's running totals, not wrapping)
+STATUS_CHANNELS = {
+    "model_state": "ModelState", "st_imu": "stImu", "implausible": "Implausible", "bounded": "Bounded",
+    "overrun_ticks": "overrunTicks", "lost_ticks": "lostTicks", "clamps": "clampTotal",
+    "not_available": "notAvailableTotal", "sat_count": "satCount",
+}
 
 
 def model_to_csv_units(output: str, values: np.ndarray) -> np.ndarray:
@@ -219,6 +232,10 @@ def outputs_to_channels(out: np.ndarray, out_names: list[str]) -> dict[str, np.n
             result[f"{channel}{corner}"] = v
         for name, channel in LOAD_CHANNELS.items():
             result[f"{channel}{corner}"] = out[:, c, col[name]].copy()
+        for name, channel in STATUS_CORNER_CHANNELS.items():
+            result[f"{channel}{corner}"] = out[:, c, col[name]].copy()
     for name, channel in VEHICLE_CHANNELS.items():
+        result[channel] = out[:, 0, col[name]].copy()
+    for name, channel in STATUS_CHANNELS.items():
         result[channel] = out[:, 0, col[name]].copy()
     return result

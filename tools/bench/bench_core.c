@@ -4,8 +4,9 @@
  *   bench_core ROWS.bin [REPEAT]
  *
  * ROWS.bin holds hostlib input rows (int32, WT_HL_IN_COLS per tick, written
- * by tools/bench.py from a real session).  They are converted to model
- * inputs before timing, so only wt_model_step() is measured; under
+ * by tools/bench.py from a real session).  They are run through the
+ * application (wt_hl_model_inputs) before timing, and what the model
+ * received is replayed, so only wt_model_step() is measured; under
  * `valgrind --tool=callgrind --toggle-collect=wt_model_step` the instruction
  * count divided by the printed tick count is the cost per tick.
  * Prints: ticks, ns per tick, sizeof(wt_model_t).
@@ -22,6 +23,7 @@
 #define MAX_TICKS 200000
 
 static wt_model_inputs_t inputs[MAX_TICKS];
+static uint8_t started[MAX_TICKS];
 static int32_t rows[MAX_TICKS][WT_HL_IN_COLS];
 static wt_model_t model;
 
@@ -45,21 +47,13 @@ int main(int argc, char **argv)
     fclose(f);
     if (n == 0 || repeat < 1) { fprintf(stderr, "%s: no rows\n", argv[1]); return 2; }
 
-    for (size_t k = 0; k < n; k++) {
-        const int32_t *r = rows[k];
-        wt_raw_inputs_t raw;
-        wt_hl_raw_row(r, &raw);
-        (void)wt_inputs_to_model(&raw, &inputs[k]);
-    }
+    if (wt_hl_model_inputs(&wt_params_default, &rows[0][0], (int32_t)n, inputs, started) != 0) { return 2; }
 
     wt_model_init(&model, &wt_params_default);
-    /* every corner starts at once, from the first row's TPMS when it has one */
+    /* every corner starts at once, from the parameters' cold fill */
     for (int c = 0; c < WT_CORNERS; c++) {
-        wt_x_t p_kpa = wt_params_default.p_cold_kpa[0], t_k = wt_params_default.t_cold_k[0];
-        if (rows[0][WT_HL_IN_tpmsValidFL + c] != 0) {
-            (void)wt_tpms_to_model(rows[0][WT_HL_IN_pTyreFL + c], rows[0][WT_HL_IN_TTyreGasFL + c], &p_kpa, &t_k);
-        }
-        wt_model_start_corner(&model, c, t_k, p_kpa, inputs[0].t_air_k);
+        wt_model_start_corner(&model, c, wt_params_default.t_cold_k[0], wt_params_default.p_cold_kpa[0],
+                              inputs[n - 1].t_air_k);
     }
     const int64_t t0 = now_ns();
     for (long r = 0; r < repeat; r++) {

@@ -1,11 +1,14 @@
 /*
- * wt_hostlib.c - batch runner of the core for the host (see wt_hostlib.h).
+ * wt_hostlib.c - the host port: the application over a session (see wt_hostlib.h).
  */
 #include "wt_hostlib.h"
 
+#include <string.h>
+
+#include "wheeltherm_can.h"
 #include "wt_app.h"
-#include "wt_inputs.h"
 #include "wt_model.h"
+#include "wt_port.h"
 
 static const char *const in_names[WT_HL_IN_COLS] = {
 #define WT_HL_X_IN(name) #name,
@@ -25,56 +28,113 @@ static const int out_q[WT_HL_OUT_PER_CORNER] = {
 #undef WT_HL_X_OUT
 };
 
-void wt_hl_raw_row(const int32_t *row, wt_raw_inputs_t *raw)
+/* Saturations of this thread's run (wt_num.h hook; fixed build only). */
+static _Thread_local uint32_t t_saturations;
+void wt_hl_on_saturate(void);
+void wt_hl_on_saturate(void) { t_saturations++; }
+
+/* The host's port: the application's output frames are not needed (the
+ * outputs are read from the app), so a send only counts. */
+struct wt_port {
+    uint32_t sent;
+};
+
+wt_port_rc_t wt_port_send(wt_port_t *port, uint32_t id, const uint8_t *data, uint8_t len)
 {
-    for (int c = 0; c < WT_CORNERS; c++) {
-        raw->n_wheel[c] = row[WT_HL_IN_nWheelFL + c];
-        raw->blanking[c] = row[WT_HL_IN_blankingFL + c];
-    }
-    raw->p_brake[0] = row[WT_HL_IN_pBrakeF];
-    raw->p_brake[1] = row[WT_HL_IN_pBrakeR];
-    raw->a_long = row[WT_HL_IN_aLong];
-    raw->a_lat = row[WT_HL_IN_aLat];
-    raw->yaw_rate = row[WT_HL_IN_yawRate];
-    raw->imu_valid = (uint8_t)(row[WT_HL_IN_imuValid] != 0);
-    raw->throttle = row[WT_HL_IN_rThrottle];
-    raw->t_air = row[WT_HL_IN_TAir];
-    raw->t_track = row[WT_HL_IN_TTrack];
+    (void)id;
+    (void)data;
+    (void)len;
+    port->sent++;
+    return WT_PORT_OK;
 }
 
-/* As the app: a corner starts on its first valid TPMS reading, or, with none
- * WT_APP_TPMS_WAIT_MS after the first input, from the parameters' cold fill. */
-static void start_corners(wt_model_t *m, const int32_t *row, int32_t row_index,
-                          const wt_model_inputs_t *in)
+#define COL(row, name) ((row)[WT_HL_IN_##name])
+
+/* Pack one message from its row columns with the generated code and hand it
+ * to the app, as the port would a received frame. */
+#define DELIVER(app, msg, MSG, m, now_ms)                                                   \
+    do {                                                                                    \
+        uint8_t buf_[WHEELTHERM_CAN_##MSG##_LENGTH];                                        \
+        if (wheeltherm_can_##msg##_pack(buf_, &(m), sizeof buf_) == (int)sizeof buf_) {     \
+            wt_app_on_frame((app), WHEELTHERM_CAN_##MSG##_FRAME_ID, buf_, (uint8_t)sizeof buf_, (now_ms)); \
+        }                                                                                   \
+    } while (0)
+
+#define DELIVER_TPMS(app, row, cl, CU, now_ms)                                              \
+    do {                                                                                    \
+        if (COL(row, rxTpms##CU) != 0) {                                                    \
+            struct wheeltherm_can_tpms_##cl##_t m_;                                         \
+            m_.p_tyre_##cl = (uint16_t)COL(row, pTyre##CU);                                 \
+            m_.t_tyre_gas_##cl = (int16_t)COL(row, TTyreGas##CU);                           \
+            m_.tpms_status_##cl = (uint8_t)COL(row, TpmsStatus##CU);                        \
+            DELIVER(app, tpms_##cl, TPMS_##CU, m_, now_ms);                                 \
+        }                                                                                   \
+    } while (0)
+
+static void deliver_row(wt_app_t *app, const int32_t *row, uint32_t now_ms)
 {
-    const int32_t wait_rows = (int32_t)(WT_APP_TPMS_WAIT_MS / WT_DT_MS);
-    for (int c = 0; c < WT_CORNERS; c++) {
-        if (m->corner[c].started) { continue; }
-        if (row[WT_HL_IN_tpmsValidFL + c] != 0) {
-            wt_x_t p_gauge_kpa, t_gas_k;
-            (void)wt_tpms_to_model(row[WT_HL_IN_pTyreFL + c], row[WT_HL_IN_TTyreGasFL + c],
-                                   &p_gauge_kpa, &t_gas_k);
-            wt_model_start_corner(m, c, t_gas_k, p_gauge_kpa, in->t_air_k);
-        } else if (row_index >= wait_rows) {
-            wt_model_start_corner(m, c, m->params->t_cold_k[0], m->params->p_cold_kpa[0], in->t_air_k);
-        }
+    if (COL(row, rxWheelSpeeds) != 0) {
+        struct wheeltherm_can_wheel_speeds_t m;
+        m.n_wheel_fl = (uint16_t)COL(row, nWheelFL);
+        m.n_wheel_fr = (uint16_t)COL(row, nWheelFR);
+        m.n_wheel_rl = (uint16_t)COL(row, nWheelRL);
+        m.n_wheel_rr = (uint16_t)COL(row, nWheelRR);
+        DELIVER(app, wheel_speeds, WHEEL_SPEEDS, m, now_ms);
+    }
+    if (COL(row, rxBrakePressure) != 0) {
+        struct wheeltherm_can_brake_pressure_t m;
+        m.p_brake_f = (uint16_t)COL(row, pBrakeF);
+        m.p_brake_r = (uint16_t)COL(row, pBrakeR);
+        DELIVER(app, brake_pressure, BRAKE_PRESSURE, m, now_ms);
+    }
+    if (COL(row, rxImu) != 0) {
+        struct wheeltherm_can_imu_t m;
+        m.a_long = (int16_t)COL(row, aLong);
+        m.a_lat = (int16_t)COL(row, aLat);
+        m.yaw_rate = (int16_t)COL(row, yawRate);
+        DELIVER(app, imu, IMU, m, now_ms);
+    }
+    if (COL(row, rxDriver) != 0) {
+        struct wheeltherm_can_driver_t m;
+        m.r_throttle = (uint16_t)COL(row, rThrottle);
+        DELIVER(app, driver, DRIVER, m, now_ms);
+    }
+    DELIVER_TPMS(app, row, fl, FL, now_ms);
+    DELIVER_TPMS(app, row, fr, FR, now_ms);
+    DELIVER_TPMS(app, row, rl, RL, now_ms);
+    DELIVER_TPMS(app, row, rr, RR, now_ms);
+    if (COL(row, rxEnvironment) != 0) {
+        struct wheeltherm_can_environment_t m;
+        m.t_air = (int16_t)COL(row, TAir);
+        m.t_track = (int16_t)COL(row, TTrack);
+        DELIVER(app, environment, ENVIRONMENT, m, now_ms);
+    }
+    if (COL(row, rxBlanking) != 0) {
+        struct wheeltherm_can_blanking_t m;
+        m.blanking_fl = (uint8_t)COL(row, blankingFL);
+        m.blanking_fr = (uint8_t)COL(row, blankingFR);
+        m.blanking_rl = (uint8_t)COL(row, blankingRL);
+        m.blanking_rr = (uint8_t)COL(row, blankingRR);
+        DELIVER(app, blanking, BLANKING, m, now_ms);
     }
 }
 
-static void write_row(const wt_model_t *m, wt_hl_out_t *out)
+static void write_row(const wt_app_t *app, wt_hl_out_t *out)
 {
+    const wt_model_t *m = &app->model;
+    const wt_app_counters_t *n = &app->count;
     for (int c = 0; c < WT_CORNERS; c++) {
-        wt_corner_out_t o;
-        wt_model_output(m, c, &o);
+        const wt_corner_out_t *o = &app->out[c];
         const wt_corner_loads_t *ld = &m->corner[c].loads;
+        const int started = m->corner[c].started;
         wt_hl_out_t *r = &out[c * WT_HL_OUT_PER_CORNER];
-        r[WT_HL_OUT_t_liner_k] = o.t_liner_k;
-        r[WT_HL_OUT_p_gauge_kpa] = o.p_gauge_kpa;
-        r[WT_HL_OUT_t_gas_k] = o.t_gas_k;
-        r[WT_HL_OUT_t_disc_k] = o.t_disc_k;
-        r[WT_HL_OUT_t_rim_k] = o.t_rim_k;
-        r[WT_HL_OUT_t_bulk_k] = o.t_bulk_k;
-        r[WT_HL_OUT_t_surf_k] = o.t_surf_k;
+        r[WT_HL_OUT_t_liner_k] = started ? o->t_liner_k : 0;
+        r[WT_HL_OUT_p_gauge_kpa] = started ? o->p_gauge_kpa : 0;
+        r[WT_HL_OUT_t_gas_k] = started ? o->t_gas_k : 0;
+        r[WT_HL_OUT_t_disc_k] = started ? o->t_disc_k : 0;
+        r[WT_HL_OUT_t_rim_k] = started ? o->t_rim_k : 0;
+        r[WT_HL_OUT_t_bulk_k] = started ? o->t_bulk_k : 0;
+        r[WT_HL_OUT_t_surf_k] = started ? o->t_surf_k : 0;
         r[WT_HL_OUT_fz_n] = ld->fz_n;
         r[WT_HL_OUT_fx_n] = ld->fx_n;
         r[WT_HL_OUT_fy_n] = ld->fy_n;
@@ -82,30 +142,78 @@ static void write_row(const wt_model_t *m, wt_hl_out_t *out)
         r[WT_HL_OUT_q_brake_w] = ld->q_brake_w;
         r[WT_HL_OUT_q_fp_w] = ld->q_fp_w;
         r[WT_HL_OUT_q_sel_w] = ld->q_sel_w;
-        r[WT_HL_OUT_started] = m->corner[c].started;
+        r[WT_HL_OUT_started] = started;
         r[WT_HL_OUT_v_x_ms] = m->v_x_ms;
         r[WT_HL_OUT_a_y_ms2] = m->a_y_ms2;
+        r[WT_HL_OUT_omega_in_rad_s] = app->model_in.omega_rad_s[c];
+        r[WT_HL_OUT_p_brake_in_bar] = app->model_in.p_brake_bar[c >> 1];
+        r[WT_HL_OUT_st_wheel] = app->st[WT_IN_WHEEL_FL + c];
+        r[WT_HL_OUT_st_brake] = app->st[WT_IN_BRAKE_F + (c >> 1)];
+        r[WT_HL_OUT_st_tpms] = app->st[WT_IN_TPMS_FL + c];
+        r[WT_HL_OUT_st_imu] = app->st[WT_IN_IMU];
+        r[WT_HL_OUT_model_state] = app->model_state;
+        r[WT_HL_OUT_implausible] = app->wheels_implausible;
+        r[WT_HL_OUT_bounded] = app->bounded;
+        r[WT_HL_OUT_overrun_ticks] = n->overrun_ticks;
+        r[WT_HL_OUT_lost_ticks] = n->lost_ticks;
+        r[WT_HL_OUT_clamps] = n->clamps;
+        r[WT_HL_OUT_not_available] = n->not_available;
+        r[WT_HL_OUT_tx_fail] = n->tx_fail;
+        r[WT_HL_OUT_sat_count] = t_saturations;
     }
+}
+
+/* The port's loop over the rows: frames of row k - 1 before tick k. */
+typedef void (*after_tick_t)(const wt_app_t *app, int32_t k, void *ctx);
+
+static int run(const wt_params_t *params, const int32_t *in, int32_t n_ticks, after_tick_t after, void *ctx)
+{
+    wt_app_t app;   /* on the stack (a few KB): calls from several threads are safe */
+    struct wt_port port = { 0u };
+    if (params == NULL || in == NULL || n_ticks < 0) { return -1; }
+    t_saturations = 0u;
+    wt_app_init(&app, params, &port);
+    for (int32_t k = 0; k < n_ticks; k++) {
+        if (k > 0) { deliver_row(&app, &in[(size_t)(k - 1) * WT_HL_IN_COLS], (uint32_t)(k - 1) * WT_DT_MS); }
+        wt_app_tick(&app, (uint32_t)k * WT_DT_MS);
+        after(&app, k, ctx);
+    }
+    return 0;
+}
+
+static void record_outputs(const wt_app_t *app, int32_t k, void *ctx)
+{
+    write_row(app, &((wt_hl_out_t *)ctx)[(size_t)k * WT_HL_OUT_COLS]);
 }
 
 int wt_hl_run(const wt_params_t *params, const int32_t *in, int32_t n_ticks, wt_hl_out_t *out)
 {
-    wt_model_t model;  /* on the stack (about 1 KB): calls from several threads are safe */
-    if (params == NULL || in == NULL || out == NULL || n_ticks < 0) { return -1; }
-    static const int32_t nothing_received[WT_HL_IN_COLS];
-    wt_model_init(&model, params);
-    for (int32_t k = 0; k < n_ticks; k++) {
-        /* the firmware's tick rule: what arrived at row k's time is applied at tick k + 1 */
-        const int32_t *row = (k == 0) ? nothing_received : &in[(size_t)(k - 1) * WT_HL_IN_COLS];
-        wt_raw_inputs_t raw;
-        wt_model_inputs_t mi;
-        wt_hl_raw_row(row, &raw);
-        (void)wt_inputs_to_model(&raw, &mi);
-        if (k > 0) { start_corners(&model, row, k - 1, &mi); }
-        wt_model_step(&model, &mi);
-        write_row(&model, &out[(size_t)k * WT_HL_OUT_COLS]);
+    if (out == NULL) { return -1; }
+    return run(params, in, n_ticks, record_outputs, out);
+}
+
+typedef struct {
+    wt_model_inputs_t *model_in;
+    uint8_t *started_mask;
+} inputs_sink_t;
+
+static void record_inputs(const wt_app_t *app, int32_t k, void *ctx)
+{
+    inputs_sink_t *s = ctx;
+    uint8_t mask = 0u;
+    s->model_in[k] = app->model_in;
+    for (int c = 0; c < WT_CORNERS; c++) {
+        if (app->model.corner[c].started) { mask |= (uint8_t)(1u << c); }
     }
-    return 0;
+    s->started_mask[k] = mask;
+}
+
+int wt_hl_model_inputs(const wt_params_t *params, const int32_t *in, int32_t n_ticks,
+                       wt_model_inputs_t *model_in, uint8_t *started_mask)
+{
+    inputs_sink_t sink = { model_in, started_mask };
+    if (model_in == NULL || started_mask == NULL) { return -1; }
+    return run(params, in, n_ticks, record_inputs, &sink);
 }
 
 int wt_hl_is_double(void)

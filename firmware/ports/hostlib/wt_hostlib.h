@@ -1,5 +1,6 @@
 /*
- * wt_hostlib.h - the host port: run the core over a whole session in one call.
+ * wt_hostlib.h - the host port: the application (firmware/app) and the core
+ * over a whole session in one call, as the ECU runs them.
  *
  * Built twice as a shared library for the host (ctypes):
  *   build/lib/libwheeltherm_ref.so   reference, -DWT_REFERENCE_DOUBLE
@@ -8,45 +9,63 @@
  *
  * Contract
  *   - Input: n_ticks rows of WT_HL_IN_COLS int32 values, one row per 10 ms
- *     tick, sample-and-hold already applied by the caller, in raw DBC units,
- *     so both builds see bit-identical inputs.  They go through the same
- *     wt_inputs_to_model() clamping and conversion as the firmware.
- *   - Row k holds what arrived at t0 + 10 ms * k; as in the firmware (tick
- *     rule of docs/ARCHITECTURE.md) it is applied at tick k + 1, and tick 0
- *     runs with nothing received.  Output row k is tick k, at t0 + 10 ms * k,
- *     so host and firmware predictions line up sample for sample.
- *   - A corner starts on the first row whose tpms_valid column is nonzero,
- *     from that row's TPMS pressure and gas temperature, or from the cold
- *     fill of the parameters when none came within WT_APP_TPMS_WAIT_MS (as
- *     the app does).
- *   - Output: n_ticks rows of WT_HL_OUT_COLS values (wt_hl_out_t).  Reference
- *     build: doubles in model units (K, kPa gauge, N, W, m/s).  Fixed build:
- *     the integers of the Q format of wt_hl_out_q(col).
- *   - No allocation; the caller owns every buffer.
+ *     tick.  Per input message of dbc/wheeltherm.dbc, an rx<Message> column
+ *     (nonzero: a frame of it arrived in this row's 10 ms) and its signals'
+ *     raw values as the frame carries them (DBC units, in the field's range;
+ *     "not available" codes included).  Each arriving frame is packed by the
+ *     cantools-generated code and handed to wt_app_on_frame(): the host runs
+ *     the ECU's application itself, with its timeouts, fallbacks, validity,
+ *     plausibility and bounds; nothing of that lives in Python.
+ *   - Row k holds what arrived in [t0 + 10 ms k, t0 + 10 ms (k + 1)); as in
+ *     the firmware (tick rule of docs/ARCHITECTURE.md) it is applied before
+ *     tick k + 1, and tick 0 runs with nothing received.  Output row k is
+ *     tick k, at t0 + 10 ms * k, so host and firmware predictions line up
+ *     sample for sample.
+ *   - Output: n_ticks rows of WT_HL_OUT_COLS values (wt_hl_out_t): per
+ *     corner the predictions as the app sends them before the DBC clamp
+ *     (model units: K, kPa gauge), the estimator's loads, and the Status of
+ *     the tick (input statuses of the corner, ModelState, flags, counters:
+ *     the app's 32-bit totals, not the frame's wrapping fields).  Reference
+ *     build: doubles.  Fixed build: the integers of the Q format of
+ *     wt_hl_out_q(col).  sat_count counts the fixed build's saturations
+ *     (every narrowing that clamped, every clamped integration) up to the
+ *     tick; always 0 in the reference build.
+ *   - No allocation; the caller owns every buffer.  Reentrant: the app and
+ *     its model live on the stack of the call.
  */
 #ifndef WT_HOSTLIB_H
 #define WT_HOSTLIB_H
 
 #include <stddef.h>
 #include <stdint.h>
-#include "wt_inputs.h"
+#include "wt_app.h"
 #include "wt_params.h"
 
 #define WT_HL_INPUTS(X)                                                    \
-    X(nWheelFL) X(nWheelFR) X(nWheelRL) X(nWheelRR) X(pBrakeF) X(pBrakeR)   \
-    X(aLong) X(aLat) X(yawRate) X(imuValid) X(rThrottle) X(TAir) X(TTrack)  \
-    X(blankingFL) X(blankingFR) X(blankingRL) X(blankingRR)                \
-    X(pTyreFL) X(pTyreFR) X(pTyreRL) X(pTyreRR)                            \
-    X(TTyreGasFL) X(TTyreGasFR) X(TTyreGasRL) X(TTyreGasRR)                \
-    X(tpmsValidFL) X(tpmsValidFR) X(tpmsValidRL) X(tpmsValidRR)
+    X(rxWheelSpeeds) X(nWheelFL) X(nWheelFR) X(nWheelRL) X(nWheelRR)       \
+    X(rxBrakePressure) X(pBrakeF) X(pBrakeR)                               \
+    X(rxImu) X(aLong) X(aLat) X(yawRate)                                   \
+    X(rxDriver) X(rThrottle)                                               \
+    X(rxTpmsFL) X(pTyreFL) X(TTyreGasFL) X(TpmsStatusFL)                   \
+    X(rxTpmsFR) X(pTyreFR) X(TTyreGasFR) X(TpmsStatusFR)                   \
+    X(rxTpmsRL) X(pTyreRL) X(TTyreGasRL) X(TpmsStatusRL)                   \
+    X(rxTpmsRR) X(pTyreRR) X(TTyreGasRR) X(TpmsStatusRR)                   \
+    X(rxEnvironment) X(TAir) X(TTrack)                                     \
+    X(rxBlanking) X(blankingFL) X(blankingFR) X(blankingRL) X(blankingRR)
 
 /* Per corner outputs: name, Q format of the fixed build. */
 #define WT_HL_OUTPUTS(X)                                                   \
     X(t_liner_k, 16) X(p_gauge_kpa, 16) X(t_gas_k, 16) X(t_disc_k, 16)     \
     X(t_rim_k, 16) X(t_bulk_k, 16) X(t_surf_k, 16)                         \
     X(fz_n, 16) X(fx_n, 16) X(fy_n, 16) X(v_slide_long_ms, 16)             \
-    X(q_brake_w, 8) X(q_fp_w, 8) X(q_sel_w, 8) X(started, 0)                \
-    X(v_x_ms, 16) X(a_y_ms2, 16)  /* the vehicle's, the same in every corner */
+    X(q_brake_w, 8) X(q_fp_w, 8) X(q_sel_w, 8) X(started, 0)               \
+    X(v_x_ms, 16) X(a_y_ms2, 16)  /* the vehicle's, the same in every corner */ \
+    X(omega_in_rad_s, 16)         /* the wheel speed the model received */ \
+    X(p_brake_in_bar, 16)         /* the brake pressure the model received (the corner's axle) */ \
+    X(st_wheel, 0) X(st_brake, 0) X(st_tpms, 0)  /* Status of the corner's inputs */ \
+    X(st_imu, 0) X(model_state, 0) X(implausible, 0) X(bounded, 0)          \
+    X(overrun_ticks, 0) X(lost_ticks, 0) X(clamps, 0) X(not_available, 0)   \
+    X(tx_fail, 0) X(sat_count, 0)
 
 enum {
 #define WT_HL_X_IN(name) WT_HL_IN_##name,
@@ -69,11 +88,15 @@ typedef double wt_hl_out_t;
 typedef int64_t wt_hl_out_t;
 #endif
 
-/* One input row into the raw input struct of firmware/app/wt_inputs.h. */
-void wt_hl_raw_row(const int32_t *row, wt_raw_inputs_t *raw);
-
-/* Returns 0, or -1 for bad arguments.  Reentrant: no state outlives a call. */
+/* Returns 0, or -1 for bad arguments. */
 int wt_hl_run(const wt_params_t *params, const int32_t *in, int32_t n_ticks, wt_hl_out_t *out);
+
+/*
+ * The same run, recording instead what the model received each tick and
+ * which corners had started (for the benchmark of wt_model_step alone).
+ */
+int wt_hl_model_inputs(const wt_params_t *params, const int32_t *in, int32_t n_ticks,
+                       wt_model_inputs_t *model_in, uint8_t *started_mask);
 
 int wt_hl_is_double(void);
 int wt_hl_in_cols(void);
