@@ -15,6 +15,7 @@
 #include "wt_can_scale.h"
 #include "wt_crc.h"
 #include "wt_port.h"
+#include "wt_model.h"
 
 enum { ST_OK = 0, ST_STALE = 1, ST_CLAMPED = 2, ST_MISSING = 3 };
 enum { MS_WAIT_TPMS = 0, MS_RUNNING = 1, MS_DEGRADED = 2 };
@@ -668,6 +669,296 @@ static void test_clock_wrap(void **state)
     assert_int_equal(status().st_wheel_fl, ST_STALE);
 }
 
+
+/* --- one test per input and fault state: Status, ModelState and what the
+ * model receives (s_app.model_in) ------------------------------------------ */
+
+#define NA16 0xFFFFu
+#define NA_S16 0x7FFF
+#define NA8 0xFFu
+
+/* Everything valid at 100 Hz (TPMS, environment, blanking every 100 ms)
+ * from t_from to t_to, with the tick after each frame set. */
+static void drive(uint32_t t_from, uint32_t t_to)
+{
+    uint32_t t;
+    for (t = t_from; t < t_to; t += 10) {
+        car_fast(t);
+        if (t % 100u == 0u) {
+            car_all_tpms(t);
+            car_env(AIR_T_RAW, 250, t);
+            car_blanking(0, t);
+        }
+        tick(t + 10u);
+    }
+}
+
+static void test_wheel_not_available_takes_axle_partner(void **state)
+{
+    struct wheeltherm_can_wheel_speeds_t m = { NA16, 20000, 10000, 10000 };
+    uint8_t buf[WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH];
+    uint32_t t;
+    (void)state;
+    tick(0);
+    drive(0, 500);
+    assert_int_equal(status().model_state, MS_RUNNING);
+    assert_int_equal(wheeltherm_can_wheel_speeds_pack(buf, &m, sizeof buf), sizeof buf);
+    for (t = 500; t < 700; t += 10) {
+        car_brake(0, 0, t);
+        car_imu(0, 0, 0, t);
+        wt_app_on_frame(&s_app, WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, buf, sizeof buf, t);
+        tick(t + 10u);
+    }
+    /* FL's code is never used: held within its timeout, then FR's speed */
+    assert_int_equal(status().st_wheel_fl, ST_STALE);
+    assert_int_equal(status().st_wheel_fr, ST_OK);
+    assert_int_equal(status().model_state, MS_DEGRADED);
+    assert_true(s_app.model_in.omega_rad_s[WT_FL] == WT_X_INT(200));
+    assert_true(s_app.model_in.omega_rad_s[WT_FR] == WT_X_INT(200));
+    assert_true(s_app.count.not_available >= 20u);
+    drive(700, 800);
+    assert_int_equal(status().st_wheel_fl, ST_OK);
+    assert_int_equal(status().model_state, MS_RUNNING);
+}
+
+static void test_whole_axle_lost_takes_other_axle(void **state)
+{
+    struct wheeltherm_can_wheel_speeds_t m = { 12000, 12000, NA16, NA16 };
+    uint8_t buf[WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH];
+    uint32_t t;
+    (void)state;
+    tick(0);
+    drive(0, 300);
+    assert_int_equal(wheeltherm_can_wheel_speeds_pack(buf, &m, sizeof buf), sizeof buf);
+    for (t = 300; t < 500; t += 10) {
+        wt_app_on_frame(&s_app, WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, buf, sizeof buf, t);
+        tick(t + 10u);
+    }
+    assert_int_equal(status().st_wheel_rl, ST_STALE);
+    assert_int_equal(status().st_wheel_rr, ST_STALE);
+    assert_true(s_app.model_in.omega_rad_s[WT_RL] == WT_X_INT(120));
+    assert_true(s_app.model_in.omega_rad_s[WT_RR] == WT_X_INT(120));
+}
+
+static void test_brake_states(void **state)
+{
+    (void)state;
+    tick(0);
+    tick(10);
+    assert_int_equal(status().st_brake_f, ST_MISSING);
+    assert_true(s_app.model_in.p_brake_bar[0] == WT_X_INT(0));
+    drive(10, 300);
+    car_brake(NA16, 65534u, 300);                /* front n/a, rear 655.34 bar > 250 */
+    tick(310);
+    assert_int_equal(status().st_brake_f, ST_OK);       /* the last valid value, within its timeout */
+    assert_int_equal(status().st_brake_r, ST_CLAMPED);
+    assert_true(s_app.model_in.p_brake_bar[1] == WT_X_INT(250));
+    assert_int_equal(status().model_state, MS_RUNNING);  /* clamped is used, flagged */
+    tick(420);
+    assert_int_equal(status().st_brake_f, ST_STALE);
+    assert_true(s_app.model_in.p_brake_bar[0] == WT_X_INT(0));
+    assert_true(s_app.model_in.p_brake_bar[1] == WT_X_INT(0));
+    assert_int_equal(status().model_state, MS_DEGRADED);
+}
+
+static void test_imu_states(void **state)
+{
+    (void)state;
+    tick(0);
+    drive(0, 300);
+    assert_int_equal(s_app.model_in.imu_valid, 1);
+    car_imu(-31000, 0, 0, 300);                  /* -31 m/s^2 < -30 */
+    tick(310);
+    assert_int_equal(status().st_imu, ST_CLAMPED);
+    assert_true(s_app.model_in.a_long_ms2 == WT_X_INT(-30));
+    assert_int_equal(s_app.model_in.imu_valid, 1);
+    assert_int_equal(status().model_state, MS_RUNNING);
+    car_imu(NA_S16, 0, 0, 310);                  /* a_long n/a: the whole IMU is */
+    tick(320);
+    assert_true(s_app.model_in.a_long_ms2 == WT_X_INT(-30));   /* held */
+    tick(420);
+    assert_int_equal(status().st_imu, ST_STALE);
+    assert_int_equal(s_app.model_in.imu_valid, 0);           /* the model derives a_x, a_y */
+    assert_int_equal(status().model_state, MS_DEGRADED);      /* the wheels went stale too */
+}
+
+static void test_throttle_states(void **state)
+{
+    (void)state;
+    tick(0);
+    drive(0, 300);
+    car_throttle(15000, 300);                    /* 150 % */
+    tick(310);
+    assert_int_equal(status().st_throttle, ST_CLAMPED);
+    assert_true(s_app.model_in.throttle_frac == WT_X_INT(1));
+    car_throttle(NA16, 310);
+    tick(320);
+    assert_true(s_app.model_in.throttle_frac == WT_X_INT(1));
+    tick(430);
+    assert_int_equal(status().st_throttle, ST_STALE);
+    assert_true(s_app.model_in.throttle_frac == WT_X_INT(0));
+}
+
+static void test_environment_states(void **state)
+{
+    wt_x_t t70 = WT_X_RATIO(6000 + 27315, 100);   /* 60 degC: the DBC maximum of TAir */
+    (void)state;
+    tick(0);
+    drive(0, 300);
+    car_env(700, 250, 300);                      /* 70 degC air */
+    tick(310);
+    assert_int_equal(status().st_env, ST_CLAMPED);
+    assert_true(s_app.model_in.t_air_k == t70);
+    car_env(NA_S16, 250, 310);
+    tick(320);
+    assert_true(s_app.model_in.t_air_k == t70);   /* held */
+    tick(6000);
+    assert_int_equal(status().st_env, ST_STALE);
+    assert_true(s_app.model_in.t_air_k == t70);   /* stale: still held */
+}
+
+static void test_blanking_states(void **state)
+{
+    (void)state;
+    tick(0);
+    tick(10);
+    assert_int_equal(status().st_blanking, ST_MISSING);
+    assert_true(s_app.model_in.blanking_frac[WT_FL] == WT_X_INT(0));
+    car_blanking(250, 10);                       /* 125 % */
+    tick(20);
+    assert_int_equal(status().st_blanking, ST_CLAMPED);
+    assert_true(s_app.model_in.blanking_frac[WT_RR] == WT_X_INT(1));
+    car_blanking(NA8, 20);
+    tick(30);
+    assert_true(s_app.model_in.blanking_frac[WT_RR] == WT_X_INT(1));
+    tick(6000);
+    assert_int_equal(status().st_blanking, ST_STALE);
+    assert_true(s_app.model_in.blanking_frac[WT_RR] == WT_X_INT(1));
+}
+
+static void test_tpms_not_available_is_a_fault(void **state)
+{
+    (void)state;
+    tick(0);
+    drive(0, 300);
+    car_tpms(2, NA16, TPMS_T_RAW, 0u, 300);
+    car_fast(300);
+    tick(310);
+    assert_int_equal(status().st_tpms_rl, ST_STALE);
+    assert_int_equal(status().model_state, MS_DEGRADED);
+    car_tpms(2, TPMS_P_RAW, TPMS_T_RAW, 200u, 310);   /* a status outside the VAL_ table */
+    car_fast(310);
+    tick(320);
+    assert_int_equal(status().st_tpms_rl, ST_STALE);
+    car_tpms(2, TPMS_P_RAW, TPMS_T_RAW, 0u, 320);
+    car_fast(320);
+    tick(330);
+    assert_int_equal(status().st_tpms_rl, ST_OK);
+    assert_int_equal(status().model_state, MS_RUNNING);
+}
+
+/* FL = RR = 200 rad/s, FR = RL = 0, no brake: 118 g and GW of friction
+ * power if believed.  Not used, flagged, the model degraded. */
+static void test_implausible_wheels_rejected(void **state)
+{
+    struct wheeltherm_can_wheel_speeds_t m = { 20000, 0, 0, 20000 };
+    uint8_t buf[WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH];
+    struct wheeltherm_can_status_t st;
+    uint32_t t;
+    (void)state;
+    tick(0);
+    drive(0, 300);
+    assert_int_equal(wheeltherm_can_wheel_speeds_pack(buf, &m, sizeof buf), sizeof buf);
+    for (t = 300; t < 2000; t += 10) {
+        car_brake(0, 0, t);
+        wt_app_on_frame(&s_app, WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, buf, sizeof buf, t);
+        tick(t + 10u);
+        st = status();
+        assert_int_equal(st.implausible, 1);
+        assert_int_equal(st.model_state, MS_DEGRADED);
+    }
+    assert_int_equal(st.st_wheel_fl, ST_STALE);
+    assert_true(s_app.model_in.omega_rad_s[WT_FL] == WT_X_INT(0));
+    assert_true(s_app.count.implausible >= 170u);
+    assert_int_equal(st.bounded, 0);
+    drive(2000, 2100);
+    assert_int_equal(status().implausible, 0);
+    assert_int_equal(status().model_state, MS_RUNNING);
+}
+
+/* 250 bar at 400 rad/s for 20 s: the disc reaches its physical bound and is
+ * held there, flagged; never wraps. */
+static void test_disc_held_at_physical_bound(void **state)
+{
+    uint32_t t;
+    int bounded_seen = 0;
+    (void)state;
+    tick(0);
+    drive(0, 100);
+    for (t = 100; t < 20000; t += 10) {
+        car_wheels(40000, t);
+        car_brake(25000, 25000, t);
+        car_imu(0, 0, 0, t);
+        car_throttle(0, t);
+        if (t % 100u == 0u) { car_all_tpms(t); car_env(AIR_T_RAW, 250, t); car_blanking(0, t); }
+        tick(t + 10u);
+        assert_true(pred_b_fl().t_disc_pred_fl <= 15000);
+        if (status().bounded) {
+            bounded_seen = 1;
+            assert_int_equal(status().model_state, MS_DEGRADED);
+        }
+    }
+    assert_true(bounded_seen);
+    assert_int_equal(pred_b_fl().t_disc_pred_fl, 15000);      /* 1500.0 degC */
+    assert_true(s_app.model.corner[WT_FL].t_node[WT_NODE_DISC]
+                == wt_tk_from_x(WT_X_RATIO(WT_APP_T_DISC_MAX_CK + 27315, 100)));
+}
+
+/* Wheels missing for a second, then 400 rad/s at once (an ECU booting in a
+ * moving car): the estimator restarts, no acceleration spike. */
+static void test_boot_in_a_moving_car(void **state)
+{
+    uint32_t t;
+    (void)state;
+    tick(0);
+    for (t = 0; t < 1000; t += 10) { tick(t + 10u); }
+    for (t = 1000; t < 1100; t += 10) {
+        car_wheels(40000, t);
+        car_brake(0, 0, t);
+        tick(t + 10u);
+        assert_true(wt_abs(s_app.model.a_x_ms2) < WT_X_INT(1));
+    }
+}
+
+static void test_send_failures_counted(void **state)
+{
+    (void)state;
+    tick(0);
+    drive(0, 100);
+    s_port_rc = WT_PORT_BUSY;
+    tick(110);
+    tick(120);
+    assert_int_equal(s_app.count.tx_fail, 18u);      /* 9 frames a tick, Status included */
+    s_port_rc = WT_PORT_OK;
+    tick(130);
+    assert_int_equal(status().tx_fail_count, 18 % 16);
+    wt_app_note_outage(&s_app);
+    assert_int_equal(s_app.count.outages, 1u);
+}
+
+/* An hour between two ticks: at most WT_APP_CATCHUP_TICKS integrated, the rest
+ * counted; the inputs are stale afterwards. */
+static void test_time_jump_bounded(void **state)
+{
+    (void)state;
+    tick(0);
+    drive(0, 300);
+    tick(300u + 3600u * 1000u);
+    assert_int_equal(s_app.count.lost_ticks, 360000u - WT_APP_CATCHUP_TICKS);
+    assert_int_equal(status().st_wheel_fl, ST_STALE);
+    assert_int_equal(status().model_state, MS_DEGRADED);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -689,6 +980,19 @@ int main(void)
         cmocka_unit_test_setup(test_every_frame_carries_its_crc, setup),
         cmocka_unit_test_setup(test_late_ticks_caught_up_and_counted, setup),
         cmocka_unit_test_setup(test_clock_wrap, setup),
+        cmocka_unit_test_setup(test_wheel_not_available_takes_axle_partner, setup),
+        cmocka_unit_test_setup(test_whole_axle_lost_takes_other_axle, setup),
+        cmocka_unit_test_setup(test_brake_states, setup),
+        cmocka_unit_test_setup(test_imu_states, setup),
+        cmocka_unit_test_setup(test_throttle_states, setup),
+        cmocka_unit_test_setup(test_environment_states, setup),
+        cmocka_unit_test_setup(test_blanking_states, setup),
+        cmocka_unit_test_setup(test_tpms_not_available_is_a_fault, setup),
+        cmocka_unit_test_setup(test_implausible_wheels_rejected, setup),
+        cmocka_unit_test_setup(test_disc_held_at_physical_bound, setup),
+        cmocka_unit_test_setup(test_boot_in_a_moving_car, setup),
+        cmocka_unit_test_setup(test_send_failures_counted, setup),
+        cmocka_unit_test_setup(test_time_jump_bounded, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -49,3 +49,63 @@ def test_firmware_answers_a_sync_with_a_protected_status_frame() -> None:
     finally:
         ecu.proc.terminate()
         assert ecu.proc.wait(timeout=replay.TICK_TIMEOUT_S) == 0
+
+
+ECU = replay.ECU_PATH
+CAN_ERR_FLAG, CAN_ERR_BUSOFF, CAN_ERR_RESTARTED = 0x20000000, 0x40, 0x100
+
+
+def _statuses(s: socket.socket, n: int, timeout_s: float) -> list[bytes]:
+    """The next n Status frames (0x210) on the socket, or fewer by the deadline."""
+    got: list[bytes] = []
+    deadline = time.monotonic() + timeout_s
+    while len(got) < n and time.monotonic() < deadline:
+        try:
+            can_id, _, data = CAN_FRAME.unpack(s.recv(CAN_FRAME.size))
+        except (TimeoutError, OSError):
+            continue
+        if can_id == 0x210:
+            got.append(data)
+    return got
+
+
+def _ip(*args: str) -> None:
+    import subprocess
+    subprocess.run(["ip", "link", "set", *args], check=True)
+
+
+def test_ecu_rides_through_interface_down_up_and_bus_off() -> None:
+    """`ip link set vcan0 down; up` and a bus-off error frame: the ECU keeps running
+    (no exit), counts the outages, and its 100 Hz Status resumes on the bus."""
+    import subprocess
+    proc = subprocess.Popen([str(ECU), "--can", "vcan0"], stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(0.5)
+        with socket.socket(socket.PF_CAN, socket.SOCK_RAW, socket.CAN_RAW) as s:
+            s.bind(("vcan0",))
+            s.settimeout(1.0)
+            assert len(_statuses(s, 20, 30.0)) == 20
+            _ip("vcan0", "down")
+            time.sleep(1.0)
+            assert proc.poll() is None
+            _ip("vcan0", "up")
+        with socket.socket(socket.PF_CAN, socket.SOCK_RAW, socket.CAN_RAW) as s:
+            s.bind(("vcan0",))
+            s.settimeout(1.0)
+            back = _statuses(s, 20, 30.0)
+            assert len(back) == 20, "no Status after the interface came back"
+            # bus-off, then the controller restarted
+            s.setsockopt(socket.SOL_CAN_RAW, socket.CAN_RAW_ERR_FILTER, struct.pack("=I", 0))
+            s.send(CAN_FRAME.pack(CAN_ERR_FLAG | CAN_ERR_BUSOFF, 8, bytes(8)))
+            time.sleep(0.3)
+            s.send(CAN_FRAME.pack(CAN_ERR_FLAG | CAN_ERR_RESTARTED, 8, bytes(8)))
+            assert len(_statuses(s, 20, 30.0)) == 20
+        assert proc.poll() is None
+    finally:
+        proc.terminate()
+        rc = proc.wait(timeout=30)
+        err = proc.stderr.read() if proc.stderr else ""
+    assert rc == 0, err
+    assert "running on, waiting for the bus" in err and "resumed" in err
+    assert "bus-off" in err
+    assert "2 outages" in err, err

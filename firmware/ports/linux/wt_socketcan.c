@@ -86,7 +86,7 @@ static wt_port_rc_t can_send(struct wt_port *self, uint32_t id, const uint8_t *d
     memcpy(fr.data, data, len);
     for (attempt = 0; attempt <= SEND_RETRIES; attempt++) {
         ssize_t w = write(cp->sock, &fr, sizeof fr);
-        if (w == (ssize_t)sizeof fr) { return WT_PORT_OK; }
+        if (w == (ssize_t)sizeof fr) { resumed(cp); return WT_PORT_OK; }
         if (w < 0 && errno == EINTR) { continue; }
         if (w < 0 && errno == ENOBUFS && attempt < SEND_RETRIES) {
             const struct timespec pause = { 0, SEND_RETRY_NS };
