@@ -84,6 +84,8 @@ def fixed_vs_double(car: Path, params: Path) -> dict:
                                  ("TGasPred", 1.0, "degC"), ("TDiscPred", 1.0, "degC")):
         dev = max(float(np.nanmax(np.abs(fix[channel + c] - ref[channel + c]))) for c in CORNERS)
         result[f"max_dev_{channel}_{unit}"] = round(dev * scale, 6)
+    result["saturations_fix"] = int(fix["satCount"][-1])   # counted by the fixed build (wt_num.h hook)
+    result["bounded_ticks_fix"] = int(np.count_nonzero(fix["Bounded"]))
     result["liner_met"] = result["max_dev_TLinerPred_degC"] <= 0.05
     result["pressure_met"] = result["max_dev_pTyrePred_mbar"] <= 0.5
     return result
@@ -107,6 +109,21 @@ def diagnose_bench() -> dict:
         return json.loads(out.read_text())
 
 
+def fuzz_bench(seconds: int = 10) -> dict:
+    """libFuzzer executions per second of each harness (tests/fuzz), from its corpus."""
+    subprocess.run(["make", "-s", "build/fuzz/fuzz_app", "build/fuzz/fuzz_candump"], check=True, cwd=REPO)
+    result: dict = {}
+    for name in ("app", "candump"):
+        with tempfile.TemporaryDirectory(dir=REPO / "build") as tmp:
+            out = subprocess.run([str(REPO / "build" / "fuzz" / f"fuzz_{name}"), f"-max_total_time={seconds}",
+                                  "-print_final_stats=1", f"-artifact_prefix={tmp}/", tmp,
+                                  str(REPO / "tests" / "fuzz" / "corpus" / name)],
+                                 capture_output=True, text=True, check=True).stderr
+        result[f"{name}_execs_per_s"] = int(re.search(r"stat::average_exec_per_sec:\s+(\d+)", out).group(1))
+        result[f"{name}_execs"] = int(re.search(r"stat::number_of_executed_units:\s+(\d+)", out).group(1))
+    return result
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="wheeltherm benchmark")
     ap.add_argument("--session", type=Path, default=REPO / "data" / "sample_session.csv")
@@ -124,6 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_replay:
         results["replay_vcan"] = replay_bench()
     results["diagnose_20min"] = diagnose_bench()
+    results["fuzz"] = fuzz_bench()
     for spec in args.section:
         name, _, path = spec.partition("=")
         results[name] = json.loads(Path(path).read_text())
