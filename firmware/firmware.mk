@@ -66,3 +66,19 @@ $(BUILD)/lib/libwheeltherm_fix.so: $(HOSTLIB_DEP) $(GEN)/wt_params_table.c
 $(BUILD)/bench/bench_core: tools/bench/bench_core.c $(HOSTLIB_DEP) $(GEN)/wt_params_table.c
 	@mkdir -p $(@D)
 	$(CC) $(CWARN) $(CFLAGS) $(HOSTLIB_FLAGS) $< $(HOSTLIB_SRC) $(GEN)/wt_params_table.c -o $@
+
+# --- static analysis: cppcheck with the MISRA C:2012 addon over the portable
+# firmware (app and core), every rule not listed with its reason in
+# firmware/misra-deviations.txt an error; gcc -fanalyzer over app, core and
+# the Linux port, every warning an error.
+STATIC_SRC := $(CORE_SRC) $(APP_SRC)
+.PHONY: static-analysis
+static-analysis: $(CAN_GEN) $(GEN)/wt_can_scale.h
+	@mkdir -p $(BUILD)/static
+	sed -e 's/[[:space:]]*#.*//' -e '/^$$/d' firmware/misra-deviations.txt > $(BUILD)/static/suppressions.txt
+	cppcheck --addon=misra --std=c11 --quiet --enable=warning,style,portability --error-exitcode=1 \
+	    --suppress=missingIncludeSystem --suppressions-list=$(BUILD)/static/suppressions.txt \
+	    -Ifirmware/core -Ifirmware/app -I$(GEN) $(STATIC_SRC)
+	for f in $(STATIC_SRC) $(LINUX_SRC); do \
+	    $(CC) -fanalyzer -Werror -std=c11 -O0 -c $(FW_INC) $$f -o $(BUILD)/static/analyzer.o || exit 1; done
+	@echo "static-analysis: clean (deviations: firmware/misra-deviations.txt)"

@@ -297,3 +297,75 @@ def test_binary_has_no_floating_point(ecu: Path) -> None:
     assert [n for n in names if n.startswith("wheeltherm_can_") and n.endswith(("_encode", "_decode"))] == []
     assert [n for n in names if SOFT_FLOAT.match(n)] == []
     assert "wt_app_tick" in names and "wheeltherm_can_status_pack" in names
+
+
+# --- faults on stdio (README, fault table) -----------------------------------
+
+
+def _status(db: cantools.database.can.Database, frames: list[Frame]) -> list[dict]:
+    return [db.decode_message(STATUS, f.data) for f in frames if f.frame_id == STATUS]
+
+
+def test_malformed_lines_counted_and_skipped(ecu: Path, db: cantools.database.can.Database) -> None:
+    """Garbage between good lines: each reported, skipped, the good frames all used."""
+    lines, _ = session(db, 1000)
+    mixed = []
+    for i, ln in enumerate(lines):
+        mixed.append(ln)
+        if i % 50 == 7:
+            mixed.append("(17000 garbage")
+    res = run_ecu(ecu, "\n".join(mixed) + "\n")
+    n_bad = sum(1 for m in mixed if m == "(17000 garbage")
+    assert res.returncode == 2
+    assert f"stdin: {n_bad} malformed lines skipped of {len(mixed)}" in res.stderr
+    clean = run_ecu(ecu, "\n".join(lines) + "\n")
+    assert res.stdout == clean.stdout                   # nothing lost
+
+
+def test_direction_field_accepted(ecu: Path, db: cantools.database.can.Database) -> None:
+    lines, _ = session(db, 300)
+    with_dir = [ln + (" R" if i % 2 else " T") for i, ln in enumerate(lines)]
+    res = run_ecu(ecu, "\n".join(with_dir) + "\n")
+    assert res.returncode == 0, res.stderr
+    assert res.stdout == run_ecu(ecu, "\n".join(lines) + "\n").stdout
+
+
+@pytest.mark.parametrize("jump_s", [3600, 999_999_999_998 - 1_700_000_000, 500 * 86400])
+def test_time_jump_bounded_output(ecu: Path, db: cantools.database.can.Database, jump_s: int) -> None:
+    """An hour, ~10^12 s, past the 32-bit tick wrap: output bounded, the jump counted."""
+    lines, t_last = session(db, 2000)
+    far = T0_US + jump_s * 1_000_000
+    later, _ = session(db, 500)
+    shifted = [line(far + (int(m[1]) * 1_000_000 + int(m[2]) - T0_US), int(m[4], 16), bytes.fromhex(m[5]))
+               for m in (LINE_RE.match(x) for x in later)]
+    res = run_ecu(ecu, "\n".join(lines + shifted) + "\n")
+    assert res.returncode == 0, res.stderr
+    frames = parse_output(res.stdout)
+    assert len(frames) < 9 * (200 + 501 + 60)
+    st = _status(db, frames)
+    skipped = (far - T0_US) // 10_000 - 200 - 500     # ticks neither run nor integrated, about
+    assert st[-1]["OverrunCount"] != 0 or skipped % 256 == 0
+    assert str(st[-1]["ModelState"]) == "RUNNING"      # recovered once the inputs came back
+
+
+def test_closed_stdout_reported(ecu: Path, db: cantools.database.can.Database) -> None:
+    lines, _ = session(db, 5000)
+    proc = subprocess.Popen([str(ecu), "--stdio"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    assert proc.stdout and proc.stdin
+    proc.stdout.close()                                 # the reader goes away
+    _, err = proc.communicate("\n".join(lines).encode() + b"\n", timeout=60)
+    assert proc.returncode == 1
+    assert b"stdout was closed by its reader" in err
+
+
+def test_not_available_brake_makes_no_heat(ecu: Path, db: cantools.database.can.Database) -> None:
+    """250 bar at 400 rad/s as raw all-ones codes: never used, the input goes STALE."""
+    lines, _ = session(db, 2000)
+    na = [ln.replace("#", "#", 1) for ln in lines]
+    brake = db.get_message_by_name("BrakePressure").frame_id
+    na = [re.sub(rf" {brake:03X}#[0-9A-F]+", f" {brake:03X}#FFFFFFFF", ln) for ln in na]
+    res = run_ecu(ecu, "\n".join(na) + "\n")
+    assert res.returncode == 0, res.stderr
+    st = _status(db, parse_output(res.stdout))
+    assert str(st[-1]["stBrakeF"]) == "MISSING" and str(st[-1]["ModelState"]) == "DEGRADED"
