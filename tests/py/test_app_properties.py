@@ -119,3 +119,23 @@ def test_wild_inputs_stay_bounded_and_counted(phys, seed: int) -> None:
         assert (out["Implausible"] > 0).mean() > 0.05   # checked only while not braking
         assert not (running & (out["Implausible"] > 0)).any()
         assert not (running & (out["Bounded"] > 0)).any()
+
+
+def test_boot_in_a_moving_car_no_saturation(phys) -> None:
+    """The ECU starts while the car runs at 400 rad/s: the first wheel frame is a
+    step from nothing.  The estimator restarts on it: no saturation, and fixed
+    stays with double (the old app saturated 150 times, 1 K and 2.6 mbar apart)."""
+    n = 6000
+    ses = random_session(5, n / 6000, wild=False)
+    for c in CORNERS:
+        ses[f"nWheel{c}"] = np.full(n, 400.0)
+    ses["pBrakeF"], ses["pBrakeR"] = np.zeros(n), np.zeros(n)
+    for name in ("aLong", "aLat", "yawRate"):
+        del ses[name]                                   # no IMU: a_x comes from d v / dt
+    ref = Model(phys, "ref").run(ses)
+    fix = Model(phys, "fix").run(ses)
+    assert fix["satCount"][-1] == 0
+    assert np.abs(fix["vVehicle"][1:] - fix["vVehicle"][-1]).max() < 0.01
+    for c in CORNERS:
+        assert np.nanmax(np.abs(fix[f"TLinerPred{c}"] - ref[f"TLinerPred{c}"])) <= 0.05
+        assert 1000 * np.nanmax(np.abs(fix[f"pTyrePred{c}"] - ref[f"pTyrePred{c}"])) <= 0.5
