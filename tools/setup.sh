@@ -23,7 +23,8 @@ kernel_pkg() {
 
 APT_PKGS=(build-essential pkg-config libcmocka-dev valgrind cppcheck python3-venv
           iproute2 kmod qemu-system-x86 "$(kernel_pkg)" busybox-static
-          clang libclang-rt-14-dev)   # libFuzzer with ASan and UBSan: tests/fuzz
+          clang libclang-rt-14-dev    # libFuzzer with ASan and UBSan: tests/fuzz
+          can-utils)                  # cangen floods the bus in tests/py/test_vcan_bus.py
 
 missing=()
 for p in "${APT_PKGS[@]}"; do

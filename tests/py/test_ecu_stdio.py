@@ -369,3 +369,21 @@ def test_not_available_brake_makes_no_heat(ecu: Path, db: cantools.database.can.
     assert res.returncode == 0, res.stderr
     st = _status(db, parse_output(res.stdout))
     assert str(st[-1]["stBrakeF"]) == "MISSING" and str(st[-1]["ModelState"]) == "DEGRADED"
+
+
+def test_dropout_goes_stale_and_recovers(ecu: Path, db: cantools.database.can.Database) -> None:
+    """Wheel frames lost for 1 s: held 100 ms, then STALE and DEGRADED with no
+    heat from the wheels; back to OK and RUNNING with the first frame."""
+    lines, _ = session(db, 4000)
+    wheel = db.get_message_by_name("WheelSpeeds").frame_id
+    t_lo, t_hi = T0_US + 2_000_000, T0_US + 3_000_000
+    kept = [ln for ln in lines
+            if not (f" {wheel:03X}#" in ln and t_lo <= int(ln[1:ln.index(".")]) * 1_000_000
+                    + int(ln[ln.index(".") + 1:ln.index(")")]) < t_hi)]
+    frames = parse_output(run_ecu(ecu, "\n".join(kept) + "\n").stdout)
+    st = {f.t_us: db.decode_message(STATUS, f.data) for f in frames if f.frame_id == STATUS}
+    at = lambda dt_ms: st[max(t for t in st if t <= T0_US + dt_ms * 1000)]  # noqa: E731
+    assert str(at(2050)["stWheelFL"]) == "OK"            # within the 100 ms timeout: held
+    assert str(at(2500)["stWheelFL"]) == "STALE" and str(at(2500)["ModelState"]) == "DEGRADED"
+    assert str(at(3500)["stWheelFL"]) == "OK" and str(at(3500)["ModelState"]) == "RUNNING"
+    assert len(st) == len({f.t_us for f in frames})      # the 100 Hz output kept its period

@@ -109,3 +109,36 @@ def test_ecu_rides_through_interface_down_up_and_bus_off() -> None:
     assert "running on, waiting for the bus" in err and "resumed" in err
     assert "bus-off" in err
     assert "2 outages" in err, err
+
+
+def test_ecu_keeps_its_period_under_a_bus_flood() -> None:
+    """cangen floods vcan0 with random frames (ids 000-7FF, any length) as fast as
+    it can while the ECU runs on its timer: the Status keeps coming, once per
+    tick, and the ECU never stops."""
+    import shutil
+    import subprocess
+    cangen = shutil.which("cangen")
+    assert cangen, "can-utils missing (tools/setup.sh installs it)"
+    proc = subprocess.Popen([str(ECU), "--can", "vcan0"], stderr=subprocess.PIPE, text=True)
+    flood = None
+    try:
+        time.sleep(0.5)
+        flood = subprocess.Popen([cangen, "vcan0", "-g", "0", "-I", "r", "-L", "r", "-D", "r", "-i"],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        with socket.socket(socket.PF_CAN, socket.SOCK_RAW, socket.CAN_RAW) as s:
+            s.setsockopt(socket.SOL_CAN_RAW, socket.CAN_RAW_FILTER, struct.pack("=II", 0x210, 0x7FF))
+            s.bind(("vcan0",))
+            s.settimeout(1.0)
+            got = _statuses(s, 50, 60.0)
+        assert len(got) == 50
+        counters = [d[1] & 0x0F for d in got]
+        steps = [(b - a) % 16 for a, b in zip(counters, counters[1:])]
+        assert all(1 <= st <= 15 for st in steps)         # every Status a new tick, none repeated
+        assert proc.poll() is None
+    finally:
+        if flood:
+            flood.terminate()
+            flood.wait(timeout=30)
+        proc.terminate()
+        rc = proc.wait(timeout=30)
+    assert rc == 0
