@@ -35,7 +35,7 @@ include tests/fuzz/fuzz.mk
 
 build: setup $(BUILD)/bin/wheeltherm-ecu $(BUILD)/lib/libwheeltherm_ref.so $(BUILD)/lib/libwheeltherm_fix.so $(TRUTH_LIB)
 
-test: build test-c test-py test-vcan test-fuzz
+test: build test-c test-py test-vcan test-fuzz static-analysis
 
 test-py: build
 	$(PY) -m pytest -q -m "not vcan" tests/py
