@@ -53,7 +53,7 @@ def core_cost(session_path: Path) -> dict:
         cg_ticks = 20000
         rows[:cg_ticks].astype(np.int32).tofile(rows_path)
         cg_out = Path(tmp) / "callgrind.out"
-        subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=wt_model_step",
+        subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=bench_model_ticks",
                         f"--callgrind-out-file={cg_out}", str(BENCH_CORE), str(rows_path), "1"],
                        check=True, capture_output=True, text=True)
         totals = re.search(r"^(?:totals|summary): (\d+)", cg_out.read_text(), re.M)

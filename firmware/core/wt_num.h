@@ -100,13 +100,12 @@ void WT_NUM_SATURATE_HOOK(void);
 #define WT_NUM_SATURATED() ((void)0)
 #endif
 
-/* Narrow to int32, saturating.  Written as "does it survive the round trip"
- * so that the common, in-range case is one compare and a predictable branch.
- * (v >= 0 rather than a cast: converting an out-of-range value to int32 is
- * implementation-defined, which UBSan cannot see.) */
+/* Narrow to int32, saturating: the common, in-range case is one unsigned
+ * compare and a predictable branch (no cast of an out-of-range value to
+ * int32, which is implementation-defined and invisible to UBSan). */
 static inline int32_t wt_sat32(int64_t v)
 {
-    if (__builtin_expect((v < INT32_MIN) || (v > INT32_MAX), 0)) {
+    if (__builtin_expect(((uint64_t)v + 0x80000000u) > 0xFFFFFFFFu, 0)) {
         WT_NUM_SATURATED();
         return (v > 0) ? INT32_MAX : INT32_MIN;
     }
@@ -114,12 +113,16 @@ static inline int32_t wt_sat32(int64_t v)
 }
 
 /* Arithmetic right shift of a signed value, rounding half up:
- * floor((v + 2^(s-1)) / 2^s), written as the floor plus the first bit shifted
- * out, so that no intermediate overflows (v + 2^(s-1) does for v near
- * INT64_MAX: a saturated Q48 node temperature reached wt_tk_to_x with it). */
+ * floor((v + 2^(s-1)) / 2^s).  The add overflows only for v within half an
+ * LSB of INT64_MAX (a saturated Q48 node temperature reached wt_tk_to_x with
+ * it: signed overflow), where the exact result is 2^(63-s). */
 static inline int64_t wt_rshift_round(int64_t v, unsigned s)
 {
-    return (v >> s) + ((v >> (s - 1u)) & 1);
+    int64_t sum;
+    if (__builtin_expect(__builtin_add_overflow(v, (int64_t)1 << (s - 1u), &sum), 0)) {
+        return (int64_t)1 << (63u - s);
+    }
+    return sum >> s;
 }
 
 static inline wt_x_t wt_add(wt_x_t a, wt_x_t b) { return wt_sat32((int64_t)a + b); }

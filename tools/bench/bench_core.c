@@ -7,7 +7,8 @@
  * by tools/bench.py from a real session).  They are run through the
  * application (wt_hl_model_inputs) before timing, and what the model
  * received is replayed, so only wt_model_step() is measured; under
- * `valgrind --tool=callgrind --toggle-collect=wt_model_step` the instruction
+ * `valgrind --tool=callgrind --toggle-collect=bench_model_ticks` (the timed
+ * loop only: the application's own run calls wt_model_step too) the instruction
  * count divided by the printed tick count is the cost per tick.
  * Prints: ticks, ns per tick, sizeof(wt_model_t).
  */
@@ -26,6 +27,15 @@ static wt_model_inputs_t inputs[MAX_TICKS];
 static uint8_t started[MAX_TICKS];
 static int32_t rows[MAX_TICKS][WT_HL_IN_COLS];
 static wt_model_t model;
+
+/* The timed loop, by name for callgrind's --toggle-collect. */
+__attribute__((noinline)) void bench_model_ticks(size_t n, long repeat);
+__attribute__((noinline)) void bench_model_ticks(size_t n, long repeat)
+{
+    for (long r = 0; r < repeat; r++) {
+        for (size_t k = 0; k < n; k++) { wt_model_step(&model, &inputs[k]); }
+    }
+}
 
 static int64_t now_ns(void)
 {
@@ -56,9 +66,7 @@ int main(int argc, char **argv)
                               inputs[n - 1].t_air_k);
     }
     const int64_t t0 = now_ns();
-    for (long r = 0; r < repeat; r++) {
-        for (size_t k = 0; k < n; k++) { wt_model_step(&model, &inputs[k]); }
-    }
+    bench_model_ticks(n, repeat);
     const int64_t t1 = now_ns();
     const double ticks = (double)n * (double)repeat;
     wt_corner_out_t out;
