@@ -111,9 +111,9 @@ def test_ecu_rides_through_interface_down_up_and_bus_off() -> None:
 
 
 def test_ecu_keeps_its_period_under_a_bus_flood() -> None:
-    """cangen floods vcan0 with random frames (ids 000-7FF, any length, our input
-    ids among them) as fast as it can while the ECU runs on its timer: the ECU
-    never stops, its Status keeps coming, intact."""
+    """cangen floods vcan0 with top-priority frames (id 001, random length and
+    data) as fast as it can while the ECU runs on its timer: the ECU never
+    stops, its Status keeps coming, intact."""
     import shutil
     import subprocess
     cangen = shutil.which("cangen")
@@ -122,7 +122,9 @@ def test_ecu_keeps_its_period_under_a_bus_flood() -> None:
     flood = None
     try:
         time.sleep(0.5)
-        flood = subprocess.Popen([cangen, "vcan0", "-g", "0", "-I", "r", "-L", "r", "-D", "r", "-i"],
+        # one id (0x001, the highest priority a bus knows), so no flood frame
+        # poses as ours: random ids would include 0x210 with random data
+        flood = subprocess.Popen([cangen, "vcan0", "-g", "0", "-I", "1", "-L", "r", "-D", "r", "-i"],
                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         with socket.socket(socket.PF_CAN, socket.SOCK_RAW, socket.CAN_RAW) as s:
             s.setsockopt(socket.SOL_CAN_RAW, socket.CAN_RAW_FILTER, struct.pack("=II", 0x210, 0x7FF))
