@@ -7,9 +7,7 @@
  *   - bus-off / controller restart (error frames CAN_ERR_BUSOFF,
  *     CAN_ERR_RESTARTED): counted as an outage, as above;
  *   - interface gone (ENODEV, POLLHUP/POLLNVAL): the socket is closed and
- *     reopened once a second until the interface is back;
- *   - a flood of other traffic: the socket's acceptance filter passes only
- *     our input ids, and one wake-up reads at most RX_BURST_MAX frames.
+ *     reopened once a second until the interface is back.
  */
 #define _GNU_SOURCE
 #include <errno.h>
@@ -132,23 +130,6 @@ static int open_socket(can_port_t *cp, int verbose)
         return -1;
     }
     (void)setsockopt(s, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &errors, sizeof errors);
-    {
-        /* acceptance filter, as a controller's: only our input ids (standard
-         * data frames) reach the socket, so a flood of other traffic costs the
-         * kernel, not the 10 ms task */
-        static const canid_t ids[] = {
-            WT_CAN_SYNC_FRAME_ID, WT_CAN_WHEELSPEEDS_FRAME_ID, WT_CAN_BRAKEPRESSURE_FRAME_ID, WT_CAN_IMU_FRAME_ID,
-            WT_CAN_DRIVER_FRAME_ID, WT_CAN_TPMSFL_FRAME_ID, WT_CAN_TPMSFR_FRAME_ID, WT_CAN_TPMSRL_FRAME_ID,
-            WT_CAN_TPMSRR_FRAME_ID, WT_CAN_ENVIRONMENT_FRAME_ID, WT_CAN_BLANKING_FRAME_ID,
-        };
-        struct can_filter filter[sizeof ids / sizeof ids[0]];
-        size_t i;
-        for (i = 0; i < sizeof ids / sizeof ids[0]; i++) {
-            filter[i].can_id = ids[i];
-            filter[i].can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG;
-        }
-        (void)setsockopt(s, SOL_CAN_RAW, CAN_RAW_FILTER, filter, sizeof filter);
-    }
     memset(&addr, 0, sizeof addr);
     addr.can_family = AF_CAN;
     addr.can_ifindex = ifr.ifr_ifindex;
