@@ -62,7 +62,7 @@ def core_cost(session_path: Path) -> dict:
         cg_ticks = 20000
         rows[:cg_ticks].astype(np.int32).tofile(rows_path)
         cg_out = Path(tmp) / "callgrind.out"
-        subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=wt_model_step",
+        subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=bench_model_ticks",
                         f"--callgrind-out-file={cg_out}", str(BENCH_CORE), str(rows_path), "1"],
                        check=True, capture_output=True, text=True)
         totals = re.search(r"^(?:totals|summary): (\d+)", cg_out.read_text(), re.M)
@@ -93,6 +93,8 @@ def fixed_vs_double(car: Path, params: Path) -> dict:
                                  ("TGasPred", 1.0, "degC"), ("TDiscPred", 1.0, "degC")):
         dev = max(float(np.nanmax(np.abs(fix[channel + c] - ref[channel + c]))) for c in CORNERS)
         result[f"max_dev_{channel}_{unit}"] = round(dev * scale, 6)
+    result["saturations_fix"] = int(fix["satCount"][-1])   # counted by the fixed build (wt_num.h hook)
+    result["bounded_ticks_fix"] = int(np.count_nonzero(fix["Bounded"]))
     result["liner_met"] = result["max_dev_TLinerPred_degC"] <= 0.05
     result["pressure_met"] = result["max_dev_pTyrePred_mbar"] <= 0.5
     return result
@@ -150,6 +152,21 @@ def display_bench(seconds: float = 20.0) -> dict:
         return json.loads(out.read_text())
 
 
+def fuzz_bench(seconds: int = 10) -> dict:
+    """libFuzzer executions per second of each harness (tests/fuzz), from its corpus."""
+    subprocess.run(["make", "-s", "build/fuzz/fuzz_app", "build/fuzz/fuzz_candump"], check=True, cwd=REPO)
+    result: dict = {}
+    for name in ("app", "candump"):
+        with tempfile.TemporaryDirectory(dir=REPO / "build") as tmp:
+            out = subprocess.run([str(REPO / "build" / "fuzz" / f"fuzz_{name}"), f"-max_total_time={seconds}",
+                                  "-print_final_stats=1", f"-artifact_prefix={tmp}/", tmp,
+                                  str(REPO / "tests" / "fuzz" / "corpus" / name)],
+                                 capture_output=True, text=True, check=True).stderr
+        result[f"{name}_execs_per_s"] = int(re.search(r"stat::average_exec_per_sec:\s+(\d+)", out).group(1))
+        result[f"{name}_execs"] = int(re.search(r"stat::number_of_executed_units:\s+(\d+)", out).group(1))
+    return result
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="wheeltherm benchmark")
     ap.add_argument("--session", type=Path, default=REPO / "data" / "sample_session.csv")
@@ -172,6 +189,7 @@ def main(argv: list[str] | None = None) -> int:
     results["cortex_m4"] = cortex_m4_bench()
     results["mutation"] = mutation_score()
     results["display_100hz"] = display_bench()
+    results["fuzz"] = fuzz_bench()
     for spec in args.section:
         name, _, path = spec.partition("=")
         results[name] = json.loads(Path(path).read_text())

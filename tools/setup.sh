@@ -24,7 +24,9 @@ kernel_pkg() {
 APT_PKGS=(build-essential pkg-config libcmocka-dev valgrind cppcheck python3-venv
           iproute2 kmod qemu-system-x86 "$(kernel_pkg)" busybox-static
           gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
-          libcairo2)  # libcairo2: cairosvg turns the display's SVG screenshot into PNG
+          libcairo2                   # cairosvg turns the display's SVG screenshot into PNG
+          clang libclang-rt-14-dev    # libFuzzer with ASan and UBSan: tests/fuzz
+          can-utils)                  # cangen floods the bus in tests/py/test_vcan_bus.py
 
 missing=()
 for p in "${APT_PKGS[@]}"; do

@@ -91,21 +91,38 @@ typedef int64_t wt_wsum_t;  /* a sum of wt_w_t: exact, saturated once, when inte
 #define WT_X_INT(n)           ((wt_x_t)((n) * 65536))
 #define WT_X_RATIO(num, den)  ((wt_x_t)(((int64_t)(num) * 65536 + (den) / 2) / (den)))
 
-/* Narrow to int32, saturating.  Written as "does it survive the round trip"
- * so that the common, in-range case is one compare and a predictable branch. */
+/* A build may count saturations (the host library, property tests) by
+ * defining WT_NUM_SATURATE_HOOK as the name of a void (void) function. */
+#ifdef WT_NUM_SATURATE_HOOK
+void WT_NUM_SATURATE_HOOK(void);
+#define WT_NUM_SATURATED() WT_NUM_SATURATE_HOOK()
+#else
+#define WT_NUM_SATURATED() ((void)0)
+#endif
+
+/* Narrow to int32, saturating: the common, in-range case is one unsigned
+ * compare and a predictable branch (no cast of an out-of-range value to
+ * int32, which is implementation-defined and invisible to UBSan). */
 static inline int32_t wt_sat32(int64_t v)
 {
-    if (__builtin_expect((int64_t)(int32_t)v != v, 0)) { return (v > 0) ? INT32_MAX : INT32_MIN; }
+    if (__builtin_expect(((uint64_t)v + 0x80000000u) > 0xFFFFFFFFu, 0)) {
+        WT_NUM_SATURATED();
+        return (v > 0) ? INT32_MAX : INT32_MIN;
+    }
     return (int32_t)v;
 }
 
 /* Arithmetic right shift of a signed value, rounding half up:
- * floor((v + 2^(s-1)) / 2^s), written as the floor plus the first bit shifted
- * out, so that no intermediate overflows (v + 2^(s-1) does for v near
- * INT64_MAX: a saturated Q48 node temperature reached wt_tk_to_x with it). */
+ * floor((v + 2^(s-1)) / 2^s).  The add overflows only for v within half an
+ * LSB of INT64_MAX (a saturated Q48 node temperature reached wt_tk_to_x with
+ * it: signed overflow), where the exact result is 2^(63-s). */
 static inline int64_t wt_rshift_round(int64_t v, unsigned s)
 {
-    return (v >> s) + ((v >> (s - 1u)) & 1);
+    int64_t sum;
+    if (__builtin_expect(__builtin_add_overflow(v, (int64_t)1 << (s - 1u), &sum), 0)) {
+        return (int64_t)1 << (63u - s);
+    }
+    return sum >> s;
 }
 
 static inline wt_x_t wt_add(wt_x_t a, wt_x_t b) { return wt_sat32((int64_t)a + b); }
@@ -150,7 +167,10 @@ static inline void wt_integrate(wt_tk_t *t, wt_wsum_t p, wt_gain_t gain)
 {
     const int64_t dt_q48 = (int64_t)wt_sat32(p) * gain;
     int64_t sum;
-    if (__builtin_add_overflow(*t, dt_q48, &sum)) { sum = (dt_q48 > 0) ? INT64_MAX : INT64_MIN; }
+    if (__builtin_add_overflow(*t, dt_q48, &sum)) {
+        WT_NUM_SATURATED();
+        sum = (dt_q48 > 0) ? INT64_MAX : INT64_MIN;
+    }
     *t = sum;
 }
 
