@@ -193,28 +193,86 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     ld->q_sel_w = wt_params_has(p, WT_EFFECT(STRAIN_ENERGY_LOSS))
                       ? wt_w_ratio(wt_w_scale(wt_power(ld->fz_n, wt_abs(v_x)), p_factor), p->sel_coeff[a])
                       : 0;
+
+    /* contact_patch (MODEL.md T1): L / L0 = 1 + e_F (Fz / Fz0 - 1) - e_p (p - p_nom) / p_nom */
+    ld->patch_factor = WT_X_INT(1);
+    if (wt_params_has(p, WT_EFFECT(CONTACT_PATCH))) {
+        const wt_x_t d_load = wt_sub(wt_ratio_mul(ld->fz_n, p->inv_fz_static[a]), WT_X_INT(1));
+        const wt_x_t d_p = wt_sub(p_gauge_kpa, p->p_nom_kpa[0]);
+        ld->patch_factor = wt_clamp(wt_sub(wt_add(WT_X_INT(1), wt_mul(p->patch_load_exp[0], d_load)),
+                                           wt_mul(p->patch_p_sens_per_kpa[0], d_p)),
+                                    WT_X_RATIO(1, 4), WT_X_INT(3));
+    }
 }
 
-/* Disc and rim ([B] eqs 5-9). */
+/* The node the friction heat enters and the faces radiate from: the
+ * rubbing layer with disc_surface, else the lumped disc. */
+static int disc_face(const wt_params_t *p)
+{
+    return wt_params_has(p, WT_EFFECT(DISC_SURFACE)) ? WT_NODE_DISC_SURF : WT_NODE_DISC;
+}
+
+/* Disc convection ([B] eq 7), split between faces and core with
+ * disc_surface; returns the total, W (< 0 when the disc loses heat). */
+static wt_w_t disc_convection(const wt_params_t *restrict p, int a, wt_x_t g_conv, wt_x_t t_air_k,
+                              corner_flows_t *restrict f)
+{
+    const wt_x_t *t = f->t;
+    if (!wt_params_has(p, WT_EFFECT(DISC_SURFACE))) {
+        const wt_w_t q = wt_flux(g_conv, t_air_k, t[WT_NODE_DISC]);
+        source(f, WT_NODE_DISC, q);
+        return q;
+    }
+    const wt_x_t g_face = wt_mul(g_conv, p->conv_face_frac[a]);
+    const wt_w_t q_face = wt_flux(g_face, t_air_k, t[WT_NODE_DISC_SURF]);
+    const wt_w_t q_core = wt_flux(wt_sub(g_conv, g_face), t_air_k, t[WT_NODE_DISC]);
+    source(f, WT_NODE_DISC_SURF, q_face);
+    source(f, WT_NODE_DISC, q_core);
+    /* Fourier conduction from the rubbing layer into the core (MODEL.md D1) */
+    flow(f, WT_NODE_DISC_SURF, WT_NODE_DISC,
+         wt_flux(p->g_disc_surf_core[a], t[WT_NODE_DISC_SURF], t[WT_NODE_DISC]));
+    return wt_w_add(q_face, q_core);
+}
+
+/* Disc, hub and rim ([B] eqs 5-9 and MODEL.md D1-D5). */
 static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *tc,
                         const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
     const int a = CORNER_AXLE(c);
     const wt_x_t *t = f->t;
-    source(f, WT_NODE_DISC, ld->q_brake_w);                                       /* eq 6 */
+    const int face = disc_face(p);
+    source(f, face, ld->q_brake_w);                                               /* eq 6 */
     const wt_x_t blanking = wt_params_has(p, WT_EFFECT(BLANKING_COOLING)) ? in->blanking_frac[c] : 0;
-    source(f, WT_NODE_DISC, wt_flux(g_conv_disc(p, a, tc, blanking),             /* eq 7 */
-                                    in->t_air_k, t[WT_NODE_DISC]));
+    const wt_w_t q_conv = disc_convection(p, a, g_conv_disc(p, a, tc, blanking), in->t_air_k, f); /* eq 7 */
+    if (wt_params_has(p, WT_EFFECT(DUCT_HEATING)) && q_conv < 0) {               /* D4 */
+        source(f, WT_NODE_RIM, wt_w_scale(q_conv, wt_sub(WT_X_INT(0), p->duct_to_rim[a])));
+    }
     if (wt_params_has(p, WT_EFFECT(BRAKE_RADIATION))) {                          /* eq 8 */
-        flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_radiation(p->rad_disc_rim[a], t[WT_NODE_RIM], t[WT_NODE_DISC]));
+        flow(f, WT_NODE_RIM, face, wt_radiation(p->rad_disc_rim[a], t[WT_NODE_RIM], t[face]));
+    }
+    if (wt_params_has(p, WT_EFFECT(RADIATION_AMBIENT))) {                        /* D2 */
+        source(f, face, wt_radiation(p->rad_disc_amb[a], in->t_air_k, t[face]));
     }
     if (wt_params_has(p, WT_EFFECT(BRAKE_CONDUCTION))) {                         /* eq 9 */
         flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_flux(p->g_disc_rim[a], t[WT_NODE_RIM], t[WT_NODE_DISC]));
+    }
+    if (wt_params_has(p, WT_EFFECT(HUB_CONDUCTION))) {                           /* D3 */
+        flow(f, WT_NODE_DISC, WT_NODE_HUB, wt_flux(p->g_disc_hub[a], t[WT_NODE_DISC], t[WT_NODE_HUB]));
+        source(f, WT_NODE_HUB, wt_flux(p->g_hub_air[a], in->t_air_k, t[WT_NODE_HUB]));
+        flow(f, WT_NODE_HUB, WT_NODE_RIM, wt_flux(p->g_hub_rim[a], t[WT_NODE_HUB], t[WT_NODE_RIM]));
     }
     source(f, WT_NODE_RIM, wt_flux(tc->g_rim_air, in->t_air_k, t[WT_NODE_RIM]));
     if (wt_params_has(p, WT_EFFECT(RIM_TO_GAS))) {
         flow(f, WT_NODE_RIM, WT_NODE_GAS, wt_flux(tc->g_rim_gas, t[WT_NODE_RIM], t[WT_NODE_GAS]));
     }
+}
+
+/* What the disc sensor's junction sees: with disc_surface, the temperature
+ * at its depth between the two node centres (D5); else the lumped disc. */
+static wt_x_t disc_at_sensor(const wt_params_t *p, int a, wt_x_t t_core_k, wt_x_t t_surf_k)
+{
+    if (!wt_params_has(p, WT_EFFECT(DISC_SURFACE))) { return t_core_k; }
+    return lerp(t_surf_k, t_core_k, p->sensor_core_weight[a]);
 }
 
 /* Mono-node tyre: surface, bulk, liner, gas ([T] eqs 5-8), sidewalls
@@ -226,7 +284,7 @@ static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inpu
     source(f, WT_NODE_SURF, ld->q_fp_w);
     source(f, WT_NODE_SURF, wt_flux(tc->g_surf_air, in->t_air_k, t[WT_NODE_SURF]));
     if (wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION))) {
-        source(f, WT_NODE_SURF, wt_flux(p->g_road[0], in->t_track_k, t[WT_NODE_SURF]));
+        source(f, WT_NODE_SURF, wt_flux(wt_mul(p->g_road[0], ld->patch_factor), in->t_track_k, t[WT_NODE_SURF]));
     }
     if (wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))) {                          /* eq 13 */
         const wt_x_t g_exh = wt_mul(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac);
@@ -272,6 +330,11 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
     estimate_loads(m, c, in, tc, v_wheel[c], gauge_pressure_kpa(p, s), &s->loads);
     brake_flows(p, c, in, tc, &s->loads, &f);
     tyre_flows(p, c, in, tc, &s->loads, &f);
+    if (wt_params_has(p, WT_EFFECT(DISC_SENSOR))) {                                /* D5 */
+        const int a = CORNER_AXLE(c);
+        const wt_x_t seen = disc_at_sensor(p, a, f.t[WT_NODE_DISC], f.t[WT_NODE_DISC_SURF]);
+        source(&f, WT_NODE_DISC_SENSOR, wt_flux(p->g_disc_sensor[0], seen, f.t[WT_NODE_DISC_SENSOR]));
+    }
     /* nodes of disabled effects get no flow and keep their start temperature */
     const wt_gain_t *gain = m->gain[CORNER_AXLE(c)];
     for (int n = 0; n < WT_NODES; n++) { wt_integrate(&s->t_node[n], f.q[n], gain[n]); }
@@ -283,7 +346,11 @@ void wt_model_init(wt_model_t *m, const wt_params_t *params)
     m->params = params;
     for (int a = 0; a < WT_AXLES; a++) {
         wt_gain_t *g = m->gain[a];
-        g[WT_NODE_DISC] = params->gain_disc[a];
+        g[WT_NODE_DISC] = wt_params_has(params, WT_EFFECT(DISC_SURFACE)) ? params->gain_disc_core[a]
+                                                                         : params->gain_disc[a];
+        g[WT_NODE_DISC_SURF] = params->gain_disc_surf[a];
+        g[WT_NODE_HUB] = params->gain_hub[a];
+        g[WT_NODE_DISC_SENSOR] = params->gain_disc_sensor[a];
         g[WT_NODE_RIM] = params->gain_rim[0];
         g[WT_NODE_GAS] = params->gain_gas[0];
         g[WT_NODE_LINER] = params->gain_liner[0];
@@ -301,6 +368,9 @@ void wt_model_start_corner(wt_model_t *m, int corner, wt_x_t t_gas_k, wt_x_t p_g
     wt_corner_state_t *s = &m->corner[corner];
     for (int n = 0; n < WT_NODES; n++) { s->t_node[n] = wt_tk_from_x(t_gas_k); }
     s->t_node[WT_NODE_DISC] = wt_tk_from_x(t_air_k);
+    s->t_node[WT_NODE_DISC_SURF] = wt_tk_from_x(t_air_k);
+    s->t_node[WT_NODE_DISC_SENSOR] = wt_tk_from_x(t_air_k);
+    s->t_node[WT_NODE_HUB] = wt_tk_from_x(t_air_k);
     s->p_abs_per_k = wt_ratio_div(wt_add(p_gauge_kpa, m->params->p_atm_kpa[0]), t_gas_k);
     memset(&s->loads, 0, sizeof s->loads);
     s->started = 1u;
@@ -325,7 +395,10 @@ void wt_model_output(const wt_model_t *m, int corner, wt_corner_out_t *out)
     out->t_liner_k = wt_tk_to_x(s->t_node[WT_NODE_LINER]);
     out->p_gauge_kpa = gauge_pressure_kpa(p, s);
     out->t_gas_k = wt_tk_to_x(s->t_node[wt_params_has(p, WT_EFFECT(TPMS_LAG)) ? WT_NODE_TPMS : WT_NODE_GAS]);
-    out->t_disc_k = wt_tk_to_x(s->t_node[WT_NODE_DISC]);
+    out->t_disc_k = wt_params_has(p, WT_EFFECT(DISC_SENSOR))
+        ? wt_tk_to_x(s->t_node[WT_NODE_DISC_SENSOR])
+        : disc_at_sensor(p, CORNER_AXLE(corner), wt_tk_to_x(s->t_node[WT_NODE_DISC]),
+                         wt_tk_to_x(s->t_node[WT_NODE_DISC_SURF]));
     out->t_rim_k = wt_tk_to_x(s->t_node[WT_NODE_RIM]);
     out->t_bulk_k = wt_tk_to_x(s->t_node[WT_NODE_BULK]);
     out->t_surf_k = wt_tk_to_x(s->t_node[WT_NODE_SURF]);
@@ -337,7 +410,9 @@ double wt_model_corner_heat_j(const wt_model_t *m, int corner)
     const wt_corner_state_t *s = &m->corner[corner];
     double heat_j = 0.0;
     for (int n = 0; n < WT_NODES; n++) {
-        if (n == WT_NODE_TPMS) { continue; }  /* an observer, not part of the corner */
+        if (n == WT_NODE_TPMS || n == WT_NODE_DISC_SENSOR) { continue; }  /* observers */
+        if (n == WT_NODE_DISC_SURF && !wt_params_has(m->params, WT_EFFECT(DISC_SURFACE))) { continue; }
+        if (n == WT_NODE_HUB && !wt_params_has(m->params, WT_EFFECT(HUB_CONDUCTION))) { continue; }
         heat_j += s->t_node[n] * ((double)WT_DT_MS / 1000.0) / m->gain[CORNER_AXLE(corner)][n];
     }
     return heat_j;

@@ -14,7 +14,9 @@
  *     p_abs / T_gas = const (constant cavity volume).
  *
  * Per corner, nodes (temperatures in K):
- *   disc, rim (brake model, papers 000/001 eqs 1-9),
+ *   disc, rim (brake model, papers 000/001 eqs 1-9); with disc_surface the
+ *   disc node is the core and the rubbing layer is a node of its own; hub
+ *   (hub_conduction); the disc sensor's junction (disc_sensor), an observer,
  *   gas, liner, bulk, surface (mono-node TRT EVO, paper 002 eqs 4-8),
  *   sidewall surface and bulk (paper 002 eqs 9-12; effect sidewall_heating),
  *   TPMS sensor body (effect tpms_lag).
@@ -41,6 +43,9 @@ enum wt_node {
     WT_NODE_SIDE_SURF,
     WT_NODE_SIDE_BULK,
     WT_NODE_TPMS,
+    WT_NODE_DISC_SURF,      /* rubbing surface layer (effect disc_surface) */
+    WT_NODE_HUB,            /* hub and bell (effect hub_conduction) */
+    WT_NODE_DISC_SENSOR,    /* disc sensor's junction (effect disc_sensor) */
     WT_NODES
 };
 
@@ -69,6 +74,7 @@ typedef struct {
     wt_w_t q_brake_w;       /* friction power into the disc, eq 6 */
     wt_w_t q_fp_w;          /* friction power into the tread */
     wt_w_t q_sel_w;         /* strain energy loss */
+    wt_x_t patch_factor;    /* contact-patch length / nominal (contact_patch), 1 without */
 } wt_corner_loads_t;
 
 typedef struct {
@@ -83,7 +89,7 @@ typedef struct {
     wt_x_t t_liner_k;
     wt_x_t p_gauge_kpa;
     wt_x_t t_gas_k;         /* as the TPMS reads it: lagged with tpms_lag */
-    wt_x_t t_disc_k;
+    wt_x_t t_disc_k;        /* as the disc sensor reads it (disc_surface, disc_sensor) */
     wt_x_t t_rim_k;
     wt_x_t t_bulk_k;
     wt_x_t t_surf_k;
@@ -114,8 +120,9 @@ void wt_model_output(const wt_model_t *m, int corner, wt_corner_out_t *out);
 
 #ifdef WT_REFERENCE_DOUBLE
 /* Heat stored in a corner relative to 0 K, J: sum of C_i * T_i over the
- * nodes of the corner (C_i = dt / gain_i), not the TPMS sensor, which only
- * observes.  For the energy-conservation test. */
+ * nodes of the corner (C_i = dt / gain_i), not the TPMS and disc sensors,
+ * which only observe; the disc surface layer and the hub count only with
+ * their effects on (otherwise they hold no heat of the corner).  For the energy-conservation test. */
 double wt_model_corner_heat_j(const wt_model_t *m, int corner);
 #endif
 

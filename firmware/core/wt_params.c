@@ -51,6 +51,9 @@ int wt_param_info(int i, const char **name, int *kind, int *count, size_t *offse
 /* Explicit Euler at dt: keep dt * sum(G) / C well inside the stable range. */
 #define EULER_MAX    0.25
 #define V_MAX_MS     ((double)WT_V_AIR_MAX_MS)
+/* Conductance of the disc sensor's lag node: an observer, any value with
+ * dt * G / C = dt / tau works; this one keeps C well inside the gain range. */
+#define DISC_SENSOR_G_W_K 50.0
 
 static const double effect_defaults[WT_EFFECT_COUNT] = {
 #define WT_X_ON(ID, name, on) (double)(on),
@@ -170,6 +173,8 @@ typedef struct {
     double piston_m2, r_m, mu, m_disc, cp, a_disc, k_disc, rho_disc, rub_m2;
     double k_pad, rho_pad, cp_pad, pad_m2, e_disc, view, k_cond;
     const double *kconv_w_m2k;
+    double cheek_m, surf_m, sensor_m, sensor_tau_s, rad_amb_m2;
+    double hub_kg, hub_cp, hub_g, hub_air, hub_rim, duct_frac;
 } brake_phys_t;
 
 #define BRAKE_PHYS(ph, sec) {                                                   \
@@ -179,7 +184,12 @@ typedef struct {
     (ph)->sec##_disc_rub_area_cm2[0] * 1e-4, (ph)->sec##_pad_k_w_mk[0],           \
     (ph)->sec##_pad_density_kg_m3[0], (ph)->sec##_pad_cp_j_kgk[0],                 \
     (ph)->sec##_pad_area_cm2[0] * 1e-4, (ph)->sec##_disc_emissivity[0],           \
-    (ph)->sec##_view_factor[0], (ph)->sec##_k_cond_w_k[0], (ph)->sec##_kconv_w_m2k }
+    (ph)->sec##_view_factor[0], (ph)->sec##_k_cond_w_k[0], (ph)->sec##_kconv_w_m2k, \
+    (ph)->sec##_cheek_mm[0] / 1000.0, (ph)->sec##_surf_layer_mm[0] / 1000.0,     \
+    (ph)->sec##_sensor_depth_mm[0] / 1000.0, (ph)->sec##_sensor_tau_s[0],         \
+    (ph)->sec##_rad_ambient_area_m2[0], (ph)->sec##_hub_mass_kg[0],               \
+    (ph)->sec##_hub_cp_j_kgk[0], (ph)->sec##_hub_g_w_k[0], (ph)->sec##_hub_air_w_k[0], \
+    (ph)->sec##_hub_rim_w_k[0], (ph)->sec##_duct_to_rim_frac[0] }
 
 static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
                           wt_params_t *o, check_t *c)
@@ -211,6 +221,61 @@ static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
     const double g_rad_max = 4.0 * sigma_over_kgeom * 1e9;
     need_node(c, "brake.disc_mass_kg * disc_cp_j_kgk", o->gain_disc[axle],
               g_conv_max + b->k_cond + g_rad_max);
+
+    /* disc_surface: the rubbing layer of both faces as its own node (paper
+     * 002 eq 4's layering applied to the disc's Fourier diffusion); the core
+     * keeps the rest of the disc's heat capacity.  Node centres are at half
+     * the layer depth and at half the cheek: G = k A_rub / ((cheek - d) / 2). */
+    need_positive(c, "brake.surf_layer_mm", b->surf_m);
+    need_positive(c, "brake.disc_rub_area_cm2", b->rub_m2);
+    if (!(b->cheek_m > b->surf_m)) { fail(c, "brake.cheek_mm", b->cheek_m * 1000.0, "must exceed surf_layer_mm"); }
+    const double c_total = b->m_disc * b->cp;
+    const double c_surf = b->rho_disc * b->cp * b->rub_m2 * b->surf_m;
+    if (!(c_surf < 0.5 * c_total)) {
+        fail(c, "brake.surf_layer_mm", b->surf_m * 1000.0, "surface layer heavier than half the disc");
+    }
+    const double half_gap_m = 0.5 * (b->cheek_m - b->surf_m);
+    o->g_disc_surf_core[axle] = b->k_disc * b->rub_m2 / half_gap_m;
+    o->gain_disc_surf[axle] = DT_S / c_surf;
+    o->gain_disc_core[axle] = DT_S / (c_total - c_surf);
+    o->conv_face_frac[axle] = fmin(1.0, b->rub_m2 / b->a_disc);
+    const double g_rad_amb_max = 4.0 * SIGMA_W_M2K4 * b->e_disc * b->rad_amb_m2 * 1e9;
+    need_node(c, "disc surface layer (brake.surf_layer_mm)", o->gain_disc_surf[axle],
+              o->g_disc_surf_core[axle] + g_conv_max + g_rad_max + g_rad_amb_max);
+    need_node(c, "disc core", o->gain_disc_core[axle],
+              o->g_disc_surf_core[axle] + g_conv_max + b->k_cond + b->hub_g);
+
+    /* disc_sensor: a thermocouple at sensor_depth_mm reads the linear
+     * interpolation between the two node centres, through a first-order lag */
+    o->sensor_core_weight[axle] = fmin(1.0, fmax(0.0, (b->sensor_m - 0.5 * b->surf_m) / half_gap_m));
+    if (!(b->sensor_m >= 0.0 && b->sensor_m <= b->cheek_m)) {
+        fail(c, "brake.sensor_depth_mm", b->sensor_m * 1000.0, "must be within [0, cheek_mm]");
+    }
+    if (!(b->sensor_tau_s >= 0.05)) { fail(c, "brake.sensor_tau_s", b->sensor_tau_s, "must be >= 0.05 s"); }
+    o->g_disc_sensor[0] = DISC_SENSOR_G_W_K;
+    o->gain_disc_sensor[axle] = DT_S / (b->sensor_tau_s * DISC_SENSOR_G_W_K);
+
+    /* radiation_ambient: the exposed faces to the surroundings at T_air,
+     * eq 8 with the surroundings a black body: 1/k_geom = eps * A */
+    need_fraction(c, "brake.disc_emissivity", b->e_disc);
+    if (!(b->rad_amb_m2 >= 0.0)) { fail(c, "brake.rad_ambient_area_m2", b->rad_amb_m2, "must be >= 0"); }
+    o->rad_disc_amb[axle] = SIGMA_W_M2K4 * b->e_disc * b->rad_amb_m2 * TWO_POW_40;
+
+    /* hub_conduction: hub and bell as one node between disc, air and rim */
+    need_positive(c, "brake.hub_mass_kg", b->hub_kg);
+    need_positive(c, "brake.hub_cp_j_kgk", b->hub_cp);
+    if (!(b->hub_g >= 0.0 && b->hub_air >= 0.0 && b->hub_rim >= 0.0)) {
+        fail(c, "brake.hub_g_w_k / hub_air_w_k / hub_rim_w_k", fmin(b->hub_g, fmin(b->hub_air, b->hub_rim)), "must be >= 0");
+    }
+    o->gain_hub[axle] = DT_S / (b->hub_kg * b->hub_cp);
+    o->g_disc_hub[axle] = b->hub_g;
+    o->g_hub_air[axle] = b->hub_air;
+    o->g_hub_rim[axle] = b->hub_rim;
+    need_node(c, "hub (brake.hub_mass_kg)", o->gain_hub[axle], b->hub_g + b->hub_air + b->hub_rim);
+
+    /* duct_heating: the air that cooled the disc passes the rim */
+    need_fraction(c, "brake.duct_to_rim_frac", b->duct_frac);
+    o->duct_to_rim[axle] = b->duct_frac;
 }
 
 int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err_len)
@@ -260,6 +325,8 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
     const int n_driven = (driven == 2.0) ? 4 : 2;
     for (int a = 0; a < WT_AXLES; a++) {
         o->fz_static_n[a] = m * G_MS2 * axle_frac[a] / 2.0;
+        need_positive(&c, "vehicle.front_mass_fraction (static wheel load)", o->fz_static_n[a]);
+        o->inv_fz_static[a] = (o->fz_static_n[a] > 0.0) ? 1.0 / o->fz_static_n[a] : 0.0;
         o->fz_per_ax[a] = m * h / (2.0 * l);
         o->fz_per_ay[a] = m * h * roll_frac[a] / track;
         o->fz_aero_per_v2[a] = ph->vehicle_downforce_n_per_ms2[0] * aero_frac[a] / 2.0;
@@ -299,6 +366,16 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
     o->g_surf_air0[0] = h_out * a_air;
     o->g_surf_air_per_v[0] = h_out_v * a_air;
     o->g_road[0] = ph->tyre_road_h_w_m2k[0] * w * ph->tyre_patch_length_m[0];
+    /* contact_patch: L = L0 (Fz / Fz0)^e_F (p / p_nom)^-e_p, linearised */
+    o->patch_load_exp[0] = ph->tyre_patch_load_exp[0];
+    const double p_nom_kpa = ph->tyre_cold_pressure_bar[0] * 100.0;
+    o->patch_p_sens_per_kpa[0] = (p_nom_kpa > 0.0) ? ph->tyre_patch_pressure_exp[0] / p_nom_kpa : 0.0;
+    if (!(ph->tyre_patch_load_exp[0] >= 0.0 && ph->tyre_patch_load_exp[0] <= 2.0)) {
+        fail(&c, "tyre.patch_load_exp", ph->tyre_patch_load_exp[0], "must be within [0, 2]");
+    }
+    if (!(ph->tyre_patch_pressure_exp[0] >= 0.0 && ph->tyre_patch_pressure_exp[0] <= 2.0)) {
+        fail(&c, "tyre.patch_pressure_exp", ph->tyre_patch_pressure_exp[0], "must be within [0, 2]");
+    }
     o->g_bulk_surf[0] = series_g_w_k(a_tread, t_b, k_t, t_s, k_t);          /* eq 7 */
     o->g_liner_bulk[0] = series_g_w_k(a_tread, t_c, k_c, t_b, k_t);         /* eq 7, 8 */
     o->g_liner_gas0[0] = h_in * a_tread;                                    /* eq 8 */
@@ -373,7 +450,8 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
               o->g_liner_gas0[0] + (o->g_liner_gas_per_v[0] + o->g_rim_gas_per_v[0]) * v
               + o->g_rim_gas0[0] + o->g_side_gas[0]);
     need_node(&c, "rim", o->gain_rim[0], o->g_rim_air0[0] + o->g_rim_air_per_v[0] * v
-              + o->g_rim_gas0[0] + o->g_rim_gas_per_v[0] * v + o->g_disc_rim[0] + o->g_disc_rim[1]);
+              + o->g_rim_gas0[0] + o->g_rim_gas_per_v[0] * v + o->g_disc_rim[0] + o->g_disc_rim[1]
+              + o->g_hub_rim[0] + o->g_hub_rim[1]);
     need_node(&c, "sidewall", o->gain_side_surf[0],
               o->g_side_air0[0] + o->g_side_air_per_v[0] * v + o->g_side_cond[0] + o->g_side_gas[0]);
     need_node(&c, "tpms sensor (tyre.tpms_tau_s)", o->gain_tpms[0], o->g_tpms[0]);

@@ -44,7 +44,13 @@
     X(ROAD_CONDUCTION,    road_conduction,    1)                       \
     X(EXHAUST_HEATING,    exhaust_heating,    0)                       \
     X(SIDEWALL_HEATING,   sidewall_heating,   0)                       \
-    X(TPMS_LAG,           tpms_lag,           0)
+    X(TPMS_LAG,           tpms_lag,           0)                       \
+    X(DISC_SURFACE,       disc_surface,       1)                       \
+    X(DISC_SENSOR,        disc_sensor,        1)                       \
+    X(RADIATION_AMBIENT,  radiation_ambient,  1)                       \
+    X(HUB_CONDUCTION,     hub_conduction,     1)                       \
+    X(DUCT_HEATING,       duct_heating,       0)                       \
+    X(CONTACT_PATCH,      contact_patch,      0)
 
 enum wt_effect_bit {
 #define WT_X_BIT(ID, name, on) WT_EFFECT_BIT_##ID,
@@ -116,6 +122,22 @@ enum wt_kind { WT_KIND_X = 0, WT_KIND_GAIN = 1, WT_KIND_RATIO = 2, WT_KIND_FLAGS
     X(g_side_gas,         WT_KIND_X, 1)                                              \
     X(gain_tpms,          WT_KIND_GAIN, 1)                                           \
     X(g_tpms,             WT_KIND_X, 1)                                              \
+    X(gain_disc_core,     WT_KIND_GAIN, WT_AXLES) /* disc minus its surface layer */ \
+    X(gain_disc_surf,     WT_KIND_GAIN, WT_AXLES) /* rubbing surface layer        */ \
+    X(g_disc_surf_core,   WT_KIND_X, WT_AXLES)                                       \
+    X(conv_face_frac,     WT_KIND_X, WT_AXLES)  /* share of A_disc on the faces   */ \
+    X(sensor_core_weight, WT_KIND_X, WT_AXLES)  /* disc sensor: 0 surface, 1 core */ \
+    X(gain_disc_sensor,   WT_KIND_GAIN, WT_AXLES)                                    \
+    X(g_disc_sensor,      WT_KIND_X, 1)                                              \
+    X(rad_disc_amb,       WT_KIND_X, WT_AXLES)  /* sigma*eps*A * 2^40, wt_radiation */ \
+    X(gain_hub,           WT_KIND_GAIN, WT_AXLES)                                    \
+    X(g_disc_hub,         WT_KIND_X, WT_AXLES)                                       \
+    X(g_hub_air,          WT_KIND_X, WT_AXLES)                                       \
+    X(g_hub_rim,          WT_KIND_X, WT_AXLES)                                       \
+    X(duct_to_rim,        WT_KIND_X, WT_AXLES)  /* share of the disc's convective loss */ \
+    X(inv_fz_static,      WT_KIND_RATIO, WT_AXLES) /* 1 / fz_static_n             */ \
+    X(patch_load_exp,     WT_KIND_X, 1)         /* d ln(L_patch) / d ln(Fz)       */ \
+    X(patch_p_sens_per_kpa, WT_KIND_X, 1)       /* -d ln(L_patch) / d p           */ \
     X(p_atm_kpa,          WT_KIND_X, 1)                                              \
     X(p_cold_kpa,         WT_KIND_X, 1)         /* gauge, fallback reference      */ \
     X(t_cold_k,           WT_KIND_X, 1)
@@ -202,6 +224,8 @@ static inline int wt_params_has(const wt_params_t *p, uint32_t effect)
     X(tyre, exhaust_temp_c,            1, 300.0,  0)                                 \
     X(tyre, tpms_tau_s,                1, 15.0,   0)                                 \
     X(tyre, gas_cv_j_kgk,              1, 718.0,  0)                                 \
+    X(tyre, patch_load_exp,            1, 0.8,    0)  /* contact_patch: L ~ Fz^e  */ \
+    X(tyre, patch_pressure_exp,        1, 0.6,    0)  /* ... ~ (p / p_nom)^-e     */ \
     X(rim, mass_kg,                    1, 9.0,    0)                                 \
     X(rim, cp_j_kgk,                   1, 900.0,  0)                                 \
     X(rim, area_out_m2,                1, 0.25,   0)                                 \
@@ -230,7 +254,18 @@ static inline int wt_params_has(const wt_params_t *p, uint32_t effect)
     X(sec, disc_emissivity,    1, 0.60,       0)                                     \
     X(sec, view_factor,        1, 0.35,       0)                                     \
     X(sec, k_cond_w_k,         1, 1.5,        0)  /* disc to rim via bell and hub */ \
-    X(sec, kconv_w_m2k,        WT_KCONV_NB * WT_KCONV_NV, 0.0, 0) /* [blanking][v] */
+    X(sec, kconv_w_m2k,        WT_KCONV_NB * WT_KCONV_NV, 0.0, 0) /* [blanking][v] */ \
+    X(sec, cheek_mm,           1, 12.0,       0)  /* friction ring, face to vanes */ \
+    X(sec, surf_layer_mm,      1, 3.0,        0)  /* disc_surface: rubbing layer   */ \
+    X(sec, sensor_depth_mm,    1, 0.0,        0)  /* disc_sensor: 0 = on the face  */ \
+    X(sec, sensor_tau_s,       1, 0.5,        0)                                     \
+    X(sec, rad_ambient_area_m2, 1, 0.08,      0)  /* radiation_ambient: exposed faces */ \
+    X(sec, hub_mass_kg,        1, 4.0,        0)  /* hub_conduction: hub + bell    */ \
+    X(sec, hub_cp_j_kgk,       1, 470.0,      0)                                     \
+    X(sec, hub_g_w_k,          1, 3.0,        0)  /* disc to hub                   */ \
+    X(sec, hub_air_w_k,        1, 1.5,        0)  /* hub to air                    */ \
+    X(sec, hub_rim_w_k,        1, 2.0,        0)  /* hub to rim (bolted face)      */ \
+    X(sec, duct_to_rim_frac,   1, 0.05,       0)  /* duct_heating                  */
 
 typedef struct {
 #define WT_X_PHYS(sec, key, n, def, flags) double sec##_##key[n];
