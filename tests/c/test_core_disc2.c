@@ -1,0 +1,389 @@
+/*
+ * test_core_disc2.c - the terms of issue 7 against values worked out by hand
+ * from the physical inputs (wt_params.h defaults; data/car.toml and
+ * data/params.toml do not change these): two-node disc, disc sensor depth and
+ * lag, radiation to ambient, hub conduction, duct-air heating of the rim,
+ * load- and pressure-dependent contact patch.  See docs/MODEL.md D1-D5, T1.
+ *
+ * Hand values (front axle unless said):
+ *   C_disc   = 7.0 kg * 500 J/kgK                     = 3500 J/K  (rear 2250)
+ *   C_surf   = 7200 * 500 * 0.09 m^2 * 0.003 m        =  972 J/K
+ *   C_core   = C_disc - C_surf                        = 2528 J/K  (rear 1278)
+ *   G_sc     = 53 W/mK * 0.09 m^2 / ((0.012 - 0.003) / 2) m = 1060 W/K
+ *   f_face   = 0.09 / 0.30                            = 0.3
+ *   eps A    = 0.6 * 0.08 m^2                         = 0.048 m^2
+ *   C_hub    = 4.0 kg * 470 J/kgK                     = 1880 J/K
+ *   G_road   = 1500 W/m2K * 0.20 m * 0.12 m           = 36 W/K
+ *   Fz0 rear = 1250 * 9.80665 * 0.45 / 2              = 2758.12 N
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "wt_model.h"
+
+#ifdef WT_REFERENCE_DOUBLE
+static double xd(wt_x_t v) { return v; }
+static wt_x_t dx(double v) { return v; }
+static double td(wt_tk_t t) { return t; }
+#define REL_TOL 1e-9
+#define ABS_TOL_K 1e-9
+#else
+static double xd(wt_x_t v) { return (double)v / 65536.0; }
+static wt_x_t dx(double v) { return (wt_x_t)llround(v * 65536.0); }
+static double td(wt_tk_t t) { return (double)t / 281474976710656.0; }
+/* relative to the one-tick changes under test (1e-3 .. 1 K) */
+#define REL_TOL 1e-3
+#define ABS_TOL_K 2e-5
+#endif
+
+#define DT_S 0.01
+/* the tyre radius: the schema default in the reference build, data/car.toml's in the fixed */
+#ifdef WT_REFERENCE_DOUBLE
+#define R_TYRE_M 0.31
+#else
+#define R_TYRE_M 0.300
+#endif
+#define SIGMA 5.670374419e-8
+static const double C_SURF = 972.0, C_CORE_F = 2528.0, C_CORE_R = 1278.0, C_DISC_F = 3500.0;
+static const double G_SC = 1060.0, F_FACE = 0.3, EPS_A = 0.048, C_HUB = 1880.0;
+static const double C_RIM = 9.0 * 900.0;
+
+static wt_params_t base;
+static wt_params_t P;
+static wt_model_t M;
+static wt_model_inputs_t IN;
+
+static void load_base(void)
+{
+#ifdef WT_REFERENCE_DOUBLE
+    wt_phys_t phys;
+    char err[200];
+    wt_phys_defaults(&phys);
+    assert_int_equal(wt_params_compile(&phys, &base, err, sizeof err), 0);
+#else
+    base = wt_params_default;
+#endif
+}
+
+/* Only `effects` on and every exchange with the outside switched off. */
+static void isolate(uint32_t effects)
+{
+    P = base;
+    P.effects[0] = (wt_flags_t)effects;
+    for (size_t i = 0; i < sizeof P.g_conv_disc / sizeof P.g_conv_disc[0]; i++) { P.g_conv_disc[i] = 0; }
+    P.g_rim_air0[0] = 0; P.g_rim_air_per_v[0] = 0;
+    P.g_surf_air0[0] = 0; P.g_surf_air_per_v[0] = 0;
+    P.g_liner_gas0[0] = 0; P.g_liner_gas_per_v[0] = 0;
+    P.g_liner_bulk[0] = 0; P.g_bulk_surf[0] = 0;
+    P.g_rim_gas0[0] = 0; P.g_rim_gas_per_v[0] = 0;
+    P.g_disc_rim[0] = 0; P.g_disc_rim[1] = 0;
+}
+
+static void start(double t_k)
+{
+    wt_model_init(&M, &P);
+    for (int c = 0; c < WT_CORNERS; c++) { wt_model_start_corner(&M, c, dx(t_k), dx(160.0), dx(t_k)); }
+    memset(&IN, 0, sizeof IN);
+    IN.imu_valid = 1;
+    IN.t_air_k = dx(t_k);
+    IN.t_track_k = dx(t_k);
+}
+
+static void set_node(int c, int node, double t_k) { M.corner[c].t_node[node] = wt_tk_from_x(dx(t_k)); }
+static double node(int c, int n) { return td(M.corner[c].t_node[n]); }
+
+static void assert_close(double got, double want, double abs_tol)
+{
+    const double tol = abs_tol + REL_TOL * fabs(want);
+    if (fabs(got - want) > tol) { fail_msg("got %.9g, want %.9g (tol %.3g)", got, want, tol); }
+}
+
+/* Change of a node over one tick, against its start value. */
+static void assert_step(int c, int n, double t0, double want_dt)
+{
+    assert_close(node(c, n) - t0, want_dt, ABS_TOL_K);
+}
+
+/* D1: the friction heat enters the rubbing layer; the core sees it only
+ * through G_sc. */
+static void test_surface_layer_takes_friction_heat(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(DISC_SURFACE));
+    start(300.0);
+    IN.omega_rad_s[WT_FL] = dx(100.0);
+    IN.p_brake_bar[0] = dx(50.0);
+    wt_model_step(&M, &IN);
+#ifndef WT_REFERENCE_DOUBLE
+    const double q_w = (double)M.corner[WT_FL].loads.q_brake_w / 256.0;
+#else
+    const double q_w = M.corner[WT_FL].loads.q_brake_w;
+#endif
+    assert_true(q_w > 40000.0);  /* about 52 kW: a hard stop */
+    assert_step(WT_FL, WT_NODE_DISC_SURF, 300.0, q_w * DT_S / C_SURF);
+    assert_step(WT_FL, WT_NODE_DISC, 300.0, 0.0);
+    /* the lumped disc of the model without disc_surface would have risen by
+     * q dt / C_disc: the layer rises C_disc / C_surf = 3.6 times as fast */
+    assert_close((node(WT_FL, WT_NODE_DISC_SURF) - 300.0) / (q_w * DT_S / C_DISC_F), C_DISC_F / C_SURF, 1e-3);
+}
+
+/* D1: Fourier conduction between the layer and the core, rear axle too. */
+static void test_surface_to_core_conduction(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(DISC_SURFACE));
+    start(300.0);
+    set_node(WT_FL, WT_NODE_DISC_SURF, 600.0);
+    set_node(WT_FL, WT_NODE_DISC, 400.0);
+    set_node(WT_RR, WT_NODE_DISC_SURF, 450.0);
+    set_node(WT_RR, WT_NODE_DISC, 350.0);
+    wt_model_step(&M, &IN);
+    assert_step(WT_FL, WT_NODE_DISC_SURF, 600.0, -G_SC * 200.0 * DT_S / C_SURF);
+    assert_step(WT_FL, WT_NODE_DISC, 400.0, G_SC * 200.0 * DT_S / C_CORE_F);
+    /* rear: rub area and layer equal, so G_sc and C_surf too; the core is lighter */
+    assert_step(WT_RR, WT_NODE_DISC_SURF, 450.0, -G_SC * 100.0 * DT_S / C_SURF);
+    assert_step(WT_RR, WT_NODE_DISC, 350.0, G_SC * 100.0 * DT_S / C_CORE_R);
+}
+
+/* eq 7 split: the faces' share of A_disc cools the layer, the rest the core. */
+static void test_convection_split(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(DISC_SURFACE));
+    const double g = 60.0;
+    for (int i = 0; i < WT_KCONV_NB * WT_KCONV_NV; i++) { P.g_conv_disc[i] = dx(g); }
+    P.g_disc_surf_core[0] = 0;
+    start(300.0);
+    set_node(WT_FL, WT_NODE_DISC_SURF, 500.0);
+    set_node(WT_FL, WT_NODE_DISC, 400.0);
+    wt_model_step(&M, &IN);
+    assert_step(WT_FL, WT_NODE_DISC_SURF, 500.0, F_FACE * g * -200.0 * DT_S / C_SURF);
+    assert_step(WT_FL, WT_NODE_DISC, 400.0, (1.0 - F_FACE) * g * -100.0 * DT_S / C_CORE_F);
+}
+
+/* Constant heat into the layer, convection from the core only: closed form
+ * T_core = T_air + Q / G_conv, T_surf = T_core + Q / G_sc. */
+static void test_steady_two_node_disc(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(DISC_SURFACE));
+    const double g = 60.0;
+    for (int i = 0; i < WT_KCONV_NB * WT_KCONV_NV; i++) { P.g_conv_disc[i] = dx(g); }
+    P.conv_face_frac[0] = 0;
+    start(300.0);
+    IN.omega_rad_s[WT_FL] = dx(20.0);
+    IN.p_brake_bar[0] = dx(2.5);
+    wt_model_step(&M, &IN);
+#ifdef WT_REFERENCE_DOUBLE
+    const double q = M.corner[WT_FL].loads.q_brake_w;
+#else
+    const double q = (double)M.corner[WT_FL].loads.q_brake_w / 256.0;
+#endif
+    for (int i = 0; i < 100 * 1200; i++) { wt_model_step(&M, &IN); }  /* 20 tau */
+    assert_close(node(WT_FL, WT_NODE_DISC), 300.0 + q / g, 2e-2);
+    assert_close(node(WT_FL, WT_NODE_DISC_SURF) - node(WT_FL, WT_NODE_DISC), q / G_SC, 2e-3);
+}
+
+/* D5: the sensor at the face follows the layer through tau = 0.5 s. */
+static void test_disc_sensor_lag(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(DISC_SURFACE) | WT_EFFECT(DISC_SENSOR));
+    P.g_disc_surf_core[0] = 0;
+    start(300.0);
+    set_node(WT_FL, WT_NODE_DISC_SURF, 600.0);
+    set_node(WT_FL, WT_NODE_DISC, 400.0);
+    wt_model_step(&M, &IN);
+    assert_step(WT_FL, WT_NODE_DISC_SENSOR, 300.0, 300.0 * DT_S / 0.5);
+    assert_step(WT_FL, WT_NODE_DISC_SURF, 600.0, 0.0);  /* an observer */
+    for (int i = 0; i < 499; i++) { wt_model_step(&M, &IN); }  /* 5 s = 10 tau */
+    wt_corner_out_t o;
+    wt_model_output(&M, WT_FL, &o);
+    assert_close(xd(o.t_disc_k), 600.0 - 300.0 * pow(1.0 - DT_S / 0.5, 500), 1e-3);
+    /* without the lag the output is the layer itself */
+    P.effects[0] = (wt_flags_t)WT_EFFECT(DISC_SURFACE);
+    wt_model_output(&M, WT_FL, &o);
+    assert_close(xd(o.t_disc_k), 600.0, 1e-3);
+    /* and without the layer, the lumped disc */
+    P.effects[0] = 0;
+    wt_model_output(&M, WT_FL, &o);
+    assert_close(xd(o.t_disc_k), 400.0, 1e-3);
+}
+
+/* D2: radiation of the faces to the surroundings, sigma eps A (T^4 - T_air^4). */
+static void test_radiation_to_ambient(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(DISC_SURFACE) | WT_EFFECT(RADIATION_AMBIENT));
+    P.g_disc_surf_core[0] = 0;
+    P.g_disc_surf_core[1] = 0;
+    start(300.0);
+    set_node(WT_FL, WT_NODE_DISC_SURF, 800.0);
+    set_node(WT_RL, WT_NODE_DISC, 800.0);  /* the rear core does not radiate with disc_surface */
+    wt_model_step(&M, &IN);
+    const double p = SIGMA * EPS_A * (pow(800.0, 4) - pow(300.0, 4));  /* about 1.1 kW */
+    assert_step(WT_FL, WT_NODE_DISC_SURF, 800.0, -p * DT_S / C_SURF);
+    assert_step(WT_RL, WT_NODE_DISC, 800.0, 0.0);
+    /* without disc_surface the lumped disc radiates */
+    isolate(WT_EFFECT(RADIATION_AMBIENT));
+    start(300.0);
+    set_node(WT_RL, WT_NODE_DISC, 800.0);
+    wt_model_step(&M, &IN);
+    assert_step(WT_RL, WT_NODE_DISC, 800.0, -p * DT_S / 2250.0);
+}
+
+/* D3: disc -> hub -> air and rim. */
+static void test_hub_conduction(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(HUB_CONDUCTION));
+    start(300.0);
+    set_node(WT_FR, WT_NODE_DISC, 500.0);
+    set_node(WT_FR, WT_NODE_HUB, 350.0);
+    set_node(WT_FR, WT_NODE_RIM, 320.0);
+    wt_model_step(&M, &IN);
+    const double p_dh = 3.0 * 150.0, p_ha = 1.5 * -50.0, p_hr = 2.0 * 30.0;
+    assert_step(WT_FR, WT_NODE_DISC, 500.0, -p_dh * DT_S / C_DISC_F);
+    assert_step(WT_FR, WT_NODE_HUB, 350.0, (p_dh + p_ha - p_hr) * DT_S / C_HUB);
+    assert_step(WT_FR, WT_NODE_RIM, 320.0, p_hr * DT_S / C_RIM);
+}
+
+/* D4: a share of the disc's convective loss warms the rim; none when the
+ * disc is colder than the air. */
+static void test_duct_heating(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(DUCT_HEATING));
+    const double g = 60.0;
+    for (int i = 0; i < WT_KCONV_NB * WT_KCONV_NV; i++) { P.g_conv_disc[i] = dx(g); }
+    start(300.0);
+    set_node(WT_FL, WT_NODE_DISC, 500.0);
+    set_node(WT_FR, WT_NODE_DISC, 290.0);
+    wt_model_step(&M, &IN);
+    assert_step(WT_FL, WT_NODE_RIM, 300.0, 0.05 * g * 200.0 * DT_S / C_RIM);
+    assert_step(WT_FR, WT_NODE_RIM, 300.0, 0.0);
+    assert_step(WT_FL, WT_NODE_DISC, 500.0, -g * 200.0 * DT_S / C_DISC_F);
+}
+
+/* T1: road conductance follows the patch length, longer with load, shorter
+ * with pressure. */
+static void test_contact_patch(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(ROAD_CONDUCTION) | WT_EFFECT(CONTACT_PATCH));
+    start(300.0);
+    /* RL at 200 kPa gauge instead of the nominal 160 */
+    wt_model_start_corner(&M, WT_RL, dx(300.0), dx(200.0), dx(300.0));
+    IN.t_track_k = dx(330.0);
+    IN.a_long_ms2 = dx(4.0);  /* accelerating: load to the rear */
+    wt_model_step(&M, &IN);
+    const double fz0 = 1250.0 * 9.80665 * 0.45 / 2.0;
+    const double dfz = 1250.0 * 0.45 / (2.0 * 2.60) * 4.0;
+    const double factor_rr = 1.0 + 0.8 * dfz / fz0;
+    const double factor_rl = factor_rr - 0.6 * 40.0 / 160.0;
+    const double c_surf = 1150.0 * 2000.0 * 0.20 * (2.0 * 3.14159265358979 * R_TYRE_M) * 0.0015;
+    assert_close(xd(M.corner[WT_RR].loads.patch_factor), factor_rr, 1e-4);
+    assert_close(xd(M.corner[WT_RL].loads.patch_factor), factor_rl, 1e-4);
+    assert_step(WT_RR, WT_NODE_SURF, 300.0, 36.0 * factor_rr * 30.0 * DT_S / c_surf);
+    assert_step(WT_RL, WT_NODE_SURF, 300.0, 36.0 * factor_rl * 30.0 * DT_S / c_surf);
+    /* the unloaded front: shorter patch */
+    assert_true(xd(M.corner[WT_FL].loads.patch_factor) < 1.0);
+}
+
+/* A closed corner with all the new internal links keeps its heat. */
+static void test_energy_conservation(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(DISC_SURFACE) | WT_EFFECT(HUB_CONDUCTION) | WT_EFFECT(DISC_SENSOR)
+            | WT_EFFECT(BRAKE_CONDUCTION) | WT_EFFECT(BRAKE_RADIATION));
+    P.g_hub_air[0] = 0;
+    P.g_disc_rim[0] = base.g_disc_rim[0];
+    start(300.0);
+    set_node(WT_FL, WT_NODE_DISC_SURF, 900.0);
+    set_node(WT_FL, WT_NODE_DISC, 600.0);
+    const int nodes[] = { WT_NODE_DISC, WT_NODE_DISC_SURF, WT_NODE_HUB, WT_NODE_RIM };
+    const double cap[] = { C_CORE_F, C_SURF, C_HUB, C_RIM };
+    double heat0 = 0.0, heat1 = 0.0;
+    for (int i = 0; i < 4; i++) { heat0 += node(WT_FL, nodes[i]) * cap[i]; }
+#ifdef WT_REFERENCE_DOUBLE
+    const double corner0 = wt_model_corner_heat_j(&M, WT_FL);
+#endif
+    for (int i = 0; i < 30000; i++) { wt_model_step(&M, &IN); }
+    for (int i = 0; i < 4; i++) { heat1 += node(WT_FL, nodes[i]) * cap[i]; }
+    assert_true(node(WT_FL, WT_NODE_HUB) > 310.0);
+    assert_true(node(WT_FL, WT_NODE_DISC_SURF) < 800.0);
+#ifdef WT_REFERENCE_DOUBLE
+    assert_close(heat1, heat0, 1e-9 * heat0);
+    /* the model's own account counts the layer and the hub, not the sensor */
+    assert_close(wt_model_corner_heat_j(&M, WT_FL), corner0, 1e-9 * corner0);
+#else
+    assert_close(heat1, heat0, 1e-3 * (C_CORE_F + C_SURF + C_HUB + C_RIM));
+#endif
+}
+
+#ifdef WT_REFERENCE_DOUBLE
+/* The compiler: sensor depth between the node centres, and refusals. */
+static void test_compile_sensor_depth_and_checks(void **state)
+{
+    (void)state;
+    wt_phys_t phys;
+    wt_params_t out;
+    char err[200];
+    wt_phys_defaults(&phys);
+    phys.brake_front_sensor_depth_mm[0] = 3.75;  /* half-way: (3.75 - 1.5) / 4.5 */
+    phys.brake_rear_sensor_depth_mm[0] = 8.0;    /* past the core's centre: clamped */
+    assert_int_equal(wt_params_compile(&phys, &out, err, sizeof err), 0);
+    assert_close(out.sensor_core_weight[0], 0.5, 1e-12);
+    assert_close(out.sensor_core_weight[1], 1.0, 1e-12);
+    assert_close(out.g_disc_surf_core[0], G_SC, 1e-9);
+    assert_close(DT_S / out.gain_disc_surf[0], C_SURF, 1e-9);
+    assert_close(DT_S / out.gain_disc_core[1], C_CORE_R, 1e-9);
+    assert_close(out.conv_face_frac[0], F_FACE, 1e-12);
+    assert_close(out.rad_disc_amb[0], SIGMA * EPS_A * 1099511627776.0, 1e-9);
+    assert_close(DT_S / out.gain_hub[0], C_HUB, 1e-9);
+    assert_close(out.inv_fz_static[1] * 1250.0 * 9.80665 * 0.45 / 2.0, 1.0, 1e-12);
+
+    wt_phys_defaults(&phys);
+    phys.brake_front_surf_layer_mm[0] = 12.0;
+    assert_int_equal(wt_params_compile(&phys, &out, err, sizeof err), -1);
+    assert_non_null(strstr(err, "brake.cheek_mm"));
+    wt_phys_defaults(&phys);
+    phys.brake_rear_sensor_tau_s[0] = 0.01;
+    assert_int_equal(wt_params_compile(&phys, &out, err, sizeof err), -1);
+    assert_non_null(strstr(err, "brake.sensor_tau_s"));
+    wt_phys_defaults(&phys);
+    phys.brake_front_duct_to_rim_frac[0] = 1.5;
+    assert_int_equal(wt_params_compile(&phys, &out, err, sizeof err), -1);
+    assert_non_null(strstr(err, "brake.duct_to_rim_frac"));
+    wt_phys_defaults(&phys);
+    phys.tyre_patch_pressure_exp[0] = -0.1;
+    assert_int_equal(wt_params_compile(&phys, &out, err, sizeof err), -1);
+    assert_non_null(strstr(err, "tyre.patch_pressure_exp"));
+}
+#endif
+
+int main(void)
+{
+    load_base();
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_surface_layer_takes_friction_heat),
+        cmocka_unit_test(test_surface_to_core_conduction),
+        cmocka_unit_test(test_convection_split),
+        cmocka_unit_test(test_steady_two_node_disc),
+        cmocka_unit_test(test_disc_sensor_lag),
+        cmocka_unit_test(test_radiation_to_ambient),
+        cmocka_unit_test(test_hub_conduction),
+        cmocka_unit_test(test_duct_heating),
+        cmocka_unit_test(test_contact_patch),
+        cmocka_unit_test(test_energy_conservation),
+#ifdef WT_REFERENCE_DOUBLE
+        cmocka_unit_test(test_compile_sensor_depth_and_checks),
+#endif
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
