@@ -13,6 +13,21 @@ fit-part RMSE of the starting model (floored by the sensor class in
 ``ACCURACY``), and divided by sqrt(samples) so that every channel counts once
 whatever its rate.  The fit uses the first ``fit_fraction`` of the session
 (the model runs only that far while fitting); the rest is held out.
+
+Uncertainty (``Estimate``).  At the solution, the Jacobian J of the
+normalised residuals with respect to theta = ln(knob value) gives the
+Gauss-Newton covariance  cov = s^2 (J^T J)^+,  s^2 = sum r^2 / (m - p), as
+scipy's curve_fit does; sqrt(cov_ii) is then the relative (1-sigma)
+uncertainty of knob i.  Thermal residuals are strongly autocorrelated, so m
+samples hold far fewer independent ones: cov is inflated by m / m_eff, with
+m_eff = sum over channels of n (1 - rho1) / (1 + rho1) (rho1 the lag-one
+autocorrelation of the channel's fit-part residual).  A knob the session
+cannot determine is one whose relative uncertainty exceeds
+``UNDETERMINED_REL`` or that lies along a direction of J whose singular value
+is below ``RANK_TOL`` of the largest (rank deficient: another knob can take
+its place; J^T J gets a ridge of (RANK_TOL sigma_max)^2, so such a knob shows
+a huge uncertainty rather than breaking the inverse); a knob fitted onto its
+bound is reported as such (its uncertainty is not defined there).
 """
 
 from __future__ import annotations
@@ -43,6 +58,8 @@ QUANTITIES: dict[str, str] = {
 # Floors of the normalising spread: about what the sensors resolve and drift.
 ACCURACY: dict[str, float] = {"pTyre": 0.005, "TTyreGas": 0.5, "TLiner": 1.0, "TDisc": 3.0}
 BAD_POINT = 1e3  # residual of a parameter set the core refuses to compile
+UNDETERMINED_REL = 0.5   # relative 1-sigma above which a knob is "not determined"
+RANK_TOL = 1e-3          # singular value / largest below which a direction is unobserved
 
 
 @dataclass
@@ -65,11 +82,97 @@ class Evaluation:
 
 
 @dataclass
+class Estimate:
+    """One fitted knob and how well the session determines it."""
+    name: str
+    value: float
+    start: float
+    lo: float
+    hi: float
+    rel_sigma: float          # 1-sigma relative uncertainty (inf: unobserved)
+    at_bound: bool
+    determined: bool
+    correlated_with: str | None  # the knob it trades off most with
+    correlation: float
+
+    def as_json(self) -> dict:
+        def num(v: float) -> float | None:
+            return round(v, 6) if math.isfinite(v) else None
+        return {"value": num(self.value), "start": num(self.start), "bounds": [num(self.lo), num(self.hi)],
+                "rel_sigma": num(self.rel_sigma), "at_bound": self.at_bound, "determined": self.determined,
+                "correlated_with": self.correlated_with, "correlation": num(self.correlation)}
+
+
+@dataclass
 class FitResult:
     knobs: dict[str, float]
     phys: Phys
     evaluation: Evaluation
     nfev: int
+    estimates: dict[str, Estimate] | None = None
+
+    @property
+    def undetermined(self) -> list[str]:
+        return [e.name for e in (self.estimates or {}).values() if not e.determined]
+
+
+def effective_fraction(problem: "Problem", residuals: np.ndarray) -> float:
+    """m_eff / m of a residual vector laid out as ``Problem.residuals`` lays it out."""
+    m_eff, m, start = 0.0, 0, 0
+    for ch in problem.channels:
+        n = int(ch.fit.sum())
+        r = residuals[start:start + n]
+        start += n
+        m += n
+        if n < 3 or not np.any(r):
+            m_eff += n
+            continue
+        rc = r - r.mean()
+        den = float(np.dot(rc, rc))
+        rho = float(np.dot(rc[1:], rc[:-1]) / den) if den > 0 else 0.0
+        rho = min(max(rho, 0.0), 0.999)
+        m_eff += n * (1.0 - rho) / (1.0 + rho)
+    return max(m_eff, 1.0) / max(m, 1)
+
+
+def estimates(space: KnobSpace, theta: np.ndarray, jac: np.ndarray, residuals: np.ndarray,
+              eff_fraction: float) -> dict[str, Estimate]:
+    """Per-knob uncertainty from the Jacobian at the solution (module docstring)."""
+    m, p = jac.shape
+    values = space.values(theta)
+    at_lo = theta <= space.lo + 1e-6
+    at_hi = theta >= space.hi - 1e-6
+    free = ~(at_lo | at_hi)
+    dof = max(m - p, 1)
+    s2 = float(np.dot(residuals, residuals)) / dof / max(eff_fraction, 1e-6)
+    cov = np.full((p, p), np.inf)
+    if free.any():
+        # a ridge of RANK_TOL * the largest singular value: a direction the
+        # data do not see gets a huge variance instead of breaking the inverse
+        jf = jac[:, free]
+        sv_max = float(np.linalg.norm(jf, 2))
+        lam = (RANK_TOL * sv_max) ** 2 if sv_max > 0 else 1.0
+        cov_f = np.linalg.inv(jf.T @ jf + lam * np.eye(jf.shape[1])) * s2
+        idx = np.flatnonzero(free)
+        cov[np.ix_(idx, idx)] = cov_f
+    out: dict[str, Estimate] = {}
+    sig = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    for i, name in enumerate(space.names):
+        rel = float(sig[i]) if math.isfinite(sig[i]) else math.inf
+        partner, corr = None, math.nan
+        if math.isfinite(rel) and rel > 0:
+            best = 0.0
+            for j in range(p):
+                if j != i and math.isfinite(sig[j]) and sig[j] > 0 and math.isfinite(cov[i, j]):
+                    c = float(cov[i, j] / (sig[i] * sig[j]))
+                    if abs(c) > abs(best):
+                        best, partner = c, space.names[j]
+            corr = best
+        x0 = float(space.x0[i])
+        bound = bool(at_lo[i] or at_hi[i])
+        out[name] = Estimate(name, values[name], x0, x0 * math.exp(space.lo[i]), x0 * math.exp(space.hi[i]),
+                             rel, bound, (not bound) and rel <= UNDETERMINED_REL, partner, corr)
+    return out
 
 
 class Problem:
@@ -167,7 +270,7 @@ class Problem:
         return Evaluation(pred, rmse_fit, rmse_test, cost)
 
     def fit(self, start: Phys, knob_names: list[str], init: dict[str, float] | None = None,
-            max_nfev: int = 60) -> FitResult:
+            max_nfev: int = 60, with_uncertainty: bool = True) -> FitResult:
         """Move the knobs to minimise the fit-part residuals; score on everything."""
         space = KnobSpace(start, knob_names)
         theta0 = space.theta(init or {})
@@ -180,4 +283,7 @@ class Problem:
                             max_nfev=max_nfev)
         values = space.values(res.x)
         phys = space.phys(res.x)
-        return FitResult(values, phys, self.evaluate(phys), int(res.nfev))
+        est = None
+        if with_uncertainty and np.all(np.isfinite(res.jac)):
+            est = estimates(space, res.x, np.asarray(res.jac), res.fun, effective_fraction(self, res.fun))
+        return FitResult(values, phys, self.evaluate(phys), int(res.nfev), est)

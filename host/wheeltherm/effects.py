@@ -41,29 +41,42 @@ class Knob:
     name: str                 # label in reports and JSON
     fields: tuple[str, ...]   # schema fields it moves
     scale: bool               # True: multiplies the fields, starts at 1
-    hi_abs: float | None = None  # physical upper bound of the value (fractions)
+    hi_abs: float | None = None  # physical upper bound of the value
+    lo_abs: float | None = None  # physical lower bound of the value
 
 
+# Physical bounds (notes/physics-parameters.md): cavity convection 10-60
+# W/m2K (widened to 5-100), outside forced convection 5.9 + 3.7 v within a
+# factor of two, pads 0.25-0.7, cast-iron race discs 3-12 kg, SEL / (Fz v)
+# of a road/semi-slick tyre 0.003-0.04.
 KNOBS: dict[str, Knob] = {k.name: k for k in (
-    Knob("tyre.h_in_w_m2k", ("tyre.h_in_w_m2k",), False),
-    Knob("tyre.h_out_per_v", ("tyre.h_out_per_v",), False),
-    Knob("brake.front.pad_mu", ("brake.front.pad_mu",), False),
-    Knob("brake.rear.pad_mu", ("brake.rear.pad_mu",), False),
-    Knob(KCONV_SCALES[0], KCONV_FIELDS[:1], True),
-    Knob(KCONV_SCALES[1], KCONV_FIELDS[1:], True),
+    Knob("tyre.h_in_w_m2k", ("tyre.h_in_w_m2k",), False, 100.0, 5.0),
+    Knob("tyre.h_out_per_v", ("tyre.h_out_per_v",), False, 7.5, 1.8),
+    Knob("brake.front.pad_mu", ("brake.front.pad_mu",), False, 0.7, 0.25),
+    Knob("brake.rear.pad_mu", ("brake.rear.pad_mu",), False, 0.7, 0.25),
+    Knob("brake.front.disc_mass_kg", ("brake.front.disc_mass_kg",), False, 12.0, 3.0),
+    Knob("brake.rear.disc_mass_kg", ("brake.rear.disc_mass_kg",), False, 12.0, 2.0),
+    Knob("brake.surf_layer_scale", ("brake.front.surf_layer_mm", "brake.rear.surf_layer_mm"), True, 2.5, 0.3),
+    Knob("brake.hub_scale", ("brake.front.hub_g_w_k", "brake.rear.hub_g_w_k",
+                             "brake.front.hub_rim_w_k", "brake.rear.hub_rim_w_k"), True),
+    Knob("brake.rad_ambient_scale", ("brake.front.rad_ambient_area_m2", "brake.rear.rad_ambient_area_m2"), True),
+    Knob("brake.duct_to_rim_frac", ("brake.front.duct_to_rim_frac", "brake.rear.duct_to_rim_frac"), False, 0.5),
+    Knob("tyre.patch_load_exp", ("tyre.patch_load_exp",), False, 2.0),
+    Knob(KCONV_SCALES[0], KCONV_FIELDS[:1], True, 4.0, 0.25),
+    Knob(KCONV_SCALES[1], KCONV_FIELDS[1:], True, 4.0, 0.25),
     Knob(BLANKING_DEPTH, KCONV_FIELDS, True),
     Knob("brake.view_factor_scale", ("brake.front.view_factor", "brake.rear.view_factor"), True),
     Knob("brake.k_cond_scale", ("brake.front.k_cond_w_k", "brake.rear.k_cond_w_k"), True),
     Knob("rim.area_in_m2", ("rim.area_in_m2",), False),
     Knob("tyre.fp_to_tyre", ("tyre.fp_to_tyre",), False, 1.0),
-    Knob("tyre.sel_coeff", ("tyre.sel_coeff",), False),
+    Knob("tyre.sel_coeff", ("tyre.sel_coeff",), False, 0.04, 0.003),
     Knob("tyre.road_h_w_m2k", ("tyre.road_h_w_m2k",), False),
     Knob("tyre.exhaust_h_w_m2k", ("tyre.exhaust_h_w_m2k",), False),
     Knob("tyre.sel_to_side", ("tyre.sel_to_side",), False, 1.0),
     Knob("tyre.tpms_tau_s", ("tyre.tpms_tau_s",), False),
 )}
 
-EFFECT_COEFFICIENT: dict[str, str] = {
+EFFECT_COEFFICIENT: dict[str, str | None] = {
     "brake_radiation": "brake.view_factor_scale",
     "brake_conduction": "brake.k_cond_scale",
     "blanking_cooling": BLANKING_DEPTH,
@@ -74,11 +87,28 @@ EFFECT_COEFFICIENT: dict[str, str] = {
     "exhaust_heating": "tyre.exhaust_h_w_m2k",
     "sidewall_heating": "tyre.sel_to_side",
     "tpms_lag": "tyre.tpms_tau_s",
+    "disc_surface": "brake.surf_layer_scale",
+    "disc_sensor": None,
+    "radiation_ambient": "brake.rad_ambient_scale",
+    "hub_conduction": "brake.hub_scale",
+    "duct_heating": "brake.duct_to_rim_frac",
+    "contact_patch": "tyre.patch_load_exp",
 }
 
 # Always calibrated: the convection coefficients and pad friction, which every
 # car file guesses and every session pins down.
 BASE_KNOBS: tuple[str, ...] = ("brake.front.pad_mu", "brake.rear.pad_mu", *KCONV_SCALES)
+
+# What a team calibrates on a car (issue 7 item 2): disc heat capacity, pad
+# mu and brake cooling per axle, the heat paths to the rim (radiation view
+# factor and bell/hub conduction), the tyre's inner and outer heat transfer,
+# the SEL scale.  Effect coefficients join when their effect is on.
+CALIBRATION_KNOBS: tuple[str, ...] = (
+    "brake.front.disc_mass_kg", "brake.rear.disc_mass_kg",
+    "brake.front.pad_mu", "brake.rear.pad_mu", *KCONV_SCALES,
+    "brake.view_factor_scale", "brake.k_cond_scale",
+    "tyre.h_in_w_m2k", "tyre.h_out_per_v", "tyre.sel_coeff",
+)
 
 
 def effect_names() -> list[str]:
@@ -108,6 +138,12 @@ class KnobSpace:
             top = self._hi_abs(knob)
             if top is not None:
                 hi[i] = min(hi[i], math.log(top / self.x0[i]))
+            if knob.lo_abs is not None:
+                lo[i] = max(lo[i], math.log(knob.lo_abs / self.x0[i]))
+            if lo[i] > 0.0 or hi[i] < 0.0:
+                # the start lies outside the physical range: the range wins
+                # but keeps the start's side reachable
+                lo[i], hi[i] = min(lo[i], 0.0), max(hi[i], 0.0)
         self.lo, self.hi = lo, hi
 
     def _hi_abs(self, knob: Knob) -> float | None:
@@ -115,6 +151,11 @@ class KnobSpace:
             return 1.0 - float(self.start["tyre.sel_to_liner"])
         if knob.name == "brake.view_factor_scale":
             return 1.0 / max(float(self.start[f]) for f in knob.fields)
+        if knob.name == "brake.surf_layer_scale":
+            # the layer stays thinner than the cheek (wt_params_compile)
+            room = 0.9 * min(float(self.start[f"brake.{a}.cheek_mm"]) / float(self.start[f"brake.{a}.surf_layer_mm"])
+                             for a in AXLES)
+            return min(room, knob.hi_abs) if knob.hi_abs is not None else room
         if knob.name == BLANKING_DEPTH:
             return 1.5
         return knob.hi_abs

@@ -1,0 +1,110 @@
+"""diagnose, the verb: arguments, outputs that must not be overwritten, the
+steps in order, the console summary."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+from ..calibrate import Problem
+from ..errors import WheelthermError
+from ..params import Phys, apply_toml
+from ..session import check_new, write_atomic
+from .checks import check_car, check_effects, load_session
+from .firmware import run_firmware
+from .report import _num, changed_fields, params_toml, result_json, write_report
+from .search import diagnose
+
+def _prepare_outputs(args: argparse.Namespace) -> Path:
+    out_params = args.params_out or args.report / "params.toml"
+    for p in (args.json, out_params):
+        check_new(p, args.force)
+    if args.report.exists() and any(args.report.iterdir()) and not args.force:
+        raise WheelthermError(args.report, None, None, "not empty; not overwritten (use --force)")
+    return out_params
+
+
+def cmd_diagnose(args: argparse.Namespace) -> int:
+    t_start = time.perf_counter()
+    check_effects(args.without)
+    out_params = _prepare_outputs(args)
+    start = Phys()
+    apply_toml(start, args.car, required=True)
+    set_by_params = apply_toml(start, args.params) if args.params else set()
+    for name in args.without:
+        start[f"effects.{name}"] = False
+    start.compile()
+    session = load_session(args.session)
+    check_car(session, start, args.car, args.session)
+    problem = Problem(session, fit_fraction=args.fit_fraction)
+    if not problem.channels:
+        raise WheelthermError(args.session, None, None,
+                              "no measured channel: diagnose needs pTyre.., TTyreGas.., TLiner.. or "
+                              "TDisc.. with valid values that change, in the fit and held-out parts")
+    d = diagnose(problem, start, workers=args.jobs)
+    t_diag = time.perf_counter() - t_start
+
+    args.report.mkdir(parents=True, exist_ok=True)
+    header = [f"Written by wheeltherm diagnose from {args.session}",
+              f"(car {args.car}, parameters {args.params or 'defaults'}).",
+              "Named effects: " + (", ".join(d.named) or "none") + ".",
+              "Calibrated: " + ", ".join(f"{k} = {v:.4g}" for k, v in d.final.knobs.items()) + "."]
+    toml_text = params_toml(d.final.phys, set_by_params, changed_fields(start, d.final.phys), header)
+    write_atomic(out_params, toml_text.encode(), args.force)
+    firmware = None
+    if args.firmware:
+        start_params = args.report / "start_params.toml"
+        write_atomic(start_params, params_toml(start, set_by_params, set(), [
+            f"The starting parameter set of the diagnose of {args.session}."]).encode(), args.force)
+        firmware = run_firmware(session, args.session, args.car, start_params, out_params,
+                                problem.t_split)
+    t_fw = time.perf_counter()
+    write_report(args.report, session, problem, d, args, firmware, args.force)
+    result = result_json(problem, d)
+    result["seconds"] = {"diagnose": round(t_diag, 2), "firmware": round(t_fw - t_start - t_diag, 2),
+                         "report": round(time.perf_counter() - t_fw, 2),
+                         "total": round(time.perf_counter() - t_start, 2)}
+    if firmware:
+        result["firmware_rmse"] = firmware
+    write_atomic(args.json, (json.dumps(result, indent=2) + "\n").encode(), args.force)
+
+    print(f"named: {', '.join(d.named) or 'none'}  (held-out RMSE from {problem.t_split:.0f} s: "
+          "start = the given parameters, calibr. = start calibrated, diagn. = diagnosed; "
+          "fw- = through the firmware)")
+    width = max(len(n) for n in problem.names)
+    cols = "  start  calibr.  diagn." + ("  fw-start  fw-diagn." if firmware else "")
+    print(f"{'channel':<{width}}  {cols}")
+    for ch in problem.channels:
+        q = ch.quantity
+        line = (f"{ch.name:<{width}}  {_num(d.default_rmse[ch.name], q):>7}  "
+                f"{_num(d.baseline.evaluation.rmse_test[ch.name], q):>7}  "
+                f"{_num(d.final.evaluation.rmse_test[ch.name], q):>6}")
+        if firmware:
+            line += (f"  {_num(firmware['before'].get(ch.name, math.nan), q):>8}"
+                     f"  {_num(firmware['after'].get(ch.name, math.nan), q):>9}")
+        print(line + ("  mbar" if q == "pTyre" else "  degC"))
+    print(f"wrote {out_params}, {args.json}, {args.report / 'report.md'}")
+    return 0
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("diagnose", help="name the effect the model misses, add it, show the gap shrink",
+                       description=__doc__.split("\n\n")[0])
+    p.add_argument("session", type=Path, help="session CSV or CAN log")
+    p.add_argument("--car", type=Path, required=True)
+    p.add_argument("--params", type=Path, help="parameter TOML (default: the schema defaults)")
+    p.add_argument("--without", action="append", default=[], metavar="EFFECT",
+                   help="start from the model minus this effect (repeatable)")
+    p.add_argument("--report", type=Path, required=True, metavar="DIR")
+    p.add_argument("--json", type=Path, required=True, metavar="OUT.json")
+    p.add_argument("--params-out", type=Path, help="new parameter TOML (default: DIR/params.toml)")
+    p.add_argument("--fit-fraction", type=float, default=0.6)
+    p.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1))
+    p.add_argument("--no-firmware", dest="firmware", action="store_false",
+                   help="skip building and replaying the firmware (step 5)")
+    p.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    p.set_defaults(func=cmd_diagnose)

@@ -1,0 +1,216 @@
+"""diagnose, outputs: the Markdown report with its plots, the JSON, the new
+parameter TOML."""
+
+from __future__ import annotations
+
+import argparse
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from .. import effects as fx
+from ..calibrate import Problem
+from ..core import CORNERS
+from ..metrics import PHASES
+from ..params import Phys, schema
+from ..session import Session, write_atomic
+from .localise import Residuals, localise, residuals_of, worst_windows
+from .search import SCORE_MARGIN, SCORE_THRESHOLD, Diagnosis
+
+def _fmt_toml_value(name: str, v: float | np.ndarray, count: int) -> str:
+    if count == 1:
+        return repr(float(v)) if not float(v).is_integer() else f"{float(v):.1f}"
+    if name in fx.KCONV_FIELDS:
+        rows = ",\n".join("  [" + ", ".join(f"{x:.6g}" for x in row) + "]"
+                          for row in np.asarray(v).reshape(fx.KCONV_ROWS, -1))
+        return "[\n" + rows + ",\n]"
+    return "[" + ", ".join(f"{x:.9g}" for x in np.asarray(v)) + "]"
+
+
+def params_toml(phys: Phys, set_by_params: set[str], changed: set[str], header: list[str]) -> str:
+    """A parameter file in the schema of data/params.toml: every effect, every key
+    the input parameter file set, every key the diagnosis changed."""
+    fields = schema()
+    keep = set_by_params | changed
+    lines = [f"# {h}" for h in header] + [""]
+    lines.append("[effects]")
+    for name, on in phys.effects().items():
+        lines.append(f"{name} = {'true' if on else 'false'}")
+    sections: dict[str, list[str]] = {}
+    for f in fields.values():
+        if f.section == "effects" or f.name not in keep:
+            continue
+        sections.setdefault(f.toml_section, []).append(
+            f"{f.key} = {_fmt_toml_value(f.name, phys[f.name], f.count)}")
+    for sec, body in sections.items():
+        lines += ["", f"[{sec}]", *body]
+    return "\n".join(lines) + "\n"
+
+
+def changed_fields(a: Phys, b: Phys) -> set[str]:
+    out = set()
+    for f in schema().values():
+        if f.section != "effects" and not np.allclose(np.asarray(a[f.name]), np.asarray(b[f.name]),
+                                                      rtol=1e-12, atol=0.0):
+            out.add(f.name)
+    return out
+
+
+def result_json(problem: Problem, d: Diagnosis) -> dict:
+    def clean(rmse: dict[str, float]) -> dict[str, float | None]:
+        return {k: (round(v, 6) if math.isfinite(v) else None) for k, v in rmse.items()}
+    return {
+        "baseline_rmse": clean(d.baseline.evaluation.rmse_test),
+        "steps": [{"effect": s.effect, "score": round(s.score, 4),
+                   "rmse_before": clean(s.rmse_before), "rmse_after": clean(s.rmse_after),
+                   "coefficient": s.coefficient,
+                   "value": None if s.value is None else round(s.value, 6)} for s in d.steps],
+        "named": d.named,
+        "final_rmse": clean(d.final.evaluation.rmse_test),
+        "default_rmse": clean(d.default_rmse),
+        "calibrated": {k: round(v, 6) for k, v in d.final.knobs.items()},
+        "rounds": [[{"effect": e, "score": round(s, 4) if math.isfinite(s) else None}
+                    for e, s in r] for r in d.rounds],
+        "held_out_from_s": round(problem.t_split, 2),
+        "threshold": SCORE_THRESHOLD,
+        "margin": SCORE_MARGIN,
+    }
+
+
+def _table(header: list[str], rows: list[list[str]]) -> str:
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(out)
+
+
+def _num(v: float, q: str) -> str:
+    if not math.isfinite(v):
+        return "-"
+    return f"{v * 1000:.1f}" if q.startswith("pTyre") else f"{v:.2f}"
+
+
+UNITS = {"pTyre": "mbar", "TTyreGas": "°C", "TLiner": "°C", "TDisc": "°C"}
+
+
+def plot_residuals(before: Residuals, after: Residuals, quantity: str, t_split: float,
+                   windows: list[tuple[float, float, str]], path: Path, overwrite: bool) -> None:
+    names = [quantity + c for c in CORNERS if quantity + c in before.err]
+    fig = Figure(figsize=(11, 2.2 * len(names) + 0.8), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
+    k = 1000.0 if quantity == "pTyre" else 1.0
+    braking = before.phase == "braking"
+    for ax, name in zip(axes, names):
+        lo, hi = np.nanmin(before.err[name] * k), np.nanmax(before.err[name] * k)
+        ax.fill_between(before.time, lo, hi, where=braking, color="tab:red", alpha=0.10, lw=0,
+                        label="braking")
+        ax.fill_between(before.time, lo, hi, where=before.phase == "standstill", color="tab:gray",
+                        alpha=0.15, lw=0, label="standstill")
+        ax.plot(before.time, before.err[name] * k, lw=0.8, color="tab:orange", label="before")
+        ax.plot(after.time, after.err[name] * k, lw=0.8, color="tab:blue", label="after")
+        ax.axvline(t_split, color="black", ls="--", lw=1)
+        for a, _, n in windows:
+            if n == name:
+                ax.axvspan(a, a + 60.0, color="tab:purple", alpha=0.12, lw=0, label="largest gap")
+        ax.axhline(0, color="black", lw=0.5)
+        ax.set_ylabel(f"{name}\n[{UNITS[quantity]}]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper left", fontsize=7, ncol=5)
+    axes[-1].set_xlabel("time [s]  (dashed: start of the held-out part)")
+    fig.suptitle(f"{quantity}: prediction - measurement, calibrated start vs diagnosed model")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    write_atomic(path, buf.getvalue(), overwrite)
+
+
+def plot_phases(loc_before: dict, loc_after: dict, path: Path, overwrite: bool) -> None:
+    quantities = list(next(iter(loc_before["phase"].values())).keys())
+    fig = Figure(figsize=(11, 3.2), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, len(quantities), squeeze=False)[0]
+    x = np.arange(len(PHASES))
+    for ax, q in zip(axes, quantities):
+        k = 1000.0 if q == "pTyre" else 1.0
+        b = [loc_before["phase"][p][q] * k for p in PHASES]
+        a = [loc_after["phase"][p][q] * k for p in PHASES]
+        ax.bar(x - 0.2, b, 0.4, color="tab:orange", label="before")
+        ax.bar(x + 0.2, a, 0.4, color="tab:blue", label="after")
+        ax.set_xticks(x, PHASES, rotation=30, fontsize=8)
+        ax.set_title(f"{q} RMSE [{UNITS[q]}]", fontsize=9)
+    axes[0].legend(fontsize=7)
+    fig.suptitle("held-out residual RMSE by driving phase")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    write_atomic(path, buf.getvalue(), overwrite)
+
+
+def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagnosis,
+                 args: argparse.Namespace, firmware: dict[str, dict[str, float]] | None,
+                 overwrite: bool) -> Path:
+    res_b = residuals_of(session, d.baseline.phys)
+    res_a = residuals_of(session, d.final.phys)
+    held = session.time >= problem.t_split
+    loc_b, loc_a = localise(res_b, held), localise(res_a, held)
+    scales = {ch.name: ch.scale for ch in problem.channels}
+    windows = sorted(worst_windows(res_b, scales), key=lambda w: -w[1])
+    quantities = list(dict.fromkeys(ch.quantity for ch in problem.channels))
+    for q in quantities:
+        plot_residuals(res_b, res_a, q, problem.t_split, windows, report_dir / f"residuals_{q}.png",
+                       overwrite)
+    plot_phases(loc_b, loc_a, report_dir / "phases.png", overwrite)
+
+    md = [f"# wheeltherm diagnose: {args.session}", "",
+          f"Car `{args.car}`, parameters `{args.params or 'defaults'}`"
+          + (f", started without {', '.join(args.without)}" if args.without else "") + ".",
+          f"Fitted on t < {problem.t_split:.0f} s, scored on the rest (held out).", ""]
+    md += ["## Result", "",
+           ("Named, in order: **" + "**, **".join(d.named) + "**.") if d.named
+           else "No effect cleared the threshold: the model's physics covers this session.", ""]
+    rows = [[s.effect, f"{s.score:.3f}", s.coefficient or "-",
+             "-" if s.value is None else f"{s.value:.4g}"] for s in d.steps]
+    if rows:
+        md += [_table(["effect", "score", "coefficient", "fitted"], rows), ""]
+    md += ["Calibrated knobs: " + ", ".join(f"`{k}` = {v:.4g}" for k, v in d.final.knobs.items()), ""]
+    md += ["## Held-out RMSE per channel", "",
+           "start = the given parameters; before = start calibrated (base knobs); after = "
+           "diagnosed model; firmware = the fixed build with start / new parameters replayed "
+           "on stdio.", ""]
+    rows = []
+    for ch in problem.channels:
+        q = ch.quantity
+        row = [ch.name, UNITS[q], _num(d.default_rmse[ch.name], q),
+               _num(d.baseline.evaluation.rmse_test[ch.name], q),
+               _num(d.final.evaluation.rmse_test[ch.name], q)]
+        if firmware:
+            row += [_num(firmware["before"].get(ch.name, math.nan), q),
+                    _num(firmware["after"].get(ch.name, math.nan), q)]
+        rows.append(row)
+    header = ["channel", "unit", "start", "before", "after"]
+    if firmware:
+        header += ["firmware start", "firmware after"]
+    md += [_table(header, rows), ""]
+    md += ["## Candidates per round", "",
+           f"score = sum over quantities of ln(held-out error before / after); named when "
+           f">= {SCORE_THRESHOLD} and >= {SCORE_MARGIN} above the runner-up.", ""]
+    for i, r in enumerate(d.rounds, 1):
+        md.append(f"- round {i}: " + ", ".join(f"{e} {s:+.3f}" for e, s in r))
+    md.append("")
+    md += ["## Where the gap is (held-out part, before -> after)", ""]
+    for view in ("phase", "speed", "axle", "corner"):
+        rows = []
+        for bucket, vals in loc_b[view].items():
+            rows.append([bucket] + [f"{_num(vals.get(q, math.nan), q)} -> "
+                                    f"{_num(loc_a[view][bucket].get(q, math.nan), q)}"
+                                    for q in quantities])
+        md += [f"### by {view}", "", _table([view] + [f"{q} [{UNITS[q]}]" for q in quantities], rows), ""]
+    md += ["### over time: the minute with the largest gap per channel (before)", ""]
+    md += [_table(["channel", "from [s]", "RMSE / scale"],
+                  [[n, f"{a:.0f}", f"{v:.2f}"] for a, v, n in windows]), ""]
+    md += ["![phases](phases.png)", ""] + [f"![{q}](residuals_{q}.png)" for q in quantities] + [""]
+    path = report_dir / "report.md"
+    write_atomic(path, "\n".join(md).encode(), overwrite)
+    return path
