@@ -63,8 +63,8 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
         firmware = run_firmware(session, args.session, args.car, start_params, out_params,
                                 problem.t_split)
     t_fw = time.perf_counter()
-    write_report(args.report, session, problem, d, args, firmware, args.force)
-    result = result_json(problem, d)
+    gaps = write_report(args.report, session, problem, d, args, firmware, args.force)
+    result = result_json(problem, d, gaps)
     result["seconds"] = {"diagnose": round(t_diag, 2), "firmware": round(t_fw - t_start - t_diag, 2),
                          "report": round(time.perf_counter() - t_fw, 2),
                          "total": round(time.perf_counter() - t_start, 2)}
@@ -87,6 +87,11 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
             line += (f"  {_num(firmware['before'].get(ch.name, math.nan), q):>8}"
                      f"  {_num(firmware['after'].get(ch.name, math.nan), q):>9}")
         print(line + ("  mbar" if q == "pTyre" else "  degC"))
+    for g in gaps:
+        print(f"unexplained: {g.quantity} {g.where}: RMSE {_num(g.rmse, g.quantity)}, "
+              f"noise {_num(g.noise, g.quantity)}" + (" mbar" if g.quantity == "pTyre" else " degC"))
+    if d.final.undetermined:
+        print("not determined by this session: " + ", ".join(d.final.undetermined))
     print(f"wrote {out_params}, {args.json}, {args.report / 'report.md'}")
     return 0
 

@@ -82,3 +82,78 @@ def worst_windows(res: Residuals, scales: dict[str, float], window_s: float = 60
         if best[0] >= 0:
             out.append((best[1], best[0] / scales.get(name, 1.0), name))
     return out
+
+
+# --- what the model cannot explain ----------------------------------------------------
+
+# A held-out residual counts as unexplained where its RMSE exceeds this many
+# times the sensor's noise: below it, what is left is the sensor, not physics.
+UNEXPLAINED_FACTOR = 3.0
+NOISE_PERIOD_S = 0.5  # the noise estimate's sample period (that of the fit residuals)
+
+
+@dataclass(frozen=True)
+class Unexplained:
+    quantity: str
+    where: str        # "all corners", "corner RR", "phase braking", "speed 25-35 m/s"
+    rmse: float       # held-out, CSV units (bar, degC)
+    noise: float      # the sensor's noise, same units
+
+    def as_json(self) -> dict:
+        return {"quantity": self.quantity, "where": self.where, "rmse": round(self.rmse, 6),
+                "noise": round(self.noise, 6)}
+
+
+def sensor_noise(time: np.ndarray, values: np.ndarray) -> float:
+    """The measurement's own noise, 1 sigma, from the data: second differences of
+    successive readings at least NOISE_PERIOD_S apart cancel a smooth signal and
+    leave 6 sigma^2 of white noise (median absolute deviation, so braking steps
+    do not count).  A held reading (TPMS between updates) is one reading.
+    Floored at the resolution's quantisation noise (smallest step / sqrt(12))."""
+    ok = np.isfinite(values)
+    t, v = time[ok], values[ok]
+    if v.size < 10:
+        return math.nan
+    new = np.r_[True, np.diff(v) != 0.0]       # a held value counts once
+    t, v = t[new], v[new]
+    slot = np.floor((t - t[0]) / NOISE_PERIOD_S)
+    x = v[np.r_[True, np.diff(slot) > 0]]
+    steps = np.abs(np.diff(np.unique(v)))
+    lsb = float(steps.min()) if steps.size else 0.0
+    d2 = x[2:] - 2.0 * x[1:-1] + x[:-2]
+    mad = float(np.median(np.abs(d2 - np.median(d2)))) if d2.size else 0.0
+    return max(1.4826 * mad / math.sqrt(6.0), lsb / math.sqrt(12.0))
+
+
+def noise_by_quantity(session: Session, names: list[str]) -> dict[str, float]:
+    """Per measured quantity, the median over its corners of ``sensor_noise``."""
+    acc: dict[str, list[float]] = {}
+    for n in names:
+        s = sensor_noise(session.time, session[n])
+        if math.isfinite(s):
+            acc.setdefault(n[:-2], []).append(s)
+    return {q: float(np.median(v)) for q, v in acc.items()}
+
+
+def unexplained(loc: dict[str, dict[str, dict[str, float]]], res: Residuals, mask: np.ndarray,
+                noise: dict[str, float], factor: float = UNEXPLAINED_FACTOR) -> list[Unexplained]:
+    """Where the held-out residual (``localise`` over ``mask``) stays above ``factor``
+    times the noise: per quantity all corners together, and the worst bucket of
+    each view (corner, phase, speed band) that is above, worst first."""
+    out: list[Unexplained] = []
+    for q, sigma in noise.items():
+        names = [n for n in res.err if n[:-2] == q]
+        if not names or not sigma > 0:
+            continue
+        overall = _rms(np.concatenate([res.err[n][mask] for n in names]))
+        found = []
+        if math.isfinite(overall) and overall > factor * sigma:
+            found.append(Unexplained(q, "all corners", overall, sigma))
+        for view in ("corner", "phase", "speed"):
+            rows = [(b, v.get(q, math.nan)) for b, v in loc[view].items()]
+            rows = [(b, r) for b, r in rows if math.isfinite(r) and r > factor * sigma]
+            if rows:
+                b, r = max(rows, key=lambda x: x[1])
+                found.append(Unexplained(q, f"{view} {b}", r, sigma))
+        out += found
+    return sorted(out, key=lambda u: -u.rmse / u.noise)

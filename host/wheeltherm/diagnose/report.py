@@ -18,7 +18,8 @@ from ..core import CORNERS
 from ..metrics import PHASES
 from ..params import Phys, schema
 from ..session import Session, write_atomic
-from .localise import Residuals, localise, residuals_of, worst_windows
+from .localise import (UNEXPLAINED_FACTOR, Residuals, Unexplained, localise, noise_by_quantity,
+                       residuals_of, unexplained, worst_windows)
 from .search import SCORE_MARGIN, SCORE_THRESHOLD, Diagnosis
 
 def _fmt_toml_value(name: str, v: float | np.ndarray, count: int) -> str:
@@ -60,7 +61,7 @@ def changed_fields(a: Phys, b: Phys) -> set[str]:
     return out
 
 
-def result_json(problem: Problem, d: Diagnosis) -> dict:
+def result_json(problem: Problem, d: Diagnosis, gaps: list[Unexplained] | None = None) -> dict:
     def clean(rmse: dict[str, float]) -> dict[str, float | None]:
         return {k: (round(v, 6) if math.isfinite(v) else None) for k, v in rmse.items()}
     return {
@@ -76,6 +77,9 @@ def result_json(problem: Problem, d: Diagnosis) -> dict:
         "rounds": [[{"effect": e, "score": round(s, 4) if math.isfinite(s) else None}
                     for e, s in r] for r in d.rounds],
         "held_out_from_s": round(problem.t_split, 2),
+        "calibration": {k: e.as_json() for k, e in (d.final.estimates or {}).items()},
+        "undetermined": d.final.undetermined,
+        "unexplained": [g.as_json() for g in (gaps or [])],
         "threshold": SCORE_THRESHOLD,
         "margin": SCORE_MARGIN,
     }
@@ -148,11 +152,62 @@ def plot_phases(loc_before: dict, loc_after: dict, path: Path, overwrite: bool) 
     write_atomic(path, buf.getvalue(), overwrite)
 
 
-def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagnosis,
-                 args: argparse.Namespace, firmware: dict[str, dict[str, float]] | None,
-                 overwrite: bool) -> Path:
+def plot_unexplained(res: Residuals, gaps: list[Unexplained], quantity: str, t_split: float,
+                     path: Path, overwrite: bool) -> None:
+    """The diagnosed model's residual of one quantity, per corner, against the
+    band of UNEXPLAINED_FACTOR x the sensor's noise."""
+    names = [quantity + c for c in CORNERS if quantity + c in res.err]
+    fig = Figure(figsize=(11, 2.0 * len(names) + 0.8), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
+    k = 1000.0 if quantity == "pTyre" else 1.0
+    sigma = gaps[0].noise * k
+    where = ", ".join(g.where for g in gaps)
+    for ax, name in zip(axes, names):
+        e = res.err[name] * k
+        lo, hi = np.nanmin(e), np.nanmax(e)
+        ax.fill_between(res.time, lo, hi, where=res.phase == "braking", color="tab:red", alpha=0.10,
+                        lw=0, label="braking")
+        ax.plot(res.time, e, lw=0.8, color="tab:blue", label="diagnosed model")
+        ax.axhspan(-UNEXPLAINED_FACTOR * sigma, UNEXPLAINED_FACTOR * sigma, color="tab:green",
+                   alpha=0.2, lw=0, label=f"±{UNEXPLAINED_FACTOR:g} x sensor noise")
+        ax.axvline(t_split, color="black", ls="--", lw=1)
+        ax.axhline(0, color="black", lw=0.5)
+        ax.set_ylabel(f"{name}\n[{UNITS[quantity]}]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper left", fontsize=7, ncol=3)
+    axes[-1].set_xlabel("time [s]  (dashed: start of the held-out part)")
+    fig.suptitle(f"{quantity}: what the model does not explain ({where})")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    write_atomic(path, buf.getvalue(), overwrite)
+
+
+def find_gaps(session: Session, problem: Problem, d: Diagnosis
+              ) -> tuple[Residuals, Residuals, list[Unexplained], dict[str, float]]:
+    """Residuals of the calibrated start and of the diagnosed model, and where the
+    latter's held-out residual stays well above the sensors' noise."""
     res_b = residuals_of(session, d.baseline.phys)
     res_a = residuals_of(session, d.final.phys)
+    held = session.time >= problem.t_split
+    noise = noise_by_quantity(session, problem.names)
+    return res_b, res_a, unexplained(localise(res_a, held), res_a, held, noise), noise
+
+
+def _calibration_rows(d: Diagnosis) -> list[list[str]]:
+    rows = []
+    for e in (d.final.estimates or {}).values():
+        sig = "-" if not np.isfinite(e.rel_sigma) else f"±{100 * e.rel_sigma:.0f} %"
+        verdict = "at bound" if e.at_bound else ("determined" if e.determined else "NOT determined")
+        rows.append([f"`{e.name}`", f"{e.start:.4g}", f"{e.value:.4g}", f"{e.lo:.3g}..{e.hi:.3g}", sig,
+                     verdict, e.correlated_with and f"{e.correlated_with} ({e.correlation:+.2f})" or "-"])
+    return rows
+
+
+def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagnosis,
+                 args: argparse.Namespace, firmware: dict[str, dict[str, float]] | None,
+                 overwrite: bool) -> list[Unexplained]:
+    res_b, res_a, gaps, noise = find_gaps(session, problem, d)
     held = session.time >= problem.t_split
     loc_b, loc_a = localise(res_b, held), localise(res_a, held)
     scales = {ch.name: ch.scale for ch in problem.channels}
@@ -167,14 +222,48 @@ def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagno
           f"Car `{args.car}`, parameters `{args.params or 'defaults'}`"
           + (f", started without {', '.join(args.without)}" if args.without else "") + ".",
           f"Fitted on t < {problem.t_split:.0f} s, scored on the rest (held out).", ""]
-    md += ["## Result", "",
-           ("Named, in order: **" + "**, **".join(d.named) + "**.") if d.named
-           else "No effect cleared the threshold: the model's physics covers this session.", ""]
+    gap_quantities = list(dict.fromkeys(g.quantity for g in gaps))
+    for q in gap_quantities:
+        plot_unexplained(res_a, [g for g in gaps if g.quantity == q], q, problem.t_split,
+                         report_dir / f"unexplained_{q}.png", overwrite)
+    if d.named:
+        verdict = "Named, in order: **" + "**, **".join(d.named) + "**."
+    elif gaps:
+        verdict = ("No effect of the catalogue cleared the threshold, but the model does not explain "
+                   "this session: see *What the model cannot explain*.")
+    else:
+        verdict = ("No effect cleared the threshold, and the held-out residual is within "
+                   f"{UNEXPLAINED_FACTOR:g} x the sensors' noise everywhere.")
+    md += ["## Result", "", verdict, ""]
     rows = [[s.effect, f"{s.score:.3f}", s.coefficient or "-",
              "-" if s.value is None else f"{s.value:.4g}"] for s in d.steps]
     if rows:
         md += [_table(["effect", "score", "coefficient", "fitted"], rows), ""]
-    md += ["Calibrated knobs: " + ", ".join(f"`{k}` = {v:.4g}" for k, v in d.final.knobs.items()), ""]
+    md += ["## Calibration", "",
+           "Fitted on the first part within physical bounds; 1-sigma relative uncertainty from the "
+           "Jacobian at the solution (autocorrelation-corrected, see wheeltherm.calibrate).", ""]
+    cal_rows = _calibration_rows(d)
+    if cal_rows:
+        md += [_table(["knob", "start", "fitted", "bounds", "uncertainty", "", "trades off with"], cal_rows), ""]
+        if d.final.undetermined:
+            md += ["This session cannot determine: " + ", ".join(f"`{n}`" for n in d.final.undetermined)
+                   + " (uncertainty above ±50 %, or on a bound).", ""]
+    else:
+        md += ["Calibrated knobs: " + ", ".join(f"`{k}` = {v:.4g}" for k, v in d.final.knobs.items()), ""]
+    md += ["## What the model cannot explain", ""]
+    if gaps:
+        md += [f"Held-out residual of the diagnosed model above {UNEXPLAINED_FACTOR:g} x the sensor's "
+               "noise (estimated from the measurement itself: second differences every 0.5 s, "
+               "floored at its resolution).", "",
+               _table(["quantity", "where", "RMSE", "noise", "RMSE / noise"],
+                      [[g.quantity, g.where, f"{_num(g.rmse, g.quantity)} {UNITS[g.quantity]}",
+                        f"{_num(g.noise, g.quantity)} {UNITS[g.quantity]}", f"{g.rmse / g.noise:.1f}"]
+                       for g in gaps]), ""]
+        md += [f"![unexplained {q}](unexplained_{q}.png)" for q in gap_quantities] + [""]
+    else:
+        md += ["Nothing: every quantity's held-out residual is within "
+               f"{UNEXPLAINED_FACTOR:g} x its sensor's noise (" + ", ".join(
+                   f"{q} {_num(v, q)} {UNITS[q]}" for q, v in noise.items()) + ").", ""]
     md += ["## Held-out RMSE per channel", "",
            "start = the given parameters; before = start calibrated (base knobs); after = "
            "diagnosed model; firmware = the fixed build with start / new parameters replayed "
@@ -213,4 +302,4 @@ def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagno
     md += ["![phases](phases.png)", ""] + [f"![{q}](residuals_{q}.png)" for q in quantities] + [""]
     path = report_dir / "report.md"
     write_atomic(path, "\n".join(md).encode(), overwrite)
-    return path
+    return gaps
