@@ -52,6 +52,9 @@ class Knob:
 KNOBS: dict[str, Knob] = {k.name: k for k in (
     Knob("tyre.h_in_w_m2k", ("tyre.h_in_w_m2k",), False, 100.0, 5.0),
     Knob("tyre.h_out_per_v", ("tyre.h_out_per_v",), False, 7.5, 1.8),
+    # the whole law h = a + b v, inside (cavity) and outside
+    Knob("tyre.h_in_scale", ("tyre.h_in_w_m2k", "tyre.h_in_per_v"), True, 4.0, 0.25),
+    Knob("tyre.h_out_scale", ("tyre.h_out_w_m2k", "tyre.h_out_per_v"), True, 2.5, 0.4),
     Knob("brake.front.pad_mu", ("brake.front.pad_mu",), False, 0.7, 0.25),
     Knob("brake.rear.pad_mu", ("brake.rear.pad_mu",), False, 0.7, 0.25),
     Knob("brake.front.disc_mass_kg", ("brake.front.disc_mass_kg",), False, 12.0, 3.0),
@@ -107,7 +110,7 @@ CALIBRATION_KNOBS: tuple[str, ...] = (
     "brake.front.disc_mass_kg", "brake.rear.disc_mass_kg",
     "brake.front.pad_mu", "brake.rear.pad_mu", *KCONV_SCALES,
     "brake.view_factor_scale", "brake.k_cond_scale",
-    "tyre.h_in_w_m2k", "tyre.h_out_per_v", "tyre.sel_coeff",
+    "tyre.h_in_scale", "tyre.h_out_scale", "tyre.sel_coeff",
 )
 
 
