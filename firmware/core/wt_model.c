@@ -244,13 +244,13 @@ static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inp
     source(f, face, ld->q_brake_w);                                               /* eq 6 */
     const wt_x_t blanking = wt_params_has(p, WT_EFFECT(BLANKING_COOLING)) ? in->blanking_frac[c] : 0;
     const wt_w_t q_conv = disc_convection(p, a, g_conv_disc(p, a, tc, blanking), in->t_air_k, f); /* eq 7 */
-    if (wt_params_has(p, WT_EFFECT(DUCT_HEATING)) && q_conv < 0) {               /* D4 */
+    if (wt_params_has(p, WT_EFFECT(DUCT_AIR_HEATING)) && q_conv < 0) {               /* D4 */
         source(f, WT_NODE_RIM, wt_w_scale(q_conv, wt_sub(WT_X_INT(0), p->duct_to_rim[a])));
     }
     if (wt_params_has(p, WT_EFFECT(BRAKE_RADIATION))) {                          /* eq 8 */
         flow(f, WT_NODE_RIM, face, wt_radiation(p->rad_disc_rim[a], t[WT_NODE_RIM], t[face]));
     }
-    if (wt_params_has(p, WT_EFFECT(RADIATION_AMBIENT))) {                        /* D2 */
+    if (wt_params_has(p, WT_EFFECT(DISC_AMBIENT_RADIATION))) {                        /* D2 */
         source(f, face, wt_radiation(p->rad_disc_amb[a], in->t_air_k, t[face]));
     }
     if (wt_params_has(p, WT_EFFECT(BRAKE_CONDUCTION))) {                         /* eq 9 */

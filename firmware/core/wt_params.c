@@ -255,7 +255,7 @@ static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
     o->g_disc_sensor[0] = DISC_SENSOR_G_W_K;
     o->gain_disc_sensor[axle] = DT_S / (b->sensor_tau_s * DISC_SENSOR_G_W_K);
 
-    /* radiation_ambient: the exposed faces to the surroundings at T_air,
+    /* disc_ambient_radiation: the exposed faces to the surroundings at T_air,
      * eq 8 with the surroundings a black body: 1/k_geom = eps * A */
     need_fraction(c, "brake.disc_emissivity", b->e_disc);
     if (!(b->rad_amb_m2 >= 0.0)) { fail(c, "brake.rad_ambient_area_m2", b->rad_amb_m2, "must be >= 0"); }
@@ -273,7 +273,7 @@ static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
     o->g_hub_rim[axle] = b->hub_rim;
     need_node(c, "hub (brake.hub_mass_kg)", o->gain_hub[axle], b->hub_g + b->hub_air + b->hub_rim);
 
-    /* duct_heating: the air that cooled the disc passes the rim */
+    /* duct_air_heating: the air that cooled the disc passes the rim */
     need_fraction(c, "brake.duct_to_rim_frac", b->duct_frac);
     o->duct_to_rim[axle] = b->duct_frac;
 }

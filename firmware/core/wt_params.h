@@ -47,9 +47,9 @@
     X(TPMS_LAG,           tpms_lag,           0)                       \
     X(DISC_SURFACE,       disc_surface,       1)                       \
     X(DISC_SENSOR,        disc_sensor,        1)                       \
-    X(RADIATION_AMBIENT,  radiation_ambient,  1)                       \
+    X(DISC_AMBIENT_RADIATION, disc_ambient_radiation, 1)               \
     X(HUB_CONDUCTION,     hub_conduction,     1)                       \
-    X(DUCT_HEATING,       duct_heating,       0)                       \
+    X(DUCT_AIR_HEATING,   duct_air_heating,   0)                       \
     X(CONTACT_PATCH,      contact_patch,      0)
 
 enum wt_effect_bit {
@@ -259,13 +259,13 @@ static inline int wt_params_has(const wt_params_t *p, uint32_t effect)
     X(sec, surf_layer_mm,      1, 3.0,        0)  /* disc_surface: rubbing layer   */ \
     X(sec, sensor_depth_mm,    1, 0.0,        0)  /* disc_sensor: 0 = on the face  */ \
     X(sec, sensor_tau_s,       1, 0.5,        0)                                     \
-    X(sec, rad_ambient_area_m2, 1, 0.08,      0)  /* radiation_ambient: exposed faces */ \
+    X(sec, rad_ambient_area_m2, 1, 0.08,      0)  /* disc_ambient_radiation: exposed faces */ \
     X(sec, hub_mass_kg,        1, 4.0,        0)  /* hub_conduction: hub + bell    */ \
     X(sec, hub_cp_j_kgk,       1, 470.0,      0)                                     \
     X(sec, hub_g_w_k,          1, 3.0,        0)  /* disc to hub                   */ \
     X(sec, hub_air_w_k,        1, 1.5,        0)  /* hub to air                    */ \
     X(sec, hub_rim_w_k,        1, 2.0,        0)  /* hub to rim (bolted face)      */ \
-    X(sec, duct_to_rim_frac,   1, 0.05,       0)  /* duct_heating                  */
+    X(sec, duct_to_rim_frac,   1, 0.05,       0)  /* duct_air_heating                  */
 
 typedef struct {
 #define WT_X_PHYS(sec, key, n, def, flags) double sec##_##key[n];

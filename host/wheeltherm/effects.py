@@ -92,9 +92,9 @@ EFFECT_COEFFICIENT: dict[str, str | None] = {
     "tpms_lag": "tyre.tpms_tau_s",
     "disc_surface": "brake.surf_layer_scale",
     "disc_sensor": None,
-    "radiation_ambient": "brake.rad_ambient_scale",
+    "disc_ambient_radiation": "brake.rad_ambient_scale",
     "hub_conduction": "brake.hub_scale",
-    "duct_heating": "brake.duct_to_rim_frac",
+    "duct_air_heating": "brake.duct_to_rim_frac",
     "contact_patch": "tyre.patch_load_exp",
 }
 

@@ -219,7 +219,7 @@ static void test_disc_sensor_lag(void **state)
 static void test_radiation_to_ambient(void **state)
 {
     (void)state;
-    isolate(WT_EFFECT(DISC_SURFACE) | WT_EFFECT(RADIATION_AMBIENT));
+    isolate(WT_EFFECT(DISC_SURFACE) | WT_EFFECT(DISC_AMBIENT_RADIATION));
     P.g_disc_surf_core[0] = 0;
     P.g_disc_surf_core[1] = 0;
     start(300.0);
@@ -230,7 +230,7 @@ static void test_radiation_to_ambient(void **state)
     assert_step(WT_FL, WT_NODE_DISC_SURF, 800.0, -p * DT_S / C_SURF);
     assert_step(WT_RL, WT_NODE_DISC, 800.0, 0.0);
     /* without disc_surface the lumped disc radiates */
-    isolate(WT_EFFECT(RADIATION_AMBIENT));
+    isolate(WT_EFFECT(DISC_AMBIENT_RADIATION));
     start(300.0);
     set_node(WT_RL, WT_NODE_DISC, 800.0);
     wt_model_step(&M, &IN);
@@ -255,10 +255,10 @@ static void test_hub_conduction(void **state)
 
 /* D4: a share of the disc's convective loss warms the rim; none when the
  * disc is colder than the air. */
-static void test_duct_heating(void **state)
+static void test_duct_air_heating(void **state)
 {
     (void)state;
-    isolate(WT_EFFECT(DUCT_HEATING));
+    isolate(WT_EFFECT(DUCT_AIR_HEATING));
     const double g = 60.0;
     for (int i = 0; i < WT_KCONV_NB * WT_KCONV_NV; i++) { P.g_conv_disc[i] = dx(g); }
     start(300.0);
@@ -378,7 +378,7 @@ int main(void)
         cmocka_unit_test(test_disc_sensor_lag),
         cmocka_unit_test(test_radiation_to_ambient),
         cmocka_unit_test(test_hub_conduction),
-        cmocka_unit_test(test_duct_heating),
+        cmocka_unit_test(test_duct_air_heating),
         cmocka_unit_test(test_contact_patch),
         cmocka_unit_test(test_energy_conservation),
 #ifdef WT_REFERENCE_DOUBLE
