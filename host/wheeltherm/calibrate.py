@@ -37,7 +37,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
+from scipy.optimize import least_squares, lsq_linear
 
 from .core import CORNERS, Model, library, model_to_csv_units
 from .errors import WheelthermError
@@ -110,6 +110,8 @@ class FitResult:
     evaluation: Evaluation
     nfev: int
     estimates: dict[str, Estimate] | None = None
+    jac: np.ndarray | None = None        # d residuals / d theta at the solution
+    residuals: np.ndarray | None = None  # normalised fit-part residuals there
 
     @property
     def undetermined(self) -> list[str]:
@@ -286,4 +288,55 @@ class Problem:
         est = None
         if with_uncertainty and np.all(np.isfinite(res.jac)):
             est = estimates(space, res.x, np.asarray(res.jac), res.fun, effective_fraction(self, res.fun))
-        return FitResult(values, phys, self.evaluate(phys), int(res.nfev), est)
+        return FitResult(values, phys, self.evaluate(phys), int(res.nfev), est,
+                         np.asarray(res.jac), np.asarray(res.fun))
+
+    def extend(self, start: Phys, current: FitResult, knob_names: list[str], new: str | None,
+               iterations: int = 2, with_uncertainty: bool = False) -> FitResult:
+        """A quick fit of one more knob (or none) with every other knob free:
+        Gauss-Newton steps that reuse the current Jacobian for the knobs already
+        fitted and take only the new knob's column (and the residual) afresh,
+        within the bounds, each step halved until it lowers the cost.  ``start``
+        may switch on what ``current`` lacked (a candidate effect).  The
+        returned Jacobian is the one the last step used."""
+        names = list(knob_names) + ([new] if new and new not in knob_names else [])
+        space = KnobSpace(start, names)
+        theta = space.theta(current.knobs)
+        j_old = current.jac if current.jac is not None else np.zeros((0, 0))
+        if j_old.shape[1] != len(knob_names):
+            raise ValueError("current fit's Jacobian does not match the knobs")
+
+        def resid(th: np.ndarray) -> np.ndarray:
+            return self.residuals(self.run(space.phys(th), self.n_fit))
+
+        r = resid(theta)
+        nfev = 1
+        jac = j_old
+        for _ in range(iterations):
+            cols = [j_old]
+            if len(names) > len(knob_names):
+                i = len(names) - 1
+                h = 0.05 if theta[i] + 0.05 <= space.hi[i] else -0.05
+                th = theta.copy()
+                th[i] += h
+                cols.append(((resid(th) - r) / h)[:, None])
+                nfev += 1
+            jac = np.hstack(cols)
+            lo = np.maximum(space.lo - theta, -1.0)
+            hi = np.minimum(space.hi - theta, 1.0)
+            step = lsq_linear(jac, -r, bounds=(np.minimum(lo, 0.0), np.maximum(hi, 0.0))).x
+            cost = float(r @ r)
+            for _halving in range(4):
+                r_new = resid(theta + step)
+                nfev += 1
+                if float(r_new @ r_new) < cost:
+                    theta, r = theta + step, r_new
+                    break
+                step = step / 2.0
+            else:
+                break
+        phys = space.phys(theta)
+        if jac.shape[1] != len(names):  # no step taken: the new knob's column is unknown
+            jac = np.hstack([j_old, np.zeros((r.size, 1))])
+        est = estimates(space, theta, jac, r, effective_fraction(self, r)) if with_uncertainty else None
+        return FitResult(space.values(theta), phys, self.evaluate(phys), nfev, est, jac, r)

@@ -102,6 +102,10 @@ EFFECT_COEFFICIENT: dict[str, str | None] = {
 # car file guesses and every session pins down.
 BASE_KNOBS: tuple[str, ...] = ("brake.front.pad_mu", "brake.rear.pad_mu", *KCONV_SCALES)
 
+# Effects whose coefficient the calibration fits whenever they are on: the
+# disc's own structure, which no car sheet gives.
+CALIBRATED_EFFECTS: tuple[str, ...] = ("disc_surface", "hub_conduction", "disc_ambient_radiation")
+
 # What a team calibrates on a car (issue 7 item 2): disc heat capacity, pad
 # mu and brake cooling per axle, the heat paths to the rim (radiation view
 # factor and bell/hub conduction), the tyre's inner and outer heat transfer,
@@ -112,6 +116,20 @@ CALIBRATION_KNOBS: tuple[str, ...] = (
     "brake.view_factor_scale", "brake.k_cond_scale",
     "tyre.h_in_scale", "tyre.h_out_scale", "tyre.sel_coeff",
 )
+
+
+def calibration_knobs(phys: Phys) -> list[str]:
+    """CALIBRATION_KNOBS a parameter set can use, plus the coefficients of its
+    effects that are on: a knob whose effect is off moves nothing (it would
+    only show as undetermined) and stays out."""
+    effect_of = {k: e for e, k in EFFECT_COEFFICIENT.items() if k}
+    on = phys.effects()
+    names = [k for k in CALIBRATION_KNOBS if on.get(effect_of.get(k, ""), True)]
+    for e in CALIBRATED_EFFECTS:
+        k = EFFECT_COEFFICIENT.get(e)
+        if on.get(e) and k and k not in names:
+            names.append(k)
+    return names
 
 
 def effect_names() -> list[str]:

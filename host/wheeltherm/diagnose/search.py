@@ -20,10 +20,11 @@ from ..params import Phys
 
 log = logging.getLogger(__name__)
 
-SCORE_THRESHOLD = 1.0
-SCORE_MARGIN = 0.5
-BASE_NFEV = 60
-CANDIDATE_NFEV = 40
+SCORE_THRESHOLD = 0.5
+SCORE_MARGIN = 0.3
+BASE_NFEV = 40
+REFIT_STEPS = 6  # Gauss-Newton steps of the named effect's refit
+CANDIDATE_STEPS = 3  # Gauss-Newton steps of a candidate's quick fit
 
 # Which measured quantities an effect drives most: the report and the tests
 # judge a named effect by these.
@@ -102,17 +103,31 @@ def _try_candidate(effect: str) -> Candidate:
     start: Phys = _WORK["start"]  # type: ignore[assignment]
     current: FitResult = _WORK["current"]  # type: ignore[assignment]
     knobs: list[str] = _WORK["knobs"]  # type: ignore[assignment]
-    # knob values are always relative to the starting parameter set, so that
-    # scale knobs keep one meaning from round to round
+    # Every knob and the coefficient, from the calibrated values (knob values
+    # are relative to the starting parameter set, so that scale knobs keep one
+    # meaning from round to round): Gauss-Newton steps that reuse the
+    # calibration's Jacobian (``Problem.extend``); the winner is refitted in
+    # full (``_refit``).
     phys = start.copy()
     for name, on in current.phys.effects().items():
         phys[f"effects.{name}"] = on
     phys[f"effects.{effect}"] = True
     coef = fx.coefficient_of(effect)
-    names = knobs + ([coef] if coef else [])
-    fit = problem.fit(phys, names, init=current.knobs, max_nfev=CANDIDATE_NFEV)
+    fit = problem.extend(phys, current, knobs, coef, iterations=CANDIDATE_STEPS)
     return Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
                                          fit.evaluation.rmse_test), fit)
+
+
+def _refit(problem: Problem, start: Phys, current: FitResult, cand: Candidate,
+           knobs: list[str]) -> FitResult:
+    """Every knob and the named effect's coefficient: more Gauss-Newton steps
+    from the calibrated values, with the uncertainty of each knob."""
+    phys = start.copy()
+    for name, on in cand.fit.phys.effects().items():
+        phys[f"effects.{name}"] = on
+    base = [k for k in knobs if k != cand.coefficient]
+    return problem.extend(phys, current, base, cand.coefficient, iterations=REFIT_STEPS,
+                          with_uncertainty=True)
 
 
 def _run_candidates(problem: Problem, start: Phys, current: FitResult, knobs: list[str],
@@ -138,7 +153,7 @@ def _run_candidates(problem: Problem, start: Phys, current: FitResult, knobs: li
 def diagnose(problem: Problem, start: Phys, *, workers: int = 2) -> Diagnosis:
     problem.normalise_by(start)
     default_eval = problem.evaluate(start)
-    knobs = list(fx.BASE_KNOBS)
+    knobs = fx.calibration_knobs(start)
     t0 = time.perf_counter()
     current = problem.fit(start, knobs, max_nfev=BASE_NFEV)
     log.info("base calibration (%s): %s in %.1f s", ", ".join(knobs),
@@ -158,11 +173,12 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2) -> Diagnosis:
         runner_up = cands[1].score if len(cands) > 1 else -math.inf
         if best.score < SCORE_THRESHOLD or best.score - runner_up < SCORE_MARGIN:
             break
-        value = best.fit.knobs.get(best.coefficient) if best.coefficient else None
-        result.steps.append(Step(best.effect, best.score, current.evaluation.rmse_test,
-                                 best.fit.evaluation.rmse_test, best.coefficient, value))
-        if best.coefficient:
+        if best.coefficient and best.coefficient not in knobs:
             knobs = knobs + [best.coefficient]
-        current = best.fit
+        refit = _refit(problem, start, current, best, knobs)
+        value = refit.knobs.get(best.coefficient) if best.coefficient else None
+        result.steps.append(Step(best.effect, best.score, current.evaluation.rmse_test,
+                                 refit.evaluation.rmse_test, best.coefficient, value))
+        current = refit
     result.final = current
     return result
