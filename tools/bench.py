@@ -10,6 +10,8 @@ Figures (targets from issue 2 in brackets; reported met or not):
     (wheeltherm.replay.bench_replay, inside tools/vcan-run)
   diagnose of a 20-minute session: wall time                [< 60 s]
     (tools/bench_diagnose.py)
+  fidelity on the independent truth: held-out RMSE after calibration and the
+    blind-case naming score (tools/bench_diagnose.py --fidelity)
 Further sections can be merged with --section NAME=JSONFILE.
 """
 
@@ -107,6 +109,14 @@ def diagnose_bench() -> dict:
         return json.loads(out.read_text())
 
 
+def fidelity_bench(blind: bool) -> dict:
+    with tempfile.TemporaryDirectory(dir=REPO / "build") as tmp:
+        out = Path(tmp) / "fidelity.json"
+        cmd = [sys.executable, str(REPO / "tools" / "bench_diagnose.py"), "--fidelity", "-o", str(out)]
+        subprocess.run(cmd + ([] if blind else ["--no-blind"]), check=True, cwd=REPO)
+        return json.loads(out.read_text())
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="wheeltherm benchmark")
     ap.add_argument("--session", type=Path, default=REPO / "data" / "sample_session.csv")
@@ -115,6 +125,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--section", action="append", default=[], metavar="NAME=JSON",
                     help="merge a JSON file of figures measured elsewhere")
     ap.add_argument("--no-replay", action="store_true", help="skip the vcan replay figures")
+    ap.add_argument("--no-blind", action="store_true",
+                    help="fidelity: held-out RMSE only, not the blind cases (22 diagnoses)")
     ap.add_argument("-o", "--output", type=Path, default=REPO / "bench.json")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
@@ -124,6 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_replay:
         results["replay_vcan"] = replay_bench()
     results["diagnose_20min"] = diagnose_bench()
+    results["fidelity"] = fidelity_bench(not args.no_blind)
     for spec in args.section:
         name, _, path = spec.partition("=")
         results[name] = json.loads(Path(path).read_text())
