@@ -1,9 +1,17 @@
-"""The diagnose workflow on sessions whose truth hides an effect from the model.
+"""The diagnose workflow on sessions of the independent truth (tools/truth: its
+own vehicle dynamics, a disc with a through-thickness grid, pad, hub, duct
+air, ribs, sensor lags; data/truth_params.toml is a different car from
+data/params.toml), so no case is "the model with one flag flipped".
 
-Sessions come from tools/gen_session.py: its truth (tools/truth/wt_truth.c)
-has a disc surface layer, pad mu(T), a distributed carcass, tread ribs and
-sensor lags the model lacks, and data/truth_params.toml differs from
-data/params.toml, so none of this is the model with one flag flipped.
+Cases that a tool echoing ``--without`` would fail (issue 13 item 4):
+  - the control: nothing removed, nothing hidden: nothing is named, and the
+    report says what the model still cannot explain instead;
+  - an effect removed from the model while the truth lacks it too: nothing
+    may be named;
+  - an effect the model never started without, on in the truth (hidden):
+    it must be named although no ``--without`` mentions it;
+  - the named effect's fitted coefficient within a stated tolerance of the
+    truth's value.
 """
 
 from __future__ import annotations
@@ -20,7 +28,9 @@ import pytest
 
 from wheeltherm import cli
 from wheeltherm.calibrate import Problem
-from wheeltherm.diagnose import AFFECTS, Diagnosis, diagnose, firmware_rmse
+from wheeltherm.diagnose import AFFECTS, SCORE_THRESHOLD, Diagnosis, diagnose, firmware_rmse
+from wheeltherm.diagnose.localise import UNEXPLAINED_FACTOR, noise_by_quantity
+from wheeltherm.diagnose.report import find_gaps
 from wheeltherm.logio import load_dbc, session_to_frames, write_log
 from wheeltherm.params import load_phys
 from wheeltherm.replay import ECU_PATH, Source
@@ -30,9 +40,10 @@ ROOT = Path(__file__).resolve().parents[2]
 CAR = ROOT / "data" / "car.toml"
 PARAMS = ROOT / "data" / "params.toml"
 TRUTH = ROOT / "data" / "truth_params.toml"
-DURATION_S = 900.0
-SEED = 5
+DURATION_S = 1200.0
+SEED = 3
 BLANKING = [100.0, 67.0, 33.0, 0.0]
+QUANTITIES = ("pTyre", "TTyreGas", "TLiner", "TDisc")
 
 
 def _load_generator():
@@ -53,14 +64,9 @@ def base() -> Session:
 
 
 @pytest.fixture(scope="module")
-def sidewall() -> Session:
-    return gen.generate(DURATION_S, SEED, BLANKING, ["sidewall_heating"], CAR, TRUTH)[0]
-
-
-@pytest.fixture(scope="module")
-def sidewall_csv(sidewall: Session, tmp_path_factory: pytest.TempPathFactory) -> Path:
-    path = tmp_path_factory.mktemp("sessions") / "sidewall.csv"
-    write_session(path, sidewall)
+def base_csv(base: Session, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("sessions") / "base.csv"
+    write_session(path, base)
     return path
 
 
@@ -79,63 +85,104 @@ def _run(session: Session, without: tuple[str, ...] = ()) -> tuple[Problem, Diag
     return problem, diagnose(problem, start)
 
 
-def _affected_ratio(problem: Problem, d: Diagnosis, effect: str) -> float:
-    """Held-out RMS of the affected channels (each normalised by its scale), after / before."""
-    chans = [ch for ch in problem.channels if ch.quantity in AFFECTS[effect]]
-    before = [(d.baseline.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in chans]
-    after = [(d.final.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in chans]
-    return math.sqrt(sum(after) / sum(before))
+def _quantity_ratio(rmse_after: dict, rmse_before: dict, quantity: str) -> float:
+    names = [n for n in rmse_before if n.startswith(quantity)]
+    return math.sqrt(sum(rmse_after[n] ** 2 for n in names) / sum(rmse_before[n] ** 2 for n in names))
 
 
-@pytest.mark.parametrize("effect", ["brake_conduction", "brake_radiation", "rim_to_gas",
-                                    "friction_power", "strain_energy_loss", "road_conduction"])
-def test_names_an_effect_the_model_starts_without(base: Session, effect: str) -> None:
-    problem, d = _run(base, (effect,))
-    assert d.named == [effect], d.rounds
-    assert _affected_ratio(problem, d, effect) <= 0.7
-
-
-def test_names_a_hidden_effect(sidewall: Session) -> None:
-    problem, d = _run(sidewall)
-    assert d.named == ["sidewall_heating"], d.rounds
-    assert _affected_ratio(problem, d, "sidewall_heating") <= 0.7
-    assert d.steps[0].value is not None and 0.0 < d.steps[0].value < 1.0
-
-
-def test_control_session_names_nothing(base: Session) -> None:
-    _, d = _run(base)
+def test_control_names_nothing_and_says_what_it_cannot_explain(base: Session) -> None:
+    problem, d = _run(base)
     assert d.named == [], d.rounds
-    assert d.rounds and all(s < 1.0 for _, s in d.rounds[0])
+    assert d.rounds and all(s < SCORE_THRESHOLD for _, s in d.rounds[0])
+    # the calibration: every knob reported with an uncertainty or as undetermined
+    est = d.final.estimates
+    assert est and set(est) == set(d.final.knobs)
+    for e in est.values():
+        assert e.lo <= e.value <= e.hi
+        assert e.determined == (not e.at_bound and e.rel_sigma <= 0.5)
+    # what is left: the gap is measured against the sensors' own noise, which
+    # the estimate finds from the data (tools/gen_session.py adds 1.5 mbar,
+    # 0.12 degC on 0.1 degC steps, 0.5 degC IR, 0.5 degC thermocouple)
+    noise = noise_by_quantity(base, problem.names)
+    for q, truth_noise in (("pTyre", 0.0015), ("TTyreGas", 0.12), ("TLiner", 0.5), ("TDisc", 0.5)):
+        assert 0.8 * truth_noise <= noise[q] <= 2.0 * truth_noise, (q, noise[q])
+    _, res_a, gaps, _ = find_gaps(base, problem, d)
+    assert gaps, "the reduced model explains an independent truth to its sensors' noise: not credible"
+    held = base.time >= problem.t_split
+    for g in gaps:
+        assert g.quantity in QUANTITIES and g.rmse > UNEXPLAINED_FACTOR * g.noise
+        if g.where == "all corners":
+            names = [n for n in res_a.err if n.startswith(g.quantity)]
+            all_err = np.concatenate([res_a.err[n][held] for n in names])
+            assert g.rmse == pytest.approx(float(np.sqrt(np.nanmean(all_err ** 2))), rel=1e-9)
 
 
-def test_two_missing_effects_are_both_named(base: Session) -> None:
-    problem, d = _run(base, ("strain_energy_loss", "brake_radiation"))
-    assert sorted(d.named) == ["brake_radiation", "strain_energy_loss"], d.rounds
-    total_before = sum(d.baseline.evaluation.rmse_test[n] / ch.scale
-                       for n, ch in zip(problem.names, problem.channels))
-    total_after = sum(d.final.evaluation.rmse_test[n] / ch.scale
-                      for n, ch in zip(problem.names, problem.channels))
-    assert total_after < 0.5 * total_before
+def test_effect_absent_from_model_and_truth_names_nothing(tmp_path: Path) -> None:
+    """The truth lacks rim_to_gas as well: a tool that names what --without
+    removed fails here.  Input as a recorded BLF log of the car's bus."""
+    session = gen.generate(DURATION_S, SEED, BLANKING, [], CAR, TRUTH,
+                           overrides={"effects.rim_to_gas": 0.0})[0]
+    log_path = tmp_path / "no_rim_to_gas.blf"
+    write_log(session_to_frames(session, predictions=False), log_path)
+    out_json = tmp_path / "d.json"
+    assert cli.main(["diagnose", str(log_path), "--car", str(CAR), "--params", str(PARAMS),
+                     "--without", "rim_to_gas", "--report", str(tmp_path / "r"),
+                     "--json", str(out_json), "--no-firmware"]) == 0
+    res = json.loads(out_json.read_text())
+    assert res["named"] == [], res["rounds"]
 
 
-def test_cli_end_to_end_with_firmware(sidewall_csv: Path, tmp_path: Path, capsys) -> None:
+def test_hidden_effect_is_named_without_being_passed() -> None:
+    """exhaust_heating on in the truth, off in the model's defaults, and no
+    --without anywhere: diagnose must find it among every effect that is off."""
+    session = gen.generate(DURATION_S, SEED, BLANKING, ["exhaust_heating"], CAR, TRUTH)[0]
+    problem, d = _run(session)
+    assert d.named[:1] == ["exhaust_heating"], d.rounds
+    step = d.steps[0]
+    assert _quantity_ratio(step.rmse_after, step.rmse_before, "TLiner") <= 0.7
+    # fitted coefficient against the truth's: the truth's jet (95 W/m2K on a
+    # 0.9 rad sector of the tread and sidewall, about 4.6 W/K at full throttle,
+    # its temperature rising as sqrt(throttle)) against the model's linear
+    # h A throttle (A = 0.06 m2): within a factor of 2.5 of the truth's h A
+    assert step.coefficient == "tyre.exhaust_h_w_m2k"
+    h_a = 0.06 * step.value
+    assert 4.6 / 2.5 <= h_a <= 4.6 * 2.5, h_a
+
+
+def test_removed_effect_cli_end_to_end_with_firmware(base_csv: Path, tmp_path: Path, capsys) -> None:
     report, out_json = tmp_path / "report", tmp_path / "d.json"
-    rc = cli.main(["diagnose", str(sidewall_csv), "--car", str(CAR), "--params", str(PARAMS),
-                   "--report", str(report), "--json", str(out_json)])
+    rc = cli.main(["diagnose", str(base_csv), "--car", str(CAR), "--params", str(PARAMS),
+                   "--without", "brake_radiation", "--report", str(report), "--json", str(out_json)])
     assert rc == 0
     res = json.loads(out_json.read_text())
-    assert res["named"] == ["sidewall_heating"]
-    assert [s["effect"] for s in res["steps"]] == ["sidewall_heating"]
+    assert res["named"] == ["brake_radiation"], res["rounds"]
     step = res["steps"][0]
     assert step["score"] >= res["threshold"]
     assert set(res["baseline_rmse"]) == set(res["final_rmse"]) == set(step["rmse_after"])
     assert {"pTyreFL", "TTyreGasRR", "TLinerRL", "TDiscFR"} <= set(res["final_rmse"])
+    # the disc radiation heats the rim, the gas and so the pressure: it comes back
+    assert _quantity_ratio(res["final_rmse"], res["baseline_rmse"], "pTyre") <= 0.7
+    # fitted coefficient against the truth's: the truth's view factor disc-rim
+    # is 0.42 (tools/truth defaults), the model's start 0.35; the model's
+    # k_geom takes the car sheet's areas and emissivities, so the fitted view
+    # factor absorbs their difference too: within +-60 % of the truth's
+    assert step["coefficient"] == "brake.view_factor_scale"
+    view = 0.35 * step["value"]
+    assert 0.4 * 0.42 <= view <= 1.6 * 0.42, view
+    # calibration with uncertainty and what the session cannot determine
+    assert set(res["calibration"]) == set(res["calibrated"])
+    for name, e in res["calibration"].items():
+        assert e["bounds"][0] <= e["value"] <= e["bounds"][1], name
+        assert (name in res["undetermined"]) == (not e["determined"])
+    for g in res["unexplained"]:
+        assert set(g) == {"quantity", "where", "rmse", "noise"}
+        assert g["rmse"] > UNEXPLAINED_FACTOR * g["noise"] > 0
     # the new parameters load and drive the fixed firmware: its error shrinks like the model's
     new = load_phys(CAR, report / "params.toml")
-    assert new.effects()["sidewall_heating"]
+    assert new.effects()["brake_radiation"]
     fw = res["firmware_rmse"]
-    for ch in ("pTyreRL", "TTyreGasRR", "TLinerRL"):
-        assert fw["after"][ch] < 0.5 * fw["before"][ch]
+    for ch in ("pTyreFL", "pTyreRR"):
+        assert fw["after"][ch] < 0.7 * fw["before"][ch]
         assert fw["after"][ch] == pytest.approx(res["final_rmse"][ch], rel=0.1, abs=0.002)
     gen_c = tmp_path / "table.c"
     r = subprocess.run([sys.executable, str(ROOT / "tools" / "paramgen.py"), "--car", str(CAR),
@@ -143,30 +190,20 @@ def test_cli_end_to_end_with_firmware(sidewall_csv: Path, tmp_path: Path, capsys
                        capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stderr
     md = (report / "report.md").read_text()
-    assert "sidewall_heating" in md and "by phase" in md and "braking" in md
-    for png in ("phases.png", "residuals_pTyre.png", "residuals_TDisc.png"):
+    assert "brake_radiation" in md and "by phase" in md and "## Calibration" in md
+    assert "## What the model cannot explain" in md
+    pngs = ["phases.png", "residuals_pTyre.png", "residuals_TDisc.png"]
+    pngs += [f"unexplained_{q}.png" for q in dict.fromkeys(g["quantity"] for g in res["unexplained"])]
+    for png in pngs:
         assert (report / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     out = capsys.readouterr().out
     assert "fw-diagn." in out and "pTyreRR" in out
     # nothing is overwritten without --force
     before = out_json.read_bytes()
-    assert cli.main(["diagnose", str(sidewall_csv), "--car", str(CAR), "--report", str(report),
+    assert cli.main(["diagnose", str(base_csv), "--car", str(CAR), "--report", str(report),
                      "--json", str(out_json), "--no-firmware"]) == 2
     assert out_json.read_bytes() == before
     assert "not overwritten" in capsys.readouterr().err
-
-
-def test_can_log_input(sidewall: Session, tmp_path: Path) -> None:
-    """The same session as a recorded BLF log of the car's bus: decoded through the DBC,
-    diagnosed alike."""
-    log_path = tmp_path / "sidewall.blf"
-    write_log(session_to_frames(sidewall, predictions=False), log_path)
-    out_json = tmp_path / "d.json"
-    assert cli.main(["diagnose", str(log_path), "--car", str(CAR), "--report", str(tmp_path / "r"),
-                     "--json", str(out_json), "--no-firmware"]) == 0
-    res = json.loads(out_json.read_text())
-    assert res["named"] == ["sidewall_heating"]
-    assert res["final_rmse"]["pTyreRL"] < 0.5 * res["baseline_rmse"]["pTyreRL"]
 
 
 def _diag(tmp_path: Path, session: Path, *extra: str, car: Path = CAR) -> int:

@@ -12,40 +12,42 @@ Method (what the numbers in the report mean)
    RMSE of the starting model (floored at the sensor class, see
    ``calibrate.ACCURACY``), so every channel starts at weight one and a fit
    cannot buy a better disc with a worse tyre.
-3. Base calibration.  ``effects.BASE_KNOBS``: pad mu and the brake convection
-   scale of each axle, fitted with scipy's least_squares (trf, log-space
-   bounds of x0.2..x5) through the reference build of firmware/core.  Tyre
-   heat-transfer coefficients are deliberately not in the base set: on
-   sessions from tools/gen_session.py they fit the first part better and the
-   held-out part worse (they soak up the truth's distributed carcass and tread
-   ribs), and they would absorb exactly the signatures an effect must explain.
+3. Base calibration (``wheeltherm.calibrate``).  ``effects.calibration_knobs``:
+   what a team calibrates -- disc heat capacity, pad mu and brake cooling per
+   axle, the heat paths to the rim, the tyre's inner and outer heat transfer,
+   the SEL scale, and the disc structure's coefficients -- each within
+   physical bounds, fitted with scipy's least_squares (trf) through the
+   reference build of firmware/core.  Each knob's uncertainty comes from the
+   Jacobian at the solution; the report lists the knobs the session cannot
+   determine.
 4. Candidates.  Every effect of the catalogue that is off is switched on with
-   its coefficient (``effects.EFFECT_COEFFICIENT``), and the coefficient is
-   fitted together with the base knobs, on the fit part.  Candidates run in
-   parallel in forked worker processes: the core is reentrant, but a fit's
-   Python side (scipy's least_squares, the residuals) holds the GIL, so
-   threads would take turns.
+   its coefficient (``effects.EFFECT_COEFFICIENT``) and fitted together with
+   every knob by a few Gauss-Newton steps that reuse the calibration's
+   Jacobian (``Problem.extend``: only the new coefficient's column and the
+   residual are computed afresh), on the fit part.  Candidates run in
+   parallel in forked worker processes (the fit's Python side holds the GIL).
 5. Score.  Per measured quantity q (pTyre, TTyreGas, TLiner, TDisc) the
    held-out normalised RMS over the corners, E_q; the score of a candidate is
    sum_q ln(E_q before / E_q after).  Each quantity counts once whatever its
    error level, and a candidate that helps one quantity by hurting another
    gains nothing.
 6. Selection.  The best candidate is named when its score is at least
-   ``SCORE_THRESHOLD`` (1.0: e.g. a 63 % lower RMSE in one quantity, or 28 %
-   in each of three, the others unchanged) and exceeds the runner-up by
-   ``SCORE_MARGIN`` (0.5).  It is enabled with its fitted coefficient, its
-   coefficient joins the knobs, and the search repeats until no candidate
-   qualifies.  Measured on 15-minute sessions of tools/gen_session.py: a
-   missing effect scores 1.6 (road_conduction) to 5.8 (strain_energy_loss);
-   what is not missing scores up to 0.6 -- exhaust_heating standing in for a
-   missing tyre heat source, and sidewall_heating soaking up the truth's
-   distributed carcass once the rest is right.  The threshold sits between.
-   The price: exhaust_heating (0.34) and tpms_lag (0.1-0.2) hidden in those
-   sessions stay below it, their signatures being smaller than what the
-   truth's extra structure leaves in any calibrated reduced model.
+   ``SCORE_THRESHOLD`` (0.4: e.g. a 33 % lower RMSE in one quantity, the
+   others unchanged) and exceeds the runner-up by ``SCORE_MARGIN`` (0.25).
+   It is enabled, refitted with every knob and its coefficient, and the
+   search repeats until no candidate qualifies.  Measured on 20-minute
+   sessions of the independent truth (tools/truth): what is not missing
+   scores up to 0.2, a missing effect 0.49 (exhaust_heating hidden) to 0.76
+   (brake_radiation removed).  The threshold sits between.
 7. Localisation.  Residuals (prediction minus measurement) of the calibrated
    start and of the final model by driving phase (``metrics.phases``), speed
    band, axle and corner, and per minute; tables and PNGs in the report.
+   What the model cannot explain: wherever the final model's held-out RMSE
+   (a quantity over all corners, its worst corner, phase, speed band) stays
+   above ``localise.UNEXPLAINED_FACTOR`` (3) times the sensor's noise,
+   estimated from the measurement itself, the report, the JSON
+   (``"unexplained": [{"quantity", "where", "rmse", "noise"}]``) and a plot
+   say so.
 8. Firmware.  Unless ``--no-firmware``: the firmware is built twice with
    ``make BUILD=<tmp>/{before,after}``, once from the starting parameters and
    once from the new ones, the session's input frames (``replay.Source.from_session``)

@@ -20,8 +20,12 @@ from ..params import Phys
 
 log = logging.getLogger(__name__)
 
-SCORE_THRESHOLD = 0.5
-SCORE_MARGIN = 0.3
+# Measured on 20-minute sessions of the independent truth (seed 3): what is
+# not missing scores up to 0.2 (contact_patch on the control), a missing
+# effect 0.49 (exhaust_heating hidden) to 0.76 (brake_radiation removed);
+# the threshold sits between, the margin below the smallest real lead (0.28).
+SCORE_THRESHOLD = 0.4
+SCORE_MARGIN = 0.25
 BASE_NFEV = 40
 REFIT_STEPS = 6  # Gauss-Newton steps of the named effect's refit
 CANDIDATE_STEPS = 3  # Gauss-Newton steps of a candidate's quick fit
