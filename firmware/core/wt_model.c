@@ -146,6 +146,13 @@ static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const w
     m->dv_side_ms = dv_side;
 }
 
+/* The node the friction heat enters and the faces radiate from: the
+ * rubbing layer with disc_surface, else the lumped disc. */
+static int disc_face(const wt_params_t *p)
+{
+    return wt_params_has(p, WT_EFFECT(DISC_SURFACE)) ? WT_NODE_DISC_SURF : WT_NODE_DISC;
+}
+
 /* Fz, Fx, Fy, sliding speeds and heat sources of one corner. */
 static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_inputs_t *restrict in,
                            const tick_common_t *tc, wt_x_t v_wheel, wt_x_t p_gauge_kpa,
@@ -166,7 +173,14 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
 
     /* longitudinal force: brake torque over the rolling radius, drive share */
     const wt_x_t omega = in->omega_rad_s[c];
-    const wt_x_t torque_nm = wt_mul(in->p_brake_bar[a], p->brake_torque_per_bar[a]);  /* [B] eq 2 */
+    wt_x_t torque_nm = wt_mul(in->p_brake_bar[a], p->brake_torque_per_bar[a]);  /* [B] eq 2 */
+    if (wt_params_has(p, WT_EFFECT(PAD_MU_TEMPERATURE))) {                       /* P1 */
+        const wt_x_t t_face = wt_tk_to_x_floor(m->corner[c].t_node[disc_face(p)]);
+        const wt_x_t d_100k = wt_mul(wt_sub(t_face, WT_X_RATIO(29315, 100)), WT_X_RATIO(1, 100));
+        const wt_x_t mu_ratio = wt_clamp(wt_add(WT_X_INT(1), wt_mul(p->pad_mu_per_100k[a], d_100k)),
+                                         WT_X_RATIO(1, 2), WT_X_RATIO(3, 2));
+        torque_nm = wt_mul(torque_nm, mu_ratio);
+    }
     wt_x_t fx = wt_sub(WT_X_INT(0), wt_mul(torque_nm, p->inv_r_tyre_per_m[0]));
     if (a_x > WT_X_INT(0)) { fx = wt_add(fx, wt_mul(p->fx_drive_per_ax[a], a_x)); }
     ld->fx_n = fx;
@@ -203,13 +217,6 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
                                            wt_mul(p->patch_p_sens_per_kpa[0], d_p)),
                                     WT_X_RATIO(1, 4), WT_X_INT(3));
     }
-}
-
-/* The node the friction heat enters and the faces radiate from: the
- * rubbing layer with disc_surface, else the lumped disc. */
-static int disc_face(const wt_params_t *p)
-{
-    return wt_params_has(p, WT_EFFECT(DISC_SURFACE)) ? WT_NODE_DISC_SURF : WT_NODE_DISC;
 }
 
 /* Disc convection ([B] eq 7), split between faces and core with

@@ -174,7 +174,7 @@ typedef struct {
     double k_pad, rho_pad, cp_pad, pad_m2, e_disc, view, k_cond;
     const double *kconv_w_m2k;
     double cheek_m, surf_m, sensor_m, sensor_tau_s, rad_amb_m2;
-    double hub_kg, hub_cp, hub_g, hub_air, hub_rim, duct_frac;
+    double hub_kg, hub_cp, hub_g, hub_air, hub_rim, duct_frac, mu_per_100k;
 } brake_phys_t;
 
 #define BRAKE_PHYS(ph, sec) {                                                   \
@@ -189,7 +189,7 @@ typedef struct {
     (ph)->sec##_sensor_depth_mm[0] / 1000.0, (ph)->sec##_sensor_tau_s[0],         \
     (ph)->sec##_rad_ambient_area_m2[0], (ph)->sec##_hub_mass_kg[0],               \
     (ph)->sec##_hub_cp_j_kgk[0], (ph)->sec##_hub_g_w_k[0], (ph)->sec##_hub_air_w_k[0], \
-    (ph)->sec##_hub_rim_w_k[0], (ph)->sec##_duct_to_rim_frac[0] }
+    (ph)->sec##_hub_rim_w_k[0], (ph)->sec##_duct_to_rim_frac[0], (ph)->sec##_pad_mu_per_100k[0] }
 
 static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
                           wt_params_t *o, check_t *c)
@@ -281,6 +281,12 @@ static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
     /* duct_air_heating: the air that cooled the disc passes the rim */
     need_fraction(c, "brake.duct_to_rim_frac", b->duct_frac);
     o->duct_to_rim[axle] = b->duct_frac;
+
+    /* pad_mu_temperature: mu / mu_0 = 1 + k (T_face - 293.15 K) / 100 K (P1) */
+    if (!(b->mu_per_100k >= -0.5 && b->mu_per_100k <= 0.5)) {
+        fail(c, "brake.pad_mu_per_100k", b->mu_per_100k, "must be within [-0.5, 0.5]");
+    }
+    o->pad_mu_per_100k[axle] = b->mu_per_100k;
 }
 
 int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err_len)

@@ -50,7 +50,8 @@
     X(DISC_AMBIENT_RADIATION, disc_ambient_radiation, 1)               \
     X(HUB_CONDUCTION,     hub_conduction,     1)                       \
     X(DUCT_AIR_HEATING,   duct_air_heating,   0)                       \
-    X(CONTACT_PATCH,      contact_patch,      0)
+    X(CONTACT_PATCH,      contact_patch,      0)                       \
+    X(PAD_MU_TEMPERATURE, pad_mu_temperature, 0)
 
 enum wt_effect_bit {
 #define WT_X_BIT(ID, name, on) WT_EFFECT_BIT_##ID,
@@ -138,6 +139,7 @@ enum wt_kind { WT_KIND_X = 0, WT_KIND_GAIN = 1, WT_KIND_RATIO = 2, WT_KIND_FLAGS
     X(inv_fz_static,      WT_KIND_RATIO, WT_AXLES) /* 1 / fz_static_n             */ \
     X(patch_load_exp,     WT_KIND_X, 1)         /* d ln(L_patch) / d ln(Fz)       */ \
     X(patch_p_sens_per_kpa, WT_KIND_X, 1)       /* -d ln(L_patch) / d p           */ \
+    X(pad_mu_per_100k,    WT_KIND_X, WT_AXLES)  /* pad_mu_temperature: d(mu/mu0) per 100 K */ \
     X(p_atm_kpa,          WT_KIND_X, 1)                                              \
     X(p_cold_kpa,         WT_KIND_X, 1)         /* gauge, fallback reference      */ \
     X(t_cold_k,           WT_KIND_X, 1)
@@ -265,7 +267,8 @@ static inline int wt_params_has(const wt_params_t *p, uint32_t effect)
     X(sec, hub_g_w_k,          1, 3.0,        0)  /* disc to hub                   */ \
     X(sec, hub_air_w_k,        1, 1.5,        0)  /* hub to air                    */ \
     X(sec, hub_rim_w_k,        1, 2.0,        0)  /* hub to rim (bolted face)      */ \
-    X(sec, duct_to_rim_frac,   1, 0.05,       0)  /* duct_air_heating                  */
+    X(sec, duct_to_rim_frac,   1, 0.05,       0)  /* duct_air_heating                  */ \
+    X(sec, pad_mu_per_100k,    1, 0.04,       0)  /* pad_mu_temperature, face above 20 degC */
 
 typedef struct {
 #define WT_X_PHYS(sec, key, n, def, flags) double sec##_##key[n];

@@ -65,6 +65,7 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     Knob("brake.rad_ambient_scale", ("brake.front.rad_ambient_area_m2", "brake.rear.rad_ambient_area_m2"), True),
     Knob("brake.duct_to_rim_frac", ("brake.front.duct_to_rim_frac", "brake.rear.duct_to_rim_frac"), False, 0.5),
     Knob("tyre.patch_load_exp", ("tyre.patch_load_exp",), False, 2.0),
+    Knob("brake.pad_mu_temp_scale", ("brake.front.pad_mu_per_100k", "brake.rear.pad_mu_per_100k"), True, 6.0, 0.1),
     Knob(KCONV_SCALES[0], KCONV_FIELDS[:1], True, 4.0, 0.25),
     Knob(KCONV_SCALES[1], KCONV_FIELDS[1:], True, 4.0, 0.25),
     Knob(BLANKING_DEPTH, KCONV_FIELDS, True),
@@ -96,6 +97,7 @@ EFFECT_COEFFICIENT: dict[str, str | None] = {
     "hub_conduction": "brake.hub_scale",
     "duct_air_heating": "brake.duct_to_rim_frac",
     "contact_patch": "tyre.patch_load_exp",
+    "pad_mu_temperature": "brake.pad_mu_temp_scale",
 }
 
 # Always calibrated: the convection coefficients and pad friction, which every

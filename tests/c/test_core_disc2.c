@@ -295,6 +295,31 @@ static void test_contact_patch(void **state)
     assert_true(xd(M.corner[WT_FL].loads.patch_factor) < 1.0);
 }
 
+/* P1: brake torque and friction power follow the face temperature:
+ * mu / mu0 = 1 + 0.04 (T_face - 293.15 K) / 100 K, clamped to [1/2, 3/2]. */
+static void test_pad_mu_temperature(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(DISC_SURFACE));
+    start(293.15);
+    IN.omega_rad_s[WT_FL] = dx(100.0);
+    IN.omega_rad_s[WT_FR] = dx(100.0);
+    IN.p_brake_bar[0] = dx(50.0);
+    wt_model_step(&M, &IN);
+    const double q_cold = (double)M.corner[WT_FL].loads.q_brake_w;
+    P.effects[0] = (wt_flags_t)(WT_EFFECT(DISC_SURFACE) | WT_EFFECT(PAD_MU_TEMPERATURE));
+    set_node(WT_FL, WT_NODE_DISC_SURF, 793.15);   /* 500 K above the reference: x1.2 */
+    set_node(WT_FR, WT_NODE_DISC_SURF, 2293.15);  /* far above: clamped at x1.5 */
+    wt_model_step(&M, &IN);
+    assert_close((double)M.corner[WT_FL].loads.q_brake_w / q_cold, 1.2, 2e-4);
+    assert_close((double)M.corner[WT_FR].loads.q_brake_w / q_cold, 1.5, 2e-4);
+    /* the lumped disc's temperature is the face without disc_surface */
+    P.effects[0] = (wt_flags_t)WT_EFFECT(PAD_MU_TEMPERATURE);
+    set_node(WT_FL, WT_NODE_DISC, 543.15);
+    wt_model_step(&M, &IN);
+    assert_close((double)M.corner[WT_FL].loads.q_brake_w / q_cold, 1.1, 2e-4);
+}
+
 /* A closed corner with all the new internal links keeps its heat. */
 static void test_energy_conservation(void **state)
 {
@@ -380,6 +405,7 @@ int main(void)
         cmocka_unit_test(test_hub_conduction),
         cmocka_unit_test(test_duct_air_heating),
         cmocka_unit_test(test_contact_patch),
+        cmocka_unit_test(test_pad_mu_temperature),
         cmocka_unit_test(test_energy_conservation),
 #ifdef WT_REFERENCE_DOUBLE
         cmocka_unit_test(test_compile_sensor_depth_and_checks),

@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[2]
 CAR = ROOT / "data" / "car.toml"
 PARAMS = ROOT / "data" / "params.toml"
 NEW = ("disc_surface", "disc_sensor", "disc_ambient_radiation", "hub_conduction",
-       "duct_air_heating", "contact_patch")
+       "duct_air_heating", "contact_patch", "pad_mu_temperature")
 OUTPUTS = ("TLinerPred", "pTyrePred", "TGasPred", "TDiscPred", "TRimPred", "TBulkPred", "TSurfPred")
 # measured 0.02 degC / 0.03 mbar over 30 minutes; limits about 3x that, and the issue's
 LIMIT = {"pTyrePred": 0.1e-3, "TDiscPred": 0.06}
@@ -58,7 +58,7 @@ def test_each_term_moves_the_disc_or_the_rim(session):
     assert 20.0 < lead < 400.0, lead
     for effect, channel in (("disc_ambient_radiation", "TDiscPredFL"), ("hub_conduction", "TRimPredFL"),
                             ("duct_air_heating", "TRimPredFL"), ("contact_patch", "TSurfPredRL"),
-                            ("disc_sensor", "TDiscPredRR")):
+                            ("disc_sensor", "TDiscPredRR"), ("pad_mu_temperature", "TDiscPredFR")):
         on = Model(load_phys(CAR, PARAMS, {f"effects.{e}": e in ("disc_surface", effect) for e in NEW}),
                    "ref").run(session)
         moved = float(np.nanmax(np.abs(on[channel] - two[channel])))

@@ -28,7 +28,7 @@ import pytest
 
 from wheeltherm import cli
 from wheeltherm.calibrate import Problem
-from wheeltherm.diagnose import AFFECTS, SCORE_THRESHOLD, Diagnosis, diagnose, firmware_rmse
+from wheeltherm.diagnose import SCORE_THRESHOLD, Diagnosis, diagnose, firmware_rmse
 from wheeltherm.diagnose.localise import UNEXPLAINED_FACTOR, noise_by_quantity
 from wheeltherm.diagnose.report import find_gaps
 from wheeltherm.logio import load_dbc, session_to_frames, write_log
