@@ -212,13 +212,8 @@ static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
         if (b->kconv_w_m2k[i] < 0.0) { fail(c, "brake.kconv_w_m2k", b->kconv_w_m2k[i], "must be >= 0"); }
         g_conv_max = fmax(g_conv_max, g);
     }
-    /* the lumped disc radiates from A_disc (the paper's eq 4); with
-     * disc_surface the face node radiates, from the exposed faces (D1, D2) */
-    const int face_node = ph->effects[WT_EFFECT_BIT_DISC_SURFACE] != 0.0;
-    const double a_rad_m2 = face_node ? b->rad_amb_m2 : b->a_disc;
-    need_positive(c, face_node ? "brake.rad_ambient_area_m2" : "brake.disc_area_m2", a_rad_m2);
     const double sigma_over_kgeom = SIGMA_W_M2K4
-        / k_geom_per_m2(b->e_disc, a_rad_m2, b->view, ph->rim_emissivity[0], ph->rim_area_out_m2[0]);
+        / k_geom_per_m2(b->e_disc, b->a_disc, b->view, ph->rim_emissivity[0], ph->rim_area_out_m2[0]);
     o->rad_disc_rim[axle] = sigma_over_kgeom * TWO_POW_40;                    /* eq 8 */
     o->g_disc_rim[axle] = b->k_cond;                                          /* eq 9 */
     o->gain_disc[axle] = DT_S / (b->m_disc * b->cp);                          /* eq 5 */

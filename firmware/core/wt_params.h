@@ -261,7 +261,7 @@ static inline int wt_params_has(const wt_params_t *p, uint32_t effect)
     X(sec, surf_layer_mm,      1, 3.0,        0)  /* disc_surface: rubbing layer   */ \
     X(sec, sensor_depth_mm,    1, 0.0,        0)  /* disc_sensor: 0 = on the face  */ \
     X(sec, sensor_tau_s,       1, 0.5,        0)                                     \
-    X(sec, rad_ambient_area_m2, 1, 0.08,      0)  /* exposed faces: radiate with disc_surface */ \
+    X(sec, rad_ambient_area_m2, 1, 0.08,      0)  /* disc_ambient_radiation: exposed faces */ \
     X(sec, hub_mass_kg,        1, 4.0,        0)  /* hub_conduction: hub + bell    */ \
     X(sec, hub_cp_j_kgk,       1, 470.0,      0)                                     \
     X(sec, hub_g_w_k,          1, 3.0,        0)  /* disc to hub                   */ \

@@ -139,7 +139,7 @@ static void test_radiation(void **state)
     set_node(WT_RL, WT_NODE_RIM, 350.0);
     wt_model_step(&M, &IN);
     const double p = xd(P.rad_disc_rim[1]) / 1099511627776.0 * (pow(350.0, 4) - pow(800.0, 4));
-    assert_true(p < -300.0);  /* a hot disc loses some hundred watts (face area with disc_surface) */
+    assert_true(p < -500.0);  /* a hot disc loses a kilowatt or so */
     assert_close(node(WT_RL, WT_NODE_DISC) - 800.0, p * gd(P.gain_disc[1]), ABS_TOL_K);
     assert_close(node(WT_RL, WT_NODE_RIM) - 350.0, -p * gd(P.gain_rim[0]), ABS_TOL_K);
 }
