@@ -138,9 +138,6 @@ def test_effect_absent_from_model_and_truth_names_nothing(tmp_path: Path) -> Non
     assert res["named"] == [], res["rounds"]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known defect, measured 2026-12-15: exhaust_heating hidden in the truth scores 0.27-0.49, "
-    "against 0.2 for what is not missing: named only on some model versions (threshold 0.4)"))
 def test_hidden_effect_is_named_without_being_passed() -> None:
     """exhaust_heating on in the truth, off in the model's defaults, and no
     --without anywhere: diagnose must find it among every effect that is off."""
