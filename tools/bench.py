@@ -19,6 +19,8 @@ Figures (targets from issue 2 in brackets; reported met or not):
     (read from build/mutation/results.json, not run here: it takes tens of minutes)
   display: CPU use at the firmware's 100 Hz output, refresh rate, memory growth
     (wheeltherm.display.bench, headless textual app on python-can's virtual bus)
+  fidelity on the independent truth: held-out RMSE after calibration and the
+    blind-case naming score (tools/bench_diagnose.py --fidelity)
 Further sections can be merged with --section NAME=JSONFILE.
 """
 
@@ -122,6 +124,8 @@ def cortex_m4_bench() -> dict:
     sys.path.insert(0, str(REPO / "tools" / "arm"))
     import arm_bench
     return arm_bench.measure()
+
+
 MUTATION_RESULTS = REPO / "build" / "mutation" / "results.json"
 
 
@@ -167,6 +171,14 @@ def fuzz_bench(seconds: int = 10) -> dict:
     return result
 
 
+def fidelity_bench(blind: bool) -> dict:
+    with tempfile.TemporaryDirectory(dir=REPO / "build") as tmp:
+        out = Path(tmp) / "fidelity.json"
+        cmd = [sys.executable, str(REPO / "tools" / "bench_diagnose.py"), "--fidelity", "-o", str(out)]
+        subprocess.run(cmd + ([] if blind else ["--no-blind"]), check=True, cwd=REPO)
+        return json.loads(out.read_text())
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="wheeltherm benchmark")
     ap.add_argument("--session", type=Path, default=REPO / "data" / "sample_session.csv")
@@ -175,6 +187,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--section", action="append", default=[], metavar="NAME=JSON",
                     help="merge a JSON file of figures measured elsewhere")
     ap.add_argument("--no-replay", action="store_true", help="skip the vcan replay figures")
+    ap.add_argument("--no-blind", action="store_true",
+                    help="fidelity: held-out RMSE only, not the blind cases (22 diagnoses)")
     ap.add_argument("-o", "--output", type=Path, default=REPO / "bench.json")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
@@ -190,6 +204,7 @@ def main(argv: list[str] | None = None) -> int:
     results["mutation"] = mutation_score()
     results["display_100hz"] = display_bench()
     results["fuzz"] = fuzz_bench()
+    results["fidelity"] = fidelity_bench(not args.no_blind)
     for spec in args.section:
         name, _, path = spec.partition("=")
         results[name] = json.loads(Path(path).read_text())

@@ -1,0 +1,79 @@
+"""Verb ``diagnose``: where model and sensors disagree, which effect is missing,
+how much better the model is with it.
+
+    wheeltherm diagnose SESSION --car CAR.toml [--params P.toml] [--without EFFECT]...
+                        --report DIR --json OUT.json [--params-out NEW.toml] [--force]
+
+Method (what the numbers in the report mean)
+
+1. Split.  The first ``--fit-fraction`` (60 %) of the session is fitted, the
+   rest is held out; every RMSE in the JSON is on the held-out part.
+2. Normalisation.  Each measured channel's residual is divided by the fit-part
+   RMSE of the starting model (floored at the sensor class, see
+   ``calibrate.ACCURACY``), so every channel starts at weight one and a fit
+   cannot buy a better disc with a worse tyre.
+3. Base calibration (``wheeltherm.calibrate``).  ``effects.calibration_knobs``:
+   what a team calibrates -- disc heat capacity, pad mu and brake cooling per
+   axle, the heat paths to the rim, the tyre's inner and outer heat transfer,
+   the SEL scale, and the disc structure's coefficients -- each within
+   physical bounds, fitted with scipy's least_squares (trf) through the
+   reference build of firmware/core.  Each knob's uncertainty comes from the
+   Jacobian at the solution; the report lists the knobs the session cannot
+   determine.
+4. Candidates.  Every effect of the catalogue that is off is switched on with
+   its coefficient (``effects.EFFECT_COEFFICIENT``) and fitted together with
+   every knob by a few Gauss-Newton steps that reuse the calibration's
+   Jacobian (``Problem.extend``: only the new coefficient's column and the
+   residual are computed afresh), on the fit part.  Candidates run in
+   parallel in forked worker processes (the fit's Python side holds the GIL).
+5. Score.  Per measured quantity q (pTyre, TTyreGas, TLiner, TDisc) the
+   held-out normalised RMS over the corners, E_q; the score of a candidate is
+   sum_q ln(E_q before / E_q after).  Each quantity counts once whatever its
+   error level, and a candidate that helps one quantity by hurting another
+   gains nothing.
+6. Selection.  The best candidate is named when its score is at least
+   ``SCORE_THRESHOLD`` (0.4: e.g. a 33 % lower RMSE in one quantity, the
+   others unchanged) and exceeds the runner-up by ``SCORE_MARGIN`` (0.25).
+   It is enabled, refitted with every knob and its coefficient, and the
+   search repeats until no candidate qualifies.  Measured on 20-minute
+   sessions of the independent truth (tools/truth): what is not missing
+   scores up to 0.2, a missing effect 0.49 (exhaust_heating hidden) to 0.76
+   (brake_radiation removed).  The threshold sits between.
+7. Localisation.  Residuals (prediction minus measurement) of the calibrated
+   start and of the final model by driving phase (``metrics.phases``), speed
+   band, axle and corner, and per minute; tables and PNGs in the report.
+   What the model cannot explain: wherever the final model's held-out RMSE
+   (a quantity over all corners, its worst corner, phase, speed band) stays
+   above ``localise.UNEXPLAINED_FACTOR`` (3) times the sensor's noise,
+   estimated from the measurement itself, the report, the JSON
+   (``"unexplained": [{"quantity", "where", "rmse", "noise"}]``) and a plot
+   say so.
+8. Firmware.  Unless ``--no-firmware``: the firmware is built twice with
+   ``make BUILD=<tmp>/{before,after}``, once from the starting parameters and
+   once from the new ones, the session's input frames (``replay.Source.from_session``)
+   are replayed through ``wheeltherm-ecu --stdio``, and the held-out RMSE of
+   the decoded predictions (``replay.predictions``, ``metrics.compare``) is
+   printed side by side.  Only every 50th tick's output frames are parsed and
+   decoded (twice the TPMS rate): parsing and decoding all million output
+   frames of a 20-minute replay would take longer than the diagnosis.
+
+Checks on input
+    A truncated CAN log, a session without a measured channel that varies in
+    both parts, a car file whose tyre radius does not match the session (wheel
+    speed x radius against aLat / yawRate in corners, and a top speed no car
+    reaches), a car file whose cold pressure is far from the session's first
+    TPMS readings, and unknown effect names are WheelthermErrors (exit 2).  Outputs that exist are not
+    overwritten without ``--force``.
+"""
+
+from __future__ import annotations
+
+from .checks import check_car, check_effects, load_session
+from .command import add_parser, cmd_diagnose
+from .firmware import firmware_rmse, run_firmware
+from .localise import Residuals, localise, residuals_of, worst_windows
+from .search import AFFECTS, SCORE_MARGIN, SCORE_THRESHOLD, Diagnosis, Step, diagnose
+
+__all__ = ["AFFECTS", "SCORE_MARGIN", "SCORE_THRESHOLD", "Diagnosis", "Residuals", "Step",
+           "add_parser", "check_car", "check_effects", "cmd_diagnose", "diagnose", "firmware_rmse",
+           "load_session", "localise", "residuals_of", "run_firmware", "worst_windows"]
