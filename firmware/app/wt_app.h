@@ -91,8 +91,9 @@
 
 /*
  * Physical bounds (after the model): every node temperature of a started
- * corner is held inside [WT_APP_T_MIN_CK, its maximum] (centi-degC: disc
- * WT_APP_T_DISC_MAX_CK, all others WT_APP_T_TYRE_MAX_CK); each prediction is
+ * corner is held inside [WT_APP_T_MIN_CK, its maximum] (centi-degC): the
+ * brake's nodes (disc, its surface layer and sensor junction, hub) up to
+ * WT_APP_T_DISC_MAX_CK, all others up to WT_APP_T_TYRE_MAX_CK; each prediction is
  * clamped into its DBC range when packed.  Either sets Status Bounded = 1 for
  * that tick.  A model held at a bound is an estimate, not a prediction:
  * ModelState is DEGRADED in that tick.
