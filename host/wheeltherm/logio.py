@@ -1,418 +1,262 @@
-"""Sessions to CAN frames and back, through dbc/wheeltherm.dbc; CAN log files
-through python-can's readers and writers.
+"""CAN log files: python-can's readers and writers, and a fast path for candump text.
 
-Encoding (:func:`session_to_frames`)
-    Periodic messages go out at their DBC ``GenMsgCycleTime`` from the first
-    session instant, each value held from the latest session row. TPMS
-    messages go out when the quantised reading changes, and at least once a
-    second. Values are clamped into the signal's DBC range before packing
-    (cantools would wrap them) and the clamps are counted.
-
-Not available
-    A NaN (optional channel not measured at that instant, or a column absent
-    from a message that has other columns present) is sent as a raw value just
-    outside the signal's DBC range (the raw extreme), which decodes back to
-    NaN. A receiver that checks ranges, like the firmware, sees it as out of
-    range. Two absences mean "nominal" instead and are sent as 0: ``yawRate``
-    (the model does not use it) and ``TpmsStatus..`` (a sensor that sends a
-    reading without a status is taken as OK).
-
-Reading logs (:func:`read_log`)
+Reading (:func:`read_log`)
     ``.log`` (candump -l), ``.asc``, ``.blf``, ``.trc``. Error frames, remote
     frames and IDs the DBC does not know are skipped and counted. candump
-    lines are checked with a strict pattern before python-can parses them,
-    and every parse failure of a text log names its line. A truncated file
-    (BLF shorter than its header says, ASC without its closing
+    text of classic data frames is parsed column-wise (:func:`parse_candump`);
+    anything else in a ``.log`` goes through python-can's reader with a strict
+    pattern checked first, and every parse failure of a text log names its
+    line, including a line of an ASC file that python-can would skip. A
+    truncated file (BLF shorter than its header says, ASC without its closing
     ``End TriggerBlock``) does not raise: the result has ``partial=True`` and
     ``partial_reason`` says where it broke; the frames read before are kept.
+
+Writing (:func:`write_log`)
+    Through :class:`wheeltherm.atomic.AtomicFile`; ``.log`` is formatted
+    column-wise in chunks (:func:`candump_text`, byte for byte what
+    python-can's CanutilsLogWriter writes), the others by python-can.
+
+The DBC codec (sessions to frames and back) is :mod:`wheeltherm.codec`; its
+names are re-exported here for the modules written against this one.
 """
 
 from __future__ import annotations
 
-import functools
 import logging
 import os
 import re
 import struct
-import tempfile
 import zlib
-from collections import Counter
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
 import can
-import cantools
 import numpy as np
-from cantools.autosar.end_to_end import compute_profile2_crc
 from cantools.database.can import Database
-from cantools.database.can import Message as DbcMessage
-from cantools.database.can import Signal
 
+from .atomic import AtomicFile, check_new
+from .codec import (  # noqa: F401 - re-exported
+    DBC_NAME, DBC_PATH, E2E_SIGNALS, DecodeStats, EncodeStats, Frames, FrameCheck, Role, _dbc_message,
+    _phys, _raw_limits, decode_frame, encode_session, frames_to_session, input_frames, is_e2e,
+    is_input, load_dbc, not_available_raw, role_of, roles, session_to_frames, signal, to_raw,
+)
 from .errors import WheelthermError
-from .session import CHANNELS, REQUIRED, Kind, Session, check_new, commit_temp, grid, hold
 
 log = logging.getLogger(__name__)
 
-DBC_PATH = Path(__file__).resolve().parents[2] / "dbc" / "wheeltherm.dbc"
-DBC_NAME = "dbc/wheeltherm.dbc"
-
-E2E_SIGNALS = ("Crc", "AliveCounter")
-TPMS_HEARTBEAT_S = 1.0
-
-# Absent columns that mean "nominal" rather than "not available" (see module doc).
-_ABSENT_AS_ZERO = {"yawRate"} | {f"TpmsStatus{c}" for c in ("FL", "FR", "RL", "RR")}
-
 LOG_SUFFIXES = (".log", ".asc", ".blf", ".trc")
+CHUNK_FRAMES = 1 << 16  # frames formatted at once when writing candump text
 
 
-@functools.lru_cache(maxsize=4)
-def _load_dbc_cached(path: str) -> Database:
-    db = cantools.database.load_file(path)
-    assert isinstance(db, Database)
-    return db
+# --- candump text, column-wise ----------------------------------------------------
+
+_HEX = np.frombuffer(b"0123456789ABCDEF", dtype=np.uint8)
+_HEXVAL = np.full(256, 255, dtype=np.uint8)
+for _i, _c in enumerate(b"0123456789"):
+    _HEXVAL[_c] = _i
+for _i, _c in enumerate(b"abcdef"):
+    _HEXVAL[_c] = 10 + _i
+    _HEXVAL[_c - 32] = 10 + _i
+_NAMECHAR = np.zeros(256, dtype=bool)
+for _c in b"abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.-":
+    _NAMECHAR[_c] = True
 
 
-def load_dbc(path: str | os.PathLike[str] | None = None) -> Database:
-    return _load_dbc_cached(os.fspath(path) if path is not None else str(DBC_PATH))
-
-
-def is_e2e(msg: DbcMessage) -> bool:
-    return any(s.name == "Crc" for s in msg.signals)
-
-
-def is_input(msg: DbcMessage) -> bool:
-    """A message the model consumes (not validation sensors, not ECU outputs)."""
-    return any(
-        s.name in CHANNELS and CHANNELS[s.name].kind in (Kind.INPUT, Kind.TPMS)
-        for s in msg.signals
-    )
-
-
-def input_frames(frames: Iterable[can.Message], dbc: Database) -> list[can.Message]:
-    """The frames of input messages: what goes to the firmware."""
-    out = []
-    for f in frames:
-        msg = _dbc_message(dbc, f)
-        if msg is not None and is_input(msg):
-            out.append(f)
+def _digits(values: np.ndarray, width: int) -> np.ndarray:
+    """(n, width) ASCII decimal digits of non-negative integers, zero padded."""
+    out = np.empty((values.size, width), dtype=np.uint8)
+    v = values.astype(np.int64).copy()
+    for col in range(width - 1, -1, -1):
+        out[:, col] = 48 + (v % 10)
+        v //= 10
     return out
 
 
-@functools.lru_cache(maxsize=4)
-def _signals_by_name(db: Database) -> dict[str, Signal]:
-    return {s.name: s for m in db.messages for s in m.signals}
+def _ragged(cols: list[tuple[np.ndarray, np.ndarray]]) -> bytes:
+    """Concatenate per-row pieces (chars (n, w), keep mask (n, w)) into one text."""
+    chars = np.concatenate([c for c, _ in cols], axis=1)
+    keep = np.concatenate([k for _, k in cols], axis=1)
+    return chars[keep].tobytes()
 
 
-def signal(name: str, dbc: Database | None = None) -> Signal:
-    """The DBC signal of that name (KeyError if there is none)."""
-    return _signals_by_name(dbc if dbc is not None else load_dbc())[name]
+def _fixed(n: int, text: bytes) -> tuple[np.ndarray, np.ndarray]:
+    row = np.frombuffer(text, dtype=np.uint8)
+    return np.broadcast_to(row, (n, row.size)), np.ones((n, row.size), dtype=bool)
 
 
-def _data_signals(msg: DbcMessage) -> list[Signal]:
-    return [s for s in msg.signals if s.name not in E2E_SIGNALS]
+def channel_name(channel: Any, default: str = "vcan0") -> str:
+    """The channel as python-can's CanutilsLogWriter spells it."""
+    if channel is None:
+        channel = default
+    if isinstance(channel, int) or (isinstance(channel, str) and channel.isdigit()):
+        return f"can{channel}"
+    return str(channel)
 
 
-def _raw_limits(sig: Signal) -> tuple[int, int]:
-    if sig.is_signed:
-        return -(1 << (sig.length - 1)), (1 << (sig.length - 1)) - 1
-    return 0, (1 << sig.length) - 1
+def candump_text(frames: Frames, channels: list[str] | None = None, direction: str | None = " R",
+                 us: np.ndarray | None = None) -> bytes:
+    """candump -L lines of data frames: ``(sec.usec) CHANNEL ID#DATA`` + direction.
 
-
-def _phys(sig: Signal, raw: np.ndarray | int) -> np.ndarray:
-    return np.asarray(raw, dtype=np.float64) * float(sig.scale) + float(sig.offset)
-
-
-def not_available_raw(sig: Signal) -> int | None:
-    """The raw value that stands for "not available": an extreme outside the DBC range."""
-    lo, hi = _raw_limits(sig)
-    half = float(sig.scale) / 2
-    for raw in (hi, lo):
-        v = float(_phys(sig, raw))
-        if (sig.maximum is not None and v > sig.maximum + half) or (
-            sig.minimum is not None and v < sig.minimum - half
-        ):
-            return raw
-    return None
-
-
-# --- encoding -------------------------------------------------------------------
-
-
-@dataclass
-class EncodeStats:
-    frames: int = 0
-    clamped: Counter[str] = field(default_factory=Counter)
-    not_available: Counter[str] = field(default_factory=Counter)
-    skipped: Counter[str] = field(default_factory=Counter)  # frames with an unsendable NaN
-
-
-def to_raw(
-    sig: Signal, values: np.ndarray, stats: EncodeStats
-) -> tuple[np.ndarray, np.ndarray]:
-    """Raw integers for physical values, clamped into the DBC range, NaN as the
-    not-available code; and a mask of instants that cannot be sent."""
-    lo_raw, hi_raw = _raw_limits(sig)
-    nan = ~np.isfinite(values)
-    lo = sig.minimum if sig.minimum is not None else float(_phys(sig, lo_raw))
-    hi = sig.maximum if sig.maximum is not None else float(_phys(sig, hi_raw))
-    finite = np.where(nan, lo, values)
-    clamped = (finite < lo) | (finite > hi)
-    if np.any(clamped):
-        stats.clamped[sig.name] += int(np.count_nonzero(clamped))
-    raw = np.rint((np.clip(finite, lo, hi) - float(sig.offset)) / float(sig.scale))
-    raw = np.clip(raw, lo_raw, hi_raw).astype(np.int64)
-    unsendable = np.zeros(values.shape, dtype=bool)
-    if np.any(nan):
-        marker = not_available_raw(sig)
-        if marker is None:
-            unsendable = nan
-        else:
-            raw[nan] = marker
-            stats.not_available[sig.name] += int(np.count_nonzero(nan))
-    return raw, unsendable
-
-
-def _send_times(msg: DbcMessage, session: Session) -> np.ndarray:
-    period = msg.cycle_time / 1000.0
-    return grid(float(session.time[0]), float(session.time[-1]), 1.0 / period)
-
-
-def _tpms_rows(raws: list[np.ndarray], t: np.ndarray) -> np.ndarray:
-    """Rows where the quantised TPMS reading changed, plus a heartbeat at least every second."""
-    stacked = np.stack(raws, axis=1)
-    changed = np.ones(len(t), dtype=bool)
-    changed[1:] = np.any(stacked[1:] != stacked[:-1], axis=1)
-    keep: list[int] = []
-    last_sent = -np.inf
-    for i in range(len(t)):
-        if changed[i] or t[i] - last_sent >= TPMS_HEARTBEAT_S - 1e-9:
-            keep.append(i)
-            last_sent = t[i]
-    return np.array(keep, dtype=np.int64)
-
-
-def session_to_frames(
-    session: Session,
-    dbc: Database | None = None,
-    *,
-    epoch: float = 0.0,
-    predictions: bool = True,
-    stats: EncodeStats | None = None,
-) -> list[can.Message]:
-    """Encode a session as the frames a car (and, with predictions, the ECU) would send.
-
-    Frame timestamps are session time + ``epoch``. ``stats`` (if given) is filled
-    with frame, clamp and not-available counts; clamps are also logged.
+    ``us`` gives the timestamps as integer microseconds; without it they are
+    the frames' float times written as ``f"{t:f}"`` does. ``channels`` names
+    each channel code (default: :func:`channel_name` of ``frames.channels``).
     """
-    db = dbc if dbc is not None else load_dbc()
-    st = stats if stats is not None else EncodeStats()
-    out: list[tuple[float, int, can.Message]] = []
-    for msg in db.messages:
-        sigs = _data_signals(msg)
-        present = [s for s in sigs if s.name in session.channels]
-        if not present or msg.cycle_time in (None, 0):
-            continue
-        if is_e2e(msg) and not predictions:
-            continue
-        if CHANNELS[present[0].name].kind is Kind.TPMS:
-            t = session.time
-            cols = {s.name: session[s.name] for s in present}
-        else:
-            t = _send_times(msg, session)
-            cols = {s.name: hold(session.time, session[s.name], t) for s in present}
-        raws: dict[str, np.ndarray] = {}
-        bad = np.zeros(len(t), dtype=bool)
-        for s in sigs:
-            if s.name in cols:
-                values = cols[s.name]
-            elif s.name in _ABSENT_AS_ZERO:
-                values = np.zeros(len(t))
-            else:
-                values = np.full(len(t), np.nan)
-            raws[s.name], unsendable = to_raw(s, values, st)
-            bad |= unsendable
-        rows = (
-            _tpms_rows(list(raws.values()), t)
-            if CHANNELS[present[0].name].kind is Kind.TPMS
-            else np.arange(len(t))
-        )
-        if np.any(bad[rows]):
-            st.skipped[msg.name] += int(np.count_nonzero(bad[rows]))
-            rows = rows[~bad[rows]]
-        out.extend(_encode_rows(msg, raws, t, rows, epoch))
-    out.sort(key=lambda x: (x[0], x[1]))
-    frames = [m for _, _, m in out]
-    st.frames += len(frames)
-    for name, n in st.clamped.items():
-        log.warning("%s: %d values clamped into the DBC range", name, n)
-    for name, n in st.skipped.items():
-        log.warning("%s: %d frames not sent (a value with no not-available code)", name, n)
-    return frames
+    n = len(frames)
+    if n == 0:
+        return b""
+    names = channels if channels is not None else [channel_name(c) for c in frames.channels]
+    exact = us is not None
+    if us is None:
+        scaled = frames.t * 1e6
+        us = np.rint(scaled).astype(np.int64)
+    sec, usec = np.divmod(us, 1_000_000)
+    if np.any(sec < 0) or np.any(sec >= 10**15):
+        raise ValueError("timestamp out of the candump range")
+    nd = np.maximum(1, np.floor(np.log10(np.maximum(sec, 1))).astype(np.int64) + 1)
+    nd = np.where(sec >= 10 ** np.minimum(nd, 15), nd + 1, nd)  # log10 rounding at powers of ten
+    sec_w = int(nd.max())
+    sec_chars = _digits(sec, sec_w)
+    sec_keep = np.arange(sec_w)[None, :] >= (sec_w - nd)[:, None]
+    name_w = max(len(x) for x in names)
+    name_tab = np.zeros((len(names), name_w), dtype=np.uint8)
+    name_len = np.zeros(len(names), dtype=np.int64)
+    for i, x in enumerate(names):
+        b = x.encode()
+        name_tab[i, : len(b)] = np.frombuffer(b, dtype=np.uint8)
+        name_len[i] = len(b)
+    ch = frames.channel.astype(np.int64)
+    name_chars = name_tab[ch]
+    name_keep = np.arange(name_w)[None, :] < name_len[ch][:, None]
+    ids = frames.ids.astype(np.int64)
+    id_chars = np.stack([_HEX[(ids >> (4 * k)) & 0xF] for k in range(7, -1, -1)], axis=1)
+    id_keep = np.ones((n, 8), dtype=bool)
+    id_keep[~frames.ext, :5] = False
+    b = frames.byte_matrix()
+    data_chars = np.empty((n, 16), dtype=np.uint8)
+    data_chars[:, 0::2] = _HEX[b >> 4]
+    data_chars[:, 1::2] = _HEX[b & 0xF]
+    data_keep = np.arange(16)[None, :] < (2 * frames.dlc.astype(np.int64))[:, None]
+    cols = [_fixed(n, b"("), (sec_chars, sec_keep), _fixed(n, b"."), (_digits(usec, 6), np.ones((n, 6), bool)),
+            _fixed(n, b") "), (name_chars, name_keep), _fixed(n, b" "), (id_chars, id_keep), _fixed(n, b"#"),
+            (data_chars, data_keep), _fixed(n, (direction or "").encode() + b"\n")]
+    text = _ragged(cols)
+    if not exact:
+        # f"{t:f}" rounds the exact binary value; where t * 1e6 lies next to a
+        # half, the product's own rounding could decide otherwise: redo those.
+        frac = np.abs(scaled - np.floor(scaled) - 0.5)
+        if np.any(frac < 1e-3):
+            return _patch_times(frames, text, frac < 1e-3, names, direction)
+    return text
 
 
-def _encode_rows(
-    msg: DbcMessage, raws: dict[str, np.ndarray], t: np.ndarray, rows: np.ndarray, epoch: float
-) -> Iterator[tuple[float, int, can.Message]]:
-    e2e = is_e2e(msg)
-    data_id = msg.frame_id & 0xFF
-    names = list(raws)
-    columns = [raws[n].tolist() for n in names]
-    for k, i in enumerate(rows.tolist()):
-        values: dict[str, int] = {n: col[i] for n, col in zip(names, columns)}
-        if e2e:
-            values["Crc"] = 0
-            values["AliveCounter"] = k % 16
-        payload = bytearray(msg.encode(values, scaling=False, padding=False, strict=False))
-        if e2e:
-            crc = compute_profile2_crc(bytes(payload), data_id)
-            assert crc is not None
-            payload[0] = crc
-        ts = float(t[i]) + epoch
-        yield ts, msg.frame_id, can.Message(
-            timestamp=ts,
-            arbitration_id=msg.frame_id,
-            is_extended_id=msg.is_extended_frame,
-            data=bytes(payload),
-        )
+def _patch_times(frames: Frames, text: bytes, redo: np.ndarray, names: list[str], direction: str | None) -> bytes:
+    lines = text.split(b"\n")
+    for i in np.flatnonzero(redo).tolist():
+        m = frames.message(i)
+        ident = f"{m.arbitration_id:08X}" if m.is_extended_id else f"{m.arbitration_id:03X}"
+        lines[i] = (f"({m.timestamp:f}) {names[int(frames.channel[i])]} {ident}#{m.data.hex().upper()}"
+                    f"{direction or ''}").encode()
+    return b"\n".join(lines)
 
 
-# --- decoding -------------------------------------------------------------------
+class _NotSimple(Exception):
+    """Text the column-wise parser does not take; python-can's reader will."""
 
 
-@dataclass
-class DecodeStats:
-    frames: Counter[str] = field(default_factory=Counter)  # per DBC message name
-    crc_errors: int = 0
-    counter_errors: int = 0
-    bad_length: int = 0
-    out_of_range: Counter[str] = field(default_factory=Counter)
-    trimmed_s: float = 0.0  # dropped from the start until every required channel had a value
-
-    def summary(self) -> str:
-        return (
-            f"{self.crc_errors} CRC errors, {self.counter_errors} alive-counter jumps, "
-            f"{self.bad_length} frames shorter than their message, "
-            f"{sum(self.out_of_range.values())} values outside the DBC range"
-        )
-
-
-def _dbc_message(db: Database, frame: can.Message) -> DbcMessage | None:
-    try:
-        msg = db.get_message_by_frame_id(frame.arbitration_id)
-    except KeyError:
-        return None
-    return msg if msg.is_extended_frame == frame.is_extended_id else None
-
-
-def frames_to_session(
-    frames: Iterable[can.Message],
-    dbc: Database | None = None,
-    *,
-    source: str = "<frames>",
-    rate_hz: float = 100.0,
-    t0: float | None = None,
-    require_inputs: bool = True,
-    stats: DecodeStats | None = None,
-) -> Session:
-    """Decode frames into a session on a ``rate_hz`` grid, every channel sample-and-hold.
-
-    Session time is frame time minus ``t0`` (default: the first input frame,
-    or the first frame of the DBC if there is no input). With
-    ``require_inputs`` every required channel must be in the frames, and the
-    start is trimmed to the first instant all of them have a value. Output
-    frames are checked for CRC and alive counter (counted in ``stats``).
-    """
-    db = dbc if dbc is not None else load_dbc()
-    st = stats if stats is not None else DecodeStats()
-    times: dict[str, list[float]] = {}
-    raws: dict[str, list[dict[str, int]]] = {}
-    last_counter: dict[int, int] = {}
-    first_input: float | None = None
-    first_any: float | None = None
-    for fr in frames:
-        msg = _dbc_message(db, fr)
-        if msg is None or fr.is_error_frame or fr.is_remote_frame:
-            continue
-        if len(fr.data) < msg.length:
-            st.bad_length += 1
-            continue
-        data = bytes(fr.data[: msg.length])
-        if is_e2e(msg):
-            if compute_profile2_crc(data, msg.frame_id & 0xFF) != data[0]:
-                st.crc_errors += 1
-            counter = data[1] & 0x0F
-            prev = last_counter.get(msg.frame_id)
-            if prev is not None and counter != (prev + 1) % 16:
-                st.counter_errors += 1
-            last_counter[msg.frame_id] = counter
-        st.frames[msg.name] += 1
-        first_any = fr.timestamp if first_any is None else min(first_any, fr.timestamp)
-        if is_input(msg):
-            first_input = fr.timestamp if first_input is None else min(first_input, fr.timestamp)
-        if not any(s.name in CHANNELS for s in msg.signals):
-            continue
-        decoded = msg.decode(data, decode_choices=False, scaling=False)
-        times.setdefault(msg.name, []).append(fr.timestamp)
-        raws.setdefault(msg.name, []).append(decoded)  # type: ignore[arg-type]
-
-    if st.crc_errors or st.counter_errors:
-        log.warning(
-            "%s: %d CRC errors, %d alive-counter jumps in output frames",
-            source, st.crc_errors, st.counter_errors,
-        )
-    if st.bad_length:
-        log.warning("%s: %d frames shorter than their DBC message, skipped", source, st.bad_length)
-    if first_any is None:
-        raise WheelthermError(source, None, None, f"no frames of {DBC_NAME}")
-    origin = t0 if t0 is not None else (first_input if first_input is not None else first_any)
-    end = max(max(ts) for ts in times.values()) if times else first_any
-
-    channel_series: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-    for name, ts in times.items():
-        msg = db.get_message_by_name(name)
-        t_arr = np.asarray(ts)
-        order = np.argsort(t_arr, kind="stable")
-        t_arr = t_arr[order]
-        for sig in _data_signals(msg):
-            if sig.name not in CHANNELS:
-                continue
-            raw = np.array([r[sig.name] for r in raws[name]], dtype=np.int64)[order]
-            values = _phys(sig, raw)
-            marker = not_available_raw(sig)
-            if marker is not None:
-                values[raw == marker] = np.nan
-            outside = (values < (sig.minimum if sig.minimum is not None else -np.inf)) | (
-                values > (sig.maximum if sig.maximum is not None else np.inf)
-            )
-            if np.any(outside):
-                st.out_of_range[sig.name] += int(np.count_nonzero(outside))
-            channel_series[sig.name] = (t_arr, values)
-
-    for name, n in st.out_of_range.items():
-        log.warning("%s: %s: %d values outside the DBC range", source, name, n)
-    start = origin
-    if require_inputs:
-        for name in REQUIRED:
-            if name == "time":
-                continue
-            if name not in channel_series:
-                raise WheelthermError(source, None, name, "required channel not in the log")
-            t_arr, values = channel_series[name]
-            finite = np.flatnonzero(np.isfinite(values))
-            if finite.size == 0:
-                raise WheelthermError(source, None, name, "required channel never has a value")
-            start = max(start, float(t_arr[finite[0]]))
-    # Keep the grid phase at origin + k/rate so that trimmed sessions stay on it.
-    k0 = int(np.ceil((start - origin) * rate_hz - 1e-6))
-    t_grid = grid(origin + k0 / rate_hz, end, rate_hz)
-    st.trimmed_s = k0 / rate_hz if start > origin else 0.0
-    if st.trimmed_s:
-        log.info("%s: first %.2f s dropped until every required channel had a value",
-                 source, st.trimmed_s)
-    chans = {n: hold(t_arr, v, t_grid) for n, (t_arr, v) in channel_series.items()}
-    return Session(t_grid - origin, chans, source=source)
+def parse_candump(buf: bytes) -> tuple[Frames, np.ndarray]:
+    """Classic data frames of candump -L text, column-wise: the frames and their
+    timestamps in integer microseconds. Raises _NotSimple for anything else
+    (remote, FD or error frames, odd spacing, garbage), which the caller then
+    hands to the line-by-line reader that names the line."""
+    a = np.frombuffer(buf, dtype=np.uint8)
+    if a.size == 0:
+        return Frames.empty(), np.zeros(0, dtype=np.int64)
+    if a[-1] != 10:
+        a = np.concatenate([a, np.array([10], dtype=np.uint8)])
+    if np.any(a == 13) or np.any(a == 9) or np.any(a == 0):
+        raise _NotSimple
+    nl = np.flatnonzero(a == 10)
+    starts = np.concatenate([[0], nl[:-1] + 1])
+    lengths = nl - starts
+    keep = lengths > 0
+    starts, lengths, ends = starts[keep], lengths[keep], nl[keep]
+    n = starts.size
+    close = np.flatnonzero(a == 41)
+    hashes = np.flatnonzero(a == 35)
+    if close.size != n or hashes.size != n:
+        raise _NotSimple
+    # one ")" and one "#" per line, in order
+    if np.any(close < starts) or np.any(close >= ends) or np.any(hashes <= close) or np.any(hashes >= ends):
+        raise _NotSimple
+    c_off = close - starts
+    h_off = hashes - starts
+    has_dir = a[ends - 2] == 32
+    id8 = a[np.maximum(hashes - 9, 0)] == 32
+    id3 = a[hashes - 4] == 32
+    id_len = np.where(id3, 3, np.where(id8, 8, 0))
+    if np.any(id_len == 0) or np.any(c_off < 9):
+        raise _NotSimple
+    key = (lengths.astype(np.int64) << 32) | (c_off.astype(np.int64) << 16) | (h_off.astype(np.int64) << 2) \
+        | (has_dir.astype(np.int64) << 1) | (id_len == 8)
+    groups, inverse = np.unique(key, return_inverse=True)
+    us = np.zeros(n, dtype=np.int64)
+    ids = np.zeros(n, dtype=np.uint32)
+    dlc = np.zeros(n, dtype=np.uint8)
+    data = np.zeros(n, dtype="<u8")
+    ext = np.zeros(n, dtype=bool)
+    chan = np.zeros(n, dtype=np.uint8)
+    names: list[Any] = []
+    for g, k in enumerate(groups.tolist()):
+        rows = np.flatnonzero(inverse == g)
+        L, co, ho = k >> 32, (k >> 16) & 0xFFFF, (k >> 2) & 0x3FFF
+        d_dir, e8 = (k >> 1) & 1, k & 1
+        il = 8 if e8 else 3
+        m = a[starts[rows][:, None] + np.arange(L)[None, :]]
+        data_end = L - (2 if d_dir else 0)
+        nbytes2 = data_end - ho - 1
+        sp2 = ho - il - 1
+        if (co - 8 < 1 or nbytes2 % 2 or nbytes2 > 16 or sp2 <= co + 2
+                or np.any(m[:, 0] != 40) or np.any(m[:, co - 7] != 46) or np.any(m[:, co + 1] != 32)
+                or np.any(m[:, sp2] != 32)):
+            raise _NotSimple
+        sec_d = m[:, 1: co - 7].astype(np.int64) - 48
+        usec_d = m[:, co - 6: co].astype(np.int64) - 48
+        if co - 8 > 15 or np.any((sec_d < 0) | (sec_d > 9)) or np.any((usec_d < 0) | (usec_d > 9)):
+            raise _NotSimple
+        if d_dir and np.any(~np.isin(m[:, L - 1], np.frombuffer(b"RTrt", dtype=np.uint8))):
+            raise _NotSimple
+        name = m[:, co + 2: sp2]
+        if not np.all(_NAMECHAR[name]):
+            raise _NotSimple
+        idv = _HEXVAL[m[:, sp2 + 1: ho]].astype(np.int64)
+        dv = _HEXVAL[m[:, ho + 1: data_end]].astype(np.uint64)
+        if np.any(idv == 255) or np.any(dv == 255):
+            raise _NotSimple
+        p10 = 10 ** np.arange(sec_d.shape[1] - 1, -1, -1, dtype=np.int64)
+        us[rows] = (sec_d @ p10) * 1_000_000 + usec_d @ (10 ** np.arange(5, -1, -1, dtype=np.int64))
+        ident = idv @ (16 ** np.arange(il - 1, -1, -1, dtype=np.int64))
+        if e8 and np.any(ident & 0x20000000):
+            raise _NotSimple  # error frames: python-can's reader marks them
+        ids[rows] = ident & 0x1FFFFFFF
+        ext[rows] = bool(e8)
+        nb = nbytes2 // 2
+        dlc[rows] = nb
+        word = np.zeros(rows.size, dtype=np.uint64)
+        for j in range(nb):
+            word |= ((dv[:, 2 * j] << np.uint64(4)) | dv[:, 2 * j + 1]) << np.uint64(8 * j)
+        data[rows] = word
+        uniq, inv = np.unique(name, axis=0, return_inverse=True)
+        for u, row in enumerate(uniq):
+            text = row.tobytes().decode("ascii")
+            value: Any = int(text) if text.isdigit() else text
+            if value not in names:
+                names.append(value)
+            chan[rows[inv.reshape(-1) == u]] = names.index(value)
+    # float("sec.usec") is the correctly rounded N / 10**6, and so is this division
+    t = us.astype(np.float64) / 1e6
+    return Frames(t, ids, dlc, data, ext, chan, names or [None]), us
 
 
 # --- log files ------------------------------------------------------------------
@@ -438,7 +282,7 @@ class LogStats:
 
 @dataclass
 class LogRead:
-    frames: list[can.Message]
+    frames: Frames  # a sequence of can.Message too
     stats: LogStats
     partial: bool = False
     partial_reason: str | None = None
@@ -515,6 +359,23 @@ def _trc_checker(path: str) -> Callable[[str, int], None]:
     return check
 
 
+# An ASC line is a header keyword or an event that starts with its time;
+# python-can's reader skips any other line without a word.
+_ASC_HEADER = re.compile(
+    r"(date|base|internal events logged|no internal events logged|// version|//|"
+    r"begin triggerblock|end triggerblock)\b.*", re.IGNORECASE)
+_ASC_EVENT = re.compile(r"-?\d+(?:\.\d+)?\s+\S.*")
+
+
+def _asc_checker(path: str) -> Callable[[str, int], None]:
+    def check(line: str, lineno: int) -> None:
+        text = line.strip()
+        if text and not _ASC_EVENT.fullmatch(text) and not _ASC_HEADER.fullmatch(text):
+            raise WheelthermError(path, lineno, None, f"not an ASC line: {text[:60]!r}")
+
+    return check
+
+
 def _iterate_text(
     path: str, reader: Iterable[can.Message], lines: _Lines, fmt: str
 ) -> Iterator[tuple[can.Message, int]]:
@@ -559,14 +420,28 @@ def check_log_suffix(path: str | os.PathLike[str]) -> str:
     return suffix
 
 
-def _read_frames(path: str) -> tuple[list[can.Message], bool, str | None]:
+def _read_frames(path: str) -> tuple[list[can.Message] | Frames, bool, str | None]:
     suffix = check_log_suffix(path)
     if not os.path.isfile(path):
         raise WheelthermError(path, None, None, "no such file")
     if suffix == ".blf":
         return _read_blf(path)
+    if suffix == ".log":
+        try:
+            with open(path, "rb") as fb:
+                buf = fb.read()
+            buf.decode("utf-8")
+            return parse_candump(buf)[0], False, None
+        except (_NotSimple, UnicodeDecodeError):
+            pass  # the line-by-line reader names what is wrong
+        except OSError as exc:
+            raise WheelthermError(path, None, None, f"cannot read: {exc.strerror}") from None
     frames: list[can.Message] = []
-    with open(path, encoding="utf-8", errors="replace", newline=None) as fh:
+    try:
+        fh = open(path, encoding="utf-8", errors="replace", newline=None)
+    except OSError as exc:
+        raise WheelthermError(path, None, None, f"cannot read: {exc.strerror}") from None
+    with fh:
         if suffix == ".log":
             lines = _Lines(fh, _candump_checker(path))
             reader = can.CanutilsLogReader(lines)
@@ -587,7 +462,7 @@ def _read_frames(path: str) -> tuple[list[can.Message], bool, str | None]:
                 lineno, text = handler.bad[0]
                 raise WheelthermError(path, lineno, None, f"unreadable TRC line: {text[:60]!r}")
             return frames, False, None
-        lines = _Lines(fh)
+        lines = _Lines(fh, _asc_checker(path))
         per_line = list(_iterate_text(path, can.ASCReader(lines), lines, "ASC"))
     if lines.last_line.strip().lower() == "end triggerblock":
         return [m for m, _ in per_line], False, None
@@ -632,24 +507,25 @@ def read_log(
     db = dbc if dbc is not None else load_dbc()
     raw, partial, reason = _read_frames(p)
     st = LogStats(read=len(raw))
-    kept: list[can.Message] = []
-    for fr in raw:
-        if fr.is_error_frame:
-            st.error_frames += 1
-            continue
-        if fr.is_remote_frame:
-            st.remote_frames += 1
-            continue
-        msg = _dbc_message(db, fr)
-        if msg is None:
-            st.unknown_ids += 1
-            continue
-        if len(fr.data) < msg.length:
-            st.wrong_length += 1
-            continue
-        kept.append(fr)
-        st.inputs += is_input(msg)
+    if not isinstance(raw, Frames):
+        st.error_frames = sum(1 for m in raw if m.is_error_frame)
+        st.remote_frames = sum(1 for m in raw if m.is_remote_frame and not m.is_error_frame)
+    frames = Frames.from_messages(raw)
+    known = np.zeros(len(frames), dtype=bool)
+    long_enough = np.zeros(len(frames), dtype=bool)
+    inputs = np.zeros(len(frames), dtype=bool)
+    for (fid, ext), role in roles(db).items():
+        mine = (frames.ids == fid) & (frames.ext == ext)
+        known |= mine
+        ok = mine & (frames.dlc >= role.length)
+        long_enough |= ok
+        if role.input:
+            inputs |= ok
+    st.unknown_ids = int(np.count_nonzero(~known))
+    st.wrong_length = int(np.count_nonzero(known & ~long_enough))
+    kept = frames.take(long_enough)
     st.kept = len(kept)
+    st.inputs = int(np.count_nonzero(inputs))
     log.info("%s: %s", p, st.summary())
     if partial:
         log.warning("%s: %s; keeping the %d frames before it", p, reason, len(raw))
@@ -666,28 +542,63 @@ _WRITERS: dict[str, type[can.io.generic.MessageWriter]] = {
 }
 
 
+def _monotonic(t: np.ndarray) -> np.ndarray:
+    """CanutilsLogWriter's rule: a time before the last one written is written as that one."""
+    if t.size == 0:
+        return t
+    first = t[0] if t[0] else 0.0
+    return np.maximum.accumulate(np.concatenate([[first], t]))[1:]
+
+
+def write_candump(frames: Frames, fh: IO[bytes], progress: Callable[[int], None] | None = None) -> None:
+    """candump -L text of ``frames`` to a binary file, in chunks, as CanutilsLogWriter would write it."""
+    names = [channel_name(c) for c in frames.channels]
+    t = _monotonic(frames.t)
+    for a in range(0, len(frames), CHUNK_FRAMES):
+        part = frames.take(slice(a, a + CHUNK_FRAMES))
+        part.t = t[a: a + CHUNK_FRAMES]
+        fh.write(candump_text(part, names))
+        if progress is not None:
+            progress(len(part))
+
+
 def write_log(
-    frames: Iterable[can.Message], path: str | os.PathLike[str], overwrite: bool = False
+    frames: Iterable[can.Message] | Frames, path: str | os.PathLike[str], overwrite: bool = False,
+    progress: Callable[[int], None] | None = None,
 ) -> int:
-    """Write frames with python-can's writer for the suffix; atomic, no overwrite unless asked."""
+    """Write frames with python-can's writer for the suffix (candump text column-wise);
+    atomic, no overwrite unless asked."""
     p = Path(path)
     suffix = check_log_suffix(p)
     check_new(p, overwrite)
-    # The temp file keeps the suffix: some writers look at the name.
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.stem}.", suffix=suffix, dir=p.parent or ".")
-    os.close(fd)
+    out = AtomicFile(p, overwrite, suffix=suffix)  # the temp file keeps the suffix: some writers look at it
     n = 0
+    if not isinstance(frames, Frames):
+        frames = list(frames)
+        if not any(m.is_error_frame or m.is_remote_frame or m.is_fd or len(m.data) > 8 for m in frames):
+            frames = Frames.from_messages(frames)
     try:
-        writer = _WRITERS[suffix](tmp)
-        try:
-            for fr in frames:
-                writer.on_message_received(fr)
-                n += 1
-        finally:
-            writer.stop()
-        commit_temp(Path(tmp), p, overwrite)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        if suffix == ".log" and isinstance(frames, Frames):
+            table = frames
+            with out as fh:
+                write_candump(table, fh, progress)
+            n = len(table)
+        else:
+            tmp = out.open_temp()
+            try:
+                writer = _WRITERS[suffix](str(tmp))
+                try:
+                    for fr in frames:
+                        writer.on_message_received(fr)
+                        n += 1
+                        if progress is not None and n % 4096 == 0:
+                            progress(4096)
+                finally:
+                    writer.stop()
+                out.commit()
+            finally:
+                out.discard()
+    except OSError as exc:
+        raise WheelthermError(p, None, None, f"cannot write: {exc.strerror}") from None
     log.info("wrote %s: %d frames", p, n)
     return n

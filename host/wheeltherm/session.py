@@ -15,15 +15,18 @@ from __future__ import annotations
 
 import csv
 import enum
+import io
 import logging
 import os
 import re
-import tempfile
+import warnings
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import AtomicFile, check_new, commit_temp, exists_error, write_atomic  # noqa: F401 - re-exported
 from .errors import WheelthermError
 
 log = logging.getLogger(__name__)
@@ -134,36 +137,12 @@ class Session:
 _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 
 
-def read_session(path: str | os.PathLike[str]) -> Session:
-    """Read and check a session CSV; every problem is a WheelthermError naming file, line, field."""
-    p = os.fspath(path)
-    try:
-        fh = open(p, newline="", encoding="utf-8-sig")
-    except OSError as exc:
-        raise WheelthermError(p, None, None, f"cannot open: {exc.strerror}") from None
-    with fh:
-        reader = csv.reader(fh)
-        try:
-            header = next(reader, None)
-            if header is None or not any(h.strip() for h in header):
-                raise WheelthermError(p, 1, None, "empty file: no header line")
-            header = [h.strip() for h in header]
-            rows: list[list[str]] = []
-            lines: list[int] = []
-            for row in reader:
-                if not row or (len(row) == 1 and not row[0].strip()):
-                    continue
-                if len(row) != len(header):
-                    raise WheelthermError(
-                        p, reader.line_num, None, f"{len(row)} cells, the header has {len(header)}"
-                    )
-                rows.append(row)
-                lines.append(reader.line_num)
-        except UnicodeDecodeError as exc:
-            raise WheelthermError(p, None, None, f"not UTF-8 text: {exc.reason}") from None
-        except csv.Error as exc:
-            raise WheelthermError(p, reader.line_num, None, f"CSV syntax: {exc}") from None
+_MAX_GAP_S = 60.0  # default limit of read_session's check_gaps (see check_gap)
+FAST_CHUNK_BYTES = 8 << 20
+_NUMERIC_BYTES = b"0123456789.,+-eE \n"
 
+
+def _check_header(p: str, header: list[str]) -> None:
     seen: set[str] = set()
     for name in header:
         if name in seen:
@@ -173,6 +152,117 @@ def read_session(path: str | os.PathLike[str]) -> Session:
     if missing:
         more = f" (also missing: {', '.join(missing[1:])})" if len(missing) > 1 else ""
         raise WheelthermError(p, 1, missing[0], f"required column missing{more}")
+
+
+def read_session(path: str | os.PathLike[str]) -> Session:
+    """Read and check a session CSV; every problem is a WheelthermError naming file, line, field.
+
+    Plain numeric files are parsed column-wise by numpy; a file that is not,
+    or that fails a check, is read again row by row to name the first bad cell."""
+    p = os.fspath(path)
+    try:
+        with open(p, "rb") as fb:
+            data = fb.read()
+    except OSError as exc:
+        raise WheelthermError(p, None, None, f"cannot open: {exc.strerror}") from None
+    if not data.isascii():
+        try:
+            data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            line = data.count(b"\n", 0, exc.start) + 1
+            raise WheelthermError(p, line, None, f"not UTF-8 text: {exc.reason}") from None
+    fast = _read_fast(p, data)
+    if fast is not None:
+        return fast
+    return _read_rows(p, data.decode("utf-8-sig"))
+
+
+def _read_fast(p: str, data: bytes) -> Session | None:
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
+    end = data.find(b"\n")
+    if end < 0:
+        return None
+    header = next(csv.reader([data[:end].decode("utf-8")]), [])
+    header = [h.strip() for h in header]
+    if not any(header):
+        return None
+    _check_header(p, header)
+    body = memoryview(data)[end + 1:]
+    if b'"' in body or b"\r" in body:
+        return None
+    tables: list[np.ndarray] = []
+    pos = 0
+    n = len(body)
+    while pos < n:
+        stop = min(n, pos + FAST_CHUNK_BYTES)
+        if stop < n:
+            cut = bytes(body[stop: stop + 4096]).find(b"\n")
+            stop = n if cut < 0 else stop + cut + 1
+        chunk = bytes(body[pos:stop])
+        pos = stop
+        if chunk.translate(None, _NUMERIC_BYTES):
+            return None  # a letter or other sign: the row reader names it
+        # An empty cell reads as NaN; "nan" itself cannot be in the file (no letters).
+        lines = b"\n" + chunk + (b"" if chunk.endswith(b"\n") else b"\n")
+        lines = lines.replace(b",,", b",nan,").replace(b",,", b",nan,")
+        lines = lines.replace(b"\n,", b"\nnan,").replace(b",\n", b",nan\n")
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                table = np.loadtxt(io.BytesIO(lines), delimiter=",", dtype=np.float64, ndmin=2)
+        except ValueError:
+            return None
+        if table.size == 0:
+            continue
+        if table.shape[1] != len(header):
+            return None
+        tables.append(table)
+    if not tables:
+        return None
+    table = np.concatenate(tables) if len(tables) > 1 else tables[0]
+    if np.any(np.isinf(table)):
+        return None
+    values: dict[str, np.ndarray] = {}
+    for col, name in enumerate(header):
+        if name not in CHANNELS:
+            continue
+        column = np.ascontiguousarray(table[:, col])
+        if CHANNELS[name].required and np.any(np.isnan(column)):
+            return None
+        values[name] = column
+    del table, tables
+    time = values.pop("time")
+    if time.size > 1 and not np.all(np.diff(time) > 0):
+        return None
+    unknown = [h for h in header if h not in CHANNELS]
+    if unknown:
+        log.warning("%s: ignoring columns not in the session contract: %s", p, ", ".join(unknown))
+    return Session(time, values, source=p)
+
+
+def _read_rows(p: str, text: str) -> Session:
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        header = next(reader, None)
+        if header is None or not any(h.strip() for h in header):
+            raise WheelthermError(p, 1, None, "empty file: no header line")
+        header = [h.strip() for h in header]
+        _check_header(p, header)
+        rows: list[list[str]] = []
+        lines: list[int] = []
+        for row in reader:
+            if not row or (len(row) == 1 and not row[0].strip()):
+                continue
+            if len(row) != len(header):
+                raise WheelthermError(
+                    p, reader.line_num, None, f"{len(row)} cells, the header has {len(header)}"
+                )
+            rows.append(row)
+            lines.append(reader.line_num)
+    except csv.Error as exc:
+        raise WheelthermError(p, reader.line_num, None, f"CSV syntax: {exc}") from None
+
     unknown = [n for n in header if n not in CHANNELS]
     if unknown:
         log.warning("%s: ignoring columns not in the session contract: %s", p, ", ".join(unknown))
@@ -224,57 +314,130 @@ def _parse_column(path: str, name: str, cells: np.ndarray, line_of: np.ndarray) 
     return out
 
 
+def check_gap(session: Session, limit_s: float = _MAX_GAP_S, what: str = "time") -> None:
+    """A gap between two instants longer than ``limit_s`` is bad input: holding
+    the inputs over it would invent an hour of driving (or ask for terabytes)."""
+    if len(session) < 2:
+        return
+    steps = np.diff(session.time)
+    i = int(np.argmax(steps))
+    if steps[i] > limit_s:
+        raise WheelthermError(session.source, None, what,
+                              f"a gap of {steps[i]:.6g} s after {session.time[i]:.6g} s "
+                              f"(more than {limit_s:g} s; --max-gap sets the limit)")
+
+
+# --- writing -------------------------------------------------------------------
+
+WRITE_CHUNK_ROWS = 8192
+_POW10 = 10.0 ** np.arange(0, 14)
+
+
 def _format_column(values: np.ndarray) -> list[str]:
+    """Reference formatting of one column ("%.10g", empty for not a number)."""
     return ["" if not np.isfinite(v) else f"{v:.10g}" for v in values.tolist()]
 
 
+def _digit_matrix(values: np.ndarray, width: int) -> np.ndarray:
+    out = np.empty((values.size, width), dtype=np.uint8)
+    v = values.copy()
+    for col in range(width - 1, -1, -1):
+        v, r = np.divmod(v, 10)
+        out[:, col] = r
+    return out
+
+
+def format_g10(values: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``f"{v:.10g}"`` of many values, as pieces (chars (n, w), keep mask (n, w))
+    that joined and masked give the text ("" for NaN and infinities).
+
+    A value is its 10 significant digits m times 10**-d, written as m // 10**d,
+    a point and m % 10**d without trailing zeros. Values whose rounding the
+    float arithmetic cannot decide, or that %g writes with an exponent, go
+    through Python."""
+    v = np.asarray(values, dtype=np.float64)
+    n = v.size
+    finite = np.isfinite(v)
+    a = np.abs(np.where(finite, v, 1.0))
+    zero = a == 0
+    a = np.where(zero, 1.0, a)
+    e = np.clip(np.floor(np.log10(a)), -5, 10).astype(np.int64)
+    e = np.where(a * _POW10[np.clip(9 - e, 0, 13)] < 1e9, e - 1, e)
+    d = np.clip(9 - e, 0, 13)
+    s = a * _POW10[d]
+    m = np.rint(s)
+    frac = s - np.floor(s)
+    carry = m >= 1e10
+    m = np.where(carry, 1e9, m)
+    e = np.where(carry, e + 1, e)
+    d = np.where(carry, d - 1, d)
+    slow = finite & ~zero & ((np.abs(frac - 0.5) < 1e-5) | (e < -4) | (e > 9) | (9 - e != d) | (m < 1e9))
+    fast = finite & ~slow
+    mi = np.where(fast & ~zero, m, 0).astype(np.int64)
+    d = np.where(fast & ~zero, d, 0)
+    p10 = 10 ** np.arange(0, 14, dtype=np.int64)
+    ipart, fpart = np.divmod(mi, p10[d])
+    sign = (np.full((n, 1), 45, dtype=np.uint8), (fast & np.signbit(v))[:, None])
+    # Only as many digit columns as this batch needs (DBC values have few decimals).
+    iw = len(str(int(ipart.max()))) if n else 1
+    int_chars = _digit_matrix(ipart, iw)
+    ndig = 1 + sum(((ipart >= p10[j]).astype(np.int64) for j in range(1, iw)), np.zeros(n, np.int64))
+    int_keep = (np.arange(iw)[None, :] >= (iw - ndig)[:, None]) & fast[:, None]
+    f13 = fpart * p10[13 - d]
+    q = next(q for q in range(14) if not np.any(f13 % p10[13 - q]))
+    frac_chars = _digit_matrix(f13 // p10[13 - q], q)
+    nz = frac_chars != 0
+    last = np.where(nz.any(axis=1), q - np.argmax(nz[:, ::-1], axis=1), 0) if q else np.zeros(n, np.int64)
+    frac_keep = np.arange(q)[None, :] < last[:, None]
+    dot = (np.full((n, 1), 46, dtype=np.uint8), (last > 0)[:, None])
+    pieces = [sign, (int_chars + 48, int_keep), dot, (frac_chars + 48, frac_keep)]
+    if np.any(slow):
+        idx = np.flatnonzero(slow)
+        texts = [f"{x:.10g}".encode() for x in v[idx].tolist()]
+        w = max(len(t) for t in texts)
+        chars = np.zeros((n, w), dtype=np.uint8)
+        keep = np.zeros((n, w), dtype=bool)
+        for i, t in zip(idx.tolist(), texts):
+            chars[i, : len(t)] = np.frombuffer(t, dtype=np.uint8)
+            keep[i, : len(t)] = True
+        pieces.append((chars, keep))
+    return pieces
+
+
+def session_csv_chunks(session: Session) -> Iterator[bytes]:
+    """The CSV text of a session, a few thousand rows at a time."""
+    names = session.names
+    yield (",".join(names) + "\n").encode()
+    columns = [session[name] for name in names]
+    for a in range(0, len(session), WRITE_CHUNK_ROWS):
+        parts: list[tuple[np.ndarray, np.ndarray]] = []
+        for j, col in enumerate(columns):
+            piece = col[a: a + WRITE_CHUNK_ROWS]
+            parts += format_g10(piece)
+            end = b"\n" if j == len(columns) - 1 else b","
+            parts.append((np.full((piece.size, 1), end[0], dtype=np.uint8),
+                          np.ones((piece.size, 1), dtype=bool)))
+        chars = np.concatenate([c for c, _ in parts], axis=1)
+        keep = np.concatenate([k for _, k in parts], axis=1)
+        yield chars[keep].tobytes()
+
+
 def write_session(
-    path: str | os.PathLike[str], session: Session, overwrite: bool = False
+    path: str | os.PathLike[str], session: Session, overwrite: bool = False,
+    progress: Callable[[int], None] | None = None,
 ) -> None:
     """Write a session CSV atomically; an existing file is kept unless overwrite is set."""
     p = Path(path)
-    columns = [_format_column(session[name]) for name in session.names]
-    body = "\n".join(",".join(cells) for cells in zip(*columns))
-    text = ",".join(session.names) + "\n" + (body + "\n" if body else "")
-    write_atomic(p, text.encode("utf-8"), overwrite)
+    out = AtomicFile(p, overwrite)
+    try:
+        with out as fh:
+            for i, chunk in enumerate(session_csv_chunks(session)):
+                fh.write(chunk)
+                if progress is not None and i:
+                    progress(min(WRITE_CHUNK_ROWS, len(session) - (i - 1) * WRITE_CHUNK_ROWS))
+    except OSError as exc:
+        raise WheelthermError(p, None, None, f"cannot write: {exc.strerror}") from None
     log.info("wrote %s: %d rows, %d channels", p, len(session), len(session.names) - 1)
-
-
-def exists_error(path: str | os.PathLike[str], hint: str = "use --force") -> WheelthermError:
-    return WheelthermError(path, None, None, f"exists; not overwritten ({hint})")
-
-
-def check_new(path: Path, overwrite: bool = False, hint: str = "use --force") -> None:
-    """Refuse an output that exists unless overwrite is set; called before the
-    work, so that bad input fails fast, and again when the file is written."""
-    if not overwrite and path.exists():
-        raise exists_error(path, hint)
-
-
-def write_atomic(path: Path, data: bytes, overwrite: bool) -> None:
-    """Put ``data`` at ``path`` in one step, so a failure never leaves half a file."""
-    check_new(path, overwrite)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        commit_temp(Path(tmp), path, overwrite)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-
-
-def commit_temp(tmp: Path, path: Path, overwrite: bool) -> None:
-    """Move a finished temp file to its place; without overwrite, a file that
-    appeared meanwhile still wins (link fails instead of replacing)."""
-    if overwrite:
-        os.replace(tmp, path)
-        return
-    try:
-        os.link(tmp, path)
-    except FileExistsError:
-        raise exists_error(path) from None
-    os.unlink(tmp)
 
 
 # --- resampling --------------------------------------------------------------
