@@ -44,7 +44,7 @@ from cantools.database.can import Message as DbcMessage
 from cantools.database.can import Signal
 
 from .errors import WheelthermError
-from .session import CHANNELS, REQUIRED, Kind, Session, grid, hold
+from .session import CHANNELS, MAX_GAP_S, REQUIRED, Kind, Session, check_gap, grid, hold
 
 log = logging.getLogger(__name__)
 
@@ -435,13 +435,17 @@ def encode_session(
     epoch: float = 0.0,
     predictions: bool = True,
     stats: EncodeStats | None = None,
+    max_gap_s: float | None = MAX_GAP_S,
 ) -> Frames:
     """Encode a session as the frames a car (and, with predictions, the ECU) would
     send, sorted by time (then ID). Frame timestamps are session time + ``epoch``.
     ``stats`` (if given) is filled with frame, clamp and not-available counts;
-    clamps are also logged."""
+    clamps are also logged. A gap between session rows longer than
+    ``max_gap_s`` is bad input (see :func:`wheeltherm.session.check_gap`)."""
     db = dbc if dbc is not None else load_dbc()
     st = stats if stats is not None else EncodeStats()
+    if max_gap_s is not None:
+        check_gap(session, max_gap_s)
     parts: list[Frames] = []
     for msg in db.messages:
         sigs = _data_signals(msg)
@@ -583,6 +587,7 @@ def frames_to_session(
     require_inputs: bool = True,
     stats: DecodeStats | None = None,
     counter_step: int = 1,
+    max_gap_s: float | None = MAX_GAP_S,
 ) -> Session:
     """Decode frames into a session on a ``rate_hz`` grid, every channel sample-and-hold.
 
@@ -592,11 +597,21 @@ def frames_to_session(
     start is trimmed to the first instant all of them have a value. Output
     frames are checked for CRC and alive counter (counted in ``stats``);
     ``counter_step`` is how far the counter moves between two frames given
-    (more than 1 where only every n-th tick's frames were kept).
+    (more than 1 where only every n-th tick's frames were kept). Frame times
+    more than ``max_gap_s`` apart are bad input: the grid would hold the
+    values over the gap (and an absurd timestamp would ask for terabytes).
     """
     db = dbc if dbc is not None else load_dbc()
     st = stats if stats is not None else DecodeStats()
     f = Frames.from_messages(frames)
+    if max_gap_s is not None and len(f) > 1:
+        ts = np.sort(f.t[_role_mask(f, db, lambda r: True)])
+        steps = np.diff(ts)
+        if steps.size and steps.max() > max_gap_s:
+            i = int(np.argmax(steps))
+            raise WheelthermError(source, None, "timestamp",
+                                  f"a gap of {steps[i]:.6g} s after frame time {ts[i]:.6f} "
+                                  f"(more than {max_gap_s:g} s; --max-gap sets the limit)")
     channel_series: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     first_input: float | None = None
     first_any: float | None = None

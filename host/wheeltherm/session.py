@@ -137,7 +137,7 @@ class Session:
 _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 
 
-_MAX_GAP_S = 60.0  # default limit of read_session's check_gaps (see check_gap)
+MAX_GAP_S = 60.0  # default limit of check_gap
 FAST_CHUNK_BYTES = 8 << 20
 _NUMERIC_BYTES = b"0123456789.,+-eE \n"
 
@@ -314,7 +314,7 @@ def _parse_column(path: str, name: str, cells: np.ndarray, line_of: np.ndarray) 
     return out
 
 
-def check_gap(session: Session, limit_s: float = _MAX_GAP_S, what: str = "time") -> None:
+def check_gap(session: Session, limit_s: float = MAX_GAP_S, what: str = "time") -> None:
     """A gap between two instants longer than ``limit_s`` is bad input: holding
     the inputs over it would invent an hour of driving (or ask for terabytes)."""
     if len(session) < 2:
