@@ -1,7 +1,10 @@
 """PNG plots of predicted vs measured, one file per corner.
 
 Figures are drawn on matplotlib's Agg canvas directly, so the library never
-touches pyplot's global state or needs a display.
+touches pyplot's global state or needs a display. A series longer than the
+plot is wide in pixels is drawn through its envelope (the lowest and the
+highest point of each pixel column, in time order): the picture is the same,
+drawing a 16-minute session at 100 Hz takes a fraction of the time.
 """
 
 from __future__ import annotations
@@ -18,6 +21,28 @@ from .metrics import PAIRS
 from .session import CHANNELS, CORNERS, Session, write_atomic
 
 log = logging.getLogger(__name__)
+
+
+ENVELOPE_BUCKETS = 2000  # per series; more than the 1100 pixel columns of a panel
+
+
+def envelope(t: np.ndarray, y: np.ndarray, buckets: int = ENVELOPE_BUCKETS) -> tuple[np.ndarray, np.ndarray]:
+    """The finite points of (t, y), thinned to the min and max of each of ``buckets`` runs."""
+    finite = np.isfinite(y)
+    t, y = t[finite], y[finite]
+    n = y.size
+    if n <= 4 * buckets:
+        return t, y
+    k = -(-n // buckets)
+    pad = np.full(buckets * k, np.nan)
+    pad[:n] = y
+    rows = pad.reshape(buckets, k)
+    rows = rows[~np.all(np.isnan(rows), axis=1)]
+    base = np.arange(rows.shape[0]) * k
+    lo = base + np.nanargmin(rows, axis=1)
+    hi = base + np.nanargmax(rows, axis=1)
+    idx = np.unique(np.concatenate([lo, hi, [0, n - 1]]))
+    return t[idx], y[idx]
 
 
 def braking_spans(
@@ -52,14 +77,15 @@ def plot_corner(
         braking_spans(src.time, src[brake_name], brake_threshold_bar) if brake_name in src else []
     )
     for ax, (m_name, p_name) in zip(axes, panels):
-        for a, b in spans:
-            ax.axvspan(a, b, color="tab:red", alpha=0.12, lw=0)
+        if spans:
+            # one collection for all the zones, full height whatever the y range
+            ax.broken_barh([(a, b - a) for a, b in spans], (0, 1), transform=ax.get_xaxis_transform(),
+                           color="tab:red", alpha=0.12, lw=0)
         if m_name in meas and meas.has_values(m_name):
-            finite = np.isfinite(meas[m_name])
-            ax.plot(meas.time[finite], meas[m_name][finite], ".", ms=2, color="black",
+            ax.plot(*envelope(meas.time, meas[m_name]), ".", ms=2, color="black",
                     label=f"{m_name} (measured)")
         if p_name in pred:
-            ax.plot(pred.time, pred[p_name], lw=1.2, color="tab:blue",
+            ax.plot(*envelope(pred.time, pred[p_name]), lw=1.2, color="tab:blue",
                     label=f"{p_name} (predicted)")
         unit = CHANNELS[m_name].unit.replace("degC", "°C")
         ax.set_ylabel(f"[{unit}]")
