@@ -54,7 +54,7 @@ TICK_TIMEOUT_S = 5.0
 RT_TAIL_S = 0.1  # real time: how long to listen after the last frame
 RCVBUF_BYTES = 8 << 20
 FEED_FRAMES = 1 << 15  # input frames formatted and written at once
-READ_BYTES = 1 << 20  # ECU output read at once
+READ_BYTES = 4 << 20  # ECU output read at once
 STDIO_IFNAME = "wt0"
 
 

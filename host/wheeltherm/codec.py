@@ -402,30 +402,33 @@ def _tpms_rows(raws: list[np.ndarray], t: np.ndarray) -> np.ndarray:
     stacked = np.stack(raws, axis=1)
     changed = np.ones(len(t), dtype=bool)
     changed[1:] = np.any(stacked[1:] != stacked[:-1], axis=1)
-    # Heartbeats only matter between changes: jump from one send to the next.
-    keep: list[int] = []
-    last_sent = -np.inf
+    # Between two changes the heartbeats depend only on the last row sent:
+    # walk the stretches of a second or more without a change, not every row.
     change_rows = np.flatnonzero(changed)
-    tl = t.tolist()
-    n = len(tl)
     due = TPMS_HEARTBEAT_S - 1e-9
-    i = j = 0
-    while i < n:
-        j += int(np.searchsorted(change_rows[j:], i))
-        nxt = int(change_rows[j]) if j < change_rows.size else n
-        beat = int(np.searchsorted(t, last_sent + due, side="left")) if last_sent > -np.inf else i
-        # the same test as a row-by-row walk would make, at the rows next to the guess
-        while beat > i and tl[beat - 1] - last_sent >= due:
-            beat -= 1
-        while beat < n and not tl[beat] - last_sent >= due:
-            beat += 1
-        i = min(nxt, max(beat, i))
-        if i >= n:
-            break
-        keep.append(i)
-        last_sent = tl[i]
-        i += 1
-    return np.array(keep, dtype=np.int64)
+    ends = np.append(change_rows[1:], len(t))
+    span_end_t = np.append(t[change_rows[1:]], np.inf)
+    long_gaps = np.flatnonzero(span_end_t - t[change_rows] >= due)
+    keep = [change_rows]
+    tl = t.tolist()
+    for g in long_gaps.tolist():
+        last, stop = tl[int(change_rows[g])], int(ends[g])
+        r = int(change_rows[g]) + 1
+        beats = []
+        while r < stop:
+            r = int(np.searchsorted(t, last + due, side="left", sorter=None)) if r < stop else r
+            # the row-by-row test decides at the rows next to the guess
+            while r > 0 and tl[r - 1] - last >= due and r - 1 > (beats[-1] if beats else int(change_rows[g])):
+                r -= 1
+            while r < stop and not tl[r] - last >= due:
+                r += 1
+            if r >= stop:
+                break
+            beats.append(r)
+            last = tl[r]
+            r += 1
+        keep.append(np.asarray(beats, dtype=np.int64))
+    return np.unique(np.concatenate(keep))
 
 
 def encode_session(

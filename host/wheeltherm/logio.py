@@ -247,7 +247,10 @@ def parse_candump(buf: bytes) -> tuple[Frames, np.ndarray]:
         for j in range(nb):
             word |= ((dv[:, 2 * j] << np.uint64(4)) | dv[:, 2 * j + 1]) << np.uint64(8 * j)
         data[rows] = word
-        uniq, inv = np.unique(name, axis=0, return_inverse=True)
+        if np.all(name == name[:1]):
+            uniq, inv = name[:1], np.zeros(rows.size, dtype=np.int64)
+        else:
+            uniq, inv = np.unique(name, axis=0, return_inverse=True)
         for u, row in enumerate(uniq):
             text = row.tobytes().decode("ascii")
             value: Any = int(text) if text.isdigit() else text

@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import io
 import logging
+import multiprocessing
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -118,3 +121,23 @@ def plot_corners(
                     brake_threshold_bar=brake_threshold_bar, overwrite=overwrite)
         for c in CORNERS
     ]
+
+
+def plot_corners_background(pred: Session, meas: Session, out_dir: str | Path, stem: str = "corner",
+                            **kw: object) -> Callable[[], list[Path]]:
+    """:func:`plot_corners` in a forked process, so that drawing overlaps the
+    caller's other writing; call the result to wait for the file names (and
+    any error). In-process where fork is not available."""
+    if "fork" not in multiprocessing.get_all_start_methods():
+        files = plot_corners(pred, meas, out_dir, stem, **kw)  # type: ignore[arg-type]
+        return lambda: files
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"))
+    job = pool.submit(plot_corners, pred, meas, out_dir, stem, **kw)
+
+    def wait() -> list[Path]:
+        try:
+            return job.result()
+        finally:
+            pool.shutdown()
+
+    return wait

@@ -47,7 +47,7 @@ from .golden import (  # noqa: F401
 )
 from .logio import check_log_suffix, write_log
 from .metrics import compare, format_table
-from .plots import plot_corners
+from .plots import plot_corners_background
 from .session import CORNERS, MAX_GAP_S, Session, read_session, write_session
 from .source import TICK_US, Source, last_tick, load_source, to_us  # noqa: F401
 
@@ -124,7 +124,6 @@ def replay(args: argparse.Namespace, emit: Callable[[str], None] | None = None) 
                     ecu.proc.wait()
 
     files = [record_path]
-    write_log(run.record, record_path)
     e2e = DecodeStats()
     fails: list[str] = []
     pred: Session | None
@@ -133,6 +132,10 @@ def replay(args: argparse.Namespace, emit: Callable[[str], None] | None = None) 
     except NoPredictions as exc:
         pred = None
         fails.append(f"no predictions came out: {exc}")
+    # The plots draw in another process while the record and the CSV are written.
+    plots = (plot_corners_background(pred, src.measured, out_dir, args.log.stem)
+             if pred is not None and src.measured is not None else None)
+    write_log(run.record, record_path)
     out(f"replay {src.path} ({mode}): {run.sent} of {len(src.inputs)} input frames, "
         f"{len(run.outputs)} output frames, {run.ticks} ticks, {run.wall_s:.2f} s "
         f"({run.sent / run.wall_s if run.wall_s > 0 else math.nan:.0f} frames/s)")
@@ -157,7 +160,6 @@ def replay(args: argparse.Namespace, emit: Callable[[str], None] | None = None) 
             why = no_overlap(rows, pred, src.measured)
             if why:
                 fails.append(why)
-            files += plot_corners(pred, src.measured, out_dir, args.log.stem)
         if expected is not None:
             devs, problems = check_expected(pred, expected, tol)
             out("")
@@ -169,6 +171,8 @@ def replay(args: argparse.Namespace, emit: Callable[[str], None] | None = None) 
                 fails.append(f"tolerance exceeded: {', '.join(bad)}")
             if not devs:
                 fails.append(f"{args.expect}: no prediction channels to compare")
+    if plots is not None:
+        files += plots()
     for f in fails:
         out(f"FAIL: {f}")
         log.error("%s", f)

@@ -188,9 +188,9 @@ def _read_fast(p: str, data: bytes) -> Session | None:
     if not any(header):
         return None
     _check_header(p, header)
-    body = memoryview(data)[end + 1:]
-    if b'"' in body or b"\r" in body:
+    if data.find(b'"', end) >= 0 or data.find(b"\r", end) >= 0:
         return None
+    body = memoryview(data)[end + 1:]
     tables: list[np.ndarray] = []
     pos = 0
     n = len(body)
@@ -224,14 +224,15 @@ def _read_fast(p: str, data: bytes) -> Session | None:
     if np.any(np.isinf(table)):
         return None
     values: dict[str, np.ndarray] = {}
+    columns = table.T.copy()
+    del table, tables
     for col, name in enumerate(header):
         if name not in CHANNELS:
             continue
-        column = np.ascontiguousarray(table[:, col])
+        column = columns[col]
         if CHANNELS[name].required and np.any(np.isnan(column)):
             return None
         values[name] = column
-    del table, tables
     time = values.pop("time")
     if time.size > 1 and not np.all(np.diff(time) > 0):
         return None
