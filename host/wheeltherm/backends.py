@@ -54,7 +54,7 @@ TICK_TIMEOUT_S = 5.0
 RT_TAIL_S = 0.1  # real time: how long to listen after the last frame
 RCVBUF_BYTES = 8 << 20
 FEED_FRAMES = 1 << 15  # input frames formatted and written at once
-READ_BYTES = 4 << 20  # ECU output read at once
+READ_BYTES = 1 << 20  # ECU output read at once
 STDIO_IFNAME = "wt0"
 
 
@@ -303,13 +303,29 @@ def stdio_record(src: Source, sent: int, outputs: Outputs) -> Frames:
     """The stdio record interleaves as the ECU saw it: tick k's outputs, then the frames due before k+1."""
     inputs = src.inputs.take(slice(0, sent))
     in_tick = (inputs.us() - src.t0_us) // TICK_US
-    tick = np.concatenate([in_tick, outputs.tick])
-    kind = np.concatenate([np.ones(len(inputs), dtype=np.int8), np.zeros(len(outputs), dtype=np.int8)])
-    idx = np.concatenate([np.arange(len(inputs)), np.arange(len(outputs))])
-    order = np.lexsort((idx, kind, tick))
-    both = Frames.concat([inputs, Frames(outputs.t, outputs.ids, outputs.dlc, outputs.data, outputs.ext,
-                                         outputs.channel, outputs.channels)])
-    return both.take(order)
+    out_tick = outputs.tick
+    if np.any(np.diff(in_tick) < 0) or np.any(np.diff(out_tick) < 0):
+        tick = np.concatenate([in_tick, out_tick])
+        kind = np.concatenate([np.ones(len(inputs), dtype=np.int8), np.zeros(len(outputs), dtype=np.int8)])
+        idx = np.concatenate([np.arange(len(inputs)), np.arange(len(outputs))])
+        order = np.lexsort((idx, kind, tick))
+        return Frames.concat([inputs, Frames(outputs.t, outputs.ids, outputs.dlc, outputs.data, outputs.ext,
+                                             outputs.channel, outputs.channels)]).take(order)
+    # Both in tick order: merge by position instead of sorting a concatenation.
+    pos_in = np.arange(len(inputs)) + np.searchsorted(out_tick, in_tick, side="right")
+    pos_out = np.arange(len(outputs)) + np.searchsorted(in_tick, out_tick, side="left")
+    n = len(inputs) + len(outputs)
+    names = list(inputs.channels)
+    out_chan = np.array([names.index(c) if c in names else names.append(c) or len(names) - 1
+                         for c in outputs.channels], dtype=np.uint8)
+    rec = Frames(np.empty(n), np.empty(n, np.uint32), np.empty(n, np.uint8), np.empty(n, "<u8"),
+                 np.empty(n, bool), np.empty(n, np.uint8), names)
+    for col in ("t", "ids", "dlc", "data", "ext"):
+        getattr(rec, col)[pos_in] = getattr(inputs, col)
+        getattr(rec, col)[pos_out] = getattr(outputs, col)
+    rec.channel[pos_in] = inputs.channel
+    rec.channel[pos_out] = out_chan[outputs.channel] if len(outputs) else outputs.channel
+    return rec
 
 
 # --- bus back end -----------------------------------------------------------------

@@ -9,6 +9,8 @@ a verb silently missing from ``--help`` would be worse.
 from __future__ import annotations
 
 import argparse
+import ctypes
+import ctypes.util
 import importlib
 import logging
 import sys
@@ -24,6 +26,8 @@ VERB_MODULES: list[str] = [
 ]
 
 EXIT_BAD_INPUT = 2
+M_MMAP_THRESHOLD = -3  # glibc mallopt parameter
+MMAP_THRESHOLD_BYTES = 128 << 10
 
 log = logging.getLogger("wheeltherm")
 
@@ -42,7 +46,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _return_freed_memory() -> None:
+    """Have glibc give big freed blocks back at once rather than keep them.
+
+    The replay and conversion verbs allocate and drop temporaries of some
+    megabytes per chunk; glibc's adaptive threshold would serve them from a
+    heap it rarely returns, so the process would keep its peak for good."""
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        libc.mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)
+    except (OSError, AttributeError):
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    _return_freed_memory()
     parser = build_parser()
     args = parser.parse_args(argv)
     level = (logging.WARNING, logging.INFO, logging.DEBUG)[min(args.verbose, 2)]

@@ -307,6 +307,13 @@ def _pack_slow(msg: DbcMessage, raws: dict[str, np.ndarray], n: int) -> np.ndarr
     return out
 
 
+def unpack_signal(msg: DbcMessage, sig: Signal, data: np.ndarray) -> np.ndarray:
+    """Raw integers of one signal, whatever the message's layout."""
+    if _simple_layout(msg):
+        return unpack(msg, sig, data)
+    return _unpack_all(msg, data, [sig.name])[sig.name]
+
+
 def _unpack_all(msg: DbcMessage, data: np.ndarray, names: Iterable[str]) -> dict[str, np.ndarray]:
     if _simple_layout(msg):
         return {s.name: unpack(msg, s, data) for s in msg.signals if s.name in names}
@@ -615,7 +622,7 @@ def frames_to_session(
             raise WheelthermError(source, None, "timestamp",
                                   f"a gap of {steps[i]:.6g} s after frame time {ts[i]:.6f} "
                                   f"(more than {max_gap_s:g} s; --max-gap sets the limit)")
-    channel_series: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    decoded: list[tuple[DbcMessage, np.ndarray, np.ndarray]] = []  # (message, sorted times, payloads)
     first_input: float | None = None
     first_any: float | None = None
     end: float | None = None
@@ -649,17 +656,7 @@ def frames_to_session(
         tmax = float(t.max())
         end = tmax if end is None else max(end, tmax)
         order = np.argsort(t, kind="stable")
-        t_arr = t[order]
-        wanted = [s for s in _data_signals(msg) if s.name in CHANNELS]
-        raws = _unpack_all(msg, data[order], [s.name for s in wanted])
-        for sig in wanted:
-            values = physical(sig, raws[sig.name])
-            outside = (values < (sig.minimum if sig.minimum is not None else -np.inf)) | (
-                values > (sig.maximum if sig.maximum is not None else np.inf)
-            )
-            if np.any(outside):
-                st.out_of_range[sig.name] += int(np.count_nonzero(outside))
-            channel_series[sig.name] = (t_arr, values)
+        decoded.append((msg, t[order], data[order]))
 
     if st.crc_errors or st.counter_errors:
         log.warning(
@@ -673,17 +670,19 @@ def frames_to_session(
     origin = t0 if t0 is not None else (first_input if first_input is not None else first_any)
     end = end if end is not None else first_any
 
-    for name, n in st.out_of_range.items():
-        log.warning("%s: %s: %d values outside the DBC range", source, name, n)
+    def signals_of(msg: DbcMessage) -> list[Signal]:
+        return [s for s in _data_signals(msg) if s.name in CHANNELS]
+
     start = origin
     if require_inputs:
+        where = {s.name: (msg, s, t_arr, data) for msg, t_arr, data in decoded for s in signals_of(msg)}
         for name in REQUIRED:
             if name == "time":
                 continue
-            if name not in channel_series:
+            if name not in where:
                 raise WheelthermError(source, None, name, "required channel not in the log")
-            t_arr, values = channel_series[name]
-            finite = np.flatnonzero(np.isfinite(values))
+            msg, sig, t_arr, data = where[name]
+            finite = np.flatnonzero(np.isfinite(physical(sig, unpack_signal(msg, sig, data))))
             if finite.size == 0:
                 raise WheelthermError(source, None, name, "required channel never has a value")
             start = max(start, float(t_arr[finite[0]]))
@@ -694,5 +693,18 @@ def frames_to_session(
     if st.trimmed_s:
         log.info("%s: first %.2f s dropped until every required channel had a value",
                  source, st.trimmed_s)
-    chans = {n: hold(t_arr, v, t_grid) for n, (t_arr, v) in channel_series.items()}
+    # One signal at a time onto the grid: the decoded values of all never coexist.
+    chans: dict[str, np.ndarray] = {}
+    while decoded:
+        msg, t_arr, data = decoded.pop(0)
+        for sig in signals_of(msg):
+            values = physical(sig, unpack_signal(msg, sig, data))
+            outside = (values < (sig.minimum if sig.minimum is not None else -np.inf)) | (
+                values > (sig.maximum if sig.maximum is not None else np.inf)
+            )
+            if np.any(outside):
+                st.out_of_range[sig.name] += int(np.count_nonzero(outside))
+            chans[sig.name] = hold(t_arr, values, t_grid)
+    for name, n in st.out_of_range.items():
+        log.warning("%s: %s: %d values outside the DBC range", source, name, n)
     return Session(t_grid - origin, chans, source=source)

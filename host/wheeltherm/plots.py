@@ -12,8 +12,7 @@ from __future__ import annotations
 import io
 import logging
 import multiprocessing
-from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from multiprocessing.connection import Connection
 from pathlib import Path
 
 import numpy as np
@@ -123,21 +122,68 @@ def plot_corners(
     ]
 
 
-def plot_corners_background(pred: Session, meas: Session, out_dir: str | Path, stem: str = "corner",
-                            **kw: object) -> Callable[[], list[Path]]:
-    """:func:`plot_corners` in a forked process, so that drawing overlaps the
-    caller's other writing; call the result to wait for the file names (and
-    any error). In-process where fork is not available."""
-    if "fork" not in multiprocessing.get_all_start_methods():
-        files = plot_corners(pred, meas, out_dir, stem, **kw)  # type: ignore[arg-type]
-        return lambda: files
-    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"))
-    job = pool.submit(plot_corners, pred, meas, out_dir, stem, **kw)
+class PlotWorker:
+    """:func:`plot_corners` in a process forked early, while the caller is small.
 
-    def wait() -> list[Path]:
+    Started with the measurement (shared with the fork, not copied), handed
+    the predictions when they exist; draws while the caller writes its other
+    files. ``result()`` waits for the file names and re-raises an error of
+    the drawing. In-process where fork is not available."""
+
+    def __init__(self, meas: Session) -> None:
+        self.meas = meas
+        self._job: tuple[Session, Path, str, dict[str, object]] | None = None
+        self._proc: multiprocessing.process.BaseProcess | None = None
+        self._conn: Connection | None = None
+        if "fork" in multiprocessing.get_all_start_methods():
+            ctx = multiprocessing.get_context("fork")
+            parent, child = ctx.Pipe()
+            self._proc = ctx.Process(target=self._serve, args=(child,), daemon=True)
+            self._proc.start()
+            child.close()
+            self._conn = parent
+
+    def _serve(self, conn: Connection) -> None:
+        job = conn.recv()
+        if job is None:
+            return
+        pred, out_dir, stem, kw = job
         try:
-            return job.result()
-        finally:
-            pool.shutdown()
+            conn.send(("ok", plot_corners(pred, self.meas, out_dir, stem, **kw)))  # type: ignore[arg-type]
+        except BaseException as exc:  # noqa: BLE001 - handed to the parent
+            conn.send(("error", exc))
 
-    return wait
+    def submit(self, pred: Session, out_dir: str | Path, stem: str, **kw: object) -> None:
+        if self._conn is None:
+            self._job = (pred, Path(out_dir), stem, kw)
+        else:
+            self._conn.send((pred, Path(out_dir), stem, kw))
+
+    def result(self) -> list[Path]:
+        if self._conn is None:
+            assert self._job is not None
+            pred, out_dir, stem, kw = self._job
+            return plot_corners(pred, self.meas, out_dir, stem, **kw)  # type: ignore[arg-type]
+        try:
+            kind, value = self._conn.recv()
+        except EOFError:
+            raise RuntimeError("the plotting process ended without an answer") from None
+        finally:
+            self.close()
+        if kind == "error":
+            raise value
+        return value
+
+    def close(self) -> None:
+        if self._conn is not None:
+            try:
+                self._conn.send(None)
+            except (OSError, ValueError):
+                pass
+            self._conn.close()
+            self._conn = None
+        if self._proc is not None:
+            self._proc.join(timeout=30)
+            if self._proc.is_alive():
+                self._proc.kill()
+            self._proc = None

@@ -32,6 +32,7 @@ from pathlib import Path
 
 import can
 import numpy as np
+from cantools.database.can import Database
 
 from .atomic import check_outputs, make_dir
 from .backends import (  # noqa: F401 - the replay API in one place
@@ -47,7 +48,7 @@ from .golden import (  # noqa: F401
 )
 from .logio import check_log_suffix, write_log
 from .metrics import compare, format_table
-from .plots import plot_corners_background
+from .plots import PlotWorker
 from .session import CORNERS, MAX_GAP_S, Session, read_session, write_session
 from .source import TICK_US, Source, last_tick, load_source, to_us  # noqa: F401
 
@@ -93,6 +94,18 @@ def replay(args: argparse.Namespace, emit: Callable[[str], None] | None = None) 
     # Made before the run: a directory that cannot be made fails now, not after it.
     make_dir(out_dir)
     make_dir(record_path.parent)
+    # Forked now, while this process is small; draws while the record and the CSV are written.
+    plots = PlotWorker(src.measured) if src.measured is not None else None
+    try:
+        return _run_and_report(args, src, dbc, plots, out_dir, record_path, pred_csv, tol, expected, emit)
+    finally:
+        if plots is not None:
+            plots.close()
+
+
+def _run_and_report(args: argparse.Namespace, src: Source, dbc: Database, plots: PlotWorker | None,
+                    out_dir: Path, record_path: Path, pred_csv: Path, tol: dict[str, float],
+                    expected: Session | None, emit: Callable[[str], None] | None) -> Report:
     lines: list[str] = []
     say = emit or (lambda s: None)
 
@@ -132,9 +145,8 @@ def replay(args: argparse.Namespace, emit: Callable[[str], None] | None = None) 
     except NoPredictions as exc:
         pred = None
         fails.append(f"no predictions came out: {exc}")
-    # The plots draw in another process while the record and the CSV are written.
-    plots = (plot_corners_background(pred, src.measured, out_dir, args.log.stem)
-             if pred is not None and src.measured is not None else None)
+    if plots is not None and pred is not None:
+        plots.submit(pred, out_dir, args.log.stem)
     write_log(run.record, record_path)
     out(f"replay {src.path} ({mode}): {run.sent} of {len(src.inputs)} input frames, "
         f"{len(run.outputs)} output frames, {run.ticks} ticks, {run.wall_s:.2f} s "
@@ -171,8 +183,8 @@ def replay(args: argparse.Namespace, emit: Callable[[str], None] | None = None) 
                 fails.append(f"tolerance exceeded: {', '.join(bad)}")
             if not devs:
                 fails.append(f"{args.expect}: no prediction channels to compare")
-    if plots is not None:
-        files += plots()
+    if plots is not None and pred is not None:
+        files += plots.result()
     for f in fails:
         out(f"FAIL: {f}")
         log.error("%s", f)

@@ -138,7 +138,7 @@ _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 
 
 MAX_GAP_S = 60.0  # default limit of check_gap
-FAST_CHUNK_BYTES = 8 << 20
+FAST_CHUNK_BYTES = 2 << 20
 _NUMERIC_BYTES = b"0123456789.,+-eE \n"
 
 
@@ -191,7 +191,9 @@ def _read_fast(p: str, data: bytes) -> Session | None:
     if data.find(b'"', end) >= 0 or data.find(b"\r", end) >= 0:
         return None
     body = memoryview(data)[end + 1:]
-    tables: list[np.ndarray] = []
+    # Columns allocated once for at most one row per line, filled chunk by chunk.
+    columns = np.empty((len(header), data.count(b"\n", end + 1) + 1))
+    rows = 0
     pos = 0
     n = len(body)
     while pos < n:
@@ -205,6 +207,7 @@ def _read_fast(p: str, data: bytes) -> Session | None:
             return None  # a letter or other sign: the row reader names it
         # An empty cell reads as NaN; "nan" itself cannot be in the file (no letters).
         lines = b"\n" + chunk + (b"" if chunk.endswith(b"\n") else b"\n")
+        del chunk
         lines = lines.replace(b",,", b",nan,").replace(b",,", b",nan,")
         lines = lines.replace(b"\n,", b"\nnan,").replace(b",\n", b",nan\n")
         try:
@@ -213,19 +216,19 @@ def _read_fast(p: str, data: bytes) -> Session | None:
                 table = np.loadtxt(io.BytesIO(lines), delimiter=",", dtype=np.float64, ndmin=2)
         except ValueError:
             return None
+        del lines
         if table.size == 0:
             continue
-        if table.shape[1] != len(header):
+        if table.shape[1] != len(header) or rows + table.shape[0] > columns.shape[1]:
             return None
-        tables.append(table)
-    if not tables:
+        columns[:, rows: rows + table.shape[0]] = table.T
+        rows += table.shape[0]
+    if rows == 0:
         return None
-    table = np.concatenate(tables) if len(tables) > 1 else tables[0]
-    if np.any(np.isinf(table)):
+    columns = columns[:, :rows]
+    if np.any(np.isinf(columns)):
         return None
     values: dict[str, np.ndarray] = {}
-    columns = table.T.copy()
-    del table, tables
     for col, name in enumerate(header):
         if name not in CHANNELS:
             continue
