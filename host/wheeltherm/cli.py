@@ -2,6 +2,10 @@
 
 Each module in VERB_MODULES provides ``add_parser(subparsers)``, which adds
 its sub-parser and sets ``func`` (``func(args) -> int``, the exit status).
+An entry may name its verbs (``"module:verb1,verb2"``): such a module is
+imported only when one of its verbs runs (or for ``--help`` and unknown
+verbs), so that a verb does not pay for its neighbours' imports (diagnose's
+SciPy, some 40 MB and a second). An entry without names is always imported.
 A listed module that fails to import stops the program with its traceback:
 a verb silently missing from ``--help`` would be worse.
 """
@@ -20,9 +24,9 @@ from . import __version__
 from .errors import WheelthermError
 
 VERB_MODULES: list[str] = [
-    "wheeltherm.convert",
-    "wheeltherm.replay",
-    "wheeltherm.diagnose",
+    "wheeltherm.convert:csv2log,log2csv",
+    "wheeltherm.replay:replay",
+    "wheeltherm.diagnose:diagnose",
 ]
 
 EXIT_BAD_INPUT = 2
@@ -32,7 +36,20 @@ MMAP_THRESHOLD_BYTES = 128 << 10
 log = logging.getLogger("wheeltherm")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _modules_for(verb: str | None) -> list[str]:
+    """The modules to import for a run of ``verb`` (all of them when it is not known)."""
+    entries = [entry.partition(":") for entry in VERB_MODULES]
+    lazy = {v: name for name, sep, verbs in entries if sep for v in verbs.split(",")}
+    if verb not in lazy:
+        return [name for name, _, _ in entries]
+    return [name for name, sep, _ in entries if not sep or name == lazy[verb]]
+
+
+def _verb_of(argv: Sequence[str]) -> str | None:
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
+def build_parser(verb: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="wheeltherm", description="Brake and tyre thermal model tools."
     )
@@ -41,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
         "-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)"
     )
     sub = parser.add_subparsers(dest="verb", metavar="VERB", required=True)
-    for name in VERB_MODULES:
+    for name in _modules_for(verb):
         importlib.import_module(name).add_parser(sub)
     return parser
 
@@ -61,8 +78,9 @@ def _return_freed_memory() -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     _return_freed_memory()
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    args_list = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(_verb_of(args_list))
+    args = parser.parse_args(args_list)
     level = (logging.WARNING, logging.INFO, logging.DEBUG)[min(args.verbose, 2)]
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     try:

@@ -47,7 +47,7 @@ from .errors import WheelthermError
 log = logging.getLogger(__name__)
 
 LOG_SUFFIXES = (".log", ".asc", ".blf", ".trc")
-CHUNK_FRAMES = 1 << 16  # frames formatted at once when writing candump text
+CHUNK_FRAMES = 1 << 14  # frames formatted at once when writing candump text
 
 
 # --- candump text, column-wise ----------------------------------------------------
@@ -556,10 +556,12 @@ def _monotonic(t: np.ndarray) -> np.ndarray:
 def write_candump(frames: Frames, fh: IO[bytes], progress: Callable[[int], None] | None = None) -> None:
     """candump -L text of ``frames`` to a binary file, in chunks, as CanutilsLogWriter would write it."""
     names = [channel_name(c) for c in frames.channels]
-    t = _monotonic(frames.t)
+    last = None
     for a in range(0, len(frames), CHUNK_FRAMES):
         part = frames.take(slice(a, a + CHUNK_FRAMES))
-        part.t = t[a: a + CHUNK_FRAMES]
+        t = _monotonic(part.t if last is None else np.concatenate([[last], part.t]))
+        part.t = t if last is None else t[1:]
+        last = float(part.t[-1])
         fh.write(candump_text(part, names))
         if progress is not None:
             progress(len(part))

@@ -147,7 +147,10 @@ class PlotWorker:
         job = conn.recv()
         if job is None:
             return
-        pred, out_dir, stem, kw = job
+        out_dir, stem, kw, source, names = job
+        # The arrays come one by one as raw bytes: no pickled copy of the whole session.
+        arrays = [np.frombuffer(conn.recv_bytes(), dtype=np.float64) for _ in range(len(names) + 1)]
+        pred = Session(arrays[0], dict(zip(names, arrays[1:])), source=source)
         try:
             conn.send(("ok", plot_corners(pred, self.meas, out_dir, stem, **kw)))  # type: ignore[arg-type]
         except BaseException as exc:  # noqa: BLE001 - handed to the parent
@@ -157,7 +160,10 @@ class PlotWorker:
         if self._conn is None:
             self._job = (pred, Path(out_dir), stem, kw)
         else:
-            self._conn.send((pred, Path(out_dir), stem, kw))
+            names = list(pred.channels)
+            self._conn.send((Path(out_dir), stem, kw, pred.source, names))
+            for arr in [pred.time, *(pred.channels[n] for n in names)]:
+                self._conn.send_bytes(np.ascontiguousarray(arr, dtype=np.float64))
 
     def result(self) -> list[Path]:
         if self._conn is None:
