@@ -243,7 +243,10 @@ def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1,
     bar = progress(len(src.inputs), "replay stdio")
     written = [0]
     stderr_text: list[bytes] = []
-    chunks = (feed or getattr(src.inputs, "stdin_chunks", None) or input_chunks)(src.inputs)
+    inputs = Frames.from_messages(src.inputs)
+    chunks = (feed or getattr(src.inputs, "stdin_chunks", None) or input_chunks)(inputs)
+
+    failure: list[BaseException] = []
 
     def feeder() -> None:
         assert proc.stdin
@@ -252,9 +255,16 @@ def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1,
                 proc.stdin.write(text)
                 written[0] += n
                 bar.update(n)
-            proc.stdin.close()
         except (BrokenPipeError, ValueError, OSError):
             pass  # the ECU went away; reported from its exit status
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the caller's thread
+            failure.append(exc)
+        finally:
+            # Closed whatever happened: an ECU left waiting on its stdin would never end its output.
+            try:
+                proc.stdin.close()
+            except OSError:
+                pass
 
     def drain_stderr() -> None:
         assert proc.stderr
@@ -278,6 +288,8 @@ def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1,
     for t in threads:
         t.join()
     bar.close()
+    if failure:
+        raise failure[0]
     wall = time.perf_counter() - start
     outputs = parser.result()
     stopped = None

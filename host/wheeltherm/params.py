@@ -177,9 +177,14 @@ def apply_toml(phys: Phys, path: str | Path, required: bool = False) -> set[str]
     required=True (a car file) every WT_PHYS_REQUIRED key must be present."""
     path = Path(path)
     try:
-        text = path.read_text()
+        data = path.read_bytes()
     except OSError as e:
         raise WheelthermError(path, None, None, f"cannot read: {e.strerror}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        raise WheelthermError(path, line, None, f"not UTF-8 text: {e.reason} at byte {e.start}") from None
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:

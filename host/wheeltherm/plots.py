@@ -138,13 +138,17 @@ class PlotWorker:
         if "fork" in multiprocessing.get_all_start_methods():
             ctx = multiprocessing.get_context("fork")
             parent, child = ctx.Pipe()
-            self._proc = ctx.Process(target=self._serve, args=(child,), daemon=True)
+            self._proc = ctx.Process(target=self._serve, args=(child, parent), daemon=True)
             self._proc.start()
             child.close()
             self._conn = parent
 
-    def _serve(self, conn: Connection) -> None:
-        job = conn.recv()
+    def _serve(self, conn: Connection, other_end: Connection) -> None:
+        other_end.close()  # so that the caller's end closing (or dying) is seen here as EOF
+        try:
+            job = conn.recv()
+        except EOFError:
+            return
         if job is None:
             return
         out_dir, stem, kw, source, names = job

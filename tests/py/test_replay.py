@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from realdata import REALDATA
-from wheeltherm import cli, replay
+from wheeltherm import backends, cli, replay
+from wheeltherm.codec import Frames
 from wheeltherm.logio import is_input, load_dbc, read_log, session_to_frames, write_log
 from wheeltherm.session import Session, read_session, write_session
 
@@ -60,21 +61,34 @@ def ecu_children() -> list[int]:
     return pids
 
 
-class KillEcuAt(list):  # type: ignore[type-arg]
-    """Input frames that SIGKILL the running wheeltherm-ecu as frame n is taken."""
+class KillEcuAt(Frames):
+    """Input frames that SIGKILL the running wheeltherm-ecu as frame n is taken
+    (by the stdio back end's feeder, or by a bus back end's iteration)."""
 
-    def __init__(self, frames: list[can.Message], n: int) -> None:
-        super().__init__(frames)
+    def __init__(self, frames: Frames, n: int) -> None:
+        super().__init__(frames.t, frames.ids, frames.dlc, frames.data, frames.ext, frames.channel,
+                         frames.channels)
         self.n = n
         self.killed: list[int] = []
 
+    def _kill(self) -> None:
+        self.killed = ecu_children()
+        for pid in self.killed:
+            os.kill(pid, signal.SIGKILL)
+
+    def stdin_chunks(self, frames: Frames) -> Iterator[tuple[bytes, int]]:
+        done = 0
+        for text, n in backends.input_chunks(frames):
+            if done <= self.n < done + n:
+                self._kill()
+            done += n
+            yield text, n
+
     def __iter__(self) -> Iterator[can.Message]:
-        for i, f in enumerate(list.__iter__(self)):
+        for i in range(len(self)):
             if i == self.n:
-                self.killed = ecu_children()
-                for pid in self.killed:
-                    os.kill(pid, signal.SIGKILL)
-            yield f
+                self._kill()
+            yield self.message(i)
 
 
 def kill_ecu_during(monkeypatch: pytest.MonkeyPatch, n: int) -> list[KillEcuAt]:
