@@ -49,22 +49,31 @@ def _nearest_existing(path: Path) -> Path:
     return p
 
 
+def _probe(directory: Path) -> None:
+    """Create and remove a file: os.access() says yes to root even where the
+    file system refuses (sysfs, read-only mounts)."""
+    try:
+        fd, name = tempfile.mkstemp(prefix=".wheeltherm-probe-", dir=directory)
+    except OSError as exc:
+        raise WheelthermError(directory, None, None, f"directory not writable: {exc.strerror}") from None
+    os.close(fd)
+    os.unlink(name)
+
+
 def check_dir(directory: Path, create: bool = False) -> None:
     """The directory an output goes to exists (or, with create, can be made) and is writable."""
     d = Path(directory) if str(directory) else Path(".")
     if d.exists():
         if not d.is_dir():
             raise WheelthermError(d, None, None, "not a directory")
-        if not os.access(d, os.W_OK | os.X_OK):
-            raise WheelthermError(d, None, None, "directory not writable")
+        _probe(d)
         return
     if not create:
         raise WheelthermError(d, None, None, "no such directory")
     base = _nearest_existing(d)
     if not base.is_dir():
         raise WheelthermError(base, None, None, "not a directory")
-    if not os.access(base, os.W_OK | os.X_OK):
-        raise WheelthermError(base, None, None, "directory not writable")
+    _probe(base)
 
 
 def check_outputs(paths: Iterable[Path], overwrite: bool = False, hint: str = "use --force",
