@@ -10,6 +10,9 @@ Figures (targets from issue 2 in brackets; reported met or not):
     (wheeltherm.replay.bench_replay, inside tools/vcan-run)
   diagnose of a 20-minute session: wall time                [< 60 s]
     (tools/bench_diagnose.py)
+  host: `wheeltherm replay` of the bundled session: wall, CPU, peak RSS and
+    the firmware's share of the CPU [<= 5 s, <= 300 MB]; 1 M rows through
+    `csv2log` [<= 10 s] (host_figures)
 Further sections can be merged with --section NAME=JSONFILE.
 """
 
@@ -18,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import re
 import subprocess
 import sys
@@ -38,6 +42,7 @@ from wheeltherm.session import read_session  # noqa: E402
 log = logging.getLogger("bench")
 BENCH_CORE = REPO / "build" / "bench" / "bench_core"
 HOUR_SESSION = REPO / "build" / "bench" / "hour_session.csv"
+MILLION_ROWS = REPO / "build" / "bench" / "million_rows.csv"
 
 
 def core_cost(session_path: Path) -> dict:
@@ -107,6 +112,61 @@ def diagnose_bench() -> dict:
         return json.loads(out.read_text())
 
 
+def _timed(cmd: list[str]) -> tuple[float, float, float, str]:
+    """Wall s, CPU s (user + system, children included) and peak RSS MB of a command; its stderr."""
+    start = time.perf_counter()
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    err = proc.stderr.read() if proc.stderr else ""
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - start
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)}: exit {proc.returncode}: {err[-500:]}")
+    # ru_maxrss of the children is the largest of them, in kB
+    return wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024, err
+
+
+def million_rows_csv() -> Path:
+    """1 M rows at 100 Hz: the bundled session repeated (a throughput figure, not a drive)."""
+    from wheeltherm.session import Session, write_session
+
+    if not MILLION_ROWS.exists():
+        s = read_session(REPO / "data" / "sample_session.csv")
+        n = 1_000_000
+        reps = -(-n // len(s))
+        chans = {k: np.tile(v, reps)[:n] for k, v in s.channels.items()}
+        MILLION_ROWS.parent.mkdir(parents=True, exist_ok=True)
+        write_session(MILLION_ROWS, Session(np.arange(n) * 0.01, chans))
+    return MILLION_ROWS
+
+
+def host_figures() -> dict:
+    """Issue 10's host targets, each beside its figure."""
+    wt = str(REPO / ".venv" / "bin" / "wheeltherm")
+    out: dict = {}
+    with tempfile.TemporaryDirectory(dir=REPO / "build") as tmp:
+        wall, cpu, rss, err = _timed([wt, "-v", "replay", str(REPO / "data" / "sample_session.csv"),
+                                      "--out", str(Path(tmp) / "replay")])
+        m = re.search(r"wheeltherm-ecu: ([\d.]+) s CPU", err)
+        ecu_cpu = float(m.group(1)) if m else float("nan")
+        out.update({
+            "replay_sample_wall_s": round(wall, 2), "replay_sample_wall_s_target": 5.0,
+            "replay_sample_cpu_s": round(cpu, 2),
+            "replay_sample_peak_mb": round(rss, 1), "replay_sample_peak_mb_target": 300,
+            "replay_firmware_cpu_s": round(ecu_cpu, 3),
+            "replay_firmware_cpu_share": round(ecu_cpu / cpu, 3) if cpu > 0 else float("nan"),
+        })
+        csv = million_rows_csv()
+        wall, cpu, rss, _ = _timed([wt, "csv2log", str(csv), str(Path(tmp) / "million.log")])
+        out.update({
+            "csv2log_1M_rows_wall_s": round(wall, 2), "csv2log_1M_rows_wall_s_target": 10.0,
+            "csv2log_1M_rows_cpu_s": round(cpu, 2), "csv2log_1M_rows_peak_mb": round(rss, 1),
+        })
+    out["replay_met"] = out["replay_sample_wall_s"] <= 5.0 and out["replay_sample_peak_mb"] <= 300
+    out["csv2log_met"] = out["csv2log_1M_rows_wall_s"] <= 10.0
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="wheeltherm benchmark")
     ap.add_argument("--session", type=Path, default=REPO / "data" / "sample_session.csv")
@@ -119,7 +179,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
 
-    results: dict = {"core": core_cost(args.session),
+    results: dict = {"host": host_figures(),
+                     "core": core_cost(args.session),
                      "fixed_vs_double_1h": fixed_vs_double(args.car, args.params)}
     if not args.no_replay:
         results["replay_vcan"] = replay_bench()
@@ -130,10 +191,14 @@ def main(argv: list[str] | None = None) -> int:
     args.output.write_text(json.dumps(results, indent=2) + "\n")
 
     width = max(len(f"{s}.{k}") for s, d in results.items() for k in d)
-    print(f"{'figure':<{width}}  value")
+    print(f"{'figure':<{width}}  {'value':>10}  target")
     for section, figures in results.items():
         for key, value in figures.items():
-            print(f"{section + '.' + key:<{width}}  {value}")
+            if key.endswith("_target"):
+                continue  # printed beside its figure
+            target = figures.get(f"{key}_target")
+            beside = f"  <= {target}" if target is not None else ""
+            print(f"{section + '.' + key:<{width}}  {value!s:>10}{beside}")
     print(f"written {args.output}")
     return 0
 

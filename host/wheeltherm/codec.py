@@ -27,6 +27,7 @@ Not available
 
 from __future__ import annotations
 
+import bisect
 import functools
 import logging
 import os
@@ -423,7 +424,7 @@ def _tpms_rows(raws: list[np.ndarray], t: np.ndarray) -> np.ndarray:
         r = int(change_rows[g]) + 1
         beats = []
         while r < stop:
-            r = int(np.searchsorted(t, last + due, side="left", sorter=None)) if r < stop else r
+            r = bisect.bisect_left(tl, last + due, r, stop)
             # the row-by-row test decides at the rows next to the guess
             while r > 0 and tl[r - 1] - last >= due and r - 1 > (beats[-1] if beats else int(change_rows[g])):
                 r -= 1

@@ -74,18 +74,6 @@ def _digits(values: np.ndarray, width: int) -> np.ndarray:
     return out
 
 
-def _ragged(cols: list[tuple[np.ndarray, np.ndarray]]) -> bytes:
-    """Concatenate per-row pieces (chars (n, w), keep mask (n, w)) into one text."""
-    chars = np.concatenate([c for c, _ in cols], axis=1)
-    keep = np.concatenate([k for _, k in cols], axis=1)
-    return chars[keep].tobytes()
-
-
-def _fixed(n: int, text: bytes) -> tuple[np.ndarray, np.ndarray]:
-    row = np.frombuffer(text, dtype=np.uint8)
-    return np.broadcast_to(row, (n, row.size)), np.ones((n, row.size), dtype=bool)
-
-
 def channel_name(channel: Any, default: str = "vcan0") -> str:
     """The channel as python-can's CanutilsLogWriter spells it."""
     if channel is None:
@@ -138,10 +126,25 @@ def candump_text(frames: Frames, channels: list[str] | None = None, direction: s
     data_chars[:, 0::2] = _HEX[b >> 4]
     data_chars[:, 1::2] = _HEX[b & 0xF]
     data_keep = np.arange(16)[None, :] < (2 * frames.dlc.astype(np.int64))[:, None]
-    cols = [_fixed(n, b"("), (sec_chars, sec_keep), _fixed(n, b"."), (_digits(usec, 6), np.ones((n, 6), bool)),
-            _fixed(n, b") "), (name_chars, name_keep), _fixed(n, b" "), (id_chars, id_keep), _fixed(n, b"#"),
-            (data_chars, data_keep), _fixed(n, (direction or "").encode() + b"\n")]
-    text = _ragged(cols)
+    tail = (direction or "").encode() + b"\n"
+    pieces = [(b"(", None), (sec_chars, sec_keep), (b".", None), (_digits(usec, 6), None), (b") ", None),
+              (name_chars, name_keep), (b" ", None), (id_chars, id_keep), (b"#", None),
+              (data_chars, data_keep), (tail, None)]
+    width = sum(len(p) if isinstance(p, bytes) else p.shape[1] for p, _ in pieces)
+    chars = np.empty((n, width), dtype=np.uint8)
+    keep = np.ones((n, width), dtype=bool)
+    col = 0
+    for piece, mask in pieces:
+        if isinstance(piece, bytes):
+            chars[:, col: col + len(piece)] = np.frombuffer(piece, dtype=np.uint8)
+            col += len(piece)
+            continue
+        w = piece.shape[1]
+        chars[:, col: col + w] = piece
+        if mask is not None:
+            keep[:, col: col + w] = mask
+        col += w
+    text = chars[keep].tobytes()
     if not exact:
         # f"{t:f}" rounds the exact binary value; where t * 1e6 lies next to a
         # half, the product's own rounding could decide otherwise: redo those.

@@ -152,6 +152,8 @@ def _run_and_report(args: argparse.Namespace, src: Source, dbc: Database, plots:
         f"{len(run.outputs)} output frames, {run.ticks} ticks, {run.wall_s:.2f} s "
         f"({run.sent / run.wall_s if run.wall_s > 0 else math.nan:.0f} frames/s)")
     out(f"recorded {len(run.record)} frames to {record_path}")
+    if run.cpu_ecu_s is not None:
+        log.info("wheeltherm-ecu: %.3f s CPU", run.cpu_ecu_s)
     if run.stopped:
         fails.append(f"firmware stopped: {run.stopped}")
     if run.timing is not None:

@@ -191,8 +191,9 @@ def _read_fast(p: str, data: bytes) -> Session | None:
     if data.find(b'"', end) >= 0 or data.find(b"\r", end) >= 0:
         return None
     body = memoryview(data)[end + 1:]
-    # Columns allocated once for at most one row per line, filled chunk by chunk.
-    columns = np.empty((len(header), data.count(b"\n", end + 1) + 1))
+    # One row-major table for at most one row per line, filled chunk by chunk;
+    # the channels are its columns (strided views: no transposed copy).
+    table_all = np.empty((data.count(b"\n", end + 1) + 1, len(header)))
     rows = 0
     pos = 0
     n = len(body)
@@ -219,20 +220,21 @@ def _read_fast(p: str, data: bytes) -> Session | None:
         del lines
         if table.size == 0:
             continue
-        if table.shape[1] != len(header) or rows + table.shape[0] > columns.shape[1]:
+        if table.shape[1] != len(header) or rows + table.shape[0] > table_all.shape[0]:
             return None
-        columns[:, rows: rows + table.shape[0]] = table.T
+        table_all[rows: rows + table.shape[0]] = table
         rows += table.shape[0]
+        del table
     if rows == 0:
         return None
-    columns = columns[:, :rows]
-    if np.any(np.isinf(columns)):
+    table_all = table_all[:rows]
+    if np.any(np.isinf(table_all)):
         return None
     values: dict[str, np.ndarray] = {}
     for col, name in enumerate(header):
         if name not in CHANNELS:
             continue
-        column = columns[col]
+        column = table_all[:, col]
         if CHANNELS[name].required and np.any(np.isnan(column)):
             return None
         values[name] = column
