@@ -28,6 +28,10 @@ class WheelthermError(Exception):
         self.message = message
         super().__init__(str(self))
 
+    def __reduce__(self) -> tuple[type, tuple[str | None, int | None, str | None, str]]:
+        # pickled whole (to cross a process boundary), not as str(self) alone
+        return (type(self), (self.path, self.line, self.field, self.message))
+
     def __str__(self) -> str:
         where = self.path if self.path is not None else "<input>"
         if self.line is not None:

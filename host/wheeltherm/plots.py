@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import io
 import logging
-import multiprocessing
-from multiprocessing.connection import Connection
 from pathlib import Path
 
 import numpy as np
@@ -120,80 +118,3 @@ def plot_corners(
                     brake_threshold_bar=brake_threshold_bar, overwrite=overwrite)
         for c in CORNERS
     ]
-
-
-class PlotWorker:
-    """:func:`plot_corners` in a process forked early, while the caller is small.
-
-    Started with the measurement (shared with the fork, not copied), handed
-    the predictions when they exist; draws while the caller writes its other
-    files. ``result()`` waits for the file names and re-raises an error of
-    the drawing. In-process where fork is not available."""
-
-    def __init__(self, meas: Session) -> None:
-        self.meas = meas
-        self._job: tuple[Session, Path, str, dict[str, object]] | None = None
-        self._proc: multiprocessing.process.BaseProcess | None = None
-        self._conn: Connection | None = None
-        if "fork" in multiprocessing.get_all_start_methods():
-            ctx = multiprocessing.get_context("fork")
-            parent, child = ctx.Pipe()
-            self._proc = ctx.Process(target=self._serve, args=(child, parent), daemon=True)
-            self._proc.start()
-            child.close()
-            self._conn = parent
-
-    def _serve(self, conn: Connection, other_end: Connection) -> None:
-        other_end.close()  # so that the caller's end closing (or dying) is seen here as EOF
-        try:
-            job = conn.recv()
-        except EOFError:
-            return
-        if job is None:
-            return
-        out_dir, stem, kw, source, names = job
-        # The arrays come one by one as raw bytes: no pickled copy of the whole session.
-        arrays = [np.frombuffer(conn.recv_bytes(), dtype=np.float64) for _ in range(len(names) + 1)]
-        pred = Session(arrays[0], dict(zip(names, arrays[1:])), source=source)
-        try:
-            conn.send(("ok", plot_corners(pred, self.meas, out_dir, stem, **kw)))  # type: ignore[arg-type]
-        except BaseException as exc:  # noqa: BLE001 - handed to the parent
-            conn.send(("error", exc))
-
-    def submit(self, pred: Session, out_dir: str | Path, stem: str, **kw: object) -> None:
-        if self._conn is None:
-            self._job = (pred, Path(out_dir), stem, kw)
-        else:
-            names = list(pred.channels)
-            self._conn.send((Path(out_dir), stem, kw, pred.source, names))
-            for arr in [pred.time, *(pred.channels[n] for n in names)]:
-                self._conn.send_bytes(np.ascontiguousarray(arr, dtype=np.float64))
-
-    def result(self) -> list[Path]:
-        if self._conn is None:
-            assert self._job is not None
-            pred, out_dir, stem, kw = self._job
-            return plot_corners(pred, self.meas, out_dir, stem, **kw)  # type: ignore[arg-type]
-        try:
-            kind, value = self._conn.recv()
-        except EOFError:
-            raise RuntimeError("the plotting process ended without an answer") from None
-        finally:
-            self.close()
-        if kind == "error":
-            raise value
-        return value
-
-    def close(self) -> None:
-        if self._conn is not None:
-            try:
-                self._conn.send(None)
-            except (OSError, ValueError):
-                pass
-            self._conn.close()
-            self._conn = None
-        if self._proc is not None:
-            self._proc.join(timeout=30)
-            if self._proc.is_alive():
-                self._proc.kill()
-            self._proc = None

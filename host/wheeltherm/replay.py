@@ -48,7 +48,8 @@ from .golden import (  # noqa: F401
 )
 from .logio import check_log_suffix, write_log
 from .metrics import compare, format_table
-from .plots import PlotWorker
+from .forked import SessionJob
+from .plots import plot_corners
 from .session import CORNERS, MAX_GAP_S, Session, read_session, write_session
 from .source import TICK_US, Source, last_tick, load_source, to_us  # noqa: F401
 
@@ -94,16 +95,23 @@ def replay(args: argparse.Namespace, emit: Callable[[str], None] | None = None) 
     # Made before the run: a directory that cannot be made fails now, not after it.
     make_dir(out_dir)
     make_dir(record_path.parent)
-    # Forked now, while this process is small; draws while the record and the CSV are written.
-    plots = PlotWorker(src.measured) if src.measured is not None else None
+    # Forked now, while this process is small: the plots and the prediction CSV
+    # are made there while the record is written here.
+    jobs = (SessionJob(src.measured, plot_corners), SessionJob(src.measured, write_pred_csv))
     try:
-        return _run_and_report(args, src, dbc, plots, out_dir, record_path, pred_csv, tol, expected, emit)
+        return _run_and_report(args, src, dbc, jobs, out_dir, record_path, pred_csv, tol, expected, emit)
     finally:
-        if plots is not None:
-            plots.close()
+        for job in jobs:
+            job.close()
 
 
-def _run_and_report(args: argparse.Namespace, src: Source, dbc: Database, plots: PlotWorker | None,
+def write_pred_csv(pred: Session, measured: Session | None, path: Path) -> Path:
+    """The predictions with the log's channels beside them (see golden.with_inputs)."""
+    write_session(path, with_inputs(pred, measured))
+    return path
+
+
+def _run_and_report(args: argparse.Namespace, src: Source, dbc: Database, jobs: tuple[SessionJob, SessionJob],
                     out_dir: Path, record_path: Path, pred_csv: Path, tol: dict[str, float],
                     expected: Session | None, emit: Callable[[str], None] | None) -> Report:
     lines: list[str] = []
@@ -145,8 +153,11 @@ def _run_and_report(args: argparse.Namespace, src: Source, dbc: Database, plots:
     except NoPredictions as exc:
         pred = None
         fails.append(f"no predictions came out: {exc}")
-    if plots is not None and pred is not None:
-        plots.submit(pred, out_dir, args.log.stem)
+    plots, csv = jobs
+    if pred is not None:
+        csv.submit(pred, pred_csv)
+        if src.measured is not None:
+            plots.submit(pred, out_dir, args.log.stem)
     write_log(run.record, record_path)
     out(f"replay {src.path} ({mode}): {run.sent} of {len(src.inputs)} input frames, "
         f"{len(run.outputs)} output frames, {run.ticks} ticks, {run.wall_s:.2f} s "
@@ -164,8 +175,7 @@ def _run_and_report(args: argparse.Namespace, src: Source, dbc: Database, plots:
     if e2e.crc_errors or e2e.counter_errors:
         fails.append(f"{e2e.crc_errors} CRC errors and {e2e.counter_errors} alive-counter jumps in output frames")
     if pred is not None:
-        write_session(pred_csv, with_inputs(pred, src.measured))
-        files.append(pred_csv)
+        files.append(csv.result())
         if src.measured is not None:
             rows = compare(pred, src.measured)
             if rows:
@@ -185,7 +195,7 @@ def _run_and_report(args: argparse.Namespace, src: Source, dbc: Database, plots:
                 fails.append(f"tolerance exceeded: {', '.join(bad)}")
             if not devs:
                 fails.append(f"{args.expect}: no prediction channels to compare")
-    if plots is not None and pred is not None:
+    if pred is not None and src.measured is not None:
         files += plots.result()
     for f in fails:
         out(f"FAIL: {f}")
