@@ -157,11 +157,16 @@ def _check_header(p: str, header: list[str]) -> None:
 def read_session(path: str | os.PathLike[str]) -> Session:
     """Read and check a session CSV; every problem is a WheelthermError naming file, line, field.
 
-    Plain numeric files are parsed column-wise by numpy; a file that is not,
-    or that fails a check, is read again row by row to name the first bad cell."""
+    Plain numeric files are parsed column-wise by numpy, streamed from the
+    file a block at a time; a file that is not, or that fails a check, is
+    read again row by row to name the first bad cell."""
     p = os.fspath(path)
     try:
         with open(p, "rb") as fb:
+            fast = _read_fast(p, fb)
+            if fast is not None:
+                return fast
+            fb.seek(0)
             data = fb.read()
     except OSError as exc:
         raise WheelthermError(p, None, None, f"cannot open: {exc.strerror}") from None
@@ -171,46 +176,56 @@ def read_session(path: str | os.PathLike[str]) -> Session:
         except UnicodeDecodeError as exc:
             line = data.count(b"\n", 0, exc.start) + 1
             raise WheelthermError(p, line, None, f"not UTF-8 text: {exc.reason}") from None
-    fast = _read_fast(p, data)
-    if fast is not None:
-        return fast
     return _read_rows(p, data.decode("utf-8-sig"))
 
 
-def _read_fast(p: str, data: bytes) -> Session | None:
-    if data.startswith(b"\xef\xbb\xbf"):
-        data = data[3:]
-    end = data.find(b"\n")
-    if end < 0:
+def _blocks(fb: io.BufferedReader) -> Iterator[bytes]:
+    """The rest of the file in blocks of whole lines (the last may lack its newline)."""
+    rest = b""
+    while True:
+        block = fb.read(FAST_CHUNK_BYTES)
+        if not block:
+            if rest:
+                yield rest
+            return
+        block = rest + block
+        cut = block.rfind(b"\n") + 1
+        rest = block[cut:]
+        if cut:
+            yield block[:cut]
+
+
+def _read_fast(p: str, fb: io.BufferedReader) -> Session | None:
+    first = fb.readline()
+    if first.startswith(b"\xef\xbb\xbf"):
+        first = first[3:]
+    if not first.endswith(b"\n"):
         return None
-    header = next(csv.reader([data[:end].decode("utf-8")]), [])
+    try:
+        header = next(csv.reader([first[:-1].decode("utf-8")]), [])
+    except UnicodeDecodeError:
+        return None
     header = [h.strip() for h in header]
-    if not any(header):
+    if not any(header) or '"' in first.decode("utf-8"):
         return None
     _check_header(p, header)
-    if data.find(b'"', end) >= 0 or data.find(b"\r", end) >= 0:
-        return None
-    body = memoryview(data)[end + 1:]
-    # One row-major table for at most one row per line, filled chunk by chunk;
-    # the channels are its columns (strided views: no transposed copy).
-    table_all = np.empty((data.count(b"\n", end + 1) + 1, len(header)))
+    body_at = fb.tell()
+    # Lines counted first (a cheap pass): one row-major table for at most one
+    # row per line, filled block by block; the channels are its columns
+    # (strided views: no transposed copy).
+    n_lines = sum(block.count(b"\n") + 1 for block in _blocks(fb))
+    fb.seek(body_at)
+    table_all = np.empty((n_lines, len(header)))
     rows = 0
-    pos = 0
-    n = len(body)
-    while pos < n:
-        stop = min(n, pos + FAST_CHUNK_BYTES)
-        if stop < n:
-            cut = bytes(body[stop: stop + 4096]).find(b"\n")
-            stop = n if cut < 0 else stop + cut + 1
-        chunk = bytes(body[pos:stop])
-        pos = stop
+    for chunk in _blocks(fb):
         if chunk.translate(None, _NUMERIC_BYTES):
-            return None  # a letter or other sign: the row reader names it
+            return None  # a letter, a quote, a CR or other sign: the row reader names it
         # An empty cell reads as NaN; "nan" itself cannot be in the file (no letters).
         lines = b"\n" + chunk + (b"" if chunk.endswith(b"\n") else b"\n")
         del chunk
-        lines = lines.replace(b",,", b",nan,").replace(b",,", b",nan,")
-        lines = lines.replace(b"\n,", b"\nnan,").replace(b",\n", b",nan\n")
+        if b",," in lines or b"\n," in lines or b",\n" in lines:
+            lines = lines.replace(b",,", b",nan,").replace(b",,", b",nan,")
+            lines = lines.replace(b"\n,", b"\nnan,").replace(b",\n", b",nan\n")
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
