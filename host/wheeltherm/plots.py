@@ -14,8 +14,6 @@ import logging
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from .metrics import PAIRS
 from .session import CHANNELS, CORNERS, Session, write_atomic
@@ -64,6 +62,10 @@ def plot_corner(
     overwrite: bool = False,
 ) -> Path:
     """One panel per channel pair with data; braking zones of this corner's axle shaded."""
+    # Imported here: a replay draws in a forked child, and the parent need not carry matplotlib.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     out = Path(path)
     panels = [
         (m + corner, p + corner) for m, p in PAIRS if p + corner in pred or m + corner in meas
