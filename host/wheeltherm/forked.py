@@ -28,9 +28,10 @@ class SessionJob:
     with :meth:`result` (which re-raises an error of the job). In-process
     where fork is not available."""
 
-    def __init__(self, meas: Session, job: Job) -> None:
+    def __init__(self, meas: Session | None, job: Job, prepare: Callable[[], None] | None = None) -> None:
         self.meas = meas
         self.job = job
+        self.prepare = prepare  # run in the child at once, while the caller still works (imports)
         self._local: tuple[Session, tuple[Any, ...]] | None = None
         self._proc: multiprocessing.process.BaseProcess | None = None
         self._conn: Connection | None = None
@@ -44,6 +45,8 @@ class SessionJob:
 
     def _serve(self, conn: Connection, other_end: Connection) -> None:
         other_end.close()  # so that the caller's end closing (or dying) is seen here as EOF
+        if self.prepare is not None:
+            self.prepare()
         try:
             head = conn.recv()
         except EOFError:

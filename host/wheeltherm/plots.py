@@ -43,6 +43,12 @@ def envelope(t: np.ndarray, y: np.ndarray, buckets: int = ENVELOPE_BUCKETS) -> t
     return t[idx], y[idx]
 
 
+def import_matplotlib() -> None:
+    """What drawing needs, imported ahead (by a forked child waiting for its data)."""
+    import matplotlib.backends.backend_agg  # noqa: F401
+    import matplotlib.figure  # noqa: F401
+
+
 def braking_spans(
     time: np.ndarray, brake_bar: np.ndarray, threshold_bar: float
 ) -> list[tuple[float, float]]:

@@ -49,7 +49,7 @@ from .golden import (  # noqa: F401
 from .logio import check_log_suffix, write_log
 from .metrics import compare, format_table
 from .forked import SessionJob
-from .plots import plot_corners
+from .plots import import_matplotlib, plot_corners
 from .session import CORNERS, MAX_GAP_S, Session, read_session, write_session
 from .source import TICK_US, Source, last_tick, load_source, to_us  # noqa: F401
 
@@ -97,7 +97,8 @@ def replay(args: argparse.Namespace, emit: Callable[[str], None] | None = None) 
     make_dir(record_path.parent)
     # Forked now, while this process is small: the plots and the prediction CSV
     # are made there while the record is written here.
-    jobs = (SessionJob(src.measured, plot_corners), SessionJob(src.measured, write_pred_csv))
+    jobs = (SessionJob(src.measured, plot_corners, prepare=import_matplotlib),
+            SessionJob(src.measured, write_pred_csv))
     try:
         return _run_and_report(args, src, dbc, jobs, out_dir, record_path, pred_csv, tol, expected, emit)
     finally:
