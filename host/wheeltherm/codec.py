@@ -45,7 +45,7 @@ from cantools.database.can import Message as DbcMessage
 from cantools.database.can import Signal
 
 from .errors import WheelthermError
-from .session import CHANNELS, MAX_GAP_S, REQUIRED, Kind, Session, check_gap, grid, hold
+from .session import CHANNELS, MAX_GAP_S, REQUIRED, Kind, Session, check_gap, grid, held, hold_index
 
 log = logging.getLogger(__name__)
 
@@ -472,7 +472,8 @@ def encode_session(
             cols = {s.name: session[s.name] for s in present}
         else:
             t = _send_times(msg, session)
-            cols = {s.name: hold(session.time, session[s.name], t) for s in present}
+            idx = hold_index(session.time, t)
+            cols = {s.name: held(session[s.name], idx) for s in present}
         raws: dict[str, np.ndarray] = {}
         bad = np.zeros(len(t), dtype=bool)
         for s in sigs:
@@ -698,6 +699,7 @@ def frames_to_session(
     chans: dict[str, np.ndarray] = {}
     while decoded:
         msg, t_arr, data = decoded.pop(0)
+        idx = hold_index(t_arr, t_grid)
         for sig in signals_of(msg):
             values = physical(sig, unpack_signal(msg, sig, data))
             outside = (values < (sig.minimum if sig.minimum is not None else -np.inf)) | (
@@ -705,7 +707,7 @@ def frames_to_session(
             )
             if np.any(outside):
                 st.out_of_range[sig.name] += int(np.count_nonzero(outside))
-            chans[sig.name] = hold(t_arr, values, t_grid)
+            chans[sig.name] = held(values, idx)
     for name, n in st.out_of_range.items():
         log.warning("%s: %s: %d values outside the DBC range", source, name, n)
     return Session(t_grid - origin, chans, source=source)

@@ -19,7 +19,7 @@ from .backends import Outputs, RunResult
 from .codec import DecodeStats, Frames, frames_to_session
 from .errors import WheelthermError
 from .metrics import ErrorRow
-from .session import CHANNELS, Kind, Session, hold
+from .session import CHANNELS, Kind, Session, held, hold, hold_index
 from .source import TICK_US, Source
 
 PRED_PREFIXES: tuple[str, ...] = tuple(
@@ -67,8 +67,9 @@ def with_inputs(pred: Session, measured: Session | None) -> Session:
     reads back (read_session wants the inputs) and serves as ``--expect``."""
     chans = dict(pred.channels)
     if measured is not None:
+        idx = hold_index(measured.time, pred.time)
         for name, values in measured.channels.items():
-            chans.setdefault(name, hold(measured.time, values, pred.time))
+            chans.setdefault(name, held(values, idx))
     return Session(pred.time, chans, source=pred.source)
 
 

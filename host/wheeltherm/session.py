@@ -468,13 +468,26 @@ def write_session(
 HOLD_TOLERANCE_S = 1e-5
 
 
+def hold_index(t_src: np.ndarray, t_dst: np.ndarray) -> np.ndarray:
+    """For each t_dst the index of the last t_src at or before it (-1 before the first)."""
+    return np.searchsorted(t_src, np.asarray(t_dst) + HOLD_TOLERANCE_S, side="right") - 1
+
+
+def held(v_src: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Values at a hold_index (NaN where it is -1); one index serves every channel of a time base."""
+    out = np.asarray(v_src, dtype=np.float64)[np.maximum(idx, 0)]
+    before = idx < 0
+    if before.any():
+        out[before] = np.nan
+    return out
+
+
 def hold(t_src: np.ndarray, v_src: np.ndarray, t_dst: np.ndarray) -> np.ndarray:
     """Sample-and-hold: at each t_dst the last v_src at or before it (NaN before the first)."""
-    idx = np.searchsorted(t_src, np.asarray(t_dst) + HOLD_TOLERANCE_S, side="right") - 1
-    out = np.full(np.shape(t_dst), np.nan)
-    ok = idx >= 0
-    out[ok] = np.asarray(v_src, dtype=np.float64)[idx[ok]]
-    return out
+    idx = hold_index(t_src, t_dst)
+    if not np.asarray(v_src).size:
+        return np.full(np.shape(t_dst), np.nan)
+    return held(v_src, idx)
 
 
 def grid(t_start: float, t_end: float, rate_hz: float = 100.0) -> np.ndarray:
