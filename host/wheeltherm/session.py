@@ -138,7 +138,7 @@ _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 
 
 MAX_GAP_S = 60.0  # default limit of check_gap
-FAST_CHUNK_BYTES = 2 << 20
+FAST_CHUNK_BYTES = 8 << 20
 _NUMERIC_BYTES = b"0123456789.,+-eE \n"
 
 
@@ -216,6 +216,7 @@ def _read_fast(p: str, fb: io.BufferedReader) -> Session | None:
     n_lines = sum(block.count(b"\n") + 1 for block in _blocks(fb))
     fb.seek(body_at)
     table_all = np.empty((n_lines, len(header)))
+    required = [col for col, name in enumerate(header) if name in CHANNELS and CHANNELS[name].required]
     rows = 0
     for chunk in _blocks(fb):
         if chunk.translate(None, _NUMERIC_BYTES):
@@ -237,22 +238,16 @@ def _read_fast(p: str, fb: io.BufferedReader) -> Session | None:
             continue
         if table.shape[1] != len(header) or rows + table.shape[0] > table_all.shape[0]:
             return None
+        # checked per block, while it is in cache: no infinities, no empty required cell
+        if np.isinf(table).any() or np.isnan(table[:, required]).any():
+            return None
         table_all[rows: rows + table.shape[0]] = table
         rows += table.shape[0]
         del table
     if rows == 0:
         return None
     table_all = table_all[:rows]
-    if np.any(np.isinf(table_all)):
-        return None
-    values: dict[str, np.ndarray] = {}
-    for col, name in enumerate(header):
-        if name not in CHANNELS:
-            continue
-        column = table_all[:, col]
-        if CHANNELS[name].required and np.any(np.isnan(column)):
-            return None
-        values[name] = column
+    values = {name: table_all[:, col] for col, name in enumerate(header) if name in CHANNELS}
     time = values.pop("time")
     if time.size > 1 and not np.all(np.diff(time) > 0):
         return None
