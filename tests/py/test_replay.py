@@ -289,3 +289,28 @@ def test_no_predictions_says_why(sample: Session, tmp_path: Path) -> None:
         replay.predictions(src, replay.RunResult(foreign, [], 0, 0, 0.0), DBC, replay.DecodeStats())
     with pytest.raises(replay.NoPredictions, match="no output frames"):
         replay.predictions(src, replay.RunResult([], [], 0, 0, 0.0), DBC, replay.DecodeStats())
+
+
+def test_ecu_dying_mid_line_is_reported_not_raised(sample: Session, tmp_path: Path) -> None:
+    """The flake of issue 8: an ECU killed while writing a line. A stand-in
+    that writes one whole frame and half of the next, then dies by SIGKILL."""
+    fake = tmp_path / "dying-ecu"
+    fake.write_text("#!/bin/sh\ncat > /dev/null &\n"
+                    "printf '(0.000000) wt0 210#54F0FFFFFF000000\\n(0.010000) wt0 20'\n"
+                    "kill -9 $$\n")
+    fake.chmod(0o755)
+    src = replay.load_source(slice_csv(sample, tmp_path, 0.0, 1.0), DBC)
+    run = replay.run_stdio(src, fake)
+    assert run.stopped is not None
+    assert "killed by signal 9" in run.stopped and "ended mid-line" in run.stopped
+    assert [(o.tick, o.frame.arbitration_id) for o in run.outputs] == [(0, 0x210)]
+
+
+def test_output_parser_keeps_a_partial_line_for_the_next_block() -> None:
+    parser = backends.OutputParser(t0_us=0)
+    parser.feed(b"(0.000000) wt0 210#54F0FFFFFF000000\n(0.010000) wt0 2")
+    parser.feed(b"00#9F009640E9039600\n")
+    out = parser.result()
+    assert parser.pending == b""
+    assert [(o.tick, o.frame.arbitration_id, bytes(o.frame.data).hex()) for o in out] == \
+        [(0, 0x210, "54f0ffffff000000"), (1, 0x200, "9f009640e9039600")]
