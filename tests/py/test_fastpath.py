@@ -167,3 +167,20 @@ def test_encoded_frames_equal_cantools_encoding(source: replay.Source) -> None:
         msg = DBC.get_message_by_frame_id(f.arbitration_id)
         raw = msg.decode(f.data, decode_choices=False, scaling=False)
         assert bytes(msg.encode(raw, scaling=False, padding=False, strict=False)) == bytes(f.data)
+
+
+def test_decode_one_frame_equals_cantools(plain_output: list[can.Message]) -> None:
+    """The one-frame API a live display uses."""
+    for m in plain_output[:400]:
+        got = codec.decode_frame(m, DBC)
+        assert got is not None
+        ref = DBC.decode_message(m.arbitration_id, m.data, decode_choices=False)
+        assert got.name == DBC.get_message_by_frame_id(m.arbitration_id).name
+        for name, value in got.values.items():
+            assert value == float(ref[name]) or (np.isnan(value) and codec.not_available_raw(
+                codec.signal(name, DBC)) is not None), name
+        assert got.crc_ok is True and got.counter == m.data[1] & 0x0F
+    broken = can.Message(arbitration_id=plain_output[0].arbitration_id, is_extended_id=False,
+                         data=bytes([plain_output[0].data[0] ^ 1]) + bytes(plain_output[0].data[1:]))
+    assert codec.decode_frame(broken, DBC).crc_ok is False
+    assert codec.decode_frame(can.Message(arbitration_id=0x7FF, data=b"\0" * 8, is_extended_id=False), DBC) is None
