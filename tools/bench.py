@@ -34,6 +34,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "host"))
 
+from wheeltherm.atomic import write_atomic  # noqa: E402
 from wheeltherm.core import CORNERS, Model, library  # noqa: E402
 from wheeltherm.inputs import raw_input_matrix  # noqa: E402
 from wheeltherm.params import load_phys  # noqa: E402
@@ -188,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
     for spec in args.section:
         name, _, path = spec.partition("=")
         results[name] = json.loads(Path(path).read_text())
-    args.output.write_text(json.dumps(results, indent=2) + "\n")
+    write_atomic(args.output, (json.dumps(results, indent=2) + "\n").encode(), overwrite=True)
 
     width = max(len(f"{s}.{k}") for s, d in results.items() for k in d)
     print(f"{'figure':<{width}}  {'value':>10}  target")
