@@ -199,14 +199,14 @@ def _read_fast(p: str, fb: io.BufferedReader) -> Session | None:
     first = fb.readline()
     if first.startswith(b"\xef\xbb\xbf"):
         first = first[3:]
-    if not first.endswith(b"\n"):
-        return None
+    if not first.endswith(b"\n") or b"\r" in first or b'"' in first:
+        return None  # the row reader names what is odd
     try:
         header = next(csv.reader([first[:-1].decode("utf-8")]), [])
-    except UnicodeDecodeError:
+    except (UnicodeDecodeError, csv.Error):
         return None
     header = [h.strip() for h in header]
-    if not any(header) or '"' in first.decode("utf-8"):
+    if not any(header):
         return None
     _check_header(p, header)
     body_at = fb.tell()
