@@ -450,7 +450,7 @@ def run_bus_fast(src: Source, bus: can.BusABC, ecu: Ecu | None, ids: BusIds) -> 
     sent = 0
     stopped: str | None = None
     sync = can.Message(arbitration_id=SYNC_ID, data=b"", is_extended_id=False)
-    bar = _progress(len(src.inputs), "replay --fast")
+    bar = progress(len(src.inputs), "replay --fast")
     start = time.perf_counter()
     k = 0
     for k in range(end + 2):
@@ -515,7 +515,7 @@ def run_bus_realtime(src: Source, bus: can.BusABC, ecu: Ecu | None, ids: BusIds)
             return RunResult(Outputs.of([]), Frames.from_messages(record), 0, 0, 0.0,
                              why or f"no Status frame within {TICK_TIMEOUT_S:g} s")
         time.sleep(0.005)
-    bar = _progress(len(src.inputs), "replay")
+    bar = progress(len(src.inputs), "replay")
     sent = 0
     stopped: str | None = None
     start = time.perf_counter()

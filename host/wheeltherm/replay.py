@@ -25,7 +25,6 @@ import argparse
 import logging
 import math
 import sys
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
