@@ -2,6 +2,10 @@
 
 Each module in VERB_MODULES provides ``add_parser(subparsers)``, which adds
 its sub-parser and sets ``func`` (``func(args) -> int``, the exit status).
+An entry may name its verbs (``"module:verb1,verb2"``): such a module is
+imported only when one of its verbs runs (or for ``--help`` and unknown
+verbs), so that a verb does not pay for its neighbours' imports (diagnose's
+SciPy, some 40 MB and a second). An entry without names is always imported.
 A listed module that fails to import stops the program with its traceback:
 a verb silently missing from ``--help`` would be worse.
 """
@@ -9,6 +13,8 @@ a verb silently missing from ``--help`` would be worse.
 from __future__ import annotations
 
 import argparse
+import ctypes
+import ctypes.util
 import importlib
 import logging
 import sys
@@ -18,19 +24,34 @@ from . import __version__
 from .errors import WheelthermError
 
 VERB_MODULES: list[str] = [
-    "wheeltherm.convert",
-    "wheeltherm.replay",
-    "wheeltherm.diagnose",
-    "wheeltherm.blanking",
-    "wheeltherm.display",
+    "wheeltherm.convert:csv2log,log2csv",
+    "wheeltherm.replay:replay",
+    "wheeltherm.diagnose:diagnose",
+    "wheeltherm.blanking:blanking",
+    "wheeltherm.display:display",
 ]
 
 EXIT_BAD_INPUT = 2
+M_MMAP_THRESHOLD = -3  # glibc mallopt parameter
+MMAP_THRESHOLD_BYTES = 128 << 10
 
 log = logging.getLogger("wheeltherm")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _modules_for(verb: str | None) -> list[str]:
+    """The modules to import for a run of ``verb`` (all of them when it is not known)."""
+    entries = [entry.partition(":") for entry in VERB_MODULES]
+    lazy = {v: name for name, sep, verbs in entries if sep for v in verbs.split(",")}
+    if verb not in lazy:
+        return [name for name, _, _ in entries]
+    return [name for name, sep, _ in entries if not sep or name == lazy[verb]]
+
+
+def _verb_of(argv: Sequence[str]) -> str | None:
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
+def build_parser(verb: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="wheeltherm", description="Brake and tyre thermal model tools."
     )
@@ -39,14 +60,29 @@ def build_parser() -> argparse.ArgumentParser:
         "-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)"
     )
     sub = parser.add_subparsers(dest="verb", metavar="VERB", required=True)
-    for name in VERB_MODULES:
+    for name in _modules_for(verb):
         importlib.import_module(name).add_parser(sub)
     return parser
 
 
+def _return_freed_memory() -> None:
+    """Have glibc give big freed blocks back at once rather than keep them.
+
+    The replay and conversion verbs allocate and drop temporaries of some
+    megabytes per chunk; glibc's adaptive threshold would serve them from a
+    heap it rarely returns, so the process would keep its peak for good."""
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        libc.mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)
+    except (OSError, AttributeError):
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    _return_freed_memory()
+    args_list = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(_verb_of(args_list))
+    args = parser.parse_args(args_list)
     level = (logging.WARNING, logging.INFO, logging.DEBUG)[min(args.verbose, 2)]
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     try:
