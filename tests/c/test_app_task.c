@@ -910,8 +910,16 @@ static void test_disc_held_at_physical_bound(void **state)
     }
     assert_true(bounded_seen);
     assert_int_equal(pred_b_fl().t_disc_pred_fl, 15000);      /* 1500.0 degC */
-    assert_true(s_app.model.corner[WT_FL].t_node[WT_NODE_DISC]
-                == wt_tk_from_x(WT_X_RATIO(WT_APP_T_DISC_MAX_CK + 27315, 100)));
+    /* the rubbing surface takes the friction heat (disc_surface, on by
+     * default): it is the node held at the bound; no brake node passes it */
+    {
+        const wt_tk_t hi = wt_tk_from_x(WT_X_RATIO(WT_APP_T_DISC_MAX_CK + 27315, 100));
+        const wt_tk_t *t = s_app.model.corner[WT_FL].t_node;
+        assert_true(t[WT_NODE_DISC_SURF] == hi);
+        assert_true(t[WT_NODE_DISC] <= hi);
+        assert_true(t[WT_NODE_DISC_SENSOR] <= hi);
+        assert_true(t[WT_NODE_HUB] <= hi);
+    }
 }
 
 /* Wheels missing for a second, then 400 rad/s at once (an ECU booting in a
