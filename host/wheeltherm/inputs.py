@@ -15,7 +15,7 @@ from typing import Mapping
 
 import numpy as np
 
-from . import logio
+from . import codec
 from .logio import EncodeStats, load_dbc
 from .session import CHANNELS, Kind, grid, hold
 
@@ -62,13 +62,13 @@ def raw_input_matrix(channels: Mapping[str, np.ndarray], in_names: list[str]) ->
         for s in sigs:
             if s.name in cols:
                 values = cols[s.name]
-            elif s.name in logio._ABSENT_AS_ZERO:
+            elif s.name in codec._ABSENT_AS_ZERO:
                 values = np.zeros(len(t))
             else:
                 values = np.full(len(t), np.nan)
-            raws[s.name], unsendable = logio.to_raw(s, values, stats)
+            raws[s.name], unsendable = codec.to_raw(s, values, stats)
             bad |= unsendable
-        sent = logio._tpms_rows(list(raws.values()), t) if tpms else np.arange(len(t))
+        sent = codec._tpms_rows(list(raws.values()), t) if tpms else np.arange(len(t))
         sent = sent[~bad[sent]]
         rows = _rows_of(t[sent], float(time[0]), n)
         m[rows, col[rx]] = 1
