@@ -9,6 +9,10 @@
  *       balance, convection, radiation, conduction), paper 000 eq 4 (radiation
  *       geometry factor);
  *   [T] paper 002 eqs 4-13 (mono-node layers, sidewalls, exhaust);
+ *   [M] docs/MODEL.md D1-D5, P1, T1 (the disc's rubbing layer and core as
+ *       [T] eq 4's half-layers in series, sensor depth and lag, radiation to
+ *       the surroundings as [B] eq 8 with a black body, hub node, duct air,
+ *       pad friction with temperature, the linearised contact patch);
  *   load transfer and downforce from the rigid-body balance of paper 000's
  *   load estimator (Fig. 3); the ideal gas law for the inflation gas.
  * Only the TOML is read for the inputs: a key the expectation needs and the
@@ -109,6 +113,68 @@ static double TB(int axle, const char *key)
     char name[80];
     snprintf(name, sizeof name, "%s.%s", axle == 0 ? "brake_front" : "brake_rear", key);
     return T(name);
+}
+
+/* The effects in WT_EFFECTS order, spelled here so that a renamed or moved
+ * bit fails (the host and the tables name them by these keys). */
+static const char *const effect_keys[] = {
+    "brake_radiation", "brake_conduction", "blanking_cooling", "rim_to_gas", "friction_power",
+    "strain_energy_loss", "road_conduction", "exhaust_heating", "sidewall_heating", "tpms_lag",
+    "disc_surface", "disc_sensor", "disc_ambient_radiation", "hub_conduction", "duct_air_heating",
+    "contact_patch", "pad_mu_temperature",
+};
+
+/* The bit mask a file's [effects] section asks for (every effect must be listed). */
+static uint32_t effects_mask(double (*get)(const char *), const char *section)
+{
+    assert_int_equal(sizeof effect_keys / sizeof effect_keys[0], WT_EFFECT_COUNT);
+    uint32_t mask = 0;
+    for (int i = 0; i < WT_EFFECT_COUNT; i++) {
+        char name[80];
+        snprintf(name, sizeof name, "%s.%s", section, effect_keys[i]);
+        assert_string_equal(wt_effect_name(i), effect_keys[i]);
+        if (get(name) != 0.0) { mask |= 1u << i; }
+    }
+    return mask;
+}
+
+/* data/params.toml's [effects] (its other sections hold multi-line arrays,
+ * which the reader above does not take). */
+#ifndef PARAMS_TOML
+#define PARAMS_TOML "data/params.toml"
+#endif
+static char eff_name[WT_EFFECT_COUNT + 8][80];
+static double eff_on[WT_EFFECT_COUNT + 8];
+static int n_eff;
+
+static void read_effects(const char *path)
+{
+    FILE *f = fopen(path, "r");
+    if (f == NULL) { fail_msg("cannot open %s (run from the repository root)", path); }
+    char line[1024];
+    int in_effects = 0;
+    n_eff = 0;
+    while (fgets(line, sizeof line, f) != NULL) {
+        char *hash = strchr(line, '#');
+        if (hash != NULL) { *hash = '\0'; }
+        char key[60], val[16];
+        if (sscanf(line, " [%59[^]]]", key) == 1) { in_effects = (strcmp(key, "effects") == 0); continue; }
+        if (!in_effects || sscanf(line, " %59[a-z_] = %15s", key, val) != 2) { continue; }
+        assert_true(n_eff < (int)(sizeof eff_on / sizeof eff_on[0]));
+        assert_true(strcmp(val, "true") == 0 || strcmp(val, "false") == 0);
+        snprintf(eff_name[n_eff], sizeof eff_name[0], "effects.%s", key);
+        eff_on[n_eff++] = (strcmp(val, "true") == 0) ? 1.0 : 0.0;
+    }
+    fclose(f);
+}
+
+static double TE(const char *name)
+{
+    for (int i = 0; i < n_eff; i++) {
+        if (strcmp(eff_name[i], name) == 0) { return eff_on[i]; }
+    }
+    fail_msg("%s: %s missing", PARAMS_TOML, name);
+    return 0.0;
 }
 
 /* The TOML into a wt_phys_t through the schema (wt_phys_info), over the defaults. */
@@ -264,8 +330,28 @@ static void test_vehicle_scalars(void **state)
     const double tau = T("vehicle.accel_filter_tau_s");
     close_rel("ax_filter_alpha", P.ax_filter_alpha[0], DT / (tau + DT));
     close_rel("fp_to_tyre", P.fp_to_tyre[0], T("tyre.fp_to_tyre"));
-    /* every effect on in the file */
-    assert_true(P.effects[0] == (double)((1u << WT_EFFECT_COUNT) - 1u));
+    /* the effects the file sets, each at its bit of WT_EFFECTS */
+    close_rel("effects", P.effects[0], (double)effects_mask(T, "effects"));
+    assert_true(P.effects[0] != (double)((1u << WT_EFFECT_COUNT) - 1u));  /* the file turns some off */
+}
+
+/* With no file at all, the default set is the one data/params.toml states
+ * (every effect listed there), not all of them. */
+static void test_default_effects(void **state)
+{
+    (void)state;
+    read_effects(PARAMS_TOML);
+    wt_phys_t ph;
+    wt_params_t q;
+    char err[200];
+    wt_phys_defaults(&ph);
+    assert_int_equal(wt_params_compile(&ph, &q, err, sizeof err), 0);
+    close_rel("default effects", q.effects[0], (double)effects_mask(TE, "effects"));
+    assert_true(q.effects[0] != (double)((1u << WT_EFFECT_COUNT) - 1u));
+    /* the issue 7 terms' split: D1-D3 and D5 on, D4, T1 and P1 off */
+    assert_true(wt_params_has(&q, WT_EFFECT(DISC_SURFACE)) && wt_params_has(&q, WT_EFFECT(HUB_CONDUCTION)));
+    assert_false(wt_params_has(&q, WT_EFFECT(DUCT_AIR_HEATING)) || wt_params_has(&q, WT_EFFECT(CONTACT_PATCH))
+                 || wt_params_has(&q, WT_EFFECT(PAD_MU_TEMPERATURE)));
 }
 
 /* [T] eqs 4-8: unrolled layers of area w * 2 pi r; two half-layers in series
@@ -362,6 +448,84 @@ static void test_rim(void **state)
     close_rel("g_rim_gas_per_v", P.g_rim_gas_per_v[0], T("tyre.h_in_per_v") * T("rim.area_in_m2"));
 }
 
+/* [M] D1: the rubbing layer of depth d over A_rub holds rho c A_rub d; the
+ * core the rest of m c; node centres at d/2 and cheek/2, so the path between
+ * them is (cheek - d)/2 of disc steel; the faces take A_rub of A_disc's
+ * convection. */
+static void test_disc_layers(void **state)
+{
+    (void)state;
+    for (int a = 0; a < 2; a++) {
+        const double d = TB(a, "surf_layer_mm") * 1e-3, cheek = TB(a, "cheek_mm") * 1e-3;
+        const double a_rub = TB(a, "disc_rub_area_cm2") * 1e-4, cp = TB(a, "disc_cp_j_kgk");
+        const double c_surf = TB(a, "disc_density_kg_m3") * cp * a_rub * d;
+        const double c_total = TB(a, "disc_mass_kg") * cp;
+        close_rel("gain_disc_surf", P.gain_disc_surf[a], DT / c_surf);
+        close_rel("gain_disc_core", P.gain_disc_core[a], DT / (c_total - c_surf));
+        close_rel("g_disc_surf_core", P.g_disc_surf_core[a], TB(a, "disc_k_w_mk") * a_rub / ((cheek - d) / 2.0));
+        close_rel("conv_face_frac", P.conv_face_frac[a], a_rub / TB(a, "disc_area_m2"));
+    }
+    assert_true(P.conv_face_frac[0] < 1.0 && P.conv_face_frac[1] < 1.0);  /* the min(1, .) not reached */
+}
+
+/* [M] D5: the sensor at depth z reads T_s + w (T_c - T_s), w the position of
+ * z between the node centres, clamped; the lag is tau = C/G, so gain * G = dt/tau. */
+static void test_disc_sensor(void **state)
+{
+    (void)state;
+    for (int a = 0; a < 2; a++) {
+        const double d = TB(a, "surf_layer_mm") * 1e-3, cheek = TB(a, "cheek_mm") * 1e-3;
+        const double w = (TB(a, "sensor_depth_mm") * 1e-3 - d / 2.0) / ((cheek - d) / 2.0);
+        close_rel("sensor_core_weight", P.sensor_core_weight[a], w < 0.0 ? 0.0 : (w > 1.0 ? 1.0 : w));
+        close_rel("gain_disc_sensor * g_disc_sensor", P.gain_disc_sensor[a] * P.g_disc_sensor[0],
+                  DT / TB(a, "sensor_tau_s"));
+    }
+    close_rel("sensor weight front (4 mm of 3/13)", P.sensor_core_weight[0], 0.5);
+    assert_true(P.sensor_core_weight[1] == 0.0);  /* 1 mm: above the surface node's centre */
+    assert_true(P.g_disc_sensor[0] > 0.0);
+}
+
+/* [M] D2, [B] eq 8 with the surroundings black: 1/k_geom = eps_disc A_exposed;
+ * held as sigma / k_geom * 2^40 like rad_disc_rim. */
+static void test_disc_ambient_radiation(void **state)
+{
+    (void)state;
+    for (int a = 0; a < 2; a++) {
+        close_rel("rad_disc_amb", P.rad_disc_amb[a],
+                  SIGMA * TB(a, "disc_emissivity") * TB(a, "rad_ambient_area_m2") * 1099511627776.0);
+    }
+}
+
+/* [M] D3: the hub and bell, one node of m c between disc core, air and rim;
+ * [M] D4: the duct air's share that reaches the rim; [M] P1: mu's slope. */
+static void test_hub_duct_pad(void **state)
+{
+    (void)state;
+    for (int a = 0; a < 2; a++) {
+        close_rel("gain_hub", P.gain_hub[a], DT / (TB(a, "hub_mass_kg") * TB(a, "hub_cp_j_kgk")));
+        close_rel("g_disc_hub", P.g_disc_hub[a], TB(a, "hub_g_w_k"));
+        close_rel("g_hub_air", P.g_hub_air[a], TB(a, "hub_air_w_k"));
+        close_rel("g_hub_rim", P.g_hub_rim[a], TB(a, "hub_rim_w_k"));
+        close_rel("duct_to_rim", P.duct_to_rim[a], TB(a, "duct_to_rim_frac"));
+        close_rel("pad_mu_per_100k", P.pad_mu_per_100k[a], TB(a, "pad_mu_per_100k"));
+    }
+}
+
+/* [M] T1: L/L0 = 1 + e_F (Fz/Fz0 - 1) - e_p (p - p_nom)/p_nom, so the model
+ * holds 1/Fz0 per axle (the static wheel load), e_F, and e_p / p_nom (kPa). */
+static void test_contact_patch(void **state)
+{
+    (void)state;
+    const double m = T("vehicle.mass_kg"), ff = T("vehicle.front_mass_fraction");
+    const double axle_share[2] = { ff, 1.0 - ff };
+    for (int a = 0; a < 2; a++) {
+        close_rel("inv_fz_static", P.inv_fz_static[a], 1.0 / (m * G * axle_share[a] / 2.0));
+    }
+    close_rel("patch_load_exp", P.patch_load_exp[0], T("tyre.patch_load_exp"));
+    close_rel("patch_p_sens_per_kpa", P.patch_p_sens_per_kpa[0],
+              T("tyre.patch_pressure_exp") / (T("tyre.cold_pressure_bar") * 100.0));
+}
+
 /* Every compiled field is checked above (the count guards a new field). */
 static void test_every_field_named(void **state)
 {
@@ -371,7 +535,7 @@ static void test_every_field_named(void **state)
     int kind, count;
     size_t off;
     while (wt_param_info(n, &name, &kind, &count, &off) == 0) { n++; }
-    assert_int_equal(n, 56);  /* a new compiled field needs a hand check here */
+    assert_int_equal(n, 73);  /* a new compiled field needs a hand check here */
 }
 
 int main(void)
@@ -388,6 +552,12 @@ int main(void)
         cmocka_unit_test(test_gas),
         cmocka_unit_test(test_sel),
         cmocka_unit_test(test_rim),
+        cmocka_unit_test(test_disc_layers),
+        cmocka_unit_test(test_disc_sensor),
+        cmocka_unit_test(test_disc_ambient_radiation),
+        cmocka_unit_test(test_hub_duct_pad),
+        cmocka_unit_test(test_contact_patch),
+        cmocka_unit_test(test_default_effects),
         cmocka_unit_test(test_every_field_named),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
