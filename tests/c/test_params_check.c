@@ -19,7 +19,6 @@
 #include "wt_params.h"
 
 #define PI_D 3.14159265358979323846
-#define NONE NAN
 
 typedef struct {
     const char *field;      /* schema spelling: section.key (brake_front.pad_mu) */
@@ -42,6 +41,22 @@ typedef struct {
 #define A_TREAD  (W_TYRE * 2.0 * PI_D * R_TYRE)
 #define CAMBER_F (2.5 * PI_D / 180.0)
 #define A_SIDE   (2.0 * 2.0 * PI_D * R_TYRE * 0.10)  /* both sidewalls */
+#define SIGMA    5.670374419e-8
+/* front disc defaults: rubbing area (m^2), cheek (m), steel k, rho c */
+#define A_RUB    0.09
+#define CHEEK    0.012
+#define K_DISC   53.0
+#define RC_DISC  (7200.0 * 500.0)
+
+/* Disc-to-rim radiation linearised at 1000 K, 4 sigma T^3 / k_geom (paper 000
+ * eq 4 with the defaults, the same front and rear: e_d 0.60, A_d 0.30, view
+ * 0.35, e_w 0.30, A_w 0.25). */
+#define K_GEOM_DEF ((1.0 - 0.60) / (0.30 * 0.60) + 1.0 / (0.30 * 0.35) + (1.0 - 0.30) / (0.25 * 0.30))
+#define G_RAD_1000K (4.0 * SIGMA * 1e9 / K_GEOM_DEF)
+/* D1: the path from a layer d deep to the core, k A_rub / ((cheek - d)/2) */
+#define G_SURF_CORE(d) (K_DISC * A_RUB / (0.5 * (CHEEK - (d))))
+/* D2: radiation to the surroundings at 1000 K, 4 sigma eps A_exposed T^3 */
+#define G_RAD_AMB_1000K (4.0 * SIGMA * 0.60 * 0.08 * 1e9)
 
 static const bad_row_t rows[] = {
     { "vehicle.mass_kg", 0, -1.0, NULL, 0, "vehicle.mass_kg", -1.0, POS },
@@ -105,7 +120,8 @@ static const bad_row_t rows[] = {
     /* explicit Euler: dt G / C = 0.01 / (0.05 * 500) * (k_conv max 295 * 0.30 +
      * k_cond 1000 + radiation at 1000 K) */
     { "brake_rear.disc_mass_kg", 0, 0.05, "brake_rear.k_cond_w_k", 1000.0,
-      "brake.rear.disc_mass_kg * disc_cp_j_kgk", NONE, "dt*G/C too large for explicit Euler at 10 ms" },
+      "brake.rear.disc_mass_kg * disc_cp_j_kgk", 0.01 / (0.05 * 500.0) * (295.0 * 0.30 + 1000.0 + G_RAD_1000K),
+      "dt*G/C too large for explicit Euler at 10 ms" },
     /* representability at the top air speed: 8 * 0.25 + 200 * 0.25 * 120 W/K */
     { "rim.h_out_per_v", 0, 200.0, NULL, 0, "air-speed conductance at WT_V_AIR_MAX_MS", 6002.0,
       "beyond WT_G_MAX_W_K" },
@@ -116,9 +132,10 @@ static const bad_row_t rows[] = {
     /* a conductance at WT_G_MAX_W_K exactly is refused */
     { "brake_front.k_cond_w_k", 0, 4096.0, NULL, 0, "g_disc_rim", 4096.0, "conductance beyond WT_G_MAX_W_K" },
     /* rim node: dt / (0.058 kg * 900) * (air 8 * 0.25 + 1.5 * 0.25 * 120, gas 25 * 0.18
-     * + 0.4 * 0.18 * 120, both discs 1500 + 1.5) */
+     * + 0.4 * 0.18 * 120, both discs 1500 + 1.5, both hubs 2 + 2) */
     { "rim.mass_kg", 0, 0.058, "brake_front.k_cond_w_k", 1500.0, "rim",
-      0.01 / (0.058 * 900.0) * (2.0 + 45.0 + 4.5 + 8.64 + 1500.0 + 1.5), "dt*G/C too large for explicit Euler at 10 ms" },
+      0.01 / (0.058 * 900.0) * (2.0 + 45.0 + 4.5 + 8.64 + 1500.0 + 1.5 + 2.0 + 2.0),
+      "dt*G/C too large for explicit Euler at 10 ms" },
     /* sidewall node, 0.1 mm thick: dt / C * (air at 120 m/s + the wall across + the gas) */
     { "tyre.sidewall_thickness_m", 0, 1e-4, NULL, 0, "sidewall",
       0.01 / (1300.0 * 1650.0 * A_SIDE * 0.5e-4)
@@ -128,6 +145,55 @@ static const bad_row_t rows[] = {
       "outside the Q16.16 range of the fixed build" },
     { "tyre.road_h_w_m2k", 0, 200000.0, NULL, 0, "g_road", 200000.0 * W_TYRE * 0.12,
       "conductance beyond WT_G_MAX_W_K" },
+    /* the issue 7 terms (docs/MODEL.md D1-D5, P1, T1).  Their brake messages
+     * name "brake.<key>" without the axle, as wt_params.c writes them. */
+    { "vehicle.front_mass_fraction", 0, 1.0, NULL, 0, "vehicle.front_mass_fraction (static wheel load)", 0.0, POS },
+    { "tyre.patch_load_exp", 0, 2.5, NULL, 0, "tyre.patch_load_exp", 2.5, "must be within [0, 2]" },
+    { "tyre.patch_load_exp", 0, -0.1, NULL, 0, "tyre.patch_load_exp", -0.1, "must be within [0, 2]" },
+    { "tyre.patch_pressure_exp", 0, 3.0, NULL, 0, "tyre.patch_pressure_exp", 3.0, "must be within [0, 2]" },
+    { "brake_front.surf_layer_mm", 0, 0.0, NULL, 0, "brake.surf_layer_mm", 0.0, POS },
+    { "brake_rear.disc_rub_area_cm2", 0, 0.0, NULL, 0, "brake.disc_rub_area_cm2", 0.0, POS },
+    { "brake_front.cheek_mm", 0, 3.0, NULL, 0, "brake.cheek_mm", 3.0, "must exceed surf_layer_mm" },
+    /* rear: 7200 * 500 * 0.09 m^2 * 4 mm = 1296 J/K against half of 4.5 kg * 500 */
+    { "brake_rear.surf_layer_mm", 0, 4.0, NULL, 0, "brake.surf_layer_mm", 4.0,
+      "surface layer heavier than half the disc" },
+    /* a 0.01 mm layer holds 3.24 J/K */
+    { "brake_front.surf_layer_mm", 0, 0.01, NULL, 0, "disc surface layer (brake.surf_layer_mm)",
+      0.01 / (RC_DISC * A_RUB * 1e-5), GAIN },
+    /* a 0.1 mm layer: dt / (rho c A_rub d) * (path to the core + all the
+     * convection, 295 * 0.30 + radiation to the rim and to the surroundings) */
+    { "brake_front.surf_layer_mm", 0, 0.1, NULL, 0, "disc surface layer (brake.surf_layer_mm)",
+      0.01 / (RC_DISC * A_RUB * 1e-4) * (G_SURF_CORE(1e-4) + 295.0 * 0.30 + G_RAD_1000K + G_RAD_AMB_1000K),
+      "dt*G/C too large for explicit Euler at 10 ms" },
+    /* the core (the disc less its 3 mm layer) bolted to its hub by 70 kW/K:
+     * dt / (m c - rho c A_rub d) * (path to the layer + convection + k_cond 1.5 + hub) */
+    { "brake_front.hub_g_w_k", 0, 70000.0, NULL, 0, "disc core",
+      0.01 / (7.0 * 500.0 - RC_DISC * A_RUB * 0.003) * (G_SURF_CORE(0.003) + 295.0 * 0.30 + 1.5 + 70000.0),
+      "dt*G/C too large for explicit Euler at 10 ms" },
+    { "brake_rear.sensor_depth_mm", 0, -1.0, NULL, 0, "brake.sensor_depth_mm", -1.0, "must be within [0, cheek_mm]" },
+    { "brake_front.sensor_depth_mm", 0, 13.0, NULL, 0, "brake.sensor_depth_mm", 13.0, "must be within [0, cheek_mm]" },
+    { "brake_front.sensor_tau_s", 0, 0.01, NULL, 0, "brake.sensor_tau_s", 0.01, "must be >= 0.05 s" },
+    { "brake_rear.rad_ambient_area_m2", 0, -0.1, NULL, 0, "brake.rad_ambient_area_m2", -0.1, "must be >= 0" },
+    { "brake_front.hub_mass_kg", 0, 0.0, NULL, 0, "brake.hub_mass_kg", 0.0, POS },
+    { "brake_rear.hub_cp_j_kgk", 0, -470.0, NULL, 0, "brake.hub_cp_j_kgk", -470.0, POS },
+    { "brake_front.hub_g_w_k", 0, -1.0, NULL, 0, "brake.hub_g_w_k / hub_air_w_k / hub_rim_w_k", -1.0, "must be >= 0" },
+    { "brake_rear.hub_air_w_k", 0, -0.5, NULL, 0, "brake.hub_g_w_k / hub_air_w_k / hub_rim_w_k", -0.5, "must be >= 0" },
+    { "brake_front.hub_rim_w_k", 0, -2.0, NULL, 0, "brake.hub_g_w_k / hub_air_w_k / hub_rim_w_k", -2.0, "must be >= 0" },
+    /* hub node: 1 g of steel, then 20 g tied to the air by 300 W/K
+     * (dt / (0.02 * 470) * (disc 3 + air 300 + rim 2)) */
+    { "brake_front.hub_mass_kg", 0, 0.001, NULL, 0, "hub (brake.hub_mass_kg)", 0.01 / (0.001 * 470.0), GAIN },
+    { "brake_rear.hub_mass_kg", 0, 0.02, "brake_rear.hub_air_w_k", 300.0, "hub (brake.hub_mass_kg)",
+      0.01 / (0.02 * 470.0) * (3.0 + 300.0 + 2.0), "dt*G/C too large for explicit Euler at 10 ms" },
+    { "brake_front.duct_to_rim_frac", 0, 1.5, NULL, 0, "brake.duct_to_rim_frac", 1.5, FRAC },
+    { "brake_rear.pad_mu_per_100k", 0, 0.6, NULL, 0, "brake.pad_mu_per_100k", 0.6, "must be within [-0.5, 0.5]" },
+    { "brake_front.pad_mu_per_100k", 0, -0.6, NULL, 0, "brake.pad_mu_per_100k", -0.6, "must be within [-0.5, 0.5]" },
+    /* the new fields in the range checks: sigma eps A 2^40 with 1 m^2 exposed,
+     * and the layer-to-core path of a 300 W/mK disc, 300 * 0.09 / 4.5 mm */
+    { "brake_rear.rad_ambient_area_m2", 0, 1.0, NULL, 0, "rad_disc_amb", SIGMA * 0.60 * 1.0 * 1099511627776.0,
+      "outside the Q16.16 range of the fixed build" },
+    { "brake_front.disc_k_w_mk", 0, 300.0, NULL, 0, "g_disc_surf_core", 300.0 * A_RUB / (0.5 * (CHEEK - 0.003)),
+      "conductance beyond WT_G_MAX_W_K" },
+    { "brake_rear.hub_air_w_k", 0, 5000.0, NULL, 0, "g_hub_air", 5000.0, "conductance beyond WT_G_MAX_W_K" },
 };
 
 static double *phys_field(wt_phys_t *ph, const char *name, int index)
@@ -145,16 +211,6 @@ static double *phys_field(wt_phys_t *ph, const char *name, int index)
     }
     fail_msg("no field %s", name);
     return NULL;
-}
-
-/* The euler row's value, by hand: radiation linearised at 1000 K,
- * 4 sigma T^3 / k_geom (paper 000 eq 4 with the rear defaults). */
-static double euler_row_value(void)
-{
-    const double e_d = 0.60, a_d = 0.30, k_v = 0.35, e_w = 0.30, a_w = 0.25;
-    const double k_geom = (1.0 - e_d) / (a_d * e_d) + 1.0 / (a_d * k_v) + (1.0 - e_w) / (a_w * e_w);
-    const double g_rad = 4.0 * 5.670374419e-8 * 1e9 / k_geom;
-    return 0.01 / (0.05 * 500.0) * (295.0 * 0.30 + 1000.0 + g_rad);
 }
 
 static void test_defaults_pass(void **state)
@@ -190,7 +246,7 @@ static void test_each_check_has_its_message(void **state)
             fail_msg("row %zu: message '%s' does not name '%s'", i, err, r->name);
         }
         if (strcmp(colon + 2, r->reason) != 0) { fail_msg("row %zu: message '%s', want reason '%s'", i, err, r->reason); }
-        const double want = isnan(r->got) ? euler_row_value() : r->got;
+        const double want = r->got;
         const double got = strtod(eq + 3, NULL);
         if (!(fabs(got - want) <= 1e-5 * fabs(want) + 1e-12)) {  /* %g: 6 digits */
             fail_msg("row %zu: message '%s', want value %g", i, err, want);
