@@ -17,6 +17,12 @@
 
 /* Brake pressure above which a corner counts as braking, for the speed estimate. */
 #define BRAKING_BAR WT_X_INT(2)
+/* The lateral acceleration the loads use is held within 3 g: no car on this
+ * model's tyres corners harder, and beyond it the estimate is an artefact (the
+ * free axle's wheels slipping under braking read as yaw).  It also keeps
+ * Fy = a_y / g * Fz inside Q16.16 at any wheel load the DBC allows, so the
+ * fixed build does not saturate where the double one does not. */
+#define A_LAT_MAX_MS2 WT_X_RATIO(29420, 1000)
 #define CORNER_AXLE(c) ((c) >> 1)
 #define CORNER_IS_RIGHT(c) (((c) & 1) != 0)
 
@@ -140,6 +146,7 @@ static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const w
         m->a_x_ms2 = wt_add(m->a_x_ms2, wt_mul(wt_sub(dv_dt, m->a_x_ms2), p->ax_filter_alpha[0]));
         m->a_y_ms2 = wt_mul(v_x, yaw);
     }
+    m->a_y_ms2 = wt_clamp(m->a_y_ms2, wt_sub(WT_X_INT(0), A_LAT_MAX_MS2), A_LAT_MAX_MS2);
     m->v_x_prev_ms = v_x;
     m->have_prev = 1u;
     m->v_x_ms = v_x;

@@ -50,15 +50,22 @@ OUTPUTS = ("TLinerPred", "pTyrePred", "TGasPred", "TDiscPred", "TRimPred", "TBul
 # one hour, default effects, IMU: measured 0.0057, 1.65e-5, 0.0019, 0.025, 0.0079, 0.0076, 0.0071
 HOUR_LIMITS = dict(zip(OUTPUTS, (0.017, 5e-5, 6e-3, 0.08, 0.024, 0.023, 0.021)))
 # ten minutes, every effect configuration below, worst of them:
-# with the IMU  0.0038, 2.7e-5, 0.0031, 0.027, 0.0043, 0.0055, 0.0082
-# without it    0.035, 2.2e-4, 0.026, 0.027, 0.0083, 0.071, 0.90 -- the wheel-speed
-#   yaw estimate reaches 31 m/s^2 of lateral acceleration under braking in this
-#   session, and Fy then saturates at the Q16.16 top (32768 N) in the fixed build
-#   (an estimator limit, reported on issue 13), which moves the tread surface
+# with the IMU  0.0039, 2.8e-5, 0.0038, 0.023, 0.0031, 0.0055, 0.0083
+# without it    0.017, 1.1e-4, 0.012, 0.023, 0.0030, 0.024, 0.046 (the
+#   estimator holds a_y within 3 g: before, the wheel-speed yaw under braking
+#   read 31 m/s^2 and Fy saturated in the fixed build only, 1.8 degC at the liner)
+# pad_mu_temperature on: TDiscPred 0.092 (mu ratio quantised per tick), TRimPred 0.014
 LIMITS = {
-    "imu": dict(zip(OUTPUTS, (0.012, 9e-5, 0.01, 0.08, 0.013, 0.017, 0.025))),
-    "no_imu": dict(zip(OUTPUTS, (0.1, 7e-4, 0.08, 0.08, 0.025, 0.21, 2.7))),
+    "imu": dict(zip(OUTPUTS, (0.012, 9e-5, 0.012, 0.07, 0.045, 0.017, 0.025))),
+    "no_imu": dict(zip(OUTPUTS, (0.055, 3.3e-4, 0.037, 0.07, 0.045, 0.072, 0.14))),
 }
+PAD_MU_DISC_LIMIT = 0.28
+
+
+def limit(config: str, imu: str, out: str) -> float:
+    if out == "TDiscPred" and config in ("pad_mu_temperature_on", "all_on"):
+        return PAD_MU_DISC_LIMIT
+    return LIMITS[imu][out]
 
 
 def max_diff(fix: dict, ref: dict, out: str) -> float:
@@ -123,11 +130,11 @@ def test_fixed_matches_double_every_effect(ten_minutes, config, imu):
     assert (fix["aLatVehicle"] != 0).any()
     for out in OUTPUTS:
         d = max_diff(fix, ref, out)
-        assert d <= LIMITS[imu][out], (config, imu, out, d)
+        assert d <= limit(config, imu, out), (config, imu, out, d)
         # the limit is far below how much the output moves whenever it moves
         # (all effects off leaves the tyre nodes flat: nothing to fall short of)
         moved = stuck_diff(ref, out)
-        assert moved > 3 * LIMITS[imu][out] or (config == "all_off" and out != "TDiscPred"), (config, out, moved)
+        assert moved > 3 * limit(config, imu, out) or (config == "all_off" and out != "TDiscPred"), (config, out, moved)
 
 
 def test_effects_switch_terms(hour_session):
