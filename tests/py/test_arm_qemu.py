@@ -21,6 +21,7 @@ sys.path.insert(0, str(ROOT / "tools" / "arm"))
 import mps2_replay  # noqa: E402
 from wheeltherm.logio import load_dbc  # noqa: E402
 from wheeltherm.replay import Source, load_source  # noqa: E402
+from wheeltherm.codec import Frames  # noqa: E402
 
 SESSION = ROOT / "data" / "sample_session.csv"
 
@@ -53,7 +54,7 @@ def test_comparison_sees_a_single_changed_input_frame(session: Source) -> None:
                                data=bytes([f.data[0] ^ 0x40]) + bytes(f.data[1:]))
     host = mps2_replay.run_host(src)
     target_same, _ = mps2_replay.run_target(src)
-    target_changed, _ = mps2_replay.run_target(Source(src.path, changed, src.measured, src.t0_us))
+    target_changed, _ = mps2_replay.run_target(Source(src.path, Frames.from_messages(changed), src.measured, src.t0_us))
     assert mps2_replay.first_difference(host, target_same) is None
     diff = mps2_replay.first_difference(host, target_changed)
     assert diff is not None

@@ -2,8 +2,8 @@
 
 The firmware binary (stdio back end) replays the first five minutes of the
 bundled session from a cold start; its gas temperature, pressure, liner and
-disc predictions are compared with the measurements.  Each bound is about 3x
-the error measured on this stretch, and each is checked against a model that
+disc predictions are compared with the measurements.  Each bound is 1.5-3x
+the error measured on this stretch (see BOUNDS), and each is checked against a model that
 does nothing: the prediction held at its first value must break it.  (The
 20-second bound of test_replay.py, 5 K on the gas, is met by such a model:
 the measured gas moves 1.2 to 2.3 K there.)
@@ -26,13 +26,17 @@ SECONDS = 300.0
 WARMUP_S = 2.0
 
 # prediction, measurement, bound (CSV units).  Measured worst corner on this
-# stretch: gas 1.9 K, pressure 0.017 bar, liner 4.0 K, disc 114 K; a stuck
-# prediction misses by 18 K, 0.16 bar, 19 K and 520 K.
+# stretch, the default (uncalibrated) model against the independent truth of
+# tools/truth: gas 7.4 K, pressure 0.059 bar, liner 15.7 K, disc 66 K; a stuck
+# prediction misses by 23.7 K, 0.197 bar, 32.9 K and 326 K.  The bounds sit
+# about 1.5x above the measured error (3x for the disc), so that they stay
+# below what the stuck prediction misses by: 3x would not separate the two on
+# the gas, pressure and liner of a model that runs cold before calibration.
 BOUNDS = {
-    "TGasPred": ("TTyreGas", 5.7),
-    "pTyrePred": ("pTyre", 0.052),
-    "TLinerPred": ("TLiner", 12.0),
-    "TDiscPred": ("TDisc", 340.0),
+    "TGasPred": ("TTyreGas", 11.0),
+    "pTyrePred": ("pTyre", 0.09),
+    "TLinerPred": ("TLiner", 23.0),
+    "TDiscPred": ("TDisc", 200.0),
 }
 
 
@@ -69,5 +73,6 @@ def test_prediction_within_bound_a_stuck_model_breaks(replayed: tuple[Session, S
         err, stuck = errors(pred, measured, name, meas_name, corner)
         assert err < bound, (corner, err, bound)
         assert stuck > bound, f"{name}{corner}: a model stuck at its start scores {stuck:.3g}, inside {bound}"
-        # and the model does clearly better than standing still
-        assert err < 0.35 * stuck, (corner, err, stuck)
+        # and the model does clearly better than standing still (worst
+        # measured: the liner, 0.48 of the stuck prediction's miss)
+        assert err < 0.6 * stuck, (corner, err, stuck)

@@ -277,7 +277,12 @@ def test_each_catalogued_effect_switches(truth: Truth, effect: str) -> None:
 
 def test_catalogue_covers_the_models_effects(truth: Truth) -> None:
     model = load_phys(CAR, ROOT / "data" / "params.toml")
-    assert set(model.effects()) <= set(truth.effect_names)
+    # the truth always has these as structure, never switched off: a disc
+    # resolved through its thickness with the sensor at its depth, the hub
+    # in the conduction chain, a patch that follows load and pressure
+    structural = {"disc_surface", "disc_sensor", "hub_conduction", "contact_patch"}
+    assert set(model.effects()) - structural <= set(truth.effect_names)
+    assert structural <= set(model.effects())
 
 
 def test_bad_parameter_file_names_file_line_and_field(truth: Truth, tmp_path: Path) -> None:

@@ -27,6 +27,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "host"))
 
 from wheeltherm.logio import load_dbc  # noqa: E402
+from wheeltherm.codec import Frames  # noqa: E402
 from wheeltherm.replay import ECU_PATH, Source, last_tick, load_source, run_stdio  # noqa: E402
 
 MPS2_ELF = ROOT / "build" / "arm" / "mps2" / "wt_mps2_replay.elf"
@@ -45,7 +46,7 @@ def truncated(src: Source, seconds: float | None) -> Source:
     if seconds is None:
         return src
     end_us = src.t0_us + int(seconds * 1e6)
-    inputs = [f for f in src.inputs if int(round(f.timestamp * 1e6)) < end_us]
+    inputs = Frames.from_messages(f for f in src.inputs if int(round(f.timestamp * 1e6)) < end_us)
     return Source(src.path, inputs, src.measured, src.t0_us)
 
 
