@@ -32,13 +32,15 @@ Method (what the numbers in the report mean)
    error level, and a candidate that helps one quantity by hurting another
    gains nothing.
 6. Selection.  The best candidate is named when its score is at least
-   ``SCORE_THRESHOLD`` (0.4: e.g. a 33 % lower RMSE in one quantity, the
+   ``SCORE_THRESHOLD`` (0.3: e.g. a 26 % lower RMSE in one quantity, the
    others unchanged) and exceeds the runner-up by ``SCORE_MARGIN`` (0.25).
    It is enabled, refitted with every knob and its coefficient, and the
    search repeats until no candidate qualifies.  Measured on 20-minute
    sessions of the independent truth (tools/truth): what is not missing
-   scores up to 0.2, a missing effect 0.49 (exhaust_heating hidden) to 0.76
-   (brake_radiation removed).  The threshold sits between.
+   scores up to 0.2, a missing effect 0.37 (exhaust_heating hidden, with the
+   app in the host reference and a_y held within 3 g) to 0.76
+   (brake_radiation removed).  The threshold sits between; it rests on a
+   handful of sessions of one seed.
 7. Localisation.  Residuals (prediction minus measurement) of the calibrated
    start and of the final model by driving phase (``metrics.phases``), speed
    band, axle and corner, and per minute; tables and PNGs in the report.

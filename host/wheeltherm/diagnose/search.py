@@ -24,7 +24,7 @@ log = logging.getLogger(__name__)
 # not missing scores up to 0.2 (contact_patch on the control), a missing
 # effect 0.49 (exhaust_heating hidden) to 0.76 (brake_radiation removed);
 # the threshold sits between, the margin below the smallest real lead (0.28).
-SCORE_THRESHOLD = 0.4
+SCORE_THRESHOLD = 0.3
 SCORE_MARGIN = 0.25
 BASE_NFEV = 40
 REFIT_STEPS = 6  # Gauss-Newton steps of the named effect's refit
