@@ -235,13 +235,13 @@ static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
      * 002 eq 4's layering applied to the disc's Fourier diffusion); the core
      * keeps the rest of the disc's heat capacity.  Node centres are at half
      * the layer depth and at half the cheek: G = k A_rub / ((cheek - d) / 2). */
-    need_positive(c, "brake.surf_layer_mm", b->surf_m);
-    need_positive(c, "brake.disc_rub_area_cm2", b->rub_m2);
-    if (!(b->cheek_m > b->surf_m)) { fail(c, "brake.cheek_mm", b->cheek_m * 1000.0, "must exceed surf_layer_mm"); }
+    need_positive(c, brake_key(b, "surf_layer_mm", k, sizeof k), b->surf_m * 1000.0);
+    need_positive(c, brake_key(b, "disc_rub_area_cm2", k, sizeof k), b->rub_m2 * 1e4);
+    if (!(b->cheek_m > b->surf_m)) { fail(c, brake_key(b, "cheek_mm", k, sizeof k), b->cheek_m * 1000.0, "must exceed surf_layer_mm"); }
     const double c_total = b->m_disc * b->cp;
     const double c_surf = b->rho_disc * b->cp * b->rub_m2 * b->surf_m;
     if (!(c_surf < 0.5 * c_total)) {
-        fail(c, "brake.surf_layer_mm", b->surf_m * 1000.0, "surface layer heavier than half the disc");
+        fail(c, brake_key(b, "surf_layer_mm", k, sizeof k), b->surf_m * 1000.0, "surface layer heavier than half the disc");
     }
     const double half_gap_m = 0.5 * (b->cheek_m - b->surf_m);
     o->g_disc_surf_core[axle] = b->k_disc * b->rub_m2 / half_gap_m;
@@ -249,46 +249,47 @@ static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
     o->gain_disc_core[axle] = DT_S / (c_total - c_surf);
     o->conv_face_frac[axle] = fmin(1.0, b->rub_m2 / b->a_disc);
     const double g_rad_amb_max = 4.0 * SIGMA_W_M2K4 * b->e_disc * b->rad_amb_m2 * 1e9;
-    need_node(c, "disc surface layer (brake.surf_layer_mm)", o->gain_disc_surf[axle],
+    need_node(c, brake_key(b, "surf_layer_mm", k, sizeof k), o->gain_disc_surf[axle],
               o->g_disc_surf_core[axle] + g_conv_max + g_rad_max + g_rad_amb_max);
-    need_node(c, "disc core", o->gain_disc_core[axle],
+    need_node(c, brake_key(b, "disc_mass_kg * disc_cp_j_kgk (core)", k, sizeof k), o->gain_disc_core[axle],
               o->g_disc_surf_core[axle] + g_conv_max + b->k_cond + b->hub_g);
 
     /* disc_sensor: a thermocouple at sensor_depth_mm reads the linear
      * interpolation between the two node centres, through a first-order lag */
     o->sensor_core_weight[axle] = fmin(1.0, fmax(0.0, (b->sensor_m - 0.5 * b->surf_m) / half_gap_m));
     if (!(b->sensor_m >= 0.0 && b->sensor_m <= b->cheek_m)) {
-        fail(c, "brake.sensor_depth_mm", b->sensor_m * 1000.0, "must be within [0, cheek_mm]");
+        fail(c, brake_key(b, "sensor_depth_mm", k, sizeof k), b->sensor_m * 1000.0, "must be within [0, cheek_mm]");
     }
-    if (!(b->sensor_tau_s >= 0.05)) { fail(c, "brake.sensor_tau_s", b->sensor_tau_s, "must be >= 0.05 s"); }
+    if (!(b->sensor_tau_s >= 0.05)) { fail(c, brake_key(b, "sensor_tau_s", k, sizeof k), b->sensor_tau_s, "must be >= 0.05 s"); }
     o->g_disc_sensor[0] = DISC_SENSOR_G_W_K;
     o->gain_disc_sensor[axle] = DT_S / (b->sensor_tau_s * DISC_SENSOR_G_W_K);
+    /* the junction is a node of DISC_SENSOR_G_W_K: its gain must fit the fixed build too */
+    need_node(c, brake_key(b, "sensor_tau_s", k, sizeof k), o->gain_disc_sensor[axle], DISC_SENSOR_G_W_K);
 
     /* disc_ambient_radiation: the exposed faces to the surroundings at T_air,
      * eq 8 with the surroundings a black body: 1/k_geom = eps * A */
-    need_fraction(c, "brake.disc_emissivity", b->e_disc);
-    if (!(b->rad_amb_m2 >= 0.0)) { fail(c, "brake.rad_ambient_area_m2", b->rad_amb_m2, "must be >= 0"); }
+    if (!(b->rad_amb_m2 >= 0.0)) { fail(c, brake_key(b, "rad_ambient_area_m2", k, sizeof k), b->rad_amb_m2, "must be >= 0"); }
     o->rad_disc_amb[axle] = SIGMA_W_M2K4 * b->e_disc * b->rad_amb_m2 * TWO_POW_40;
 
     /* hub_conduction: hub and bell as one node between disc, air and rim */
-    need_positive(c, "brake.hub_mass_kg", b->hub_kg);
-    need_positive(c, "brake.hub_cp_j_kgk", b->hub_cp);
-    if (!(b->hub_g >= 0.0 && b->hub_air >= 0.0 && b->hub_rim >= 0.0)) {
-        fail(c, "brake.hub_g_w_k / hub_air_w_k / hub_rim_w_k", fmin(b->hub_g, fmin(b->hub_air, b->hub_rim)), "must be >= 0");
-    }
+    need_positive(c, brake_key(b, "hub_mass_kg", k, sizeof k), b->hub_kg);
+    need_positive(c, brake_key(b, "hub_cp_j_kgk", k, sizeof k), b->hub_cp);
+    if (!(b->hub_g >= 0.0)) { fail(c, brake_key(b, "hub_g_w_k", k, sizeof k), b->hub_g, "must be >= 0"); }
+    if (!(b->hub_air >= 0.0)) { fail(c, brake_key(b, "hub_air_w_k", k, sizeof k), b->hub_air, "must be >= 0"); }
+    if (!(b->hub_rim >= 0.0)) { fail(c, brake_key(b, "hub_rim_w_k", k, sizeof k), b->hub_rim, "must be >= 0"); }
     o->gain_hub[axle] = DT_S / (b->hub_kg * b->hub_cp);
     o->g_disc_hub[axle] = b->hub_g;
     o->g_hub_air[axle] = b->hub_air;
     o->g_hub_rim[axle] = b->hub_rim;
-    need_node(c, "hub (brake.hub_mass_kg)", o->gain_hub[axle], b->hub_g + b->hub_air + b->hub_rim);
+    need_node(c, brake_key(b, "hub_mass_kg * hub_cp_j_kgk", k, sizeof k), o->gain_hub[axle], b->hub_g + b->hub_air + b->hub_rim);
 
     /* duct_air_heating: the air that cooled the disc passes the rim */
-    need_fraction(c, "brake.duct_to_rim_frac", b->duct_frac);
+    need_fraction(c, brake_key(b, "duct_to_rim_frac", k, sizeof k), b->duct_frac);
     o->duct_to_rim[axle] = b->duct_frac;
 
     /* pad_mu_temperature: mu / mu_0 = 1 + k (T_face - 293.15 K) / 100 K (P1) */
     if (!(b->mu_per_100k >= -0.5 && b->mu_per_100k <= 0.5)) {
-        fail(c, "brake.pad_mu_per_100k", b->mu_per_100k, "must be within [-0.5, 0.5]");
+        fail(c, brake_key(b, "pad_mu_per_100k", k, sizeof k), b->mu_per_100k, "must be within [-0.5, 0.5]");
     }
     o->pad_mu_per_100k[axle] = b->mu_per_100k;
 }

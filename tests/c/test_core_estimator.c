@@ -286,14 +286,19 @@ static void test_loads_per_corner(void **state)
     /* downforce at 50 m/s is hundreds of newtons, and more at the rear */
     assert_true(xd(M.corner[WT_RL].loads.fz_n) - (xd(P.fz_static_n[1]) + 4.0 * xd(P.fz_per_ax[1]) - 6.0 * xd(P.fz_per_ay[1])) > 800.0);
     /* a lateral load transfer beyond the static load: the inner wheel's body
-     * load stops at zero, the downforce still pushes */
+     * load stops at zero, the downforce still pushes; the estimator holds
+     * a_y within 3 g (29.42 m/s^2), so 40 m/s^2 loads the outer wheel as 3 g */
     IN.a_lat_ms2 = dx(40.0);
     IN.a_long_ms2 = 0;
     wt_model_step(&M, &IN);
+    near("a_y held at 3 g", xd(M.a_y_ms2), 29.42, 1e-4);
     near("Fz inner, unloaded", xd(M.corner[WT_FL].loads.fz_n), xd(P.fz_aero_per_v2[0]) * vx * vx, TOL_N);
     near("Fy inner, unloaded", xd(M.corner[WT_FL].loads.fy_n), 0.0, TOL_N);
     near("Fz outer", xd(M.corner[WT_RR].loads.fz_n),
-         xd(P.fz_static_n[1]) + 40.0 * xd(P.fz_per_ay[1]) + xd(P.fz_aero_per_v2[1]) * vx * vx, TOL_N);
+         xd(P.fz_static_n[1]) + xd(M.a_y_ms2) * xd(P.fz_per_ay[1]) + xd(P.fz_aero_per_v2[1]) * vx * vx, TOL_N);
+    IN.a_lat_ms2 = dx(-40.0);
+    wt_model_step(&M, &IN);
+    near("a_y held at -3 g", xd(M.a_y_ms2), -29.42, 1e-4);
 }
 
 /* Fx: minus brake torque over the radius, plus the drive share when accelerating. */
