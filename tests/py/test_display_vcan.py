@@ -21,7 +21,7 @@ from display_frames import DBC, ManualClock, tick
 from test_display import CAR, WAIT_S, check_shown
 from test_replay import slice_csv
 
-from wheeltherm import cli, replay
+from wheeltherm import backends, cli, replay
 from wheeltherm.display import feed as feed_mod
 from wheeltherm.display import open_bus
 from wheeltherm.display.app import DisplayApp
@@ -75,14 +75,14 @@ def test_display_shows_the_firmware_outputs_of_a_replay(sample: Session, tmp_pat
     async def body() -> None:
         async with app.run_test(size=(130, 44)) as pilot:
             with can.Bus(interface="socketcan", channel="vcan0") as bus:
-                replay._deep_receive_queue(bus)
+                backends._deep_receive_queue(bus)
                 ecu = replay.Ecu("vcan0", sync=True)
                 on_bus = 0  # every frame the display should have seen
                 try:
                     for k in range(last + 1):
                         clock.t = k * replay.TICK_US / 1e6
                         for f in by_tick.get(k, ()):
-                            bus.send(replay._wire(f))
+                            bus.send(backends._wire(f))
                         bus.send(SYNC)
                         on_bus += len(by_tick.get(k, ())) + 1
                         while True:
