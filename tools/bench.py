@@ -164,9 +164,10 @@ def display_bench(seconds: float = 20.0) -> dict:
 
 def fuzz_bench(seconds: int = 10) -> dict:
     """libFuzzer executions per second of each harness (tests/fuzz), from its corpus."""
-    subprocess.run(["make", "-s", "build/fuzz/fuzz_app", "build/fuzz/fuzz_candump"], check=True, cwd=REPO)
+    names = ("app", "candump", "stdio")
+    subprocess.run(["make", "-s"] + [f"build/fuzz/fuzz_{n}" for n in names], check=True, cwd=REPO)
     result: dict = {}
-    for name in ("app", "candump"):
+    for name in names:
         with tempfile.TemporaryDirectory(dir=REPO / "build") as tmp:
             out = subprocess.run([str(REPO / "build" / "fuzz" / f"fuzz_{name}"), f"-max_total_time={seconds}",
                                   "-print_final_stats=1", f"-artifact_prefix={tmp}/", tmp,

@@ -363,12 +363,6 @@ static wt_tk_t tk_from_ck(int32_t centi_deg_c) { return wt_tk_from_x(WT_X_RATIO(
  * Returns nonzero when one had to be held. */
 /* The brake's nodes run to the disc's limit; the rest (rim, tyre, gas,
  * sensors of the tyre) to the tyre's. */
-static int is_brake_node(int n)
-{
-    return (n == WT_NODE_DISC) || (n == WT_NODE_DISC_SURF) || (n == WT_NODE_DISC_SENSOR) ||
-           (n == WT_NODE_HUB);
-}
-
 static int bound_states(wt_model_t *m)
 {
     const wt_tk_t lo = tk_from_ck(WT_APP_T_MIN_CK);
@@ -380,7 +374,7 @@ static int bound_states(wt_model_t *m)
         wt_corner_state_t *s = &m->corner[c];
         if (!s->started) { continue; }
         for (n = 0; n < WT_NODES; n++) {
-            const wt_tk_t hi = is_brake_node(n) ? hi_disc : hi_tyre;
+            const wt_tk_t hi = ((WT_BRAKE_NODES & WT_NODE_BIT(n)) != 0u) ? hi_disc : hi_tyre;
             if (!(s->t_node[n] >= lo)) { s->t_node[n] = lo; held = 1; }  /* also NaN, double build */
             if (s->t_node[n] > hi) { s->t_node[n] = hi; held = 1; }
         }

@@ -49,6 +49,16 @@ enum wt_node {
     WT_NODES
 };
 
+/*
+ * The nodes on the brake side of the wheel (disc, its layers, its sensor,
+ * the hub), which run far hotter than the tyre's: a bit per node, so a
+ * caller that bounds temperatures (the app) takes each node's class from the
+ * core instead of listing nodes by name.  A new node belongs to one side.
+ */
+#define WT_NODE_BIT(n) (1u << (unsigned)(n))
+#define WT_BRAKE_NODES (WT_NODE_BIT(WT_NODE_DISC) | WT_NODE_BIT(WT_NODE_DISC_SURF) | \
+                        WT_NODE_BIT(WT_NODE_HUB) | WT_NODE_BIT(WT_NODE_DISC_SENSOR))
+
 /* Inputs of one tick, in model units. */
 typedef struct {
     wt_x_t omega_rad_s[WT_CORNERS];

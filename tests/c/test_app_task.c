@@ -922,6 +922,31 @@ static void test_disc_held_at_physical_bound(void **state)
     }
 }
 
+/* Every node of a started corner forced far past any bound: each is held at
+ * its own side's maximum (WT_BRAKE_NODES from the core: disc side up to the
+ * disc's, tyre side up to the tyre's), flagged Bounded, DEGRADED. */
+static void test_each_node_held_at_its_own_bound(void **state)
+{
+    const wt_tk_t hi_disc = wt_tk_from_x(WT_X_RATIO(WT_APP_T_DISC_MAX_CK + 27315, 100));
+    const wt_tk_t hi_tyre = wt_tk_from_x(WT_X_RATIO(WT_APP_T_TYRE_MAX_CK + 27315, 100));
+    int n;
+    (void)state;
+    tick(0);
+    drive(0, 200);
+    for (n = 0; n < WT_NODES; n++) { s_app.model.corner[WT_RL].t_node[n] = hi_disc + hi_disc / 2; }
+    car_fast(200);
+    tick(210);
+    for (n = 0; n < WT_NODES; n++) {
+        const int brake = (WT_BRAKE_NODES & WT_NODE_BIT(n)) != 0u;
+        assert_true(s_app.model.corner[WT_RL].t_node[n] == (brake ? hi_disc : hi_tyre));
+    }
+    /* the brake side, by hand: a node moved to the wrong side fails here */
+    assert_true(WT_BRAKE_NODES == (WT_NODE_BIT(WT_NODE_DISC) | WT_NODE_BIT(WT_NODE_DISC_SURF) |
+                                   WT_NODE_BIT(WT_NODE_HUB) | WT_NODE_BIT(WT_NODE_DISC_SENSOR)));
+    assert_int_equal(status().bounded, 1);
+    assert_int_equal(status().model_state, MS_DEGRADED);
+}
+
 /* Wheels missing for a second, then 400 rad/s at once (an ECU booting in a
  * moving car): the estimator restarts, no acceleration spike. */
 static void test_boot_in_a_moving_car(void **state)
@@ -998,6 +1023,7 @@ int main(void)
         cmocka_unit_test_setup(test_tpms_not_available_is_a_fault, setup),
         cmocka_unit_test_setup(test_implausible_wheels_rejected, setup),
         cmocka_unit_test_setup(test_disc_held_at_physical_bound, setup),
+        cmocka_unit_test_setup(test_each_node_held_at_its_own_bound, setup),
         cmocka_unit_test_setup(test_boot_in_a_moving_car, setup),
         cmocka_unit_test_setup(test_send_failures_counted, setup),
         cmocka_unit_test_setup(test_time_jump_bounded, setup),
