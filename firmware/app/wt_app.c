@@ -15,6 +15,7 @@
 #define MS_WAIT_TPMS ((uint8_t)WHEELTHERM_CAN_STATUS_MODEL_STATE_WAIT_TPMS_CHOICE)
 #define MS_RUNNING   ((uint8_t)WHEELTHERM_CAN_STATUS_MODEL_STATE_RUNNING_CHOICE)
 #define MS_DEGRADED  ((uint8_t)WHEELTHERM_CAN_STATUS_MODEL_STATE_DEGRADED_CHOICE)
+#define MS_DEFAULT_PARAMS ((uint8_t)WHEELTHERM_CAN_STATUS_MODEL_STATE_DEFAULT_PARAMS_CHOICE)
 
 #define TPMS_OK          WHEELTHERM_CAN_TPMS_FL_TPMS_STATUS_FL_OK_CHOICE
 #define TPMS_LOW_BATTERY WHEELTHERM_CAN_TPMS_FL_TPMS_STATUS_FL_LOW_BATTERY_CHOICE
@@ -45,6 +46,8 @@ void wt_app_init(wt_app_t *app, const wt_params_t *params, wt_port_t *port)
 }
 
 void wt_app_note_outage(wt_app_t *app) { app->count.outages++; }
+
+void wt_app_note_default_params(wt_app_t *app) { app->default_params = 1u; }
 
 static void mark_rx(wt_app_t *app, int id, uint32_t now_ms)
 {
@@ -391,6 +394,7 @@ static uint8_t model_state(const wt_app_t *app, const uint8_t st[WT_IN_COUNT])
     uint8_t degraded = (uint8_t)(app->wheels_implausible || app->bounded);
     size_t i;
     int c;
+    if (app->default_params) { return MS_DEFAULT_PARAMS; }   /* a configuration fault: shown from boot */
     for (c = 0; c < WT_CORNERS; c++) {
         if (!app->model.corner[c].started) { return MS_WAIT_TPMS; }
         if (app->tpms[c].fallback) { degraded = 1u; }

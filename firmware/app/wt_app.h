@@ -169,6 +169,7 @@ typedef struct {
     uint8_t have_tick;
     uint8_t wheels_implausible;         /* the latest wheel frame was */
     uint8_t wheels_were_valid;          /* at the previous step */
+    uint8_t default_params;             /* wt_app_note_default_params() was called */
     uint8_t alive[WT_APP_FRAMES_PER_TICK];
     wt_app_counters_t count;
     /* What the last tick did (tests, the host reference): */
@@ -190,5 +191,12 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms);
 
 /* The bus went away (link down, bus-off, controller restart). */
 void wt_app_note_outage(wt_app_t *app);
+
+/* The port's stored parameter table failed its check and the app was
+ * initialised with the built-in defaults: from now on (until wt_app_init)
+ * Status says ModelState DEFAULT_PARAMS, from the first tick (a configuration
+ * fault to see at boot, before any input arrives); the inputs' own states
+ * still show in their fields. */
+void wt_app_note_default_params(wt_app_t *app);
 
 #endif /* WT_APP_H */

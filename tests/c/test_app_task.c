@@ -18,7 +18,7 @@
 #include "wt_model.h"
 
 enum { ST_OK = 0, ST_STALE = 1, ST_CLAMPED = 2, ST_MISSING = 3 };
-enum { MS_WAIT_TPMS = 0, MS_RUNNING = 1, MS_DEGRADED = 2 };
+enum { MS_WAIT_TPMS = 0, MS_RUNNING = 1, MS_DEGRADED = 2, MS_DEFAULT_PARAMS = 3 };
 
 #define MAX_SENT 32
 typedef struct {
@@ -947,6 +947,25 @@ static void test_each_node_held_at_its_own_bound(void **state)
     assert_int_equal(status().model_state, MS_DEGRADED);
 }
 
+/* A port whose stored parameters failed their check says so: ModelState
+ * DEFAULT_PARAMS from the first tick, before any input, and while the model
+ * runs; the inputs' states still show; wt_app_init clears it. */
+static void test_default_params_shown_from_boot(void **state)
+{
+    (void)state;
+    wt_app_note_default_params(&s_app);
+    tick(0);
+    assert_int_equal(status().model_state, MS_DEFAULT_PARAMS);
+    assert_int_equal(status().st_tpms_fl, ST_MISSING);
+    drive(0, 6000);
+    assert_true(s_app.model.corner[WT_FL].started && s_app.model.corner[WT_RR].started);
+    assert_int_equal(status().model_state, MS_DEFAULT_PARAMS);
+    assert_int_equal(status().st_tpms_fl, ST_OK);
+    wt_app_init(&s_app, &wt_params_default, NULL);
+    tick(0);
+    assert_int_equal(status().model_state, MS_WAIT_TPMS);
+}
+
 /* Wheels missing for a second, then 400 rad/s at once (an ECU booting in a
  * moving car): the estimator restarts, no acceleration spike. */
 static void test_boot_in_a_moving_car(void **state)
@@ -1024,6 +1043,7 @@ int main(void)
         cmocka_unit_test_setup(test_implausible_wheels_rejected, setup),
         cmocka_unit_test_setup(test_disc_held_at_physical_bound, setup),
         cmocka_unit_test_setup(test_each_node_held_at_its_own_bound, setup),
+        cmocka_unit_test_setup(test_default_params_shown_from_boot, setup),
         cmocka_unit_test_setup(test_boot_in_a_moving_car, setup),
         cmocka_unit_test_setup(test_send_failures_counted, setup),
         cmocka_unit_test_setup(test_time_jump_bounded, setup),

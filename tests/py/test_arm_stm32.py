@@ -26,6 +26,7 @@ import sys
 import time
 from pathlib import Path
 
+import cantools
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -33,6 +34,7 @@ ELF = ROOT / "build" / "arm" / "stm32f4" / "wheeltherm-stm32f4.elf"
 HANG_ELF = ROOT / "build" / "arm" / "stm32f4" / "test" / "wheeltherm-stm32f4-hang.elf"
 HEADER = ROOT / "firmware" / "ports" / "stm32f4" / "wt_stm32.h"
 PARAMS_CRC = ROOT / "tools" / "arm" / "params_crc.py"
+DBC = ROOT / "dbc" / "wheeltherm.dbc"
 WAIT_S = 180  # a bound on waiting for the guest, not a timing assertion
 
 
@@ -199,6 +201,12 @@ def test_watchdog_not_reloaded_while_the_task_hangs(board) -> None:
     assert iwdg_writes(b.log).count((0x0, 0xAAAA)) == 51   # the one at start, then one per tick
 
 
+def last_status(d: dict[str, int]) -> dict:
+    """The Status frame the firmware last sent, decoded with cantools from the DBC."""
+    data = d["status_lo"].to_bytes(4, "little") + d["status_hi"].to_bytes(4, "little")
+    return cantools.database.load_file(str(DBC)).decode_message("Status", data, decode_choices=True)
+
+
 @pytest.mark.parametrize("change, source, uses_sector", [
     ((), "WT_PARAMS_FLASH", True),
     (("--corrupt",), "WT_PARAMS_DEFAULTS_BAD_CRC", False),
@@ -214,6 +222,10 @@ def test_parameter_sector_crc_and_fallback(board, tmp_path: Path, change: tuple[
     params_ptr = b.words(b.sym["s_app"], 1)[0]   # wt_app_t.params, its first member
     expect = b.sym["wt_stm32_params_sector_table"] if uses_sector else b.sym["wt_params_default"]
     assert params_ptr == expect
+    # ... and the Status frame says so (no input on this bus-less board: TPMS missing)
+    status = last_status(d)
+    assert str(status["ModelState"]) == ("WAIT_TPMS" if uses_sector else "DEFAULT_PARAMS")
+    assert str(status["stTpmsFL"]) == "MISSING"
 
 
 def test_linked_crc_is_zlib_crc32_of_the_sector(tmp_path: Path) -> None:

@@ -44,6 +44,8 @@ typedef struct {
     uint32_t can_bus_off_events;
     uint32_t wdt_reloads;
     uint32_t stack_peak_bytes;   /* deepest stack use seen (painted stack, checked once a second) */
+    uint32_t status_lo;          /* the last Status frame the app sent, bytes 0-3 little-endian, */
+    uint32_t status_hi;          /* and 4-7: what the ECU says, readable with no bus */
 } wt_stm32_diag_t;
 
 extern volatile wt_stm32_diag_t wt_stm32_diag;

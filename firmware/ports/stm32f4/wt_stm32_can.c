@@ -227,6 +227,19 @@ void wt_stm32_can_sce_irq(void)
     CAN1->MSR = CAN_MSR_ERRI;                      /* rc_w1 */
 }
 
+static uint32_t le32(const uint8_t *b)
+{
+    return (uint32_t)b[0] | ((uint32_t)b[1] << 8) | ((uint32_t)b[2] << 16) | ((uint32_t)b[3] << 24);
+}
+
+/* Kept whether or not the bus takes it: with no bus (or none yet) the
+ * ECU's own verdict is still readable over the debug port. */
+static void keep_status(const uint8_t *data)
+{
+    wt_stm32_diag.status_lo = le32(data);
+    wt_stm32_diag.status_hi = le32(data + 4);
+}
+
 static int can_down(void)
 {
     const uint32_t st = wt_stm32_diag.can_state;
@@ -242,6 +255,7 @@ wt_port_rc_t wt_port_send(wt_port_t *port, uint32_t id, const uint8_t *data, uin
         wt_stm32_diag.can_tx_dropped++;
         return WT_PORT_ERROR;
     }
+    if (id == WHEELTHERM_CAN_STATUS_FRAME_ID && len == 8u) { keep_status(data); }
     if (can_down()) {
         wt_stm32_diag.can_tx_dropped++;
         return WT_PORT_DOWN;

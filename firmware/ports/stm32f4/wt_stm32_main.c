@@ -79,6 +79,7 @@ int main(void)
     wt_stm32_diag.params_source = params_source;
     wt_stm32_can_init(WT_STM32_APB1_HZ(hclk_hz));
     wt_app_init(&s_app, params, wt_stm32_can_port());
+    if (params_source != (uint32_t)WT_PARAMS_FLASH) { wt_app_note_default_params(&s_app); }
     wt_stm32_wdt_start();
     wt_stm32_tick_start(hclk_hz);
 
