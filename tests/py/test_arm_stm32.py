@@ -69,12 +69,18 @@ class Board:
             cmd += ["-d", "unimp,guest_errors", "-D", str(self.log)]
         self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         deadline = time.monotonic() + WAIT_S
-        while not self.sock_path.exists():
+        # QEMU binds the socket (the file appears) before it listens: under
+        # load a connect can come in between and be refused; try again
+        while True:
             assert self.proc.poll() is None, self.proc.stderr.read().decode() if self.proc.stderr else ""
             assert time.monotonic() < deadline, "QEMU did not open its QMP socket"
-            time.sleep(0.05)
-        self.sock = socket.socket(socket.AF_UNIX)
-        self.sock.connect(str(self.sock_path))
+            self.sock = socket.socket(socket.AF_UNIX)
+            try:
+                self.sock.connect(str(self.sock_path))
+                break
+            except (FileNotFoundError, ConnectionRefusedError):
+                self.sock.close()
+                time.sleep(0.05)
         self.buf = b""
         self._reply()  # greeting
         self._cmd({"execute": "qmp_capabilities"})
