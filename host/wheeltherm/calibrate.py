@@ -5,7 +5,13 @@ takes; every evaluation then compiles a parameter set (wt_params_compile,
 which also rejects unphysical values) and runs the reference build of
 firmware/core over it at 10 ms.  Only the comparison is decimated: the
 residuals are taken every ``sample_period_s`` (default 0.5 s, twice the
-TPMS rate), where the measured channel has a value.
+TPMS rate), where the measured channel has a value, and the core returns
+only the ticks of that grid (``wt_hl_run_every``: the same values).
+
+Evaluations run side by side (``wheeltherm.parallel``): the columns of the
+finite-difference Jacobian on ``workers`` threads (the core releases the
+GIL), BLAS on one thread.  A parameter set run before over the same ticks is
+not run again (``RUN_CACHE`` runs kept).
 
 Residuals are normalised per channel (``Channel.scale``): by the channel's
 spread over the fit part at first, and by ``normalise_by(start)`` by the
@@ -34,6 +40,7 @@ from __future__ import annotations
 
 import logging
 import math
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +50,7 @@ from .core import CORNERS, Model, library, model_to_csv_units
 from .errors import WheelthermError
 from .effects import KnobSpace
 from .inputs import TPMS_OK_STATUS, raw_input_matrix
+from .parallel import Evaluations, single_threaded_blas
 from .params import Phys
 from .session import Session
 
@@ -60,6 +68,7 @@ ACCURACY: dict[str, float] = {"pTyre": 0.005, "TTyreGas": 0.5, "TLiner": 1.0, "T
 BAD_POINT = 1e3  # residual of a parameter set the core refuses to compile
 UNDETERMINED_REL = 0.5   # relative 1-sigma above which a knob is "not determined"
 RANK_TOL = 1e-3          # singular value / largest below which a direction is unobserved
+RUN_CACHE = 16           # runs kept by Problem.run
 
 
 @dataclass
@@ -181,8 +190,10 @@ class Problem:
     """One session made ready for many model runs."""
 
     def __init__(self, session: Session, *, fit_fraction: float = 0.6,
-                 sample_period_s: float = 0.5) -> None:
+                 sample_period_s: float = 0.5, workers: int | None = None,
+                 sampled_runs: bool = True) -> None:
         self.session = session
+        self.workers = workers  # threads of the Jacobian's evaluations (None: parallel.default_workers)
         self.lib = library("ref")
         self.raw = raw_input_matrix(session, self.lib.in_names)
         self.n = len(session)
@@ -191,6 +202,10 @@ class Problem:
         self.col = {name: i for i, name in enumerate(self.lib.out_names)}
         step = max(1, int(round(sample_period_s / float(np.median(np.diff(session.time[:1000]))))))
         grid_idx = np.arange(0, self.n, step)
+        # the core returns every `every`-th tick: the sample grid (1: every tick)
+        self.every = step if sampled_runs else 1
+        self._runs: dict[tuple[bytes, int | None], np.ndarray | None] = {}
+        self._runs_lock = threading.Lock()
         self.channels: list[Channel] = []
         for quantity in QUANTITIES:
             for c, corner in enumerate(CORNERS):
@@ -217,12 +232,25 @@ class Problem:
         return [ch.name for ch in self.channels]
 
     def run(self, phys: Phys, upto: int | None = None) -> np.ndarray | None:
+        """The core over the first ``upto`` ticks (all: None), at the sample
+        grid's ticks (row j is tick j * ``every``); None if the parameter set
+        does not compile.  Callers do not modify the array (it may be cached)."""
         try:
             model = Model(phys, "ref")
         except WheelthermError:
             return None
+        key = (bytes(model.compiled), upto)
+        with self._runs_lock:
+            if key in self._runs:
+                return self._runs[key]
         raw = self.raw if upto is None else self.raw[:upto]
-        return model.run_raw(raw)
+        out = model.run_raw(raw, self.every)
+        out.flags.writeable = False
+        with self._runs_lock:
+            self._runs[key] = out
+            while len(self._runs) > RUN_CACHE:
+                del self._runs[next(iter(self._runs))]
+        return out
 
     def predictions(self, out: np.ndarray) -> dict[str, np.ndarray]:
         return {ch.name: self.predictions_of(out, ch) for ch in self.channels}
@@ -242,7 +270,8 @@ class Problem:
 
     def predictions_of(self, out: np.ndarray, ch: Channel) -> np.ndarray:
         """Predicted values at the channel's samples (NaN before its corner started)."""
-        idx = ch.idx[ch.idx < out.shape[0]]
+        rows = ch.idx // self.every
+        idx = rows[rows < out.shape[0]]
         v = model_to_csv_units(QUANTITIES[ch.quantity], out[idx, ch.corner, self.col[QUANTITIES[ch.quantity]]])
         v[out[idx, ch.corner, self.col["started"]] <= 0] = np.nan
         return v
@@ -280,14 +309,15 @@ class Problem:
         def fun(theta: np.ndarray) -> np.ndarray:
             return self.residuals(self.run(space.phys(theta), self.n_fit))
 
-        res = least_squares(fun, theta0, bounds=(space.lo - 1e-12, space.hi + 1e-12),
-                            method="trf", diff_step=1e-2, x_scale=1.0, ftol=1e-4, xtol=1e-4,
-                            max_nfev=max_nfev)
-        values = space.values(res.x)
-        phys = space.phys(res.x)
-        est = None
-        if with_uncertainty and np.all(np.isfinite(res.jac)):
-            est = estimates(space, res.x, np.asarray(res.jac), res.fun, effective_fraction(self, res.fun))
+        with single_threaded_blas(), Evaluations(self.workers) as evaluations:
+            res = least_squares(fun, theta0, bounds=(space.lo - 1e-12, space.hi + 1e-12),
+                                method="trf", diff_step=1e-2, x_scale=1.0, ftol=1e-4, xtol=1e-4,
+                                max_nfev=max_nfev, workers=evaluations.map)
+            values = space.values(res.x)
+            phys = space.phys(res.x)
+            est = None
+            if with_uncertainty and np.all(np.isfinite(res.jac)):
+                est = estimates(space, res.x, np.asarray(res.jac), res.fun, effective_fraction(self, res.fun))
         return FitResult(values, phys, self.evaluate(phys), int(res.nfev), est,
                          np.asarray(res.jac), np.asarray(res.fun))
 
@@ -299,6 +329,11 @@ class Problem:
         within the bounds, each step halved until it lowers the cost.  ``start``
         may switch on what ``current`` lacked (a candidate effect).  The
         returned Jacobian is the one the last step used."""
+        with single_threaded_blas():
+            return self._extend(start, current, knob_names, new, iterations, with_uncertainty)
+
+    def _extend(self, start: Phys, current: FitResult, knob_names: list[str], new: str | None,
+                iterations: int, with_uncertainty: bool) -> FitResult:
         names = list(knob_names) + ([new] if new and new not in knob_names else [])
         space = KnobSpace(start, names)
         theta = space.theta(current.knobs)

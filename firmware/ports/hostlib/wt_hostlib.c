@@ -193,6 +193,25 @@ int wt_hl_run(const wt_params_t *params, const int32_t *in, int32_t n_ticks, wt_
 }
 
 typedef struct {
+    wt_hl_out_t *out;
+    int32_t every;
+} every_sink_t;
+
+static void record_every(const wt_app_t *app, int32_t k, void *ctx)
+{
+    const every_sink_t *s = ctx;
+    if (k % s->every == 0) { write_row(app, &s->out[(size_t)(k / s->every) * WT_HL_OUT_COLS]); }
+}
+
+int wt_hl_run_every(const wt_params_t *params, const int32_t *in, int32_t n_ticks, int32_t every,
+                    wt_hl_out_t *out)
+{
+    every_sink_t sink = { out, every };
+    if (out == NULL || every < 1) { return -1; }
+    return run(params, in, n_ticks, record_every, &sink);
+}
+
+typedef struct {
     wt_model_inputs_t *model_in;
     uint8_t *started_mask;
 } inputs_sink_t;

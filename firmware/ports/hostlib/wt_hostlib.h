@@ -92,6 +92,15 @@ typedef int64_t wt_hl_out_t;
 int wt_hl_run(const wt_params_t *params, const int32_t *in, int32_t n_ticks, wt_hl_out_t *out);
 
 /*
+ * The same run, recording only every `every`-th tick (0, every, 2 every ...):
+ * out holds (n_ticks + every - 1) / every rows.  A fit that compares the
+ * model with sensors on a coarser grid than 10 ms writes 1/every of the
+ * output.  Returns 0, or -1 for bad arguments (every < 1).
+ */
+int wt_hl_run_every(const wt_params_t *params, const int32_t *in, int32_t n_ticks, int32_t every,
+                    wt_hl_out_t *out);
+
+/*
  * The same run, recording instead what the model received each tick and
  * which corners had started (for the benchmark of wt_model_step alone).
  */

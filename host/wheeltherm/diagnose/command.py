@@ -1,21 +1,26 @@
 """diagnose, the verb: arguments, outputs that must not be overwritten, the
-steps in order, the console summary."""
+steps in order, the console summary.
+
+Order: the firmware check's worker is forked once the session is loaded and
+builds and replays the starting firmware while the search runs; the search's
+model runs use ``--jobs`` threads; the new firmware is built and replayed while
+the report is drawn."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import math
-import os
 import time
 from pathlib import Path
 
 from ..calibrate import Problem
 from ..errors import WheelthermError
+from ..parallel import default_workers
 from ..params import Phys, apply_toml
-from ..session import check_new, write_atomic
+from ..session import Session, check_new, write_atomic
 from .checks import check_car, check_effects, load_session
-from .firmware import run_firmware
+from .firmware import FirmwareCheck
 from .report import _num, changed_fields, params_toml, result_json, write_report
 from .search import diagnose
 
@@ -40,11 +45,26 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     start.compile()
     session = load_session(args.session)
     check_car(session, start, args.car, args.session)
-    problem = Problem(session, fit_fraction=args.fit_fraction)
+    problem = Problem(session, fit_fraction=args.fit_fraction, workers=args.jobs)
     if not problem.channels:
         raise WheelthermError(args.session, None, None,
                               "no measured channel: diagnose needs pTyre.., TTyreGas.., TLiner.. or "
                               "TDisc.. with valid values that change, in the fit and held-out parts")
+    start_toml = params_toml(start, set_by_params, set(), [
+        f"The starting parameter set of the diagnose of {args.session}."])
+    check = (FirmwareCheck(session, args.session, args.car, start_toml, problem.t_split).start()
+             if args.firmware else None)
+    try:
+        return _diagnose_and_report(args, start, set_by_params, session, problem, out_params,
+                                    start_toml, check, t_start)
+    finally:
+        if check is not None:
+            check.close()
+
+
+def _diagnose_and_report(args: argparse.Namespace, start: Phys, set_by_params: set[str],
+                         session: Session, problem: Problem, out_params: Path, start_toml: str,
+                         check: FirmwareCheck | None, t_start: float) -> int:
     d = diagnose(problem, start, workers=args.jobs)
     t_diag = time.perf_counter() - t_start
 
@@ -56,20 +76,26 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     toml_text = params_toml(d.final.phys, set_by_params, changed_fields(start, d.final.phys), header)
     write_atomic(out_params, toml_text.encode(), args.force)
     firmware = None
-    if args.firmware:
-        start_params = args.report / "start_params.toml"
-        write_atomic(start_params, params_toml(start, set_by_params, set(), [
-            f"The starting parameter set of the diagnose of {args.session}."]).encode(), args.force)
-        firmware = run_firmware(session, args.session, args.car, start_params, out_params,
-                                problem.t_split)
-    t_fw = time.perf_counter()
+    if check is not None:
+        write_atomic(args.report / "start_params.toml", start_toml.encode(), args.force)
+        check.after(out_params)
+        firmware = check.rmse  # read by the report after its plots
+    t_report = time.perf_counter()
     gaps = write_report(args.report, session, problem, d, args, firmware, args.force)
+    t_fw = time.perf_counter()
+    if check is not None:
+        firmware = check.result()
+    t_end = time.perf_counter()
     result = result_json(problem, d, gaps)
-    result["seconds"] = {"diagnose": round(t_diag, 2), "firmware": round(t_fw - t_start - t_diag, 2),
-                         "report": round(time.perf_counter() - t_fw, 2),
-                         "total": round(time.perf_counter() - t_start, 2)}
+    # report: write_report, with any wait for the firmware's RMSE it reads
+    # after its plots; firmware: the wait left after the report; the worker's
+    # own wall and CPU per build-and-replay in firmware_worker
+    result["seconds"] = {"diagnose": round(t_diag, 2), "report": round(t_fw - t_report, 2),
+                         "firmware": round(t_end - t_fw, 2), "total": round(t_end - t_start, 2)}
+    if check is not None:
+        result["seconds"]["firmware_worker"] = check.seconds
     if firmware:
-        result["firmware_rmse"] = firmware
+        result["firmware_rmse"] = dict(firmware)
     write_atomic(args.json, (json.dumps(result, indent=2) + "\n").encode(), args.force)
 
     print(f"named: {', '.join(d.named) or 'none'}  (held-out RMSE from {problem.t_split:.0f} s: "
@@ -108,7 +134,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--json", type=Path, required=True, metavar="OUT.json")
     p.add_argument("--params-out", type=Path, help="new parameter TOML (default: DIR/params.toml)")
     p.add_argument("--fit-fraction", type=float, default=0.6)
-    p.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1))
+    p.add_argument("--jobs", type=int, default=default_workers(),
+                   help="model runs side by side (threads; candidate fits in processes)")
     p.add_argument("--no-firmware", dest="firmware", action="store_false",
                    help="skip building and replaying the firmware (step 5)")
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")

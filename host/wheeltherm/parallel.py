@@ -1,0 +1,63 @@
+"""Model evaluations side by side: a thread pool for the runs of the core, and
+BLAS held to one thread while it is used.
+
+A run of the reference build (``core.CoreLibrary.run``) spends its time in C
+with the GIL released and keeps its state on its own stack, so threads of one
+process run evaluations on every core without pickling the session for a
+worker process.  The linear algebra between evaluations (QR and SVD of a
+Jacobian of some 10^4 rows) is cheap on one thread; OpenBLAS's own threads
+spin while they wait for work, and on a machine whose cores are all busy they
+cost some 25 times the CPU of the single-threaded call, and take cores from the
+evaluations.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, TypeVar
+
+from threadpoolctl import threadpool_limits
+
+T = TypeVar("T")
+
+
+def default_workers() -> int:
+    """The cores this process may use, at most 2 (the machines this runs on)."""
+    try:
+        n = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        n = os.cpu_count() or 1
+    return max(1, min(2, n))
+
+
+@contextlib.contextmanager
+def single_threaded_blas() -> Iterator[None]:
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
+
+
+class Evaluations:
+    """A map over model evaluations on ``workers`` threads (in order, like the
+    builtin ``map``); ``workers == 1`` maps in the calling thread."""
+
+    def __init__(self, workers: int | None = None) -> None:
+        self.workers = default_workers() if workers is None else max(1, workers)
+        self._pool: ThreadPoolExecutor | None = None
+
+    def __enter__(self) -> "Evaluations":
+        if self.workers > 1:
+            self._pool = ThreadPoolExecutor(max_workers=self.workers, thread_name_prefix="wt-eval")
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+
+    def map(self, fn: Callable[[Any], T], items: Iterable[Any]) -> list[T]:
+        if self._pool is None:
+            return [fn(x) for x in items]
+        return list(self._pool.map(fn, items))
