@@ -8,7 +8,8 @@ Figures (targets from issue 2 in brackets; reported met or not):
   fixed vs double, one-hour session: max |dT_liner|, |dp|  [0.05 degC, 0.5 mbar]
   replay through vcan: frames/s with --fast, real-time jitter and latency
     (wheeltherm.replay.bench_replay, inside tools/vcan-run)
-  diagnose of a 20-minute session: wall time                [< 60 s]
+  diagnose of a 20-minute session, firmware check included: wall and CPU,
+    per phase                                                [<= 15 s wall]
     (tools/bench_diagnose.py)
   Cortex-M4 under QEMU: instructions per tick, whole and core, cycles
     estimated from the instruction mix, image size/RAM/stack  [1500, 1000]

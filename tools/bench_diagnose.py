@@ -1,12 +1,18 @@
 #!/usr/bin/env python3
-"""Time a full `wheeltherm diagnose` of a 20-minute session (issue 4: < 60 s on
-the 2-core machine), print the figures and write them as JSON for
-`tools/bench.py --section diagnose=FILE`.
+"""Time a full `wheeltherm diagnose` of a 20-minute session (issue 10 item 2:
+<= 15 s on the 2-core machine, the firmware check included), print the
+figures and write them as JSON for `tools/bench.py --section diagnose=FILE`.
 
-The session (gen_session seed 21, road_conduction removed from the model) is
-generated once into build/bench/.  Figures: wall time of the whole verb
-(reading the CSV, calibration, search, report, and with --firmware the two
-firmware builds and stdio replays), the diagnose part alone, and what it named.
+The session (gen_session seed 21: the independent truth, every effect of the
+catalogue on) is generated once into build/bench/; the model starts without
+brake_radiation (``REMOVED_EFFECT``), which the truth has and diagnose names.
+(Until the move to the independent truth the bench removed road_conduction:
+on the truth's sessions the calibrated outside convection of the tyre takes
+its place, and nothing is named.)  Figures: wall and CPU time of the whole
+verb (reading the CSV, calibration, search, report, and unless --no-firmware
+the two firmware builds and stdio replays, which run beside the search and
+the report), wall and CPU per phase as the verb measures them, and what it
+named.
 
 With --fidelity (issue 7 item 5), on 20-minute sessions of the independent
 truth (tools/truth, data/truth_params.toml; the model never sees its
@@ -25,6 +31,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import subprocess
 import sys
 import tempfile
@@ -37,8 +44,15 @@ sys.path.insert(0, str(REPO / "host"))
 from wheeltherm import cli  # noqa: E402
 
 log = logging.getLogger("bench_diagnose")
+
+
+def _cpu_s() -> float:
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
 SESSION = REPO / "build" / "bench" / "diagnose_20min.csv"
-TARGET_S = 60.0
+TARGET_S = 15.0
+REMOVED_EFFECT = "brake_radiation"
 
 
 TARGETS = {"TDisc": 20.0, "TLiner": 2.0, "TTyreGas": 1.0, "pTyre": 10.0}  # degC, mbar
@@ -167,29 +181,37 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         out_json = Path(tmp) / "d.json"
         verb = ["diagnose", str(SESSION), "--car", str(REPO / "data" / "car.toml"),
-                "--params", str(REPO / "data" / "params.toml"), "--without", "road_conduction",
+                "--params", str(REPO / "data" / "params.toml"), "--without", REMOVED_EFFECT,
                 "--report", str(Path(tmp) / "report"), "--json", str(out_json)]
         if not args.firmware:
             verb.append("--no-firmware")
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), _cpu_s()
         rc = cli.main(verb)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, _cpu_s() - c0
         if rc != 0:
             return rc
         res = json.loads(out_json.read_text())
     figures = {
         "session_s": 1200,
         "wall_s": round(wall, 2),
-        "diagnose_s": res["seconds"]["diagnose"],
+        "wall_s_target": TARGET_S,
+        "wall_s_met": wall <= TARGET_S,
+        "cpu_s": round(cpu, 2),
         "firmware": args.firmware,
-        "target_s": TARGET_S,
-        "met": wall < TARGET_S,
+        "removed": REMOVED_EFFECT,
         "named": ",".join(res["named"]),
+        "named_right": res["named"][:1] == [REMOVED_EFFECT],
     }
+    for phase in ("diagnose", "report", "firmware"):
+        figures[f"{phase}_wall_s"] = res["seconds"][phase]
+        figures[f"{phase}_cpu_s"] = res["cpu_s"][phase]
+    for part, t in res["seconds"].get("firmware_worker", {}).items():
+        figures[f"firmware_{part}_wall_s"] = t["wall_s"]
+        figures[f"firmware_{part}_cpu_s"] = t["cpu_s"]
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(figures, indent=2) + "\n")
     for k, v in figures.items():
-        print(f"diagnose.{k:<12} {v}")
+        print(f"diagnose.{k:<26} {v}")
     print(f"written {args.output}")
     return 0
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import time
 from pathlib import Path
 
@@ -33,8 +34,16 @@ def _prepare_outputs(args: argparse.Namespace) -> Path:
     return out_params
 
 
+def _cpu_s() -> float:
+    """CPU of this process (every thread) and of its children waited for
+    (forked candidate fits, the firmware worker, make, the ECU)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def cmd_diagnose(args: argparse.Namespace) -> int:
     t_start = time.perf_counter()
+    c_start = _cpu_s()
     check_effects(args.without)
     out_params = _prepare_outputs(args)
     start = Phys()
@@ -56,7 +65,7 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
              if args.firmware else None)
     try:
         return _diagnose_and_report(args, start, set_by_params, session, problem, out_params,
-                                    start_toml, check, t_start)
+                                    start_toml, check, t_start, c_start)
     finally:
         if check is not None:
             check.close()
@@ -64,9 +73,10 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
 
 def _diagnose_and_report(args: argparse.Namespace, start: Phys, set_by_params: set[str],
                          session: Session, problem: Problem, out_params: Path, start_toml: str,
-                         check: FirmwareCheck | None, t_start: float) -> int:
+                         check: FirmwareCheck | None, t_start: float, c_start: float) -> int:
     d = diagnose(problem, start, workers=args.jobs)
     t_diag = time.perf_counter() - t_start
+    c_diag = _cpu_s()
 
     args.report.mkdir(parents=True, exist_ok=True)
     header = [f"Written by wheeltherm diagnose from {args.session}",
@@ -82,16 +92,21 @@ def _diagnose_and_report(args: argparse.Namespace, start: Phys, set_by_params: s
         firmware = check.rmse  # read by the report after its plots
     t_report = time.perf_counter()
     gaps = write_report(args.report, session, problem, d, args, firmware, args.force)
-    t_fw = time.perf_counter()
+    t_fw, c_report = time.perf_counter(), _cpu_s()
     if check is not None:
         firmware = check.result()
-    t_end = time.perf_counter()
+        check.close()  # the worker reaped: its CPU counts below
+    t_end, c_end = time.perf_counter(), _cpu_s()
     result = result_json(problem, d, gaps)
     # report: write_report, with any wait for the firmware's RMSE it reads
     # after its plots; firmware: the wait left after the report; the worker's
     # own wall and CPU per build-and-replay in firmware_worker
     result["seconds"] = {"diagnose": round(t_diag, 2), "report": round(t_fw - t_report, 2),
                          "firmware": round(t_end - t_fw, 2), "total": round(t_end - t_start, 2)}
+    # CPU: the firmware worker's counts once it is reaped, all of it under
+    # firmware (its own split between the two parts: firmware_worker)
+    result["cpu_s"] = {"diagnose": round(c_diag - c_start, 2), "report": round(c_report - c_diag, 2),
+                       "firmware": round(c_end - c_report, 2), "total": round(c_end - c_start, 2)}
     if check is not None:
         result["seconds"]["firmware_worker"] = check.seconds
     if firmware:
