@@ -1,0 +1,126 @@
+"""diagnose's fast path against the plain one (issue 10 item 2: results do not
+change).
+
+Fast: the core returns only the sample grid's ticks (``wt_hl_run_every``), the
+Jacobian's columns run on two threads, BLAS on one, runs are cached, the
+candidates fit in two processes.  Plain: every tick returned and indexed in
+Python, one evaluation at a time in the calling thread, as before.  On a
+session of the independent truth with brake_radiation removed from the model
+both must calibrate the same knobs to the same values, score every candidate
+the same and name the same effects.  Stated tolerance: 1e-9 relative (the same
+runs in another order; only BLAS's rounding may differ).
+
+The firmware check builds once when the new parameters compile to the
+starting table, and again when they do not.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from threadpoolctl import threadpool_info
+
+from wheeltherm.calibrate import Problem
+from wheeltherm.core import Model
+from wheeltherm.diagnose import diagnose
+from wheeltherm.diagnose.firmware import ECU, TABLE, build_firmware
+from wheeltherm.parallel import Evaluations, single_threaded_blas
+from wheeltherm.params import load_phys
+from wheeltherm.session import Session
+
+ROOT = Path(__file__).resolve().parents[2]
+CAR = ROOT / "data" / "car.toml"
+PARAMS = ROOT / "data" / "params.toml"
+TRUTH = ROOT / "data" / "truth_params.toml"
+REL = 1e-9
+
+
+def _load_generator():
+    spec = importlib.util.spec_from_file_location("gen_session", ROOT / "tools" / "gen_session.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["gen_session"] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def session() -> Session:
+    # one run at 100 % and one at 0 % blanking: about 8 minutes
+    return _load_generator().generate(None, 5, [100.0, 0.0], [], CAR, TRUTH)[0]
+
+
+@pytest.fixture(scope="module")
+def start():
+    return load_phys(CAR, PARAMS, {"effects.brake_radiation": False})
+
+
+def test_sampled_run_is_every_tick_run_at_the_grid(session: Session, start) -> None:
+    problem = Problem(session, sampled_runs=False)
+    model = Model(start, "ref")
+    n = 12345  # not a multiple of the grid
+    full = model.run_raw(problem.raw[:n])
+    for every in (7, 50):
+        sampled = model.run_raw(problem.raw[:n], every)
+        assert sampled.shape == (-(-n // every),) + full.shape[1:]
+        assert np.array_equal(sampled, full[::every])
+
+
+def test_runs_cached_and_keyed_by_the_parameters(session: Session, start) -> None:
+    problem = Problem(session)
+    a = problem.run(start, problem.n_fit)
+    assert problem.run(start.copy(), problem.n_fit) is a
+    other = start.copy()
+    other["brake.front.pad_mu"] = float(start["brake.front.pad_mu"]) * 1.1
+    b = problem.run(other, problem.n_fit)
+    assert b is not a and not np.array_equal(a, b)
+    assert problem.run(start) is not a and problem.run(start).shape[0] > a.shape[0]
+
+
+def test_evaluations_in_order_and_blas_held_to_one_thread() -> None:
+    with Evaluations(2) as ev:
+        assert ev.map(lambda x: x * x, range(20)) == [x * x for x in range(20)]
+    with single_threaded_blas():
+        blas = [i for i in threadpool_info() if i["user_api"] == "blas"]
+        assert blas and all(i["num_threads"] == 1 for i in blas)
+
+
+def test_fast_diagnosis_is_the_plain_one(session: Session, start) -> None:
+    plain = Problem(session, sampled_runs=False, workers=1)
+    fast = Problem(session, workers=2)
+    d_plain = diagnose(plain, start, workers=1)
+    d_fast = diagnose(fast, start, workers=2)
+    assert d_fast.named == d_plain.named
+    assert d_fast.baseline.nfev == d_plain.baseline.nfev
+    for a, b in ((d_fast.baseline, d_plain.baseline), (d_fast.final, d_plain.final)):
+        assert a.knobs.keys() == b.knobs.keys()
+        for k in a.knobs:
+            assert a.knobs[k] == pytest.approx(b.knobs[k], rel=REL), k
+        for ch, v in b.evaluation.rmse_test.items():
+            assert a.evaluation.rmse_test[ch] == pytest.approx(v, rel=REL, abs=1e-12), ch
+        assert a.undetermined == b.undetermined
+    assert len(d_fast.rounds) == len(d_plain.rounds) >= 1
+    for rf, rp in zip(d_fast.rounds, d_plain.rounds):
+        assert [e for e, _ in rf] == [e for e, _ in rp]
+        for (_, sf), (_, sp) in zip(rf, rp):
+            assert sf == pytest.approx(sp, rel=1e-6, abs=1e-9)
+
+
+def test_firmware_built_once_when_the_parameters_compile_the_same(tmp_path: Path) -> None:
+    same = tmp_path / "same.toml"
+    same.write_text(PARAMS.read_text() + "\n# the same parameters, another file\n")
+    first = build_firmware(tmp_path / "before", CAR, PARAMS)
+    assert first == tmp_path / "before" / ECU and first.is_file()
+    assert build_firmware(tmp_path / "again", CAR, same, same_as=tmp_path / "before") == first
+    assert not (tmp_path / "again" / ECU).exists()
+    changed = tmp_path / "changed.toml"
+    text = PARAMS.read_text()
+    assert "[brake.front]" in text
+    changed.write_text(text.replace("[brake.front]", "[brake.front]\npad_mu = 0.55", 1))
+    second = build_firmware(tmp_path / "after", CAR, changed, same_as=tmp_path / "before")
+    assert second == tmp_path / "after" / ECU and second.is_file()
+    assert (tmp_path / "after" / TABLE).read_bytes() != (tmp_path / "before" / TABLE).read_bytes()
