@@ -3,12 +3,14 @@
 <= 15 s on the 2-core machine, the firmware check included), print the
 figures and write them as JSON for `tools/bench.py --section diagnose=FILE`.
 
-The session (gen_session seed 21: the independent truth, every effect of the
-catalogue on) is generated once into build/bench/; the model starts without
-brake_radiation (``REMOVED_EFFECT``), which the truth has and diagnose names.
-(Until the move to the independent truth the bench removed road_conduction:
-on the truth's sessions the calibrated outside convection of the tyre takes
-its place, and nothing is named.)  Figures: wall and CPU time of the whole
+The session (gen_session seed 21: the independent truth, road_conduction on
+as in data/truth_params.toml) is generated once into build/bench/; the model
+starts without road_conduction (``REMOVED_EFFECT``).  The premise holds on
+the independent truth: calibrated in full, the model with road_conduction
+beats the one without by a score of 0.73 on this session (threshold 0.3);
+the search's quick candidate fit (a few Gauss-Newton steps from the
+calibration without it) scores it -1.7 and names nothing, which
+``named_right`` reports.  Figures: wall and CPU time of the whole
 verb (reading the CSV, calibration, search, report, and unless --no-firmware
 the two firmware builds and stdio replays, which run beside the search and
 the report), wall and CPU per phase as the verb measures them, and what it
@@ -52,7 +54,7 @@ def _cpu_s() -> float:
 
 SESSION = REPO / "build" / "bench" / "diagnose_20min.csv"
 TARGET_S = 15.0
-REMOVED_EFFECT = "brake_radiation"
+REMOVED_EFFECT = "road_conduction"
 
 
 TARGETS = {"TDisc": 20.0, "TLiner": 2.0, "TTyreGas": 1.0, "pTyre": 10.0}  # degC, mbar
