@@ -243,6 +243,10 @@ class Problem:
         with self._runs_lock:
             if key in self._runs:
                 return self._runs[key]
+            whole = self._runs.get((key[0], None))
+        if whole is not None and upto is not None:
+            # the first ticks of a whole run are the shorter run: the same state, step by step
+            return whole[:-(-upto // self.every)]
         raw = self.raw if upto is None else self.raw[:upto]
         out = model.run_raw(raw, self.every)
         out.flags.writeable = False

@@ -78,7 +78,8 @@ def test_runs_cached_and_keyed_by_the_parameters(session: Session, start) -> Non
     other["brake.front.pad_mu"] = float(start["brake.front.pad_mu"]) * 1.1
     b = problem.run(other, problem.n_fit)
     assert b is not a and not np.array_equal(a, b)
-    assert problem.run(start) is not a and problem.run(start).shape[0] > a.shape[0]
+    whole = problem.run(start)
+    assert whole is not a and whole.shape[0] > a.shape[0]
 
 
 def test_evaluations_in_order_and_blas_held_to_one_thread() -> None:
@@ -124,3 +125,12 @@ def test_firmware_built_once_when_the_parameters_compile_the_same(tmp_path: Path
     second = build_firmware(tmp_path / "after", CAR, changed, same_as=tmp_path / "before")
     assert second == tmp_path / "after" / ECU and second.is_file()
     assert (tmp_path / "after" / TABLE).read_bytes() != (tmp_path / "before" / TABLE).read_bytes()
+
+
+def test_fit_part_run_taken_from_the_whole_run(session: Session, start) -> None:
+    cached = Problem(session)
+    whole = cached.run(start)
+    part = cached.run(start, cached.n_fit)
+    assert np.shares_memory(part, whole)
+    fresh = Problem(session).run(start, cached.n_fit)
+    assert np.array_equal(part, fresh)
