@@ -38,10 +38,13 @@ bound is reported as such (its uncertainty is not defined there).
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, TypeVar
 
 import numpy as np
 from scipy.optimize import least_squares, lsq_linear
@@ -186,6 +189,25 @@ def estimates(space: KnobSpace, theta: np.ndarray, jac: np.ndarray, residuals: n
     return out
 
 
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _evaluating(method: F) -> F:
+    """Run a fit with ``self._evaluations`` (the Jacobian's columns on
+    ``self.workers`` threads) and BLAS on one thread."""
+    @functools.wraps(method)
+    def wrapper(self: "Problem", *args: Any, **kwargs: Any) -> Any:
+        if self._evaluations is not None:  # nested
+            return method(self, *args, **kwargs)
+        with single_threaded_blas(), Evaluations(self.workers) as evaluations:
+            self._evaluations = evaluations
+            try:
+                return method(self, *args, **kwargs)
+            finally:
+                self._evaluations = None
+    return wrapper  # type: ignore[return-value]
+
+
 class Problem:
     """One session made ready for many model runs."""
 
@@ -206,6 +228,7 @@ class Problem:
         self.every = step if sampled_runs else 1
         self._runs: dict[tuple[bytes, int | None], np.ndarray | None] = {}
         self._runs_lock = threading.Lock()
+        self._evaluations: Evaluations | None = None  # set while a fit runs (_evaluating)
         self.channels: list[Channel] = []
         for quantity in QUANTITIES:
             for c, corner in enumerate(CORNERS):
@@ -304,6 +327,7 @@ class Problem:
             cost += float(np.mean((e[f] / ch.scale) ** 2)) if f.any() else 0.0
         return Evaluation(pred, rmse_fit, rmse_test, cost)
 
+    @_evaluating
     def fit(self, start: Phys, knob_names: list[str], init: dict[str, float] | None = None,
             max_nfev: int = 60, with_uncertainty: bool = True) -> FitResult:
         """Move the knobs to minimise the fit-part residuals; score on everything."""
@@ -313,18 +337,18 @@ class Problem:
         def fun(theta: np.ndarray) -> np.ndarray:
             return self.residuals(self.run(space.phys(theta), self.n_fit))
 
-        with single_threaded_blas(), Evaluations(self.workers) as evaluations:
-            res = least_squares(fun, theta0, bounds=(space.lo - 1e-12, space.hi + 1e-12),
-                                method="trf", diff_step=1e-2, x_scale=1.0, ftol=1e-4, xtol=1e-4,
-                                max_nfev=max_nfev, workers=evaluations.map)
-            values = space.values(res.x)
-            phys = space.phys(res.x)
-            est = None
-            if with_uncertainty and np.all(np.isfinite(res.jac)):
-                est = estimates(space, res.x, np.asarray(res.jac), res.fun, effective_fraction(self, res.fun))
+        res = least_squares(fun, theta0, bounds=(space.lo - 1e-12, space.hi + 1e-12),
+                            method="trf", diff_step=1e-2, x_scale=1.0, ftol=1e-4, xtol=1e-4,
+                            max_nfev=max_nfev, workers=self._evaluations.map)
+        values = space.values(res.x)
+        phys = space.phys(res.x)
+        est = None
+        if with_uncertainty and np.all(np.isfinite(res.jac)):
+            est = estimates(space, res.x, np.asarray(res.jac), res.fun, effective_fraction(self, res.fun))
         return FitResult(values, phys, self.evaluate(phys), int(res.nfev), est,
                          np.asarray(res.jac), np.asarray(res.fun))
 
+    @_evaluating
     def extend(self, start: Phys, current: FitResult, knob_names: list[str], new: str | None,
                iterations: int = 2, with_uncertainty: bool = False) -> FitResult:
         """A quick fit of one more knob (or none) with every other knob free:
@@ -333,11 +357,6 @@ class Problem:
         within the bounds, each step halved until it lowers the cost.  ``start``
         may switch on what ``current`` lacked (a candidate effect).  The
         returned Jacobian is the one the last step used."""
-        with single_threaded_blas():
-            return self._extend(start, current, knob_names, new, iterations, with_uncertainty)
-
-    def _extend(self, start: Phys, current: FitResult, knob_names: list[str], new: str | None,
-                iterations: int, with_uncertainty: bool) -> FitResult:
         names = list(knob_names) + ([new] if new and new not in knob_names else [])
         space = KnobSpace(start, names)
         theta = space.theta(current.knobs)
