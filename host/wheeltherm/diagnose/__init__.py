@@ -25,7 +25,9 @@ Method (what the numbers in the report mean)
    every knob by a few Gauss-Newton steps that reuse the calibration's
    Jacobian (``Problem.extend``: only the new coefficient's column and the
    residual are computed afresh), on the fit part.  Candidates run in
-   parallel in forked worker processes (the fit's Python side holds the GIL).
+   parallel in forked worker processes (the fit's Python side holds the GIL);
+   the base calibration's Jacobian columns run on threads (the core releases
+   it; ``wheeltherm.parallel``).
 5. Score.  Per measured quantity q (pTyre, TTyreGas, TLiner, TDisc) the
    held-out normalised RMS over the corners, E_q; the score of a candidate is
    sum_q ln(E_q before / E_q after).  Each quantity counts once whatever its
@@ -50,12 +52,15 @@ Method (what the numbers in the report mean)
    estimated from the measurement itself, the report, the JSON
    (``"unexplained": [{"quantity", "where", "rmse", "noise"}]``) and a plot
    say so.
-8. Firmware.  Unless ``--no-firmware``: the firmware is built twice with
+8. Firmware.  Unless ``--no-firmware``: the firmware is built with
    ``make BUILD=<tmp>/{before,after}``, once from the starting parameters and
-   once from the new ones, the session's input frames (``replay.Source.from_session``)
-   are replayed through ``wheeltherm-ecu --stdio``, and the held-out RMSE of
-   the decoded predictions (``replay.predictions``, ``metrics.compare``) is
-   printed side by side.  Only every 50th tick's output frames are parsed and
+   once from the new ones (nothing compiled the second time when the new
+   parameters give the same table), the session's input frames
+   (``replay.Source.from_session``, encoded once) are replayed through
+   ``wheeltherm-ecu --stdio``, and the held-out RMSE of the decoded
+   predictions (``replay.predictions``, ``metrics.compare``) is printed side
+   by side.  This runs in a worker process beside steps 3-7
+   (``firmware.FirmwareCheck``).  Only every 50th tick's output frames are parsed and
    decoded (twice the TPMS rate): parsing and decoding all million output
    frames of a 20-minute replay would take longer than the diagnosis.
 
