@@ -127,8 +127,7 @@ class CoreLibrary:
             raise ValueError(f"every must be >= 1, not {every}")
         n = raw.shape[0]
         n_out = len(self.out_names)
-        # every row is written by the run: no need to zero the buffer
-        out = np.empty((-(-n // every), 4, n_out), dtype=np.float64 if self.is_double else np.int64)
+        out = np.zeros((-(-n // every), 4, n_out), dtype=np.float64 if self.is_double else np.int64)
         if every == 1:
             rc = self.lib.wt_hl_run(ctypes.addressof(params), raw.ctypes.data, n, out.ctypes.data)
         else:
