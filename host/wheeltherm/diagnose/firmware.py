@@ -42,12 +42,16 @@ TABLE = Path("gen") / "wt_params_table.c"
 # What every build shares: generated from the DBC, and the library paramgen runs.
 SHARED = (Path("gen") / "wheeltherm_can.c", Path("gen") / "wheeltherm_can.h", Path("gen") / "wt_can_scale.h")
 
+VENV_STAMP = ".venv/.wheeltherm-installed"  # the Makefile's set-up stamp, $(VENV)/.wheeltherm-installed
+
 # State of the forked worker: set before the pool forks it, then its own.
 _WORK: dict[str, Any] = {}
 
 
 def _make(build_dir: Path, car: Path, params: Path, target: Path) -> None:
-    cmd = ["make", "-s", "-C", str(REPO), f"BUILD={build_dir}", f"CAR={car.resolve()}",
+    # -o: never the set-up (tools/setup.sh reinstalls the venv's host package
+    # from this tree when host/pyproject.toml is newer than its stamp)
+    cmd = ["make", "-s", "-C", str(REPO), "-o", VENV_STAMP, f"BUILD={build_dir}", f"CAR={car.resolve()}",
            f"PARAMS={params.resolve()}", str(build_dir / target)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
