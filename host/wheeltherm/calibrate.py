@@ -5,7 +5,13 @@ takes; every evaluation then compiles a parameter set (wt_params_compile,
 which also rejects unphysical values) and runs the reference build of
 firmware/core over it at 10 ms.  Only the comparison is decimated: the
 residuals are taken every ``sample_period_s`` (default 0.5 s, twice the
-TPMS rate), where the measured channel has a value.
+TPMS rate), where the measured channel has a value, and the core returns
+only the ticks of that grid (``wt_hl_run_every``: the same values).
+
+Evaluations run side by side (``wheeltherm.parallel``): the columns of the
+finite-difference Jacobian on ``workers`` threads (the core releases the
+GIL), BLAS on one thread.  A parameter set run before over the same ticks is
+not run again (``RUN_CACHE`` runs kept).
 
 Residuals are normalised per channel (``Channel.scale``): by the channel's
 spread over the fit part at first, and by ``normalise_by(start)`` by the
@@ -32,9 +38,13 @@ bound is reported as such (its uncertainty is not defined there).
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
+import threading
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, TypeVar
 
 import numpy as np
 from scipy.optimize import least_squares, lsq_linear
@@ -43,6 +53,7 @@ from .core import CORNERS, Model, library, model_to_csv_units
 from .errors import WheelthermError
 from .effects import KnobSpace
 from .inputs import TPMS_OK_STATUS, raw_input_matrix
+from .parallel import Evaluations, single_threaded_blas
 from .params import Phys
 from .session import Session
 
@@ -60,6 +71,7 @@ ACCURACY: dict[str, float] = {"pTyre": 0.005, "TTyreGas": 0.5, "TLiner": 1.0, "T
 BAD_POINT = 1e3  # residual of a parameter set the core refuses to compile
 UNDETERMINED_REL = 0.5   # relative 1-sigma above which a knob is "not determined"
 RANK_TOL = 1e-3          # singular value / largest below which a direction is unobserved
+RUN_CACHE = 16           # runs kept by Problem.run
 
 
 @dataclass
@@ -177,12 +189,33 @@ def estimates(space: KnobSpace, theta: np.ndarray, jac: np.ndarray, residuals: n
     return out
 
 
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _evaluating(method: F) -> F:
+    """Run a fit with ``self._evaluations`` (the Jacobian's columns on
+    ``self.workers`` threads) and BLAS on one thread."""
+    @functools.wraps(method)
+    def wrapper(self: "Problem", *args: Any, **kwargs: Any) -> Any:
+        if self._evaluations is not None:  # nested
+            return method(self, *args, **kwargs)
+        with single_threaded_blas(), Evaluations(self.workers) as evaluations:
+            self._evaluations = evaluations
+            try:
+                return method(self, *args, **kwargs)
+            finally:
+                self._evaluations = None
+    return wrapper  # type: ignore[return-value]
+
+
 class Problem:
     """One session made ready for many model runs."""
 
     def __init__(self, session: Session, *, fit_fraction: float = 0.6,
-                 sample_period_s: float = 0.5) -> None:
+                 sample_period_s: float = 0.5, workers: int | None = None,
+                 sampled_runs: bool = True) -> None:
         self.session = session
+        self.workers = workers  # threads of the Jacobian's evaluations (None: parallel.default_workers)
         self.lib = library("ref")
         self.raw = raw_input_matrix(session, self.lib.in_names)
         self.n = len(session)
@@ -191,6 +224,11 @@ class Problem:
         self.col = {name: i for i, name in enumerate(self.lib.out_names)}
         step = max(1, int(round(sample_period_s / float(np.median(np.diff(session.time[:1000]))))))
         grid_idx = np.arange(0, self.n, step)
+        # the core returns every `every`-th tick: the sample grid (1: every tick)
+        self.every = step if sampled_runs else 1
+        self._runs: dict[tuple[bytes, int | None], np.ndarray | None] = {}
+        self._runs_lock = threading.Lock()
+        self._evaluations: Evaluations | None = None  # set while a fit runs (_evaluating)
         self.channels: list[Channel] = []
         for quantity in QUANTITIES:
             for c, corner in enumerate(CORNERS):
@@ -217,12 +255,29 @@ class Problem:
         return [ch.name for ch in self.channels]
 
     def run(self, phys: Phys, upto: int | None = None) -> np.ndarray | None:
+        """The core over the first ``upto`` ticks (all: None), at the sample
+        grid's ticks (row j is tick j * ``every``); None if the parameter set
+        does not compile.  Callers do not modify the array (it may be cached)."""
         try:
             model = Model(phys, "ref")
         except WheelthermError:
             return None
+        key = (bytes(model.compiled), upto)
+        with self._runs_lock:
+            if key in self._runs:
+                return self._runs[key]
+            whole = self._runs.get((key[0], None))
+        if whole is not None and upto is not None:
+            # the first ticks of a whole run are the shorter run: the same state, step by step
+            return whole[:-(-upto // self.every)]
         raw = self.raw if upto is None else self.raw[:upto]
-        return model.run_raw(raw)
+        out = model.run_raw(raw, self.every)
+        out.flags.writeable = False
+        with self._runs_lock:
+            self._runs[key] = out
+            while len(self._runs) > RUN_CACHE:
+                del self._runs[next(iter(self._runs))]
+        return out
 
     def predictions(self, out: np.ndarray) -> dict[str, np.ndarray]:
         return {ch.name: self.predictions_of(out, ch) for ch in self.channels}
@@ -242,7 +297,8 @@ class Problem:
 
     def predictions_of(self, out: np.ndarray, ch: Channel) -> np.ndarray:
         """Predicted values at the channel's samples (NaN before its corner started)."""
-        idx = ch.idx[ch.idx < out.shape[0]]
+        rows = ch.idx // self.every
+        idx = rows[rows < out.shape[0]]
         v = model_to_csv_units(QUANTITIES[ch.quantity], out[idx, ch.corner, self.col[QUANTITIES[ch.quantity]]])
         v[out[idx, ch.corner, self.col["started"]] <= 0] = np.nan
         return v
@@ -271,6 +327,7 @@ class Problem:
             cost += float(np.mean((e[f] / ch.scale) ** 2)) if f.any() else 0.0
         return Evaluation(pred, rmse_fit, rmse_test, cost)
 
+    @_evaluating
     def fit(self, start: Phys, knob_names: list[str], init: dict[str, float] | None = None,
             max_nfev: int = 60, with_uncertainty: bool = True) -> FitResult:
         """Move the knobs to minimise the fit-part residuals; score on everything."""
@@ -282,7 +339,7 @@ class Problem:
 
         res = least_squares(fun, theta0, bounds=(space.lo - 1e-12, space.hi + 1e-12),
                             method="trf", diff_step=1e-2, x_scale=1.0, ftol=1e-4, xtol=1e-4,
-                            max_nfev=max_nfev)
+                            max_nfev=max_nfev, workers=self._evaluations.map)
         values = space.values(res.x)
         phys = space.phys(res.x)
         est = None
@@ -291,6 +348,7 @@ class Problem:
         return FitResult(values, phys, self.evaluate(phys), int(res.nfev), est,
                          np.asarray(res.jac), np.asarray(res.fun))
 
+    @_evaluating
     def extend(self, start: Phys, current: FitResult, knob_names: list[str], new: str | None,
                iterations: int = 2, with_uncertainty: bool = False) -> FitResult:
         """A quick fit of one more knob (or none) with every other knob free:
