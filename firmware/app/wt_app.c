@@ -581,9 +581,14 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
         if (app->tpms[i].clamped) { clamped |= WT_IN_BIT(WT_IN_TPMS_FL + i); }
     }
 
-    for (i = 0; i < (int)steps; i++) { wt_model_step(&app->model, in); }
+    /* bounded after every step, catch-up steps too: the core's range proof
+     * (tests/c/test_range_proof.c) rests on each step starting inside them */
+    app->bounded = 0u;
+    for (i = 0; i < (int)steps; i++) {
+        wt_model_step(&app->model, in);
+        if (bound_states(&app->model)) { app->bounded = 1u; }
+    }
     app->count.steps += steps;
-    app->bounded = (uint8_t)bound_states(&app->model);
 
     for (i = 0; i < WT_IN_COUNT; i++) {
         if ((st[i] == ST_OK) && ((clamped & WT_IN_BIT(i)) != 0u)) { st[i] = ST_CLAMPED; }

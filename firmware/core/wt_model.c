@@ -55,15 +55,18 @@ typedef struct {
     wt_x_t conv_fv;
 } tick_common_t;
 
-/* Conductance growing linearly with air speed: g0 + g_per_v * v. */
+/* Conductance growing linearly with air speed: g0 + g_per_v * v (below
+ * WT_G_MAX_W_K up to WT_V_AIR_MAX_MS: checked by wt_params_compile). */
 static wt_x_t g_speed(wt_x_t g0, wt_x_t g_per_v, wt_x_t v_ms)
 {
-    return wt_add(g0, wt_mul(g_per_v, v_ms));
+    return wt_add_fit(g0, wt_mul_fit(g_per_v, v_ms));
 }
 
+/* Between a and b (frac in [0, 1]): for conductances of the k_conv table and
+ * temperatures, both proven in range. */
 static wt_x_t lerp(wt_x_t a, wt_x_t b, wt_x_t frac)
 {
-    return wt_add(a, wt_mul(wt_sub(b, a), frac));
+    return wt_add_fit(a, wt_mul_fit(wt_sub_fit(b, a), frac));
 }
 
 /* Split a table coordinate into segment index and fraction, clamped. */
@@ -72,7 +75,7 @@ static int32_t table_index(wt_x_t pos, int32_t n, wt_x_t *frac)
     pos = wt_clamp(pos, WT_X_INT(0), WT_X_INT(n - 1));
     int32_t i = wt_x_floor(pos);
     if (i >= n - 1) { i = n - 2; }
-    *frac = wt_sub(pos, WT_X_INT(i));
+    *frac = wt_sub_fit(pos, WT_X_INT(i));
     return i;
 }
 
@@ -237,15 +240,15 @@ static wt_w_t disc_convection(const wt_params_t *restrict p, int a, wt_x_t g_con
         source(f, WT_NODE_DISC, q);
         return q;
     }
-    const wt_x_t g_face = wt_mul(g_conv, p->conv_face_frac[a]);
+    const wt_x_t g_face = wt_mul_fit(g_conv, p->conv_face_frac[a]);
     const wt_w_t q_face = wt_flux(g_face, t_air_k, t[WT_NODE_DISC_SURF]);
-    const wt_w_t q_core = wt_flux(wt_sub(g_conv, g_face), t_air_k, t[WT_NODE_DISC]);
+    const wt_w_t q_core = wt_flux(wt_sub_fit(g_conv, g_face), t_air_k, t[WT_NODE_DISC]);
     source(f, WT_NODE_DISC_SURF, q_face);
     source(f, WT_NODE_DISC, q_core);
     /* Fourier conduction from the rubbing layer into the core (MODEL.md D1) */
     flow(f, WT_NODE_DISC_SURF, WT_NODE_DISC,
          wt_flux(p->g_disc_surf_core[a], t[WT_NODE_DISC_SURF], t[WT_NODE_DISC]));
-    return wt_w_add(q_face, q_core);
+    return wt_w_add_fit(q_face, q_core);
 }
 
 /* Disc, hub and rim ([B] eqs 5-9 and MODEL.md D1-D5). */
@@ -259,13 +262,13 @@ static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inp
     const wt_x_t blanking = wt_params_has(p, WT_EFFECT(BLANKING_COOLING)) ? in->blanking_frac[c] : 0;
     const wt_w_t q_conv = disc_convection(p, a, g_conv_disc(p, a, tc, blanking), in->t_air_k, f); /* eq 7 */
     if (wt_params_has(p, WT_EFFECT(DUCT_AIR_HEATING)) && q_conv < 0) {               /* D4 */
-        source(f, WT_NODE_RIM, wt_w_scale(q_conv, wt_sub(WT_X_INT(0), p->duct_to_rim[a])));
+        source(f, WT_NODE_RIM, wt_w_scale_fit(q_conv, wt_sub_fit(WT_X_INT(0), p->duct_to_rim[a])));
     }
     if (wt_params_has(p, WT_EFFECT(BRAKE_RADIATION))) {                          /* eq 8 */
-        flow(f, WT_NODE_RIM, face, wt_radiation(p->rad_disc_rim[a], t[WT_NODE_RIM], t[face]));
+        flow(f, WT_NODE_RIM, face, wt_radiation_fit(p->rad_disc_rim[a], t[WT_NODE_RIM], t[face]));
     }
     if (wt_params_has(p, WT_EFFECT(DISC_AMBIENT_RADIATION))) {                        /* D2 */
-        source(f, face, wt_radiation(p->rad_disc_amb[a], in->t_air_k, t[face]));
+        source(f, face, wt_radiation_fit(p->rad_disc_amb[a], in->t_air_k, t[face]));
     }
     if (wt_params_has(p, WT_EFFECT(BRAKE_CONDUCTION))) {                         /* eq 9 */
         flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_flux(p->g_disc_rim[a], t[WT_NODE_RIM], t[WT_NODE_DISC]));
@@ -298,20 +301,20 @@ static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inpu
     source(f, WT_NODE_SURF, ld->q_fp_w);
     source(f, WT_NODE_SURF, wt_flux(tc->g_surf_air, in->t_air_k, t[WT_NODE_SURF]));
     if (wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION))) {
-        source(f, WT_NODE_SURF, wt_flux(wt_mul(p->g_road[0], ld->patch_factor), in->t_track_k, t[WT_NODE_SURF]));
+        source(f, WT_NODE_SURF, wt_flux(wt_mul_fit(p->g_road[0], ld->patch_factor), in->t_track_k, t[WT_NODE_SURF]));
     }
     if (wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))) {                          /* eq 13 */
-        const wt_x_t g_exh = wt_mul(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac);
+        const wt_x_t g_exh = wt_mul_fit(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac);
         source(f, WT_NODE_SURF, wt_flux(g_exh, p->t_exh_k[0], t[WT_NODE_SURF]));
     }
     flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(p->g_bulk_surf[0], t[WT_NODE_BULK], t[WT_NODE_SURF])); /* eq 7 */
     flow(f, WT_NODE_LINER, WT_NODE_BULK, wt_flux(p->g_liner_bulk[0], t[WT_NODE_LINER], t[WT_NODE_BULK])); /* eqs 7, 8 */
     flow(f, WT_NODE_GAS, WT_NODE_LINER, wt_flux(tc->g_liner_gas, t[WT_NODE_GAS], t[WT_NODE_LINER])); /* eq 8 */
-    source(f, WT_NODE_BULK, wt_w_scale(ld->q_sel_w, tc->sel_to_bulk));           /* eq 5 */
-    source(f, WT_NODE_LINER, wt_w_scale(ld->q_sel_w, p->sel_to_liner[0]));        /* eq 6 */
+    source(f, WT_NODE_BULK, wt_w_scale_fit(ld->q_sel_w, tc->sel_to_bulk));       /* eq 5 */
+    source(f, WT_NODE_LINER, wt_w_scale_fit(ld->q_sel_w, p->sel_to_liner[0]));    /* eq 6 */
 
     if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) {
-        source(f, WT_NODE_SIDE_BULK, wt_w_scale(ld->q_sel_w, p->sel_to_side[0]));
+        source(f, WT_NODE_SIDE_BULK, wt_w_scale_fit(ld->q_sel_w, p->sel_to_side[0]));
         source(f, WT_NODE_SIDE_SURF, wt_flux(tc->g_side_air, in->t_air_k, t[WT_NODE_SIDE_SURF])); /* eq 9 */
         flow(f, WT_NODE_SIDE_BULK, WT_NODE_SIDE_SURF,                              /* eqs 9, 10 */
              wt_flux(p->g_side_cond[0], t[WT_NODE_SIDE_BULK], t[WT_NODE_SIDE_SURF]));

@@ -8,7 +8,11 @@
  *     (Q16.16 K, kPa, m/s ...) or double (WT_REFERENCE_DOUBLE).
  *   - wt_model_step() advances every started corner by WT_DT_MS.  Inputs are
  *     expected already validated and clamped to their DBC ranges (see
- *     firmware/app/wt_inputs.h); the model still saturates, never wraps.
+ *     firmware/app/wt_inputs.h), and every node temperature at the start of
+ *     a step inside [0, WT_T_STATE_MAX_K) (the app's bound_states holds them
+ *     tighter after each step).  On these ranges the heat-flow network runs
+ *     without saturation (tests/c/test_range_proof.c proves it); the load
+ *     estimator still saturates.
  *   - A corner is started once, from its first TPMS reading (or a fallback):
  *     its gas temperature and pressure fix the ideal-gas reference
  *     p_abs / T_gas = const (constant cavity volume).

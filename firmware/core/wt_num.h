@@ -9,8 +9,10 @@
  *                                reference build the host reaches via ctypes.
  *   otherwise                    every quantity is a fixed-width integer in the
  *                                Q format its type names; every operation
- *                                rounds to nearest and saturates.  No float or
- *                                double appears in this build.
+ *                                rounds to nearest; it saturates unless it is
+ *                                one of the *_fit operations below, whose
+ *                                ranges are proven.  No float or double
+ *                                appears in this build.
  *
  * Quantity types and their fixed-point representation:
  *
@@ -28,7 +30,13 @@
  * Rounding: every right shift of a result adds half an LSB first (round half
  * up); the two exceptions are named where they are (wt_tk_to_x_floor, the low
  * partial product of wt_ratio_mul), each below 2^-16 of its unit.
- * Saturation: every narrowing to int32 clamps to [INT32_MIN, INT32_MAX].
+ * Saturation: every narrowing to int32 clamps to [INT32_MIN, INT32_MAX],
+ * except in the *_fit operations, wt_flux, wt_radiation_fit and wt_integrate's
+ * state add: those carry no check, because tests/c/test_range_proof.c derives
+ * the worst case of every operand they are given (from the DBC clamps,
+ * WT_G_MAX_W_K, the parameter table and the state bounds WT_T_STATE_MAX_K)
+ * and proves that the result fits.  Outside that range they would wrap
+ * (the int32 add and sub overflow, which the UBSan test builds report).
  */
 #ifndef WT_NUM_H
 #define WT_NUM_H
@@ -59,6 +67,11 @@ static inline wt_x_t wt_tk_to_x_floor(wt_tk_t t) { return t; }
 static inline void wt_integrate(wt_tk_t *t, wt_wsum_t p, wt_gain_t gain) { *t += p * gain; }
 static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r) { return a * r; }
 static inline wt_w_t wt_w_ratio(wt_w_t p, wt_ratio_t r) { return p * r; }
+static inline wt_x_t wt_add_fit(wt_x_t a, wt_x_t b) { return a + b; }
+static inline wt_x_t wt_sub_fit(wt_x_t a, wt_x_t b) { return a - b; }
+static inline wt_x_t wt_mul_fit(wt_x_t a, wt_x_t b) { return a * b; }
+static inline wt_w_t wt_w_add_fit(wt_w_t a, wt_w_t b) { return a + b; }
+static inline wt_w_t wt_w_scale_fit(wt_w_t p, wt_x_t k) { return p * k; }
 /* Raw CAN value to quantity: raw * num / den + offset_num / den. */
 static inline wt_x_t wt_x_from_raw(int32_t raw, int32_t num, int32_t den, int32_t offset_num)
 {
@@ -125,19 +138,26 @@ static inline int64_t wt_rshift_round(int64_t v, unsigned s)
     return sum >> s;
 }
 
+/* The same for |v| <= 2^62 (a product of two int32 values, or of an int32
+ * and a ratio below 0.5 in Q32): the add cannot overflow, so no check. */
+static inline int64_t wt_rshift_round_prod(int64_t v, unsigned s)
+{
+    return (v + ((int64_t)1 << (s - 1u))) >> s;
+}
+
 static inline wt_x_t wt_add(wt_x_t a, wt_x_t b) { return wt_sat32((int64_t)a + b); }
 static inline wt_x_t wt_sub(wt_x_t a, wt_x_t b) { return wt_sat32((int64_t)a - b); }
 
 /* Q16.16 * Q16.16 -> Q16.16 */
 static inline wt_x_t wt_mul(wt_x_t a, wt_x_t b)
 {
-    return wt_sat32(wt_rshift_round((int64_t)a * b, WT_Q_X));
+    return wt_sat32(wt_rshift_round_prod((int64_t)a * b, WT_Q_X));
 }
 
 /* Q16.16 * Q16.16 -> power Q23.8 (e.g. N*m x rad/s, W/K x K, N x m/s) */
 static inline wt_w_t wt_power(wt_x_t a, wt_x_t b)
 {
-    return wt_sat32(wt_rshift_round((int64_t)a * b, 2 * WT_Q_X - WT_Q_W));
+    return wt_sat32(wt_rshift_round_prod((int64_t)a * b, 2 * WT_Q_X - WT_Q_W));
 }
 
 static inline wt_w_t wt_w_add(wt_w_t a, wt_w_t b) { return wt_sat32((int64_t)a + b); }
@@ -145,7 +165,7 @@ static inline wt_w_t wt_w_add(wt_w_t a, wt_w_t b) { return wt_sat32((int64_t)a +
 /* Q23.8 * Q16.16 -> Q23.8 */
 static inline wt_w_t wt_w_scale(wt_w_t p, wt_x_t k)
 {
-    return wt_sat32(wt_rshift_round((int64_t)p * k, WT_Q_X));
+    return wt_sat32(wt_rshift_round_prod((int64_t)p * k, WT_Q_X));
 }
 
 /* a product, not a left shift: shifting a negative value is undefined */
@@ -162,16 +182,12 @@ static inline wt_x_t wt_tk_to_x(wt_tk_t t)
 static inline wt_x_t wt_tk_to_x_floor(wt_tk_t t) { return (wt_x_t)(t >> (WT_Q_TK - WT_Q_X)); }
 
 /* T += P * dt/C: the power sum saturated to Q23.8, times Q-9.40 = Q48 exactly,
- * then a saturating add. */
+ * then an add without a check: |P * gain| < 2^62 for any int32 operands, and
+ * with the state inside the model's contract (|T| < WT_T_STATE_MAX_K = 2^11 K,
+ * 2^59 in Q48) the sum stays below 2^63. */
 static inline void wt_integrate(wt_tk_t *t, wt_wsum_t p, wt_gain_t gain)
 {
-    const int64_t dt_q48 = (int64_t)wt_sat32(p) * gain;
-    int64_t sum;
-    if (__builtin_add_overflow(*t, dt_q48, &sum)) {
-        WT_NUM_SATURATED();
-        sum = (dt_q48 > 0) ? INT64_MAX : INT64_MIN;
-    }
-    *t = sum;
+    *t += (int64_t)wt_sat32(p) * gain;
 }
 
 /* Q16.16 * Q31.32 -> Q16.16 */
@@ -186,8 +202,16 @@ static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r)
 /* Q23.8 * Q31.32 -> Q23.8, for ratios below 0.5 (checked at compile time). */
 static inline wt_w_t wt_w_ratio(wt_w_t p, wt_ratio_t r)
 {
-    return wt_sat32(wt_rshift_round((int64_t)p * r, WT_Q_RATIO));
+    return wt_sat32(wt_rshift_round_prod((int64_t)p * r, WT_Q_RATIO));
 }
+
+/* Without saturation: for operands proven in range (tests/c/test_range_proof.c). */
+static inline wt_x_t wt_add_fit(wt_x_t a, wt_x_t b) { return a + b; }
+static inline wt_x_t wt_sub_fit(wt_x_t a, wt_x_t b) { return a - b; }
+static inline wt_x_t wt_mul_fit(wt_x_t a, wt_x_t b) { return (wt_x_t)wt_rshift_round_prod((int64_t)a * b, WT_Q_X); }
+static inline wt_w_t wt_w_add_fit(wt_w_t a, wt_w_t b) { return a + b; }
+/* |k| <= 1 (a share): |p k| <= |p|, so the product always fits. */
+static inline wt_w_t wt_w_scale_fit(wt_w_t p, wt_x_t k) { return (wt_w_t)wt_rshift_round_prod((int64_t)p * k, WT_Q_X); }
 
 /* Raw CAN value to Q16.16: (raw * num + offset_num) / den, rounded. */
 static inline wt_x_t wt_x_from_raw(int32_t raw, int32_t num, int32_t den, int32_t offset_num)
@@ -229,11 +253,27 @@ static inline wt_w_t wt_radiation(wt_x_t c, wt_x_t t_a_k, wt_x_t t_b_k)
            / 1099511627776.0;
 #else
     int64_t a = t_a_k, b = t_b_k;
-    int64_t s2_q8 = wt_rshift_round(a * a + b * b, 24);          /* K^2, Q8  */
-    int64_t k3 = wt_rshift_round(s2_q8 * (a + b), 24);           /* K^3, Q0  */
+    int64_t s2_q8 = wt_rshift_round_prod(a * a + b * b, 24);          /* K^2, Q8  */
+    int64_t k3 = wt_rshift_round_prod(s2_q8 * (a + b), 24);           /* K^3, Q0  */
     int64_t k4_q16 = k3 * (a - b);                               /* K^4, Q16 */
-    int64_t k4_over_2p16 = wt_rshift_round(k4_q16, 32);          /* K^4 / 2^16 */
-    return wt_sat32(wt_rshift_round((int64_t)c * k4_over_2p16, 32));
+    int64_t k4_over_2p16 = wt_rshift_round_prod(k4_q16, 32);          /* K^4 / 2^16 */
+    return wt_sat32(wt_rshift_round_prod((int64_t)c * k4_over_2p16, 32));
+#endif
+}
+
+/* wt_radiation without the clamps, for temperatures the caller holds in
+ * [0, WT_RAD_T_MAX_K] and coefficients whose power at WT_T_STATE_MAX_K fits
+ * (tests/c/test_range_proof.c); the products bound as above. */
+static inline wt_w_t wt_radiation_fit(wt_x_t c, wt_x_t t_a_k, wt_x_t t_b_k)
+{
+#ifdef WT_REFERENCE_DOUBLE
+    return wt_radiation(c, t_a_k, t_b_k);
+#else
+    int64_t a = t_a_k, b = t_b_k;
+    int64_t s2_q8 = wt_rshift_round_prod(a * a + b * b, 24);
+    int64_t k3 = wt_rshift_round_prod(s2_q8 * (a + b), 24);
+    int64_t k4_over_2p16 = wt_rshift_round_prod(k3 * (a - b), 32);
+    return (wt_w_t)wt_rshift_round_prod((int64_t)c * k4_over_2p16, 32);
 #endif
 }
 
@@ -257,18 +297,25 @@ static inline int32_t wt_x_floor(wt_x_t x)
 #endif
 }
 
-/* Largest conductance a flux takes, W/K: bounds g * dT to 2^60 in the fixed
- * build (|dT| < 2^32 in Q16.16), so the product needs no overflow check.
- * wt_params_compile() holds every conductance, at the top air speed, below it. */
+/* Largest conductance a flux takes, W/K.  wt_params_compile() holds every
+ * conductance, at the top air speed, below it. */
 #define WT_G_MAX_W_K 4096
+/* Every temperature the model computes with lies in [0, WT_T_STATE_MAX_K):
+ * the model's contract on its states at the start of a step (the app's
+ * bound_states holds them tighter), and the DBC ranges of its inputs. */
+#define WT_T_STATE_MAX_K 2048
 
-/* Heat flow from a to b through conductance g_w_per_k: g * (t_a - t_b), W. */
+/* Heat flow from a to b through conductance g_w_per_k: g * (t_a - t_b), W.
+ * No saturation: |g| < WT_G_MAX_W_K = 2^12 and both temperatures in
+ * [0, WT_T_STATE_MAX_K = 2^11) give |g dT| < 2^23 W, inside Q23.8; the
+ * difference is an int32 (< 2^27) and the product one SMULL.  The range proof
+ * (tests/c/test_range_proof.c) checks every conductance against the limit. */
 static inline wt_w_t wt_flux(wt_x_t g_w_per_k, wt_x_t t_a_k, wt_x_t t_b_k)
 {
 #ifdef WT_REFERENCE_DOUBLE
     return g_w_per_k * (t_a_k - t_b_k);
 #else
-    return wt_sat32(wt_rshift_round((int64_t)g_w_per_k * ((int64_t)t_a_k - t_b_k), 2 * WT_Q_X - WT_Q_W));
+    return (wt_w_t)wt_rshift_round_prod((int64_t)g_w_per_k * (t_a_k - t_b_k), 2 * WT_Q_X - WT_Q_W);
 #endif
 }
 

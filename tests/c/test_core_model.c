@@ -419,10 +419,13 @@ static void test_steady_state_tyre(void **state)
     check(__LINE__, node(WT_FL, WT_NODE_GAS), t_ss, 6.5e-3);  /* 2.1e-3 K */
 }
 
-/* Saturation, not wrap: with the largest inputs the DBC allows and nothing to
- * cool it, the disc heats until its state saturates (fixed build), and never
- * once drops on the way; radiation to the rim stays a loss past 2048 K. */
-static void test_saturates(void **state)
+/* Held, not wrapped: with the largest inputs the DBC allows and nothing to
+ * cool it, the disc heats to the top of the model's state contract
+ * [0, WT_T_STATE_MAX_K), where the caller holds it after every step (as the
+ * app's bound_states does, tighter); it never once drops on the way, and at
+ * the top the network's unsaturated fluxes and radiation stay the right sign
+ * (tests/c/test_range_proof.c proves they fit). */
+static void test_held_at_the_state_contract(void **state)
 {
     (void)state;
     isolate(WT_EFFECT(BRAKE_RADIATION));
@@ -430,19 +433,23 @@ static void test_saturates(void **state)
     for (int c = 0; c < WT_CORNERS; c++) { IN.omega_rad_s[c] = dx(400.0); }
     IN.p_brake_bar[0] = dx(250.0);
     IN.p_brake_bar[1] = dx(250.0);
+    const wt_tk_t top = wt_tk_from_x(dx(WT_T_STATE_MAX_K - 1.0));
     double t_prev = node(WT_FL, WT_NODE_DISC), rim_prev = node(WT_FL, WT_NODE_RIM);
+    int held = 0;
     for (int i = 0; i < 12000; i++) {
         wt_model_step(&M, &IN);
+        for (int c = 0; c < WT_CORNERS; c++) {
+            for (int n = 0; n < WT_NODES; n++) {
+                if (M.corner[c].t_node[n] > top) { M.corner[c].t_node[n] = top; held = 1; }
+            }
+        }
         const double t = node(WT_FL, WT_NODE_DISC), rim = node(WT_FL, WT_NODE_RIM);
         if (t < t_prev || rim < rim_prev) { fail_msg("tick %d: disc %.3f -> %.3f K, rim %.3f -> %.3f K", i, t_prev, t, rim_prev, rim); }
         t_prev = t;
         rim_prev = rim;
     }
-#ifdef WT_REFERENCE_DOUBLE
-    assert_true(t_prev > 32768.0 && isfinite(t_prev));
-#else
-    assert_true(t_prev > 32767.0 && t_prev <= 32768.0);  /* the top of Q15.48 */
-#endif
+    assert_true(held);
+    assert_true(t_prev > WT_T_STATE_MAX_K - 1.001 && t_prev <= WT_T_STATE_MAX_K - 1.0);
 }
 
 int main(void)
@@ -465,7 +472,7 @@ int main(void)
         cmocka_unit_test(test_energy_conservation),
         cmocka_unit_test(test_steady_state_disc),
         cmocka_unit_test(test_steady_state_tyre),
-        cmocka_unit_test(test_saturates),
+        cmocka_unit_test(test_held_at_the_state_contract),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

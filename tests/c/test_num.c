@@ -157,22 +157,19 @@ static void test_integrate(void **state)
     t = 0;
     wt_integrate(&t, -((wt_wsum_t)1 << 40), 1);
     assert_true(t == MIN32);
-    /* the state saturates instead of wrapping */
-    t = INT64_MAX - 10;
-    wt_integrate(&t, 256, 1 << 20);
-    assert_true(t == INT64_MAX);
-    t = INT64_MIN + 10;
-    wt_integrate(&t, -256, 1 << 20);
-    assert_true(t == INT64_MIN);
-    t = INT64_MAX;
-    wt_integrate(&t, 1, 1);  /* the smallest step past the top */
-    assert_true(t == INT64_MAX);
-    t = INT64_MIN;
-    wt_integrate(&t, -1, 1);
-    assert_true(t == INT64_MIN);
-    t = INT64_MAX - 10;
-    wt_integrate(&t, -256, 1 << 20);  /* away from the edge: exact */
-    assert_true(t == INT64_MAX - 10 - ((int64_t)256 << 20));
+    /* no check on the state add (wt_num.h: inside the model's contract it
+     * cannot overflow): at the contract's edges, the largest step either way
+     * is exact and does not wrap (UBSan would stop the test) */
+    const wt_tk_t top = ((int64_t)WT_T_STATE_MAX_K << 48) - 1;
+    t = top;
+    wt_integrate(&t, (wt_wsum_t)1 << 40, INT32_MAX);
+    assert_true(t == top + (int64_t)MAX32 * MAX32);
+    t = -top;
+    wt_integrate(&t, -((wt_wsum_t)1 << 40), INT32_MAX);
+    assert_true(t == -top + (int64_t)MIN32 * MAX32);
+    t = top;
+    wt_integrate(&t, -256, 1 << 20);  /* exact */
+    assert_true(t == top - ((int64_t)256 << 20));
 }
 
 static void test_ratio(void **state)
@@ -254,13 +251,16 @@ static void test_flux(void **state)
     assert_int_equal(wt_flux(WT_X_INT(2), WT_X_INT(300), WT_X_INT(290)), 20 * 256);
     assert_int_equal(wt_flux(WT_X_INT(2), WT_X_INT(290), WT_X_INT(300)), -20 * 256);
     assert_int_equal(wt_flux(128, WT_X_INT(1), 0), 1);  /* 0.5 W LSB rounds up */
-    /* at the documented limits (G_MAX, the whole Q16.16 span): saturates */
-    assert_int_equal(wt_flux(WT_X_INT(WT_G_MAX_W_K), MAX32, MIN32), MAX32);
-    assert_int_equal(wt_flux(WT_X_INT(WT_G_MAX_W_K), MIN32, MAX32), MIN32);
-    assert_int_equal(wt_flux(MAX32, MAX32, MIN32), MAX32);
-    assert_int_equal(wt_flux(MAX32, MIN32, MAX32), MIN32);
+    /* no saturation: exact (rounded) at the contract's corners, the largest
+     * conductance below WT_G_MAX_W_K and temperatures in [0, WT_T_STATE_MAX_K) */
+    const wt_x_t g_top = WT_X_INT(WT_G_MAX_W_K) - 1, t_top = WT_X_INT(WT_T_STATE_MAX_K) - 1;
+    const int64_t exact = ((int64_t)g_top * t_top + ((int64_t)1 << 23)) >> 24;
+    assert_true(exact < MAX32 && exact > 2147480000);  /* the corner is within 0.2 % of the top */
+    assert_int_equal(wt_flux(g_top, t_top, 0), exact);
+    assert_int_equal(wt_flux(g_top, 0, t_top), -exact);
+    assert_int_equal(wt_flux(-g_top, t_top, 0), -exact);
     /* 4096 W/K x 2000 K = 8.2e6 W, just below the Q23.8 top */
-    assert_int_equal(wt_flux(WT_X_INT(4096), WT_X_INT(2000), 0), 4096 * 2000 * 256);
+    assert_int_equal(wt_flux(WT_X_INT(4095), WT_X_INT(2000), 0), 4095 * 2000 * 256);
 }
 
 static double rad_double(double c_q16, double ta, double tb)

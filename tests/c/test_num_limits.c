@@ -1,7 +1,8 @@
 /*
  * wt_num.h at the edges of its types (fixed build, under UBSan): the rounding
  * shift against an exact 128-bit reference, and every narrowing at +-INT64 and
- * +-INT32, where a saturated node temperature used to overflow.
+ * +-INT32, where a saturated node temperature used to overflow; the
+ * operations without saturation exact over their contract's whole range.
  */
 #include <stdarg.h>
 #include <stddef.h>
@@ -77,25 +78,48 @@ static void test_narrowings_saturate(void **state)
     assert_int_equal(wt_mul(INT32_MIN, INT32_MIN), INT32_MAX);
     assert_int_equal(wt_power(INT32_MAX, INT32_MAX), INT32_MAX);
     assert_int_equal(wt_w_scale(INT32_MIN, INT32_MAX), INT32_MIN);
-    assert_int_equal(wt_flux(WT_X_INT(WT_G_MAX_W_K), INT32_MAX, INT32_MIN), INT32_MAX);
-    assert_int_equal(wt_flux(WT_X_INT(WT_G_MAX_W_K), INT32_MIN, INT32_MAX), INT32_MIN);
     assert_int_equal(wt_x_to_raw(INT32_MAX, 1, 100, 0), 3276800);   /* 32768 K at 0.01 K per raw */
     assert_int_equal(wt_x_from_raw(INT32_MAX, 1, 1, 0), INT32_MAX);
     assert_int_equal(wt_x_from_raw(INT32_MIN, 1, 1, 0), INT32_MIN);
 }
 
-/* The state integrates into saturation and stays there (no wrap), both ways. */
-static void test_integrate_saturates(void **state)
+/* The operations without saturation (wt_num.h: wt_flux, the *_fit ones,
+ * wt_integrate's add) are exact over the whole range their contract gives,
+ * against a 128-bit reference: random operands inside it, and its corners. */
+static void test_unsaturated_ops_exact_in_contract(void **state)
 {
-    wt_tk_t t = INT64_MAX - 10;
+    const int64_t g_span = (int64_t)WT_G_MAX_W_K << 16, t_span = (int64_t)WT_T_STATE_MAX_K << 16;
+    int n;
+    (void)state;
+    for (n = 0; n < 200000; n++) {
+        const wt_x_t g = (wt_x_t)(next_random() % g_span);            /* |g| < G_MAX */
+        const wt_x_t ta = (wt_x_t)((uint64_t)next_random() % (uint64_t)t_span);
+        const wt_x_t tb = (n < 4) ? (wt_x_t)((n & 1) ? 0 : t_span - 1) : (wt_x_t)((uint64_t)next_random() % (uint64_t)t_span);
+        const i128_t prod = (i128_t)g * ((i128_t)ta - tb);
+        assert_true(wt_flux(g, ta, tb) == rshift_round_exact((int64_t)prod, 24));
+        const wt_x_t k = (wt_x_t)((uint64_t)next_random() % 65537u);    /* a share in [0, 1] */
+        const wt_w_t p = (wt_w_t)next_random();
+        assert_true(wt_w_scale_fit(p, k) == rshift_round_exact((int64_t)p * k, 16));
+        assert_true(wt_mul_fit(g, k) == rshift_round_exact((int64_t)g * k, 16));
+        wt_tk_t t = (wt_tk_t)((uint64_t)next_random() % ((uint64_t)WT_T_STATE_MAX_K << 48));
+        const wt_tk_t t0 = t;
+        const wt_gain_t gain = (wt_gain_t)next_random();
+        wt_integrate(&t, (wt_wsum_t)p, gain);
+        assert_true((i128_t)t == (i128_t)t0 + (i128_t)p * gain);
+    }
+}
+
+/* The power sum still saturates to Q23.8 before the product, and the
+ * state, at the contract's top, takes the largest step without a wrap. */
+static void test_integrate_power_saturates(void **state)
+{
+    wt_tk_t t = ((int64_t)WT_T_STATE_MAX_K << 48) - 1;
     (void)state;
     wt_integrate(&t, INT64_MAX, INT32_MAX);
-    assert_true(t == INT64_MAX);
-    assert_int_equal(wt_tk_to_x(t), INT32_MAX);
-    t = INT64_MIN + 10;
+    assert_true(t == ((int64_t)WT_T_STATE_MAX_K << 48) - 1 + (int64_t)INT32_MAX * INT32_MAX);
+    t = -(((int64_t)WT_T_STATE_MAX_K << 48) - 1);
     wt_integrate(&t, INT64_MIN, INT32_MAX);
-    assert_true(t == INT64_MIN);
-    assert_int_equal(wt_tk_to_x(t), INT32_MIN);
+    assert_true(t == -(((int64_t)WT_T_STATE_MAX_K << 48) - 1) + (int64_t)INT32_MIN * INT32_MAX);
 }
 
 int main(void)
@@ -103,7 +127,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_rshift_round_matches_exact),
         cmocka_unit_test(test_narrowings_saturate),
-        cmocka_unit_test(test_integrate_saturates),
+        cmocka_unit_test(test_unsaturated_ops_exact_in_contract),
+        cmocka_unit_test(test_integrate_power_saturates),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

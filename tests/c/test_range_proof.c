@@ -1,0 +1,237 @@
+/*
+ * The range proof of the fixed build's heat-flow network (wt_num.h: wt_flux,
+ * wt_radiation_fit, wt_integrate and the *_fit operations, none of which
+ * saturates).
+ *
+ * Each test takes the worst case of the operands one kind of operation is
+ * given in firmware/core/wt_model.c, from what bounds them and from nothing
+ * else -- the DBC clamps (wt_can_scale.h), WT_G_MAX_W_K, the state bounds the
+ * app holds (WT_APP_T_*_CK, applied after every step) inside the model's
+ * contract WT_T_STATE_MAX_K, and the parameter table the firmware links --
+ * and shows that the result fits its type, with the margin printed.  A change
+ * to the DBC, the bounds or the parameters that breaks an assumption fails
+ * here, naming it, before anything can wrap.
+ *
+ * What is not proven here keeps its saturation: the load estimator
+ * (estimate_vehicle, estimate_loads: forces from a derived acceleration have
+ * no bound short of Q16.16's), the powers it produces (q_brake, q_fp, q_sel:
+ * saturated to Q23.8 where computed) and each node's sum of heat flows
+ * (saturated once, in wt_integrate).
+ */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <cmocka.h>
+
+#include "wt_app.h"
+#include "wt_can_scale.h"
+#include "wt_model.h"
+#include "wt_params.h"
+#include "wt_port.h"
+
+wt_port_rc_t wt_port_send(wt_port_t *port, uint32_t id, const uint8_t *data, uint8_t len)
+{
+    (void)port; (void)id; (void)data; (void)len;
+    return WT_PORT_OK;
+}
+
+static const wt_params_t *P = &wt_params_default;
+
+#define Q16 65536.0
+#define INT32_LIMIT 2147483648.0     /* |result| < 2^31 */
+#define W_LIMIT (INT32_LIMIT / 256.0)  /* Q23.8: |P| < 2^23 W */
+
+static double x(wt_x_t v) { return (double)v / Q16; }
+
+/* A signal's physical range, through the firmware's own conversion. */
+typedef struct { double lo, hi; } range_t;
+#define SIG_RANGE(NAME) sig_range(WT_CAN_##NAME##_RAW_MIN, WT_CAN_##NAME##_RAW_MAX, WT_CAN_##NAME##_NUM, \
+                                  WT_CAN_##NAME##_DEN, WT_CAN_##NAME##_OFF)
+static range_t sig_range(int32_t raw_min, int32_t raw_max, int32_t num, int32_t den, int32_t off)
+{
+    const double a = x(wt_x_from_raw(raw_min, num, den, off)), b = x(wt_x_from_raw(raw_max, num, den, off));
+    range_t r = { a < b ? a : b, a < b ? b : a };
+    return r;
+}
+
+static double ck_to_k(int32_t ck) { return ((double)ck + 27315.0) / 100.0; }
+
+/* Every temperature a flux or radiation term sees, K: the states (held by the
+ * app), the air and track (DBC), the exhaust and the cold fallback (params),
+ * the start states (TPMS gas temperature of the DBC, or the fallback). */
+static range_t temperatures(void)
+{
+    range_t t = { ck_to_k(WT_APP_T_MIN_CK), ck_to_k(WT_APP_T_DISC_MAX_CK) };
+    const range_t ins[] = { SIG_RANGE(TAIR), SIG_RANGE(TTRACK), SIG_RANGE(TTYREGASFL),
+                            { ck_to_k(WT_APP_T_TYRE_MAX_CK), ck_to_k(WT_APP_T_TYRE_MAX_CK) },
+                            { x(P->t_exh_k[0]), x(P->t_exh_k[0]) }, { x(P->t_cold_k[0]), x(P->t_cold_k[0]) } };
+    for (size_t i = 0; i < sizeof ins / sizeof ins[0]; i++) {
+        if (ins[i].lo < t.lo) { t.lo = ins[i].lo; }
+        if (ins[i].hi > t.hi) { t.hi = ins[i].hi; }
+    }
+    return t;
+}
+
+static void fits(const char *what, double worst, double limit)
+{
+    printf("  %-58s worst %14.1f of %14.1f (%5.1f %%)\n", what, worst, limit, 100.0 * worst / limit);
+    if (!(worst < limit)) { fail_msg("%s: worst case %g does not fit below %g", what, worst, limit); }
+}
+
+/* The state range lies inside the model's contract [0, WT_T_STATE_MAX_K) and
+ * every input temperature inside the state range's span. */
+static void test_temperatures_inside_the_contract(void **state)
+{
+    (void)state;
+    const range_t t = temperatures();
+    printf("  temperatures %.2f .. %.2f K\n", t.lo, t.hi);
+    assert_true(t.lo >= 0.0);
+    fits("highest temperature, K (WT_T_STATE_MAX_K)", t.hi, WT_T_STATE_MAX_K);
+    fits("highest radiating temperature, K (WT_RAD_T_MAX_K)", t.hi, WT_RAD_T_MAX_K);
+    /* wt_flux's difference is an int32 subtraction of Q16.16 temperatures */
+    fits("temperature difference in Q16.16", (t.hi - t.lo) * Q16, INT32_LIMIT);
+}
+
+/* The largest conductance each flux of wt_model.c is given, W/K. */
+static double conductance_max(void)
+{
+    const double v = WT_V_AIR_MAX_MS;
+    double g = 0.0;
+    const double speed[][2] = {
+        { x(P->g_rim_air0[0]), x(P->g_rim_air_per_v[0]) }, { x(P->g_rim_gas0[0]), x(P->g_rim_gas_per_v[0]) },
+        { x(P->g_liner_gas0[0]), x(P->g_liner_gas_per_v[0]) }, { x(P->g_surf_air0[0]), x(P->g_surf_air_per_v[0]) },
+        { x(P->g_side_air0[0]), x(P->g_side_air_per_v[0]) },
+    };
+    for (size_t i = 0; i < sizeof speed / sizeof speed[0]; i++) {
+        /* g0 + g_per_v v is linear in v in [0, v_max]: extreme at an end */
+        assert_true(speed[i][1] * v < 32768.0);  /* wt_mul_fit's product in Q16.16 */
+        const double a = speed[i][0] < 0 ? -speed[i][0] : speed[i][0];
+        const double b = speed[i][0] + speed[i][1] * v;
+        if (a > g) { g = a; }
+        if ((b < 0 ? -b : b) > g) { g = b < 0 ? -b : b; }
+    }
+    /* k_conv table (bilinear: between its entries); the faces' share and the
+     * core's rest are parts of it */
+    for (size_t i = 0; i < WT_AXLES * WT_KCONV_NB * WT_KCONV_NV; i++) {
+        assert_true(P->g_conv_disc[i] >= 0);
+        if (x(P->g_conv_disc[i]) > g) { g = x(P->g_conv_disc[i]); }
+    }
+    const wt_x_t *fixed[] = { P->g_disc_rim, P->g_disc_surf_core, P->g_disc_hub, P->g_hub_air, P->g_hub_rim };
+    for (size_t i = 0; i < sizeof fixed / sizeof fixed[0]; i++) {
+        for (int a = 0; a < WT_AXLES; a++) {
+            const double ga = x(fixed[i][a]) < 0 ? -x(fixed[i][a]) : x(fixed[i][a]);
+            if (ga > g) { g = ga; }
+        }
+    }
+    const double single[] = { x(P->g_liner_bulk[0]), x(P->g_bulk_surf[0]), x(P->g_side_cond[0]),
+                              x(P->g_side_gas[0]), x(P->g_tpms[0]), x(P->g_disc_sensor[0]),
+                              3.0 * x(P->g_road[0]),  /* times the contact patch factor, clamped to 3 */
+                              x(P->g_exh_full[0]), x(P->g_exh_full[1]) };  /* times throttle in [0, 1] */
+    for (size_t i = 0; i < sizeof single / sizeof single[0]; i++) {
+        const double ga = single[i] < 0 ? -single[i] : single[i];
+        if (ga > g) { g = ga; }
+    }
+    return g;
+}
+
+/* wt_flux: |g (t_a - t_b)| in Q23.8, for every conductance and temperature pair;
+ * also for the disc's two convective parts together (their conductances sum
+ * to k_conv A). */
+static void test_fluxes_fit(void **state)
+{
+    (void)state;
+    const range_t t = temperatures();
+    const double g = conductance_max();
+    fits("largest conductance, W/K (WT_G_MAX_W_K)", g, WT_G_MAX_W_K);
+    /* the product rounds once: at most half an LSB above the exact value */
+    fits("largest |flux| in Q23.8 (wt_flux, disc convection sum)", g * (t.hi - t.lo) * 256.0 + 0.5, INT32_LIMIT);
+    /* and the type-level bound the header states, independent of the table */
+    fits("|flux| at the limits WT_G_MAX_W_K x WT_T_STATE_MAX_K, Q23.8",
+         ((double)WT_G_MAX_W_K * Q16 - 1.0) * ((double)WT_T_STATE_MAX_K * Q16 - 1.0) / 16777216.0 + 0.5,
+         INT32_LIMIT);
+}
+
+/* The factors wt_w_scale_fit and the conductance products take are shares in
+ * [0, 1], so |p k| <= |p| and g k <= g. */
+static void test_shares_in_unit_range(void **state)
+{
+    (void)state;
+    const range_t throttle = SIG_RANGE(RTHROTTLE), blanking = SIG_RANGE(BLANKINGFL);
+    const double shares[] = { x(P->sel_to_liner[0]), x(P->sel_to_side[0]),
+                              1.0 - x(P->sel_to_liner[0]) - x(P->sel_to_side[0]),  /* to the bulk */
+                              1.0 - x(P->sel_to_liner[0]),                          /* to the bulk, no sidewall */
+                              x(P->conv_face_frac[0]), x(P->conv_face_frac[1]),
+                              x(P->sensor_core_weight[0]), x(P->sensor_core_weight[1]),
+                              x(P->duct_to_rim[0]), x(P->duct_to_rim[1]),
+                              throttle.lo, throttle.hi, blanking.lo, blanking.hi };
+    for (size_t i = 0; i < sizeof shares / sizeof shares[0]; i++) {
+        if (!(shares[i] >= 0.0 && shares[i] <= 1.0)) { fail_msg("share %zu = %g outside [0, 1]", i, shares[i]); }
+    }
+    printf("  %zu shares in [0, 1]\n", sizeof shares / sizeof shares[0]);
+}
+
+/* wt_radiation_fit: c (T_a^4 - T_b^4) / 2^40 at the temperature extremes, and
+ * its intermediate products below 2^62 (temperatures below WT_RAD_T_MAX_K). */
+static void test_radiation_fits(void **state)
+{
+    (void)state;
+    const range_t t = temperatures();
+    const double k4 = t.hi * t.hi * t.hi * t.hi - t.lo * t.lo * t.lo * t.lo;
+    const wt_x_t *c[] = { P->rad_disc_rim, P->rad_disc_amb };
+    double worst = 0.0;
+    for (size_t i = 0; i < 2; i++) {
+        for (int a = 0; a < WT_AXLES; a++) {
+            assert_true(c[i][a] >= 0);
+            const double p = x(c[i][a]) * k4 / 1099511627776.0;
+            if (p > worst) { worst = p; }
+        }
+    }
+    fits("largest radiated power, W (Q23.8 limit 2^23 W)", worst + 1.0, W_LIMIT);
+    /* (a^2 + b^2) in Q32, then Q8 K^2 x (a + b) Q16, then K^3 x (a - b) Q16,
+     * each below 2^62 (wt_rshift_round_prod) for the temperatures above */
+    const double a = t.hi * Q16, d = (t.hi - t.lo) * Q16, lim = 4611686018427387904.0;
+    const double s2 = 2.0 * a * a, k3 = (s2 / 16777216.0 + 1.0) * 2.0 * a / 16777216.0 + 1.0;
+    fits("wt_radiation_fit: a^2 + b^2 (2^62)", s2, lim);
+    fits("wt_radiation_fit: K^2 Q8 x (a + b) (2^62)", (s2 / 16777216.0 + 1.0) * 2.0 * a, lim);
+    fits("wt_radiation_fit: K^3 x (a - b) (2^62)", k3 * d, lim);
+    fits("wt_radiation_fit: c x K^4 / 2^32 (2^62)", 2147483648.0 * (k3 * d / 4294967296.0 + 1.0), lim);
+}
+
+/* wt_integrate adds P * gain to a state inside the contract: |T| < 2^11 K is
+ * 2^59 in Q48, |sat32(P) * gain| <= 2^31 * 2^31 = 2^62, so the sum is below
+ * 2^63 whatever the gain.  The app's bound holds the state inside the
+ * contract after every step (catch-up steps included). */
+static void test_integration_fits(void **state)
+{
+    (void)state;
+    const double t_max_q48 = (double)WT_T_STATE_MAX_K * 281474976710656.0;
+    fits("state + P gain in Q48 (2^63)", t_max_q48 + 2147483648.0 * 2147483648.0, 9223372036854775808.0);
+    /* the app's bounds inside the contract, so each step starts in it */
+    assert_true(ck_to_k(WT_APP_T_MIN_CK) >= 0.0);
+    assert_true(ck_to_k(WT_APP_T_DISC_MAX_CK) < WT_T_STATE_MAX_K);
+    assert_true(ck_to_k(WT_APP_T_TYRE_MAX_CK) < WT_T_STATE_MAX_K);
+}
+
+/* What the fit operations of the k_conv lookup are given: the table position
+ * of the air speed (clamped to WT_V_AIR_MAX_MS) and of the blanking share. */
+static void test_table_positions_fit(void **state)
+{
+    (void)state;
+    fits("k_conv air-speed position", (double)WT_V_AIR_MAX_MS / WT_KCONV_DV_MS, 32768.0);
+    fits("k_conv blanking position", SIG_RANGE(BLANKINGFL).hi * 100.0 / WT_KCONV_DB_PCT, 32768.0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_temperatures_inside_the_contract),
+        cmocka_unit_test(test_fluxes_fit),
+        cmocka_unit_test(test_shares_in_unit_range),
+        cmocka_unit_test(test_radiation_fits),
+        cmocka_unit_test(test_integration_fits),
+        cmocka_unit_test(test_table_positions_fit),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
