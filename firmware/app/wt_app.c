@@ -357,32 +357,34 @@ static uint32_t steps_due(wt_app_t *app, uint32_t now_ms)
     return due;
 }
 
-static wt_tk_t tk_from_ck(int32_t centi_deg_c) { return wt_tk_from_x(WT_X_RATIO(centi_deg_c + 27315, 100)); }
+static wt_x_t x_from_ck(int32_t centi_deg_c) { return WT_X_RATIO(centi_deg_c + 27315, 100); }
 
 /* Hold every node of every started corner inside its physical range.
- * Returns nonzero when one had to be held. */
-/* The brake's nodes run to the disc's limit; the rest (rim, tyre, gas,
- * sensors of the tyre) to the tyre's. */
-static int is_brake_node(int n)
-{
-    return (n == WT_NODE_DISC) || (n == WT_NODE_DISC_SURF) || (n == WT_NODE_DISC_SENSOR) ||
-           (n == WT_NODE_HUB);
-}
+ * Returns nonzero when one had to be held.
+ * The brake's nodes run to the disc's limit; the rest (rim, tyre, gas,
+ * sensors of the tyre) to the tyre's.  Only the nodes the effect set uses
+ * (wt_model_t.node): the others keep their start value, inside the bounds
+ * (tests/c/test_range_proof.c). */
+#define BRAKE_NODES ((1u << WT_NODE_DISC) | (1u << WT_NODE_DISC_SURF) | (1u << WT_NODE_DISC_SENSOR) | \
+                     (1u << WT_NODE_HUB))
 
 static int bound_states(wt_model_t *m)
 {
-    const wt_tk_t lo = tk_from_ck(WT_APP_T_MIN_CK);
-    const wt_tk_t hi_disc = tk_from_ck(WT_APP_T_DISC_MAX_CK);
-    const wt_tk_t hi_tyre = tk_from_ck(WT_APP_T_TYRE_MAX_CK);
+    const wt_x_t lo = x_from_ck(WT_APP_T_MIN_CK);
+    const wt_x_t hi_disc = x_from_ck(WT_APP_T_DISC_MAX_CK);
+    const wt_x_t hi_tyre = x_from_ck(WT_APP_T_TYRE_MAX_CK);
     int held = 0;
-    int c, n;
+    int c, k;
     for (c = 0; c < WT_CORNERS; c++) {
         wt_corner_state_t *s = &m->corner[c];
         if (!s->started) { continue; }
-        for (n = 0; n < WT_NODES; n++) {
-            const wt_tk_t hi = is_brake_node(n) ? hi_disc : hi_tyre;
-            if (!(s->t_node[n] >= lo)) { s->t_node[n] = lo; held = 1; }  /* also NaN, double build */
-            if (s->t_node[n] > hi) { s->t_node[n] = hi; held = 1; }
+        for (k = 0; k < (int)m->n_nodes; k++) {
+            const int n = m->node[k];
+            const wt_x_t hi = (((BRAKE_NODES >> n) & 1u) != 0u) ? hi_disc : hi_tyre;
+            wt_tk_t *t = &s->t_node[n];
+            if (wt_tk_inside(*t, lo, hi)) { continue; }   /* the common case */
+            if (!(*t >= wt_tk_from_x(lo))) { *t = wt_tk_from_x(lo); held = 1; }  /* also NaN, double build */
+            if (*t > wt_tk_from_x(hi)) { *t = wt_tk_from_x(hi); held = 1; }
         }
     }
     return held;

@@ -26,8 +26,12 @@
 #define CORNER_AXLE(c) ((c) >> 1)
 #define CORNER_IS_RIGHT(c) (((c) & 1) != 0)
 
+/* Net heat flow into each node this tick, W: first the network's flows
+ * (fluxes, radiation: their sum fits Q23.8 unsaturated, tests/c/test_range_proof.c),
+ * then the estimator's one source per node (friction, rolling loss), added
+ * saturating -- the same as saturating the whole sum once. */
 typedef struct {
-    wt_wsum_t q[WT_NODES];  /* net heat flow into each node this tick, W */
+    wt_w_t q[WT_NODES];
     wt_x_t t[WT_NODES];     /* node temperatures at the start of the tick, K */
 } corner_flows_t;
 
@@ -41,6 +45,12 @@ static void flow(corner_flows_t *f, int a, int b, wt_w_t p)
 static void source(corner_flows_t *f, int node, wt_w_t p)
 {
     f->q[node] += p;
+}
+
+/* A source of the load estimator, last: the node's sum saturates here. */
+static void load_source(corner_flows_t *f, int node, wt_w_t p)
+{
+    f->q[node] = wt_w_add(f->q[node], p);
 }
 
 /* What is the same for the four corners this tick. */
@@ -253,12 +263,11 @@ static wt_w_t disc_convection(const wt_params_t *restrict p, int a, wt_x_t g_con
 
 /* Disc, hub and rim ([B] eqs 5-9 and MODEL.md D1-D5). */
 static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *tc,
-                        const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
+                        corner_flows_t *restrict f)
 {
     const int a = CORNER_AXLE(c);
     const wt_x_t *t = f->t;
     const int face = disc_face(p);
-    source(f, face, ld->q_brake_w);                                               /* eq 6 */
     const wt_x_t blanking = wt_params_has(p, WT_EFFECT(BLANKING_COOLING)) ? in->blanking_frac[c] : 0;
     const wt_w_t q_conv = disc_convection(p, a, g_conv_disc(p, a, tc, blanking), in->t_air_k, f); /* eq 7 */
     if (wt_params_has(p, WT_EFFECT(DUCT_AIR_HEATING)) && q_conv < 0) {               /* D4 */
@@ -298,7 +307,6 @@ static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inpu
                        const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
     const wt_x_t *t = f->t;
-    source(f, WT_NODE_SURF, ld->q_fp_w);
     source(f, WT_NODE_SURF, wt_flux(tc->g_surf_air, in->t_air_k, t[WT_NODE_SURF]));
     if (wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION))) {
         source(f, WT_NODE_SURF, wt_flux(wt_mul_fit(p->g_road[0], ld->patch_factor), in->t_track_k, t[WT_NODE_SURF]));
@@ -310,11 +318,8 @@ static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inpu
     flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(p->g_bulk_surf[0], t[WT_NODE_BULK], t[WT_NODE_SURF])); /* eq 7 */
     flow(f, WT_NODE_LINER, WT_NODE_BULK, wt_flux(p->g_liner_bulk[0], t[WT_NODE_LINER], t[WT_NODE_BULK])); /* eqs 7, 8 */
     flow(f, WT_NODE_GAS, WT_NODE_LINER, wt_flux(tc->g_liner_gas, t[WT_NODE_GAS], t[WT_NODE_LINER])); /* eq 8 */
-    source(f, WT_NODE_BULK, wt_w_scale_fit(ld->q_sel_w, tc->sel_to_bulk));       /* eq 5 */
-    source(f, WT_NODE_LINER, wt_w_scale_fit(ld->q_sel_w, p->sel_to_liner[0]));    /* eq 6 */
 
     if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) {
-        source(f, WT_NODE_SIDE_BULK, wt_w_scale_fit(ld->q_sel_w, p->sel_to_side[0]));
         source(f, WT_NODE_SIDE_SURF, wt_flux(tc->g_side_air, in->t_air_k, t[WT_NODE_SIDE_SURF])); /* eq 9 */
         flow(f, WT_NODE_SIDE_BULK, WT_NODE_SIDE_SURF,                              /* eqs 9, 10 */
              wt_flux(p->g_side_cond[0], t[WT_NODE_SIDE_BULK], t[WT_NODE_SIDE_SURF]));
@@ -325,6 +330,19 @@ static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inpu
      * through the rim, which the lag parameter stands for. */
     if (wt_params_has(p, WT_EFFECT(TPMS_LAG))) {
         source(f, WT_NODE_TPMS, wt_flux(p->g_tpms[0], t[WT_NODE_GAS], t[WT_NODE_TPMS]));
+    }
+}
+
+/* The estimator's heat sources ([B] eq 6, [T] FP and SEL eqs 5, 6), after the network's flows. */
+static void load_sources(const wt_params_t *restrict p, const tick_common_t *tc,
+                         const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
+{
+    load_source(f, disc_face(p), ld->q_brake_w);
+    load_source(f, WT_NODE_SURF, ld->q_fp_w);
+    load_source(f, WT_NODE_BULK, wt_w_scale_fit(ld->q_sel_w, tc->sel_to_bulk));
+    load_source(f, WT_NODE_LINER, wt_w_scale_fit(ld->q_sel_w, p->sel_to_liner[0]));
+    if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) {
+        load_source(f, WT_NODE_SIDE_BULK, wt_w_scale_fit(ld->q_sel_w, p->sel_to_side[0]));
     }
 }
 
@@ -345,22 +363,47 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
         f.t[n] = wt_tk_to_x_floor(s->t_node[n]);
     }
     estimate_loads(m, c, in, tc, v_wheel[c], gauge_pressure_kpa(p, s), &s->loads);
-    brake_flows(p, c, in, tc, &s->loads, &f);
+    brake_flows(p, c, in, tc, &f);
     tyre_flows(p, c, in, tc, &s->loads, &f);
     if (wt_params_has(p, WT_EFFECT(DISC_SENSOR))) {                                /* D5 */
         const int a = CORNER_AXLE(c);
         const wt_x_t seen = disc_at_sensor(p, a, f.t[WT_NODE_DISC], f.t[WT_NODE_DISC_SURF]);
         source(&f, WT_NODE_DISC_SENSOR, wt_flux(p->g_disc_sensor[0], seen, f.t[WT_NODE_DISC_SENSOR]));
     }
-    /* nodes of disabled effects get no flow and keep their start temperature */
+    load_sources(p, tc, &s->loads, &f);
+    /* nodes of disabled effects get no flow and keep their start temperature:
+     * only the effect set's are integrated */
     const wt_gain_t *gain = m->gain[CORNER_AXLE(c)];
-    for (int n = 0; n < WT_NODES; n++) { wt_integrate(&s->t_node[n], f.q[n], gain[n]); }
+    for (int k = 0; k < (int)m->n_nodes; k++) {
+        const int n = m->node[k];
+        wt_integrate(&s->t_node[n], f.q[n], gain[n]);
+    }
+}
+
+/* Whether the effect set gives node n any flow. */
+static int node_used(const wt_params_t *p, int n)
+{
+    switch (n) {
+    case WT_NODE_DISC_SURF:   return wt_params_has(p, WT_EFFECT(DISC_SURFACE));
+    case WT_NODE_HUB:         return wt_params_has(p, WT_EFFECT(HUB_CONDUCTION));
+    case WT_NODE_DISC_SENSOR: return wt_params_has(p, WT_EFFECT(DISC_SENSOR));
+    case WT_NODE_SIDE_SURF:
+    case WT_NODE_SIDE_BULK:   return wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING));
+    case WT_NODE_TPMS:        return wt_params_has(p, WT_EFFECT(TPMS_LAG));
+    default:                  return 1;
+    }
 }
 
 void wt_model_init(wt_model_t *m, const wt_params_t *params)
 {
     memset(m, 0, sizeof *m);
     m->params = params;
+    for (int n = 0; n < WT_NODES; n++) {
+        if (node_used(params, n)) {
+            m->node[m->n_nodes] = (uint8_t)n;
+            m->n_nodes++;
+        }
+    }
     for (int a = 0; a < WT_AXLES; a++) {
         wt_gain_t *g = m->gain[a];
         g[WT_NODE_DISC] = wt_params_has(params, WT_EFFECT(DISC_SURFACE)) ? params->gain_disc_core[a]

@@ -102,6 +102,8 @@ typedef struct {
 typedef struct {
     const wt_params_t *params;
     wt_gain_t gain[WT_AXLES][WT_NODES];  /* dt/C per node, gathered from params at init */
+    uint8_t node[WT_NODES];     /* the nodes the effect set uses (the others hold their start value) */
+    uint8_t n_nodes;
     wt_corner_state_t corner[WT_CORNERS];
     wt_x_t v_x_ms;          /* vehicle speed estimate */
     wt_x_t a_x_ms2;         /* used longitudinal acceleration */

@@ -31,8 +31,8 @@
  * up); the two exceptions are named where they are (wt_tk_to_x_floor, the low
  * partial product of wt_ratio_mul), each below 2^-16 of its unit.
  * Saturation: every narrowing to int32 clamps to [INT32_MIN, INT32_MAX],
- * except in the *_fit operations, wt_flux, wt_radiation_fit and wt_integrate's
- * state add: those carry no check, because tests/c/test_range_proof.c derives
+ * except in the *_fit operations, wt_flux, wt_radiation_fit and
+ * wt_integrate: those carry no check, because tests/c/test_range_proof.c derives
  * the worst case of every operand they are given (from the DBC clamps,
  * WT_G_MAX_W_K, the parameter table and the state bounds WT_T_STATE_MAX_K)
  * and proves that the result fits.  Outside that range they would wrap
@@ -50,7 +50,6 @@ typedef double wt_w_t;
 typedef double wt_gain_t;
 typedef double wt_tk_t;
 typedef double wt_ratio_t;
-typedef double wt_wsum_t;
 
 #define WT_X_INT(n)           ((double)(n))
 #define WT_X_RATIO(num, den)  ((double)(num) / (double)(den))
@@ -64,7 +63,8 @@ static inline wt_w_t wt_w_scale(wt_w_t p, wt_x_t k) { return p * k; }
 static inline wt_tk_t wt_tk_from_x(wt_x_t t_k) { return t_k; }
 static inline wt_x_t wt_tk_to_x(wt_tk_t t) { return t; }
 static inline wt_x_t wt_tk_to_x_floor(wt_tk_t t) { return t; }
-static inline void wt_integrate(wt_tk_t *t, wt_wsum_t p, wt_gain_t gain) { *t += p * gain; }
+static inline int wt_tk_inside(wt_tk_t t, wt_x_t lo, wt_x_t hi) { return (t >= lo) && (t < hi); }
+static inline void wt_integrate(wt_tk_t *t, wt_w_t p, wt_gain_t gain) { *t += p * gain; }
 static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r) { return a * r; }
 static inline wt_w_t wt_w_ratio(wt_w_t p, wt_ratio_t r) { return p * r; }
 static inline wt_x_t wt_add_fit(wt_x_t a, wt_x_t b) { return a + b; }
@@ -93,7 +93,6 @@ typedef int32_t wt_w_t;
 typedef int32_t wt_gain_t;
 typedef int64_t wt_tk_t;
 typedef int64_t wt_ratio_t;
-typedef int64_t wt_wsum_t;  /* a sum of wt_w_t: exact, saturated once, when integrated */
 
 #define WT_Q_X      16
 #define WT_Q_W      8
@@ -181,13 +180,20 @@ static inline wt_x_t wt_tk_to_x(wt_tk_t t)
  * 2^-16 K is immaterial and this conversion runs nine times a corner. */
 static inline wt_x_t wt_tk_to_x_floor(wt_tk_t t) { return (wt_x_t)(t >> (WT_Q_TK - WT_Q_X)); }
 
-/* T += P * dt/C: the power sum saturated to Q23.8, times Q-9.40 = Q48 exactly,
- * then an add without a check: |P * gain| < 2^62 for any int32 operands, and
- * with the state inside the model's contract (|T| < WT_T_STATE_MAX_K = 2^11 K,
- * 2^59 in Q48) the sum stays below 2^63. */
-static inline void wt_integrate(wt_tk_t *t, wt_wsum_t p, wt_gain_t gain)
+/* Whether t lies in [lo, hi): for a state, the upper word (its floor in
+ * Q16.16) decides alone, one unsigned compare. */
+static inline int wt_tk_inside(wt_tk_t t, wt_x_t lo, wt_x_t hi)
 {
-    *t += (int64_t)wt_sat32(p) * gain;
+    return ((uint32_t)wt_tk_to_x_floor(t) - (uint32_t)lo) < ((uint32_t)hi - (uint32_t)lo);
+}
+
+/* T += P * dt/C: Q23.8 times Q-9.40 = Q48 exactly, then an add without a
+ * check: |P * gain| < 2^62 for any int32 operands, and with the state inside
+ * the model's contract (|T| < WT_T_STATE_MAX_K = 2^11 K, 2^59 in Q48) the sum
+ * stays below 2^63. */
+static inline void wt_integrate(wt_tk_t *t, wt_w_t p, wt_gain_t gain)
+{
+    *t += (int64_t)p * gain;
 }
 
 /* Q16.16 * Q31.32 -> Q16.16 */

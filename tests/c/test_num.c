@@ -150,22 +150,15 @@ static void test_integrate(void **state)
     assert_true(t == ((int64_t)300 << 48) + ((int64_t)1 << 38));
     wt_integrate(&t, -256, (wt_gain_t)1 << 30);
     assert_true(t == (int64_t)300 << 48);
-    /* the power sum saturates to Q23.8 once, before the product */
-    t = 0;
-    wt_integrate(&t, (wt_wsum_t)1 << 40, 1);
-    assert_true(t == MAX32);
-    t = 0;
-    wt_integrate(&t, -((wt_wsum_t)1 << 40), 1);
-    assert_true(t == MIN32);
     /* no check on the state add (wt_num.h: inside the model's contract it
      * cannot overflow): at the contract's edges, the largest step either way
      * is exact and does not wrap (UBSan would stop the test) */
     const wt_tk_t top = ((int64_t)WT_T_STATE_MAX_K << 48) - 1;
     t = top;
-    wt_integrate(&t, (wt_wsum_t)1 << 40, INT32_MAX);
+    wt_integrate(&t, MAX32, INT32_MAX);
     assert_true(t == top + (int64_t)MAX32 * MAX32);
     t = -top;
-    wt_integrate(&t, -((wt_wsum_t)1 << 40), INT32_MAX);
+    wt_integrate(&t, MIN32, INT32_MAX);
     assert_true(t == -top + (int64_t)MIN32 * MAX32);
     t = top;
     wt_integrate(&t, -256, 1 << 20);  /* exact */

@@ -104,22 +104,25 @@ static void test_unsaturated_ops_exact_in_contract(void **state)
         wt_tk_t t = (wt_tk_t)((uint64_t)next_random() % ((uint64_t)WT_T_STATE_MAX_K << 48));
         const wt_tk_t t0 = t;
         const wt_gain_t gain = (wt_gain_t)next_random();
-        wt_integrate(&t, (wt_wsum_t)p, gain);
+        wt_integrate(&t, p, gain);
         assert_true((i128_t)t == (i128_t)t0 + (i128_t)p * gain);
     }
 }
 
-/* The power sum still saturates to Q23.8 before the product, and the
- * state, at the contract's top, takes the largest step without a wrap. */
-static void test_integrate_power_saturates(void **state)
+/* At the contract's top, the largest step either way, without a wrap; the
+ * power a node sums still saturates, in the add of the estimator's source
+ * (wt_w_add, what wt_model.c's load_source uses). */
+static void test_integrate_at_the_contract_edge(void **state)
 {
     wt_tk_t t = ((int64_t)WT_T_STATE_MAX_K << 48) - 1;
     (void)state;
-    wt_integrate(&t, INT64_MAX, INT32_MAX);
+    wt_integrate(&t, INT32_MAX, INT32_MAX);
     assert_true(t == ((int64_t)WT_T_STATE_MAX_K << 48) - 1 + (int64_t)INT32_MAX * INT32_MAX);
     t = -(((int64_t)WT_T_STATE_MAX_K << 48) - 1);
-    wt_integrate(&t, INT64_MIN, INT32_MAX);
+    wt_integrate(&t, INT32_MIN, INT32_MAX);
     assert_true(t == -(((int64_t)WT_T_STATE_MAX_K << 48) - 1) + (int64_t)INT32_MIN * INT32_MAX);
+    assert_int_equal(wt_w_add(INT32_MAX - 5, 100), INT32_MAX);
+    assert_int_equal(wt_w_add(INT32_MIN + 5, -100), INT32_MIN);
 }
 
 int main(void)
@@ -128,7 +131,7 @@ int main(void)
         cmocka_unit_test(test_rshift_round_matches_exact),
         cmocka_unit_test(test_narrowings_saturate),
         cmocka_unit_test(test_unsaturated_ops_exact_in_contract),
-        cmocka_unit_test(test_integrate_power_saturates),
+        cmocka_unit_test(test_integrate_at_the_contract_edge),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

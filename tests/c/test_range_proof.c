@@ -199,8 +199,48 @@ static void test_radiation_fits(void **state)
     fits("wt_radiation_fit: c x K^4 / 2^32 (2^62)", 2147483648.0 * (k3 * d / 4294967296.0 + 1.0), lim);
 }
 
+/* Each node's sum of network flows (wt_model.c corner_flows_t, added without
+ * saturation before the estimator's source): bounded by the sum of every
+ * flow term of a corner -- each conductance, at its largest, across the
+ * whole temperature span, the radiation terms, the duct share -- which
+ * must fit Q23.8. */
+static void test_node_sums_fit(void **state)
+{
+    (void)state;
+    const range_t t = temperatures();
+    const double span = t.hi - t.lo, v = WT_V_AIR_MAX_MS;
+    double g_sum = 0.0, conv = 0.0;
+    for (size_t i = 0; i < WT_AXLES * WT_KCONV_NB * WT_KCONV_NV; i++) {
+        if (x(P->g_conv_disc[i]) > conv) { conv = x(P->g_conv_disc[i]); }
+    }
+    g_sum += 2.0 * conv;  /* faces + core (their sum), and the duct's share of it (<= 1) */
+    const double speed[] = { x(P->g_rim_air0[0]) + x(P->g_rim_air_per_v[0]) * v,
+                             x(P->g_rim_gas0[0]) + x(P->g_rim_gas_per_v[0]) * v,
+                             x(P->g_liner_gas0[0]) + x(P->g_liner_gas_per_v[0]) * v,
+                             x(P->g_surf_air0[0]) + x(P->g_surf_air_per_v[0]) * v,
+                             x(P->g_side_air0[0]) + x(P->g_side_air_per_v[0]) * v };
+    for (size_t i = 0; i < sizeof speed / sizeof speed[0]; i++) { g_sum += speed[i] < 0 ? -speed[i] : speed[i]; }
+    const wt_x_t *axle[] = { P->g_disc_rim, P->g_disc_surf_core, P->g_disc_hub, P->g_hub_air, P->g_hub_rim,
+                             P->g_exh_full };
+    for (size_t i = 0; i < sizeof axle / sizeof axle[0]; i++) {
+        const double a = x(axle[i][0]) > x(axle[i][1]) ? x(axle[i][0]) : x(axle[i][1]);
+        g_sum += a < 0 ? -a : a;
+    }
+    const double single[] = { x(P->g_liner_bulk[0]), x(P->g_bulk_surf[0]), x(P->g_side_cond[0]),
+                              x(P->g_side_gas[0]), x(P->g_tpms[0]), x(P->g_disc_sensor[0]), 3.0 * x(P->g_road[0]) };
+    for (size_t i = 0; i < sizeof single / sizeof single[0]; i++) { g_sum += single[i] < 0 ? -single[i] : single[i]; }
+    const double k4 = t.hi * t.hi * t.hi * t.hi - t.lo * t.lo * t.lo * t.lo;
+    double rad = 0.0;
+    for (int a = 0; a < WT_AXLES; a++) {
+        const double r = (x(P->rad_disc_rim[a]) + x(P->rad_disc_amb[a])) * k4 / 1099511627776.0;
+        if (r > rad) { rad = r; }
+    }
+    /* each term rounds once: half an LSB each, at most 32 terms */
+    fits("a node's sum of network flows, W (Q23.8 limit 2^23 W)", g_sum * span + rad + 32.0 / 256.0, W_LIMIT);
+}
+
 /* wt_integrate adds P * gain to a state inside the contract: |T| < 2^11 K is
- * 2^59 in Q48, |sat32(P) * gain| <= 2^31 * 2^31 = 2^62, so the sum is below
+ * 2^59 in Q48, |P * gain| <= 2^31 * 2^31 = 2^62, so the sum is below
  * 2^63 whatever the gain.  The app's bound holds the state inside the
  * contract after every step (catch-up steps included). */
 static void test_integration_fits(void **state)
@@ -230,6 +270,7 @@ int main(void)
         cmocka_unit_test(test_fluxes_fit),
         cmocka_unit_test(test_shares_in_unit_range),
         cmocka_unit_test(test_radiation_fits),
+        cmocka_unit_test(test_node_sums_fit),
         cmocka_unit_test(test_integration_fits),
         cmocka_unit_test(test_table_positions_fit),
     };

@@ -102,9 +102,11 @@ def measure(session: Path = ROOT / "data" / "sample_session.csv", seconds: float
     }
 
 
-def profile(session: Path = ROOT / "data" / "sample_session.csv", seconds: float = 60.0, top: int = 25) -> str:
+def profile(session: Path = ROOT / "data" / "sample_session.csv", seconds: float = 60.0, top: int = 40,
+            outer: bool = False) -> str:
     """Where one tick's instructions go: per innermost (inlined) function and
-    source line, from the plugin's per-instruction counts and addr2line."""
+    source line, from the plugin's per-instruction counts and addr2line;
+    with ``outer``, wt_num.h's operations count at the line that calls them."""
     src = mps2_replay.truncated(load_source(session, load_dbc()), seconds)
     syms = symbols(mps2_replay.MPS2_ELF)
     with tempfile.TemporaryDirectory() as tmp:
@@ -121,8 +123,12 @@ def profile(session: Path = ROOT / "data" / "sample_session.csv", seconds: float
     while i < len(a2l):
         addr = a2l[i].removeprefix("0x").lstrip("0") or "0"
         func, line = a2l[i + 1], a2l[i + 2]      # the innermost inlined frame comes first
-        where[addr] = (func, line.split(" (")[0].replace(str(ROOT) + "/", ""))
         i += 3
+        if outer:                                # the first frame outside the numeric layer
+            while "wt_num.h" in line and i + 1 < len(a2l) and not a2l[i].startswith("0x"):
+                func, line = a2l[i], a2l[i + 1]
+                i += 2
+        where[addr] = (func, line.split(" (")[0].replace(str(ROOT) + "/", ""))
         while i < len(a2l) and not a2l[i].startswith("0x"):
             i += 1
     by_func: dict[str, float] = {}
@@ -141,6 +147,6 @@ def profile(session: Path = ROOT / "data" / "sample_session.csv", seconds: float
 
 if __name__ == "__main__":
     if "--profile" in sys.argv:
-        print(profile())
+        print(profile(outer="--outer" in sys.argv))
     else:
         print(json.dumps(measure(), indent=2))
