@@ -418,7 +418,8 @@ static unsigned popcount(uint32_t v)
 
 /* --- sending ------------------------------------------------------------------ */
 
-static int32_t to_raw(wt_app_t *app, wt_x_t x, int32_t num, int32_t den, int32_t off, int32_t lo, int32_t hi)
+/* inline: with the signal's constants wt_x_to_raw's division folds to a shift */
+static inline int32_t to_raw(wt_app_t *app, wt_x_t x, int32_t num, int32_t den, int32_t off, int32_t lo, int32_t hi)
 {
     int32_t r = wt_x_to_raw(x, num, den, off);
     if (r < lo) { app->bounded = 1u; return lo; }

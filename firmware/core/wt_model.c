@@ -349,7 +349,7 @@ static void load_sources(const wt_params_t *restrict p, const tick_common_t *tc,
 static wt_x_t gauge_pressure_kpa(const wt_params_t *p, const wt_corner_state_t *s)
 {
     /* ideal gas at constant volume: p_abs = T_gas * (p_abs0 / T_gas0) */
-    return wt_sub(wt_ratio_mul(wt_tk_to_x(s->t_node[WT_NODE_GAS]), s->p_abs_per_k), p->p_atm_kpa[0]);
+    return wt_sub(wt_ratio_mul(wt_tk_to_x_fit(s->t_node[WT_NODE_GAS]), s->p_abs_per_k), p->p_atm_kpa[0]);
 }
 
 static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const wt_x_t *v_wheel,
@@ -452,16 +452,16 @@ void wt_model_output(const wt_model_t *m, int corner, wt_corner_out_t *out)
 {
     const wt_params_t *p = m->params;
     const wt_corner_state_t *s = &m->corner[corner];
-    out->t_liner_k = wt_tk_to_x(s->t_node[WT_NODE_LINER]);
+    out->t_liner_k = wt_tk_to_x_fit(s->t_node[WT_NODE_LINER]);
     out->p_gauge_kpa = gauge_pressure_kpa(p, s);
-    out->t_gas_k = wt_tk_to_x(s->t_node[wt_params_has(p, WT_EFFECT(TPMS_LAG)) ? WT_NODE_TPMS : WT_NODE_GAS]);
+    out->t_gas_k = wt_tk_to_x_fit(s->t_node[wt_params_has(p, WT_EFFECT(TPMS_LAG)) ? WT_NODE_TPMS : WT_NODE_GAS]);
     out->t_disc_k = wt_params_has(p, WT_EFFECT(DISC_SENSOR))
-        ? wt_tk_to_x(s->t_node[WT_NODE_DISC_SENSOR])
-        : disc_at_sensor(p, CORNER_AXLE(corner), wt_tk_to_x(s->t_node[WT_NODE_DISC]),
-                         wt_tk_to_x(s->t_node[WT_NODE_DISC_SURF]));
-    out->t_rim_k = wt_tk_to_x(s->t_node[WT_NODE_RIM]);
-    out->t_bulk_k = wt_tk_to_x(s->t_node[WT_NODE_BULK]);
-    out->t_surf_k = wt_tk_to_x(s->t_node[WT_NODE_SURF]);
+        ? wt_tk_to_x_fit(s->t_node[WT_NODE_DISC_SENSOR])
+        : disc_at_sensor(p, CORNER_AXLE(corner), wt_tk_to_x_fit(s->t_node[WT_NODE_DISC]),
+                         wt_tk_to_x_fit(s->t_node[WT_NODE_DISC_SURF]));
+    out->t_rim_k = wt_tk_to_x_fit(s->t_node[WT_NODE_RIM]);
+    out->t_bulk_k = wt_tk_to_x_fit(s->t_node[WT_NODE_BULK]);
+    out->t_surf_k = wt_tk_to_x_fit(s->t_node[WT_NODE_SURF]);
 }
 
 #ifdef WT_REFERENCE_DOUBLE

@@ -63,6 +63,7 @@ static inline wt_w_t wt_w_scale(wt_w_t p, wt_x_t k) { return p * k; }
 static inline wt_tk_t wt_tk_from_x(wt_x_t t_k) { return t_k; }
 static inline wt_x_t wt_tk_to_x(wt_tk_t t) { return t; }
 static inline wt_x_t wt_tk_to_x_floor(wt_tk_t t) { return t; }
+static inline wt_x_t wt_tk_to_x_fit(wt_tk_t t) { return t; }
 static inline int wt_tk_inside(wt_tk_t t, wt_x_t lo, wt_x_t hi) { return (t >= lo) && (t < hi); }
 static inline void wt_integrate(wt_tk_t *t, wt_w_t p, wt_gain_t gain) { *t += p * gain; }
 static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r) { return a * r; }
@@ -144,8 +145,30 @@ static inline int64_t wt_rshift_round_prod(int64_t v, unsigned s)
     return (v + ((int64_t)1 << (s - 1u))) >> s;
 }
 
-static inline wt_x_t wt_add(wt_x_t a, wt_x_t b) { return wt_sat32((int64_t)a + b); }
-static inline wt_x_t wt_sub(wt_x_t a, wt_x_t b) { return wt_sat32((int64_t)a - b); }
+/* Saturating int32 add and subtract: the overflow flag of one ADDS/SUBS, no
+ * 64-bit intermediate. */
+static inline int32_t wt_add32_sat(int32_t a, int32_t b)
+{
+    int32_t r;
+    if (__builtin_expect(__builtin_add_overflow(a, b, &r), 0)) {
+        WT_NUM_SATURATED();
+        return (b > 0) ? INT32_MAX : INT32_MIN;
+    }
+    return r;
+}
+
+static inline int32_t wt_sub32_sat(int32_t a, int32_t b)
+{
+    int32_t r;
+    if (__builtin_expect(__builtin_sub_overflow(a, b, &r), 0)) {
+        WT_NUM_SATURATED();
+        return (b < 0) ? INT32_MAX : INT32_MIN;
+    }
+    return r;
+}
+
+static inline wt_x_t wt_add(wt_x_t a, wt_x_t b) { return wt_add32_sat(a, b); }
+static inline wt_x_t wt_sub(wt_x_t a, wt_x_t b) { return wt_sub32_sat(a, b); }
 
 /* Q16.16 * Q16.16 -> Q16.16 */
 static inline wt_x_t wt_mul(wt_x_t a, wt_x_t b)
@@ -159,7 +182,7 @@ static inline wt_w_t wt_power(wt_x_t a, wt_x_t b)
     return wt_sat32(wt_rshift_round_prod((int64_t)a * b, 2 * WT_Q_X - WT_Q_W));
 }
 
-static inline wt_w_t wt_w_add(wt_w_t a, wt_w_t b) { return wt_sat32((int64_t)a + b); }
+static inline wt_w_t wt_w_add(wt_w_t a, wt_w_t b) { return wt_add32_sat(a, b); }
 
 /* Q23.8 * Q16.16 -> Q23.8 */
 static inline wt_w_t wt_w_scale(wt_w_t p, wt_x_t k)
@@ -173,6 +196,14 @@ static inline wt_tk_t wt_tk_from_x(wt_x_t t_k) { return (int64_t)t_k * ((int64_t
 static inline wt_x_t wt_tk_to_x(wt_tk_t t)
 {
     return wt_sat32(wt_rshift_round(t, WT_Q_TK - WT_Q_X));
+}
+
+/* Q48 -> Q16 rounded, for a state inside the model's contract (|T| <
+ * WT_T_STATE_MAX_K, 2^59 in Q48): neither the add nor the narrowing can
+ * overflow, so no check. */
+static inline wt_x_t wt_tk_to_x_fit(wt_tk_t t)
+{
+    return (wt_x_t)wt_rshift_round_prod(t, WT_Q_TK - WT_Q_X);
 }
 
 /* The state's upper word: Q48 -> Q16 by truncation, always in range (the
@@ -196,13 +227,14 @@ static inline void wt_integrate(wt_tk_t *t, wt_w_t p, wt_gain_t gain)
     *t += (int64_t)p * gain;
 }
 
-/* Q16.16 * Q31.32 -> Q16.16 */
+/* Q16.16 * Q31.32 -> Q16.16, for |r| < 2^15 (the model's ratios: the gas
+ * law's kPa/K, 1/Fz; tests/c/test_range_proof.c): r split at bit 16 into two
+ * int32 halves, so each partial product is one SMULL. */
 static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r)
 {
-    /* split r so that each partial product fits 64 bits */
-    int64_t hi = (int64_t)a * (r >> 16);
-    int64_t lo = (int64_t)a * (r & 0xFFFF);
-    return wt_sat32(wt_rshift_round(hi + (lo >> 16), 16));
+    int64_t hi = (int64_t)a * (int32_t)(r >> 16);
+    int64_t lo = (int64_t)a * (int32_t)(r & 0xFFFF);
+    return wt_sat32(wt_rshift_round_prod(hi + (lo >> 16), 16));
 }
 
 /* Q23.8 * Q31.32 -> Q23.8, for ratios below 0.5 (checked at compile time). */
@@ -227,10 +259,18 @@ static inline wt_x_t wt_x_from_raw(int32_t raw, int32_t num, int32_t den, int32_
     return wt_sat32((n + half) / den);
 }
 
-/* Q16.16 to raw CAN value, rounded to nearest: (x * den - offset_num) / num. */
+/* Q16.16 to raw CAN value, rounded to nearest (half away from zero):
+ * (x * den - offset_num) / num.  With num a power of two (every output
+ * signal of the DBC) the division by num * 2^16 is a shift: once inlined with
+ * the signal's constants, no __aeabi_ldivmod. */
 static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t offset_num)
 {
     int64_t n = (int64_t)x * den - (int64_t)offset_num * 65536;
+    if ((num > 0) && ((num & (num - 1)) == 0)) {
+        const unsigned s = 16u + (unsigned)__builtin_ctz((unsigned)num);
+        const int64_t half_d = (int64_t)1 << (s - 1u);
+        return wt_sat32((n >= 0) ? ((n + half_d) >> s) : -((half_d - n) >> s));
+    }
     int64_t d = (int64_t)num * 65536;
     int64_t half = (n >= 0) ? (d / 2) : -(d / 2);
     return wt_sat32((n + half) / d);

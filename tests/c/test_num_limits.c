@@ -125,6 +125,35 @@ static void test_integrate_at_the_contract_edge(void **state)
     assert_int_equal(wt_w_add(INT32_MIN + 5, -100), INT32_MIN);
 }
 
+/* wt_x_to_raw: with num a power of two (the DBC's outputs) the division is a
+ * shift; both paths round half away from zero, against a 128-bit reference,
+ * and the saturating add and subtract against the 64-bit sum. */
+static int64_t to_raw_exact(wt_x_t x, int32_t num, int32_t den, int32_t off)
+{
+    const i128_t n = (i128_t)x * den - (i128_t)off * 65536, d = (i128_t)num * 65536;
+    const i128_t q = (n >= 0) ? (n + d / 2) / d : -((-n + d / 2) / d);
+    return (q > INT32_MAX) ? INT32_MAX : (q < INT32_MIN) ? INT32_MIN : (int64_t)q;
+}
+
+static void test_to_raw_and_add_exact(void **state)
+{
+    static const int32_t nums[] = { 1, 2, 4, 3, 5 }, dens[] = { 1, 20, 100, 1000 }, offs[] = { 0, 27315, -4463 };
+    int n;
+    (void)state;
+    for (n = 0; n < 300000; n++) {
+        const wt_x_t xv = (wt_x_t)next_random();
+        const int32_t num = nums[(uint64_t)next_random() % 5u], den = dens[(uint64_t)next_random() % 4u];
+        const int32_t off = offs[(uint64_t)next_random() % 3u];
+        assert_true(wt_x_to_raw(xv, num, den, off) == to_raw_exact(xv, num, den, off));
+        const int32_t a = (int32_t)next_random(), b = (n & 1) ? (int32_t)next_random() : (int32_t)(next_random() % 1000);
+        const int64_t sum = (int64_t)a + b, diff = (int64_t)a - b;
+        assert_true(wt_add(a, b) == ((sum > INT32_MAX) ? INT32_MAX : (sum < INT32_MIN) ? INT32_MIN : sum));
+        assert_true(wt_sub(a, b) == ((diff > INT32_MAX) ? INT32_MAX : (diff < INT32_MIN) ? INT32_MIN : diff));
+    }
+    assert_int_equal(wt_x_to_raw(WT_X_RATIO(1, 200), 1, 100, 0), 1);     /* 0.005 -> 0.5 raw: away from zero */
+    assert_int_equal(wt_x_to_raw(-WT_X_RATIO(1, 200), 1, 100, 0), -1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -132,6 +161,7 @@ int main(void)
         cmocka_unit_test(test_narrowings_saturate),
         cmocka_unit_test(test_unsaturated_ops_exact_in_contract),
         cmocka_unit_test(test_integrate_at_the_contract_edge),
+        cmocka_unit_test(test_to_raw_and_add_exact),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -263,6 +263,22 @@ static void test_table_positions_fit(void **state)
     fits("k_conv blanking position", SIG_RANGE(BLANKINGFL).hi * 100.0 / WT_KCONV_DB_PCT, 32768.0);
 }
 
+/* wt_ratio_mul splits its ratio into two int32 halves: |r| < 2^15 for the
+ * gas law's p_abs / T_gas (from the TPMS ranges of the DBC, or the cold
+ * fallback) and 1 / Fz_static. */
+static void test_ratios_fit(void **state)
+{
+    (void)state;
+    const range_t p = SIG_RANGE(PTYREFL), t = SIG_RANGE(TTYREGASFL);
+    const double atm = x(P->p_atm_kpa[0]);
+    const double gas = (p.hi + atm) / t.lo, cold = (x(P->p_cold_kpa[0]) + atm) / x(P->t_cold_k[0]);
+    assert_true(t.lo > 0.0);
+    fits("gas law p_abs / T_gas, kPa/K (wt_ratio_mul: 2^15)", gas > cold ? gas : cold, 32768.0);
+    for (int a = 0; a < WT_AXLES; a++) {
+        fits("1 / Fz_static, 1/N (wt_ratio_mul: 2^15)", (double)P->inv_fz_static[a] / 4294967296.0, 32768.0);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -273,6 +289,7 @@ int main(void)
         cmocka_unit_test(test_node_sums_fit),
         cmocka_unit_test(test_integration_fits),
         cmocka_unit_test(test_table_positions_fit),
+        cmocka_unit_test(test_ratios_fit),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
