@@ -357,22 +357,27 @@ static uint32_t steps_due(wt_app_t *app, uint32_t now_ms)
     return due;
 }
 
-static wt_x_t x_from_ck(int32_t centi_deg_c) { return WT_X_RATIO(centi_deg_c + 27315, 100); }
-
 /* Hold every node of every started corner inside its physical range.
  * Returns nonzero when one had to be held.
  * The brake's nodes run to the disc's limit; the rest (rim, tyre, gas,
  * sensors of the tyre) to the tyre's.  Only the nodes the effect set uses
  * (wt_model_t.node): the others keep their start value, inside the bounds
  * (tests/c/test_range_proof.c). */
-#define BRAKE_NODES ((1u << WT_NODE_DISC) | (1u << WT_NODE_DISC_SURF) | (1u << WT_NODE_DISC_SENSOR) | \
-                     (1u << WT_NODE_HUB))
+#define T_MIN      WT_X_RATIO(WT_APP_T_MIN_CK + 27315, 100)
+#define T_DISC_MAX WT_X_RATIO(WT_APP_T_DISC_MAX_CK + 27315, 100)
+#define T_TYRE_MAX WT_X_RATIO(WT_APP_T_TYRE_MAX_CK + 27315, 100)
+
+/* Each node's upper bound, in wt_node order. */
+static const wt_x_t s_node_max[WT_NODES] = {
+    T_DISC_MAX, T_TYRE_MAX, T_TYRE_MAX, T_TYRE_MAX, T_TYRE_MAX, T_TYRE_MAX,  /* disc, rim, gas, liner, bulk, surf */
+    T_TYRE_MAX, T_TYRE_MAX, T_TYRE_MAX,                                      /* sidewall surf, bulk, TPMS */
+    T_DISC_MAX, T_DISC_MAX, T_DISC_MAX,                                      /* disc surface, hub, disc sensor */
+};
+_Static_assert((WT_NODES == 12) && (WT_NODE_DISC == 0) && (WT_NODE_TPMS == 8) && (WT_NODE_DISC_SENSOR == 11),
+               "s_node_max follows enum wt_node");
 
 static int bound_states(wt_model_t *m)
 {
-    const wt_x_t lo = x_from_ck(WT_APP_T_MIN_CK);
-    const wt_x_t hi_disc = x_from_ck(WT_APP_T_DISC_MAX_CK);
-    const wt_x_t hi_tyre = x_from_ck(WT_APP_T_TYRE_MAX_CK);
     int held = 0;
     int c, k;
     for (c = 0; c < WT_CORNERS; c++) {
@@ -380,11 +385,10 @@ static int bound_states(wt_model_t *m)
         if (!s->started) { continue; }
         for (k = 0; k < (int)m->n_nodes; k++) {
             const int n = m->node[k];
-            const wt_x_t hi = (((BRAKE_NODES >> n) & 1u) != 0u) ? hi_disc : hi_tyre;
             wt_tk_t *t = &s->t_node[n];
-            if (wt_tk_inside(*t, lo, hi)) { continue; }   /* the common case */
-            if (!(*t >= wt_tk_from_x(lo))) { *t = wt_tk_from_x(lo); held = 1; }  /* also NaN, double build */
-            if (*t > wt_tk_from_x(hi)) { *t = wt_tk_from_x(hi); held = 1; }
+            if (wt_tk_inside(*t, T_MIN, s_node_max[n])) { continue; }   /* the common case */
+            if (!(*t >= wt_tk_from_x(T_MIN))) { *t = wt_tk_from_x(T_MIN); held = 1; }  /* also NaN, double build */
+            if (*t > wt_tk_from_x(s_node_max[n])) { *t = wt_tk_from_x(s_node_max[n]); held = 1; }
         }
     }
     return held;

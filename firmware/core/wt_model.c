@@ -32,8 +32,15 @@
  * saturating -- the same as saturating the whole sum once. */
 typedef struct {
     wt_w_t q[WT_NODES];
-    wt_x_t t[WT_NODES];     /* node temperatures at the start of the tick, K */
+    const wt_tk_t *state;   /* the node temperatures, unchanged until integrated */
 } corner_flows_t;
+
+/* Node n's temperature at the start of the tick, K: the state's upper word
+ * (Q48 -> Q16.16 by truncation, no copy). */
+static wt_x_t temp(const corner_flows_t *f, int n)
+{
+    return wt_tk_to_x_floor(f->state[n]);
+}
 
 /* Heat flow p from node a to node b. */
 static void flow(corner_flows_t *f, int a, int b, wt_w_t p)
@@ -107,16 +114,25 @@ static void tick_common(const wt_model_t *m, tick_common_t *tc)
     tc->conv_iv = table_index(wt_mul(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &tc->conv_fv);
 }
 
-/* k_conv(v_air, blanking) * A_disc by bilinear interpolation ([B] eq 7). */
-static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const tick_common_t *tc, wt_x_t blanking)
+/* k_conv(v_air, blanking) * A_disc by bilinear interpolation ([B] eq 7):
+ * first along blanking, at the air-speed segment's two ends -- redone only
+ * when the blanking share or the segment changes -- then along air speed. */
+static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const tick_common_t *tc, wt_x_t blanking,
+                          wt_kconv_cache_t *kc)
 {
-    const wt_x_t *tab = &p->g_conv_disc[axle * WT_KCONV_NB * WT_KCONV_NV];
     const int32_t iv = tc->conv_iv;
-    const wt_x_t fv = tc->conv_fv;
-    wt_x_t fb;
-    const int32_t ib = table_index(wt_mul(blanking, WT_X_RATIO(100, WT_KCONV_DB_PCT)), WT_KCONV_NB, &fb);
-    const wt_x_t *row0 = &tab[ib * WT_KCONV_NV], *row1 = &tab[(ib + 1) * WT_KCONV_NV];
-    return lerp(lerp(row0[iv], row0[iv + 1], fv), lerp(row1[iv], row1[iv + 1], fv), fb);
+    if (!kc->valid || (kc->iv != iv) || (kc->blanking_frac != blanking)) {
+        const wt_x_t *tab = &p->g_conv_disc[axle * WT_KCONV_NB * WT_KCONV_NV];
+        wt_x_t fb;
+        const int32_t ib = table_index(wt_mul_fit(blanking, WT_X_RATIO(100, WT_KCONV_DB_PCT)), WT_KCONV_NB, &fb);
+        const wt_x_t *row0 = &tab[ib * WT_KCONV_NV], *row1 = &tab[(ib + 1) * WT_KCONV_NV];
+        kc->g_lo = lerp(row0[iv], row1[iv], fb);
+        kc->g_hi = lerp(row0[iv + 1], row1[iv + 1], fb);
+        kc->iv = iv;
+        kc->blanking_frac = blanking;
+        kc->valid = 1u;
+    }
+    return lerp(kc->g_lo, kc->g_hi, tc->conv_fv);
 }
 
 static wt_x_t mean2(wt_x_t a, wt_x_t b) { return wt_mul(wt_add(a, b), WT_X_RATIO(1, 2)); }
@@ -244,52 +260,50 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
 static wt_w_t disc_convection(const wt_params_t *restrict p, int a, wt_x_t g_conv, wt_x_t t_air_k,
                               corner_flows_t *restrict f)
 {
-    const wt_x_t *t = f->t;
     if (!wt_params_has(p, WT_EFFECT(DISC_SURFACE))) {
-        const wt_w_t q = wt_flux(g_conv, t_air_k, t[WT_NODE_DISC]);
+        const wt_w_t q = wt_flux(g_conv, t_air_k, temp(f, WT_NODE_DISC));
         source(f, WT_NODE_DISC, q);
         return q;
     }
     const wt_x_t g_face = wt_mul_fit(g_conv, p->conv_face_frac[a]);
-    const wt_w_t q_face = wt_flux(g_face, t_air_k, t[WT_NODE_DISC_SURF]);
-    const wt_w_t q_core = wt_flux(wt_sub_fit(g_conv, g_face), t_air_k, t[WT_NODE_DISC]);
+    const wt_w_t q_face = wt_flux(g_face, t_air_k, temp(f, WT_NODE_DISC_SURF));
+    const wt_w_t q_core = wt_flux(wt_sub_fit(g_conv, g_face), t_air_k, temp(f, WT_NODE_DISC));
     source(f, WT_NODE_DISC_SURF, q_face);
     source(f, WT_NODE_DISC, q_core);
     /* Fourier conduction from the rubbing layer into the core (MODEL.md D1) */
     flow(f, WT_NODE_DISC_SURF, WT_NODE_DISC,
-         wt_flux(p->g_disc_surf_core[a], t[WT_NODE_DISC_SURF], t[WT_NODE_DISC]));
+         wt_flux(p->g_disc_surf_core[a], temp(f, WT_NODE_DISC_SURF), temp(f, WT_NODE_DISC)));
     return wt_w_add_fit(q_face, q_core);
 }
 
 /* Disc, hub and rim ([B] eqs 5-9 and MODEL.md D1-D5). */
 static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *tc,
-                        corner_flows_t *restrict f)
+                        wt_kconv_cache_t *kc, corner_flows_t *restrict f)
 {
     const int a = CORNER_AXLE(c);
-    const wt_x_t *t = f->t;
     const int face = disc_face(p);
     const wt_x_t blanking = wt_params_has(p, WT_EFFECT(BLANKING_COOLING)) ? in->blanking_frac[c] : 0;
-    const wt_w_t q_conv = disc_convection(p, a, g_conv_disc(p, a, tc, blanking), in->t_air_k, f); /* eq 7 */
+    const wt_w_t q_conv = disc_convection(p, a, g_conv_disc(p, a, tc, blanking, kc), in->t_air_k, f); /* eq 7 */
     if (wt_params_has(p, WT_EFFECT(DUCT_AIR_HEATING)) && q_conv < 0) {               /* D4 */
         source(f, WT_NODE_RIM, wt_w_scale_fit(q_conv, wt_sub_fit(WT_X_INT(0), p->duct_to_rim[a])));
     }
     if (wt_params_has(p, WT_EFFECT(BRAKE_RADIATION))) {                          /* eq 8 */
-        flow(f, WT_NODE_RIM, face, wt_radiation_fit(p->rad_disc_rim[a], t[WT_NODE_RIM], t[face]));
+        flow(f, WT_NODE_RIM, face, wt_radiation_fit(p->rad_disc_rim[a], temp(f, WT_NODE_RIM), temp(f, face)));
     }
     if (wt_params_has(p, WT_EFFECT(DISC_AMBIENT_RADIATION))) {                        /* D2 */
-        source(f, face, wt_radiation_fit(p->rad_disc_amb[a], in->t_air_k, t[face]));
+        source(f, face, wt_radiation_fit(p->rad_disc_amb[a], in->t_air_k, temp(f, face)));
     }
     if (wt_params_has(p, WT_EFFECT(BRAKE_CONDUCTION))) {                         /* eq 9 */
-        flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_flux(p->g_disc_rim[a], t[WT_NODE_RIM], t[WT_NODE_DISC]));
+        flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_flux(p->g_disc_rim[a], temp(f, WT_NODE_RIM), temp(f, WT_NODE_DISC)));
     }
     if (wt_params_has(p, WT_EFFECT(HUB_CONDUCTION))) {                           /* D3 */
-        flow(f, WT_NODE_DISC, WT_NODE_HUB, wt_flux(p->g_disc_hub[a], t[WT_NODE_DISC], t[WT_NODE_HUB]));
-        source(f, WT_NODE_HUB, wt_flux(p->g_hub_air[a], in->t_air_k, t[WT_NODE_HUB]));
-        flow(f, WT_NODE_HUB, WT_NODE_RIM, wt_flux(p->g_hub_rim[a], t[WT_NODE_HUB], t[WT_NODE_RIM]));
+        flow(f, WT_NODE_DISC, WT_NODE_HUB, wt_flux(p->g_disc_hub[a], temp(f, WT_NODE_DISC), temp(f, WT_NODE_HUB)));
+        source(f, WT_NODE_HUB, wt_flux(p->g_hub_air[a], in->t_air_k, temp(f, WT_NODE_HUB)));
+        flow(f, WT_NODE_HUB, WT_NODE_RIM, wt_flux(p->g_hub_rim[a], temp(f, WT_NODE_HUB), temp(f, WT_NODE_RIM)));
     }
-    source(f, WT_NODE_RIM, wt_flux(tc->g_rim_air, in->t_air_k, t[WT_NODE_RIM]));
+    source(f, WT_NODE_RIM, wt_flux(tc->g_rim_air, in->t_air_k, temp(f, WT_NODE_RIM)));
     if (wt_params_has(p, WT_EFFECT(RIM_TO_GAS))) {
-        flow(f, WT_NODE_RIM, WT_NODE_GAS, wt_flux(tc->g_rim_gas, t[WT_NODE_RIM], t[WT_NODE_GAS]));
+        flow(f, WT_NODE_RIM, WT_NODE_GAS, wt_flux(tc->g_rim_gas, temp(f, WT_NODE_RIM), temp(f, WT_NODE_GAS)));
     }
 }
 
@@ -306,30 +320,29 @@ static wt_x_t disc_at_sensor(const wt_params_t *p, int a, wt_x_t t_core_k, wt_x_
 static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *tc,
                        const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
-    const wt_x_t *t = f->t;
-    source(f, WT_NODE_SURF, wt_flux(tc->g_surf_air, in->t_air_k, t[WT_NODE_SURF]));
+    source(f, WT_NODE_SURF, wt_flux(tc->g_surf_air, in->t_air_k, temp(f, WT_NODE_SURF)));
     if (wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION))) {
-        source(f, WT_NODE_SURF, wt_flux(wt_mul_fit(p->g_road[0], ld->patch_factor), in->t_track_k, t[WT_NODE_SURF]));
+        source(f, WT_NODE_SURF, wt_flux(wt_mul_fit(p->g_road[0], ld->patch_factor), in->t_track_k, temp(f, WT_NODE_SURF)));
     }
     if (wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))) {                          /* eq 13 */
         const wt_x_t g_exh = wt_mul_fit(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac);
-        source(f, WT_NODE_SURF, wt_flux(g_exh, p->t_exh_k[0], t[WT_NODE_SURF]));
+        source(f, WT_NODE_SURF, wt_flux(g_exh, p->t_exh_k[0], temp(f, WT_NODE_SURF)));
     }
-    flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(p->g_bulk_surf[0], t[WT_NODE_BULK], t[WT_NODE_SURF])); /* eq 7 */
-    flow(f, WT_NODE_LINER, WT_NODE_BULK, wt_flux(p->g_liner_bulk[0], t[WT_NODE_LINER], t[WT_NODE_BULK])); /* eqs 7, 8 */
-    flow(f, WT_NODE_GAS, WT_NODE_LINER, wt_flux(tc->g_liner_gas, t[WT_NODE_GAS], t[WT_NODE_LINER])); /* eq 8 */
+    flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(p->g_bulk_surf[0], temp(f, WT_NODE_BULK), temp(f, WT_NODE_SURF))); /* eq 7 */
+    flow(f, WT_NODE_LINER, WT_NODE_BULK, wt_flux(p->g_liner_bulk[0], temp(f, WT_NODE_LINER), temp(f, WT_NODE_BULK))); /* eqs 7, 8 */
+    flow(f, WT_NODE_GAS, WT_NODE_LINER, wt_flux(tc->g_liner_gas, temp(f, WT_NODE_GAS), temp(f, WT_NODE_LINER))); /* eq 8 */
 
     if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) {
-        source(f, WT_NODE_SIDE_SURF, wt_flux(tc->g_side_air, in->t_air_k, t[WT_NODE_SIDE_SURF])); /* eq 9 */
+        source(f, WT_NODE_SIDE_SURF, wt_flux(tc->g_side_air, in->t_air_k, temp(f, WT_NODE_SIDE_SURF))); /* eq 9 */
         flow(f, WT_NODE_SIDE_BULK, WT_NODE_SIDE_SURF,                              /* eqs 9, 10 */
-             wt_flux(p->g_side_cond[0], t[WT_NODE_SIDE_BULK], t[WT_NODE_SIDE_SURF]));
+             wt_flux(p->g_side_cond[0], temp(f, WT_NODE_SIDE_BULK), temp(f, WT_NODE_SIDE_SURF)));
         flow(f, WT_NODE_GAS, WT_NODE_SIDE_BULK,                                    /* eq 10 */
-             wt_flux(p->g_side_gas[0], t[WT_NODE_GAS], t[WT_NODE_SIDE_BULK]));
+             wt_flux(p->g_side_gas[0], temp(f, WT_NODE_GAS), temp(f, WT_NODE_SIDE_BULK)));
     }
     /* The sensor observes the gas without loading it: its own heat path runs
      * through the rim, which the lag parameter stands for. */
     if (wt_params_has(p, WT_EFFECT(TPMS_LAG))) {
-        source(f, WT_NODE_TPMS, wt_flux(p->g_tpms[0], t[WT_NODE_GAS], t[WT_NODE_TPMS]));
+        source(f, WT_NODE_TPMS, wt_flux(p->g_tpms[0], temp(f, WT_NODE_GAS), temp(f, WT_NODE_TPMS)));
     }
 }
 
@@ -358,17 +371,15 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
     const wt_params_t *p = m->params;
     wt_corner_state_t *s = &m->corner[c];
     corner_flows_t f;
-    for (int n = 0; n < WT_NODES; n++) {
-        f.q[n] = 0;
-        f.t[n] = wt_tk_to_x_floor(s->t_node[n]);
-    }
+    for (int n = 0; n < WT_NODES; n++) { f.q[n] = 0; }
+    f.state = s->t_node;
     estimate_loads(m, c, in, tc, v_wheel[c], gauge_pressure_kpa(p, s), &s->loads);
-    brake_flows(p, c, in, tc, &f);
+    brake_flows(p, c, in, tc, &s->kconv, &f);
     tyre_flows(p, c, in, tc, &s->loads, &f);
     if (wt_params_has(p, WT_EFFECT(DISC_SENSOR))) {                                /* D5 */
         const int a = CORNER_AXLE(c);
-        const wt_x_t seen = disc_at_sensor(p, a, f.t[WT_NODE_DISC], f.t[WT_NODE_DISC_SURF]);
-        source(&f, WT_NODE_DISC_SENSOR, wt_flux(p->g_disc_sensor[0], seen, f.t[WT_NODE_DISC_SENSOR]));
+        const wt_x_t seen = disc_at_sensor(p, a, temp(&f, WT_NODE_DISC), temp(&f, WT_NODE_DISC_SURF));
+        source(&f, WT_NODE_DISC_SENSOR, wt_flux(p->g_disc_sensor[0], seen, temp(&f, WT_NODE_DISC_SENSOR)));
     }
     load_sources(p, tc, &s->loads, &f);
     /* nodes of disabled effects get no flow and keep their start temperature:
@@ -433,6 +444,7 @@ void wt_model_start_corner(wt_model_t *m, int corner, wt_x_t t_gas_k, wt_x_t p_g
     s->t_node[WT_NODE_HUB] = wt_tk_from_x(t_air_k);
     s->p_abs_per_k = wt_ratio_div(wt_add(p_gauge_kpa, m->params->p_atm_kpa[0]), t_gas_k);
     memset(&s->loads, 0, sizeof s->loads);
+    s->kconv.valid = 0u;
     s->started = 1u;
 }
 

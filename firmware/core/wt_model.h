@@ -81,10 +81,20 @@ typedef struct {
     wt_x_t patch_factor;    /* contact-patch length / nominal (contact_patch), 1 without */
 } wt_corner_loads_t;
 
+/* The k_conv table's blanking interpolation, kept while the blanking share
+ * and the air-speed segment stay: k_conv A at the segment's two speeds. */
+typedef struct {
+    wt_x_t blanking_frac;
+    int32_t iv;
+    wt_x_t g_lo, g_hi;
+    uint8_t valid;
+} wt_kconv_cache_t;
+
 typedef struct {
     wt_tk_t t_node[WT_NODES];
     wt_ratio_t p_abs_per_k;     /* ideal-gas reference, kPa/K */
     wt_corner_loads_t loads;
+    wt_kconv_cache_t kconv;
     uint8_t started;
 } wt_corner_state_t;
 

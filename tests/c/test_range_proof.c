@@ -248,6 +248,14 @@ static void test_integration_fits(void **state)
     (void)state;
     const double t_max_q48 = (double)WT_T_STATE_MAX_K * 281474976710656.0;
     fits("state + P gain in Q48 (2^63)", t_max_q48 + 2147483648.0 * 2147483648.0, 9223372036854775808.0);
+    /* a node the effect set does not use keeps its start value, which the
+     * app therefore need not bound: the TPMS gas temperature (tyre nodes),
+     * the air temperature (brake nodes) or the cold fallback */
+    const range_t gas = SIG_RANGE(TTYREGASFL), air = SIG_RANGE(TAIR);
+    const double t_lo = ck_to_k(WT_APP_T_MIN_CK), t_tyre = ck_to_k(WT_APP_T_TYRE_MAX_CK);
+    assert_true(gas.lo >= t_lo && gas.hi <= t_tyre);
+    assert_true(air.lo >= t_lo && air.hi <= t_tyre);
+    assert_true(x(P->t_cold_k[0]) >= t_lo && x(P->t_cold_k[0]) <= t_tyre);
     /* the app's bounds inside the contract, so each step starts in it */
     assert_true(ck_to_k(WT_APP_T_MIN_CK) >= 0.0);
     assert_true(ck_to_k(WT_APP_T_DISC_MAX_CK) < WT_T_STATE_MAX_K);
