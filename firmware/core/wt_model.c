@@ -207,17 +207,19 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     fz_body = wt_max(fz_body, WT_X_INT(0));
     ld->fz_n = wt_add(fz_body, wt_mul(p->fz_aero_per_v2[a], tc->v2_m2s2));
 
-    /* longitudinal force: brake torque over the rolling radius, drive share */
+    /* longitudinal force: brake torque over the rolling radius, drive share.
+     * Torque, its force and its power come from DBC-clamped inputs and fit
+     * unsaturated (tests/c/test_range_proof.c); the drive share does not. */
     const wt_x_t omega = in->omega_rad_s[c];
-    wt_x_t torque_nm = wt_mul(in->p_brake_bar[a], p->brake_torque_per_bar[a]);  /* [B] eq 2 */
+    wt_x_t torque_nm = wt_mul_fit(in->p_brake_bar[a], p->brake_torque_per_bar[a]);  /* [B] eq 2 */
     if (wt_params_has(p, WT_EFFECT(PAD_MU_TEMPERATURE))) {                       /* P1 */
         const wt_x_t t_face = wt_tk_to_x_floor(m->corner[c].t_node[disc_face(p)]);
         const wt_x_t d_100k = wt_mul(wt_sub(t_face, WT_X_RATIO(29315, 100)), WT_X_RATIO(1, 100));
         const wt_x_t mu_ratio = wt_clamp(wt_add(WT_X_INT(1), wt_mul(p->pad_mu_per_100k[a], d_100k)),
                                          WT_X_RATIO(1, 2), WT_X_RATIO(3, 2));
-        torque_nm = wt_mul(torque_nm, mu_ratio);
+        torque_nm = wt_mul_fit(torque_nm, mu_ratio);
     }
-    wt_x_t fx = wt_sub(WT_X_INT(0), wt_mul(torque_nm, p->inv_r_tyre_per_m[0]));
+    wt_x_t fx = wt_sub_fit(WT_X_INT(0), wt_mul_fit(torque_nm, p->inv_r_tyre_per_m[0]));
     if (a_x > WT_X_INT(0)) { fx = wt_add(fx, wt_mul(p->fx_drive_per_ax[a], a_x)); }
     ld->fx_n = fx;
     ld->fy_n = wt_mul(tc->ay_over_g, fz_body);
@@ -229,7 +231,7 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     ld->v_slide_lat_ms = tc->v_slide_lat_ms;
 
     /* [B] eqs 1, 6: Q_in = eta * M_brake * n_wheel */
-    ld->q_brake_w = wt_w_scale(wt_power(torque_nm, omega), p->eta_disc[a]);
+    ld->q_brake_w = wt_w_scale_fit(wt_power_fit(torque_nm, omega), p->eta_disc[a]);
 
     /* [T] FP: tangential force times sliding speed, the tread's share */
     const wt_w_t fp = wt_w_add(wt_power(wt_abs(ld->fx_n), wt_abs(ld->v_slide_long_ms)),
@@ -451,7 +453,7 @@ void wt_model_start_corner(wt_model_t *m, int corner, wt_x_t t_gas_k, wt_x_t p_g
 void wt_model_step(wt_model_t *m, const wt_model_inputs_t *in)
 {
     wt_x_t v_wheel[WT_CORNERS];
-    for (int c = 0; c < WT_CORNERS; c++) { v_wheel[c] = wt_mul(in->omega_rad_s[c], m->params->r_tyre_m[0]); }
+    for (int c = 0; c < WT_CORNERS; c++) { v_wheel[c] = wt_mul_fit(in->omega_rad_s[c], m->params->r_tyre_m[0]); }
     estimate_vehicle(m, in, v_wheel);
     tick_common_t tc;
     tick_common(m, &tc);

@@ -71,6 +71,7 @@ static inline wt_w_t wt_w_ratio(wt_w_t p, wt_ratio_t r) { return p * r; }
 static inline wt_x_t wt_add_fit(wt_x_t a, wt_x_t b) { return a + b; }
 static inline wt_x_t wt_sub_fit(wt_x_t a, wt_x_t b) { return a - b; }
 static inline wt_x_t wt_mul_fit(wt_x_t a, wt_x_t b) { return a * b; }
+static inline wt_w_t wt_power_fit(wt_x_t a, wt_x_t b) { return a * b; }
 static inline wt_w_t wt_w_add_fit(wt_w_t a, wt_w_t b) { return a + b; }
 static inline wt_w_t wt_w_scale_fit(wt_w_t p, wt_x_t k) { return p * k; }
 /* Raw CAN value to quantity: raw * num / den + offset_num / den. */
@@ -240,13 +241,18 @@ static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r)
 /* Q23.8 * Q31.32 -> Q23.8, for ratios below 0.5 (checked at compile time). */
 static inline wt_w_t wt_w_ratio(wt_w_t p, wt_ratio_t r)
 {
-    return wt_sat32(wt_rshift_round_prod((int64_t)p * r, WT_Q_RATIO));
+    /* r < 2^31: one SMULL, and the rounded upper word */
+    return wt_sat32(wt_rshift_round_prod((int64_t)p * (int32_t)r, WT_Q_RATIO));
 }
 
 /* Without saturation: for operands proven in range (tests/c/test_range_proof.c). */
 static inline wt_x_t wt_add_fit(wt_x_t a, wt_x_t b) { return a + b; }
 static inline wt_x_t wt_sub_fit(wt_x_t a, wt_x_t b) { return a - b; }
 static inline wt_x_t wt_mul_fit(wt_x_t a, wt_x_t b) { return (wt_x_t)wt_rshift_round_prod((int64_t)a * b, WT_Q_X); }
+static inline wt_w_t wt_power_fit(wt_x_t a, wt_x_t b)
+{
+    return (wt_w_t)wt_rshift_round_prod((int64_t)a * b, 2 * WT_Q_X - WT_Q_W);
+}
 static inline wt_w_t wt_w_add_fit(wt_w_t a, wt_w_t b) { return a + b; }
 /* |k| <= 1 (a share): |p k| <= |p|, so the product always fits. */
 static inline wt_w_t wt_w_scale_fit(wt_w_t p, wt_x_t k) { return (wt_w_t)wt_rshift_round_prod((int64_t)p * k, WT_Q_X); }

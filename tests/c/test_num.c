@@ -181,8 +181,8 @@ static void test_ratio(void **state)
     /* Q23.8 x Q31.32: 1000 W x 0.25 */
     assert_int_equal(wt_w_ratio(1000 * 256, (wt_ratio_t)1 << 30), 250 * 256);
     assert_int_equal(wt_w_ratio(-1000 * 256, (wt_ratio_t)1 << 30), -250 * 256);
-    assert_int_equal(wt_w_ratio(1, (wt_ratio_t)1 << 31), 1);   /* 0.5 LSB up */
-    assert_int_equal(wt_w_ratio(-1, (wt_ratio_t)1 << 31), 0);
+    assert_int_equal(wt_w_ratio(2, (wt_ratio_t)1 << 30), 1);   /* 0.5 LSB up */
+    assert_int_equal(wt_w_ratio(-2, (wt_ratio_t)1 << 30), 0);
     /* at the documented limit (ratio just below 0.5): no overflow, no saturation */
     assert_int_equal(wt_w_ratio(MAX32, ((wt_ratio_t)1 << 31) - 1), 1073741823);
     assert_int_equal(wt_w_ratio(MIN32, ((wt_ratio_t)1 << 31) - 1), -1073741823);

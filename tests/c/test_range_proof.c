@@ -12,10 +12,10 @@
  * to the DBC, the bounds or the parameters that breaks an assumption fails
  * here, naming it, before anything can wrap.
  *
- * What is not proven here keeps its saturation: the load estimator
- * (estimate_vehicle, estimate_loads: forces from a derived acceleration have
- * no bound short of Q16.16's), the powers it produces (q_brake, q_fp, q_sel:
- * saturated to Q23.8 where computed) and each node's sum of heat flows
+ * What is not proven here keeps its saturation: the rest of the load
+ * estimator (estimate_vehicle, estimate_loads: forces from a derived
+ * acceleration have no bound short of Q16.16's), the powers made of them
+ * (q_fp, q_sel: saturated to Q23.8 where computed) and each node's sum of heat flows
  * (saturated once, in wt_integrate).
  */
 #include <stdarg.h>
@@ -287,6 +287,30 @@ static void test_ratios_fit(void **state)
     }
 }
 
+/* The brake chain of estimate_loads, from DBC-clamped inputs (the app's
+ * wheel fallbacks take another wheel's value, so the same range): wheel speed
+ * omega r, torque p_brake k (times the pad friction ratio, at most 1.5), its
+ * force torque / r and its power torque omega, the disc's share eta <= 1. */
+static void test_brake_chain_fits(void **state)
+{
+    (void)state;
+    const range_t omega = SIG_RANGE(NWHEELFL), pf = SIG_RANGE(PBRAKEF), pr = SIG_RANGE(PBRAKER);
+    const double w = omega.hi > -omega.lo ? omega.hi : -omega.lo;
+    const double p = pf.hi > pr.hi ? pf.hi : pr.hi;
+    double k = 0.0;
+    for (int a = 0; a < WT_AXLES; a++) {
+        const double ka = x(P->brake_torque_per_bar[a]) < 0 ? -x(P->brake_torque_per_bar[a]) : x(P->brake_torque_per_bar[a]);
+        if (ka > k) { k = ka; }
+        if (!(x(P->eta_disc[a]) >= 0.0 && x(P->eta_disc[a]) <= 1.0)) { fail_msg("eta_disc outside [0, 1]"); }
+    }
+    assert_true(pf.lo >= 0.0 && pr.lo >= 0.0);
+    fits("wheel speed omega r, m/s (Q16.16)", w * x(P->r_tyre_m[0]), 32768.0);
+    fits("brake torque p k, N m (Q16.16)", p * k, 32768.0);
+    fits("brake torque x pad friction ratio 1.5, N m (Q16.16)", p * k * 1.5, 32768.0);
+    fits("brake force torque / r, N (Q16.16)", p * k * 1.5 * x(P->inv_r_tyre_per_m[0]), 32768.0);
+    fits("brake power torque omega, W (Q23.8 limit 2^23 W)", p * k * 1.5 * w + 1.0, W_LIMIT);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -298,6 +322,7 @@ int main(void)
         cmocka_unit_test(test_integration_fits),
         cmocka_unit_test(test_table_positions_fit),
         cmocka_unit_test(test_ratios_fit),
+        cmocka_unit_test(test_brake_chain_fits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
