@@ -145,8 +145,29 @@ def profile(session: Path = ROOT / "data" / "sample_session.csv", seconds: float
     return "\n".join(lines)
 
 
+def quick(seconds: float) -> str:
+    """The tick and core figures alone, without the image budget (no STM32
+    image needed): the quickest re-measure after a change to the core or app
+    (rebuild build/arm/mps2/wt_mps2_replay.elf first)."""
+    t = per_tick(ROOT / "data" / "sample_session.csv", seconds)
+    tick, core, send = t["wt_app_tick"], t["wt_model_step"], t["wt_port_send"]
+    return (f"whole tick {tick['insns'] - send['insns']:.1f} (max {tick['max_per_call'] - send['insns']:.0f}), "
+            f"core {core['insns']:.1f}, inputs {t['wt_inputs_to_model']['insns']:.1f}, "
+            f"output conversion {t['wt_model_output']['insns']:.1f}, crc {t['wt_crc8_e2e']['insns']:.1f} "
+            f"instructions per tick over {tick['ticks']:.0f} ticks")
+
+
 if __name__ == "__main__":
-    if "--profile" in sys.argv:
-        print(profile(outer="--outer" in sys.argv))
+    import argparse
+    ap = argparse.ArgumentParser(description="Cortex-M4 figures of make bench (mps2 image under QEMU)")
+    ap.add_argument("--profile", action="store_true", help="where a tick's instructions go")
+    ap.add_argument("--outer", action="store_true", help="with --profile: count wt_num.h at its caller's line")
+    ap.add_argument("--quick", action="store_true", help="tick and core only, no image budget")
+    ap.add_argument("--seconds", type=float, default=120.0, help="of the session, for --quick (default 120)")
+    args = ap.parse_args()
+    if args.profile:
+        print(profile(outer=args.outer))
+    elif args.quick:
+        print(quick(args.seconds))
     else:
         print(json.dumps(measure(), indent=2))
