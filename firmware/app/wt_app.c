@@ -360,26 +360,35 @@ static uint32_t steps_due(wt_app_t *app, uint32_t now_ms)
     return due;
 }
 
-static wt_tk_t tk_from_ck(int32_t centi_deg_c) { return wt_tk_from_x(WT_X_RATIO(centi_deg_c + 27315, 100)); }
-
 /* Hold every node of every started corner inside its physical range.
- * Returns nonzero when one had to be held. */
-/* The brake's nodes run to the disc's limit; the rest (rim, tyre, gas,
- * sensors of the tyre) to the tyre's. */
+ * Returns nonzero when one had to be held.
+ * The brake's nodes (WT_BRAKE_NODES, declared by the core) run to the disc's
+ * limit; the rest (rim, tyre, gas, sensors of the tyre) to the tyre's.  Only
+ * the nodes the effect set uses (wt_model_t.node): the others keep their
+ * start value, inside the bounds (tests/c/test_range_proof.c). */
+#define T_MIN      WT_X_RATIO(WT_APP_T_MIN_CK + 27315, 100)
+#define T_DISC_MAX WT_X_RATIO(WT_APP_T_DISC_MAX_CK + 27315, 100)
+#define T_TYRE_MAX WT_X_RATIO(WT_APP_T_TYRE_MAX_CK + 27315, 100)
+
+static wt_x_t node_max(int n)
+{
+    return ((WT_BRAKE_NODES & WT_NODE_BIT(n)) != 0u) ? T_DISC_MAX : T_TYRE_MAX;
+}
+
 static int bound_states(wt_model_t *m)
 {
-    const wt_tk_t lo = tk_from_ck(WT_APP_T_MIN_CK);
-    const wt_tk_t hi_disc = tk_from_ck(WT_APP_T_DISC_MAX_CK);
-    const wt_tk_t hi_tyre = tk_from_ck(WT_APP_T_TYRE_MAX_CK);
     int held = 0;
-    int c, n;
+    int c, k;
     for (c = 0; c < WT_CORNERS; c++) {
         wt_corner_state_t *s = &m->corner[c];
         if (!s->started) { continue; }
-        for (n = 0; n < WT_NODES; n++) {
-            const wt_tk_t hi = ((WT_BRAKE_NODES & WT_NODE_BIT(n)) != 0u) ? hi_disc : hi_tyre;
-            if (!(s->t_node[n] >= lo)) { s->t_node[n] = lo; held = 1; }  /* also NaN, double build */
-            if (s->t_node[n] > hi) { s->t_node[n] = hi; held = 1; }
+        for (k = 0; k < (int)m->n_nodes; k++) {
+            const int n = m->node[k];
+            const wt_x_t hi = node_max(n);
+            wt_tk_t *t = &s->t_node[n];
+            if (wt_tk_inside(*t, T_MIN, hi)) { continue; }   /* the common case */
+            if (!(*t >= wt_tk_from_x(T_MIN))) { *t = wt_tk_from_x(T_MIN); held = 1; }  /* also NaN, double build */
+            if (*t > wt_tk_from_x(hi)) { *t = wt_tk_from_x(hi); held = 1; }
         }
     }
     return held;
@@ -414,7 +423,8 @@ static unsigned popcount(uint32_t v)
 
 /* --- sending ------------------------------------------------------------------ */
 
-static int32_t to_raw(wt_app_t *app, wt_x_t x, int32_t num, int32_t den, int32_t off, int32_t lo, int32_t hi)
+/* inline: with the signal's constants wt_x_to_raw's division folds to a shift */
+static inline int32_t to_raw(wt_app_t *app, wt_x_t x, int32_t num, int32_t den, int32_t off, int32_t lo, int32_t hi)
 {
     int32_t r = wt_x_to_raw(x, num, den, off);
     if (r < lo) { app->bounded = 1u; return lo; }
@@ -579,9 +589,14 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
         if (app->tpms[i].clamped) { clamped |= WT_IN_BIT(WT_IN_TPMS_FL + i); }
     }
 
-    for (i = 0; i < (int)steps; i++) { wt_model_step(&app->model, in); }
+    /* bounded after every step, catch-up steps too: the core's range proof
+     * (tests/c/test_range_proof.c) rests on each step starting inside them */
+    app->bounded = 0u;
+    for (i = 0; i < (int)steps; i++) {
+        wt_model_step(&app->model, in);
+        if (bound_states(&app->model)) { app->bounded = 1u; }
+    }
     app->count.steps += steps;
-    app->bounded = (uint8_t)bound_states(&app->model);
 
     for (i = 0; i < WT_IN_COUNT; i++) {
         if ((st[i] == ST_OK) && ((clamped & WT_IN_BIT(i)) != 0u)) { st[i] = ST_CLAMPED; }

@@ -26,10 +26,21 @@
 #define CORNER_AXLE(c) ((c) >> 1)
 #define CORNER_IS_RIGHT(c) (((c) & 1) != 0)
 
+/* Net heat flow into each node this tick, W: first the network's flows
+ * (fluxes, radiation: their sum fits Q23.8 unsaturated, tests/c/test_range_proof.c),
+ * then the estimator's one source per node (friction, rolling loss), added
+ * saturating -- the same as saturating the whole sum once. */
 typedef struct {
-    wt_wsum_t q[WT_NODES];  /* net heat flow into each node this tick, W */
-    wt_x_t t[WT_NODES];     /* node temperatures at the start of the tick, K */
+    wt_w_t q[WT_NODES];
+    const wt_tk_t *state;   /* the node temperatures, unchanged until integrated */
 } corner_flows_t;
+
+/* Node n's temperature at the start of the tick, K: the state's upper word
+ * (Q48 -> Q16.16 by truncation, no copy). */
+static wt_x_t temp(const corner_flows_t *f, int n)
+{
+    return wt_tk_to_x_floor(f->state[n]);
+}
 
 /* Heat flow p from node a to node b. */
 static void flow(corner_flows_t *f, int a, int b, wt_w_t p)
@@ -41,6 +52,12 @@ static void flow(corner_flows_t *f, int a, int b, wt_w_t p)
 static void source(corner_flows_t *f, int node, wt_w_t p)
 {
     f->q[node] += p;
+}
+
+/* A source of the load estimator, last: the node's sum saturates here. */
+static void load_source(corner_flows_t *f, int node, wt_w_t p)
+{
+    f->q[node] = wt_w_add(f->q[node], p);
 }
 
 /* What is the same for the four corners this tick. */
@@ -55,15 +72,18 @@ typedef struct {
     wt_x_t conv_fv;
 } tick_common_t;
 
-/* Conductance growing linearly with air speed: g0 + g_per_v * v. */
+/* Conductance growing linearly with air speed: g0 + g_per_v * v (below
+ * WT_G_MAX_W_K up to WT_V_AIR_MAX_MS: checked by wt_params_compile). */
 static wt_x_t g_speed(wt_x_t g0, wt_x_t g_per_v, wt_x_t v_ms)
 {
-    return wt_add(g0, wt_mul(g_per_v, v_ms));
+    return wt_add_fit(g0, wt_mul_fit(g_per_v, v_ms));
 }
 
+/* Between a and b (frac in [0, 1]): for conductances of the k_conv table and
+ * temperatures, both proven in range. */
 static wt_x_t lerp(wt_x_t a, wt_x_t b, wt_x_t frac)
 {
-    return wt_add(a, wt_mul(wt_sub(b, a), frac));
+    return wt_add_fit(a, wt_mul_fit(wt_sub_fit(b, a), frac));
 }
 
 /* Split a table coordinate into segment index and fraction, clamped. */
@@ -72,7 +92,7 @@ static int32_t table_index(wt_x_t pos, int32_t n, wt_x_t *frac)
     pos = wt_clamp(pos, WT_X_INT(0), WT_X_INT(n - 1));
     int32_t i = wt_x_floor(pos);
     if (i >= n - 1) { i = n - 2; }
-    *frac = wt_sub(pos, WT_X_INT(i));
+    *frac = wt_sub_fit(pos, WT_X_INT(i));
     return i;
 }
 
@@ -94,16 +114,25 @@ static void tick_common(const wt_model_t *m, tick_common_t *tc)
     tc->conv_iv = table_index(wt_mul(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &tc->conv_fv);
 }
 
-/* k_conv(v_air, blanking) * A_disc by bilinear interpolation ([B] eq 7). */
-static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const tick_common_t *tc, wt_x_t blanking)
+/* k_conv(v_air, blanking) * A_disc by bilinear interpolation ([B] eq 7):
+ * first along blanking, at the air-speed segment's two ends -- redone only
+ * when the blanking share or the segment changes -- then along air speed. */
+static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const tick_common_t *tc, wt_x_t blanking,
+                          wt_kconv_cache_t *kc)
 {
-    const wt_x_t *tab = &p->g_conv_disc[axle * WT_KCONV_NB * WT_KCONV_NV];
     const int32_t iv = tc->conv_iv;
-    const wt_x_t fv = tc->conv_fv;
-    wt_x_t fb;
-    const int32_t ib = table_index(wt_mul(blanking, WT_X_RATIO(100, WT_KCONV_DB_PCT)), WT_KCONV_NB, &fb);
-    const wt_x_t *row0 = &tab[ib * WT_KCONV_NV], *row1 = &tab[(ib + 1) * WT_KCONV_NV];
-    return lerp(lerp(row0[iv], row0[iv + 1], fv), lerp(row1[iv], row1[iv + 1], fv), fb);
+    if (!kc->valid || (kc->iv != iv) || (kc->blanking_frac != blanking)) {
+        const wt_x_t *tab = &p->g_conv_disc[axle * WT_KCONV_NB * WT_KCONV_NV];
+        wt_x_t fb;
+        const int32_t ib = table_index(wt_mul_fit(blanking, WT_X_RATIO(100, WT_KCONV_DB_PCT)), WT_KCONV_NB, &fb);
+        const wt_x_t *row0 = &tab[ib * WT_KCONV_NV], *row1 = &tab[(ib + 1) * WT_KCONV_NV];
+        kc->g_lo = lerp(row0[iv], row1[iv], fb);
+        kc->g_hi = lerp(row0[iv + 1], row1[iv + 1], fb);
+        kc->iv = iv;
+        kc->blanking_frac = blanking;
+        kc->valid = 1u;
+    }
+    return lerp(kc->g_lo, kc->g_hi, tc->conv_fv);
 }
 
 static wt_x_t mean2(wt_x_t a, wt_x_t b) { return wt_mul(wt_add(a, b), WT_X_RATIO(1, 2)); }
@@ -178,17 +207,19 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     fz_body = wt_max(fz_body, WT_X_INT(0));
     ld->fz_n = wt_add(fz_body, wt_mul(p->fz_aero_per_v2[a], tc->v2_m2s2));
 
-    /* longitudinal force: brake torque over the rolling radius, drive share */
+    /* longitudinal force: brake torque over the rolling radius, drive share.
+     * Torque, its force and its power come from DBC-clamped inputs and fit
+     * unsaturated (tests/c/test_range_proof.c); the drive share does not. */
     const wt_x_t omega = in->omega_rad_s[c];
-    wt_x_t torque_nm = wt_mul(in->p_brake_bar[a], p->brake_torque_per_bar[a]);  /* [B] eq 2 */
+    wt_x_t torque_nm = wt_mul_fit(in->p_brake_bar[a], p->brake_torque_per_bar[a]);  /* [B] eq 2 */
     if (wt_params_has(p, WT_EFFECT(PAD_MU_TEMPERATURE))) {                       /* P1 */
         const wt_x_t t_face = wt_tk_to_x_floor(m->corner[c].t_node[disc_face(p)]);
         const wt_x_t d_100k = wt_mul(wt_sub(t_face, WT_X_RATIO(29315, 100)), WT_X_RATIO(1, 100));
         const wt_x_t mu_ratio = wt_clamp(wt_add(WT_X_INT(1), wt_mul(p->pad_mu_per_100k[a], d_100k)),
                                          WT_X_RATIO(1, 2), WT_X_RATIO(3, 2));
-        torque_nm = wt_mul(torque_nm, mu_ratio);
+        torque_nm = wt_mul_fit(torque_nm, mu_ratio);
     }
-    wt_x_t fx = wt_sub(WT_X_INT(0), wt_mul(torque_nm, p->inv_r_tyre_per_m[0]));
+    wt_x_t fx = wt_sub_fit(WT_X_INT(0), wt_mul_fit(torque_nm, p->inv_r_tyre_per_m[0]));
     if (a_x > WT_X_INT(0)) { fx = wt_add(fx, wt_mul(p->fx_drive_per_ax[a], a_x)); }
     ld->fx_n = fx;
     ld->fy_n = wt_mul(tc->ay_over_g, fz_body);
@@ -200,7 +231,7 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     ld->v_slide_lat_ms = tc->v_slide_lat_ms;
 
     /* [B] eqs 1, 6: Q_in = eta * M_brake * n_wheel */
-    ld->q_brake_w = wt_w_scale(wt_power(torque_nm, omega), p->eta_disc[a]);
+    ld->q_brake_w = wt_w_scale_fit(wt_power_fit(torque_nm, omega), p->eta_disc[a]);
 
     /* [T] FP: tangential force times sliding speed, the tread's share */
     const wt_w_t fp = wt_w_add(wt_power(wt_abs(ld->fx_n), wt_abs(ld->v_slide_long_ms)),
@@ -231,53 +262,50 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
 static wt_w_t disc_convection(const wt_params_t *restrict p, int a, wt_x_t g_conv, wt_x_t t_air_k,
                               corner_flows_t *restrict f)
 {
-    const wt_x_t *t = f->t;
     if (!wt_params_has(p, WT_EFFECT(DISC_SURFACE))) {
-        const wt_w_t q = wt_flux(g_conv, t_air_k, t[WT_NODE_DISC]);
+        const wt_w_t q = wt_flux(g_conv, t_air_k, temp(f, WT_NODE_DISC));
         source(f, WT_NODE_DISC, q);
         return q;
     }
-    const wt_x_t g_face = wt_mul(g_conv, p->conv_face_frac[a]);
-    const wt_w_t q_face = wt_flux(g_face, t_air_k, t[WT_NODE_DISC_SURF]);
-    const wt_w_t q_core = wt_flux(wt_sub(g_conv, g_face), t_air_k, t[WT_NODE_DISC]);
+    const wt_x_t g_face = wt_mul_fit(g_conv, p->conv_face_frac[a]);
+    const wt_w_t q_face = wt_flux(g_face, t_air_k, temp(f, WT_NODE_DISC_SURF));
+    const wt_w_t q_core = wt_flux(wt_sub_fit(g_conv, g_face), t_air_k, temp(f, WT_NODE_DISC));
     source(f, WT_NODE_DISC_SURF, q_face);
     source(f, WT_NODE_DISC, q_core);
     /* Fourier conduction from the rubbing layer into the core (MODEL.md D1) */
     flow(f, WT_NODE_DISC_SURF, WT_NODE_DISC,
-         wt_flux(p->g_disc_surf_core[a], t[WT_NODE_DISC_SURF], t[WT_NODE_DISC]));
-    return wt_w_add(q_face, q_core);
+         wt_flux(p->g_disc_surf_core[a], temp(f, WT_NODE_DISC_SURF), temp(f, WT_NODE_DISC)));
+    return wt_w_add_fit(q_face, q_core);
 }
 
 /* Disc, hub and rim ([B] eqs 5-9 and MODEL.md D1-D5). */
 static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *tc,
-                        const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
+                        wt_kconv_cache_t *kc, corner_flows_t *restrict f)
 {
     const int a = CORNER_AXLE(c);
-    const wt_x_t *t = f->t;
     const int face = disc_face(p);
-    source(f, face, ld->q_brake_w);                                               /* eq 6 */
     const wt_x_t blanking = wt_params_has(p, WT_EFFECT(BLANKING_COOLING)) ? in->blanking_frac[c] : 0;
-    const wt_w_t q_conv = disc_convection(p, a, g_conv_disc(p, a, tc, blanking), in->t_air_k, f); /* eq 7 */
+    const wt_w_t q_conv = disc_convection(p, a, g_conv_disc(p, a, tc, blanking, kc), in->t_air_k, f); /* eq 7 */
     if (wt_params_has(p, WT_EFFECT(DUCT_AIR_HEATING)) && q_conv < 0) {               /* D4 */
-        source(f, WT_NODE_RIM, wt_w_scale(q_conv, wt_sub(WT_X_INT(0), p->duct_to_rim[a])));
+        source(f, WT_NODE_RIM, wt_w_scale_fit(q_conv, wt_sub_fit(WT_X_INT(0), p->duct_to_rim[a])));
     }
     if (wt_params_has(p, WT_EFFECT(BRAKE_RADIATION))) {                          /* eq 8 */
-        flow(f, WT_NODE_RIM, face, wt_radiation(p->rad_disc_rim[a], t[WT_NODE_RIM], t[face]));
+        flow(f, WT_NODE_RIM, face, wt_radiation_fit(p->rad_disc_rim[a], temp(f, WT_NODE_RIM), temp(f, face)));
     }
     if (wt_params_has(p, WT_EFFECT(DISC_AMBIENT_RADIATION))) {                        /* D2 */
-        source(f, face, wt_radiation(p->rad_disc_amb[a], in->t_air_k, t[face]));
+        source(f, face, wt_radiation_fit(p->rad_disc_amb[a], in->t_air_k, temp(f, face)));
     }
     if (wt_params_has(p, WT_EFFECT(BRAKE_CONDUCTION))) {                         /* eq 9 */
-        flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_flux(p->g_disc_rim[a], t[WT_NODE_RIM], t[WT_NODE_DISC]));
+        flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_flux(p->g_disc_rim[a], temp(f, WT_NODE_RIM), temp(f, WT_NODE_DISC)));
     }
     if (wt_params_has(p, WT_EFFECT(HUB_CONDUCTION))) {                           /* D3 */
-        flow(f, WT_NODE_DISC, WT_NODE_HUB, wt_flux(p->g_disc_hub[a], t[WT_NODE_DISC], t[WT_NODE_HUB]));
-        source(f, WT_NODE_HUB, wt_flux(p->g_hub_air[a], in->t_air_k, t[WT_NODE_HUB]));
-        flow(f, WT_NODE_HUB, WT_NODE_RIM, wt_flux(p->g_hub_rim[a], t[WT_NODE_HUB], t[WT_NODE_RIM]));
+        flow(f, WT_NODE_DISC, WT_NODE_HUB, wt_flux(p->g_disc_hub[a], temp(f, WT_NODE_DISC), temp(f, WT_NODE_HUB)));
+        source(f, WT_NODE_HUB, wt_flux(p->g_hub_air[a], in->t_air_k, temp(f, WT_NODE_HUB)));
+        flow(f, WT_NODE_HUB, WT_NODE_RIM, wt_flux(p->g_hub_rim[a], temp(f, WT_NODE_HUB), temp(f, WT_NODE_RIM)));
     }
-    source(f, WT_NODE_RIM, wt_flux(tc->g_rim_air, in->t_air_k, t[WT_NODE_RIM]));
+    source(f, WT_NODE_RIM, wt_flux(tc->g_rim_air, in->t_air_k, temp(f, WT_NODE_RIM)));
     if (wt_params_has(p, WT_EFFECT(RIM_TO_GAS))) {
-        flow(f, WT_NODE_RIM, WT_NODE_GAS, wt_flux(tc->g_rim_gas, t[WT_NODE_RIM], t[WT_NODE_GAS]));
+        flow(f, WT_NODE_RIM, WT_NODE_GAS, wt_flux(tc->g_rim_gas, temp(f, WT_NODE_RIM), temp(f, WT_NODE_GAS)));
     }
 }
 
@@ -294,41 +322,49 @@ static wt_x_t disc_at_sensor(const wt_params_t *p, int a, wt_x_t t_core_k, wt_x_
 static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *tc,
                        const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
-    const wt_x_t *t = f->t;
-    source(f, WT_NODE_SURF, ld->q_fp_w);
-    source(f, WT_NODE_SURF, wt_flux(tc->g_surf_air, in->t_air_k, t[WT_NODE_SURF]));
+    source(f, WT_NODE_SURF, wt_flux(tc->g_surf_air, in->t_air_k, temp(f, WT_NODE_SURF)));
     if (wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION))) {
-        source(f, WT_NODE_SURF, wt_flux(wt_mul(p->g_road[0], ld->patch_factor), in->t_track_k, t[WT_NODE_SURF]));
+        source(f, WT_NODE_SURF, wt_flux(wt_mul_fit(p->g_road[0], ld->patch_factor), in->t_track_k, temp(f, WT_NODE_SURF)));
     }
     if (wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))) {                          /* eq 13 */
-        const wt_x_t g_exh = wt_mul(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac);
-        source(f, WT_NODE_SURF, wt_flux(g_exh, p->t_exh_k[0], t[WT_NODE_SURF]));
+        const wt_x_t g_exh = wt_mul_fit(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac);
+        source(f, WT_NODE_SURF, wt_flux(g_exh, p->t_exh_k[0], temp(f, WT_NODE_SURF)));
     }
-    flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(p->g_bulk_surf[0], t[WT_NODE_BULK], t[WT_NODE_SURF])); /* eq 7 */
-    flow(f, WT_NODE_LINER, WT_NODE_BULK, wt_flux(p->g_liner_bulk[0], t[WT_NODE_LINER], t[WT_NODE_BULK])); /* eqs 7, 8 */
-    flow(f, WT_NODE_GAS, WT_NODE_LINER, wt_flux(tc->g_liner_gas, t[WT_NODE_GAS], t[WT_NODE_LINER])); /* eq 8 */
-    source(f, WT_NODE_BULK, wt_w_scale(ld->q_sel_w, tc->sel_to_bulk));           /* eq 5 */
-    source(f, WT_NODE_LINER, wt_w_scale(ld->q_sel_w, p->sel_to_liner[0]));        /* eq 6 */
+    flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(p->g_bulk_surf[0], temp(f, WT_NODE_BULK), temp(f, WT_NODE_SURF))); /* eq 7 */
+    flow(f, WT_NODE_LINER, WT_NODE_BULK, wt_flux(p->g_liner_bulk[0], temp(f, WT_NODE_LINER), temp(f, WT_NODE_BULK))); /* eqs 7, 8 */
+    flow(f, WT_NODE_GAS, WT_NODE_LINER, wt_flux(tc->g_liner_gas, temp(f, WT_NODE_GAS), temp(f, WT_NODE_LINER))); /* eq 8 */
 
     if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) {
-        source(f, WT_NODE_SIDE_BULK, wt_w_scale(ld->q_sel_w, p->sel_to_side[0]));
-        source(f, WT_NODE_SIDE_SURF, wt_flux(tc->g_side_air, in->t_air_k, t[WT_NODE_SIDE_SURF])); /* eq 9 */
+        source(f, WT_NODE_SIDE_SURF, wt_flux(tc->g_side_air, in->t_air_k, temp(f, WT_NODE_SIDE_SURF))); /* eq 9 */
         flow(f, WT_NODE_SIDE_BULK, WT_NODE_SIDE_SURF,                              /* eqs 9, 10 */
-             wt_flux(p->g_side_cond[0], t[WT_NODE_SIDE_BULK], t[WT_NODE_SIDE_SURF]));
+             wt_flux(p->g_side_cond[0], temp(f, WT_NODE_SIDE_BULK), temp(f, WT_NODE_SIDE_SURF)));
         flow(f, WT_NODE_GAS, WT_NODE_SIDE_BULK,                                    /* eq 10 */
-             wt_flux(p->g_side_gas[0], t[WT_NODE_GAS], t[WT_NODE_SIDE_BULK]));
+             wt_flux(p->g_side_gas[0], temp(f, WT_NODE_GAS), temp(f, WT_NODE_SIDE_BULK)));
     }
     /* The sensor observes the gas without loading it: its own heat path runs
      * through the rim, which the lag parameter stands for. */
     if (wt_params_has(p, WT_EFFECT(TPMS_LAG))) {
-        source(f, WT_NODE_TPMS, wt_flux(p->g_tpms[0], t[WT_NODE_GAS], t[WT_NODE_TPMS]));
+        source(f, WT_NODE_TPMS, wt_flux(p->g_tpms[0], temp(f, WT_NODE_GAS), temp(f, WT_NODE_TPMS)));
+    }
+}
+
+/* The estimator's heat sources ([B] eq 6, [T] FP and SEL eqs 5, 6), after the network's flows. */
+static void load_sources(const wt_params_t *restrict p, const tick_common_t *tc,
+                         const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
+{
+    load_source(f, disc_face(p), ld->q_brake_w);
+    load_source(f, WT_NODE_SURF, ld->q_fp_w);
+    load_source(f, WT_NODE_BULK, wt_w_scale_fit(ld->q_sel_w, tc->sel_to_bulk));
+    load_source(f, WT_NODE_LINER, wt_w_scale_fit(ld->q_sel_w, p->sel_to_liner[0]));
+    if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) {
+        load_source(f, WT_NODE_SIDE_BULK, wt_w_scale_fit(ld->q_sel_w, p->sel_to_side[0]));
     }
 }
 
 static wt_x_t gauge_pressure_kpa(const wt_params_t *p, const wt_corner_state_t *s)
 {
     /* ideal gas at constant volume: p_abs = T_gas * (p_abs0 / T_gas0) */
-    return wt_sub(wt_ratio_mul(wt_tk_to_x(s->t_node[WT_NODE_GAS]), s->p_abs_per_k), p->p_atm_kpa[0]);
+    return wt_sub(wt_ratio_mul(wt_tk_to_x_fit(s->t_node[WT_NODE_GAS]), s->p_abs_per_k), p->p_atm_kpa[0]);
 }
 
 static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const wt_x_t *v_wheel,
@@ -337,27 +373,50 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
     const wt_params_t *p = m->params;
     wt_corner_state_t *s = &m->corner[c];
     corner_flows_t f;
-    for (int n = 0; n < WT_NODES; n++) {
-        f.q[n] = 0;
-        f.t[n] = wt_tk_to_x_floor(s->t_node[n]);
-    }
+    for (int n = 0; n < WT_NODES; n++) { f.q[n] = 0; }
+    f.state = s->t_node;
     estimate_loads(m, c, in, tc, v_wheel[c], gauge_pressure_kpa(p, s), &s->loads);
-    brake_flows(p, c, in, tc, &s->loads, &f);
+    brake_flows(p, c, in, tc, &s->kconv, &f);
     tyre_flows(p, c, in, tc, &s->loads, &f);
     if (wt_params_has(p, WT_EFFECT(DISC_SENSOR))) {                                /* D5 */
         const int a = CORNER_AXLE(c);
-        const wt_x_t seen = disc_at_sensor(p, a, f.t[WT_NODE_DISC], f.t[WT_NODE_DISC_SURF]);
-        source(&f, WT_NODE_DISC_SENSOR, wt_flux(p->g_disc_sensor[0], seen, f.t[WT_NODE_DISC_SENSOR]));
+        const wt_x_t seen = disc_at_sensor(p, a, temp(&f, WT_NODE_DISC), temp(&f, WT_NODE_DISC_SURF));
+        source(&f, WT_NODE_DISC_SENSOR, wt_flux(p->g_disc_sensor[0], seen, temp(&f, WT_NODE_DISC_SENSOR)));
     }
-    /* nodes of disabled effects get no flow and keep their start temperature */
+    load_sources(p, tc, &s->loads, &f);
+    /* nodes of disabled effects get no flow and keep their start temperature:
+     * only the effect set's are integrated */
     const wt_gain_t *gain = m->gain[CORNER_AXLE(c)];
-    for (int n = 0; n < WT_NODES; n++) { wt_integrate(&s->t_node[n], f.q[n], gain[n]); }
+    for (int k = 0; k < (int)m->n_nodes; k++) {
+        const int n = m->node[k];
+        wt_integrate(&s->t_node[n], f.q[n], gain[n]);
+    }
+}
+
+/* Whether the effect set gives node n any flow. */
+static int node_used(const wt_params_t *p, int n)
+{
+    switch (n) {
+    case WT_NODE_DISC_SURF:   return wt_params_has(p, WT_EFFECT(DISC_SURFACE));
+    case WT_NODE_HUB:         return wt_params_has(p, WT_EFFECT(HUB_CONDUCTION));
+    case WT_NODE_DISC_SENSOR: return wt_params_has(p, WT_EFFECT(DISC_SENSOR));
+    case WT_NODE_SIDE_SURF:
+    case WT_NODE_SIDE_BULK:   return wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING));
+    case WT_NODE_TPMS:        return wt_params_has(p, WT_EFFECT(TPMS_LAG));
+    default:                  return 1;
+    }
 }
 
 void wt_model_init(wt_model_t *m, const wt_params_t *params)
 {
     memset(m, 0, sizeof *m);
     m->params = params;
+    for (int n = 0; n < WT_NODES; n++) {
+        if (node_used(params, n)) {
+            m->node[m->n_nodes] = (uint8_t)n;
+            m->n_nodes++;
+        }
+    }
     for (int a = 0; a < WT_AXLES; a++) {
         wt_gain_t *g = m->gain[a];
         g[WT_NODE_DISC] = wt_params_has(params, WT_EFFECT(DISC_SURFACE)) ? params->gain_disc_core[a]
@@ -387,13 +446,14 @@ void wt_model_start_corner(wt_model_t *m, int corner, wt_x_t t_gas_k, wt_x_t p_g
     s->t_node[WT_NODE_HUB] = wt_tk_from_x(t_air_k);
     s->p_abs_per_k = wt_ratio_div(wt_add(p_gauge_kpa, m->params->p_atm_kpa[0]), t_gas_k);
     memset(&s->loads, 0, sizeof s->loads);
+    s->kconv.valid = 0u;
     s->started = 1u;
 }
 
 void wt_model_step(wt_model_t *m, const wt_model_inputs_t *in)
 {
     wt_x_t v_wheel[WT_CORNERS];
-    for (int c = 0; c < WT_CORNERS; c++) { v_wheel[c] = wt_mul(in->omega_rad_s[c], m->params->r_tyre_m[0]); }
+    for (int c = 0; c < WT_CORNERS; c++) { v_wheel[c] = wt_mul_fit(in->omega_rad_s[c], m->params->r_tyre_m[0]); }
     estimate_vehicle(m, in, v_wheel);
     tick_common_t tc;
     tick_common(m, &tc);
@@ -406,16 +466,16 @@ void wt_model_output(const wt_model_t *m, int corner, wt_corner_out_t *out)
 {
     const wt_params_t *p = m->params;
     const wt_corner_state_t *s = &m->corner[corner];
-    out->t_liner_k = wt_tk_to_x(s->t_node[WT_NODE_LINER]);
+    out->t_liner_k = wt_tk_to_x_fit(s->t_node[WT_NODE_LINER]);
     out->p_gauge_kpa = gauge_pressure_kpa(p, s);
-    out->t_gas_k = wt_tk_to_x(s->t_node[wt_params_has(p, WT_EFFECT(TPMS_LAG)) ? WT_NODE_TPMS : WT_NODE_GAS]);
+    out->t_gas_k = wt_tk_to_x_fit(s->t_node[wt_params_has(p, WT_EFFECT(TPMS_LAG)) ? WT_NODE_TPMS : WT_NODE_GAS]);
     out->t_disc_k = wt_params_has(p, WT_EFFECT(DISC_SENSOR))
-        ? wt_tk_to_x(s->t_node[WT_NODE_DISC_SENSOR])
-        : disc_at_sensor(p, CORNER_AXLE(corner), wt_tk_to_x(s->t_node[WT_NODE_DISC]),
-                         wt_tk_to_x(s->t_node[WT_NODE_DISC_SURF]));
-    out->t_rim_k = wt_tk_to_x(s->t_node[WT_NODE_RIM]);
-    out->t_bulk_k = wt_tk_to_x(s->t_node[WT_NODE_BULK]);
-    out->t_surf_k = wt_tk_to_x(s->t_node[WT_NODE_SURF]);
+        ? wt_tk_to_x_fit(s->t_node[WT_NODE_DISC_SENSOR])
+        : disc_at_sensor(p, CORNER_AXLE(corner), wt_tk_to_x_fit(s->t_node[WT_NODE_DISC]),
+                         wt_tk_to_x_fit(s->t_node[WT_NODE_DISC_SURF]));
+    out->t_rim_k = wt_tk_to_x_fit(s->t_node[WT_NODE_RIM]);
+    out->t_bulk_k = wt_tk_to_x_fit(s->t_node[WT_NODE_BULK]);
+    out->t_surf_k = wt_tk_to_x_fit(s->t_node[WT_NODE_SURF]);
 }
 
 #ifdef WT_REFERENCE_DOUBLE

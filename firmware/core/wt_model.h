@@ -8,7 +8,11 @@
  *     (Q16.16 K, kPa, m/s ...) or double (WT_REFERENCE_DOUBLE).
  *   - wt_model_step() advances every started corner by WT_DT_MS.  Inputs are
  *     expected already validated and clamped to their DBC ranges (see
- *     firmware/app/wt_inputs.h); the model still saturates, never wraps.
+ *     firmware/app/wt_inputs.h), and every node temperature at the start of
+ *     a step inside [0, WT_T_STATE_MAX_K) (the app's bound_states holds them
+ *     tighter after each step).  On these ranges the heat-flow network runs
+ *     without saturation (tests/c/test_range_proof.c proves it); the load
+ *     estimator still saturates.
  *   - A corner is started once, from its first TPMS reading (or a fallback):
  *     its gas temperature and pressure fix the ideal-gas reference
  *     p_abs / T_gas = const (constant cavity volume).
@@ -87,10 +91,20 @@ typedef struct {
     wt_x_t patch_factor;    /* contact-patch length / nominal (contact_patch), 1 without */
 } wt_corner_loads_t;
 
+/* The k_conv table's blanking interpolation, kept while the blanking share
+ * and the air-speed segment stay: k_conv A at the segment's two speeds. */
+typedef struct {
+    wt_x_t blanking_frac;
+    int32_t iv;
+    wt_x_t g_lo, g_hi;
+    uint8_t valid;
+} wt_kconv_cache_t;
+
 typedef struct {
     wt_tk_t t_node[WT_NODES];
     wt_ratio_t p_abs_per_k;     /* ideal-gas reference, kPa/K */
     wt_corner_loads_t loads;
+    wt_kconv_cache_t kconv;
     uint8_t started;
 } wt_corner_state_t;
 
@@ -108,6 +122,8 @@ typedef struct {
 typedef struct {
     const wt_params_t *params;
     wt_gain_t gain[WT_AXLES][WT_NODES];  /* dt/C per node, gathered from params at init */
+    uint8_t node[WT_NODES];     /* the nodes the effect set uses (the others hold their start value) */
+    uint8_t n_nodes;
     wt_corner_state_t corner[WT_CORNERS];
     wt_x_t v_x_ms;          /* vehicle speed estimate */
     wt_x_t a_x_ms2;         /* used longitudinal acceleration */

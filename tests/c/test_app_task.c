@@ -929,16 +929,18 @@ static void test_each_node_held_at_its_own_bound(void **state)
 {
     const wt_tk_t hi_disc = wt_tk_from_x(WT_X_RATIO(WT_APP_T_DISC_MAX_CK + 27315, 100));
     const wt_tk_t hi_tyre = wt_tk_from_x(WT_X_RATIO(WT_APP_T_TYRE_MAX_CK + 27315, 100));
-    int n;
+    int n, k;
     (void)state;
     tick(0);
     drive(0, 200);
     for (n = 0; n < WT_NODES; n++) { s_app.model.corner[WT_RL].t_node[n] = hi_disc + hi_disc / 2; }
     car_fast(200);
     tick(210);
-    for (n = 0; n < WT_NODES; n++) {
-        const int brake = (WT_BRAKE_NODES & WT_NODE_BIT(n)) != 0u;
-        assert_true(s_app.model.corner[WT_RL].t_node[n] == (brake ? hi_disc : hi_tyre));
+    assert_true(s_app.model.n_nodes >= 8u);
+    for (k = 0; k < (int)s_app.model.n_nodes; k++) {   /* the nodes the effect set integrates */
+        const int node = s_app.model.node[k];
+        const int brake = (WT_BRAKE_NODES & WT_NODE_BIT(node)) != 0u;
+        assert_true(s_app.model.corner[WT_RL].t_node[node] == (brake ? hi_disc : hi_tyre));
     }
     /* the brake side, by hand: a node moved to the wrong side fails here */
     assert_true(WT_BRAKE_NODES == (WT_NODE_BIT(WT_NODE_DISC) | WT_NODE_BIT(WT_NODE_DISC_SURF) |

@@ -1,7 +1,8 @@
 /*
  * wt_num.h at the edges of its types (fixed build, under UBSan): the rounding
  * shift against an exact 128-bit reference, and every narrowing at +-INT64 and
- * +-INT32, where a saturated node temperature used to overflow.
+ * +-INT32, where a saturated node temperature used to overflow; the
+ * operations without saturation exact over their contract's whole range.
  */
 #include <stdarg.h>
 #include <stddef.h>
@@ -77,25 +78,80 @@ static void test_narrowings_saturate(void **state)
     assert_int_equal(wt_mul(INT32_MIN, INT32_MIN), INT32_MAX);
     assert_int_equal(wt_power(INT32_MAX, INT32_MAX), INT32_MAX);
     assert_int_equal(wt_w_scale(INT32_MIN, INT32_MAX), INT32_MIN);
-    assert_int_equal(wt_flux(WT_X_INT(WT_G_MAX_W_K), INT32_MAX, INT32_MIN), INT32_MAX);
-    assert_int_equal(wt_flux(WT_X_INT(WT_G_MAX_W_K), INT32_MIN, INT32_MAX), INT32_MIN);
     assert_int_equal(wt_x_to_raw(INT32_MAX, 1, 100, 0), 3276800);   /* 32768 K at 0.01 K per raw */
     assert_int_equal(wt_x_from_raw(INT32_MAX, 1, 1, 0), INT32_MAX);
     assert_int_equal(wt_x_from_raw(INT32_MIN, 1, 1, 0), INT32_MIN);
 }
 
-/* The state integrates into saturation and stays there (no wrap), both ways. */
-static void test_integrate_saturates(void **state)
+/* The operations without saturation (wt_num.h: wt_flux, the *_fit ones,
+ * wt_integrate's add) are exact over the whole range their contract gives,
+ * against a 128-bit reference: random operands inside it, and its corners. */
+static void test_unsaturated_ops_exact_in_contract(void **state)
 {
-    wt_tk_t t = INT64_MAX - 10;
+    const int64_t g_span = (int64_t)WT_G_MAX_W_K << 16, t_span = (int64_t)WT_T_STATE_MAX_K << 16;
+    int n;
     (void)state;
-    wt_integrate(&t, INT64_MAX, INT32_MAX);
-    assert_true(t == INT64_MAX);
-    assert_int_equal(wt_tk_to_x(t), INT32_MAX);
-    t = INT64_MIN + 10;
-    wt_integrate(&t, INT64_MIN, INT32_MAX);
-    assert_true(t == INT64_MIN);
-    assert_int_equal(wt_tk_to_x(t), INT32_MIN);
+    for (n = 0; n < 200000; n++) {
+        const wt_x_t g = (wt_x_t)(next_random() % g_span);            /* |g| < G_MAX */
+        const wt_x_t ta = (wt_x_t)((uint64_t)next_random() % (uint64_t)t_span);
+        const wt_x_t tb = (n < 4) ? (wt_x_t)((n & 1) ? 0 : t_span - 1) : (wt_x_t)((uint64_t)next_random() % (uint64_t)t_span);
+        const i128_t prod = (i128_t)g * ((i128_t)ta - tb);
+        assert_true(wt_flux(g, ta, tb) == rshift_round_exact((int64_t)prod, 24));
+        const wt_x_t k = (wt_x_t)((uint64_t)next_random() % 65537u);    /* a share in [0, 1] */
+        const wt_w_t p = (wt_w_t)next_random();
+        assert_true(wt_w_scale_fit(p, k) == rshift_round_exact((int64_t)p * k, 16));
+        assert_true(wt_mul_fit(g, k) == rshift_round_exact((int64_t)g * k, 16));
+        wt_tk_t t = (wt_tk_t)((uint64_t)next_random() % ((uint64_t)WT_T_STATE_MAX_K << 48));
+        const wt_tk_t t0 = t;
+        const wt_gain_t gain = (wt_gain_t)next_random();
+        wt_integrate(&t, p, gain);
+        assert_true((i128_t)t == (i128_t)t0 + (i128_t)p * gain);
+    }
+}
+
+/* At the contract's top, the largest step either way, without a wrap; the
+ * power a node sums still saturates, in the add of the estimator's source
+ * (wt_w_add, what wt_model.c's load_source uses). */
+static void test_integrate_at_the_contract_edge(void **state)
+{
+    wt_tk_t t = ((int64_t)WT_T_STATE_MAX_K << 48) - 1;
+    (void)state;
+    wt_integrate(&t, INT32_MAX, INT32_MAX);
+    assert_true(t == ((int64_t)WT_T_STATE_MAX_K << 48) - 1 + (int64_t)INT32_MAX * INT32_MAX);
+    t = -(((int64_t)WT_T_STATE_MAX_K << 48) - 1);
+    wt_integrate(&t, INT32_MIN, INT32_MAX);
+    assert_true(t == -(((int64_t)WT_T_STATE_MAX_K << 48) - 1) + (int64_t)INT32_MIN * INT32_MAX);
+    assert_int_equal(wt_w_add(INT32_MAX - 5, 100), INT32_MAX);
+    assert_int_equal(wt_w_add(INT32_MIN + 5, -100), INT32_MIN);
+}
+
+/* wt_x_to_raw: with num a power of two (the DBC's outputs) the division is a
+ * shift; both paths round half away from zero, against a 128-bit reference,
+ * and the saturating add and subtract against the 64-bit sum. */
+static int64_t to_raw_exact(wt_x_t x, int32_t num, int32_t den, int32_t off)
+{
+    const i128_t n = (i128_t)x * den - (i128_t)off * 65536, d = (i128_t)num * 65536;
+    const i128_t q = (n >= 0) ? (n + d / 2) / d : -((-n + d / 2) / d);
+    return (q > INT32_MAX) ? INT32_MAX : (q < INT32_MIN) ? INT32_MIN : (int64_t)q;
+}
+
+static void test_to_raw_and_add_exact(void **state)
+{
+    static const int32_t nums[] = { 1, 2, 4, 3, 5 }, dens[] = { 1, 20, 100, 1000 }, offs[] = { 0, 27315, -4463 };
+    int n;
+    (void)state;
+    for (n = 0; n < 300000; n++) {
+        const wt_x_t xv = (wt_x_t)next_random();
+        const int32_t num = nums[(uint64_t)next_random() % 5u], den = dens[(uint64_t)next_random() % 4u];
+        const int32_t off = offs[(uint64_t)next_random() % 3u];
+        assert_true(wt_x_to_raw(xv, num, den, off) == to_raw_exact(xv, num, den, off));
+        const int32_t a = (int32_t)next_random(), b = (n & 1) ? (int32_t)next_random() : (int32_t)(next_random() % 1000);
+        const int64_t sum = (int64_t)a + b, diff = (int64_t)a - b;
+        assert_true(wt_add(a, b) == ((sum > INT32_MAX) ? INT32_MAX : (sum < INT32_MIN) ? INT32_MIN : sum));
+        assert_true(wt_sub(a, b) == ((diff > INT32_MAX) ? INT32_MAX : (diff < INT32_MIN) ? INT32_MIN : diff));
+    }
+    assert_int_equal(wt_x_to_raw(WT_X_RATIO(1, 200), 1, 100, 0), 1);     /* 0.005 -> 0.5 raw: away from zero */
+    assert_int_equal(wt_x_to_raw(-WT_X_RATIO(1, 200), 1, 100, 0), -1);
 }
 
 int main(void)
@@ -103,7 +159,9 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_rshift_round_matches_exact),
         cmocka_unit_test(test_narrowings_saturate),
-        cmocka_unit_test(test_integrate_saturates),
+        cmocka_unit_test(test_unsaturated_ops_exact_in_contract),
+        cmocka_unit_test(test_integrate_at_the_contract_edge),
+        cmocka_unit_test(test_to_raw_and_add_exact),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
