@@ -967,6 +967,170 @@ static void test_time_jump_bounded(void **state)
     assert_int_equal(status().model_state, MS_DEGRADED);
 }
 
+/* --- every input's value, per corner and axle, reaching the model ----------- */
+
+/* x within one LSB of num/den: the app converts raw * scale with its own
+ * rounding, the expected value is the DBC scale applied here. */
+static void assert_x(wt_x_t x, int32_t num, int32_t den, const char *what)
+{
+    const int64_t want = (int64_t)WT_X_RATIO(num, den);
+    if (((int64_t)x < want - 1) || ((int64_t)x > want + 1)) {
+        fail_msg("%s: %ld, expected %ld (%d/%d) +-1 LSB", what, (long)x, (long)want, (int)num, (int)den);
+    }
+}
+#define ASSERT_X(x, num, den) assert_x((x), (num), (den), #x)
+
+static void car_wheels4(uint16_t fl, uint16_t fr, uint16_t rl, uint16_t rr, uint32_t now_ms)
+{
+    struct wheeltherm_can_wheel_speeds_t m = { fl, fr, rl, rr };
+    uint8_t buf[WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH];
+    assert_int_equal(wheeltherm_can_wheel_speeds_pack(buf, &m, sizeof buf), sizeof buf);
+    wt_app_on_frame(&s_app, WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, buf, sizeof buf, now_ms);
+}
+
+static void car_blanking4(uint8_t fl, uint8_t fr, uint8_t rl, uint8_t rr, uint32_t now_ms)
+{
+    struct wheeltherm_can_blanking_t m = { fl, fr, rl, rr };
+    uint8_t buf[WHEELTHERM_CAN_BLANKING_LENGTH];
+    assert_int_equal(wheeltherm_can_blanking_pack(buf, &m, sizeof buf), sizeof buf);
+    wt_app_on_frame(&s_app, WHEELTHERM_CAN_BLANKING_FRAME_ID, buf, sizeof buf, now_ms);
+}
+
+/* PredA of one corner, read back with that corner's own unpack function. */
+static void pred_a(int corner, int32_t *t_gas_raw, int32_t *p_tyre_raw)
+{
+    static const uint32_t ids[4] = {
+        WHEELTHERM_CAN_PRED_AFL_FRAME_ID, WHEELTHERM_CAN_PRED_AFR_FRAME_ID,
+        WHEELTHERM_CAN_PRED_ARL_FRAME_ID, WHEELTHERM_CAN_PRED_ARR_FRAME_ID,
+    };
+    const sent_t *f = find(ids[corner]);
+    assert_non_null(f);
+    switch (corner) {
+    case WT_FL: {
+        struct wheeltherm_can_pred_afl_t m;
+        assert_int_equal(wheeltherm_can_pred_afl_unpack(&m, f->data, f->len), 0);
+        *t_gas_raw = m.t_gas_pred_fl;
+        *p_tyre_raw = m.p_tyre_pred_fl;
+        break;
+    }
+    case WT_FR: {
+        struct wheeltherm_can_pred_afr_t m;
+        assert_int_equal(wheeltherm_can_pred_afr_unpack(&m, f->data, f->len), 0);
+        *t_gas_raw = m.t_gas_pred_fr;
+        *p_tyre_raw = m.p_tyre_pred_fr;
+        break;
+    }
+    case WT_RL: {
+        struct wheeltherm_can_pred_arl_t m;
+        assert_int_equal(wheeltherm_can_pred_arl_unpack(&m, f->data, f->len), 0);
+        *t_gas_raw = m.t_gas_pred_rl;
+        *p_tyre_raw = m.p_tyre_pred_rl;
+        break;
+    }
+    default: {
+        struct wheeltherm_can_pred_arr_t m;
+        assert_int_equal(wheeltherm_can_pred_arr_unpack(&m, f->data, f->len), 0);
+        *t_gas_raw = m.t_gas_pred_rr;
+        *p_tyre_raw = m.p_tyre_pred_rr;
+        break;
+    }
+    }
+}
+
+/* The Status field of one corner's TPMS. */
+static uint8_t st_tpms(const struct wheeltherm_can_status_t *st, int corner)
+{
+    const uint8_t v[4] = { st->st_tpms_fl, st->st_tpms_fr, st->st_tpms_rl, st->st_tpms_rr };
+    return v[corner];
+}
+
+/* A different in-range value on every signal (front and rear, each corner):
+ * each reaches its own slot of the model's inputs, scaled as the DBC says. */
+static void test_every_input_value_reaches_the_model(void **state)
+{
+    static const uint16_t p_raw[4] = { 1600, 1750, 1900, 2050 };   /* 0.001 bar */
+    static const int16_t t_raw[4] = { 250, 265, 280, 295 };        /* 0.1 degC */
+    const wt_model_inputs_t *in = &s_app.model_in;
+    struct wheeltherm_can_status_t st;
+    int c;
+    (void)state;
+    tick(0);
+    car_wheels4(10000, 10040, 9900, 9960, 0);         /* 0.01 rad/s */
+    car_brake(3000, 1200, 0);                         /* 30 bar front, 12 bar rear */
+    car_imu(-1500, 2500, 1234, 0);                    /* -1.5, 2.5 m/s^2; 0.1234 rad/s */
+    car_throttle(4250, 0);                            /* 42.5 % */
+    for (c = 0; c < 4; c++) { car_tpms(c, p_raw[c], t_raw[c], 0u, 0); }
+    car_env(180, 312, 0);                             /* 18.0, 31.2 degC */
+    car_blanking4(20, 50, 120, 199, 0);               /* 10, 25, 60, 99.5 % */
+    tick(10);
+    st = status();
+    assert_int_equal(st.model_state, MS_RUNNING);
+    ASSERT_X(in->omega_rad_s[WT_FL], 10000, 100);
+    ASSERT_X(in->omega_rad_s[WT_FR], 10040, 100);
+    ASSERT_X(in->omega_rad_s[WT_RL], 9900, 100);
+    ASSERT_X(in->omega_rad_s[WT_RR], 9960, 100);
+    ASSERT_X(in->p_brake_bar[0], 3000, 100);
+    ASSERT_X(in->p_brake_bar[1], 1200, 100);
+    assert_int_equal(in->imu_valid, 1);
+    ASSERT_X(in->a_long_ms2, -1500, 1000);
+    ASSERT_X(in->a_lat_ms2, 2500, 1000);
+    ASSERT_X(in->yaw_rate_rad_s, 1234, 10000);
+    ASSERT_X(in->throttle_frac, 4250, 10000);
+    ASSERT_X(in->t_air_k, 1800 + 27315, 100);
+    ASSERT_X(in->t_track_k, 3120 + 27315, 100);
+    ASSERT_X(in->blanking_frac[WT_FL], 20, 200);
+    ASSERT_X(in->blanking_frac[WT_FR], 50, 200);
+    ASSERT_X(in->blanking_frac[WT_RL], 120, 200);
+    ASSERT_X(in->blanking_frac[WT_RR], 199, 200);
+    /* each corner started at its own TPMS reading: gas (0.01 degC) and gauge
+     * pressure (0.0001 bar) as read, one step after the start */
+    for (c = 0; c < 4; c++) {
+        int32_t t_gas, p_tyre;
+        pred_a(c, &t_gas, &p_tyre);
+        assert_in_range(t_gas, t_raw[c] * 10 - 2, t_raw[c] * 10 + 2);
+        assert_in_range(p_tyre, p_raw[c] * 10 - 5, p_raw[c] * 10 + 5);
+        assert_int_equal(st_tpms(&st, c), ST_OK);
+    }
+    /* the rear circuit's pressure alone: the front at 0 must not hide it */
+    car_fast(10);
+    car_brake(0, 1200, 10);
+    tick(20);
+    assert_true(in->p_brake_bar[0] == WT_X_INT(0));
+    ASSERT_X(in->p_brake_bar[1], 1200, 100);
+    assert_true(s_app.model.corner[WT_RL].loads.q_brake_w > s_app.model.corner[WT_FL].loads.q_brake_w);
+}
+
+/* A TPMS fault flag (a frame with a valid layout and status SENSOR_FAULT) on
+ * any one corner after valid readings: that corner's input is STALE at once,
+ * the others stay OK, the model is DEGRADED; a good reading again: RUNNING. */
+static void test_tpms_fault_flag_each_corner(void **state)
+{
+    int faulty, c;
+    (void)state;
+    for (faulty = 0; faulty < 4; faulty++) {
+        struct wheeltherm_can_status_t st;
+        wt_app_init(&s_app, &wt_params_default, NULL);
+        tick(0);
+        drive(0, 200);
+        assert_int_equal(status().model_state, MS_RUNNING);
+        car_fast(200);
+        car_tpms(faulty, TPMS_P_RAW, TPMS_T_RAW, WHEELTHERM_CAN_TPMS_FL_TPMS_STATUS_FL_SENSOR_FAULT_CHOICE, 200);
+        tick(210);
+        st = status();
+        for (c = 0; c < 4; c++) {
+            assert_int_equal(st_tpms(&st, c), c == faulty ? ST_STALE : ST_OK);
+            assert_int_equal(s_app.st[WT_IN_TPMS_FL + c], c == faulty ? ST_STALE : ST_OK);
+        }
+        assert_int_equal(st.model_state, MS_DEGRADED);
+        car_fast(210);
+        car_tpms(faulty, TPMS_P_RAW, TPMS_T_RAW, 0u, 210);
+        tick(220);
+        st = status();
+        assert_int_equal(st_tpms(&st, faulty), ST_OK);
+        assert_int_equal(st.model_state, MS_RUNNING);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1001,6 +1165,8 @@ int main(void)
         cmocka_unit_test_setup(test_boot_in_a_moving_car, setup),
         cmocka_unit_test_setup(test_send_failures_counted, setup),
         cmocka_unit_test_setup(test_time_jump_bounded, setup),
+        cmocka_unit_test_setup(test_every_input_value_reaches_the_model, setup),
+        cmocka_unit_test_setup(test_tpms_fault_flag_each_corner, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
