@@ -16,7 +16,9 @@ Figures (targets from issue 2 in brackets; reported met or not):
   blanking planner: 21 x 21 (front, rear) pairs on a 20-lap plan, and the
     verb's own sweep (wheeltherm.blanking.bench_blanking)
   mutation score per directory, from the last `make mutate`   [>= 90 % firmware/]
-    (read from build/mutation/results.json, not run here: it takes tens of minutes)
+    (read from build/mutation/results.json, not run here: it takes tens of minutes;
+    without one, the run recorded in tests/mutation/baseline.json, labelled so,
+    with its commit and whether the mutated sources changed since)
   display: CPU use at the firmware's 100 Hz output, refresh rate, memory growth
     (wheeltherm.display.bench, headless textual app on python-can's virtual bus)
   fidelity on the independent truth: held-out RMSE after calibration and the
@@ -133,23 +135,52 @@ def cortex_m4_bench() -> dict:
 
 
 MUTATION_RESULTS = REPO / "build" / "mutation" / "results.json"
+MUTATION_RECORDED = REPO / "tests" / "mutation" / "baseline.json"
 
 
 def mutation_score() -> dict:
-    """The last `make mutate` (tools/mutate.py): mutation runs take tens of
-    minutes, so the bench reads their results instead of running them."""
-    if not MUTATION_RESULTS.exists():
-        return {"note": "no build/mutation/results.json: run `make mutate`"}
-    r = json.loads(MUTATION_RESULTS.read_text())
-    figures = {f"{d}.score": v["score"] for d, v in r["directories"].items()}
-    figures.update({f"{d}.score_non_equivalent": v.get("score_non_equivalent")
-                    for d, v in r["directories"].items()})
+    """The last `make mutate` (tools/mutate.py) when build/mutation/results.json
+    exists, else the run recorded in tests/mutation/baseline.json, labelled as
+    recorded.  Either way with the commit it measured and whether the mutated
+    sources changed since (their sha256 against the run's): mutation runs take
+    tens of minutes, so the bench reads their results instead of running them."""
+    sys.path.insert(0, str(REPO / "tools"))
+    import mutate
+    if MUTATION_RESULTS.exists():
+        path, origin = MUTATION_RESULTS, "fresh (build/mutation/results.json)"
+    elif MUTATION_RECORDED.exists():
+        path, origin = MUTATION_RECORDED, "recorded (tests/mutation/baseline.json; no make mutate here)"
+    else:
+        return {"note": "no build/mutation/results.json nor a recorded run: run `make mutate`"}
+    r = json.loads(path.read_text())
+    dirs = r["directories"]
+    figures: dict = {"source": origin}
+    figures.update({f"{d}.score": v["score"] for d, v in dirs.items()})
+    figures.update({f"{d}.score_non_equivalent": v.get("score_non_equivalent") for d, v in dirs.items()})
     figures.update({f"{d}.killed_of_valid": f"{v['killed']}/{v['killed'] + v['survived']}"
-                    for d, v in r["directories"].items()})
+                    for d, v in dirs.items()})
+    killed = sum(v["killed"] for v in dirs.values())
+    non_equivalent = sum(v["killed"] + v["survived"] - v.get("survived_equivalent", 0) for v in dirs.values())
+    if non_equivalent:
+        figures["firmware.score_non_equivalent"] = round(killed / non_equivalent, 4)
+        figures["firmware.killed_of_non_equivalent"] = f"{killed}/{non_equivalent}"
     if "host" in r and "score" in r["host"]:
         figures[f"{r['host']['file']}.score"] = r["host"]["score"]
     figures["sampling_per_file"] = r["sampling"]["per_file"]
-    figures["age_h"] = round((time.time() - MUTATION_RESULTS.stat().st_mtime) / 3600.0, 1)
+    measured = r.get("measured")
+    if measured:
+        changed = mutate.changed_sources(measured)
+        figures["measured_on_commit"] = measured["commit"]
+        figures["measured_date"] = measured["date"]
+        figures["firmware_changed_since"] = bool(changed)
+        figures["changed_sources"] = " ".join(changed) if changed else "none"
+    else:
+        figures["measured_on_commit"] = "unknown (no 'measured' stamp in the run)"
+        figures["firmware_changed_since"] = "unknown"
+    if "rechecked_with_tests_of" in r:
+        figures["rechecked_with_tests_of"] = r["rechecked_with_tests_of"]
+    if path == MUTATION_RESULTS:
+        figures["age_h"] = round((time.time() - path.stat().st_mtime) / 3600.0, 1)
     return figures
 
 

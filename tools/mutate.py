@@ -55,6 +55,34 @@ CORE = ["firmware/core/wt_model.c", "firmware/core/wt_params.c"]
 APP = ["firmware/app/wt_app.c", "firmware/app/wt_inputs.c", "firmware/app/wt_crc.c"]
 GENERATED = [str(GEN / "wt_params_table.c"), str(GEN / "wheeltherm_can.c")]
 MUTATED = CORE + ["firmware/core/wt_num.h"] + APP
+RECORDED = REPO / "tests" / "mutation" / "baseline.json"
+
+
+def source_hashes(root: Path = REPO) -> dict[str, str]:
+    """sha256 of each mutated source: what a score was measured on.  A
+    recorded score holds for today's firmware only while these are equal."""
+    return {src: hashlib.sha256((root / src).read_bytes()).hexdigest() for src in MUTATED}
+
+
+def changed_sources(measured: dict, root: Path = REPO) -> list[str]:
+    """The mutated sources that differ from those a run measured."""
+    then = measured.get("sources_sha256", {})
+    return [src for src, h in source_hashes(root).items() if then.get(src) != h]
+
+
+def head_commit(root: Path = REPO) -> str | None:
+    """The commit checked out at root, "+changes" when a mutated source differs
+    from it; None outside a git work tree (a snapshot: give --commit)."""
+    r = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True)
+    if r.returncode != 0:
+        return None
+    dirty = subprocess.run(["git", "-C", str(root), "diff", "--quiet", "HEAD", "--", *MUTATED]).returncode != 0
+    return r.stdout.strip() + ("+changes" if dirty else "")
+
+
+def measured_stamp(commit: str | None) -> dict:
+    return {"commit": commit or head_commit(), "sources_sha256": source_hashes(),
+            "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
 
 
 @dataclass
@@ -272,6 +300,11 @@ def recheck(results: dict) -> dict:
     now (the same mutants: regenerated, matched by line and text).  Valid when
     the firmware is unchanged and tests were only added: a killed mutant stays
     killed."""
+    if "measured" in results:
+        changed = changed_sources(results["measured"])
+        if changed:
+            raise SystemExit("mutate: --recheck is valid only on the firmware the run measured; changed since: "
+                             + ", ".join(changed) + " (run `make mutate` again)")
     survivors = results["survivors"]
     left = []
     with tempfile.TemporaryDirectory(prefix="wt-mutate-") as tmp:
@@ -388,6 +421,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="only the host part, added to the C results already in --output")
     ap.add_argument("--recheck", action="store_true",
                     help="run only the survivors in --output again (after adding tests)")
+    ap.add_argument("--commit", help="the commit measured (default: git HEAD; a snapshot without .git needs it)")
     ap.add_argument("-o", "--output", type=Path, default=OUT / "results.json")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
@@ -401,7 +435,11 @@ def main(argv: list[str] | None = None) -> int:
     elif args.recheck:
         results = recheck(json.loads(args.output.read_text()))
     else:
+        stamp = measured_stamp(args.commit)   # before: the sources as the mutants were made from them
         results = c_mutation(args.per_file, args.seed, args.only)
+        results["measured"] = stamp
+    if args.recheck:
+        results["rechecked_with_tests_of"] = measured_stamp(args.commit)["commit"]
     if args.host or args.host_only:
         results["host"] = host_mutation(args.host_sample, args.seed)
     mark_equivalent(results)
@@ -427,6 +465,10 @@ def main(argv: list[str] | None = None) -> int:
                   f"  ({h['no_tests']} without a covering test, of {h['generated']} generated in {h['file']})")
     per_file = results["sampling"]["per_file"]
     print(f"sampling: {per_file or 'all'} per file, seed {results['sampling']['seed']}; {results['seconds']} s")
+    if "measured" in results:
+        print(f"measured on commit {results['measured']['commit']} ({results['measured']['date']})"
+              + (f", rechecked with the tests of {results['rechecked_with_tests_of']}"
+                 if "rechecked_with_tests_of" in results else ""))
     print("surviving mutants (= judged equivalent in tests/mutation/equivalent.tsv):")
     for s in results["survivors"]:
         print(f"  {'=' if s['equivalent'] else '!'} {s['file']}:{s['line']}: {s['before']}  ->  {s['after']}")
