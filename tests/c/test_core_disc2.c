@@ -16,26 +16,12 @@
  *   G_road   = 1500 W/m2K * 0.20 m * 0.12 m           = 36 W/K
  *   Fz0 rear = 1250 * 9.80665 * 0.45 / 2              = 2758.12 N
  */
-#include <math.h>
-#include <setjmp.h>
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <string.h>
-#include <cmocka.h>
-
-#include "wt_model.h"
+#include "core_test.h"
 
 #ifdef WT_REFERENCE_DOUBLE
-static double xd(wt_x_t v) { return v; }
-static wt_x_t dx(double v) { return v; }
-static double td(wt_tk_t t) { return t; }
 #define REL_TOL 1e-9
 #define ABS_TOL_K 1e-9
 #else
-static double xd(wt_x_t v) { return (double)v / 65536.0; }
-static wt_x_t dx(double v) { return (wt_x_t)llround(v * 65536.0); }
-static double td(wt_tk_t t) { return (double)t / 281474976710656.0; }
 /* relative to the one-tick changes under test (1e-3 .. 1 K) */
 #define REL_TOL 1e-3
 #define ABS_TOL_K 2e-5
@@ -53,23 +39,6 @@ static const double C_SURF = 972.0, C_CORE_F = 2528.0, C_CORE_R = 1278.0, C_DISC
 static const double G_SC = 1060.0, F_FACE = 0.3, EPS_A = 0.048, C_HUB = 1880.0;
 static const double C_RIM = 9.0 * 900.0;
 
-static wt_params_t base;
-static wt_params_t P;
-static wt_model_t M;
-static wt_model_inputs_t IN;
-
-static void load_base(void)
-{
-#ifdef WT_REFERENCE_DOUBLE
-    wt_phys_t phys;
-    char err[200];
-    wt_phys_defaults(&phys);
-    assert_int_equal(wt_params_compile(&phys, &base, err, sizeof err), 0);
-#else
-    base = wt_params_default;
-#endif
-}
-
 /* Only `effects` on and every exchange with the outside switched off. */
 static void isolate(uint32_t effects)
 {
@@ -84,24 +53,11 @@ static void isolate(uint32_t effects)
     P.g_disc_rim[0] = 0; P.g_disc_rim[1] = 0;
 }
 
-static void start(double t_k)
-{
-    wt_model_init(&M, &P);
-    for (int c = 0; c < WT_CORNERS; c++) { wt_model_start_corner(&M, c, dx(t_k), dx(160.0), dx(t_k)); }
-    memset(&IN, 0, sizeof IN);
-    IN.imu_valid = 1;
-    IN.t_air_k = dx(t_k);
-    IN.t_track_k = dx(t_k);
-}
+static void start(double t_k) { start_soaked(t_k, dx(160.0)); }
 
-static void set_node(int c, int node, double t_k) { M.corner[c].t_node[node] = wt_tk_from_x(dx(t_k)); }
-static double node(int c, int n) { return td(M.corner[c].t_node[n]); }
-
-static void assert_close(double got, double want, double abs_tol)
-{
-    const double tol = abs_tol + REL_TOL * fabs(want);
-    if (fabs(got - want) > tol) { fail_msg("got %.9g, want %.9g (tol %.3g)", got, want, tol); }
-}
+/* To abs_tol plus REL_TOL of the expected value. */
+#define assert_close(got, want, abs_tol) \
+    check_near("assert_close", __LINE__, (got), (want), (abs_tol) + REL_TOL * fabs(want))
 
 /* Change of a node over one tick, against its start value. */
 static void assert_step(int c, int n, double t0, double want_dt)

@@ -15,41 +15,15 @@
  * inputs; tolerances: reference to rounding, fixed to a few LSB of the
  * quantity's Q format, about 3x the measured worst case (below).
  */
-#include <math.h>
-#include <setjmp.h>
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <cmocka.h>
-
-#include "wt_model.h"
+#include "core_test.h"
 
 #ifdef WT_REFERENCE_DOUBLE
-static double xd(wt_x_t v) { return v; }
-static wt_x_t dx(double v) { return v; }
-static double wd(wt_w_t v) { return v; }
-static double gd(wt_gain_t g) { return g; }
-static wt_gain_t dg(double g) { return g; }
-static double td(wt_tk_t t) { return t; }
-static double rd(wt_ratio_t r) { return r; }
-static wt_ratio_t dr(double r) { return r; }
 #define TOL_MS   1e-9   /* speeds, m/s */
 #define TOL_MS2  1e-9   /* accelerations, m/s^2 */
 #define TOL_N    1e-9   /* forces, N */
 #define TOL_W    1e-9   /* powers, W */
 #define TOL_REL_K 1e-9  /* one-tick temperature changes, relative */
 #else
-static double xd(wt_x_t v) { return (double)v / 65536.0; }
-static wt_x_t dx(double v) { return (wt_x_t)llround(v * 65536.0); }
-static double wd(wt_w_t v) { return (double)v / 256.0; }
-static double gd(wt_gain_t g) { return (double)g / 1099511627776.0; }
-static wt_gain_t dg(double g) { return (wt_gain_t)llround(g * 1099511627776.0); }
-static double td(wt_tk_t t) { return (double)t / 281474976710656.0; }
-static double rd(wt_ratio_t r) { return (double)r / 4294967296.0; }
-static wt_ratio_t dr(double r) { return (wt_ratio_t)llround(r * 4294967296.0); }
 /* Fixed build, worst errors measured (WT_TEST_MEASURE=1): speeds 7.1e-6 m/s,
  * accelerations 1.6e-4 m/s^2 (a_y = v * yaw), forces 5.1e-6 N, powers
  * 6.7e-3 W (q_fp), one-tick temperature changes 8.3e-5 of the change (the
@@ -61,23 +35,7 @@ static wt_ratio_t dr(double r) { return (wt_ratio_t)llround(r * 4294967296.0); }
 #define TOL_REL_K 2.5e-4
 #endif
 
-static wt_params_t base, P;
-static wt_model_t M;
-static wt_model_inputs_t IN;
-
 #define NKC (WT_KCONV_NB * WT_KCONV_NV)
-
-static void load_base(void)
-{
-#ifdef WT_REFERENCE_DOUBLE
-    wt_phys_t phys;
-    char err[200];
-    wt_phys_defaults(&phys);
-    assert_int_equal(wt_params_compile(&phys, &base, err, sizeof err), 0);
-#else
-    base = wt_params_default;
-#endif
-}
 
 /* Front and rear different in every per-axle field. */
 static void asym(uint32_t effects, double driven)
@@ -116,15 +74,7 @@ static void no_exchange(void)
     P.g_rim_gas0[0] = 0; P.g_rim_gas_per_v[0] = 0;
 }
 
-static void start(double t_k)
-{
-    wt_model_init(&M, &P);
-    for (int c = 0; c < WT_CORNERS; c++) { wt_model_start_corner(&M, c, dx(t_k), P.p_nom_kpa[0], dx(t_k)); }
-    memset(&IN, 0, sizeof IN);
-    IN.imu_valid = 1;
-    IN.t_air_k = dx(t_k);
-    IN.t_track_k = dx(t_k);
-}
+static void start(double t_k) { start_soaked(t_k, P.p_nom_kpa[0]); }
 
 static void wheels(double fl, double fr, double rl, double rr)
 {
@@ -135,18 +85,8 @@ static void wheels(double fl, double fr, double rl, double rr)
 /* The wheel speed the model sees: omega * r of the quantised omega. */
 static double vw(int c) { return xd(IN.omega_rad_s[c]) * xd(P.r_tyre_m[0]); }
 
-/* WT_TEST_MEASURE=1 in the environment prints every error against its limit
- * (how the fixed-build figures above were measured). */
-static void near(const char *what, double got, double want, double tol)
-{
-    if (getenv("WT_TEST_MEASURE") != NULL) {
-        fprintf(stderr, "measure %s %.3g of %.3g (rel %.3g)\n", what, fabs(got - want), tol, fabs(got - want) / fmax(fabs(want), 1e-300));
-    }
-    if (!(fabs(got - want) <= tol)) { fail_msg("%s: got %.9g, want %.9g (tol %.3g)", what, got, want, tol); }
-}
-
-static double node(int c, int n) { return td(M.corner[c].t_node[n]); }
-static void set_node(int c, int n, double t_k) { M.corner[c].t_node[n] = wt_tk_from_x(dx(t_k)); }
+/* WT_TEST_MEASURE=1 prints every error against its limit (core_test.h). */
+#define near(what, got, want, tol) check_near((what), __LINE__, (got), (want), (tol))
 
 /* A one-tick temperature change against its expected value, relative to the change. */
 static void near_change(const char *what, double got, double want)

@@ -8,34 +8,12 @@
  * A node no flow reaches must keep its temperature exactly.  Expectations are computed here from the parameter struct in
  * use, in double, independently of the model's code path.
  */
-#include <math.h>
-#include <setjmp.h>
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <cmocka.h>
-
-#include "wt_model.h"
+#include "core_test.h"
 
 #ifdef WT_REFERENCE_DOUBLE
-static double xd(wt_x_t v) { return v; }
-static wt_x_t dx(double v) { return v; }
-static double wd(wt_w_t v) { return v; }
-static double gd(wt_gain_t g) { return g; }
-static double td(wt_tk_t t) { return t; }
-static double rd(wt_ratio_t r) { return r; }
 #define CHG_REL 1e-9     /* a one-tick change, relative to the change */
 #define NEAR_TOL(tol, want) (1e-9 * (1.0 + fabs(want)))  /* any other quantity: to rounding */
 #else
-static double xd(wt_x_t v) { return (double)v / 65536.0; }
-static wt_x_t dx(double v) { return (wt_x_t)llround(v * 65536.0); }
-static double wd(wt_w_t v) { return (double)v / 256.0; }
-static double gd(wt_gain_t g) { return (double)g / 1099511627776.0; }
-static double td(wt_tk_t t) { return (double)t / 281474976710656.0; }
-static double rd(wt_ratio_t r) { return (double)r / 4294967296.0; }
 /* Fixed build, measured with WT_TEST_MEASURE=1: a one-tick change is off by
  * at most 8.3e-5 of itself (Q23.8 powers times the Q-9.40 gain; the tread
  * bulk and liner, with the smallest changes, worst); limit 3x.  Other limits: 3x the measured error,
@@ -43,23 +21,6 @@ static double rd(wt_ratio_t r) { return (double)r / 4294967296.0; }
 #define CHG_REL 2.5e-4
 #define NEAR_TOL(tol, want) (tol)
 #endif
-
-static wt_params_t base;
-static wt_params_t P;
-static wt_model_t M;
-static wt_model_inputs_t IN;
-
-static void load_base(void)
-{
-#ifdef WT_REFERENCE_DOUBLE
-    wt_phys_t phys;
-    char err[200];
-    wt_phys_defaults(&phys);
-    assert_int_equal(wt_params_compile(&phys, &base, err, sizeof err), 0);
-#else
-    base = wt_params_default;
-#endif
-}
 
 /* Parameters with only `effects` on and every exchange with the outside
  * (air, road, exhaust) switched off: one term at a time. */
@@ -77,28 +38,10 @@ static void isolate(uint32_t effects)
     P.g_disc_rim[0] = 0; P.g_disc_rim[1] = 0;
 }
 
-static void start(double t_k)
-{
-    wt_model_init(&M, &P);
-    for (int c = 0; c < WT_CORNERS; c++) { wt_model_start_corner(&M, c, dx(t_k), dx(160.0), dx(t_k)); }
-    memset(&IN, 0, sizeof IN);
-    IN.imu_valid = 1;
-    IN.t_air_k = dx(t_k);
-    IN.t_track_k = dx(t_k);
-}
+static void start(double t_k) { start_soaked(t_k, dx(160.0)); }
 
-static void set_node(int c, int node, double t_k) { M.corner[c].t_node[node] = wt_tk_from_x(dx(t_k)); }
-static double node(int c, int n) { return td(M.corner[c].t_node[n]); }
-
-/* WT_TEST_MEASURE=1 in the environment prints each check's error and limit. */
-static void check(int line, double got, double want, double tol)
-{
-    if (getenv("WT_TEST_MEASURE") != NULL) {
-        fprintf(stderr, "measure line %d err %.3g tol %.3g rel %.3g\n", line, fabs(got - want), tol,
-                fabs(got - want) / fmax(fabs(want), 1e-300));
-    }
-    if (!(fabs(got - want) <= tol)) { fail_msg("line %d: got %.9g, want %.9g (tol %.3g)", line, got, want, tol); }
-}
+/* WT_TEST_MEASURE=1 prints each check's error and limit (core_test.h). */
+#define check(line, got, want, tol) check_near("check", (line), (got), (want), (tol))
 
 /* A quantity to an absolute limit (fixed build: tol; reference: rounding). */
 #define assert_near(got, want, tol) check(__LINE__, (got), (want), NEAR_TOL(tol, want))

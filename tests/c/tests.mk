@@ -4,6 +4,10 @@
 #                          $(CORE_SRC)) and the fixed build ($(CORE_SRC) and the
 #                          generated parameter table); both run.  Both link -lm:
 #                          a test may compute its expected values in double.
+#                          They share tests/c/core_test.h: the conversions
+#                          between the model's types and double in either
+#                          build, the fixture, check_near().  Every
+#                          tests/c/*.h is a dependency of every test.
 #   tests/c/test_params_*.c the parameter compiler (reference build only);
 #                          run from the repository root (they read tests/data).
 #   tests/c/test_num.c     the fixed-point layer, wt_num.h alone.

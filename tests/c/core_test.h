@@ -1,0 +1,99 @@
+/*
+ * core_test.h - what the core tests (tests/c/test_core_*.c) share: the
+ * conversions between the model's types and double in either build, the
+ * fixture (parameters, model, inputs), and one checking function.
+ *
+ * Contract
+ *   - Included once, by one test file (it defines the fixture's statics).
+ *   - Built twice like those tests (tests/c/tests.mk): -DWT_REFERENCE_DOUBLE,
+ *     where every type is a double, and the fixed build, where each
+ *     conversion applies the type's Q format (wt_num.h: Q16.16 values,
+ *     Q23.8 powers, Q-9.40 gains, Q16.48 temperatures, Q32 ratios).
+ *   - The expectations of a test are computed in double by the test, not by
+ *     these helpers: they only read and write the model's numbers.
+ */
+#ifndef CORE_TEST_H
+#define CORE_TEST_H
+
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "wt_model.h"
+
+#ifdef WT_REFERENCE_DOUBLE
+static inline double xd(wt_x_t v) { return v; }
+static inline wt_x_t dx(double v) { return v; }
+static inline double wd(wt_w_t v) { return v; }
+static inline double gd(wt_gain_t g) { return g; }
+static inline wt_gain_t dg(double g) { return g; }
+static inline double td(wt_tk_t t) { return t; }
+static inline double rd(wt_ratio_t r) { return r; }
+static inline wt_ratio_t dr(double r) { return r; }
+#else
+static inline double xd(wt_x_t v) { return (double)v / 65536.0; }
+static inline wt_x_t dx(double v) { return (wt_x_t)llround(v * 65536.0); }
+static inline double wd(wt_w_t v) { return (double)v / 256.0; }
+static inline double gd(wt_gain_t g) { return (double)g / 1099511627776.0; }
+static inline wt_gain_t dg(double g) { return (wt_gain_t)llround(g * 1099511627776.0); }
+static inline double td(wt_tk_t t) { return (double)t / 281474976710656.0; }
+static inline double rd(wt_ratio_t r) { return (double)r / 4294967296.0; }
+static inline wt_ratio_t dr(double r) { return (wt_ratio_t)llround(r * 4294967296.0); }
+#endif
+
+/* base: the default parameters of the build (compiled from the schema's
+ * defaults in the reference build, the generated table in the fixed one);
+ * P: what a test runs, usually base with a few fields changed. */
+static wt_params_t base;
+static wt_params_t P;
+static wt_model_t M;
+static wt_model_inputs_t IN;
+
+static inline void load_base(void)
+{
+#ifdef WT_REFERENCE_DOUBLE
+    wt_phys_t phys;
+    char err[200];
+    wt_phys_defaults(&phys);
+    assert_int_equal(wt_params_compile(&phys, &base, err, sizeof err), 0);
+#else
+    base = wt_params_default;
+#endif
+}
+
+/* The model on P, every corner started soaked at t_k with gauge pressure
+ * p_gauge_kpa; inputs all zero but a valid IMU and air and track at t_k. */
+static inline void start_soaked(double t_k, wt_x_t p_gauge_kpa)
+{
+    wt_model_init(&M, &P);
+    for (int c = 0; c < WT_CORNERS; c++) { wt_model_start_corner(&M, c, dx(t_k), p_gauge_kpa, dx(t_k)); }
+    memset(&IN, 0, sizeof IN);
+    IN.imu_valid = 1;
+    IN.t_air_k = dx(t_k);
+    IN.t_track_k = dx(t_k);
+}
+
+static inline double node(int c, int n) { return td(M.corner[c].t_node[n]); }
+static inline void set_node(int c, int n, double t_k) { M.corner[c].t_node[n] = wt_tk_from_x(dx(t_k)); }
+
+/* |got - want| <= tol, else the test fails naming what and the line.
+ * WT_TEST_MEASURE=1 in the environment prints every error against its limit
+ * (how the fixed-build limits of the tests were measured). */
+static inline void check_near(const char *what, int line, double got, double want, double tol)
+{
+    if (getenv("WT_TEST_MEASURE") != NULL) {
+        fprintf(stderr, "measure %s line %d err %.3g tol %.3g rel %.3g\n", what, line, fabs(got - want), tol,
+                fabs(got - want) / fmax(fabs(want), 1e-300));
+    }
+    if (!(fabs(got - want) <= tol)) {
+        fail_msg("%s line %d: got %.9g, want %.9g (tol %.3g)", what, line, got, want, tol);
+    }
+}
+
+#endif /* CORE_TEST_H */
