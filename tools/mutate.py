@@ -40,7 +40,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-VENV_BIN = REPO / ".venv" / "bin"
+# the venv with universalmutator and mutmut (make mutate installs them into .venv)
+VENV_BIN = Path(os.environ.get("WT_MUTATE_VENV", REPO / ".venv")) / "bin"
 GEN = REPO / "build" / "gen"
 OUT = REPO / "build" / "mutation"
 log = logging.getLogger("mutate")
@@ -431,7 +432,8 @@ def main(argv: list[str] | None = None) -> int:
         pass
     t0 = time.monotonic()
     if args.host_only:
-        results = json.loads(args.output.read_text())
+        results = (json.loads(args.output.read_text()) if args.output.exists()
+                   else {"directories": {}, "survivors": [], "sampling": {"per_file": args.per_file, "seed": args.seed}})
     elif args.recheck:
         results = recheck(json.loads(args.output.read_text()))
     else:
