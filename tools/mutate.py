@@ -379,7 +379,10 @@ def host_mutation(sample: int, seed: int) -> dict:
                 counts["not_run"] += 1
             elif code == 0:
                 counts["survived"] += 1
-                survivors.append({"name": n, "line": (spans.get(n) or [None])[0]})
+                shown = subprocess.run([str(VENV_BIN / "mutmut"), "show", n], cwd=root, env=env,
+                                       capture_output=True, text=True).stdout
+                diff = [ln for ln in shown.splitlines() if ln[:1] in "-+" and ln[:3] not in ("---", "+++")]
+                survivors.append({"name": n, "line": (spans.get(n) or [None])[0], "diff": diff})
             elif code == 5:
                 counts["no_tests"] += 1
             else:
@@ -475,7 +478,7 @@ def main(argv: list[str] | None = None) -> int:
     for s in results["survivors"]:
         print(f"  {'=' if s['equivalent'] else '!'} {s['file']}:{s['line']}: {s['before']}  ->  {s['after']}")
     for s in results.get("host", {}).get("survivors", []):
-        print(f"  {HOST_FILE}:{s['line']}: {s['name']}")
+        print(f"  {HOST_FILE}:{s['line']}: {s['name']}: {' | '.join(s.get('diff', []))}")
     print(f"written {args.output}")
     return 0
 

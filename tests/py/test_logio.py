@@ -314,3 +314,155 @@ def test_input_frames_keeps_only_what_the_firmware_consumes(frames: list[can.Mes
     assert kept and all(logio.is_input(DBC.get_message_by_name(n)) for n in names)
     assert not any(logio.is_e2e(DBC.get_message_by_name(n)) for n in names)
     assert len(kept) == sum(logio.is_input(DBC.get_message_by_frame_id(f.arbitration_id)) for f in frames)
+
+
+# --- candump text column-wise: the fast path must take every plain form -------------
+# (a form it refuses still reads, through python-can's reader, only slower: these
+# tests call parse_candump itself so that a refusal fails)
+
+PLAIN_CANDUMP = (
+    b"(1.000000) vcan0 123#DEADBEEF R\n"
+    b"\n"                                               # a blank line is skipped
+    b"(1700000000.123459) can1 1ABCDEF0#0011223344556677 T\n"
+    b"(0.999999) 0 7FF#\n"                              # no bytes, a numeric channel, no direction
+    b"(12.000090) vcan0 100#0A r\n"                     # lowercase direction
+    b"(12.990000) my_bus-2.x 00000100#FF t\n"           # an extended ID below 0x800
+    b"(13.000001) vcan0 010#a1b2c3"                     # lowercase hex, no final newline
+)
+
+
+def _python_can_read(text: bytes) -> list[can.Message]:
+    import io
+    return list(can.CanutilsLogReader(io.StringIO(text.decode())))
+
+
+def test_candump_fast_path_takes_every_plain_form() -> None:
+    frames, us = logio.parse_candump(PLAIN_CANDUMP)
+    want = _python_can_read(PLAIN_CANDUMP)
+    assert len(frames) == len(want) == 6
+    assert us.dtype == np.int64
+    assert us.tolist() == [round(m.timestamp * 1e6) for m in want]
+    for i, m in enumerate(want):
+        got = frames.message(i)
+        assert (got.arbitration_id, got.is_extended_id, bytes(got.data)) == \
+            (m.arbitration_id, m.is_extended_id, bytes(m.data))
+        assert frames.channels[int(frames.channel[i])] == m.channel
+    assert frames.dlc.tolist() == [4, 8, 0, 1, 1, 3]
+
+
+def test_candump_fast_path_empty_text() -> None:
+    frames, us = logio.parse_candump(b"")
+    assert len(frames) == 0 and us.shape == (0,) and us.dtype == np.int64
+
+
+@pytest.mark.parametrize("line", [
+    b"(1.00000x) vcan0 123#00",      # a letter among the microseconds
+    b"(1.000000)\tvcan0 123#00",     # a tab
+    b"(1.000000) vcan0 123#00\r",    # CR LF
+    b"(1.000000) vc@n0 123#00",      # a channel name python-can does not write
+    b"(1.000000) vcan0 123#00 X",    # not a direction
+    b"(1.000000) vcan0 12#00",       # a 2-digit ID
+    b"(1.000000) vcan0 123#000",     # an odd number of hex digits
+    b"(1.000000) vcan0 12G#00",      # not hex
+    b"(1.000000) vcan0 123#00 R R",  # two directions
+    b"(1.000000) vcan0 20000123#00", # the error-frame flag
+    b"(1.0) vcan0 123#00",           # not candump's six microsecond digits
+])
+def test_candump_fast_path_refuses_what_is_not_plain(line: bytes) -> None:
+    with pytest.raises(logio._NotSimple):
+        logio.parse_candump(b"(0.500000) vcan0 100#00\n" + line + b"\n")
+
+
+def test_candump_text_matches_python_can_at_half_microseconds(tmp_path: Path) -> None:
+    """Times next to a half microsecond are redone one by one: with the direction too."""
+    t = np.array([1.0000005, 2.25, 3.0000015, 4.0])
+    msgs = [can.Message(timestamp=float(x), arbitration_id=0x100 + i, data=bytes([i]), channel="vcan0",
+                        is_extended_id=False) for i, x in enumerate(t)]
+    path = tmp_path / "pc.log"
+    w = can.CanutilsLogWriter(str(path))
+    for m in msgs:
+        w.on_message_received(m)
+    w.stop()
+    assert logio.candump_text(logio.Frames.from_messages(msgs), ["vcan0"]) == path.read_bytes()
+
+
+def test_channel_names_as_python_can_writes_them(tmp_path: Path) -> None:
+    for channel in (0, 1, "2", "vcan0", "can_a"):
+        path = tmp_path / f"{channel}.log"
+        w = can.CanutilsLogWriter(str(path))
+        w.on_message_received(can.Message(timestamp=1.0, arbitration_id=0x100, data=b"\0", channel=channel))
+        w.stop()
+        assert path.read_text().split()[1] == logio.channel_name(channel)
+    assert logio.channel_name(None) == "vcan0"
+
+
+def test_write_candump_across_chunks_as_python_can(tmp_path: Path) -> None:
+    """One chunk and one frame more (the last chunk holds a single frame):
+    written as CanutilsLogWriter writes the same frames."""
+    n = logio.CHUNK_FRAMES + 1
+    t = np.arange(n) * 1e-3 + 1.0
+    msgs = [can.Message(timestamp=float(x), arbitration_id=0x100 + i % 3, data=bytes([i % 256]), channel="vcan0")
+            for i, x in enumerate(t)]
+    ours = tmp_path / "ours.log"
+    assert logio.write_log(logio.Frames.from_messages(msgs), ours) == n
+    theirs = tmp_path / "theirs.log"
+    w = can.CanutilsLogWriter(str(theirs))
+    for m in msgs:
+        w.on_message_received(m)
+    w.stop()
+    assert ours.read_bytes() == theirs.read_bytes()
+
+
+# --- what bad input says, not only where ----------------------------------------------
+
+
+@pytest.mark.parametrize(("suffix", "opener"), [(".log", "rb"), (".asc", "r")])
+def test_unreadable_file_names_the_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                        frames: list[can.Message], suffix: str, opener: str) -> None:
+    path = tmp_path / f"x{suffix}"
+    logio.write_log(frames[:20], path)
+    real_open = open
+
+    def denied(file, mode="r", *args, **kwargs):  # noqa: ANN001, ANN002, ANN003
+        if str(file) == str(path) and mode == opener:
+            raise PermissionError(13, "Permission denied", str(file))
+        return real_open(file, mode, *args, **kwargs)
+
+    monkeypatch.setattr(logio, "open", denied, raising=False)
+    with pytest.raises(WheelthermError) as e:
+        logio.read_log(path, DBC)
+    assert (e.value.path, e.value.line, e.value.field) == (str(path), None, None)
+    assert e.value.message == "cannot read: Permission denied"
+
+
+@pytest.mark.parametrize(("suffix", "bad", "message"), [
+    (".log", "(12.5x) can0 100#00\n", "not a candump timestamp: '(12.5x)'"),
+    (".asc", "garbage here\n", "not an ASC line: 'garbage here'"),
+    (".trc", "garbage x y\n", "not a TRC record: 'garbage x y'"),
+    (".trc", "     31      15.000 DT  1     0100\n", "unreadable TRC line: '31      15.000 DT  1     0100'"),
+])
+def test_bad_line_says_what_is_wrong(tmp_path: Path, frames: list[can.Message], suffix: str, bad: str,
+                                     message: str) -> None:
+    good = tmp_path / f"good{suffix}"
+    logio.write_log(frames[:100], good)
+    lines = good.read_text().splitlines(keepends=True)
+    lines.insert(30, bad)
+    path = tmp_path / f"bad{suffix}"
+    path.write_text("".join(lines))
+    with pytest.raises(WheelthermError) as e:
+        logio.read_log(path, DBC)
+    assert (e.value.path, e.value.line) == (str(path), 31)
+    assert e.value.message == message
+
+
+def test_read_log_logs_the_file_and_what_it_kept(tmp_path: Path, frames: list[can.Message],
+                                                 caplog: pytest.LogCaptureFixture) -> None:
+    full = tmp_path / "full.asc"
+    logio.write_log(frames, full)
+    cut = tmp_path / "cut.asc"
+    cut.write_text(full.read_text()[: len(full.read_text()) // 2 + 7])
+    with caplog.at_level("INFO", logger="wheeltherm"):
+        result = logio.read_log(cut, DBC)
+    text = caplog.text
+    assert f"{cut}: {result.stats.summary()}" in text
+    assert f"{cut}: {result.partial_reason}; keeping the {result.stats.read} frames before it" in text
