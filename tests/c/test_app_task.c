@@ -594,6 +594,9 @@ static void test_outputs_clamped_before_packing(void **state)
     /* the gas has cooled by more than 0.05 K, so p_gauge < -0.01 kPa: raw < -1 before clamping */
     assert_true(a.t_gas_pred_fl < 20000 - 5);
     assert_int_equal(a.p_tyre_pred_fl, 0);
+    /* held at the DBC's lower edge: Bounded, an estimate */
+    assert_int_equal(status().bounded, 1);
+    assert_int_equal(status().model_state, MS_DEGRADED);
 }
 
 static void test_alive_counters(void **state)
@@ -1131,6 +1134,125 @@ static void test_tpms_fault_flag_each_corner(void **state)
     }
 }
 
+/* Every input message: a frame of the right length is used (counted, starts
+ * the TPMS wait); one byte short is not, and starts nothing. */
+static void test_each_message_wrong_length_not_used(void **state)
+{
+    static const uint32_t ids[] = {
+        WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, WHEELTHERM_CAN_BRAKE_PRESSURE_FRAME_ID, WHEELTHERM_CAN_IMU_FRAME_ID,
+        WHEELTHERM_CAN_DRIVER_FRAME_ID, WHEELTHERM_CAN_TPMS_FL_FRAME_ID, WHEELTHERM_CAN_TPMS_FR_FRAME_ID,
+        WHEELTHERM_CAN_TPMS_RL_FRAME_ID, WHEELTHERM_CAN_TPMS_RR_FRAME_ID, WHEELTHERM_CAN_ENVIRONMENT_FRAME_ID,
+        WHEELTHERM_CAN_BLANKING_FRAME_ID,
+    };
+    static const uint8_t lengths[] = {
+        WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH, WHEELTHERM_CAN_BRAKE_PRESSURE_LENGTH, WHEELTHERM_CAN_IMU_LENGTH,
+        WHEELTHERM_CAN_DRIVER_LENGTH, WHEELTHERM_CAN_TPMS_FL_LENGTH, WHEELTHERM_CAN_TPMS_FR_LENGTH,
+        WHEELTHERM_CAN_TPMS_RL_LENGTH, WHEELTHERM_CAN_TPMS_RR_LENGTH, WHEELTHERM_CAN_ENVIRONMENT_LENGTH,
+        WHEELTHERM_CAN_BLANKING_LENGTH,
+    };
+    const uint8_t zero[8] = { 0 };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof ids / sizeof ids[0]; i++) {
+        wt_app_init(&s_app, &wt_params_default, NULL);
+        wt_app_on_frame(&s_app, ids[i], zero, (uint8_t)(lengths[i] - 1u), 0);
+        assert_int_equal(s_app.count.rx_frames, 1);
+        assert_int_equal(s_app.count.rx_used, 0);
+        assert_int_equal(s_app.have_first_frame, 0);
+        wt_app_on_frame(&s_app, ids[i], zero, lengths[i], 10);
+        assert_int_equal(s_app.count.rx_used, 1);
+        assert_int_equal(s_app.have_first_frame, 1);
+        assert_int_equal(s_app.first_frame_ms, 10);
+    }
+    /* no data at all: counted, never read */
+    wt_app_init(&s_app, &wt_params_default, NULL);
+    wt_app_on_frame(&s_app, WHEELTHERM_CAN_BRAKE_PRESSURE_FRAME_ID, NULL, WHEELTHERM_CAN_BRAKE_PRESSURE_LENGTH, 0);
+    assert_int_equal(s_app.count.rx_frames, 1);
+    assert_int_equal(s_app.count.rx_used, 0);
+}
+
+/* The rear axle lost: each rear wheel takes the front's mean, not one front wheel. */
+static void test_lost_axle_takes_other_axles_mean(void **state)
+{
+    uint32_t t;
+    (void)state;
+    tick(0);
+    drive(0, 300);
+    for (t = 300; t < 500; t += 10) {
+        car_wheels4(12000, 12100, NA16, NA16, t);    /* 120 and 121 rad/s; rear n/a */
+        car_brake(0, 0, t);
+        tick(t + 10u);
+    }
+    assert_int_equal(status().st_wheel_rl, ST_STALE);
+    ASSERT_X(s_app.model_in.omega_rad_s[WT_RL], 24100, 200);
+    ASSERT_X(s_app.model_in.omega_rad_s[WT_RR], 24100, 200);
+}
+
+/* A clamped TPMS reading keeps its input CLAMPED until a reading in range,
+ * not only in the tick it arrived. */
+static void test_clamped_tpms_stays_clamped(void **state)
+{
+    (void)state;
+    tick(0);
+    drive(0, 200);
+    car_fast(200);
+    car_tpms(2, 6500, TPMS_T_RAW, 0u, 200);       /* RL: 6.5 bar > 6 */
+    tick(210);
+    assert_int_equal(status().st_tpms_rl, ST_CLAMPED);
+    car_fast(210);
+    tick(220);                                     /* no TPMS frame: the last reading still clamped */
+    assert_int_equal(status().st_tpms_rl, ST_CLAMPED);
+    assert_int_equal(status().st_tpms_fl, ST_OK);
+    assert_int_equal(status().clamp_count, 1);     /* counted once, when it arrived */
+    car_fast(220);
+    car_tpms(2, TPMS_P_RAW, TPMS_T_RAW, 0u, 220);
+    tick(230);
+    assert_int_equal(status().st_tpms_rl, ST_OK);
+}
+
+/* While corners wait for their TPMS, nothing is bounded: unstarted corners
+ * have no temperatures to hold. */
+static void test_waiting_corners_not_bounded(void **state)
+{
+    (void)state;
+    tick(0);
+    car_fast(0);
+    car_tpms(1, TPMS_P_RAW, TPMS_T_RAW, 0u, 0);
+    tick(10);
+    assert_int_equal(status().model_state, MS_WAIT_TPMS);
+    assert_int_equal(status().bounded, 0);
+    assert_int_equal(s_app.count.bounded, 0);
+}
+
+/* Without the IMU the acceleration is the filtered derivative of the speed.
+ * Wheels lost and back (here with FL still n/a: any usable wheel counts): the
+ * estimator restarts, a_x from 0, no derivative across the gap. */
+static void test_wheels_back_restart_the_estimator(void **state)
+{
+    uint32_t t;
+    (void)state;
+    tick(0);
+    for (t = 0; t < 300; t += 10) {                /* no IMU frame ever */
+        car_wheels((uint16_t)(8000 + 10 * t), t);  /* accelerating */
+        car_brake(0, 0, t);
+        if (t % 100u == 0u) { car_all_tpms(t); car_env(AIR_T_RAW, 250, t); }
+        tick(t + 10u);
+    }
+    assert_int_equal(s_app.model_in.imu_valid, 0);
+    assert_true(s_app.model.a_x_ms2 > WT_X_INT(1));
+    for (t = 300; t < 500; t += 10) {              /* wheels lost: 0 rad/s, a_x goes negative */
+        car_brake(0, 0, t);
+        tick(t + 10u);
+    }
+    assert_int_equal(status().st_wheel_fr, ST_STALE);
+    assert_true(s_app.model.a_x_ms2 != WT_X_INT(0));
+    car_wheels4(NA16, 11000, 11000, 11000, 500);
+    car_brake(0, 0, 500);
+    tick(510);
+    assert_int_equal(status().st_wheel_fr, ST_OK);
+    assert_true(s_app.model.a_x_ms2 == WT_X_INT(0));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1167,6 +1289,11 @@ int main(void)
         cmocka_unit_test_setup(test_time_jump_bounded, setup),
         cmocka_unit_test_setup(test_every_input_value_reaches_the_model, setup),
         cmocka_unit_test_setup(test_tpms_fault_flag_each_corner, setup),
+        cmocka_unit_test_setup(test_each_message_wrong_length_not_used, setup),
+        cmocka_unit_test_setup(test_lost_axle_takes_other_axles_mean, setup),
+        cmocka_unit_test_setup(test_clamped_tpms_stays_clamped, setup),
+        cmocka_unit_test_setup(test_waiting_corners_not_bounded, setup),
+        cmocka_unit_test_setup(test_wheels_back_restart_the_estimator, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
