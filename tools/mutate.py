@@ -191,6 +191,10 @@ class Builder:
         self.base.mkdir()
         self.bins = test_binaries()
         self.objs = {o.key: o for objs in self.bins.values() for o in objs}
+        # The app's reference build is linked by no C test, only into the host
+        # library (make build): compiled here too, so that a mutant that breaks
+        # it is stillborn, not a survivor.
+        self.objs.update({Obj(s, True).key: Obj(s, True) for s in APP})
         for o in self.objs.values():
             if not compile_obj(o, REPO / o.src, self.base / f"{o.key}.o", REPO):
                 raise SystemExit(f"mutate: the unmutated tree does not compile ({o.src})")
@@ -296,11 +300,12 @@ HOST_FILE = "host/wheeltherm/logio.py"
 HOST_TESTS = ("test_logio.py", "test_session.py", "realdata.py", "pytest.ini")  # the readers' tests and their helpers
 
 
-def recheck(results: dict) -> dict:
+def recheck(results: dict, only: list[str] | None = None) -> dict:
     """Run the survivors of an earlier run again, against the tests as they are
     now (the same mutants: regenerated, matched by line and text).  Valid when
     the firmware is unchanged and tests were only added: a killed mutant stays
-    killed."""
+    killed.  A survivor now stillborn (a build the earlier run did not compile)
+    leaves the count."""
     if "measured" in results:
         changed = changed_sources(results["measured"])
         if changed:
@@ -312,8 +317,11 @@ def recheck(results: dict) -> dict:
         work = Path(tmp)
         builder = Builder(work)
         for src in sorted({s["file"] for s in survivors}):
-            original = (REPO / src).read_text().splitlines()
             wanted = [s for s in survivors if s["file"] == src]
+            if only and src not in only:
+                left.extend(wanted)
+                continue
+            original = (REPO / src).read_text().splitlines()
             for m in generate(src, work):
                 describe(m, original)
                 match = next((s for s in wanted if s["line"] == m.line and s["after"] == m.after
@@ -323,10 +331,10 @@ def recheck(results: dict) -> dict:
                 wanted.remove(match)
                 status = builder.try_mutant(m)
                 d = results["directories"][str(Path(src).parent)]
-                if status == "killed":
-                    d["killed"] += 1
+                if status in ("killed", "stillborn"):
+                    d[status] += 1
                     d["survived"] -= 1
-                    log.info("now killed: %s:%d %s", src, m.line, m.after)
+                    log.info("now %s: %s:%d %s", status, src, m.line, m.after)
                 else:
                     left.append(match)
             left.extend(wanted)  # not regenerated: the source changed; kept as survivors
@@ -438,7 +446,7 @@ def main(argv: list[str] | None = None) -> int:
         results = (json.loads(args.output.read_text()) if args.output.exists()
                    else {"directories": {}, "survivors": [], "sampling": {"per_file": args.per_file, "seed": args.seed}})
     elif args.recheck:
-        results = recheck(json.loads(args.output.read_text()))
+        results = recheck(json.loads(args.output.read_text()), args.only)
     else:
         stamp = measured_stamp(args.commit)   # before: the sources as the mutants were made from them
         results = c_mutation(args.per_file, args.seed, args.only)
