@@ -173,12 +173,16 @@ static void test_speed_rules(void **state)
 {
     (void)state;
     const double yaw = 0.2;
+    /* slow: the wheel made the slowest (-1: none), so that each of the four
+     * decides the four-wheel-drive minimum once */
     for (int drv = 0; drv <= 2; drv++) {
-        for (int braking = 0; braking <= 1; braking++) {
+        for (int braking = 0; braking <= 1; braking++) for (int slow = -1; slow < 4; slow++) {
+            double v[4] = { 30.0, 30.9, 31.4, 30.2 };
+            if (slow >= 0) { v[slow] = 29.5; }
             asym(0, drv);
             start(300.0);
             IN.yaw_rate_rad_s = dx(yaw);
-            wheels(30.0, 30.9, 31.4, 30.2);
+            wheels(v[0], v[1], v[2], v[3]);
             if (braking) { IN.p_brake_bar[1] = dx(2.5); }  /* rear alone, just above 2 bar */
             else { IN.p_brake_bar[0] = dx(2.0); }         /* at the threshold: not braking */
             wt_model_step(&M, &IN);
@@ -194,7 +198,7 @@ static void test_speed_rules(void **state)
                 want = 0.5 * (vw(2 * fa) + vw(2 * fa + 1));
             }
             if (!(fabs(xd(M.v_x_ms) - want) <= TOL_MS)) {
-                fail_msg("driven %d braking %d: v_x %.6f, want %.6f", drv, braking, xd(M.v_x_ms), want);
+                fail_msg("driven %d braking %d slow %d: v_x %.6f, want %.6f", drv, braking, slow, xd(M.v_x_ms), want);
             }
         }
     }
@@ -443,6 +447,23 @@ static void test_brake_and_exhaust_per_axle(void **state)
 
 /* A corner starts soaked, with no loads; its outputs are its nodes (the gas
  * as the TPMS reads it with tpms_lag) and the gas law's pressure. */
+/* A started corner is soaked: the brake's nodes (disc, its surface layer and
+ * sensor junction, hub) at the air, every other node at the gas, whatever the
+ * corner held before. */
+static void test_start_soaks_every_node(void **state)
+{
+    (void)state;
+    asym(0, 1.0);
+    start(300.0);
+    for (int n = 0; n < WT_NODES; n++) { set_node(WT_RR, n, 500.0); }
+    wt_model_start_corner(&M, WT_RR, dx(310.0), P.p_nom_kpa[0], dx(290.0));
+    for (int n = 0; n < WT_NODES; n++) {
+        const int brake = (n == WT_NODE_DISC) || (n == WT_NODE_DISC_SURF) || (n == WT_NODE_DISC_SENSOR)
+                          || (n == WT_NODE_HUB);
+        near("start node", node(WT_RR, n), brake ? 290.0 : 310.0, 1e-6);
+    }
+}
+
 static void test_start_and_outputs(void **state)
 {
     (void)state;
@@ -502,6 +523,7 @@ int main(void)
         cmocka_unit_test(test_sel_pressure_factor),
         cmocka_unit_test(test_kconv_table_edges),
         cmocka_unit_test(test_brake_and_exhaust_per_axle),
+        cmocka_unit_test(test_start_soaks_every_node),
         cmocka_unit_test(test_start_and_outputs),
         cmocka_unit_test(test_raw_conversions),
     };
