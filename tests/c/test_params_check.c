@@ -150,6 +150,8 @@ static const bad_row_t rows[] = {
     { "vehicle.front_mass_fraction", 0, 1.0, NULL, 0, "vehicle.front_mass_fraction (static wheel load)", 0.0, POS },
     { "tyre.patch_load_exp", 0, 2.5, NULL, 0, "tyre.patch_load_exp", 2.5, "must be within [0, 2]" },
     { "tyre.patch_load_exp", 0, -0.1, NULL, 0, "tyre.patch_load_exp", -0.1, "must be within [0, 2]" },
+    { "tyre.patch_load_exp", 0, 2.01, NULL, 0, "tyre.patch_load_exp", 2.01, "must be within [0, 2]" },
+    { "tyre.patch_pressure_exp", 0, 2.01, NULL, 0, "tyre.patch_pressure_exp", 2.01, "must be within [0, 2]" },
     { "tyre.patch_pressure_exp", 0, 3.0, NULL, 0, "tyre.patch_pressure_exp", 3.0, "must be within [0, 2]" },
     { "brake_front.surf_layer_mm", 0, 0.0, NULL, 0, "brake.front.surf_layer_mm", 0.0, POS },
     { "brake_rear.disc_rub_area_cm2", 0, 0.0, NULL, 0, "brake.rear.disc_rub_area_cm2", 0.0, POS },
@@ -226,6 +228,26 @@ static void test_defaults_pass(void **state)
     assert_string_equal(err, "");
 }
 
+/* A range's edges are inside it: [0, 2] takes 0 and 2. */
+static void test_range_edges_accepted(void **state)
+{
+    (void)state;
+    static const char *const fields[] = { "tyre.patch_load_exp", "tyre.patch_pressure_exp" };
+    static const double edges[] = { 0.0, 2.0 };
+    for (size_t f = 0; f < 2; f++) {
+        for (size_t e = 0; e < 2; e++) {
+            wt_phys_t ph;
+            wt_params_t p;
+            char err[256] = "";
+            wt_phys_defaults(&ph);
+            *phys_field(&ph, fields[f], 0) = edges[e];
+            if (wt_params_compile(&ph, &p, err, sizeof err) != 0) {
+                fail_msg("%s = %g refused: %s", fields[f], edges[e], err);
+            }
+        }
+    }
+}
+
 static void test_each_check_has_its_message(void **state)
 {
     (void)state;
@@ -280,6 +302,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults_pass),
+        cmocka_unit_test(test_range_edges_accepted),
         cmocka_unit_test(test_each_check_has_its_message),
         cmocka_unit_test(test_first_failure_and_short_buffer),
     };
