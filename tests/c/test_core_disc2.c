@@ -274,6 +274,14 @@ static void test_pad_mu_temperature(void **state)
     set_node(WT_FL, WT_NODE_DISC, 543.15);
     wt_model_step(&M, &IN);
     assert_close((double)M.corner[WT_FL].loads.q_brake_w / q_cold, 1.1, 2e-4);
+    /* a fading pad (mu falling with temperature): 1 - 0.2 * 3 = 0.4, held at x0.5;
+     * 1 - 0.2 * 1 = 0.8 inside the clamps */
+    P.pad_mu_per_100k[0] = dx(-0.2);
+    set_node(WT_FL, WT_NODE_DISC, 593.15);
+    set_node(WT_FR, WT_NODE_DISC, 393.15);
+    wt_model_step(&M, &IN);
+    assert_close((double)M.corner[WT_FL].loads.q_brake_w / q_cold, 0.5, 2e-4);
+    assert_close((double)M.corner[WT_FR].loads.q_brake_w / q_cold, 0.8, 2e-4);
 }
 
 /* A closed corner with all the new internal links keeps its heat. */
