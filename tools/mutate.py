@@ -40,7 +40,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-VENV_BIN = REPO / ".venv" / "bin"
+# the venv with universalmutator and mutmut (make mutate installs them into .venv)
+VENV_BIN = Path(os.environ.get("WT_MUTATE_VENV", REPO / ".venv")) / "bin"
 GEN = REPO / "build" / "gen"
 OUT = REPO / "build" / "mutation"
 log = logging.getLogger("mutate")
@@ -55,6 +56,34 @@ CORE = ["firmware/core/wt_model.c", "firmware/core/wt_params.c"]
 APP = ["firmware/app/wt_app.c", "firmware/app/wt_inputs.c", "firmware/app/wt_crc.c"]
 GENERATED = [str(GEN / "wt_params_table.c"), str(GEN / "wheeltherm_can.c")]
 MUTATED = CORE + ["firmware/core/wt_num.h"] + APP
+RECORDED = REPO / "tests" / "mutation" / "baseline.json"
+
+
+def source_hashes(root: Path = REPO) -> dict[str, str]:
+    """sha256 of each mutated source: what a score was measured on.  A
+    recorded score holds for today's firmware only while these are equal."""
+    return {src: hashlib.sha256((root / src).read_bytes()).hexdigest() for src in MUTATED}
+
+
+def changed_sources(measured: dict, root: Path = REPO) -> list[str]:
+    """The mutated sources that differ from those a run measured."""
+    then = measured.get("sources_sha256", {})
+    return [src for src, h in source_hashes(root).items() if then.get(src) != h]
+
+
+def head_commit(root: Path = REPO) -> str | None:
+    """The commit checked out at root, "+changes" when a mutated source differs
+    from it; None outside a git work tree (a snapshot: give --commit)."""
+    r = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True)
+    if r.returncode != 0:
+        return None
+    dirty = subprocess.run(["git", "-C", str(root), "diff", "--quiet", "HEAD", "--", *MUTATED]).returncode != 0
+    return r.stdout.strip() + ("+changes" if dirty else "")
+
+
+def measured_stamp(commit: str | None) -> dict:
+    return {"commit": commit or head_commit(), "sources_sha256": source_hashes(),
+            "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
 
 
 @dataclass
@@ -162,6 +191,10 @@ class Builder:
         self.base.mkdir()
         self.bins = test_binaries()
         self.objs = {o.key: o for objs in self.bins.values() for o in objs}
+        # The app's reference build is linked by no C test, only into the host
+        # library (make build): compiled here too, so that a mutant that breaks
+        # it is stillborn, not a survivor.
+        self.objs.update({Obj(s, True).key: Obj(s, True) for s in APP})
         for o in self.objs.values():
             if not compile_obj(o, REPO / o.src, self.base / f"{o.key}.o", REPO):
                 raise SystemExit(f"mutate: the unmutated tree does not compile ({o.src})")
@@ -267,19 +300,28 @@ HOST_FILE = "host/wheeltherm/logio.py"
 HOST_TESTS = ("test_logio.py", "test_session.py", "realdata.py", "pytest.ini")  # the readers' tests and their helpers
 
 
-def recheck(results: dict) -> dict:
+def recheck(results: dict, only: list[str] | None = None) -> dict:
     """Run the survivors of an earlier run again, against the tests as they are
     now (the same mutants: regenerated, matched by line and text).  Valid when
     the firmware is unchanged and tests were only added: a killed mutant stays
-    killed."""
+    killed.  A survivor now stillborn (a build the earlier run did not compile)
+    leaves the count."""
+    if "measured" in results:
+        changed = changed_sources(results["measured"])
+        if changed:
+            raise SystemExit("mutate: --recheck is valid only on the firmware the run measured; changed since: "
+                             + ", ".join(changed) + " (run `make mutate` again)")
     survivors = results["survivors"]
     left = []
     with tempfile.TemporaryDirectory(prefix="wt-mutate-") as tmp:
         work = Path(tmp)
         builder = Builder(work)
         for src in sorted({s["file"] for s in survivors}):
-            original = (REPO / src).read_text().splitlines()
             wanted = [s for s in survivors if s["file"] == src]
+            if only and src not in only:
+                left.extend(wanted)
+                continue
+            original = (REPO / src).read_text().splitlines()
             for m in generate(src, work):
                 describe(m, original)
                 match = next((s for s in wanted if s["line"] == m.line and s["after"] == m.after
@@ -289,10 +331,10 @@ def recheck(results: dict) -> dict:
                 wanted.remove(match)
                 status = builder.try_mutant(m)
                 d = results["directories"][str(Path(src).parent)]
-                if status == "killed":
-                    d["killed"] += 1
+                if status in ("killed", "stillborn"):
+                    d[status] += 1
                     d["survived"] -= 1
-                    log.info("now killed: %s:%d %s", src, m.line, m.after)
+                    log.info("now %s: %s:%d %s", status, src, m.line, m.after)
                 else:
                     left.append(match)
             left.extend(wanted)  # not regenerated: the source changed; kept as survivors
@@ -345,7 +387,10 @@ def host_mutation(sample: int, seed: int) -> dict:
                 counts["not_run"] += 1
             elif code == 0:
                 counts["survived"] += 1
-                survivors.append({"name": n, "line": (spans.get(n) or [None])[0]})
+                shown = subprocess.run([str(VENV_BIN / "mutmut"), "show", n], cwd=root, env=env,
+                                       capture_output=True, text=True).stdout
+                diff = [ln for ln in shown.splitlines() if ln[:1] in "-+" and ln[:3] not in ("---", "+++")]
+                survivors.append({"name": n, "line": (spans.get(n) or [None])[0], "diff": diff})
             elif code == 5:
                 counts["no_tests"] += 1
             else:
@@ -388,6 +433,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="only the host part, added to the C results already in --output")
     ap.add_argument("--recheck", action="store_true",
                     help="run only the survivors in --output again (after adding tests)")
+    ap.add_argument("--commit", help="the commit measured (default: git HEAD; a snapshot without .git needs it)")
     ap.add_argument("-o", "--output", type=Path, default=OUT / "results.json")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
@@ -397,11 +443,16 @@ def main(argv: list[str] | None = None) -> int:
         pass
     t0 = time.monotonic()
     if args.host_only:
-        results = json.loads(args.output.read_text())
+        results = (json.loads(args.output.read_text()) if args.output.exists()
+                   else {"directories": {}, "survivors": [], "sampling": {"per_file": args.per_file, "seed": args.seed}})
     elif args.recheck:
-        results = recheck(json.loads(args.output.read_text()))
+        results = recheck(json.loads(args.output.read_text()), args.only)
     else:
+        stamp = measured_stamp(args.commit)   # before: the sources as the mutants were made from them
         results = c_mutation(args.per_file, args.seed, args.only)
+        results["measured"] = stamp
+    if args.recheck:
+        results["rechecked_with_tests_of"] = measured_stamp(args.commit)["commit"]
     if args.host or args.host_only:
         results["host"] = host_mutation(args.host_sample, args.seed)
     mark_equivalent(results)
@@ -427,11 +478,15 @@ def main(argv: list[str] | None = None) -> int:
                   f"  ({h['no_tests']} without a covering test, of {h['generated']} generated in {h['file']})")
     per_file = results["sampling"]["per_file"]
     print(f"sampling: {per_file or 'all'} per file, seed {results['sampling']['seed']}; {results['seconds']} s")
+    if "measured" in results:
+        print(f"measured on commit {results['measured']['commit']} ({results['measured']['date']})"
+              + (f", rechecked with the tests of {results['rechecked_with_tests_of']}"
+                 if "rechecked_with_tests_of" in results else ""))
     print("surviving mutants (= judged equivalent in tests/mutation/equivalent.tsv):")
     for s in results["survivors"]:
         print(f"  {'=' if s['equivalent'] else '!'} {s['file']}:{s['line']}: {s['before']}  ->  {s['after']}")
     for s in results.get("host", {}).get("survivors", []):
-        print(f"  {HOST_FILE}:{s['line']}: {s['name']}")
+        print(f"  {HOST_FILE}:{s['line']}: {s['name']}: {' | '.join(s.get('diff', []))}")
     print(f"written {args.output}")
     return 0
 
