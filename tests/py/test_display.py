@@ -7,8 +7,10 @@ a test waits until the display has taken the frames it was sent, then looks.
 
 from __future__ import annotations
 
+import argparse
 import asyncio
 import itertools
+import os
 import subprocess
 import sys
 import time
@@ -22,7 +24,7 @@ from display_frames import CORNERS, DBC, ManualClock, corner_frames, frame, tick
 from test_replay import slice_csv
 
 from wheeltherm import cli
-from wheeltherm.display import _serve_command, add_parser
+from wheeltherm.display import _serve_command, add_parser, build
 from wheeltherm.display import feed as feed_mod
 from wheeltherm.display.app import DisplayApp
 from wheeltherm.display.config import DisplayConfig, load_config
@@ -446,3 +448,70 @@ def test_a_dbc_without_the_predictions_is_refused(tmp_path: Path, capsys: pytest
     assert cli.main(["display", "--interface", "virtual", "--channel", "x", "--dbc", str(dbc)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not the wheeltherm DBC: no TLinerPredFL" in err[0]
+
+
+def _parse(argv: list[str]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser()
+    add_parser(parser.add_subparsers())
+    return parser.parse_args(["display", *argv])
+
+
+async def _show_from(state, feed, send, n: int) -> DisplayApp:
+    """The CLI's state and feed in the headless app; ``send`` puts n frames on the bus."""
+    app = DisplayApp(state, feed, timer=False)
+    async with app.run_test(size=(130, 44)) as pilot:
+        send()
+        deadline = time.monotonic() + WAIT_S
+        while state.counts.frames < n:
+            assert time.monotonic() < deadline, f"took {state.counts.frames} of {n} frames"
+            await pilot.pause(0.01)
+        app.refresh_view(plots=True)
+        assert str(app.query_one("#FL-liner").render()) == "71.5 °C"
+        assert str(app.query_one("#RR-pressure").render()) == "1.962 bar"
+    return app
+
+
+FRAMES = [tpms(c) for c in CORNERS] + tick(0, {"FL": {"liner": 71.5}, "RR": {"pressure": 1.962}})
+
+
+def test_display_on_udp_multicast() -> None:
+    """python-can's udp_multicast interface (msgpack, python-can[multicast]), through the CLI's options."""
+    port = 43000 + next(_channels) % 1000
+    args = _parse(["--interface", "udp_multicast", "--channel", "239.74.163.9", "--bus-option", f"port={port}",
+                   "--car", str(CAR)])
+    state, feed = build(args)
+    sender = can.Bus(interface="udp_multicast", channel="239.74.163.9", port=port)
+    try:
+        run(_show_from(state, feed, lambda: [sender.send(f) for f in FRAMES], len(FRAMES)))
+    finally:
+        sender.shutdown()
+    assert state.counts.crc_errors.total() == 0 and state.counts.unknown_id == 0
+
+
+def test_display_on_slcan_with_its_bitrate() -> None:
+    """The slcan interface (pyserial) on a pseudo-terminal: --bitrate reaches the adapter as S6
+    (500 kbit/s) and the frames the 'adapter' writes in the slcan ASCII protocol are shown."""
+    master, slave = os.openpty()
+    args = _parse(["--interface", "slcan", "--channel", os.ttyname(slave), "--bitrate", "500000", "--car", str(CAR)])
+    state, feed = build(args)
+    try:
+        os.set_blocking(master, False)
+        setup = os.read(master, 256)
+        assert b"S6\r" in setup and b"O\r" in setup, setup  # bit rate set, channel opened
+        lines = b"".join(b"t%03X%d%s\r" % (f.arbitration_id, len(f.data), f.data.hex().upper().encode())
+                         for f in FRAMES)
+        run(_show_from(state, feed, lambda: os.write(master, lines), len(FRAMES)))
+    finally:
+        os.close(master)
+        os.close(slave)
+
+
+@pytest.mark.parametrize("interface", ["pcan", "kvaser", "vector"])
+def test_vendor_interface_without_its_library_is_one_line(interface: str) -> None:
+    """A vendor interface whose library is not installed: one line on stderr, exit 2
+    (python-can's own import-time warnings held back), in a fresh process."""
+    proc = subprocess.run([sys.executable, "-m", "wheeltherm.cli", "display", "--interface", interface,
+                           "--channel", "0"], capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and f"cannot open {interface} channel 0" in lines[0], lines

@@ -14,6 +14,7 @@ Modules: :mod:`.state` (decode, checks, windows, alarms: no UI),
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import shlex
 import sys
@@ -56,12 +57,24 @@ def bus_kwargs(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def open_bus(kwargs: dict[str, Any]) -> can.BusABC:
-    """can.Bus, with every way it fails to open as one WheelthermError."""
+    """can.Bus, with every way it fails to open as one WheelthermError.
+
+    python-can's interface modules log warnings as they are imported (a vendor
+    library or an optional module missing); the error that follows says the same
+    in one line, so they are held back while the bus opens."""
+    can_log = logging.getLogger("can")
+    level = can_log.level
+    can_log.setLevel(logging.ERROR)
     try:
         return can.Bus(**kwargs)
-    except (can.CanError, OSError, ValueError, ImportError, TypeError, NotImplementedError) as exc:
+    except Exception as exc:  # noqa: BLE001 - a backend without its vendor library fails in any way
+        # (kvaser without canlib: NameError); the usual ones say enough by their message.
+        usual = (can.CanError, OSError, ValueError, ImportError, TypeError, NotImplementedError)
+        why = str(exc) if isinstance(exc, usual) else f"{type(exc).__name__}: {exc}"
         what = f"{kwargs.get('interface')} channel {kwargs.get('channel', '(default)')}"
-        raise WheelthermError(None, None, "--interface", f"cannot open {what}: {exc}") from None
+        raise WheelthermError(None, None, "--interface", f"cannot open {what}: {why}") from None
+    finally:
+        can_log.setLevel(level)
 
 
 def _serve_command(args: argparse.Namespace) -> str:

@@ -1,4 +1,4 @@
-"""CPU use of the display at the firmware's 100 Hz output (``make bench``).
+"""CPU use and memory of the display at the firmware's 100 Hz output (``make bench``).
 
 The app runs headless (textual's pilot: layout and compositing as on a
 terminal, the output thrown away) with its real 10 Hz refresh, on python-can's
@@ -6,10 +6,15 @@ virtual bus; a sender thread puts out what the ECU does every 10 ms (8
 prediction frames and Status, DBC-encoded with their CRC) and the four TPMS
 frames once a second, on an absolute schedule.  Reported: the display's CPU
 (process CPU time less the sender thread's, as a share of one core), the frames
-it took against those sent, the refresh rate it kept, and how much its resident
-memory grew from a quarter to half of the run and from half to the end.
+it took against those sent, the refresh rate it kept, and its resident memory,
+sampled every second: at the end of the warm-up (the first quarter of the run,
+at least a minute, while textual's and rich's bounded render caches fill), the
+peak, and the growth after the warm-up (least-squares slope, and over the last
+quarter of the run).  The Python heap's allocated blocks at the end of the
+warm-up and at the end say whether live objects grew or only the allocator's
+footprint did.
 
-    python -m wheeltherm.display.bench [--seconds 20] [-o out.json]
+    python -m wheeltherm.display.bench [--seconds 660] [-o out.json]
 """
 
 from __future__ import annotations
@@ -17,7 +22,9 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import math
 import os
+import sys
 import threading
 import time
 from pathlib import Path
@@ -64,7 +71,42 @@ def _rss_kb() -> int:
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") // 1024
 
 
-def bench_display(seconds: float = 20.0) -> dict[str, float]:
+def _slope_kb_per_min(samples: list[tuple[float, int, int]]) -> float:
+    """Least-squares slope of RSS over time [kB/min]."""
+    n = len(samples)
+    if n < 2:
+        return math.nan
+    mt = sum(t for t, _, _ in samples) / n
+    mr = sum(r for _, r, _ in samples) / n
+    den = sum((t - mt) ** 2 for t, _, _ in samples)
+    return 60.0 * sum((t - mt) * (r - mr) for t, r, _ in samples) / den if den else math.nan
+
+
+def memory_figures(samples: list[tuple[float, int, int]], seconds: float) -> dict[str, Any]:
+    """RSS figures from (t [s], rss [kB], python heap blocks) sampled through a run."""
+    warm_s = max(60.0, seconds / 4)
+    after = [x for x in samples if x[0] >= warm_s]
+    last = [x for x in samples if x[0] >= seconds * 3 / 4]
+    if not after or not last:
+        return {"rss_kb_peak": float(max(r for _, r, _ in samples))}
+    every_min: dict[int, int] = {}
+    for t, r, _ in samples:
+        every_min.setdefault(int(t // 60), r)
+    return {
+        "warmup_s": warm_s,
+        "rss_kb_after_warmup": float(after[0][1]),
+        "rss_kb_peak": float(max(r for _, r, _ in samples)),
+        "rss_kb_end": float(samples[-1][1]),
+        "rss_growth_kb_per_min_after_warmup": round(_slope_kb_per_min(after), 1),
+        "rss_growth_kb_last_quarter": float(last[-1][1] - last[0][1]),
+        "rss_growth_kb_per_min_last_quarter": round(_slope_kb_per_min(last), 1),
+        "python_heap_blocks_after_warmup": float(after[0][2]),
+        "python_heap_blocks_end": float(samples[-1][2]),
+        "rss_kb_each_minute": " ".join(str(every_min[k]) for k in sorted(every_min)),
+    }
+
+
+def bench_display(seconds: float = 660.0) -> dict[str, Any]:
     channel = f"display-bench-{os.getpid()}"
     state = DisplayState(load_dbc(), DisplayConfig())
     open_bus = lambda: can.Bus(interface="virtual", channel=channel)  # noqa: E731
@@ -76,7 +118,8 @@ def bench_display(seconds: float = 20.0) -> dict[str, float]:
     cycle = [_frames(k) for k in range(63 * 16)]
     sent = [0]
     sender_cpu = [0.0]
-    rss: list[int] = []
+    samples: list[tuple[float, int, int]] = []
+    done = threading.Event()
 
     def send() -> None:
         bus = can.Bus(interface="virtual", channel=channel)
@@ -89,19 +132,27 @@ def bench_display(seconds: float = 20.0) -> dict[str, float]:
             for f in cycle[k % len(cycle)]:
                 bus.send(f)
                 sent[0] += 1
-            if k in (ticks // 4, ticks // 2, ticks - 1):
-                rss.append(_rss_kb())
         sender_cpu[0] = time.thread_time() - t_cpu
         bus.shutdown()
 
-    async def main() -> dict[str, float]:
+    def sample() -> None:
+        start = time.perf_counter()
+        k = 0
+        while not done.wait(max(0.0, start + k - time.perf_counter())):
+            samples.append((time.perf_counter() - start, _rss_kb(), sys.getallocatedblocks()))
+            k += 1
+
+    async def main() -> dict[str, Any]:
         async with app.run_test(size=(130, 44)) as pilot:
             sender = threading.Thread(target=send)
+            sampler = threading.Thread(target=sample, daemon=True)
             wall0, cpu0, r0 = time.perf_counter(), time.process_time(), app.refreshes
             sender.start()
+            sampler.start()
             while sender.is_alive():
                 await pilot.pause(0.05)
             await pilot.pause(0.2)
+            done.set()
             wall = time.perf_counter() - wall0
             cpu = time.process_time() - cpu0 - sender_cpu[0]
             return {
@@ -112,9 +163,7 @@ def bench_display(seconds: float = 20.0) -> dict[str, float]:
                 "frames_taken": float(state.counts.frames),
                 "kept_up": float(state.counts.frames == sent[0]),
                 "refresh_hz": round((app.refreshes - r0) / wall, 1),
-                "rss_kb_at_quarter": float(rss[0]),
-                "rss_growth_kb_quarter_to_half": float(rss[1] - rss[0]),
-                "rss_growth_kb_half_to_end": float(rss[2] - rss[1]),
+                **memory_figures(samples, seconds),
                 "crc_errors": float(sum(state.counts.crc_errors.values())),
                 "counter_jumps": float(sum(state.counts.counter_jumps.values())),
             }
@@ -124,7 +173,8 @@ def bench_display(seconds: float = 20.0) -> dict[str, float]:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seconds", type=float, default=20.0)
+    ap.add_argument("--seconds", type=float, default=660.0,
+                    help="length of the run (default 11 min: 10 after the warm-up minute or more)")
     ap.add_argument("-o", "--output", type=Path)
     args = ap.parse_args()
     result = bench_display(args.seconds)
