@@ -17,7 +17,8 @@ Figures (targets from issue 2 in brackets; reported met or not):
     verb's own sweep (wheeltherm.blanking.bench_blanking)
   mutation score per directory, from the last `make mutate`   [>= 90 % firmware/]
     (read from build/mutation/results.json, not run here: it takes tens of minutes)
-  display: CPU use at the firmware's 100 Hz output, refresh rate, memory growth
+  display: CPU use at the firmware's 100 Hz output, refresh rate, resident memory
+    after the warm-up, its peak and growth over 10 minutes (--display-seconds)
     (wheeltherm.display.bench, headless textual app on python-can's virtual bus)
   fidelity on the independent truth: held-out RMSE after calibration and the
     blind-case naming score (tools/bench_diagnose.py --fidelity)
@@ -153,7 +154,7 @@ def mutation_score() -> dict:
     return figures
 
 
-def display_bench(seconds: float = 20.0) -> dict:
+def display_bench(seconds: float = 660.0) -> dict:
     """In its own process, so that its CPU time is the display's alone."""
     with tempfile.TemporaryDirectory(dir=REPO / "build") as tmp:
         out = Path(tmp) / "display.json"
@@ -248,6 +249,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-replay", action="store_true", help="skip the vcan replay figures")
     ap.add_argument("--no-blind", action="store_true",
                     help="fidelity: held-out RMSE only, not the blind cases (22 diagnoses)")
+    ap.add_argument("--display-seconds", type=float, default=660.0,
+                    help="length of the display's 100 Hz run (memory after a warm-up; default 11 min)")
     ap.add_argument("-o", "--output", type=Path, default=REPO / "bench.json")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
@@ -262,7 +265,7 @@ def main(argv: list[str] | None = None) -> int:
     results["diagnose_20min"] = diagnose_bench()
     results["cortex_m4"] = cortex_m4_bench()
     results["mutation"] = mutation_score()
-    results["display_100hz"] = display_bench()
+    results["display_100hz"] = display_bench(args.display_seconds)
     results["fuzz"] = fuzz_bench()
     results["fidelity"] = fidelity_bench(not args.no_blind)
     for spec in args.section:
