@@ -403,10 +403,12 @@ def test_replay_of_inputs_runs_the_firmware_and_shows_its_predictions(sample: Se
     csv = slice_csv(sample, tmp_path, 300.0, 6.0)
     assert cli.main(["replay", str(csv), "--out", str(tmp_path / "r")]) == 0
     pred = read_session(tmp_path / "r" / "slice.pred.csv")
-    for path in (csv, tmp_path / "r" / "slice.replay.log"):  # inputs only; inputs and outputs
+    blf = tmp_path / "inputs.blf"  # a CAN log of the car's inputs only, as a logger writes it
+    assert cli.main(["csv2log", str(csv), str(blf)]) == 0
+    for path in (csv, blf, tmp_path / "r" / "slice.replay.log"):  # inputs only (2); inputs and outputs
         state = DisplayState(DBC, load_config(CAR))
         feed = ReplayFeed(state, path, DBC, speed=4.0)
-        assert feed.with_firmware is (path.suffix == ".csv")
+        assert feed.with_firmware is (path.suffix != ".log")
         try:
             for t in (0.5, 2.37, 5.0):
                 feed.feed_until(feed.t_start + t)
@@ -515,3 +517,31 @@ def test_vendor_interface_without_its_library_is_one_line(interface: str) -> Non
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and f"cannot open {interface} channel 0" in lines[0], lines
+
+
+def test_a_foreign_cars_real_bus_is_counted_and_shown_not_fatal(capsys: pytest.CaptureFixture[str]) -> None:
+    """A real candump of another car's bus (shared/realdata: IDs not in our DBC, two of ours
+    with other lengths) played onto the display's bus: every frame taken, the mismatches
+    counted and shown, nothing shown as a value; --replay of it is refused in one line."""
+    from realdata import REALDATA
+
+    log = REALDATA / "civic-type-r-turnonanddrive.log"
+    frames = list(can.LogReader(str(log)))
+    ids = {(d.frame_id, d.length) for d in DBC.messages}
+    short = sum(1 for f in frames if any(f.arbitration_id == i and len(f.data) < n for i, n in ids))
+    foreign = sum(1 for f in frames if f.arbitration_id not in {i for i, _ in ids})
+    assert short > 0 and foreign > 0
+
+    async def body(rig: Rig, pilot) -> None:
+        for k in range(0, len(frames), 2000):
+            await rig.send(pilot, frames[k:k + 2000], t=1000.0 + k / 1000)
+        v = rig.show()
+        assert f"frames {len(frames)}" in v.checks and v.checks_cls == "warn"
+        assert f"not in DBC {foreign}" in rig.text("checks") and f"DBC mismatch (too short) {short}" in v.checks
+        assert rig.text("FL-liner") == "--- °C" and "na" in rig.classes("FL-liner")
+        assert "Status: none received" in rig.text("status")
+
+    run(_with_rig(body))
+    assert cli.main(["display", "--replay", str(log)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "neither input nor output frames of the DBC" in err[0]
