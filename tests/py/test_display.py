@@ -545,3 +545,46 @@ def test_a_foreign_cars_real_bus_is_counted_and_shown_not_fatal(capsys: pytest.C
     assert cli.main(["display", "--replay", str(log)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "neither input nor output frames of the DBC" in err[0]
+
+
+def test_a_moving_alarm_does_not_relayout_the_screen(monkeypatch: pytest.MonkeyPatch) -> None:
+    """While an alarm is on its text moves with the value every refresh; that is a repaint
+    of one line, not a layout of the whole screen (which re-rendered every widget)."""
+    async def body(rig: Rig, pilot) -> None:
+        await rig.send(pilot, tick(0, {"FL": {"liner": 80.0}}), t=1000.0)
+        await rig.send(pilot, tick(1, {"FL": {"liner": 96.0}}), t=1000.01)
+        rig.show()
+        await pilot.pause()
+        assert "on" in rig.classes("alarm")
+        layouts = []
+        screen = rig.app.screen
+        original = screen._refresh_layout
+        monkeypatch.setattr(screen, "_refresh_layout", lambda *a, **k: (layouts.append(a), original(*a, **k)))
+        for k in range(2, 8):
+            await rig.send(pilot, tick(k, {"FL": {"liner": 96.0 + k}}), t=1000.0 + k / 100)
+            rig.show()
+            await pilot.pause()
+            assert f"FL liner HIGH {96 + k} °C > 95" in rig.text("alarm")
+        assert layouts == []
+
+    run(_with_rig(body))
+
+
+def test_the_plots_hold_two_series_of_at_most_the_trend_window() -> None:
+    """Redrawing the trends replaces their data: after many redraws each plot holds the
+    liner and the pressure series, no longer than the trend deque; the app's own caches
+    hold one entry per widget."""
+    cfg = DisplayConfig(trend_s=5.0, trend_step_s=0.5)
+
+    async def body(rig: Rig, pilot) -> None:
+        for k in range(0, 3000, 50):  # 30 s at 100 Hz, straight into the state
+            rig.state.ingest_many([(f, 1000.0 + j / 100) for j in range(k, k + 50) for f in tick(j)])
+            rig.show(1000.0 + (k + 50) / 100)
+        await pilot.pause()
+        for c in CORNERS:
+            monitor = rig.app.query_one(f"#{c}-trend").plt.monitor
+            assert len(monitor.x) == 2 and all(0 < len(x) <= 11 for x in monitor.x), [len(x) for x in monitor.x]
+        n_widgets = len(list(rig.app.query("Static")))
+        assert len(rig.app._shown) <= n_widgets and len(rig.app._widgets) <= n_widgets
+
+    run(_with_rig(body, cfg=cfg))

@@ -173,7 +173,11 @@ class DisplayApp(App[int]):
         banner = self.query_one("#alarm", Static)
         if self._shown.get("alarm") != (view.alarm, str(view.alarm_acknowledged)):
             self._shown["alarm"] = (view.alarm, str(view.alarm_acknowledged))
-            banner.update(view.alarm + ("  [acknowledged]" if view.alarm and view.alarm_acknowledged else "  (a: acknowledge)" if view.alarm else ""))
+            # layout=False: the banner is one line; showing or hiding it is its class's
+            # (display) business.  A layout here re-rendered every widget on every refresh
+            # while an alarm was on (its text moves with the value).
+            banner.update(view.alarm + ("  [acknowledged]" if view.alarm and view.alarm_acknowledged
+                                        else "  (a: acknowledge)" if view.alarm else ""), layout=False)
             banner.set_class(bool(view.alarm), "on")
             banner.set_class(bool(view.alarm) and view.alarm_acknowledged, "acknowledged")
         self._set("status", view.status, view.status_cls)

@@ -7,12 +7,12 @@ prediction frames and Status, DBC-encoded with their CRC) and the four TPMS
 frames once a second, on an absolute schedule.  Reported: the display's CPU
 (process CPU time less the sender thread's, as a share of one core), the frames
 it took against those sent, the refresh rate it kept, and its resident memory,
-sampled every second: at the end of the warm-up (the first quarter of the run,
-at least a minute, while textual's and rich's bounded render caches fill), the
-peak, and the growth after the warm-up (least-squares slope, and over the last
-quarter of the run).  The Python heap's allocated blocks at the end of the
-warm-up and at the end say whether live objects grew or only the allocator's
-footprint did.
+sampled every second: at the end of the warm-up (the first half of the run, at
+least a minute: textual's and rich's render caches are bounded, but take about
+five minutes of 100 Hz input to fill), the peak, and the growth after the
+warm-up (least-squares slope, and over the last quarter of the run).  The
+Python heap's allocated blocks at the end of the warm-up and at the end say
+whether live objects grew or only the allocator's footprint did.
 
     python -m wheeltherm.display.bench [--seconds 660] [-o out.json]
 """
@@ -84,7 +84,7 @@ def _slope_kb_per_min(samples: list[tuple[float, int, int]]) -> float:
 
 def memory_figures(samples: list[tuple[float, int, int]], seconds: float) -> dict[str, Any]:
     """RSS figures from (t [s], rss [kB], python heap blocks) sampled through a run."""
-    warm_s = max(60.0, seconds / 4)
+    warm_s = max(60.0, seconds / 2)
     after = [x for x in samples if x[0] >= warm_s]
     last = [x for x in samples if x[0] >= seconds * 3 / 4]
     if not after or not last:
@@ -174,7 +174,7 @@ def bench_display(seconds: float = 660.0) -> dict[str, Any]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=660.0,
-                    help="length of the run (default 11 min: 10 after the warm-up minute or more)")
+                    help="length of the run (default 11 min; the second half is after the warm-up)")
     ap.add_argument("-o", "--output", type=Path)
     args = ap.parse_args()
     result = bench_display(args.seconds)
