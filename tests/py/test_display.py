@@ -588,3 +588,31 @@ def test_the_plots_hold_two_series_of_at_most_the_trend_window() -> None:
         assert len(rig.app._shown) <= n_widgets and len(rig.app._widgets) <= n_widgets
 
     run(_with_rig(body, cfg=cfg))
+
+
+@pytest.mark.parametrize("suffix", [".asc", ".blf", ".log", ".csv", ".trc", ".db"])
+def test_record_in_every_python_can_format(tmp_path: Path, suffix: str) -> None:
+    out = tmp_path / f"rec{suffix}"
+
+    async def body(rig: Rig, pilot) -> None:
+        for k in range(3):
+            await rig.send(pilot, [tpms("FL")] + tick(k), t=1000.0 + k / 100)
+
+    run(_with_rig(body, record=out))
+    back = list(can.LogReader(str(out)))
+    assert len(back) == 30 and {m.arbitration_id for m in back} == {f.arbitration_id for f in [tpms("FL")] + tick(0)}
+    assert bytes(back[-1].data) == bytes(tick(2)[-1].data)
+
+
+def test_record_format_without_its_package_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """.mf4 needs asammdf (python-can[mf4], not installed): one line, exit 2, no file, and an
+    existing file is never overwritten."""
+    argv = ["display", "--interface", "virtual", "--channel", f"rec-{next(_channels)}", "--record"]
+    assert cli.main([*argv, str(tmp_path / "r.mf4")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "r.mf4: --record:" in err[0] and "asammdf" in err[0]
+    assert not (tmp_path / "r.mf4").exists()
+    (tmp_path / "old.blf").write_bytes(b"keep")
+    assert cli.main([*argv, str(tmp_path / "old.blf")]) == 2
+    assert "old.blf: --record: exists" in capsys.readouterr().err
+    assert (tmp_path / "old.blf").read_bytes() == b"keep"

@@ -48,7 +48,8 @@ class Recorder:
             raise WheelthermError(path, None, "--record", "exists; choose another file")
         try:
             self._writer = can.Logger(str(path))
-        except (ValueError, OSError) as exc:
+        except (ValueError, OSError, ImportError, NotImplementedError) as exc:
+            # NotImplementedError: a format whose optional package is missing (.mf4: asammdf)
             raise WheelthermError(path, None, "--record", str(exc)) from None
         self.path = path
         self.frames = 0
