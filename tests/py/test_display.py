@@ -616,3 +616,21 @@ def test_record_format_without_its_package_is_one_line(tmp_path: Path, capsys: p
     assert cli.main([*argv, str(tmp_path / "old.blf")]) == 2
     assert "old.blf: --record: exists" in capsys.readouterr().err
     assert (tmp_path / "old.blf").read_bytes() == b"keep"
+
+
+def test_u_switches_the_units_and_back() -> None:
+    async def body(rig: Rig, pilot) -> None:
+        await rig.send(pilot, [tpms("FL", 1.948)] + tick(0, {"FL": {"liner": 72.3, "pressure": 1.952}}),
+                       t=1000.0)
+        rig.show()
+        assert rig.text("FL-liner") == "72.3 °C" and rig.text("FL-tpms_p") == "1.948 bar"
+        await pilot.press("u")
+        assert rig.state.units is IMPERIAL
+        assert rig.text("FL-liner") == "162.1 °F" and rig.text("FL-pressure") == "28.31 psi"
+        assert rig.text("FL-tpms_p") == "28.25 psi" and rig.color("FL-liner") == GREEN
+        monitor = rig.app.query_one("#FL-trend").plt.monitor
+        assert monitor.y[0][-1] == pytest.approx(72.3 * 9 / 5 + 32, abs=0.06)  # the trend too
+        await pilot.press("u")
+        assert rig.state.units is METRIC and rig.text("FL-liner") == "72.3 °C"
+
+    run(_with_rig(body))

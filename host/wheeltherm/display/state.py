@@ -235,7 +235,8 @@ class DisplayState:
                 v = NAN
             r = self.corners[corner].values[fld]
             r.value, r.t = v, t
-            touched.add(corner)
+            if fld in PREDICTED:  # the trend is of the predictions: a TPMS frame first would hold a gap
+                touched.add(corner)
             if fld in ALARMED:
                 self.corners[corner].alarms[fld].update(self._windows[corner][fld], v, t)
         for corner in touched:
