@@ -7,8 +7,10 @@ a test waits until the display has taken the frames it was sent, then looks.
 
 from __future__ import annotations
 
+import argparse
 import asyncio
 import itertools
+import os
 import subprocess
 import sys
 import time
@@ -22,7 +24,7 @@ from display_frames import CORNERS, DBC, ManualClock, corner_frames, frame, tick
 from test_replay import slice_csv
 
 from wheeltherm import cli
-from wheeltherm.display import _serve_command, add_parser
+from wheeltherm.display import _serve_command, add_parser, build
 from wheeltherm.display import feed as feed_mod
 from wheeltherm.display.app import DisplayApp
 from wheeltherm.display.config import DisplayConfig, load_config
@@ -401,10 +403,12 @@ def test_replay_of_inputs_runs_the_firmware_and_shows_its_predictions(sample: Se
     csv = slice_csv(sample, tmp_path, 300.0, 6.0)
     assert cli.main(["replay", str(csv), "--out", str(tmp_path / "r")]) == 0
     pred = read_session(tmp_path / "r" / "slice.pred.csv")
-    for path in (csv, tmp_path / "r" / "slice.replay.log"):  # inputs only; inputs and outputs
+    blf = tmp_path / "inputs.blf"  # a CAN log of the car's inputs only, as a logger writes it
+    assert cli.main(["csv2log", str(csv), str(blf)]) == 0
+    for path in (csv, blf, tmp_path / "r" / "slice.replay.log"):  # inputs only (2); inputs and outputs
         state = DisplayState(DBC, load_config(CAR))
         feed = ReplayFeed(state, path, DBC, speed=4.0)
-        assert feed.with_firmware is (path.suffix == ".csv")
+        assert feed.with_firmware is (path.suffix != ".log")
         try:
             for t in (0.5, 2.37, 5.0):
                 feed.feed_until(feed.t_start + t)
@@ -446,3 +450,187 @@ def test_a_dbc_without_the_predictions_is_refused(tmp_path: Path, capsys: pytest
     assert cli.main(["display", "--interface", "virtual", "--channel", "x", "--dbc", str(dbc)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not the wheeltherm DBC: no TLinerPredFL" in err[0]
+
+
+def _parse(argv: list[str]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser()
+    add_parser(parser.add_subparsers())
+    return parser.parse_args(["display", *argv])
+
+
+async def _show_from(state, feed, send, n: int) -> DisplayApp:
+    """The CLI's state and feed in the headless app; ``send`` puts n frames on the bus."""
+    app = DisplayApp(state, feed, timer=False)
+    async with app.run_test(size=(130, 44)) as pilot:
+        send()
+        deadline = time.monotonic() + WAIT_S
+        while state.counts.frames < n:
+            assert time.monotonic() < deadline, f"took {state.counts.frames} of {n} frames"
+            await pilot.pause(0.01)
+        app.refresh_view(plots=True)
+        assert str(app.query_one("#FL-liner").render()) == "71.5 °C"
+        assert str(app.query_one("#RR-pressure").render()) == "1.962 bar"
+    return app
+
+
+FRAMES = [tpms(c) for c in CORNERS] + tick(0, {"FL": {"liner": 71.5}, "RR": {"pressure": 1.962}})
+
+
+def test_display_on_udp_multicast() -> None:
+    """python-can's udp_multicast interface (msgpack, python-can[multicast]), through the CLI's options."""
+    port = 43000 + next(_channels) % 1000
+    args = _parse(["--interface", "udp_multicast", "--channel", "239.74.163.9", "--bus-option", f"port={port}",
+                   "--car", str(CAR)])
+    state, feed = build(args)
+    sender = can.Bus(interface="udp_multicast", channel="239.74.163.9", port=port)
+    try:
+        run(_show_from(state, feed, lambda: [sender.send(f) for f in FRAMES], len(FRAMES)))
+    finally:
+        sender.shutdown()
+    assert state.counts.crc_errors.total() == 0 and state.counts.unknown_id == 0
+
+
+def test_display_on_slcan_with_its_bitrate() -> None:
+    """The slcan interface (pyserial) on a pseudo-terminal: --bitrate reaches the adapter as S6
+    (500 kbit/s) and the frames the 'adapter' writes in the slcan ASCII protocol are shown."""
+    master, slave = os.openpty()
+    args = _parse(["--interface", "slcan", "--channel", os.ttyname(slave), "--bitrate", "500000", "--car", str(CAR)])
+    state, feed = build(args)
+    try:
+        os.set_blocking(master, False)
+        setup = os.read(master, 256)
+        assert b"S6\r" in setup and b"O\r" in setup, setup  # bit rate set, channel opened
+        lines = b"".join(b"t%03X%d%s\r" % (f.arbitration_id, len(f.data), f.data.hex().upper().encode())
+                         for f in FRAMES)
+        run(_show_from(state, feed, lambda: os.write(master, lines), len(FRAMES)))
+    finally:
+        os.close(master)
+        os.close(slave)
+
+
+@pytest.mark.parametrize("interface", ["pcan", "kvaser", "vector"])
+def test_vendor_interface_without_its_library_is_one_line(interface: str) -> None:
+    """A vendor interface whose library is not installed: one line on stderr, exit 2
+    (python-can's own import-time warnings held back), in a fresh process."""
+    proc = subprocess.run([sys.executable, "-m", "wheeltherm.cli", "display", "--interface", interface,
+                           "--channel", "0"], capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and f"cannot open {interface} channel 0" in lines[0], lines
+
+
+def test_a_foreign_cars_real_bus_is_counted_and_shown_not_fatal(capsys: pytest.CaptureFixture[str]) -> None:
+    """A real candump of another car's bus (shared/realdata: IDs not in our DBC, two of ours
+    with other lengths) played onto the display's bus: every frame taken, the mismatches
+    counted and shown, nothing shown as a value; --replay of it is refused in one line."""
+    from realdata import REALDATA
+
+    log = REALDATA / "civic-type-r-turnonanddrive.log"
+    frames = list(can.LogReader(str(log)))
+    ids = {(d.frame_id, d.length) for d in DBC.messages}
+    short = sum(1 for f in frames if any(f.arbitration_id == i and len(f.data) < n for i, n in ids))
+    foreign = sum(1 for f in frames if f.arbitration_id not in {i for i, _ in ids})
+    assert short > 0 and foreign > 0
+
+    async def body(rig: Rig, pilot) -> None:
+        for k in range(0, len(frames), 2000):
+            await rig.send(pilot, frames[k:k + 2000], t=1000.0 + k / 1000)
+        v = rig.show()
+        assert f"frames {len(frames)}" in v.checks and v.checks_cls == "warn"
+        assert f"not in DBC {foreign}" in rig.text("checks") and f"DBC mismatch (too short) {short}" in v.checks
+        assert rig.text("FL-liner") == "--- °C" and "na" in rig.classes("FL-liner")
+        assert "Status: none received" in rig.text("status")
+
+    run(_with_rig(body))
+    assert cli.main(["display", "--replay", str(log)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "neither input nor output frames of the DBC" in err[0]
+
+
+def test_a_moving_alarm_does_not_relayout_the_screen(monkeypatch: pytest.MonkeyPatch) -> None:
+    """While an alarm is on its text moves with the value every refresh; that is a repaint
+    of one line, not a layout of the whole screen (which re-rendered every widget)."""
+    async def body(rig: Rig, pilot) -> None:
+        await rig.send(pilot, tick(0, {"FL": {"liner": 80.0}}), t=1000.0)
+        await rig.send(pilot, tick(1, {"FL": {"liner": 96.0}}), t=1000.01)
+        rig.show()
+        await pilot.pause()
+        assert "on" in rig.classes("alarm")
+        layouts = []
+        screen = rig.app.screen
+        original = screen._refresh_layout
+        monkeypatch.setattr(screen, "_refresh_layout", lambda *a, **k: (layouts.append(a), original(*a, **k)))
+        for k in range(2, 8):
+            await rig.send(pilot, tick(k, {"FL": {"liner": 96.0 + k}}), t=1000.0 + k / 100)
+            rig.show()
+            await pilot.pause()
+            assert f"FL liner HIGH {96 + k} °C > 95" in rig.text("alarm")
+        assert layouts == []
+
+    run(_with_rig(body))
+
+
+def test_the_plots_hold_two_series_of_at_most_the_trend_window() -> None:
+    """Redrawing the trends replaces their data: after many redraws each plot holds the
+    liner and the pressure series, no longer than the trend deque; the app's own caches
+    hold one entry per widget."""
+    cfg = DisplayConfig(trend_s=5.0, trend_step_s=0.5)
+
+    async def body(rig: Rig, pilot) -> None:
+        for k in range(0, 3000, 50):  # 30 s at 100 Hz, straight into the state
+            rig.state.ingest_many([(f, 1000.0 + j / 100) for j in range(k, k + 50) for f in tick(j)])
+            rig.show(1000.0 + (k + 50) / 100)
+        await pilot.pause()
+        for c in CORNERS:
+            monitor = rig.app.query_one(f"#{c}-trend").plt.monitor
+            assert len(monitor.x) == 2 and all(0 < len(x) <= 11 for x in monitor.x), [len(x) for x in monitor.x]
+        n_widgets = len(list(rig.app.query("Static")))
+        assert len(rig.app._shown) <= n_widgets and len(rig.app._widgets) <= n_widgets
+
+    run(_with_rig(body, cfg=cfg))
+
+
+@pytest.mark.parametrize("suffix", [".asc", ".blf", ".log", ".csv", ".trc", ".db"])
+def test_record_in_every_python_can_format(tmp_path: Path, suffix: str) -> None:
+    out = tmp_path / f"rec{suffix}"
+
+    async def body(rig: Rig, pilot) -> None:
+        for k in range(3):
+            await rig.send(pilot, [tpms("FL")] + tick(k), t=1000.0 + k / 100)
+
+    run(_with_rig(body, record=out))
+    back = list(can.LogReader(str(out)))
+    assert len(back) == 30 and {m.arbitration_id for m in back} == {f.arbitration_id for f in [tpms("FL")] + tick(0)}
+    assert bytes(back[-1].data) == bytes(tick(2)[-1].data)
+
+
+def test_record_format_without_its_package_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """.mf4 needs asammdf (python-can[mf4], not installed): one line, exit 2, no file, and an
+    existing file is never overwritten."""
+    argv = ["display", "--interface", "virtual", "--channel", f"rec-{next(_channels)}", "--record"]
+    assert cli.main([*argv, str(tmp_path / "r.mf4")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "r.mf4: --record:" in err[0] and "asammdf" in err[0]
+    assert not (tmp_path / "r.mf4").exists()
+    (tmp_path / "old.blf").write_bytes(b"keep")
+    assert cli.main([*argv, str(tmp_path / "old.blf")]) == 2
+    assert "old.blf: --record: exists" in capsys.readouterr().err
+    assert (tmp_path / "old.blf").read_bytes() == b"keep"
+
+
+def test_u_switches_the_units_and_back() -> None:
+    async def body(rig: Rig, pilot) -> None:
+        await rig.send(pilot, [tpms("FL", 1.948)] + tick(0, {"FL": {"liner": 72.3, "pressure": 1.952}}),
+                       t=1000.0)
+        rig.show()
+        assert rig.text("FL-liner") == "72.3 °C" and rig.text("FL-tpms_p") == "1.948 bar"
+        await pilot.press("u")
+        assert rig.state.units is IMPERIAL
+        assert rig.text("FL-liner") == "162.1 °F" and rig.text("FL-pressure") == "28.31 psi"
+        assert rig.text("FL-tpms_p") == "28.25 psi" and rig.color("FL-liner") == GREEN
+        monitor = rig.app.query_one("#FL-trend").plt.monitor
+        assert monitor.y[0][-1] == pytest.approx(72.3 * 9 / 5 + 32, abs=0.06)  # the trend too
+        await pilot.press("u")
+        assert rig.state.units is METRIC and rig.text("FL-liner") == "72.3 °C"
+
+    run(_with_rig(body))
