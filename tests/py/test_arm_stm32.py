@@ -71,16 +71,21 @@ class Board:
         deadline = time.monotonic() + WAIT_S
         # QEMU binds the socket (the file appears) before it listens: under
         # load a connect can come in between and be refused; try again
-        while True:
-            assert self.proc.poll() is None, self.proc.stderr.read().decode() if self.proc.stderr else ""
-            assert time.monotonic() < deadline, "QEMU did not open its QMP socket"
-            self.sock = socket.socket(socket.AF_UNIX)
-            try:
-                self.sock.connect(str(self.sock_path))
-                break
-            except (FileNotFoundError, ConnectionRefusedError):
-                self.sock.close()
-                time.sleep(0.05)
+        try:
+            while True:
+                assert self.proc.poll() is None, self.proc.stderr.read().decode() if self.proc.stderr else ""
+                assert time.monotonic() < deadline, "QEMU did not open its QMP socket"
+                self.sock = socket.socket(socket.AF_UNIX)
+                try:
+                    self.sock.connect(str(self.sock_path))
+                    break
+                except (FileNotFoundError, ConnectionRefusedError):
+                    self.sock.close()
+                    time.sleep(0.05)
+        except BaseException:
+            self.proc.kill()   # a failed start must not leave QEMU running
+            self.proc.wait()
+            raise
         self.buf = b""
         self._reply()  # greeting
         self._cmd({"execute": "qmp_capabilities"})
