@@ -80,6 +80,7 @@ def fidelity(seeds: list[int], blind: bool) -> dict:
     from wheeltherm import effects as fx
     from wheeltherm.calibrate import Problem
     from wheeltherm.diagnose import AFFECTS, diagnose
+    from wheeltherm.diagnose.search import fit_blanking_levels
     from wheeltherm.params import load_phys
 
     car, params = REPO / "data" / "car.toml", REPO / "data" / "params.toml"
@@ -89,7 +90,7 @@ def fidelity(seeds: list[int], blind: bool) -> dict:
         problem = Problem(_fidelity_session(seed, ()))
         start = load_phys(car, params)
         problem.normalise_by(start)
-        fit = problem.fit(start, fx.calibration_knobs(start), max_nfev=40)
+        fit = problem.fit(start, fx.calibration_knobs(start, fit_blanking_levels(problem)), max_nfev=40)
         held = _by_quantity(fit.evaluation.rmse_test)
         figures[f"seed{seed}_heldout"] = held
         figures[f"seed{seed}_undetermined"] = ",".join(fit.undetermined)

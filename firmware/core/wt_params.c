@@ -62,12 +62,13 @@ static const double effect_defaults[WT_EFFECT_COUNT] = {
 };
 
 /* Default k_conv law (notes/physics-parameters.md): the self-pumping floor
- * stays when the duct is blanked, k = h_pump(v) + (1 - b) * h_duct(v). */
-static double kconv_default_w_m2k(double v_ms, double blanking_frac)
+ * stays when the duct's flow is lost, k = h_pump(v) + (1 - x) * h_duct(v),
+ * x the share of the open duct's flow lost (the table's rows). */
+static double kconv_default_w_m2k(double v_ms, double flow_lost_frac)
 {
     const double h_pump = 15.0 + 1.6 * v_ms;
     const double h_duct = 2.4 * v_ms;
-    return h_pump + (1.0 - blanking_frac) * h_duct;
+    return h_pump + (1.0 - flow_lost_frac) * h_duct;
 }
 
 static void kconv_fill_default(double *table)
@@ -129,6 +130,28 @@ static double k_geom_per_m2(double e_disc, double a_disc_m2, double view_factor,
            + (1.0 - e_wheel) / (a_wheel_m2 * e_wheel);
 }
 
+/* Duct flow with the inlet blanked by b, as a share of the open duct's
+ * (paper 000 Figs 12-14: half-blanked cools almost like open).  Ram pressure
+ * drives the air through the taped inlet A_open = (1 - b) A_duct and the vane
+ * passages A_vane in series, dp = mdot^2 / (2 rho) (1/A_open^2 + 1/A_vane^2),
+ * so mdot ~ A_open / sqrt(1 + (A_open / A_vane)^2); ratio = A_duct / A_vane,
+ * 0 = the inlet is the only restriction (flow linear in 1 - b). */
+static double duct_flow_frac(double blanking_frac, double ratio)
+{
+    const double open = 1.0 - blanking_frac;
+    return open * sqrt(1.0 + ratio * ratio) / sqrt(1.0 + open * open * ratio * ratio);
+}
+
+/* k_conv at blanking row b and speed column v: the table's rows are the
+ * duct's flow lost 0, 25, ... 100 %, read at the flow this blanking loses. */
+static double kconv_at_blanking(const double *table, int b, int v, double ratio)
+{
+    const double x = (1.0 - duct_flow_frac((double)(b * WT_KCONV_DB_PCT) / 100.0, ratio)) * (WT_KCONV_NB - 1);
+    const int row = (int)fmin(floor(x), (double)(WT_KCONV_NB - 2));
+    const double f = x - (double)row;
+    return ((1.0 - f) * table[row * WT_KCONV_NV + v]) + (f * table[(row + 1) * WT_KCONV_NV + v]);
+}
+
 /* Conductance of two half-layers in series between node centres, W/K. */
 static double series_g_w_k(double area_m2, double t1_m, double k1, double t2_m, double k2)
 {
@@ -174,6 +197,7 @@ typedef struct {
     double piston_m2, r_m, mu, m_disc, cp, a_disc, k_disc, rho_disc, rub_m2;
     double k_pad, rho_pad, cp_pad, pad_m2, e_disc, view, k_cond;
     const double *kconv_w_m2k;
+    double duct_vane_ratio;
     double cheek_m, surf_m, sensor_m, sensor_tau_s, rad_amb_m2;
     double hub_kg, hub_cp, hub_g, hub_air, hub_rim, duct_frac, mu_per_100k;
 } brake_phys_t;
@@ -186,6 +210,7 @@ typedef struct {
     (ph)->sec##_pad_density_kg_m3[0], (ph)->sec##_pad_cp_j_kgk[0],                 \
     (ph)->sec##_pad_area_cm2[0] * 1e-4, (ph)->sec##_disc_emissivity[0],           \
     (ph)->sec##_view_factor[0], (ph)->sec##_k_cond_w_k[0], (ph)->sec##_kconv_w_m2k, \
+    (ph)->sec##_duct_vane_area_ratio[0],                                          \
     (ph)->sec##_cheek_mm[0] / 1000.0, (ph)->sec##_surf_layer_mm[0] / 1000.0,     \
     (ph)->sec##_sensor_depth_mm[0] / 1000.0, (ph)->sec##_sensor_tau_s[0],         \
     (ph)->sec##_rad_ambient_area_m2[0], (ph)->sec##_hub_mass_kg[0],               \
@@ -216,9 +241,15 @@ static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
     o->eta_disc[axle] = xs_d / (xs_d + xs_p);                                 /* eq 3 */
     double g_conv_max = 0.0;
     for (int i = 0; i < WT_KCONV_NB * WT_KCONV_NV; i++) {
-        const double g = b->kconv_w_m2k[i] * b->a_disc;                       /* eq 7 */
-        o->g_conv_disc[(axle * WT_KCONV_NB * WT_KCONV_NV) + i] = g;
         if (b->kconv_w_m2k[i] < 0.0) { fail(c, brake_key(b, "kconv_w_m2k", k, sizeof k), b->kconv_w_m2k[i], "must be >= 0"); }
+    }
+    const int ratio_ok = (b->duct_vane_ratio >= 0.0 && b->duct_vane_ratio <= 100.0);
+    if (!ratio_ok) { fail(c, brake_key(b, "duct_vane_area_ratio", k, sizeof k), b->duct_vane_ratio, "must be within [0, 100]"); }
+    for (int i = 0; i < WT_KCONV_NB * WT_KCONV_NV; i++) {
+        const double kconv = kconv_at_blanking(b->kconv_w_m2k, i / WT_KCONV_NV, i % WT_KCONV_NV,
+                                               ratio_ok ? b->duct_vane_ratio : 0.0);
+        const double g = kconv * b->a_disc;                                   /* eq 7 */
+        o->g_conv_disc[(axle * WT_KCONV_NB * WT_KCONV_NV) + i] = g;
         g_conv_max = fmax(g_conv_max, g);
     }
     const double sigma_over_kgeom = SIGMA_W_M2K4

@@ -256,7 +256,8 @@ static inline int wt_params_has(const wt_params_t *p, uint32_t effect)
     X(sec, disc_emissivity,    1, 0.60,       0)                                     \
     X(sec, view_factor,        1, 0.35,       0)                                     \
     X(sec, k_cond_w_k,         1, 1.5,        0)  /* disc to rim via bell and hub */ \
-    X(sec, kconv_w_m2k,        WT_KCONV_NB * WT_KCONV_NV, 0.0, 0) /* [blanking][v] */ \
+    X(sec, kconv_w_m2k,        WT_KCONV_NB * WT_KCONV_NV, 0.0, 0) /* [duct flow lost][v] */ \
+    X(sec, duct_vane_area_ratio, 1, 3.0,      0)  /* A_duct / A_vane: blanking -> flow lost */ \
     X(sec, cheek_mm,           1, 12.0,       0)  /* friction ring, face to vanes */ \
     X(sec, surf_layer_mm,      1, 3.0,        0)  /* disc_surface: rubbing layer   */ \
     X(sec, sensor_depth_mm,    1, 0.0,        0)  /* disc_sensor: 0 = on the face  */ \

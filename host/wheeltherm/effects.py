@@ -20,6 +20,7 @@ a plain switch with nothing fitted.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,6 +32,7 @@ AXLES = ("front", "rear")
 KCONV_FIELDS = tuple(f"brake.{a}.kconv_w_m2k" for a in AXLES)
 KCONV_SCALES = tuple(f"brake.{a}.kconv_scale" for a in AXLES)
 BLANKING_DEPTH = "brake.blanking_depth"
+DUCT_VANE_RATIO = "brake.duct_vane_area_ratio"
 KCONV_ROWS = 5  # WT_KCONV_NB: blanking 0, 25, ... 100 %; row 0 is the open duct
 # Bounds of a knob, as factors on its starting value.
 FACTOR_LO, FACTOR_HI = 0.2, 5.0
@@ -69,6 +71,9 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     Knob(KCONV_SCALES[0], KCONV_FIELDS[:1], True, 4.0, 0.25),
     Knob(KCONV_SCALES[1], KCONV_FIELDS[1:], True, 4.0, 0.25),
     Knob(BLANKING_DEPTH, KCONV_FIELDS, True),
+    # A_duct / A_vane, the shape of the duct flow against blanking (docs/MODEL.md D6):
+    # 0.3 is close to linear, 12 keeps the flow until the tape covers ~90 %
+    Knob(DUCT_VANE_RATIO, tuple(f"brake.{a}.duct_vane_area_ratio" for a in AXLES), False, 12.0, 0.3),
     Knob("brake.view_factor_scale", ("brake.front.view_factor", "brake.rear.view_factor"), True),
     Knob("brake.k_cond_scale", ("brake.front.k_cond_w_k", "brake.rear.k_cond_w_k"), True),
     Knob("rim.area_in_m2", ("rim.area_in_m2",), False),
@@ -120,13 +125,20 @@ CALIBRATION_KNOBS: tuple[str, ...] = (
 )
 
 
-def calibration_knobs(phys: Phys) -> list[str]:
+def calibration_knobs(phys: Phys, blanking_pct: Iterable[float] = ()) -> list[str]:
     """CALIBRATION_KNOBS a parameter set can use, plus the coefficients of its
     effects that are on: a knob whose effect is off moves nothing (it would
-    only show as undetermined) and stays out."""
+    only show as undetermined) and stays out.  A session whose fit part runs
+    the duct at two or more blanking levels (``blanking_pct``), one of them
+    part-blanked, also fits the shape of the duct's flow against blanking:
+    the end levels pin the convection scale, the level between the area
+    ratio."""
     effect_of = {k: e for e, k in EFFECT_COEFFICIENT.items() if k}
     on = phys.effects()
     names = [k for k in CALIBRATION_KNOBS if on.get(effect_of.get(k, ""), True)]
+    levels = set(blanking_pct)
+    if len(levels) >= 2 and any(0.0 < b < 100.0 for b in levels) and on.get("blanking_cooling", True):
+        names.append(DUCT_VANE_RATIO)
     for e in CALIBRATED_EFFECTS:
         k = EFFECT_COEFFICIENT.get(e)
         if on.get(e) and k and k not in names:

@@ -245,7 +245,20 @@ static void test_heat_partition(void **state)
     assert_true(fabs(P.eta_disc[0] - P.eta_disc[1]) > 1e-3);  /* the car tells the axles apart */
 }
 
-/* [B] eq 5 (disc gain dt / (m cp)), eq 7 (k_conv * A_disc), eq 9 (k_cond). */
+/* [M] D6: the share of the open duct's flow left at blanking b.  Ram
+ * pressure across the taped inlet and the vane passages in series, equal
+ * discharge coefficients: mdot ~ 1 / sqrt(1/A_open^2 + 1/A_vane^2), with
+ * A_vane = 1 and A_open = (1 - b) * ratio. */
+static double duct_flow_share(double b, double ratio)
+{
+    if (b >= 1.0) { return 0.0; }
+    if (ratio == 0.0) { return 1.0 - b; }
+    const double a_open = (1.0 - b) * ratio, a_full = ratio;
+    return (1.0 / sqrt(1.0 / (a_open * a_open) + 1.0)) / (1.0 / sqrt(1.0 / (a_full * a_full) + 1.0));
+}
+
+/* [B] eq 5 (disc gain dt / (m cp)), eq 7 (k_conv * A_disc), eq 9 (k_cond);
+ * [M] D6: blanking row b of the table read at the duct flow it loses. */
 static void test_disc_node(void **state)
 {
     (void)state;
@@ -256,10 +269,19 @@ static void test_disc_node(void **state)
         snprintf(name, sizeof name, "%s.kconv_w_m2k", a == 0 ? "brake_front" : "brake_rear");
         const toml_kv_t *k = find(name);
         assert_int_equal(k->n, WT_KCONV_NB * WT_KCONV_NV);
-        for (int i = 0; i < k->n; i++) {
-            close_rel("g_conv_disc", P.g_conv_disc[a * WT_KCONV_NB * WT_KCONV_NV + i],
-                      k->v[i] * TB(a, "disc_area_m2"));
+        const double ratio = TB(a, "duct_vane_area_ratio");
+        for (int row = 0; row < WT_KCONV_NB; row++) {
+            const double lost = 1.0 - duct_flow_share(0.25 * row, ratio);  /* rows at 0, 25, ... 100 % */
+            const int j = lost >= 1.0 ? WT_KCONV_NB - 2 : (int)(lost * 4.0);
+            const double f = lost * 4.0 - j;
+            for (int v = 0; v < WT_KCONV_NV; v++) {
+                const double kconv = (1.0 - f) * k->v[j * WT_KCONV_NV + v] + f * k->v[(j + 1) * WT_KCONV_NV + v];
+                close_rel("g_conv_disc", P.g_conv_disc[(a * WT_KCONV_NB + row) * WT_KCONV_NV + v],
+                          kconv * TB(a, "disc_area_m2"));
+            }
         }
+        /* open and closed rows are the table's; half-blanked keeps more flow than half */
+        assert_true(duct_flow_share(0.5, ratio) > 0.7);
     }
 }
 

@@ -100,13 +100,39 @@ def _num(v: float, q: str) -> str:
 UNITS = {"pTyre": "mbar", "TTyreGas": "°C", "TLiner": "°C", "TDisc": "°C"}
 
 
+def _save_png(fig: Figure, path: Path, overwrite: bool) -> None:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    write_atomic(path, buf.getvalue(), overwrite)
+
+
+def _corner_figure(res: Residuals, quantity: str, row_height_in: float
+                   ) -> tuple[Figure, list[str], list, float]:
+    """One residual axis per corner of a quantity, time shared; the factor to its unit."""
+    names = [quantity + c for c in CORNERS if quantity + c in res.err]
+    fig = Figure(figsize=(11, row_height_in * len(names) + 0.8), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = list(fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0])
+    return fig, names, axes, (1000.0 if quantity == "pTyre" else 1.0)
+
+
+def _finish_corner_figure(fig: Figure, axes: list, names: list[str], quantity: str, t_split: float,
+                          legend_cols: int, title: str, path: Path, overwrite: bool) -> None:
+    """Held-out split, zero line, labels and legend on every corner's axis; written as PNG."""
+    for ax, name in zip(axes, names):
+        ax.axvline(t_split, color="black", ls="--", lw=1)
+        ax.axhline(0, color="black", lw=0.5)
+        ax.set_ylabel(f"{name}\n[{UNITS[quantity]}]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper left", fontsize=7, ncol=legend_cols)
+    axes[-1].set_xlabel("time [s]  (dashed: start of the held-out part)")
+    fig.suptitle(title)
+    _save_png(fig, path, overwrite)
+
+
 def plot_residuals(before: Residuals, after: Residuals, quantity: str, t_split: float,
                    windows: list[tuple[float, float, str]], path: Path, overwrite: bool) -> None:
-    names = [quantity + c for c in CORNERS if quantity + c in before.err]
-    fig = Figure(figsize=(11, 2.2 * len(names) + 0.8), layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
-    k = 1000.0 if quantity == "pTyre" else 1.0
+    fig, names, axes, k = _corner_figure(before, quantity, 2.2)
     braking = before.phase == "braking"
     for ax, name in zip(axes, names):
         lo, hi = np.nanmin(before.err[name] * k), np.nanmax(before.err[name] * k)
@@ -116,19 +142,12 @@ def plot_residuals(before: Residuals, after: Residuals, quantity: str, t_split: 
                         alpha=0.15, lw=0, label="standstill")
         ax.plot(before.time, before.err[name] * k, lw=0.8, color="tab:orange", label="before")
         ax.plot(after.time, after.err[name] * k, lw=0.8, color="tab:blue", label="after")
-        ax.axvline(t_split, color="black", ls="--", lw=1)
         for a, _, n in windows:
             if n == name:
                 ax.axvspan(a, a + 60.0, color="tab:purple", alpha=0.12, lw=0, label="largest gap")
-        ax.axhline(0, color="black", lw=0.5)
-        ax.set_ylabel(f"{name}\n[{UNITS[quantity]}]")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper left", fontsize=7, ncol=5)
-    axes[-1].set_xlabel("time [s]  (dashed: start of the held-out part)")
-    fig.suptitle(f"{quantity}: prediction - measurement, calibrated start vs diagnosed model")
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    write_atomic(path, buf.getvalue(), overwrite)
+    _finish_corner_figure(fig, axes, names, quantity, t_split, 5,
+                          f"{quantity}: prediction - measurement, calibrated start vs diagnosed model",
+                          path, overwrite)
 
 
 def plot_phases(loc_before: dict, loc_after: dict, path: Path, overwrite: bool) -> None:
@@ -147,20 +166,14 @@ def plot_phases(loc_before: dict, loc_after: dict, path: Path, overwrite: bool) 
         ax.set_title(f"{q} RMSE [{UNITS[q]}]", fontsize=9)
     axes[0].legend(fontsize=7)
     fig.suptitle("held-out residual RMSE by driving phase")
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    write_atomic(path, buf.getvalue(), overwrite)
+    _save_png(fig, path, overwrite)
 
 
 def plot_unexplained(res: Residuals, gaps: list[Unexplained], quantity: str, t_split: float,
                      path: Path, overwrite: bool) -> None:
     """The diagnosed model's residual of one quantity, per corner, against the
     band of UNEXPLAINED_FACTOR x the sensor's noise."""
-    names = [quantity + c for c in CORNERS if quantity + c in res.err]
-    fig = Figure(figsize=(11, 2.0 * len(names) + 0.8), layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
-    k = 1000.0 if quantity == "pTyre" else 1.0
+    fig, names, axes, k = _corner_figure(res, quantity, 2.0)
     sigma = gaps[0].noise * k
     where = ", ".join(g.where for g in gaps)
     for ax, name in zip(axes, names):
@@ -171,16 +184,8 @@ def plot_unexplained(res: Residuals, gaps: list[Unexplained], quantity: str, t_s
         ax.plot(res.time, e, lw=0.8, color="tab:blue", label="diagnosed model")
         ax.axhspan(-UNEXPLAINED_FACTOR * sigma, UNEXPLAINED_FACTOR * sigma, color="tab:green",
                    alpha=0.2, lw=0, label=f"±{UNEXPLAINED_FACTOR:g} x sensor noise")
-        ax.axvline(t_split, color="black", ls="--", lw=1)
-        ax.axhline(0, color="black", lw=0.5)
-        ax.set_ylabel(f"{name}\n[{UNITS[quantity]}]")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper left", fontsize=7, ncol=3)
-    axes[-1].set_xlabel("time [s]  (dashed: start of the held-out part)")
-    fig.suptitle(f"{quantity}: what the model does not explain ({where})")
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    write_atomic(path, buf.getvalue(), overwrite)
+    _finish_corner_figure(fig, axes, names, quantity, t_split, 3,
+                          f"{quantity}: what the model does not explain ({where})", path, overwrite)
 
 
 def find_gaps(session: Session, problem: Problem, d: Diagnosis

@@ -154,10 +154,21 @@ def _run_candidates(problem: Problem, start: Phys, current: FitResult, knobs: li
     return out
 
 
+def fit_blanking_levels(problem: Problem) -> set[float]:
+    """The blanking levels (to 5 %) either axle ran on in the fit part, pits included."""
+    levels: set[float] = set()
+    for corner in ("FL", "RL"):
+        name = f"blanking{corner}"
+        if name in problem.session:
+            b = np.asarray(problem.session[name][:problem.n_fit], dtype=float)
+            levels.update(float(x) for x in 5.0 * np.unique(np.round(b[np.isfinite(b)] / 5.0)))
+    return levels
+
+
 def diagnose(problem: Problem, start: Phys, *, workers: int = 2) -> Diagnosis:
     problem.normalise_by(start)
     default_eval = problem.evaluate(start)
-    knobs = fx.calibration_knobs(start)
+    knobs = fx.calibration_knobs(start, fit_blanking_levels(problem))
     t0 = time.perf_counter()
     current = problem.fit(start, knobs, max_nfev=BASE_NFEV)
     log.info("base calibration (%s): %s in %.1f s", ", ".join(knobs),
