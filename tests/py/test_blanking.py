@@ -176,19 +176,22 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
 
 # Known misses, kept as tests that must start passing (strict xfail: a pass
 # fails the run, so the marker goes when the calibration is fixed).  Measured
-# on this plan with the model calibrated by diagnose on the 10-minute session:
-# the truth's disc and pressure respond to blanking about half as much as the
-# calibrated model's (front disc peak 0 -> 100 %: truth ~+205 °C, model
-# ~+375 °C; hot pressure ~+0.11 bar against ~+0.34 bar), and the model's
-# liner runs ~20 °C below the truth's IR liner.  The planner picks 70 % for
-# the truth's 50 (front, disc), 90 for 60 (rear, disc), 60 for 30 (front,
-# disc), and "no blanking can" where the truth's optimum is 40 (front,
-# pressure: the liner binds) and 50 (rear, pressure).  A blanking-shape knob
-# on the k_conv table fitted on a 20-minute four-level session went to its
-# bound on the wrong side: the miss is in the disc's structure and the
-# calibration (issue 7), not in the table's shape alone.
+# on this plan with the model calibrated by diagnose on the 10-minute session.
+# Before the blanking law of docs/MODEL.md D6 (k_conv linear in blanking) the
+# model's response to blanking was about twice the truth's (front disc peak
+# 0 -> 100 %: model ~+375 °C, truth ~+205 °C; hot pressure ~+0.34 bar against
+# ~+0.11 bar).  With D6 and its duct/vane area ratio fitted by diagnose (the
+# session runs 100, 50 and 0 %; the ratio goes to 0.6, close to linear in
+# flow) the response matches: front peak disc 759 -> 973 °C (+214) against
+# the truth's 814 -> 1022 (+208), hot pressure 2.025 -> 2.111 bar (+0.086)
+# against 2.088 -> 2.195 (+0.107).  What still fails is the level on the other
+# day (air 31 °C, track 47 °C): the model's hot pressure is ~60 mbar and its
+# peak disc ~55 °C below the truth's at every level, so the pressure band
+# binds ("hot pressure in band needs 90-100 %") in all five cases.  That is
+# the tyre's heat balance off the calibration day (issue 7: held-out gas runs
+# 1.5-3 °C cold), not the duct.
 CALIBRATION_MISS = pytest.mark.xfail(
-    strict=True, reason="diagnose's calibration does not fit the duct's blanking response (see above)")
+    strict=True, reason="the calibrated model's hot pressure on another day is ~60 mbar low (see above)")
 
 
 @pytest.mark.parametrize("axle,at,bound", [
