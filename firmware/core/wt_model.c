@@ -325,10 +325,22 @@ static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inpu
     }
 }
 
+/* MODEL.md T2: the cavity grows with pressure, V = V0 (1 + c (p - p_cold)), so
+ * p V/V0 = p + c p (p - p_cold) is what the ideal gas fixes; this is the growth
+ * term c p (p - p_cold), kPa, at absolute pressure p_abs_kpa. */
+static wt_x_t cavity_growth_kpa(const wt_params_t *p, wt_x_t p_abs_kpa)
+{
+    const wt_x_t above_cold = wt_sub(p_abs_kpa, wt_add(p->p_nom_kpa[0], p->p_atm_kpa[0]));
+    return wt_mul(above_cold, wt_ratio_mul(p_abs_kpa, p->cavity_growth_per_kpa[0]));
+}
+
 static wt_x_t gauge_pressure_kpa(const wt_params_t *p, const wt_corner_state_t *s)
 {
-    /* ideal gas at constant volume: p_abs = T_gas * (p_abs0 / T_gas0) */
-    return wt_sub(wt_ratio_mul(wt_tk_to_x(s->t_node[WT_NODE_GAS]), s->p_abs_per_k), p->p_atm_kpa[0]);
+    /* ideal gas: p_abs V/V0 = T_gas * (p_abs0 V0/V0 / T_gas0); with T2 the
+     * pressure solves p + g(p) = pv, two fixed-point steps (error ~ c^3) */
+    const wt_x_t pv = wt_ratio_mul(wt_tk_to_x(s->t_node[WT_NODE_GAS]), s->p_abs_per_k);
+    const wt_x_t p_abs = wt_sub(pv, cavity_growth_kpa(p, wt_sub(pv, cavity_growth_kpa(p, pv))));
+    return wt_sub(p_abs, p->p_atm_kpa[0]);
 }
 
 static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const wt_x_t *v_wheel,
@@ -385,7 +397,8 @@ void wt_model_start_corner(wt_model_t *m, int corner, wt_x_t t_gas_k, wt_x_t p_g
     s->t_node[WT_NODE_DISC_SURF] = wt_tk_from_x(t_air_k);
     s->t_node[WT_NODE_DISC_SENSOR] = wt_tk_from_x(t_air_k);
     s->t_node[WT_NODE_HUB] = wt_tk_from_x(t_air_k);
-    s->p_abs_per_k = wt_ratio_div(wt_add(p_gauge_kpa, m->params->p_atm_kpa[0]), t_gas_k);
+    const wt_x_t p_abs0 = wt_add(p_gauge_kpa, m->params->p_atm_kpa[0]);
+    s->p_abs_per_k = wt_ratio_div(wt_add(p_abs0, cavity_growth_kpa(m->params, p_abs0)), t_gas_k);
     memset(&s->loads, 0, sizeof s->loads);
     s->started = 1u;
 }

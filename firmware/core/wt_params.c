@@ -441,6 +441,10 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
     o->p_cold_kpa[0] = ph->tyre_cold_pressure_bar[0] * 100.0;
     o->t_cold_k[0] = t_cold_k;
     o->p_nom_kpa[0] = ph->tyre_cold_pressure_bar[0] * 100.0;
+    /* T2: the carcass grows with pressure, V = V0 (1 + c (p - p_cold)) */
+    const double growth = ph->tyre_cavity_growth_per_bar[0];
+    if (!(growth >= 0.0 && growth <= 0.1)) { fail(&c, "tyre.cavity_growth_per_bar", growth, "must be within [0, 0.1]"); }
+    o->cavity_growth_per_kpa[0] = growth / 100.0;
     o->sel_p_sens_per_kpa[0] = ph->tyre_sel_p_sens_per_bar[0] / 100.0;
 
     /* SEL split (paper 002 eqs 5-6, and "a large fraction of SEL is dissipated

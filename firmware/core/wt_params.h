@@ -141,6 +141,7 @@ enum wt_kind { WT_KIND_X = 0, WT_KIND_GAIN = 1, WT_KIND_RATIO = 2, WT_KIND_FLAGS
     X(patch_p_sens_per_kpa, WT_KIND_X, 1)       /* -d ln(L_patch) / d p           */ \
     X(pad_mu_per_100k,    WT_KIND_X, WT_AXLES)  /* pad_mu_temperature: d(mu/mu0) per 100 K */ \
     X(p_atm_kpa,          WT_KIND_X, 1)                                              \
+    X(cavity_growth_per_kpa, WT_KIND_RATIO, 1) /* relative cavity volume growth (MODEL.md T2) */ \
     X(p_cold_kpa,         WT_KIND_X, 1)         /* gauge, fallback reference      */ \
     X(t_cold_k,           WT_KIND_X, 1)
 
@@ -226,6 +227,7 @@ static inline int wt_params_has(const wt_params_t *p, uint32_t effect)
     X(tyre, exhaust_temp_c,            1, 300.0,  0)                                 \
     X(tyre, tpms_tau_s,                1, 15.0,   0)                                 \
     X(tyre, gas_cv_j_kgk,              1, 718.0,  0)                                 \
+    X(tyre, cavity_growth_per_bar,     1, 0.0,    0)  /* T2: V = V0 (1 + c (p - p_cold)); 0 rigid */ \
     X(tyre, patch_load_exp,            1, 0.8,    0)  /* contact_patch: L ~ Fz^e  */ \
     X(tyre, patch_pressure_exp,        1, 0.6,    0)  /* ... ~ (p / p_nom)^-e     */ \
     X(rim, mass_kg,                    1, 9.0,    0)                                 \

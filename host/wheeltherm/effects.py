@@ -83,6 +83,8 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     Knob("tyre.exhaust_h_w_m2k", ("tyre.exhaust_h_w_m2k",), False),
     Knob("tyre.sel_to_side", ("tyre.sel_to_side",), False, 1.0),
     Knob("tyre.tpms_tau_s", ("tyre.tpms_tau_s",), False),
+    # the carcass's growth with pressure (MODEL.md T2): TPMS pressure against TPMS temperature pins it
+    Knob("tyre.cavity_growth_per_bar", ("tyre.cavity_growth_per_bar",), False, 0.05, 0.001),
 )}
 
 EFFECT_COEFFICIENT: dict[str, str | None] = {
@@ -121,7 +123,7 @@ CALIBRATION_KNOBS: tuple[str, ...] = (
     "brake.front.disc_mass_kg", "brake.rear.disc_mass_kg",
     "brake.front.pad_mu", "brake.rear.pad_mu", *KCONV_SCALES,
     "brake.view_factor_scale", "brake.k_cond_scale",
-    "tyre.h_in_scale", "tyre.h_out_scale", "tyre.sel_coeff",
+    "tyre.h_in_scale", "tyre.h_out_scale", "tyre.sel_coeff", "tyre.cavity_growth_per_bar",
 )
 
 

@@ -104,6 +104,7 @@ static const bad_row_t rows[] = {
     { "brake_rear.disc_emissivity", 0, 1.2, NULL, 0, "brake.rear.disc_emissivity", 1.2, FRAC },
     { "brake_front.view_factor", 0, -0.2, NULL, 0, "brake.front.view_factor", -0.2, FRAC },
     { "brake_rear.kconv_w_m2k", 7, -5.0, NULL, 0, "brake.rear.kconv_w_m2k", -5.0, "must be >= 0" },
+    { "tyre.cavity_growth_per_bar", 0, -0.01, NULL, 0, "tyre.cavity_growth_per_bar", -0.01, "must be within [0, 0.1]" },
     /* D6: the duct/vane area ratio that maps blanking to the duct flow lost */
     { "brake_front.duct_vane_area_ratio", 0, -0.5, NULL, 0, "brake.front.duct_vane_area_ratio", -0.5,
       "must be within [0, 100]" },

@@ -440,6 +440,8 @@ static void test_gas(void **state)
     close_rel("p_cold_kpa", P.p_cold_kpa[0], p_cold_bar * 100.0);
     close_rel("p_nom_kpa", P.p_nom_kpa[0], p_cold_bar * 100.0);
     close_rel("t_cold_k", P.t_cold_k[0], t_cold_k);
+    /* [M] T2: V = V0 (1 + c (p - p_cold)), c given per bar, held per kPa */
+    close_rel("cavity_growth_per_kpa", P.cavity_growth_per_kpa[0], T("tyre.cavity_growth_per_bar") / 100.0);
     /* TPMS body: first-order lag of tau = C / G */
     close_rel("gain_tpms", P.gain_tpms[0], DT / (T("tyre.tpms_tau_s") * P.g_tpms[0]));
 }
@@ -557,7 +559,7 @@ static void test_every_field_named(void **state)
     int kind, count;
     size_t off;
     while (wt_param_info(n, &name, &kind, &count, &off) == 0) { n++; }
-    assert_int_equal(n, 73);  /* a new compiled field needs a hand check here */
+    assert_int_equal(n, 74);  /* a new compiled field needs a hand check here */
 }
 
 int main(void)
