@@ -94,6 +94,7 @@ def fidelity(seeds: list[int], blind: bool) -> dict:
         held = _by_quantity(fit.evaluation.rmse_test)
         figures[f"seed{seed}_heldout"] = held
         figures[f"seed{seed}_undetermined"] = ",".join(fit.undetermined)
+        log.info("held-out seed%d: %s (undetermined: %s)", seed, held, figures[f"seed{seed}_undetermined"])
         for q, v in held.items():
             worst[q] = max(worst.get(q, 0.0), v)
     for q, target in TARGETS.items():
