@@ -337,9 +337,11 @@ static wt_x_t cavity_growth_kpa(const wt_params_t *p, wt_x_t p_abs_kpa)
 static wt_x_t gauge_pressure_kpa(const wt_params_t *p, const wt_corner_state_t *s)
 {
     /* ideal gas: p_abs V/V0 = T_gas * (p_abs0 V0/V0 / T_gas0); with T2 the
-     * pressure solves p + g(p) = pv, two fixed-point steps (error ~ c^3) */
+     * pressure solves p + g(p) = pv: two fixed-point steps from pv (error
+     * ~ (c (2p - p_cold))^2 g, below 0.1 mbar) */
     const wt_x_t pv = wt_ratio_mul(wt_tk_to_x(s->t_node[WT_NODE_GAS]), s->p_abs_per_k);
-    const wt_x_t p_abs = wt_sub(pv, cavity_growth_kpa(p, wt_sub(pv, cavity_growth_kpa(p, pv))));
+    wt_x_t p_abs = pv;
+    for (int step = 0; step < 2; step++) { p_abs = wt_sub(pv, cavity_growth_kpa(p, p_abs)); }
     return wt_sub(p_abs, p->p_atm_kpa[0]);
 }
 

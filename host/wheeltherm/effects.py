@@ -45,6 +45,7 @@ class Knob:
     scale: bool               # True: multiplies the fields, starts at 1
     hi_abs: float | None = None  # physical upper bound of the value
     lo_abs: float | None = None  # physical lower bound of the value
+    start_if_zero: float | None = None  # a value knob's start where the parameter set has it at 0 (off)
 
 
 # Physical bounds (notes/physics-parameters.md): cavity convection 10-60
@@ -84,7 +85,8 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     Knob("tyre.sel_to_side", ("tyre.sel_to_side",), False, 1.0),
     Knob("tyre.tpms_tau_s", ("tyre.tpms_tau_s",), False),
     # the carcass's growth with pressure (MODEL.md T2): TPMS pressure against TPMS temperature pins it
-    Knob("tyre.cavity_growth_per_bar", ("tyre.cavity_growth_per_bar",), False, 0.05, 0.001),
+    # (0 in data/params.toml, the papers' rigid cavity; fitted from ~1 %/bar, est.)
+    Knob("tyre.cavity_growth_per_bar", ("tyre.cavity_growth_per_bar",), False, 0.05, 0.001, 0.01),
 )}
 
 EFFECT_COEFFICIENT: dict[str, str | None] = {
@@ -166,7 +168,7 @@ class KnobSpace:
     def __init__(self, start: Phys, names: list[str]) -> None:
         self.start = start
         self.names = list(names)
-        self.x0 = np.array([1.0 if KNOBS[n].scale else float(start[KNOBS[n].fields[0]])
+        self.x0 = np.array([1.0 if KNOBS[n].scale else self._start_value(start, KNOBS[n])
                             for n in self.names])
         lo = np.full(len(self.names), math.log(FACTOR_LO))
         hi = np.full(len(self.names), math.log(FACTOR_HI))
@@ -182,6 +184,11 @@ class KnobSpace:
                 # but keeps the start's side reachable
                 lo[i], hi[i] = min(lo[i], 0.0), max(hi[i], 0.0)
         self.lo, self.hi = lo, hi
+
+    @staticmethod
+    def _start_value(start: Phys, knob: Knob) -> float:
+        v = float(start[knob.fields[0]])
+        return knob.start_if_zero if v == 0.0 and knob.start_if_zero is not None else v
 
     def _hi_abs(self, knob: Knob) -> float | None:
         if knob.name == "tyre.sel_to_side":
