@@ -20,6 +20,7 @@ a plain switch with nothing fitted.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,6 +32,7 @@ AXLES = ("front", "rear")
 KCONV_FIELDS = tuple(f"brake.{a}.kconv_w_m2k" for a in AXLES)
 KCONV_SCALES = tuple(f"brake.{a}.kconv_scale" for a in AXLES)
 BLANKING_DEPTH = "brake.blanking_depth"
+DUCT_VANE_RATIO = "brake.duct_vane_area_ratio"
 KCONV_ROWS = 5  # WT_KCONV_NB: blanking 0, 25, ... 100 %; row 0 is the open duct
 # Bounds of a knob, as factors on its starting value.
 FACTOR_LO, FACTOR_HI = 0.2, 5.0
@@ -43,6 +45,7 @@ class Knob:
     scale: bool               # True: multiplies the fields, starts at 1
     hi_abs: float | None = None  # physical upper bound of the value
     lo_abs: float | None = None  # physical lower bound of the value
+    start_if_zero: float | None = None  # a value knob's start where the parameter set has it at 0 (off)
 
 
 # Physical bounds (notes/physics-parameters.md): cavity convection 10-60
@@ -69,6 +72,9 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     Knob(KCONV_SCALES[0], KCONV_FIELDS[:1], True, 4.0, 0.25),
     Knob(KCONV_SCALES[1], KCONV_FIELDS[1:], True, 4.0, 0.25),
     Knob(BLANKING_DEPTH, KCONV_FIELDS, True),
+    # A_duct / A_vane, the shape of the duct flow against blanking (docs/MODEL.md D6):
+    # 0.3 is close to linear, 12 keeps the flow until the tape covers ~90 %
+    Knob(DUCT_VANE_RATIO, tuple(f"brake.{a}.duct_vane_area_ratio" for a in AXLES), False, 12.0, 0.3),
     Knob("brake.view_factor_scale", ("brake.front.view_factor", "brake.rear.view_factor"), True),
     Knob("brake.k_cond_scale", ("brake.front.k_cond_w_k", "brake.rear.k_cond_w_k"), True),
     Knob("rim.area_in_m2", ("rim.area_in_m2",), False),
@@ -78,6 +84,9 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     Knob("tyre.exhaust_h_w_m2k", ("tyre.exhaust_h_w_m2k",), False),
     Knob("tyre.sel_to_side", ("tyre.sel_to_side",), False, 1.0),
     Knob("tyre.tpms_tau_s", ("tyre.tpms_tau_s",), False),
+    # the carcass's growth with pressure (MODEL.md T2): TPMS pressure against TPMS temperature pins it
+    # (0 in data/params.toml, the papers' rigid cavity; fitted from ~1 %/bar, est.)
+    Knob("tyre.cavity_growth_per_bar", ("tyre.cavity_growth_per_bar",), False, 0.05, 0.001, 0.01),
 )}
 
 EFFECT_COEFFICIENT: dict[str, str | None] = {
@@ -116,17 +125,24 @@ CALIBRATION_KNOBS: tuple[str, ...] = (
     "brake.front.disc_mass_kg", "brake.rear.disc_mass_kg",
     "brake.front.pad_mu", "brake.rear.pad_mu", *KCONV_SCALES,
     "brake.view_factor_scale", "brake.k_cond_scale",
-    "tyre.h_in_scale", "tyre.h_out_scale", "tyre.sel_coeff",
+    "tyre.h_in_scale", "tyre.h_out_scale", "tyre.sel_coeff", "tyre.cavity_growth_per_bar",
 )
 
 
-def calibration_knobs(phys: Phys) -> list[str]:
+def calibration_knobs(phys: Phys, blanking_pct: Iterable[float] = ()) -> list[str]:
     """CALIBRATION_KNOBS a parameter set can use, plus the coefficients of its
     effects that are on: a knob whose effect is off moves nothing (it would
-    only show as undetermined) and stays out."""
+    only show as undetermined) and stays out.  A session whose fit part runs
+    the duct at two or more blanking levels (``blanking_pct``), one of them
+    part-blanked, also fits the shape of the duct's flow against blanking:
+    the end levels pin the convection scale, the level between the area
+    ratio."""
     effect_of = {k: e for e, k in EFFECT_COEFFICIENT.items() if k}
     on = phys.effects()
     names = [k for k in CALIBRATION_KNOBS if on.get(effect_of.get(k, ""), True)]
+    levels = set(blanking_pct)
+    if len(levels) >= 2 and any(0.0 < b < 100.0 for b in levels) and on.get("blanking_cooling", True):
+        names.append(DUCT_VANE_RATIO)
     for e in CALIBRATED_EFFECTS:
         k = EFFECT_COEFFICIENT.get(e)
         if on.get(e) and k and k not in names:
@@ -152,7 +168,7 @@ class KnobSpace:
     def __init__(self, start: Phys, names: list[str]) -> None:
         self.start = start
         self.names = list(names)
-        self.x0 = np.array([1.0 if KNOBS[n].scale else float(start[KNOBS[n].fields[0]])
+        self.x0 = np.array([1.0 if KNOBS[n].scale else self._start_value(start, KNOBS[n])
                             for n in self.names])
         lo = np.full(len(self.names), math.log(FACTOR_LO))
         hi = np.full(len(self.names), math.log(FACTOR_HI))
@@ -168,6 +184,11 @@ class KnobSpace:
                 # but keeps the start's side reachable
                 lo[i], hi[i] = min(lo[i], 0.0), max(hi[i], 0.0)
         self.lo, self.hi = lo, hi
+
+    @staticmethod
+    def _start_value(start: Phys, knob: Knob) -> float:
+        v = float(start[knob.fields[0]])
+        return knob.start_if_zero if v == 0.0 and knob.start_if_zero is not None else v
 
     def _hi_abs(self, knob: Knob) -> float | None:
         if knob.name == "tyre.sel_to_side":
