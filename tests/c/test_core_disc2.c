@@ -122,6 +122,31 @@ static void test_convection_split(void **state)
     assert_step(WT_FL, WT_NODE_DISC, 400.0, (1.0 - F_FACE) * g * -100.0 * DT_S / C_CORE_F);
 }
 
+/* The k_conv cache ([B] eq 7's blanking step, redone only when blanking or the
+ * air-speed segment moves) follows the car down into the lowest segment: a
+ * model whose cache is thrown away before every tick ends bit-identical. */
+static void test_kconv_cache_follows_the_speed_band(void **state)
+{
+    static wt_model_t fresh;
+    (void)state;
+    P = base;
+    start(300.0);
+    set_node(WT_FL, WT_NODE_DISC, 700.0);
+    set_node(WT_FL, WT_NODE_DISC_SURF, 720.0);
+    for (int c = 0; c < WT_CORNERS; c++) { IN.omega_rad_s[c] = dx(35.0 / R_TYRE_M); }   /* segment 3 */
+    for (int k = 0; k < 50; k++) { wt_model_step(&M, &IN); }
+    fresh = M;
+    for (int c = 0; c < WT_CORNERS; c++) { IN.omega_rad_s[c] = dx(4.0 / R_TYRE_M); }    /* segment 0 */
+    for (int k = 0; k < 200; k++) {
+        for (int c = 0; c < WT_CORNERS; c++) { fresh.corner[c].kconv.valid = 0u; }
+        wt_model_step(&M, &IN);
+        wt_model_step(&fresh, &IN);
+    }
+    assert_true(xd(M.v_x_ms) < (double)WT_KCONV_DV_MS);
+    assert_true(M.corner[WT_FL].t_node[WT_NODE_DISC] == fresh.corner[WT_FL].t_node[WT_NODE_DISC]);
+    assert_true(M.corner[WT_FL].t_node[WT_NODE_DISC_SURF] == fresh.corner[WT_FL].t_node[WT_NODE_DISC_SURF]);
+}
+
 /* Constant heat into the layer, convection from the core only: closed form
  * T_core = T_air + Q / G_conv, T_surf = T_core + Q / G_sc. */
 static void test_steady_two_node_disc(void **state)
@@ -363,6 +388,7 @@ int main(void)
         cmocka_unit_test(test_surface_layer_takes_friction_heat),
         cmocka_unit_test(test_surface_to_core_conduction),
         cmocka_unit_test(test_convection_split),
+        cmocka_unit_test(test_kconv_cache_follows_the_speed_band),
         cmocka_unit_test(test_steady_two_node_disc),
         cmocka_unit_test(test_disc_sensor_lag),
         cmocka_unit_test(test_radiation_to_ambient),
