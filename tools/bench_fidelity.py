@@ -16,7 +16,6 @@ these are the numbers a calibration has to beat.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import logging
 import sys
@@ -37,12 +36,11 @@ PRED = {"TDisc": "TDiscPred", "TLiner": "TLinerPred", "TTyreGas": "TGasPred", "p
 
 
 def _generator():
-    spec = importlib.util.spec_from_file_location("gen_session", REPO / "tools" / "gen_session.py")
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["gen_session"] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    """tools/gen_session.py, beside this script."""
+    sys.path.insert(0, str(REPO / "tools"))
+    import gen_session
+
+    return gen_session
 
 
 def score(session, truth_out: np.ndarray, wtruth, phys) -> dict[str, float]:

@@ -90,13 +90,9 @@ static int wheels_plausible(const wt_app_t *app, const int32_t raw[WT_CORNERS], 
     const wt_params_t *p = app->params;
     const int axle = (p->driven_axle[0] == 0u) ? 1 : 0;
     const int l = 2 * axle, r = l + 1;
-    wt_raw_inputs_t brake = app->raw;
     wt_model_inputs_t in;
-    int i;
-    for (i = 0; i < WT_AXLES; i++) {
-        if (!app->rx[WT_IN_BRAKE_F + i].received) { brake.p_brake[i] = 0; }
-    }
-    (void)wt_inputs_to_model(&brake, &in);
+    /* a brake never received reads 0 bar: wt_app_init zeroes app->raw */
+    (void)wt_inputs_to_model(&app->raw, &in);
     if ((in.p_brake_bar[0] > BRAKING_BAR) || (in.p_brake_bar[1] > BRAKING_BAR) || na[l] || na[r]) { return 1; }
     {
         const wt_x_t v_l = wheel_speed_ms(p, raw[l]);

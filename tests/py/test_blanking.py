@@ -13,7 +13,6 @@ steps) to keep the run time down.
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import sys
 from pathlib import Path
@@ -26,6 +25,7 @@ from wheeltherm import cli
 from wheeltherm.core import C_TO_K, Model
 from wheeltherm.params import load_phys
 from wheeltherm.session import CORNERS, Session, write_session
+from gen_module import gen_session as _load_generator
 
 ROOT = Path(__file__).resolve().parents[2]
 CAR = ROOT / "data" / "car.toml"
@@ -38,15 +38,6 @@ CAL_BLANKING = [100.0, 50.0, 0.0]
 STEP = 10.0
 PLAN_LAPS = 10
 DAY_AIR_C, DAY_TRACK_C = 31.0, 47.0     # the calibration session's air is 20-25 degC
-
-
-def _load_generator():
-    spec = importlib.util.spec_from_file_location("gen_session", ROOT / "tools" / "gen_session.py")
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["gen_session"] = mod
-    spec.loader.exec_module(mod)
-    return mod
 
 
 gen = _load_generator()

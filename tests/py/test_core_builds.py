@@ -12,7 +12,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -23,18 +22,11 @@ import pytest
 from wheeltherm.core import CORNERS, Model, library
 from wheeltherm.errors import WheelthermError
 from wheeltherm.params import load_phys, schema
+from gen_module import gen_session as _gen_module
 
 ROOT = Path(__file__).resolve().parents[2]
 CAR = ROOT / "data" / "car.toml"
 PARAMS = ROOT / "data" / "params.toml"
-
-
-def _gen_module():
-    spec = importlib.util.spec_from_file_location("gen_session", ROOT / "tools" / "gen_session.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["gen_session"] = mod
-    spec.loader.exec_module(mod)
-    return mod
 
 
 @pytest.fixture(scope="module")

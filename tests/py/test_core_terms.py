@@ -6,8 +6,6 @@ changes nothing would pass the first check)."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +13,7 @@ import pytest
 
 from wheeltherm.core import CORNERS, Model
 from wheeltherm.params import load_phys
+from gen_module import gen_session as _gen
 
 ROOT = Path(__file__).resolve().parents[2]
 CAR = ROOT / "data" / "car.toml"
@@ -27,14 +26,6 @@ OUTPUTS = ("TLinerPred", "pTyrePred", "TGasPred", "TDiscPred", "TRimPred", "TBul
 # 1.5-3x that, within the issue's 0.05 degC liner and 0.5 mbar
 LIMIT = {"pTyrePred": 0.1e-3, "TDiscPred": 0.15}
 LIMIT_DEFAULT = 0.03
-
-
-def _gen():
-    spec = importlib.util.spec_from_file_location("gen_session", ROOT / "tools" / "gen_session.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["gen_session"] = mod
-    spec.loader.exec_module(mod)
-    return mod
 
 
 @pytest.fixture(scope="module")

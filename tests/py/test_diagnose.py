@@ -17,7 +17,6 @@ Cases that a tool echoing ``--without`` would fail (issue 13 item 4):
 from __future__ import annotations
 
 import contextlib
-import importlib.util
 import io
 import json
 import math
@@ -37,6 +36,7 @@ from wheeltherm.logio import load_dbc, session_to_frames, write_log
 from wheeltherm.params import load_phys
 from wheeltherm.replay import ECU_PATH, Source
 from wheeltherm.session import Session, read_session, write_session
+from gen_module import gen_session as _load_generator
 
 ROOT = Path(__file__).resolve().parents[2]
 CAR = ROOT / "data" / "car.toml"
@@ -46,15 +46,6 @@ DURATION_S = 1200.0
 SEED = 3
 BLANKING = [100.0, 67.0, 33.0, 0.0]
 QUANTITIES = ("pTyre", "TTyreGas", "TLiner", "TDisc")
-
-
-def _load_generator():
-    spec = importlib.util.spec_from_file_location("gen_session", ROOT / "tools" / "gen_session.py")
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["gen_session"] = mod
-    spec.loader.exec_module(mod)
-    return mod
 
 
 gen = _load_generator()

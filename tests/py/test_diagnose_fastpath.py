@@ -16,8 +16,6 @@ starting table, and again when they do not.
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -31,21 +29,13 @@ from wheeltherm.diagnose.firmware import ECU, TABLE, build_firmware
 from wheeltherm.parallel import Evaluations, single_threaded_blas
 from wheeltherm.params import load_phys
 from wheeltherm.session import Session
+from gen_module import gen_session as _load_generator
 
 ROOT = Path(__file__).resolve().parents[2]
 CAR = ROOT / "data" / "car.toml"
 PARAMS = ROOT / "data" / "params.toml"
 TRUTH = ROOT / "data" / "truth_params.toml"
 REL = 1e-9
-
-
-def _load_generator():
-    spec = importlib.util.spec_from_file_location("gen_session", ROOT / "tools" / "gen_session.py")
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["gen_session"] = mod
-    spec.loader.exec_module(mod)
-    return mod
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,6 @@ sensors, and the physical sense of its answers."""
 
 from __future__ import annotations
 
-import importlib.util
 import re
 import subprocess
 import sys
@@ -20,19 +19,11 @@ from wtruth import Truth  # noqa: E402
 
 from wheeltherm.errors import WheelthermError  # noqa: E402
 from wheeltherm.params import load_phys  # noqa: E402
+from gen_module import gen_session as _gen
 
 CAR = ROOT / "data" / "car.toml"
 TRUTH_PARAMS = ROOT / "data" / "truth_params.toml"
 K = 273.15
-
-
-def _gen():
-    spec = importlib.util.spec_from_file_location("gen_session", ROOT / "tools" / "gen_session.py")
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["gen_session"] = mod
-    spec.loader.exec_module(mod)
-    return mod
 
 
 gen = _gen()
