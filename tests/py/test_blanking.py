@@ -37,7 +37,8 @@ CAL_SECONDS = 600.0
 CAL_BLANKING = [100.0, 50.0, 0.0]
 STEP = 10.0
 PLAN_LAPS = 10
-DAY_AIR_C, DAY_TRACK_C = 31.0, 47.0     # the calibration session's air is 20-25 degC
+DAY_AIR_C, DAY_TRACK_C = 31.0, 47.0     # the day planned for
+CAL_AIR_C, CAL_TRACK_C = 22.5, 31.5     # the calibration session's (gen_session's default day)
 
 
 gen = _load_generator()
@@ -168,21 +169,37 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
 # Known misses, kept as tests that must start passing (strict xfail: a pass
 # fails the run, so the marker goes when the calibration is fixed).  Measured
 # on this plan with the model calibrated by diagnose on the 10-minute session.
-# Before the blanking law of docs/MODEL.md D6 (k_conv linear in blanking) the
-# model's response to blanking was about twice the truth's (front disc peak
-# 0 -> 100 %: model ~+375 °C, truth ~+205 °C; hot pressure ~+0.34 bar against
-# ~+0.11 bar).  With D6 and its duct/vane area ratio fitted by diagnose (the
-# session runs 100, 50 and 0 %; the ratio goes to 0.6, close to linear in
-# flow) the response matches: front peak disc 759 -> 973 °C (+214) against
-# the truth's 814 -> 1022 (+208), hot pressure 2.025 -> 2.111 bar (+0.086)
-# against 2.088 -> 2.195 (+0.107).  What still fails is the level on the other
-# day (air 31 °C, track 47 °C): the model's hot pressure is ~60 mbar and its
-# peak disc ~55 °C below the truth's at every level, so the pressure band
-# binds ("hot pressure in band needs 90-100 %") in all five cases.  That is
-# the tyre's heat balance off the calibration day (issue 7: held-out gas runs
-# 1.5-3 °C cold), not the duct.
+# The blanking response matches (docs/MODEL.md D6, its duct/vane ratio fitted
+# to 0.6): front peak disc 0 -> 100 % +214 °C against the truth's +208, hot
+# pressure +0.086 against +0.107 bar.  The level does not: the model's hot
+# pressure is ~60 mbar and its front peak disc ~25 °C below the truth's at
+# every level, so the pressure band binds in all five cases.
+#
+# The cause is not the day: on this plan at the calibration session's own air
+# and track (22.5 / 31.5 °C) the gaps are the same to 1 mbar and 1 °C (front
+# hot pressure 2.019 against 2.081 bar at 0 %, 2.085 against 2.190 at 100 %;
+# at 31 / 47 °C 2.020 / 2.082 and 2.084 / 2.189), and from one day to the other
+# model and truth move alike (test_the_other_day_moves_model_and_truth_alike).
+# It is the plan's other duty: the calibration session's circuit makes the
+# front brakes 10.5 kW on average, this stop-and-go 23 kW, and one session's
+# calibration trades the heat the brakes bring to the gas (through the rim)
+# against the tyre's own: it takes the disc-rim radiation and conduction to
+# their lower bound (view_factor_scale and k_cond_scale 0.2), the outside
+# convection to its bound (h_out_scale 0.4) and SEL up (0.016 from 0.010).  On
+# the circuit the held-out gas is within ~1 °C; here the rim runs 14.5 K
+# (front, 0 %) to 21 K (100 %) cold and the gas 7.4 to 12.7 K.  The tyre's own
+# heat does not carry over either: model over truth 1.09 on the circuit, 0.95
+# here (front; rear 1.06, 0.92), the truth's SEL having a (F_t/F_z)^2 term
+# (about 30 % of its tyre heat front, 40 % rear) that the model's lacks.  And
+# the rear pad mu goes to its bound 0.7 (the truth's 0.46), the rear disc to
+# 8.1 kg (4.8) to compensate: rear brake heat 17.0 kW against 11.3, rear
+# peak disc 453 against 544 °C.  Calibrated instead on a session of this
+# plan's own laps (100/50/0 %), the hot pressure at 0 % comes within ~13 mbar
+# but the front blanking response falls to +100..+150 °C (the front k_conv to
+# its bound, ambient radiation up): neither duty alone determines both.
 CALIBRATION_MISS = pytest.mark.xfail(
-    strict=True, reason="the calibrated model's hot pressure on another day is ~60 mbar low (see above)")
+    strict=True, reason="calibrated on another circuit's brake duty, the model's hot pressure here is ~60 mbar "
+                        "low at every level (see above)")
 
 
 @pytest.mark.parametrize("axle,at,bound", [
@@ -213,6 +230,38 @@ def test_recommendation_within_one_step_of_the_truths_optimum(day, truth_day: Tr
         f"truth {[round(f.hot_pressure_bar, 3) for f in true.values()]}; peak disc "
         f"model {[round(f.peak_disc_c) for f in model.values()]}, "
         f"truth {[round(f.peak_disc_c) for f in true.values()]}")
+
+
+def test_the_other_day_moves_model_and_truth_alike(day, truth_day: TruthDay) -> None:
+    """What the planner carries over to the other day (air +8.5 K, track +15.5 K),
+    the calibrated model carries as the truth does: on the same laps, each
+    figure's change from the calibration session's day to the planned day is
+    the truth's, at every level.  (The track alone moves the hot pressure by
+    ~10 mbar: a model blind to the track, or to the cold set at the day's
+    air, misses it.)"""
+    phys = day[0]
+    levels = [0.0, 50.0, 100.0]
+    cal_day = TruthDay(STOPGO, phys, PLAN_LAPS, CAL_AIR_C, CAL_TRACK_C)
+    targets = bk.Targets()
+    change: dict[str, dict[str, dict[float, bk.AxleFigures]]] = {}
+    for source in ("model", "truth"):
+        rows = []
+        for td in (cal_day, truth_day):
+            if source == "truth":
+                rows.append(td.rows(targets, levels))
+            else:
+                runner = bk.Runner(td.plan, td.channels, [Model(phys)], targets)
+                rows.append(bk._axle_rows(levels, bk.run_jobs(runner, [(0, p, p) for p in levels], 2)))
+        change[source] = {axle: {p: (rows[0][axle][p], rows[1][axle][p]) for p in levels} for axle in bk.AXLES}
+    for axle in bk.AXLES:
+        for p in levels:
+            (m0, m1), (t0, t1) = change["model"][axle][p], change["truth"][axle][p]
+            what = f"{axle} {p:g} %"
+            assert m1.hot_pressure_bar - m0.hot_pressure_bar == pytest.approx(
+                t1.hot_pressure_bar - t0.hot_pressure_bar, abs=0.005), what
+            assert m1.peak_disc_c - m0.peak_disc_c == pytest.approx(t1.peak_disc_c - t0.peak_disc_c, abs=5.0), what
+            assert m1.mean_liner_c - m0.mean_liner_c == pytest.approx(t1.mean_liner_c - t0.mean_liner_c,
+                                                                      abs=2.0), what
 
 
 def test_more_blanking_never_cools_the_disc(day, truth_day: TruthDay) -> None:
