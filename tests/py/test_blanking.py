@@ -169,11 +169,11 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
 # Known misses, kept as tests that must start passing (strict xfail: a pass
 # fails the run, so the marker goes when the calibration is fixed).  Measured
 # on this plan with the model calibrated by diagnose on the 10-minute session.
-# The blanking response matches (docs/MODEL.md D6, its duct/vane ratio fitted
-# to 0.6): front peak disc 0 -> 100 % +214 °C against the truth's +208, hot
-# pressure +0.086 against +0.107 bar.  The level does not: the model's hot
-# pressure is ~60 mbar and its front peak disc ~25 °C below the truth's at
-# every level, so the pressure band binds in all five cases.
+# The disc's response to blanking matches (docs/MODEL.md D6, its duct/vane
+# ratio fitted to 0.6): front peak disc 0 -> 100 % 792 -> 1000 °C against the
+# truth's 814 -> 1022.  The hot pressure does not: 2.025 -> 2.089 bar against
+# 2.088 -> 2.195 (63 mbar low open, 106 closed; rear 1.963-2.001 against
+# 2.004-2.104), so the pressure band binds in all five cases.
 #
 # The cause is not the day: on this plan at the calibration session's own air
 # and track (22.5 / 31.5 °C) the gaps are the same to 1 mbar and 1 °C (front
