@@ -198,7 +198,7 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
 # but the front blanking response falls to +100..+150 °C (the front k_conv to
 # its bound, ambient radiation up): neither duty alone determines both.
 CALIBRATION_MISS = pytest.mark.xfail(
-    strict=True, reason="calibrated on another circuit's brake duty, the model's hot pressure here is ~60 mbar "
+    strict=True, reason="calibrated on another circuit's brake duty, the model's hot pressure here is 40-110 mbar "
                         "low at every level (see above)")
 
 
