@@ -146,6 +146,84 @@ static inline int64_t wt_rshift_round_prod(int64_t v, unsigned s)
     return (v + ((int64_t)1 << (s - 1u))) >> s;
 }
 
+/* The low word of wt_rshift_round_prod(v, s), 0 < s <= 32: the same bits as
+ * its (int32_t) cast, assembled from the rounded sum's two words. */
+static inline int32_t wt_round_low32(int64_t v, unsigned s)
+{
+    const uint64_t sum = (uint64_t)v + ((uint64_t)1 << (s - 1u));
+    const uint32_t lo = (uint32_t)sum, hi = (uint32_t)(sum >> 32);
+    return (int32_t)((s >= 32u) ? hi : ((lo >> (s & 31u)) | (hi << ((32u - s) & 31u))));
+}
+
+/* Whether the rounded sum whose high word is hi, shifted right by s (0 < s
+ * <= 32), fits in int32: its bits above 31 + s are all sign. */
+static inline int wt_round_fits32(int32_t hi, unsigned s)
+{
+    return ((uint32_t)(hi >> ((s - 1u) & 31u)) + 1u) <= 1u;
+}
+
+/*
+ * a * b rounded to nearest (half up) and shifted right by s, 0 < s <= 32:
+ * the product of every multiply of the model.
+ *
+ * On a Cortex-M4 (ARMv7E-M) it is one SMLAL into the rounding constant and
+ * two shifts (one SMMULR for s = 32), written out: GCC 12 turns many of the
+ * model's int32 x int32 products into 64 x 64 ones (MUL, MLA, UMULL, then
+ * ADDS/ADC for the rounding) wherever it lost track of an operand being a
+ * sign-extended int32 (after a clamp, a min, a saturation check), about 45
+ * of them in a tick.  Everywhere else the portable C, bit-identical
+ * (tests/py/test_arm_qemu.py compares the two builds' outputs word for word).
+ * WT_NUM_NO_ASM forces the portable form.
+ */
+#if defined(__ARM_FEATURE_DSP) && defined(__thumb2__) && !defined(WT_NUM_NO_ASM)
+#define WT_NUM_ARM_DSP 1
+#endif
+
+#ifdef WT_NUM_ARM_DSP
+static inline void wt_smlal_round(int32_t a, int32_t b, unsigned s, uint32_t *lo, int32_t *hi)
+{
+    uint32_t l = (uint32_t)1 << ((s - 1u) & 31u);
+    int32_t h = 0;
+    __asm__("smlal %0, %1, %2, %3" : "+r"(l), "+r"(h) : "r"(a), "r"(b));
+    *lo = l;
+    *hi = h;
+}
+#endif
+
+static inline int32_t wt_mul_round(int32_t a, int32_t b, unsigned s)
+{
+#ifdef WT_NUM_ARM_DSP
+    if (s == 32u) {
+        int32_t r;
+        __asm__("smmulr %0, %1, %2" : "=r"(r) : "r"(a), "r"(b));
+        return r;
+    }
+    uint32_t lo;
+    int32_t hi;
+    wt_smlal_round(a, b, s, &lo, &hi);
+    return (int32_t)((lo >> (s & 31u)) | ((uint32_t)hi << ((32u - s) & 31u)));
+#else
+    return wt_round_low32((int64_t)a * b, s);
+#endif
+}
+
+/* wt_mul_round, saturated to int32. */
+static inline int32_t wt_mul_round_sat(int32_t a, int32_t b, unsigned s)
+{
+#ifdef WT_NUM_ARM_DSP
+    uint32_t lo;
+    int32_t hi;
+    wt_smlal_round(a, b, s, &lo, &hi);
+    if (__builtin_expect(!wt_round_fits32(hi, s), 0)) {
+        WT_NUM_SATURATED();
+        return (hi < 0) ? INT32_MIN : INT32_MAX;
+    }
+    return (s >= 32u) ? hi : (int32_t)((lo >> (s & 31u)) | ((uint32_t)hi << ((32u - s) & 31u)));
+#else
+    return wt_sat32(wt_rshift_round_prod((int64_t)a * b, s));
+#endif
+}
+
 /* Saturating int32 add and subtract: the overflow flag of one ADDS/SUBS, no
  * 64-bit intermediate. */
 static inline int32_t wt_add32_sat(int32_t a, int32_t b)
@@ -174,13 +252,13 @@ static inline wt_x_t wt_sub(wt_x_t a, wt_x_t b) { return wt_sub32_sat(a, b); }
 /* Q16.16 * Q16.16 -> Q16.16 */
 static inline wt_x_t wt_mul(wt_x_t a, wt_x_t b)
 {
-    return wt_sat32(wt_rshift_round_prod((int64_t)a * b, WT_Q_X));
+    return wt_mul_round_sat(a, b, WT_Q_X);
 }
 
 /* Q16.16 * Q16.16 -> power Q23.8 (e.g. N*m x rad/s, W/K x K, N x m/s) */
 static inline wt_w_t wt_power(wt_x_t a, wt_x_t b)
 {
-    return wt_sat32(wt_rshift_round_prod((int64_t)a * b, 2 * WT_Q_X - WT_Q_W));
+    return wt_mul_round_sat(a, b, 2 * WT_Q_X - WT_Q_W);
 }
 
 static inline wt_w_t wt_w_add(wt_w_t a, wt_w_t b) { return wt_add32_sat(a, b); }
@@ -188,7 +266,7 @@ static inline wt_w_t wt_w_add(wt_w_t a, wt_w_t b) { return wt_add32_sat(a, b); }
 /* Q23.8 * Q16.16 -> Q23.8 */
 static inline wt_w_t wt_w_scale(wt_w_t p, wt_x_t k)
 {
-    return wt_sat32(wt_rshift_round_prod((int64_t)p * k, WT_Q_X));
+    return wt_mul_round_sat(p, k, WT_Q_X);
 }
 
 /* a product, not a left shift: shifting a negative value is undefined */
@@ -204,7 +282,7 @@ static inline wt_x_t wt_tk_to_x(wt_tk_t t)
  * overflow, so no check. */
 static inline wt_x_t wt_tk_to_x_fit(wt_tk_t t)
 {
-    return (wt_x_t)wt_rshift_round_prod(t, WT_Q_TK - WT_Q_X);
+    return wt_round_low32(t, WT_Q_TK - WT_Q_X);
 }
 
 /* The state's upper word: Q48 -> Q16 by truncation, always in range (the
@@ -242,20 +320,20 @@ static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r)
 static inline wt_w_t wt_w_ratio(wt_w_t p, wt_ratio_t r)
 {
     /* r < 2^31: one SMULL, and the rounded upper word */
-    return wt_sat32(wt_rshift_round_prod((int64_t)p * (int32_t)r, WT_Q_RATIO));
+    return wt_mul_round_sat(p, (int32_t)r, WT_Q_RATIO);
 }
 
 /* Without saturation: for operands proven in range (tests/c/test_range_proof.c). */
 static inline wt_x_t wt_add_fit(wt_x_t a, wt_x_t b) { return a + b; }
 static inline wt_x_t wt_sub_fit(wt_x_t a, wt_x_t b) { return a - b; }
-static inline wt_x_t wt_mul_fit(wt_x_t a, wt_x_t b) { return (wt_x_t)wt_rshift_round_prod((int64_t)a * b, WT_Q_X); }
+static inline wt_x_t wt_mul_fit(wt_x_t a, wt_x_t b) { return wt_mul_round(a, b, WT_Q_X); }
 static inline wt_w_t wt_power_fit(wt_x_t a, wt_x_t b)
 {
-    return (wt_w_t)wt_rshift_round_prod((int64_t)a * b, 2 * WT_Q_X - WT_Q_W);
+    return wt_mul_round(a, b, 2 * WT_Q_X - WT_Q_W);
 }
 static inline wt_w_t wt_w_add_fit(wt_w_t a, wt_w_t b) { return a + b; }
 /* |k| <= 1 (a share): |p k| <= |p|, so the product always fits. */
-static inline wt_w_t wt_w_scale_fit(wt_w_t p, wt_x_t k) { return (wt_w_t)wt_rshift_round_prod((int64_t)p * k, WT_Q_X); }
+static inline wt_w_t wt_w_scale_fit(wt_w_t p, wt_x_t k) { return wt_mul_round(p, k, WT_Q_X); }
 
 /* Raw CAN value to Q16.16: (raw * num + offset_num) / den, rounded. */
 static inline wt_x_t wt_x_from_raw(int32_t raw, int32_t num, int32_t den, int32_t offset_num)
@@ -367,7 +445,7 @@ static inline wt_w_t wt_flux(wt_x_t g_w_per_k, wt_x_t t_a_k, wt_x_t t_b_k)
 #ifdef WT_REFERENCE_DOUBLE
     return g_w_per_k * (t_a_k - t_b_k);
 #else
-    return (wt_w_t)wt_rshift_round_prod((int64_t)g_w_per_k * (t_a_k - t_b_k), 2 * WT_Q_X - WT_Q_W);
+    return wt_mul_round(g_w_per_k, t_a_k - t_b_k, 2 * WT_Q_X - WT_Q_W);
 #endif
 }
 
