@@ -36,13 +36,24 @@ static const uint32_t s_timeout_ms[WT_IN_COUNT] = {
     WT_APP_TIMEOUT_BLANKING_MS,
 };
 
+#define T_MIN      WT_X_RATIO(WT_APP_T_MIN_CK + 27315, 100)
+#define T_DISC_MAX WT_X_RATIO(WT_APP_T_DISC_MAX_CK + 27315, 100)
+#define T_TYRE_MAX WT_X_RATIO(WT_APP_T_TYRE_MAX_CK + 27315, 100)
+
+static wt_x_t node_max(int n)
+{
+    return ((WT_BRAKE_NODES & WT_NODE_BIT(n)) != 0u) ? T_DISC_MAX : T_TYRE_MAX;
+}
+
 void wt_app_init(wt_app_t *app, const wt_params_t *params, wt_port_t *port)
 {
     static const wt_app_t zero;
+    int n;
     *app = zero;
     app->params = params;
     app->port = port;
     wt_model_init(&app->model, params);
+    for (n = 0; n < WT_NODES; n++) { app->node_max_k[n] = node_max(n); }
 }
 
 void wt_app_note_outage(wt_app_t *app) { app->count.outages++; }
@@ -362,16 +373,9 @@ static uint32_t steps_due(wt_app_t *app, uint32_t now_ms)
  * limit; the rest (rim, tyre, gas, sensors of the tyre) to the tyre's.  Only
  * the nodes the effect set uses (wt_model_t.node): the others keep their
  * start value, inside the bounds (tests/c/test_range_proof.c). */
-#define T_MIN      WT_X_RATIO(WT_APP_T_MIN_CK + 27315, 100)
-#define T_DISC_MAX WT_X_RATIO(WT_APP_T_DISC_MAX_CK + 27315, 100)
-#define T_TYRE_MAX WT_X_RATIO(WT_APP_T_TYRE_MAX_CK + 27315, 100)
-
-static wt_x_t node_max(int n)
-{
-    return ((WT_BRAKE_NODES & WT_NODE_BIT(n)) != 0u) ? T_DISC_MAX : T_TYRE_MAX;
-}
-
-static int bound_states(wt_model_t *m)
+/* Per node from app->node_max_k (wt_app_init): one load and one unsigned
+ * compare of the state's upper word per node in the common case. */
+static int bound_states(wt_model_t *m, const wt_x_t node_max_k[WT_NODES])
 {
     int held = 0;
     int c, k;
@@ -380,7 +384,7 @@ static int bound_states(wt_model_t *m)
         if (!s->started) { continue; }
         for (k = 0; k < (int)m->n_nodes; k++) {
             const int n = m->node[k];
-            const wt_x_t hi = node_max(n);
+            const wt_x_t hi = node_max_k[n];
             wt_tk_t *t = &s->t_node[n];
             if (wt_tk_inside(*t, T_MIN, hi)) { continue; }   /* the common case */
             if (!(*t >= wt_tk_from_x(T_MIN))) { *t = wt_tk_from_x(T_MIN); held = 1; }  /* also NaN, double build */
@@ -590,7 +594,7 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     app->bounded = 0u;
     for (i = 0; i < (int)steps; i++) {
         wt_model_step(&app->model, in);
-        if (bound_states(&app->model)) { app->bounded = 1u; }
+        if (bound_states(&app->model, app->node_max_k)) { app->bounded = 1u; }
     }
     app->count.steps += steps;
 
