@@ -6,9 +6,14 @@ the instruction mix, and the STM32F4 image's size, RAM and stack
 
 The tick measured is wt_app_tick() of the bundled session's first
 ``seconds`` (default 120 s), leaving out the first 600 ticks (corners wait
-for their TPMS reading up to 5 s, and those ticks are cheaper).  The whole
-tick excludes the replay image's own wt_port_send() (a semihosting file
-write, not what a port costs on a bus); the other figures are parts of it.
+for their TPMS reading up to 5 s, and those ticks are cheaper).
+
+Port transport: the replay image's wt_port_send() copies each frame into a
+RAM buffer (as a bus port does into a TX mailbox); the buffer goes to the
+semihosting file after wt_app_tick() returns, outside the count.  The whole
+tick is counted without wt_port_send() (what a port's send costs is the
+port's, not the issue's tick) and the send is printed beside it as "port
+transport"; the other figures are parts of the whole tick.
 Targets of issue 9: whole tick <= 1500 instructions, core <= 1000.
 """
 from __future__ import annotations
@@ -84,6 +89,8 @@ def measure(session: Path = ROOT / "data" / "sample_session.csv", seconds: float
         "tick_instructions_max": int(tick["max_per_call"] - send["insns"]),
         "tick_cycles_estimated": round(whole_cycles, 1),
         "tick_us_at_168MHz": round(whole_cycles / CPU_HZ * 1e6, 2),
+        "port_transport_instructions": round(send["insns"], 1),
+        "tick_with_port_transport_instructions": round(tick["insns"], 1),
         "tick_target": TARGET_TICK,
         "tick_met": whole <= TARGET_TICK,
         "core_instructions": round(core["insns"], 1),
@@ -154,7 +161,8 @@ def quick(seconds: float) -> str:
     return (f"whole tick {tick['insns'] - send['insns']:.1f} (max {tick['max_per_call'] - send['insns']:.0f}), "
             f"core {core['insns']:.1f}, inputs {t['wt_inputs_to_model']['insns']:.1f}, "
             f"output conversion {t['wt_model_output']['insns']:.1f}, crc {t['wt_crc8_e2e']['insns']:.1f} "
-            f"instructions per tick over {tick['ticks']:.0f} ticks")
+            f"instructions per tick over {tick['ticks']:.0f} ticks; port transport (wt_port_send, RAM "
+            f"buffer, not in the whole tick) {send['insns']:.1f}, tick with it {tick['insns']:.1f}")
 
 
 if __name__ == "__main__":

@@ -11,7 +11,6 @@
  * Exit status: 0 done, 2 bad arguments or a malformed record, 1 I/O error.
  */
 #include <stdio.h>
-#include <string.h>
 
 #include "wt_app.h"
 #include "wt_params.h"
@@ -25,10 +24,21 @@
  * same calls. */
 #define GAP_TICKS_RUN 500u
 
+/* Output records of one tick, in RAM: wt_port_send() only copies a frame
+ * here (as a bus port would into a TX mailbox) and run_tick() writes them to
+ * the semihosting file after wt_app_tick() returns, so that the tick's
+ * instruction count (tools/arm/arm_bench.py) holds no stdio.  Room for two
+ * ticks' frames; a full buffer is written out at once (never on this app). */
+#define OUT_RECORDS_MAX (2u * WT_APP_FRAMES_PER_TICK)
+_Static_assert(sizeof(wt_replay_record_t) == WT_REPLAY_RECORD_BYTES, "record layout");
+_Static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "records are written in place, little-endian");
+
 struct wt_port {
     FILE *out;
     uint32_t tick;          /* the tick being run */
     int io_error;
+    uint32_t n_out;         /* records waiting in out_rec */
+    wt_replay_record_t out_rec[OUT_RECORDS_MAX];
 };
 
 static struct wt_port s_port;
@@ -37,29 +47,29 @@ static volatile uint32_t s_ticks_run;
 static char s_in_buf[IO_BUF_BYTES];
 static char s_out_buf[IO_BUF_BYTES];
 
-static void put_u32(uint8_t *p, uint32_t v)
-{
-    p[0] = (uint8_t)v; p[1] = (uint8_t)(v >> 8); p[2] = (uint8_t)(v >> 16); p[3] = (uint8_t)(v >> 24);
-}
-
 static uint32_t get_u32(const uint8_t *p)
 {
     return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
 }
 
+static void flush_out(wt_port_t *port)
+{
+    if (port->n_out != 0u && fwrite(port->out_rec, WT_REPLAY_RECORD_BYTES, port->n_out, port->out) != port->n_out) {
+        port->io_error = 1;
+    }
+    port->n_out = 0u;
+}
+
 wt_port_rc_t wt_port_send(wt_port_t *port, uint32_t id, const uint8_t *data, uint8_t len)
 {
-    uint8_t rec[WT_REPLAY_RECORD_BYTES] = { 0 };
-    if (port == NULL || len > WT_REPLAY_DATA_MAX) { return WT_PORT_ERROR; }
-    put_u32(rec, port->tick);
-    rec[4] = (uint8_t)id;
-    rec[5] = (uint8_t)(id >> 8);
-    rec[6] = len;
-    memcpy(&rec[8], data, len);
-    if (fwrite(rec, sizeof rec, 1u, port->out) != 1u) {
-        port->io_error = 1;
-        return WT_PORT_ERROR;
-    }
+    wt_replay_record_t *rec;
+    uint8_t i;
+    if (port == NULL || len > WT_REPLAY_DATA_MAX || port->io_error) { return WT_PORT_ERROR; }
+    if (port->n_out == OUT_RECORDS_MAX) { flush_out(port); }
+    /* the record's fields in place: the Cortex-M4 is little-endian, as the file */
+    rec = &port->out_rec[port->n_out++];
+    *rec = (wt_replay_record_t){ .tick = port->tick, .id = (uint16_t)id, .len = len };
+    for (i = 0u; i < len; i++) { rec->data[i] = data[i]; }
     return WT_PORT_OK;
 }
 
@@ -69,6 +79,7 @@ static void run_tick(uint32_t k)
     /* called, not jumped to: tools/arm/wt_icount.c measures wt_app_tick
      * from its call to its return address */
     wt_app_tick(&s_app, k * (uint32_t)WT_DT_MS);
+    flush_out(&s_port);
     s_ticks_run++;
 }
 
