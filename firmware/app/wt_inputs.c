@@ -1,31 +1,10 @@
 #include "wt_inputs.h"
 #include "wt_can_scale.h"
 
-/* A signal's generated map and range, so one clamp-and-convert serves all. */
-typedef struct {
-    int32_t num, den, off, raw_min, raw_max;
-} wt_sig_scale_t;
-
-#define WT_SIG(NAME) { WT_CAN_##NAME##_NUM, WT_CAN_##NAME##_DEN, WT_CAN_##NAME##_OFF, \
-                       WT_CAN_##NAME##_RAW_MIN, WT_CAN_##NAME##_RAW_MAX }
-
-static const wt_sig_scale_t s_wheel[WT_CORNERS] = {
-    WT_SIG(NWHEELFL), WT_SIG(NWHEELFR), WT_SIG(NWHEELRL), WT_SIG(NWHEELRR)
-};
-static const wt_sig_scale_t s_brake[WT_AXLES] = { WT_SIG(PBRAKEF), WT_SIG(PBRAKER) };
-static const wt_sig_scale_t s_a_long = WT_SIG(ALONG);
-static const wt_sig_scale_t s_a_lat = WT_SIG(ALAT);
-static const wt_sig_scale_t s_yaw = WT_SIG(YAWRATE);
-static const wt_sig_scale_t s_throttle = WT_SIG(RTHROTTLE);
-static const wt_sig_scale_t s_t_air = WT_SIG(TAIR);
-static const wt_sig_scale_t s_t_track = WT_SIG(TTRACK);
-static const wt_sig_scale_t s_blanking[WT_CORNERS] = {
-    WT_SIG(BLANKINGFL), WT_SIG(BLANKINGFR), WT_SIG(BLANKINGRL), WT_SIG(BLANKINGRR)
-};
-static const wt_sig_scale_t s_tpms_p = WT_SIG(PTYREFL);
-static const wt_sig_scale_t s_tpms_t = WT_SIG(TTYREGASFL);
-
-/* wt_tpms_to_model() serves every corner with the FL scales: hold the DBC to that. */
+/* The scales are the generated compile-time constants, passed to inline
+ * functions: the divisions by den fold into multiplications.  The corners'
+ * signals go through one loop with the FL scales (wt_tpms_to_model() too):
+ * hold the DBC to that. */
 #define WT_SAME_SIG(A, B) (WT_CAN_##A##_NUM == WT_CAN_##B##_NUM && WT_CAN_##A##_DEN == WT_CAN_##B##_DEN \
     && WT_CAN_##A##_OFF == WT_CAN_##B##_OFF && WT_CAN_##A##_RAW_MIN == WT_CAN_##B##_RAW_MIN \
     && WT_CAN_##A##_RAW_MAX == WT_CAN_##B##_RAW_MAX)
@@ -33,9 +12,13 @@ _Static_assert(WT_SAME_SIG(PTYREFL, PTYREFR) && WT_SAME_SIG(PTYREFL, PTYRERL) &&
                "TPMS pressure signals differ between corners");
 _Static_assert(WT_SAME_SIG(TTYREGASFL, TTYREGASFR) && WT_SAME_SIG(TTYREGASFL, TTYREGASRL)
                && WT_SAME_SIG(TTYREGASFL, TTYREGASRR), "TPMS temperature signals differ between corners");
+_Static_assert(WT_SAME_SIG(NWHEELFL, NWHEELFR) && WT_SAME_SIG(NWHEELFL, NWHEELRL) && WT_SAME_SIG(NWHEELFL, NWHEELRR),
+               "wheel speed signals differ between corners");
+_Static_assert(WT_SAME_SIG(BLANKINGFL, BLANKINGFR) && WT_SAME_SIG(BLANKINGFL, BLANKINGRL)
+               && WT_SAME_SIG(BLANKINGFL, BLANKINGRR), "blanking signals differ between corners");
 
 #ifdef WT_REFERENCE_DOUBLE
-#define X_FROM_RAW(r, s) wt_x_from_raw((r), (s)->num, (s)->den, (s)->off)
+#define X_FROM_RAW(r, num, den, off) wt_x_from_raw((r), (num), (den), (off))
 #else
 /*
  * wt_x_from_raw() without its 64-bit division (a libgcc __aeabi_ldivmod call
@@ -44,21 +27,24 @@ _Static_assert(WT_SAME_SIG(TTYREGASFL, TTYREGASFR) && WT_SAME_SIG(TTYREGASFL, TT
  *     (65536 m + den/2) / den = q m + (r m + den/2) / den      (m >= 0)
  * and the same with the sign of m outside (the rounding is symmetric).
  * r |m| + den/2 fits in 32 bits for every DBC value once clamped (asserted
- * below), so the division is one 32-bit UDIV.  Bit-identical to
+ * below), so the division is a 32-bit one, by a constant: a multiplication
+ * by its reciprocal (inlined with the signal's generated scale; q and r fold
+ * at compile time).  Bit-identical to
  * wt_x_from_raw over every raw value of every signal
  * (tests/py/test_arm_inputs.py).
  */
-static wt_x_t x_from_raw_div32(int32_t raw, const wt_sig_scale_t *s)
+static inline __attribute__((always_inline)) wt_x_t x_from_raw_div32(int32_t raw, int32_t num, int32_t den_s,
+                                                                        int32_t off)
 {
-    const int32_t m = raw * s->num + s->off;
+    const int32_t m = raw * num + off;
     const uint32_t a = (m < 0) ? (uint32_t)0u - (uint32_t)m : (uint32_t)m;
-    const uint32_t den = (uint32_t)s->den;
+    const uint32_t den = (uint32_t)den_s;
     const uint32_t q = 65536u / den;
     const uint32_t r = 65536u - q * den;
     const int64_t mag = (int64_t)a * q + (int64_t)((a * r + den / 2u) / den);
     return wt_sat32((m < 0) ? -mag : mag);
 }
-#define X_FROM_RAW(r, s) x_from_raw_div32((r), (s))
+#define X_FROM_RAW(r, num, den, off) x_from_raw_div32((r), (num), (den), (off))
 /* r |m| + den/2 < 2^32 at both ends of the signal's range (r < den) */
 #define WT_DIV32_END(RAW, NAME) \
     ((((RAW) * WT_CAN_##NAME##_NUM + WT_CAN_##NAME##_OFF) < 0 ? -((RAW) * WT_CAN_##NAME##_NUM + WT_CAN_##NAME##_OFF) \
@@ -74,13 +60,16 @@ _Static_assert(WT_DIV32_OK(NWHEELFL) && WT_DIV32_OK(NWHEELFR) && WT_DIV32_OK(NWH
 #endif
 
 /* Clamp raw into the signal's range, convert; *clamped |= 1 when it was outside. */
-static wt_x_t convert(const wt_sig_scale_t *s, int32_t raw, int *clamped)
+static inline __attribute__((always_inline)) wt_x_t convert(int32_t raw, int32_t num, int32_t den, int32_t off,
+                                                              int32_t raw_min, int32_t raw_max, int *clamped)
 {
     int32_t r = raw;
-    if (r < s->raw_min) { r = s->raw_min; *clamped = 1; }
-    if (r > s->raw_max) { r = s->raw_max; *clamped = 1; }
-    return X_FROM_RAW(r, s);
+    if (r < raw_min) { r = raw_min; *clamped = 1; }
+    if (r > raw_max) { r = raw_max; *clamped = 1; }
+    return X_FROM_RAW(r, num, den, off);
 }
+#define CONVERT(SIG, raw, clamped) convert((raw), WT_CAN_##SIG##_NUM, WT_CAN_##SIG##_DEN, WT_CAN_##SIG##_OFF, \
+                                           WT_CAN_##SIG##_RAW_MIN, WT_CAN_##SIG##_RAW_MAX, (clamped))
 
 uint32_t wt_inputs_to_model(const wt_raw_inputs_t *raw, wt_model_inputs_t *out)
 {
@@ -90,34 +79,35 @@ uint32_t wt_inputs_to_model(const wt_raw_inputs_t *raw, wt_model_inputs_t *out)
 
     for (c = 0; c < WT_CORNERS; c++) {
         clamped = 0;
-        out->omega_rad_s[c] = convert(&s_wheel[c], raw->n_wheel[c], &clamped);
+        out->omega_rad_s[c] = CONVERT(NWHEELFL, raw->n_wheel[c], &clamped);
         if (clamped) { mask |= WT_IN_BIT(WT_IN_WHEEL_FL + c); }
     }
     for (c = 0; c < WT_AXLES; c++) {
         clamped = 0;
-        out->p_brake_bar[c] = convert(&s_brake[c], raw->p_brake[c], &clamped);
+        out->p_brake_bar[c] = (c == 0) ? CONVERT(PBRAKEF, raw->p_brake[c], &clamped)
+                                   : CONVERT(PBRAKER, raw->p_brake[c], &clamped);
         if (clamped) { mask |= WT_IN_BIT(WT_IN_BRAKE_F + c); }
     }
 
     clamped = 0;
-    out->a_long_ms2 = convert(&s_a_long, raw->a_long, &clamped);
-    out->a_lat_ms2 = convert(&s_a_lat, raw->a_lat, &clamped);
-    out->yaw_rate_rad_s = convert(&s_yaw, raw->yaw_rate, &clamped);
+    out->a_long_ms2 = CONVERT(ALONG, raw->a_long, &clamped);
+    out->a_lat_ms2 = CONVERT(ALAT, raw->a_lat, &clamped);
+    out->yaw_rate_rad_s = CONVERT(YAWRATE, raw->yaw_rate, &clamped);
     out->imu_valid = raw->imu_valid ? 1u : 0u;
     if (clamped && out->imu_valid) { mask |= WT_IN_BIT(WT_IN_IMU); }
 
     clamped = 0;
-    out->throttle_frac = convert(&s_throttle, raw->throttle, &clamped);
+    out->throttle_frac = CONVERT(RTHROTTLE, raw->throttle, &clamped);
     if (clamped) { mask |= WT_IN_BIT(WT_IN_THROTTLE); }
 
     clamped = 0;
-    out->t_air_k = convert(&s_t_air, raw->t_air, &clamped);
-    out->t_track_k = convert(&s_t_track, raw->t_track, &clamped);
+    out->t_air_k = CONVERT(TAIR, raw->t_air, &clamped);
+    out->t_track_k = CONVERT(TTRACK, raw->t_track, &clamped);
     if (clamped) { mask |= WT_IN_BIT(WT_IN_ENV); }
 
     clamped = 0;
     for (c = 0; c < WT_CORNERS; c++) {
-        out->blanking_frac[c] = convert(&s_blanking[c], raw->blanking[c], &clamped);
+        out->blanking_frac[c] = CONVERT(BLANKINGFL, raw->blanking[c], &clamped);
     }
     if (clamped) { mask |= WT_IN_BIT(WT_IN_BLANKING); }
 
@@ -127,7 +117,7 @@ uint32_t wt_inputs_to_model(const wt_raw_inputs_t *raw, wt_model_inputs_t *out)
 int wt_tpms_to_model(int32_t p_raw, int32_t t_raw, wt_x_t *p_gauge_kpa, wt_x_t *t_gas_k)
 {
     int clamped = 0;
-    *p_gauge_kpa = convert(&s_tpms_p, p_raw, &clamped);
-    *t_gas_k = convert(&s_tpms_t, t_raw, &clamped);
+    *p_gauge_kpa = CONVERT(PTYREFL, p_raw, &clamped);
+    *t_gas_k = CONVERT(TTYREGASFL, t_raw, &clamped);
     return clamped;
 }
