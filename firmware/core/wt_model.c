@@ -401,13 +401,12 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
         source(&f, WT_NODE_DISC_SENSOR, wt_flux(p->g_disc_sensor[0], seen, temp(&f, WT_NODE_DISC_SENSOR)));
     }
     load_sources(p, tc, &s->loads, &f);
-    /* nodes of disabled effects get no flow and keep their start temperature:
-     * only the effect set's are integrated */
+    /* nodes of disabled effects get no flow and a zero gain (wt_model_init):
+     * they keep their start temperature.  Every node, unrolled: on a
+     * Cortex-M4 five instructions each, fewer than indexing the used ones. */
     const wt_gain_t *gain = m->gain[CORNER_AXLE(c)];
-    for (int k = 0; k < (int)m->n_nodes; k++) {
-        const int n = m->node[k];
-        wt_integrate(&s->t_node[n], f.q[n], gain[n]);
-    }
+#pragma GCC unroll 16
+    for (int n = 0; n < WT_NODES; n++) { wt_integrate(&s->t_node[n], f.q[n], gain[n]); }
 }
 
 /* Whether the effect set gives node n any flow. */
@@ -449,6 +448,9 @@ void wt_model_init(wt_model_t *m, const wt_params_t *params)
         g[WT_NODE_SIDE_SURF] = params->gain_side_surf[0];
         g[WT_NODE_SIDE_BULK] = params->gain_side_bulk[0];
         g[WT_NODE_TPMS] = params->gain_tpms[0];
+        for (int n = 0; n < WT_NODES; n++) {
+            if (!node_used(params, n)) { g[n] = 0; }
+        }
     }
 }
 
@@ -503,8 +505,7 @@ double wt_model_corner_heat_j(const wt_model_t *m, int corner)
     double heat_j = 0.0;
     for (int n = 0; n < WT_NODES; n++) {
         if (n == WT_NODE_TPMS || n == WT_NODE_DISC_SENSOR) { continue; }  /* observers */
-        if (n == WT_NODE_DISC_SURF && !wt_params_has(m->params, WT_EFFECT(DISC_SURFACE))) { continue; }
-        if (n == WT_NODE_HUB && !wt_params_has(m->params, WT_EFFECT(HUB_CONDUCTION))) { continue; }
+        if (!node_used(m->params, n)) { continue; }
         heat_j += s->t_node[n] * ((double)WT_DT_MS / 1000.0) / m->gain[CORNER_AXLE(corner)][n];
     }
     return heat_j;

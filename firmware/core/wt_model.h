@@ -121,7 +121,7 @@ typedef struct {
 
 typedef struct {
     const wt_params_t *params;
-    wt_gain_t gain[WT_AXLES][WT_NODES];  /* dt/C per node, gathered from params at init */
+    wt_gain_t gain[WT_AXLES][WT_NODES];  /* dt/C per node, gathered from params at init; 0 for nodes not used */
     uint8_t node[WT_NODES];     /* the nodes the effect set uses (the others hold their start value) */
     uint8_t n_nodes;
     wt_corner_state_t corner[WT_CORNERS];
