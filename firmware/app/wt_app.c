@@ -454,7 +454,7 @@ static void send(wt_app_t *app, uint32_t id, uint8_t *buf, uint8_t len)
     static void pack_pred_a_##cl(wt_app_t *app, struct wheeltherm_can_pred_a##cl##_t *m) \
     {                                                                                    \
         const wt_corner_out_t *o = &app->out[CORNER];                                    \
-        (void)wheeltherm_can_pred_a##cl##_init(m);                                       \
+        *m = (struct wheeltherm_can_pred_a##cl##_t){ 0 };   /* what _init() does, inline */ \
         m->t_liner_pred_##cl = (int16_t)TO_RAW(o->t_liner_k, TLINERPRED##CU);            \
         m->p_tyre_pred_##cl = (uint16_t)TO_RAW(o->p_gauge_kpa, PTYREPRED##CU);           \
         m->t_gas_pred_##cl = (int16_t)TO_RAW(o->t_gas_k, TGASPRED##CU);                  \
@@ -469,7 +469,7 @@ static void send(wt_app_t *app, uint32_t id, uint8_t *buf, uint8_t len)
     static void pack_pred_b_##cl(wt_app_t *app, struct wheeltherm_can_pred_b##cl##_t *m) \
     {                                                                                    \
         const wt_corner_out_t *o = &app->out[CORNER];                                    \
-        (void)wheeltherm_can_pred_b##cl##_init(m);                                       \
+        *m = (struct wheeltherm_can_pred_b##cl##_t){ 0 };   /* what _init() does, inline */ \
         m->t_disc_pred_##cl = (int16_t)TO_RAW(o->t_disc_k, TDISCPRED##CU);               \
         m->t_rim_pred_##cl = (uint16_t)TO_RAW(o->t_rim_k, TRIMPRED##CU);                 \
         m->t_bulk_pred_##cl = (uint16_t)TO_RAW(o->t_bulk_k, TBULKPRED##CU);              \
@@ -524,9 +524,8 @@ static void send_preds(wt_app_t *app, preds_t *p)
 static void send_status(wt_app_t *app)
 {
     const uint8_t *st = app->st;
-    struct wheeltherm_can_status_t m;
+    struct wheeltherm_can_status_t m = { 0 };   /* what _init() does, inline */
     uint8_t buf[WHEELTHERM_CAN_STATUS_LENGTH];
-    (void)wheeltherm_can_status_init(&m);
     m.alive_counter = next_alive(app, OUT_STATUS);
     m.st_wheel_fl = st[WT_IN_WHEEL_FL];
     m.st_wheel_fr = st[WT_IN_WHEEL_FR];

@@ -3,7 +3,8 @@
 /* CRC-8/AUTOSAR (poly 0x2F) of each byte value: crc8_table[b] is b shifted
  * through the polynomial eight times.  A table, not the bitwise loop: the nine
  * output frames of a tick cost about 3,500 Cortex-M4 instructions bitwise and
- * about 500 with it (tools/arm/arm_bench.py).  tests/c/test_app_crc.c checks
+ * about 440 with it, about 300 with the 8-byte loop unrolled
+ * (tools/arm/arm_bench.py).  tests/c/test_app_crc.c checks
  * every entry against the bitwise definition. */
 static const uint8_t crc8_table[256] = {
     0x00u, 0x2Fu, 0x5Eu, 0x71u, 0xBCu, 0x93u, 0xE2u, 0xCDu, 0x57u, 0x78u, 0x09u, 0x26u,
@@ -34,8 +35,11 @@ uint8_t wt_crc8_e2e(const uint8_t *data, uint8_t len, uint8_t data_id)
 {
     uint8_t crc = 0xFFu;
     uint8_t i;
-    for (i = 1u; i < len; i++) {
-        crc = crc8_table[crc ^ data[i]];
+    if (len == 8u) {   /* every frame the app sends: unrolled, three instructions a byte */
+#pragma GCC unroll 7
+        for (i = 1u; i < 8u; i++) { crc = crc8_table[crc ^ data[i]]; }
+    } else {
+        for (i = 1u; i < len; i++) { crc = crc8_table[crc ^ data[i]]; }
     }
     crc = crc8_table[crc ^ data_id];
     return (uint8_t)(crc ^ 0xFFu);
