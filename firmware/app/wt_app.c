@@ -36,24 +36,13 @@ static const uint32_t s_timeout_ms[WT_IN_COUNT] = {
     WT_APP_TIMEOUT_BLANKING_MS,
 };
 
-#define T_MIN      WT_X_RATIO(WT_APP_T_MIN_CK + 27315, 100)
-#define T_DISC_MAX WT_X_RATIO(WT_APP_T_DISC_MAX_CK + 27315, 100)
-#define T_TYRE_MAX WT_X_RATIO(WT_APP_T_TYRE_MAX_CK + 27315, 100)
-
-static wt_x_t node_max(int n)
-{
-    return ((WT_BRAKE_NODES & WT_NODE_BIT(n)) != 0u) ? T_DISC_MAX : T_TYRE_MAX;
-}
-
 void wt_app_init(wt_app_t *app, const wt_params_t *params, wt_port_t *port)
 {
     static const wt_app_t zero;
-    int n;
     *app = zero;
     app->params = params;
     app->port = port;
     wt_model_init(&app->model, params);
-    for (n = 0; n < WT_NODES; n++) { app->node_max_k[n] = node_max(n); }
 }
 
 void wt_app_note_outage(wt_app_t *app) { app->count.outages++; }
@@ -367,26 +356,46 @@ static uint32_t steps_due(wt_app_t *app, uint32_t now_ms)
     return due;
 }
 
+#define T_MIN      WT_X_RATIO(WT_APP_T_MIN_CK + 27315, 100)
+#define T_DISC_MAX WT_X_RATIO(WT_APP_T_DISC_MAX_CK + 27315, 100)
+#define T_TYRE_MAX WT_X_RATIO(WT_APP_T_TYRE_MAX_CK + 27315, 100)
+
+static wt_x_t node_max(int n)
+{
+    return ((WT_BRAKE_NODES & WT_NODE_BIT(n)) != 0u) ? T_DISC_MAX : T_TYRE_MAX;
+}
+
 /* Hold every node of every started corner inside its physical range.
  * Returns nonzero when one had to be held.
  * The brake's nodes (WT_BRAKE_NODES, declared by the core) run to the disc's
  * limit; the rest (rim, tyre, gas, sensors of the tyre) to the tyre's.  Only
- * the nodes the effect set uses (wt_model_t.node): the others keep their
- * start value, inside the bounds (tests/c/test_range_proof.c). */
-/* Per node from app->node_max_k (wt_app_init): one load and one unsigned
- * compare of the state's upper word per node in the common case. */
-static int bound_states(wt_model_t *m, const wt_x_t node_max_k[WT_NODES])
+ * the nodes the effect set uses (wt_model_t.node) are held: the others keep
+ * their start value, inside the bounds (tests/c/test_range_proof.c).
+ * The common case first: every node of the corner, unrolled, against its
+ * bounds as constants -- one compare of the state's upper word per node
+ * and one branch per corner; the nodes not used pass it (their start value
+ * is inside), so only the corner that fails it is walked node by node. */
+static int corner_outside(const wt_corner_state_t *s)
+{
+    int outside = 0;
+    int n;
+#pragma GCC unroll 16
+    for (n = 0; n < WT_NODES; n++) { outside |= !wt_tk_inside(s->t_node[n], T_MIN, node_max(n)); }
+    return outside;
+}
+
+static int bound_states(wt_model_t *m)
 {
     int held = 0;
     int c, k;
     for (c = 0; c < WT_CORNERS; c++) {
         wt_corner_state_t *s = &m->corner[c];
-        if (!s->started) { continue; }
+        if (!s->started || !corner_outside(s)) { continue; }
         for (k = 0; k < (int)m->n_nodes; k++) {
             const int n = m->node[k];
-            const wt_x_t hi = node_max_k[n];
+            const wt_x_t hi = node_max(n);
             wt_tk_t *t = &s->t_node[n];
-            if (wt_tk_inside(*t, T_MIN, hi)) { continue; }   /* the common case */
+            if (wt_tk_inside(*t, T_MIN, hi)) { continue; }
             if (!(*t >= wt_tk_from_x(T_MIN))) { *t = wt_tk_from_x(T_MIN); held = 1; }  /* also NaN, double build */
             if (*t > wt_tk_from_x(hi)) { *t = wt_tk_from_x(hi); held = 1; }
         }
@@ -593,7 +602,7 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     app->bounded = 0u;
     for (i = 0; i < (int)steps; i++) {
         wt_model_step(&app->model, in);
-        if (bound_states(&app->model, app->node_max_k)) { app->bounded = 1u; }
+        if (bound_states(&app->model)) { app->bounded = 1u; }
     }
     app->count.steps += steps;
 

@@ -172,7 +172,6 @@ typedef struct {
     uint8_t default_params;             /* wt_app_note_default_params() was called */
     uint8_t alive[WT_APP_FRAMES_PER_TICK];
     wt_app_counters_t count;
-    wt_x_t node_max_k[WT_NODES];        /* each node's upper bound (bound_states) */
     /* What the last tick did (tests, the host reference): */
     wt_model_inputs_t model_in;         /* what the model received */
     wt_corner_out_t out[WT_CORNERS];    /* predictions before DBC clamping */
