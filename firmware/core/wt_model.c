@@ -384,6 +384,18 @@ static wt_x_t gauge_pressure_kpa(const wt_params_t *p, const wt_corner_state_t *
     return wt_sub(p_abs, p->p_atm_kpa[0]);
 }
 
+/* Explicit Euler over every node.  The nodes of disabled effects get no
+ * flow and a zero gain (wt_model_init): they keep their start temperature.
+ * Every node, unrolled, in a function of its own: on a Cortex-M4 five
+ * instructions a node (inlined into corner_step, its registers are taken
+ * and the states spill), fewer than indexing the used ones. */
+static __attribute__((noinline)) void integrate_corner(wt_tk_t *restrict t, const wt_w_t *restrict q,
+                                                       const wt_gain_t *restrict gain)
+{
+#pragma GCC unroll 16
+    for (int n = 0; n < WT_NODES; n++) { wt_integrate(&t[n], q[n], gain[n]); }
+}
+
 static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const wt_x_t *v_wheel,
                         const tick_common_t *tc)
 {
@@ -401,12 +413,7 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
         source(&f, WT_NODE_DISC_SENSOR, wt_flux(p->g_disc_sensor[0], seen, temp(&f, WT_NODE_DISC_SENSOR)));
     }
     load_sources(p, tc, &s->loads, &f);
-    /* nodes of disabled effects get no flow and a zero gain (wt_model_init):
-     * they keep their start temperature.  Every node, unrolled: on a
-     * Cortex-M4 five instructions each, fewer than indexing the used ones. */
-    const wt_gain_t *gain = m->gain[CORNER_AXLE(c)];
-#pragma GCC unroll 16
-    for (int n = 0; n < WT_NODES; n++) { wt_integrate(&s->t_node[n], f.q[n], gain[n]); }
+    integrate_corner(s->t_node, f.q, m->gain[CORNER_AXLE(c)]);
 }
 
 /* Whether the effect set gives node n any flow. */
