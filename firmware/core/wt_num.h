@@ -373,37 +373,45 @@ static inline wt_x_t wt_clamp(wt_x_t a, wt_x_t lo, wt_x_t hi) { return wt_min(wt
  * avoids the cancellation and the 32-bit overflow of T^4 (7.4e9 at 20 degC). */
 #define WT_RAD_T_MAX_K 2048  /* radiating temperatures are clamped to [0, 2048] K */
 
+#ifndef WT_REFERENCE_DOUBLE
+/* (T_a^4 - T_b^4) / 2^16, K^4, for a, b in [0, WT_RAD_T_MAX_K] (Q16.16, at
+ * most 2^27), each step a 32 x 32-bit product and a rounded shift back to
+ * 32 bits (UMULL/UMLAL, SMLAL on a Cortex-M4):
+ *   s2 = (a^2 + b^2) / 2^24          K^2 in Q8,    <= 2^31 (unsigned)
+ *   k3 = s2 (a + b) / 2^29           K^3 / 32,     <= 2^30
+ *   k4 = k3 (a - b) / 2^27           K^4 / 2^16,   |k4| <= 2^28
+ * (tests/c/test_range_proof.c).  K^3 / 32 keeps 21 significant bits at
+ * ambient temperatures, the power's own resolution is coarser. */
+static inline int32_t wt_radiation_k4(wt_x_t t_a_k, wt_x_t t_b_k)
+{
+    const uint32_t a = (uint32_t)t_a_k, b = (uint32_t)t_b_k;
+    const uint32_t s2_q8 = (uint32_t)(((uint64_t)a * a + (uint64_t)b * b + ((uint64_t)1 << 23)) >> 24);
+    const int32_t k3 = (int32_t)(((uint64_t)s2_q8 * (a + b) + ((uint64_t)1 << 28)) >> 29);
+    return wt_mul_round(k3, wt_sub_fit(t_a_k, t_b_k), 27);
+}
+#endif
+
 static inline wt_w_t wt_radiation(wt_x_t c, wt_x_t t_a_k, wt_x_t t_b_k)
 {
-    /* bounds the fixed-point products below 2^62 (a, b < 2^27 in Q16.16) */
     t_a_k = wt_clamp(t_a_k, WT_X_INT(0), WT_X_INT(WT_RAD_T_MAX_K));
     t_b_k = wt_clamp(t_b_k, WT_X_INT(0), WT_X_INT(WT_RAD_T_MAX_K));
 #ifdef WT_REFERENCE_DOUBLE
     return c * (t_a_k * t_a_k + t_b_k * t_b_k) * (t_a_k + t_b_k) * (t_a_k - t_b_k)
            / 1099511627776.0;
 #else
-    int64_t a = t_a_k, b = t_b_k;
-    int64_t s2_q8 = wt_rshift_round_prod(a * a + b * b, 24);          /* K^2, Q8  */
-    int64_t k3 = wt_rshift_round_prod(s2_q8 * (a + b), 24);           /* K^3, Q0  */
-    int64_t k4_q16 = k3 * (a - b);                               /* K^4, Q16 */
-    int64_t k4_over_2p16 = wt_rshift_round_prod(k4_q16, 32);          /* K^4 / 2^16 */
-    return wt_sat32(wt_rshift_round_prod((int64_t)c * k4_over_2p16, 32));
+    return wt_mul_round_sat(c, wt_radiation_k4(t_a_k, t_b_k), 32);
 #endif
 }
 
-/* wt_radiation without the clamps, for temperatures the caller holds in
- * [0, WT_RAD_T_MAX_K] and coefficients whose power at WT_T_STATE_MAX_K fits
- * (tests/c/test_range_proof.c); the products bound as above. */
+/* wt_radiation without the clamps and the saturation, for temperatures the
+ * caller holds in [0, WT_RAD_T_MAX_K] and coefficients whose power at
+ * WT_T_STATE_MAX_K fits (tests/c/test_range_proof.c). */
 static inline wt_w_t wt_radiation_fit(wt_x_t c, wt_x_t t_a_k, wt_x_t t_b_k)
 {
 #ifdef WT_REFERENCE_DOUBLE
     return wt_radiation(c, t_a_k, t_b_k);
 #else
-    int64_t a = t_a_k, b = t_b_k;
-    int64_t s2_q8 = wt_rshift_round_prod(a * a + b * b, 24);
-    int64_t k3 = wt_rshift_round_prod(s2_q8 * (a + b), 24);
-    int64_t k4_over_2p16 = wt_rshift_round_prod(k3 * (a - b), 32);
-    return (wt_w_t)wt_rshift_round_prod((int64_t)c * k4_over_2p16, 32);
+    return wt_mul_round(c, wt_radiation_k4(t_a_k, t_b_k), 32);
 #endif
 }
 

@@ -173,7 +173,7 @@ static void test_shares_in_unit_range(void **state)
 }
 
 /* wt_radiation_fit: c (T_a^4 - T_b^4) / 2^40 at the temperature extremes, and
- * its intermediate products below 2^62 (temperatures below WT_RAD_T_MAX_K). */
+ * its intermediate steps inside their words (temperatures below WT_RAD_T_MAX_K). */
 static void test_radiation_fits(void **state)
 {
     (void)state;
@@ -189,14 +189,18 @@ static void test_radiation_fits(void **state)
         }
     }
     fits("largest radiated power, W (Q23.8 limit 2^23 W)", worst + 1.0, W_LIMIT);
-    /* (a^2 + b^2) in Q32, then Q8 K^2 x (a + b) Q16, then K^3 x (a - b) Q16,
-     * each below 2^62 (wt_rshift_round_prod) for the temperatures above */
-    const double a = t.hi * Q16, d = (t.hi - t.lo) * Q16, lim = 4611686018427387904.0;
-    const double s2 = 2.0 * a * a, k3 = (s2 / 16777216.0 + 1.0) * 2.0 * a / 16777216.0 + 1.0;
-    fits("wt_radiation_fit: a^2 + b^2 (2^62)", s2, lim);
-    fits("wt_radiation_fit: K^2 Q8 x (a + b) (2^62)", (s2 / 16777216.0 + 1.0) * 2.0 * a, lim);
-    fits("wt_radiation_fit: K^3 x (a - b) (2^62)", k3 * d, lim);
-    fits("wt_radiation_fit: c x K^4 / 2^32 (2^62)", 2147483648.0 * (k3 * d / 4294967296.0 + 1.0), lim);
+    /* wt_radiation_k4's steps at the temperatures above (Q16.16 a >= b >= 0):
+     * a^2 + b^2 in Q32 below 2^64, its Q8 K^2 below 2^32 (unsigned), that
+     * times (a + b) below 2^64, K^3 / 32 inside int32, K^3 / 32 x (a - b) below
+     * 2^62 (SMLAL into the rounding constant), K^4 / 2^16 inside int32 */
+    const double a = t.hi * Q16, d = (t.hi - t.lo) * Q16;
+    const double s2 = 2.0 * a * a, s2_q8 = s2 / 16777216.0 + 1.0, k3 = s2_q8 * 2.0 * a / 536870912.0 + 1.0;
+    fits("wt_radiation_k4: a^2 + b^2 (2^64)", s2, 18446744073709551616.0);
+    fits("wt_radiation_k4: K^2 Q8 (2^32, unsigned)", s2_q8, 4294967296.0);
+    fits("wt_radiation_k4: K^2 Q8 x (a + b) (2^64)", s2_q8 * 2.0 * a, 18446744073709551616.0);
+    fits("wt_radiation_k4: K^3 / 32 (2^31)", k3, 2147483648.0);
+    fits("wt_radiation_k4: K^3 / 32 x (a - b) (2^62)", k3 * d, 4611686018427387904.0);
+    fits("wt_radiation_k4: K^4 / 2^16 (2^31)", k3 * d / 134217728.0 + 1.0, 2147483648.0);
 }
 
 /* Each node's sum of network flows (wt_model.c corner_flows_t, added without
