@@ -37,6 +37,11 @@
  * WT_G_MAX_W_K, the parameter table and the state bounds WT_T_STATE_MAX_K)
  * and proves that the result fits.  Outside that range they would wrap
  * (the int32 add and sub overflow, which the UBSan test builds report).
+ * Products: every multiply and its rounded shift goes through wt_mul_round
+ * or wt_mul_round_sat, which on a Cortex-M4 (ARMv7E-M, WT_NUM_ARM_DSP) are
+ * one SMLAL into the rounding constant (SMMULR for a shift of 32), written
+ * as inline assembly, and everywhere else the same arithmetic in C; the two
+ * builds are compared bit for bit (tests/py/test_arm_qemu.py).
  */
 #ifndef WT_NUM_H
 #define WT_NUM_H
