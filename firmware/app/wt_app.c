@@ -356,12 +356,6 @@ static uint32_t steps_due(wt_app_t *app, uint32_t now_ms)
     return due;
 }
 
-/* Hold every node of every started corner inside its physical range.
- * Returns nonzero when one had to be held.
- * The brake's nodes (WT_BRAKE_NODES, declared by the core) run to the disc's
- * limit; the rest (rim, tyre, gas, sensors of the tyre) to the tyre's.  Only
- * the nodes the effect set uses (wt_model_t.node): the others keep their
- * start value, inside the bounds (tests/c/test_range_proof.c). */
 #define T_MIN      WT_X_RATIO(WT_APP_T_MIN_CK + 27315, 100)
 #define T_DISC_MAX WT_X_RATIO(WT_APP_T_DISC_MAX_CK + 27315, 100)
 #define T_TYRE_MAX WT_X_RATIO(WT_APP_T_TYRE_MAX_CK + 27315, 100)
@@ -371,18 +365,37 @@ static wt_x_t node_max(int n)
     return ((WT_BRAKE_NODES & WT_NODE_BIT(n)) != 0u) ? T_DISC_MAX : T_TYRE_MAX;
 }
 
+/* Hold every node of every started corner inside its physical range.
+ * Returns nonzero when one had to be held.
+ * The brake's nodes (WT_BRAKE_NODES, declared by the core) run to the disc's
+ * limit; the rest (rim, tyre, gas, sensors of the tyre) to the tyre's.  Only
+ * the nodes the effect set uses (wt_model_t.node) are held: the others keep
+ * their start value, inside the bounds (tests/c/test_range_proof.c).
+ * The common case first: every node of the corner, unrolled, against its
+ * bounds as constants -- one compare of the state's upper word per node
+ * and one branch per corner; the nodes not used pass it (their start value
+ * is inside), so only the corner that fails it is walked node by node. */
+static int corner_outside(const wt_corner_state_t *s)
+{
+    int outside = 0;
+    int n;
+#pragma GCC unroll 16
+    for (n = 0; n < WT_NODES; n++) { outside |= !wt_tk_inside(s->t_node[n], T_MIN, node_max(n)); }
+    return outside;
+}
+
 static int bound_states(wt_model_t *m)
 {
     int held = 0;
     int c, k;
     for (c = 0; c < WT_CORNERS; c++) {
         wt_corner_state_t *s = &m->corner[c];
-        if (!s->started) { continue; }
+        if (!s->started || !corner_outside(s)) { continue; }
         for (k = 0; k < (int)m->n_nodes; k++) {
             const int n = m->node[k];
             const wt_x_t hi = node_max(n);
             wt_tk_t *t = &s->t_node[n];
-            if (wt_tk_inside(*t, T_MIN, hi)) { continue; }   /* the common case */
+            if (wt_tk_inside(*t, T_MIN, hi)) { continue; }
             if (!(*t >= wt_tk_from_x(T_MIN))) { *t = wt_tk_from_x(T_MIN); held = 1; }  /* also NaN, double build */
             if (*t > wt_tk_from_x(hi)) { *t = wt_tk_from_x(hi); held = 1; }
         }
@@ -450,7 +463,7 @@ static void send(wt_app_t *app, uint32_t id, uint8_t *buf, uint8_t len)
     static void pack_pred_a_##cl(wt_app_t *app, struct wheeltherm_can_pred_a##cl##_t *m) \
     {                                                                                    \
         const wt_corner_out_t *o = &app->out[CORNER];                                    \
-        (void)wheeltherm_can_pred_a##cl##_init(m);                                       \
+        *m = (struct wheeltherm_can_pred_a##cl##_t){ 0 };   /* what _init() does, inline */ \
         m->t_liner_pred_##cl = (int16_t)TO_RAW(o->t_liner_k, TLINERPRED##CU);            \
         m->p_tyre_pred_##cl = (uint16_t)TO_RAW(o->p_gauge_kpa, PTYREPRED##CU);           \
         m->t_gas_pred_##cl = (int16_t)TO_RAW(o->t_gas_k, TGASPRED##CU);                  \
@@ -465,7 +478,7 @@ static void send(wt_app_t *app, uint32_t id, uint8_t *buf, uint8_t len)
     static void pack_pred_b_##cl(wt_app_t *app, struct wheeltherm_can_pred_b##cl##_t *m) \
     {                                                                                    \
         const wt_corner_out_t *o = &app->out[CORNER];                                    \
-        (void)wheeltherm_can_pred_b##cl##_init(m);                                       \
+        *m = (struct wheeltherm_can_pred_b##cl##_t){ 0 };   /* what _init() does, inline */ \
         m->t_disc_pred_##cl = (int16_t)TO_RAW(o->t_disc_k, TDISCPRED##CU);               \
         m->t_rim_pred_##cl = (uint16_t)TO_RAW(o->t_rim_k, TRIMPRED##CU);                 \
         m->t_bulk_pred_##cl = (uint16_t)TO_RAW(o->t_bulk_k, TBULKPRED##CU);              \
@@ -520,9 +533,8 @@ static void send_preds(wt_app_t *app, preds_t *p)
 static void send_status(wt_app_t *app)
 {
     const uint8_t *st = app->st;
-    struct wheeltherm_can_status_t m;
+    struct wheeltherm_can_status_t m = { 0 };   /* what _init() does, inline */
     uint8_t buf[WHEELTHERM_CAN_STATUS_LENGTH];
-    (void)wheeltherm_can_status_init(&m);
     m.alive_counter = next_alive(app, OUT_STATUS);
     m.st_wheel_fl = st[WT_IN_WHEEL_FL];
     m.st_wheel_fr = st[WT_IN_WHEEL_FR];

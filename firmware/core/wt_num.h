@@ -37,6 +37,11 @@
  * WT_G_MAX_W_K, the parameter table and the state bounds WT_T_STATE_MAX_K)
  * and proves that the result fits.  Outside that range they would wrap
  * (the int32 add and sub overflow, which the UBSan test builds report).
+ * Products: every multiply and its rounded shift goes through wt_mul_round
+ * or wt_mul_round_sat, which on a Cortex-M4 (ARMv7E-M, WT_NUM_ARM_DSP) are
+ * one SMLAL into the rounding constant (SMMULR for a shift of 32), written
+ * as inline assembly, and everywhere else the same arithmetic in C; the two
+ * builds are compared bit for bit (tests/py/test_arm_qemu.py).
  */
 #ifndef WT_NUM_H
 #define WT_NUM_H
@@ -146,6 +151,84 @@ static inline int64_t wt_rshift_round_prod(int64_t v, unsigned s)
     return (v + ((int64_t)1 << (s - 1u))) >> s;
 }
 
+/* The low word of wt_rshift_round_prod(v, s), 0 < s <= 32: the same bits as
+ * its (int32_t) cast, assembled from the rounded sum's two words. */
+static inline int32_t wt_round_low32(int64_t v, unsigned s)
+{
+    const uint64_t sum = (uint64_t)v + ((uint64_t)1 << (s - 1u));
+    const uint32_t lo = (uint32_t)sum, hi = (uint32_t)(sum >> 32);
+    return (int32_t)((s >= 32u) ? hi : ((lo >> (s & 31u)) | (hi << ((32u - s) & 31u))));
+}
+
+/* Whether the rounded sum whose high word is hi, shifted right by s (0 < s
+ * <= 32), fits in int32: its bits above 31 + s are all sign. */
+static inline int wt_round_fits32(int32_t hi, unsigned s)
+{
+    return ((uint32_t)(hi >> ((s - 1u) & 31u)) + 1u) <= 1u;
+}
+
+/*
+ * a * b rounded to nearest (half up) and shifted right by s, 0 < s <= 32:
+ * the product of every multiply of the model.
+ *
+ * On a Cortex-M4 (ARMv7E-M) it is one SMLAL into the rounding constant and
+ * two shifts (one SMMULR for s = 32), written out: GCC 12 turns many of the
+ * model's int32 x int32 products into 64 x 64 ones (MUL, MLA, UMULL, then
+ * ADDS/ADC for the rounding) wherever it lost track of an operand being a
+ * sign-extended int32 (after a clamp, a min, a saturation check), about 45
+ * of them in a tick.  Everywhere else the portable C, bit-identical
+ * (tests/py/test_arm_qemu.py compares the two builds' outputs word for word).
+ * WT_NUM_NO_ASM forces the portable form.
+ */
+#if defined(__ARM_FEATURE_DSP) && defined(__thumb2__) && !defined(WT_NUM_NO_ASM)
+#define WT_NUM_ARM_DSP 1
+#endif
+
+#ifdef WT_NUM_ARM_DSP
+static inline void wt_smlal_round(int32_t a, int32_t b, unsigned s, uint32_t *lo, int32_t *hi)
+{
+    uint32_t l = (uint32_t)1 << ((s - 1u) & 31u);
+    int32_t h = 0;
+    __asm__("smlal %0, %1, %2, %3" : "+r"(l), "+r"(h) : "r"(a), "r"(b));
+    *lo = l;
+    *hi = h;
+}
+#endif
+
+static inline int32_t wt_mul_round(int32_t a, int32_t b, unsigned s)
+{
+#ifdef WT_NUM_ARM_DSP
+    if (s == 32u) {
+        int32_t r;
+        __asm__("smmulr %0, %1, %2" : "=r"(r) : "r"(a), "r"(b));
+        return r;
+    }
+    uint32_t lo;
+    int32_t hi;
+    wt_smlal_round(a, b, s, &lo, &hi);
+    return (int32_t)((lo >> (s & 31u)) | ((uint32_t)hi << ((32u - s) & 31u)));
+#else
+    return wt_round_low32((int64_t)a * b, s);
+#endif
+}
+
+/* wt_mul_round, saturated to int32. */
+static inline int32_t wt_mul_round_sat(int32_t a, int32_t b, unsigned s)
+{
+#ifdef WT_NUM_ARM_DSP
+    uint32_t lo;
+    int32_t hi;
+    wt_smlal_round(a, b, s, &lo, &hi);
+    if (__builtin_expect(!wt_round_fits32(hi, s), 0)) {
+        WT_NUM_SATURATED();
+        return (hi < 0) ? INT32_MIN : INT32_MAX;
+    }
+    return (s >= 32u) ? hi : (int32_t)((lo >> (s & 31u)) | ((uint32_t)hi << ((32u - s) & 31u)));
+#else
+    return wt_sat32(wt_rshift_round_prod((int64_t)a * b, s));
+#endif
+}
+
 /* Saturating int32 add and subtract: the overflow flag of one ADDS/SUBS, no
  * 64-bit intermediate. */
 static inline int32_t wt_add32_sat(int32_t a, int32_t b)
@@ -174,13 +257,13 @@ static inline wt_x_t wt_sub(wt_x_t a, wt_x_t b) { return wt_sub32_sat(a, b); }
 /* Q16.16 * Q16.16 -> Q16.16 */
 static inline wt_x_t wt_mul(wt_x_t a, wt_x_t b)
 {
-    return wt_sat32(wt_rshift_round_prod((int64_t)a * b, WT_Q_X));
+    return wt_mul_round_sat(a, b, WT_Q_X);
 }
 
 /* Q16.16 * Q16.16 -> power Q23.8 (e.g. N*m x rad/s, W/K x K, N x m/s) */
 static inline wt_w_t wt_power(wt_x_t a, wt_x_t b)
 {
-    return wt_sat32(wt_rshift_round_prod((int64_t)a * b, 2 * WT_Q_X - WT_Q_W));
+    return wt_mul_round_sat(a, b, 2 * WT_Q_X - WT_Q_W);
 }
 
 static inline wt_w_t wt_w_add(wt_w_t a, wt_w_t b) { return wt_add32_sat(a, b); }
@@ -188,7 +271,7 @@ static inline wt_w_t wt_w_add(wt_w_t a, wt_w_t b) { return wt_add32_sat(a, b); }
 /* Q23.8 * Q16.16 -> Q23.8 */
 static inline wt_w_t wt_w_scale(wt_w_t p, wt_x_t k)
 {
-    return wt_sat32(wt_rshift_round_prod((int64_t)p * k, WT_Q_X));
+    return wt_mul_round_sat(p, k, WT_Q_X);
 }
 
 /* a product, not a left shift: shifting a negative value is undefined */
@@ -204,7 +287,7 @@ static inline wt_x_t wt_tk_to_x(wt_tk_t t)
  * overflow, so no check. */
 static inline wt_x_t wt_tk_to_x_fit(wt_tk_t t)
 {
-    return (wt_x_t)wt_rshift_round_prod(t, WT_Q_TK - WT_Q_X);
+    return wt_round_low32(t, WT_Q_TK - WT_Q_X);
 }
 
 /* The state's upper word: Q48 -> Q16 by truncation, always in range (the
@@ -242,20 +325,20 @@ static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r)
 static inline wt_w_t wt_w_ratio(wt_w_t p, wt_ratio_t r)
 {
     /* r < 2^31: one SMULL, and the rounded upper word */
-    return wt_sat32(wt_rshift_round_prod((int64_t)p * (int32_t)r, WT_Q_RATIO));
+    return wt_mul_round_sat(p, (int32_t)r, WT_Q_RATIO);
 }
 
 /* Without saturation: for operands proven in range (tests/c/test_range_proof.c). */
 static inline wt_x_t wt_add_fit(wt_x_t a, wt_x_t b) { return a + b; }
 static inline wt_x_t wt_sub_fit(wt_x_t a, wt_x_t b) { return a - b; }
-static inline wt_x_t wt_mul_fit(wt_x_t a, wt_x_t b) { return (wt_x_t)wt_rshift_round_prod((int64_t)a * b, WT_Q_X); }
+static inline wt_x_t wt_mul_fit(wt_x_t a, wt_x_t b) { return wt_mul_round(a, b, WT_Q_X); }
 static inline wt_w_t wt_power_fit(wt_x_t a, wt_x_t b)
 {
-    return (wt_w_t)wt_rshift_round_prod((int64_t)a * b, 2 * WT_Q_X - WT_Q_W);
+    return wt_mul_round(a, b, 2 * WT_Q_X - WT_Q_W);
 }
 static inline wt_w_t wt_w_add_fit(wt_w_t a, wt_w_t b) { return a + b; }
 /* |k| <= 1 (a share): |p k| <= |p|, so the product always fits. */
-static inline wt_w_t wt_w_scale_fit(wt_w_t p, wt_x_t k) { return (wt_w_t)wt_rshift_round_prod((int64_t)p * k, WT_Q_X); }
+static inline wt_w_t wt_w_scale_fit(wt_w_t p, wt_x_t k) { return wt_mul_round(p, k, WT_Q_X); }
 
 /* Raw CAN value to Q16.16: (raw * num + offset_num) / den, rounded. */
 static inline wt_x_t wt_x_from_raw(int32_t raw, int32_t num, int32_t den, int32_t offset_num)
@@ -295,37 +378,45 @@ static inline wt_x_t wt_clamp(wt_x_t a, wt_x_t lo, wt_x_t hi) { return wt_min(wt
  * avoids the cancellation and the 32-bit overflow of T^4 (7.4e9 at 20 degC). */
 #define WT_RAD_T_MAX_K 2048  /* radiating temperatures are clamped to [0, 2048] K */
 
+#ifndef WT_REFERENCE_DOUBLE
+/* (T_a^4 - T_b^4) / 2^16, K^4, for a, b in [0, WT_RAD_T_MAX_K] (Q16.16, at
+ * most 2^27), each step a 32 x 32-bit product and a rounded shift back to
+ * 32 bits (UMULL/UMLAL, SMLAL on a Cortex-M4):
+ *   s2 = (a^2 + b^2) / 2^24          K^2 in Q8,    <= 2^31 (unsigned)
+ *   k3 = s2 (a + b) / 2^29           K^3 / 32,     <= 2^30
+ *   k4 = k3 (a - b) / 2^27           K^4 / 2^16,   |k4| <= 2^28
+ * (tests/c/test_range_proof.c).  K^3 / 32 keeps 21 significant bits at
+ * ambient temperatures, the power's own resolution is coarser. */
+static inline int32_t wt_radiation_k4(wt_x_t t_a_k, wt_x_t t_b_k)
+{
+    const uint32_t a = (uint32_t)t_a_k, b = (uint32_t)t_b_k;
+    const uint32_t s2_q8 = (uint32_t)(((uint64_t)a * a + (uint64_t)b * b + ((uint64_t)1 << 23)) >> 24);
+    const int32_t k3 = (int32_t)(((uint64_t)s2_q8 * (a + b) + ((uint64_t)1 << 28)) >> 29);
+    return wt_mul_round(k3, wt_sub_fit(t_a_k, t_b_k), 27);
+}
+#endif
+
 static inline wt_w_t wt_radiation(wt_x_t c, wt_x_t t_a_k, wt_x_t t_b_k)
 {
-    /* bounds the fixed-point products below 2^62 (a, b < 2^27 in Q16.16) */
     t_a_k = wt_clamp(t_a_k, WT_X_INT(0), WT_X_INT(WT_RAD_T_MAX_K));
     t_b_k = wt_clamp(t_b_k, WT_X_INT(0), WT_X_INT(WT_RAD_T_MAX_K));
 #ifdef WT_REFERENCE_DOUBLE
     return c * (t_a_k * t_a_k + t_b_k * t_b_k) * (t_a_k + t_b_k) * (t_a_k - t_b_k)
            / 1099511627776.0;
 #else
-    int64_t a = t_a_k, b = t_b_k;
-    int64_t s2_q8 = wt_rshift_round_prod(a * a + b * b, 24);          /* K^2, Q8  */
-    int64_t k3 = wt_rshift_round_prod(s2_q8 * (a + b), 24);           /* K^3, Q0  */
-    int64_t k4_q16 = k3 * (a - b);                               /* K^4, Q16 */
-    int64_t k4_over_2p16 = wt_rshift_round_prod(k4_q16, 32);          /* K^4 / 2^16 */
-    return wt_sat32(wt_rshift_round_prod((int64_t)c * k4_over_2p16, 32));
+    return wt_mul_round_sat(c, wt_radiation_k4(t_a_k, t_b_k), 32);
 #endif
 }
 
-/* wt_radiation without the clamps, for temperatures the caller holds in
- * [0, WT_RAD_T_MAX_K] and coefficients whose power at WT_T_STATE_MAX_K fits
- * (tests/c/test_range_proof.c); the products bound as above. */
+/* wt_radiation without the clamps and the saturation, for temperatures the
+ * caller holds in [0, WT_RAD_T_MAX_K] and coefficients whose power at
+ * WT_T_STATE_MAX_K fits (tests/c/test_range_proof.c). */
 static inline wt_w_t wt_radiation_fit(wt_x_t c, wt_x_t t_a_k, wt_x_t t_b_k)
 {
 #ifdef WT_REFERENCE_DOUBLE
     return wt_radiation(c, t_a_k, t_b_k);
 #else
-    int64_t a = t_a_k, b = t_b_k;
-    int64_t s2_q8 = wt_rshift_round_prod(a * a + b * b, 24);
-    int64_t k3 = wt_rshift_round_prod(s2_q8 * (a + b), 24);
-    int64_t k4_over_2p16 = wt_rshift_round_prod(k3 * (a - b), 32);
-    return (wt_w_t)wt_rshift_round_prod((int64_t)c * k4_over_2p16, 32);
+    return wt_mul_round(c, wt_radiation_k4(t_a_k, t_b_k), 32);
 #endif
 }
 
@@ -367,7 +458,7 @@ static inline wt_w_t wt_flux(wt_x_t g_w_per_k, wt_x_t t_a_k, wt_x_t t_b_k)
 #ifdef WT_REFERENCE_DOUBLE
     return g_w_per_k * (t_a_k - t_b_k);
 #else
-    return (wt_w_t)wt_rshift_round_prod((int64_t)g_w_per_k * (t_a_k - t_b_k), 2 * WT_Q_X - WT_Q_W);
+    return wt_mul_round(g_w_per_k, t_a_k - t_b_k, 2 * WT_Q_X - WT_Q_W);
 #endif
 }
 
