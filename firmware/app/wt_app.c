@@ -246,14 +246,14 @@ void wt_app_on_frame(wt_app_t *app, uint32_t id, const uint8_t *data, uint8_t le
 /* --- the tick ------------------------------------------------------------------- */
 
 /* OK, STALE or MISSING from reception alone; CLAMPED is decided later. */
-static uint8_t rx_status(const wt_app_t *app, int i, uint32_t now_ms)
+static inline uint8_t rx_status(const wt_app_t *app, int i, uint32_t now_ms)
 {
     if (!app->rx[i].received) { return ST_MISSING; }
     if ((uint32_t)(now_ms - app->rx[i].last_ms) > s_timeout_ms[i]) { return ST_STALE; }
     return ST_OK;
 }
 
-static int usable(uint8_t st) { return (st == ST_OK) || (st == ST_CLAMPED); }
+static inline int usable(uint8_t st) { return (st == ST_OK) || (st == ST_CLAMPED); }
 
 /* A wheel without a valid speed takes its axle partner's, else the other
  * axle's mean, else 0: an estimate that makes no slip and no heat of its own. */
@@ -574,6 +574,8 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
 
     app->count.ticks++;
     steps = steps_due(app, now_ms);
+    /* unrolled: each input's timeout a constant in its compare */
+#pragma GCC unroll 14
     for (i = 0; i < WT_IN_COUNT; i++) {
         st[i] = rx_status(app, i, now_ms);
         if (app->rx[i].fresh) { fresh |= WT_IN_BIT(i); }
