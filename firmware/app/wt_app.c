@@ -413,10 +413,12 @@ static uint8_t model_state(const wt_app_t *app, const uint8_t st[WT_IN_COUNT])
     size_t i;
     int c;
     if (app->default_params) { return MS_DEFAULT_PARAMS; }   /* a configuration fault: shown from boot */
+#pragma GCC unroll 4
     for (c = 0; c < WT_CORNERS; c++) {
         if (!app->model.corner[c].started) { return MS_WAIT_TPMS; }
         if (app->tpms[c].fallback) { degraded = 1u; }
     }
+#pragma GCC unroll 10
     for (i = 0; i < sizeof required / sizeof required[0]; i++) {
         if (!usable(st[required[i]])) { degraded = 1u; }
     }
