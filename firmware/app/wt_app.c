@@ -582,6 +582,7 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
         st[i] = rx_status(app, i, now_ms);
         if (app->rx[i].fresh) { fresh |= WT_IN_BIT(i); }
     }
+#pragma GCC unroll 4
     for (i = 0; i < WT_CORNERS; i++) {
         if (app->tpms[i].fault && (st[WT_IN_TPMS_FL + i] == ST_OK)) { st[WT_IN_TPMS_FL + i] = ST_STALE; }
         if (usable(st[WT_IN_WHEEL_FL + i])) { wheels_valid = 1u; }
@@ -597,6 +598,7 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     clamped = model_inputs(app, st, in);
     clamped |= start_corners(app, now_ms, in->t_air_k);
     app->count.clamps += popcount(clamped & fresh);
+#pragma GCC unroll 4
     for (i = 0; i < WT_CORNERS; i++) {
         if (app->tpms[i].clamped) { clamped |= WT_IN_BIT(WT_IN_TPMS_FL + i); }
     }
@@ -610,10 +612,12 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     }
     app->count.steps += steps;
 
+#pragma GCC unroll 14
     for (i = 0; i < WT_IN_COUNT; i++) {
         if ((st[i] == ST_OK) && ((clamped & WT_IN_BIT(i)) != 0u)) { st[i] = ST_CLAMPED; }
         app->rx[i].fresh = 0u;
     }
+#pragma GCC unroll 4
     for (i = 0; i < WT_CORNERS; i++) {
         if (app->model.corner[i].started) { wt_model_output(&app->model, i, &app->out[i]); }
     }
