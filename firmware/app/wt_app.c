@@ -262,6 +262,7 @@ static void wheel_fallbacks(const uint8_t st[WT_IN_COUNT], wt_model_inputs_t *in
     wt_x_t axle_mean[WT_AXLES];
     uint8_t axle_ok[WT_AXLES];
     int a, c;
+#pragma GCC unroll 4
     for (a = 0; a < WT_AXLES; a++) {
         const int l = WT_IN_WHEEL_FL + 2 * a, r = l + 1;
         axle_ok[a] = (uint8_t)(usable(st[l]) || usable(st[r]));
@@ -271,6 +272,7 @@ static void wheel_fallbacks(const uint8_t st[WT_IN_COUNT], wt_model_inputs_t *in
             axle_mean[a] = usable(st[l]) ? in->omega_rad_s[2 * a] : in->omega_rad_s[2 * a + 1];
         }
     }
+#pragma GCC unroll 4
     for (c = 0; c < WT_CORNERS; c++) {
         if (usable(st[WT_IN_WHEEL_FL + c])) { continue; }
         a = c >> 1;
@@ -291,12 +293,14 @@ static uint32_t model_inputs(wt_app_t *app, const uint8_t st[WT_IN_COUNT], wt_mo
     wt_raw_inputs_t raw = app->raw;
     uint32_t clamped;
     int i;
+#pragma GCC unroll 4
     for (i = 0; i < WT_AXLES; i++) {
         if (st[WT_IN_BRAKE_F + i] != ST_OK) { raw.p_brake[i] = 0; }
     }
     raw.imu_valid = (uint8_t)(st[WT_IN_IMU] == ST_OK);
     if (st[WT_IN_THROTTLE] != ST_OK) { raw.throttle = 0; }
     if (st[WT_IN_BLANKING] == ST_MISSING) {
+#pragma GCC unroll 4
         for (i = 0; i < WT_CORNERS; i++) { raw.blanking[i] = 0; }
     }
     clamped = wt_inputs_to_model(&raw, in);
@@ -314,6 +318,7 @@ static uint32_t start_corners(wt_app_t *app, uint32_t now_ms, wt_x_t t_air_k)
 {
     uint32_t clamped_fresh = 0u;
     int c;
+#pragma GCC unroll 4
     for (c = 0; c < WT_CORNERS; c++) {
         wt_app_tpms_t *t = &app->tpms[c];
         const int id = WT_IN_TPMS_FL + c;
