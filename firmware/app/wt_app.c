@@ -314,7 +314,7 @@ static uint32_t model_inputs(wt_app_t *app, const uint8_t st[WT_IN_COUNT], wt_mo
 
 /* Start corners on their first valid reading, or from the parameters once the
  * wait is over.  Returns the clamp bits of the TPMS readings that arrived. */
-static uint32_t start_corners(wt_app_t *app, uint32_t now_ms, wt_x_t t_air_k)
+static uint32_t start_corners(wt_app_t *app, uint32_t now_ms, uint32_t fresh, wt_x_t t_air_k)
 {
     uint32_t clamped_fresh = 0u;
     int c;
@@ -322,7 +322,7 @@ static uint32_t start_corners(wt_app_t *app, uint32_t now_ms, wt_x_t t_air_k)
     for (c = 0; c < WT_CORNERS; c++) {
         wt_app_tpms_t *t = &app->tpms[c];
         const int id = WT_IN_TPMS_FL + c;
-        if (app->rx[id].fresh) {
+        if ((fresh & WT_IN_BIT(id)) != 0u) {
             wt_x_t p_kpa;
             wt_x_t t_gas_k;
             t->clamped = (uint8_t)(wt_tpms_to_model(t->p_raw, t->t_raw, &p_kpa, &t_gas_k) != 0);
@@ -573,6 +573,7 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     uint8_t *st = app->st;
     wt_model_inputs_t *in = &app->model_in;
     uint32_t clamped;
+    uint32_t b;
     uint32_t fresh = 0u;
     uint32_t steps;
     uint8_t wheels_valid = 0u;
@@ -586,6 +587,7 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     for (i = 0; i < WT_IN_COUNT; i++) {
         st[i] = rx_status(app, i, now_ms);
         if (app->rx[i].fresh) { fresh |= WT_IN_BIT(i); }
+        app->rx[i].fresh = 0u;
     }
 #pragma GCC unroll 4
     for (i = 0; i < WT_CORNERS; i++) {
@@ -601,7 +603,7 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     app->wheels_were_valid = wheels_valid;
 
     clamped = model_inputs(app, st, in);
-    clamped |= start_corners(app, now_ms, in->t_air_k);
+    clamped |= start_corners(app, now_ms, fresh, in->t_air_k);
     app->count.clamps += popcount(clamped & fresh);
 #pragma GCC unroll 4
     for (i = 0; i < WT_CORNERS; i++) {
@@ -617,10 +619,10 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     }
     app->count.steps += steps;
 
-#pragma GCC unroll 14
-    for (i = 0; i < WT_IN_COUNT; i++) {
-        if ((st[i] == ST_OK) && ((clamped & WT_IN_BIT(i)) != 0u)) { st[i] = ST_CLAMPED; }
-        app->rx[i].fresh = 0u;
+    /* the clamp bits set, rarely any: a loop over those, not over every input */
+    for (b = clamped & (WT_IN_BIT(WT_IN_COUNT) - 1u); b != 0u; b &= b - 1u) {
+        i = __builtin_ctz(b);
+        if (st[i] == ST_OK) { st[i] = ST_CLAMPED; }
     }
 #pragma GCC unroll 4
     for (i = 0; i < WT_CORNERS; i++) {
