@@ -53,7 +53,7 @@ static void mark_rx(wt_app_t *app, int id, uint32_t now_ms)
 {
     app->rx[id].last_ms = now_ms;
     app->rx[id].received = 1u;
-    app->rx[id].fresh = 1u;
+    app->fresh |= WT_IN_BIT(id);
 }
 
 /* --- reception ---------------------------------------------------------------- */
@@ -574,20 +574,19 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     wt_model_inputs_t *in = &app->model_in;
     uint32_t clamped;
     uint32_t b;
-    uint32_t fresh = 0u;
+    const uint32_t fresh = app->fresh;
     uint32_t steps;
     uint8_t wheels_valid = 0u;
     preds_t preds;
     int i;
 
     app->count.ticks++;
+    app->fresh = 0u;
     steps = steps_due(app, now_ms);
     /* unrolled: each input's timeout a constant in its compare */
 #pragma GCC unroll 14
     for (i = 0; i < WT_IN_COUNT; i++) {
         st[i] = rx_status(app, i, now_ms);
-        if (app->rx[i].fresh) { fresh |= WT_IN_BIT(i); }
-        app->rx[i].fresh = 0u;
     }
 #pragma GCC unroll 4
     for (i = 0; i < WT_CORNERS; i++) {

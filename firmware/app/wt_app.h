@@ -129,7 +129,6 @@
 typedef struct {
     uint32_t last_ms;   /* time of the last valid value */
     uint8_t received;   /* a valid value has been seen */
-    uint8_t fresh;      /* a valid value arrived since the last tick */
 } wt_app_rx_t;
 
 typedef struct {
@@ -162,6 +161,7 @@ typedef struct {
     wt_model_t model;
     wt_raw_inputs_t raw;                /* latest valid raw values */
     wt_app_rx_t rx[WT_IN_COUNT];
+    uint32_t fresh;                     /* WT_IN_BIT(id): a valid value arrived since the last tick */
     wt_app_tpms_t tpms[WT_CORNERS];
     uint32_t first_frame_ms;
     uint32_t tick_ms;                   /* time the model has been integrated to */
