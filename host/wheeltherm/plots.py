@@ -43,6 +43,36 @@ def envelope(t: np.ndarray, y: np.ndarray, buckets: int = ENVELOPE_BUCKETS) -> t
     return t[idx], y[idx]
 
 
+def envelope_with_gaps(t: np.ndarray, y: np.ndarray, buckets: int = ENVELOPE_BUCKETS
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """(t, y) thinned like :func:`envelope`, but a run without a finite value
+    stays a NaN, so the line breaks where the data do (a gap narrower than a
+    run, below a pixel column, closes)."""
+    n = y.size
+    if n <= 4 * buckets:
+        return t, y
+    k = -(-n // buckets)
+    rows_n = -(-n // k)
+    pad = np.full(rows_n * k, np.nan)
+    pad[:n] = y
+    rows = pad.reshape(rows_n, k)
+    empty = np.all(np.isnan(rows), axis=1)
+    safe = np.where(empty[:, None], 0.0, rows)
+    base = np.arange(rows_n) * k
+    lo = base + np.nanargmin(safe, axis=1)
+    hi = base + np.nanargmax(safe, axis=1)
+    idx = np.unique(np.concatenate([lo[~empty], hi[~empty], base[empty], [0, n - 1]]))
+    return t[idx], y[idx]
+
+
+def true_runs(time: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
+    """(start, width) of every run of ``mask``, first to last instant of the run
+    (what ``fill_between(..., where=mask)`` shades)."""
+    on = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    edges = np.flatnonzero(np.diff(on.astype(np.int8)))
+    return [(float(time[a]), float(time[b - 1] - time[a])) for a, b in zip(edges[::2], edges[1::2])]
+
+
 def import_matplotlib() -> None:
     """What drawing needs, imported ahead (by a forked child waiting for its data)."""
     import matplotlib.backends.backend_agg  # noqa: F401

@@ -9,7 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core import CORNERS, Model
+from ..calibrate import QUANTITIES
+from ..core import CORNERS, Model, model_to_csv_units
+from ..inputs import raw_input_matrix
 from ..metrics import PHASES, phases
 from ..params import Phys
 from ..session import Session
@@ -26,17 +28,23 @@ class Residuals:
     err: dict[str, np.ndarray]
 
 
-def residuals_of(session: Session, phys: Phys) -> Residuals:
-    pred = Model(phys, "ref").run(session)
-    speed = pred["vVehicle"]
-    ph = phases(session, speed, pred["aLatVehicle"])
-    pred_prefix = {"pTyre": "pTyrePred", "TTyreGas": "TGasPred", "TLiner": "TLinerPred",
-                   "TDisc": "TDiscPred"}
+def residuals_of(session: Session, phys: Phys, raw: np.ndarray | None = None) -> Residuals:
+    """``raw``: the session's input matrix, if at hand (``Problem.raw``), so that
+    it is not built again.  Only the outputs compared are converted (as
+    ``core.outputs_to_channels`` converts them)."""
+    model = Model(phys, "ref")
+    lib = model.lib
+    out = model.run_raw(raw_input_matrix(session, lib.in_names) if raw is None else raw)
+    col = {name: i for i, name in enumerate(lib.out_names)}
+    speed = out[:, 0, col["v_x_ms"]].copy()
+    ph = phases(session, speed, out[:, 0, col["a_y_ms2"]].copy())
     err = {}
-    for q, p in pred_prefix.items():
-        for c in CORNERS:
-            if q + c in session and session.has_values(q + c):
-                err[q + c] = pred[p + c] - session[q + c]
+    for q, output in QUANTITIES.items():
+        for c, corner in enumerate(CORNERS):
+            if q + corner in session and session.has_values(q + corner):
+                pred = model_to_csv_units(output, out[:, c, col[output]])
+                pred[~(out[:, c, col["started"]] > 0)] = np.nan
+                err[q + corner] = pred - session[q + corner]
     return Residuals(session.time, ph, speed, err)
 
 

@@ -6,6 +6,9 @@ from __future__ import annotations
 import argparse
 import io
 import math
+import multiprocessing
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +19,9 @@ from .. import effects as fx
 from ..calibrate import Problem
 from ..core import CORNERS
 from ..metrics import PHASES
+from ..parallel import default_workers
 from ..params import Phys, schema
+from ..plots import envelope_with_gaps, true_runs
 from ..session import Session, write_atomic
 from .localise import (UNEXPLAINED_FACTOR, Residuals, Unexplained, localise, noise_by_quantity,
                        residuals_of, unexplained, worst_windows)
@@ -100,25 +105,40 @@ def _num(v: float, q: str) -> str:
 UNITS = {"pTyre": "mbar", "TTyreGas": "°C", "TLiner": "°C", "TDisc": "°C"}
 
 
-def _save_png(fig: Figure, path: Path, overwrite: bool) -> None:
+# Figure margins in inches (no constrained layout: it costs more than the
+# drawing); room for two-line y labels on the left and the title on top.
+MARGIN_LEFT_IN, MARGIN_RIGHT_IN = 0.85, 0.15
+MARGIN_TOP_IN, MARGIN_BOTTOM_IN = 0.45, 0.5
+PNG_DPI = 90
+
+
+def _png(fig: Figure) -> bytes:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    write_atomic(path, buf.getvalue(), overwrite)
+    fig.savefig(buf, format="png", dpi=PNG_DPI)
+    return buf.getvalue()
+
+
+def _figure(width_in: float, height_in: float, bottom_in: float = MARGIN_BOTTOM_IN) -> Figure:
+    fig = Figure(figsize=(width_in, height_in))
+    FigureCanvasAgg(fig)
+    fig.subplots_adjust(left=MARGIN_LEFT_IN / width_in, right=1.0 - MARGIN_RIGHT_IN / width_in,
+                        top=1.0 - MARGIN_TOP_IN / height_in, bottom=bottom_in / height_in)
+    return fig
 
 
 def _corner_figure(res: Residuals, quantity: str, row_height_in: float
                    ) -> tuple[Figure, list[str], list, float]:
     """One residual axis per corner of a quantity, time shared; the factor to its unit."""
     names = [quantity + c for c in CORNERS if quantity + c in res.err]
-    fig = Figure(figsize=(11, row_height_in * len(names) + 0.8), layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = list(fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0])
+    fig = _figure(11, row_height_in * len(names) + 0.8)
+    axes = list(fig.subplots(len(names), 1, sharex=True, squeeze=False,
+                             gridspec_kw={"hspace": 0.12})[:, 0])
     return fig, names, axes, (1000.0 if quantity == "pTyre" else 1.0)
 
 
 def _finish_corner_figure(fig: Figure, axes: list, names: list[str], quantity: str, t_split: float,
-                          legend_cols: int, title: str, path: Path, overwrite: bool) -> None:
-    """Held-out split, zero line, labels and legend on every corner's axis; written as PNG."""
+                          legend_cols: int, title: str) -> Figure:
+    """Held-out split, zero line, labels and legend on every corner's axis."""
     for ax, name in zip(axes, names):
         ax.axvline(t_split, color="black", ls="--", lw=1)
         ax.axhline(0, color="black", lw=0.5)
@@ -127,33 +147,42 @@ def _finish_corner_figure(fig: Figure, axes: list, names: list[str], quantity: s
     axes[0].legend(loc="upper left", fontsize=7, ncol=legend_cols)
     axes[-1].set_xlabel("time [s]  (dashed: start of the held-out part)")
     fig.suptitle(title)
-    _save_png(fig, path, overwrite)
+    return fig
 
 
-def plot_residuals(before: Residuals, after: Residuals, quantity: str, t_split: float,
-                   windows: list[tuple[float, float, str]], path: Path, overwrite: bool) -> None:
+def _shade(ax, time: np.ndarray, mask: np.ndarray, lo: float, hi: float, **style) -> None:
+    """Shade from lo to hi wherever mask holds (fill_between's where=, as one collection)."""
+    ax.broken_barh(true_runs(time, mask), (lo, hi - lo), **style)
+
+
+def residuals_figure(before: Residuals, after: Residuals, quantity: str, t_split: float,
+                     windows: list[tuple[float, float, str]]) -> Figure:
+    """Per corner, the residual of the calibrated start and of the diagnosed model
+    (each series drawn through its envelope: the same picture, fewer points)."""
     fig, names, axes, k = _corner_figure(before, quantity, 2.2)
     braking = before.phase == "braking"
+    standstill = before.phase == "standstill"
     for ax, name in zip(axes, names):
         lo, hi = np.nanmin(before.err[name] * k), np.nanmax(before.err[name] * k)
-        ax.fill_between(before.time, lo, hi, where=braking, color="tab:red", alpha=0.10, lw=0,
-                        label="braking")
-        ax.fill_between(before.time, lo, hi, where=before.phase == "standstill", color="tab:gray",
-                        alpha=0.15, lw=0, label="standstill")
-        ax.plot(before.time, before.err[name] * k, lw=0.8, color="tab:orange", label="before")
-        ax.plot(after.time, after.err[name] * k, lw=0.8, color="tab:blue", label="after")
+        _shade(ax, before.time, braking, lo, hi, color="tab:red", alpha=0.10, lw=0, label="braking")
+        _shade(ax, before.time, standstill, lo, hi, color="tab:gray", alpha=0.15, lw=0,
+               label="standstill")
+        ax.plot(*envelope_with_gaps(before.time, before.err[name] * k), lw=0.8, color="tab:orange",
+                label="before")
+        ax.plot(*envelope_with_gaps(after.time, after.err[name] * k), lw=0.8, color="tab:blue",
+                label="after")
         for a, _, n in windows:
             if n == name:
                 ax.axvspan(a, a + 60.0, color="tab:purple", alpha=0.12, lw=0, label="largest gap")
-    _finish_corner_figure(fig, axes, names, quantity, t_split, 5,
-                          f"{quantity}: prediction - measurement, calibrated start vs diagnosed model",
-                          path, overwrite)
+    return _finish_corner_figure(
+        fig, axes, names, quantity, t_split, 5,
+        f"{quantity}: prediction - measurement, calibrated start vs diagnosed model")
 
 
-def plot_phases(loc_before: dict, loc_after: dict, path: Path, overwrite: bool) -> None:
+def phases_figure(loc_before: dict, loc_after: dict) -> Figure:
     quantities = list(next(iter(loc_before["phase"].values())).keys())
-    fig = Figure(figsize=(11, 3.2), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = _figure(11, 3.2, bottom_in=0.6)
+    fig.subplots_adjust(left=0.5 / 11, wspace=0.25)
     axes = fig.subplots(1, len(quantities), squeeze=False)[0]
     x = np.arange(len(PHASES))
     for ax, q in zip(axes, quantities):
@@ -166,34 +195,68 @@ def plot_phases(loc_before: dict, loc_after: dict, path: Path, overwrite: bool) 
         ax.set_title(f"{q} RMSE [{UNITS[q]}]", fontsize=9)
     axes[0].legend(fontsize=7)
     fig.suptitle("held-out residual RMSE by driving phase")
-    _save_png(fig, path, overwrite)
+    return fig
 
 
-def plot_unexplained(res: Residuals, gaps: list[Unexplained], quantity: str, t_split: float,
-                     path: Path, overwrite: bool) -> None:
+def unexplained_figure(res: Residuals, gaps: list[Unexplained], quantity: str, t_split: float
+                       ) -> Figure:
     """The diagnosed model's residual of one quantity, per corner, against the
     band of UNEXPLAINED_FACTOR x the sensor's noise."""
     fig, names, axes, k = _corner_figure(res, quantity, 2.0)
     sigma = gaps[0].noise * k
     where = ", ".join(g.where for g in gaps)
+    braking = res.phase == "braking"
     for ax, name in zip(axes, names):
         e = res.err[name] * k
         lo, hi = np.nanmin(e), np.nanmax(e)
-        ax.fill_between(res.time, lo, hi, where=res.phase == "braking", color="tab:red", alpha=0.10,
-                        lw=0, label="braking")
-        ax.plot(res.time, e, lw=0.8, color="tab:blue", label="diagnosed model")
+        _shade(ax, res.time, braking, lo, hi, color="tab:red", alpha=0.10, lw=0, label="braking")
+        ax.plot(*envelope_with_gaps(res.time, e), lw=0.8, color="tab:blue", label="diagnosed model")
         ax.axhspan(-UNEXPLAINED_FACTOR * sigma, UNEXPLAINED_FACTOR * sigma, color="tab:green",
                    alpha=0.2, lw=0, label=f"±{UNEXPLAINED_FACTOR:g} x sensor noise")
-    _finish_corner_figure(fig, axes, names, quantity, t_split, 3,
-                          f"{quantity}: what the model does not explain ({where})", path, overwrite)
+    return _finish_corner_figure(fig, axes, names, quantity, t_split, 3,
+                                 f"{quantity}: what the model does not explain ({where})")
+
+
+# Figures to draw, set before the drawing processes fork (they inherit them).
+_FIGURES: list[tuple[Callable[..., Figure], tuple]] = []
+
+
+def _draw(i: int) -> bytes:
+    fn, args = _FIGURES[i]
+    return _png(fn(*args))
+
+
+def draw_figures(figures: dict[Path, tuple[Callable[..., Figure], tuple]], overwrite: bool,
+                 workers: int) -> None:
+    """Each figure ``path: (builder, args)`` drawn and written as PNG; in
+    ``workers`` forked processes side by side (drawing is Python and holds the
+    GIL), which share the residuals with this one instead of pickling them."""
+    paths = list(figures)
+    if workers > 1 and len(paths) > 1 and "fork" in multiprocessing.get_all_start_methods():
+        _FIGURES[:] = [figures[p] for p in paths]
+        try:
+            ctx = multiprocessing.get_context("fork")
+            with ProcessPoolExecutor(max_workers=min(workers, len(paths)), mp_context=ctx) as pool:
+                futures = [pool.submit(_draw, i) for i in range(len(paths))]  # forks: _FIGURES set
+                _FIGURES.clear()
+                for path, fut in zip(paths, futures):
+                    write_atomic(path, fut.result(), overwrite)
+        finally:
+            _FIGURES.clear()
+        return
+    for path in paths:
+        fn, args = figures[path]
+        write_atomic(path, _png(fn(*args)), overwrite)
 
 
 def find_gaps(session: Session, problem: Problem, d: Diagnosis
               ) -> tuple[Residuals, Residuals, list[Unexplained], dict[str, float]]:
     """Residuals of the calibrated start and of the diagnosed model, and where the
     latter's held-out residual stays well above the sensors' noise."""
-    res_b = residuals_of(session, d.baseline.phys)
-    res_a = residuals_of(session, d.final.phys)
+    # the core runs side by side (it releases the GIL), on the problem's input matrix
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        res_b, res_a = pool.map(lambda phys: residuals_of(session, phys, problem.raw),
+                                (d.baseline.phys, d.final.phys))
     held = session.time >= problem.t_split
     noise = noise_by_quantity(session, problem.names)
     return res_b, res_a, unexplained(localise(res_a, held), res_a, held, noise), noise
@@ -218,19 +281,20 @@ def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagno
     scales = {ch.name: ch.scale for ch in problem.channels}
     windows = sorted(worst_windows(res_b, scales), key=lambda w: -w[1])
     quantities = list(dict.fromkeys(ch.quantity for ch in problem.channels))
-    for q in quantities:
-        plot_residuals(res_b, res_a, q, problem.t_split, windows, report_dir / f"residuals_{q}.png",
-                       overwrite)
-    plot_phases(loc_b, loc_a, report_dir / "phases.png", overwrite)
+    gap_quantities = list(dict.fromkeys(g.quantity for g in gaps))
+    figures: dict[Path, tuple[Callable[..., Figure], tuple]] = {
+        report_dir / f"residuals_{q}.png": (residuals_figure, (res_b, res_a, q, problem.t_split, windows))
+        for q in quantities}
+    figures[report_dir / "phases.png"] = (phases_figure, (loc_b, loc_a))
+    for q in gap_quantities:
+        figures[report_dir / f"unexplained_{q}.png"] = (
+            unexplained_figure, (res_a, [g for g in gaps if g.quantity == q], q, problem.t_split))
+    draw_figures(figures, overwrite, getattr(args, "jobs", None) or default_workers())
 
     md = [f"# wheeltherm diagnose: {args.session}", "",
           f"Car `{args.car}`, parameters `{args.params or 'defaults'}`"
           + (f", started without {', '.join(args.without)}" if args.without else "") + ".",
           f"Fitted on t < {problem.t_split:.0f} s, scored on the rest (held out).", ""]
-    gap_quantities = list(dict.fromkeys(g.quantity for g in gaps))
-    for q in gap_quantities:
-        plot_unexplained(res_a, [g for g in gaps if g.quantity == q], q, problem.t_split,
-                         report_dir / f"unexplained_{q}.png", overwrite)
     if d.named:
         verdict = "Named, in order: **" + "**, **".join(d.named) + "**."
     elif gaps:
