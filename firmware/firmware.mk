@@ -32,12 +32,25 @@ $(GEN)/wt_can_scale.h: $(DBC) tools/dbc_scale.py | setup
 	@mkdir -p $(@D)
 	$(PY) tools/dbc_scale.py $(DBC) -o $@
 
-$(BUILD)/bin/wheeltherm-ecu: $(CORE_SRC) $(APP_SRC) $(LINUX_SRC) firmware/core/*.h $(APP_HDR) $(LINUX_HDR) \
-                             $(CAN_GEN) $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
+# The Linux ECU from one object per source, so that a build with other
+# parameters (diagnose's firmware check, BUILD=<its own directory> seeded with
+# these objects) compiles only the parameter table and links.
+ECU_OBJ_DIR := $(BUILD)/obj/linux
+ECU_FW_OBJ  := $(patsubst %.c,$(ECU_OBJ_DIR)/%.o,$(CORE_SRC) $(APP_SRC) $(LINUX_SRC))
+ECU_GEN_OBJ := $(ECU_OBJ_DIR)/gen/wheeltherm_can.o $(ECU_OBJ_DIR)/gen/wt_params_table.o
+ECU_HDR     := firmware/core/*.h $(APP_HDR) $(LINUX_HDR) $(CAN_GEN) $(GEN)/wt_can_scale.h
+
+$(ECU_FW_OBJ): $(ECU_OBJ_DIR)/%.o: %.c $(ECU_HDR)
 	@mkdir -p $(@D)
-	$(CC) $(CWARN) $(CFLAGS) $(FW_GC_CFLAGS) $(FW_INC) \
-	    $(CORE_SRC) $(APP_SRC) $(LINUX_SRC) $(GEN)/wheeltherm_can.c $(GEN)/wt_params_table.c \
-	    $(FW_GC_LDFLAGS) -o $@
+	$(CC) $(CWARN) $(CFLAGS) $(FW_GC_CFLAGS) $(FW_INC) -c $< -o $@
+
+$(ECU_GEN_OBJ): $(ECU_OBJ_DIR)/gen/%.o: $(GEN)/%.c $(ECU_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(CWARN) $(CFLAGS) $(FW_GC_CFLAGS) $(FW_INC) -c $< -o $@
+
+$(BUILD)/bin/wheeltherm-ecu: $(ECU_FW_OBJ) $(ECU_GEN_OBJ)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(FW_GC_CFLAGS) $^ $(FW_GC_LDFLAGS) -o $@
 
 # The skeleton of a new port (firmware/ports/template): built and run by
 # test-c, so the port contract it implements stays complete.

@@ -11,7 +11,8 @@ the same and name the same effects.  Stated tolerance: 1e-9 relative (the same
 runs in another order; only BLAS's rounding may differ).
 
 The firmware check builds once when the new parameters compile to the
-starting table, and again when they do not.
+starting table, and again when they do not, then compiling only the table;
+the input frames' stdin text is formatted once for both replays.
 """
 
 from __future__ import annotations
@@ -25,7 +26,11 @@ from threadpoolctl import threadpool_info
 from wheeltherm.calibrate import Problem
 from wheeltherm.core import Model
 from wheeltherm.diagnose import diagnose
-from wheeltherm.diagnose.firmware import ECU, TABLE, build_firmware
+from wheeltherm.backends import input_chunks
+from wheeltherm.codec import Frames
+from wheeltherm.diagnose.firmware import ECU, ECU_OBJECTS, TABLE, TABLE_OBJECT, StdinText, build_firmware
+from wheeltherm.logio import load_dbc
+from wheeltherm.replay import Source
 from wheeltherm.parallel import Evaluations, single_threaded_blas
 from wheeltherm.params import load_phys
 from wheeltherm.session import Session
@@ -115,6 +120,26 @@ def test_firmware_built_once_when_the_parameters_compile_the_same(tmp_path: Path
     second = build_firmware(tmp_path / "after", CAR, changed, same_as=tmp_path / "before")
     assert second == tmp_path / "after" / ECU and second.is_file()
     assert (tmp_path / "after" / TABLE).read_bytes() != (tmp_path / "before" / TABLE).read_bytes()
+    # only the table compiled again: every other object is the first build's, untouched
+    objects = sorted(p.relative_to(tmp_path / "before") for p in (tmp_path / "before" / ECU_OBJECTS).rglob("*.o"))
+    assert len(objects) > 5 and Path(ECU_OBJECTS, "gen", TABLE_OBJECT) in objects
+    for rel in objects:
+        a, b = tmp_path / "before" / rel, tmp_path / "after" / rel
+        if rel.name == TABLE_OBJECT:
+            assert a.read_bytes() != b.read_bytes()
+        else:
+            assert b.stat().st_mtime_ns == a.stat().st_mtime_ns and b.read_bytes() == a.read_bytes(), rel
+
+
+def test_stdin_text_formatted_once_and_the_same(session: Session) -> None:
+    src = Source.from_session(session, Path("s.csv"), load_dbc())
+    frames = Frames.from_messages(src.inputs)
+    text = StdinText()
+    first = list(text(frames))
+    assert b"".join(t for t, _ in first) == b"".join(t for t, _ in input_chunks(frames))
+    assert sum(n for _, n in first) == len(src.inputs)
+    again = list(text(frames))
+    assert all(a is b for (a, _), (b, _) in zip(first, again)) and len(again) == len(first)
 
 
 def test_fit_part_run_taken_from_the_whole_run(session: Session, start) -> None:

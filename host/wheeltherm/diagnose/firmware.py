@@ -7,10 +7,12 @@ before the search starts encodes the session's input frames once, builds the
 firmware from the starting parameters and replays the session through it
 while the search runs; when the new parameters are written, it builds from
 them and replays again while the report is drawn.  Each build directory
-starts from copies of the main build's generated CAN code and reference
-library (modification times kept, so make still rebuilds them if they are out
-of date): make then generates the parameter table and compiles the ECU, and
-the second build compiles nothing when its table is the first one's.
+starts from copies of the main build's generated CAN code, reference library
+and ECU objects (modification times kept, so make still rebuilds any that is
+out of date): make then generates the parameter table, compiles it and links
+the ECU.  The second build compiles nothing, and its replay is the first
+one's, when its table is the first one's; the stdin text of the input frames
+is formatted once for both replays.
 """
 
 from __future__ import annotations
@@ -23,11 +25,13 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from ..backends import input_chunks
+from ..codec import Frames
 from ..core import REPO, library_path
 from ..logio import DecodeStats, load_dbc
 from ..logio import log as logio_log
@@ -39,6 +43,8 @@ log = logging.getLogger(__name__)
 
 ECU = Path("bin") / "wheeltherm-ecu"
 TABLE = Path("gen") / "wt_params_table.c"
+ECU_OBJECTS = Path("obj") / "linux"  # firmware/firmware.mk's ECU_OBJ_DIR
+TABLE_OBJECT = "wt_params_table.o"
 # What every build shares: generated from the DBC, and the library paramgen runs.
 SHARED = (Path("gen") / "wheeltherm_can.c", Path("gen") / "wheeltherm_can.h", Path("gen") / "wt_can_scale.h")
 
@@ -58,11 +64,24 @@ def _make(build_dir: Path, car: Path, params: Path, target: Path) -> None:
         raise RuntimeError(f"firmware build failed: {' '.join(cmd)}\n{proc.stderr[-2000:]}")
 
 
-def seed_build_dir(build_dir: Path) -> None:
+def _objects(build: Path) -> list[Path]:
+    """The ECU's objects in a build directory that do not depend on the parameters."""
+    top = build / ECU_OBJECTS
+    if not top.is_dir():
+        return []
+    return [p.relative_to(build) for p in sorted(top.rglob("*.o")) if p.name != TABLE_OBJECT]
+
+
+def seed_build_dir(build_dir: Path, earlier: Path | None = None) -> None:
     """Copies (with their modification times) of what does not depend on the
-    parameters, from the main build, where it has them."""
-    pairs = [(REPO / "build" / rel, build_dir / rel) for rel in SHARED]
-    pairs.append((library_path("ref"), build_dir / "lib" / "libwheeltherm_ref.so"))
+    parameters: the generated CAN code, the reference library and the ECU's
+    objects but the table's, from ``earlier`` (a build directory of this
+    check) where it has them, else from the main build.  make still rebuilds
+    any that is out of date."""
+    sources = ([earlier] if earlier is not None else []) + [REPO / "build"]
+    pairs = [(library_path("ref"), build_dir / "lib" / "libwheeltherm_ref.so")]
+    for build in sources:
+        pairs += [(build / rel, build_dir / rel) for rel in (*SHARED, *_objects(build))]
     for src, dst in pairs:
         if src.is_file() and not dst.exists():
             dst.parent.mkdir(parents=True, exist_ok=True)
@@ -79,7 +98,7 @@ def build_firmware(build_dir: Path, car: Path, params: Path, same_as: Path | Non
     """The ECU binary built with make into ``build_dir``.  With ``same_as`` (an
     earlier build directory): that build's binary if the parameter table's
     code comes out the same."""
-    seed_build_dir(build_dir)
+    seed_build_dir(build_dir, same_as)
     if same_as is not None:
         _make(build_dir, car, params, TABLE)
         if _table_code(build_dir / TABLE) == _table_code(same_as / TABLE):
@@ -96,11 +115,30 @@ class _CounterJumps(logging.Filter):
         return "alive-counter" not in record.getMessage()
 
 
-def firmware_rmse(src: Source, ecu: Path, t_from: float, every: int = 50) -> dict[str, float]:
+class StdinText:
+    """The input frames as the ECU's stdin text (``run_stdio``'s ``feed``):
+    formatted during the first replay, kept for the next."""
+
+    def __init__(self) -> None:
+        self._chunks: list[tuple[bytes, int]] | None = None
+
+    def __call__(self, inputs: Frames) -> Iterator[tuple[bytes, int]]:
+        if self._chunks is not None:
+            yield from self._chunks
+            return
+        chunks = []
+        for chunk in input_chunks(inputs):
+            chunks.append(chunk)
+            yield chunk
+        self._chunks = chunks  # only once every frame was formatted
+
+
+def firmware_rmse(src: Source, ecu: Path, t_from: float, every: int = 50,
+                  feed: Callable[[Frames], Iterator[tuple[bytes, int]]] | None = None) -> dict[str, float]:
     """RMSE from ``t_from`` (time of ``src.measured``) of the firmware's own
-    predictions, replayed on stdio."""
+    predictions, replayed on stdio (``feed``: the stdin text, see ``StdinText``)."""
     assert src.measured is not None
-    run = run_stdio(src, ecu, every)
+    run = run_stdio(src, ecu, every, feed)
     if run.stopped:
         raise RuntimeError(run.stopped)
     outputs = run.outputs
@@ -161,9 +199,12 @@ def _before() -> tuple[dict[str, float], dict[str, float]]:
             src = Source.from_session(w["session"], w["session_path"], load_dbc())
             ecu = build.result()
         w["src"] = src
+        w["stdin"] = StdinText()
         # t_from is session time; the replay's time starts at the first input frame.
         w["t_from_replay"] = w["t_from"] - src.t0_us / 1e6
-        return firmware_rmse(src, ecu, w["t_from_replay"])
+        w["ecu_before"] = ecu
+        w["rmse_before"] = firmware_rmse(src, ecu, w["t_from_replay"], feed=w["stdin"])
+        return w["rmse_before"]
 
     return _timed(work)
 
@@ -173,7 +214,9 @@ def _after(new_params: Path) -> tuple[dict[str, float], dict[str, float]]:
 
     def work() -> dict[str, float]:
         ecu = build_firmware(w["dir"] / "after", w["car"], new_params, same_as=w["dir"] / "before")
-        return firmware_rmse(w["src"], ecu, w["t_from_replay"])
+        if ecu == w["ecu_before"]:
+            return dict(w["rmse_before"])  # the same binary on the same frames: the same outputs
+        return firmware_rmse(w["src"], ecu, w["t_from_replay"], feed=w["stdin"])
 
     return _timed(work)
 
