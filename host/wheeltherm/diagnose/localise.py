@@ -35,15 +35,20 @@ def residuals_of(session: Session, phys: Phys, raw: np.ndarray | None = None) ->
     model = Model(phys, "ref")
     lib = model.lib
     out = model.run_raw(raw_input_matrix(session, lib.in_names) if raw is None else raw)
-    col = {name: i for i, name in enumerate(lib.out_names)}
-    speed = out[:, 0, col["v_x_ms"]].copy()
-    ph = phases(session, speed, out[:, 0, col["a_y_ms2"]].copy())
+    # the columns used, gathered in one pass over the run's rows (each of its
+    # columns on its own is a strided walk through all of them)
+    names = [*QUANTITIES.values(), "started", "v_x_ms", "a_y_ms2"]
+    used = out[:, :, [lib.out_names.index(n) for n in names]]
+    col = {name: i for i, name in enumerate(names)}
+    del out
+    speed = used[:, 0, col["v_x_ms"]].copy()
+    ph = phases(session, speed, used[:, 0, col["a_y_ms2"]].copy())
     err = {}
     for q, output in QUANTITIES.items():
         for c, corner in enumerate(CORNERS):
             if q + corner in session and session.has_values(q + corner):
-                pred = model_to_csv_units(output, out[:, c, col[output]])
-                pred[~(out[:, c, col["started"]] > 0)] = np.nan
+                pred = model_to_csv_units(output, used[:, c, col[output]])
+                pred[~(used[:, c, col["started"]] > 0)] = np.nan
                 err[q + corner] = pred - session[q + corner]
     return Residuals(session.time, ph, speed, err)
 

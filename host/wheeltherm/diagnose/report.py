@@ -253,10 +253,14 @@ def find_gaps(session: Session, problem: Problem, d: Diagnosis
               ) -> tuple[Residuals, Residuals, list[Unexplained], dict[str, float]]:
     """Residuals of the calibrated start and of the diagnosed model, and where the
     latter's held-out residual stays well above the sensors' noise."""
-    # the core runs side by side (it releases the GIL), on the problem's input matrix
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        res_b, res_a = pool.map(lambda phys: residuals_of(session, phys, problem.raw),
-                                (d.baseline.phys, d.final.phys))
+    # on the problem's input matrix; the two core runs side by side (the core
+    # releases the GIL), one when nothing was named (the final fit is the baseline)
+    if d.final is d.baseline:
+        res_b = res_a = residuals_of(session, d.baseline.phys, problem.raw)
+    else:
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            res_b, res_a = pool.map(lambda phys: residuals_of(session, phys, problem.raw),
+                                    (d.baseline.phys, d.final.phys))
     held = session.time >= problem.t_split
     noise = noise_by_quantity(session, problem.names)
     return res_b, res_a, unexplained(localise(res_a, held), res_a, held, noise), noise
