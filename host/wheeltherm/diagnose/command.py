@@ -3,8 +3,10 @@ steps in order, the console summary.
 
 Order: the firmware check's worker is forked once the session is loaded and
 builds and replays the starting firmware while the search runs; the search's
-model runs use ``--jobs`` threads; the new firmware is built and replayed while
-the report is drawn."""
+model runs use ``--jobs`` threads; the calibrated start's residuals for the
+report are taken on a thread while the candidates fit in their processes; the
+new firmware is built and replayed while the report's figures are drawn (in
+``--jobs`` processes)."""
 
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ import json
 import math
 import os
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 from ..calibrate import Problem
@@ -22,6 +25,7 @@ from ..params import Phys, apply_toml
 from ..session import Session, check_new, write_atomic
 from .checks import check_car, check_effects, load_session
 from .firmware import FirmwareCheck
+from .localise import residuals_of
 from .report import _num, changed_fields, params_toml, result_json, write_report
 from .search import diagnose
 
@@ -74,7 +78,16 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
 def _diagnose_and_report(args: argparse.Namespace, start: Phys, set_by_params: set[str],
                          session: Session, problem: Problem, out_params: Path, start_toml: str,
                          check: FirmwareCheck | None, t_start: float, c_start: float) -> int:
-    d = diagnose(problem, start, workers=args.jobs)
+    # the calibrated start's residuals (for the report) while the candidates run
+    # in their processes (this one waits on them meanwhile)
+    background = ThreadPoolExecutor(max_workers=1, thread_name_prefix="wt-report")
+    baseline: list[Future] = []
+    try:
+        d = diagnose(problem, start, workers=args.jobs, on_calibrated=lambda fit: baseline.append(
+            background.submit(residuals_of, session, fit.phys, problem.raw)))
+        res_b = baseline[0].result() if baseline else None
+    finally:
+        background.shutdown(wait=True, cancel_futures=True)
     t_diag = time.perf_counter() - t_start
     c_diag = _cpu_s()
 
@@ -91,7 +104,7 @@ def _diagnose_and_report(args: argparse.Namespace, start: Phys, set_by_params: s
         check.after(out_params)
         firmware = check.rmse  # read by the report after its plots
     t_report = time.perf_counter()
-    gaps = write_report(args.report, session, problem, d, args, firmware, args.force)
+    gaps = write_report(args.report, session, problem, d, args, firmware, args.force, res_b)
     t_fw, c_report = time.perf_counter(), _cpu_s()
     if check is not None:
         firmware = check.result()

@@ -249,13 +249,17 @@ def draw_figures(figures: dict[Path, tuple[Callable[..., Figure], tuple]], overw
         write_atomic(path, _png(fn(*args)), overwrite)
 
 
-def find_gaps(session: Session, problem: Problem, d: Diagnosis
+def find_gaps(session: Session, problem: Problem, d: Diagnosis, baseline: Residuals | None = None
               ) -> tuple[Residuals, Residuals, list[Unexplained], dict[str, float]]:
-    """Residuals of the calibrated start and of the diagnosed model, and where the
-    latter's held-out residual stays well above the sensors' noise."""
+    """Residuals of the calibrated start (``baseline``, if already at hand) and of
+    the diagnosed model, and where the latter's held-out residual stays well
+    above the sensors' noise."""
     # on the problem's input matrix; the two core runs side by side (the core
     # releases the GIL), one when nothing was named (the final fit is the baseline)
-    if d.final is d.baseline:
+    if baseline is not None:
+        res_b = baseline
+        res_a = res_b if d.final is d.baseline else residuals_of(session, d.final.phys, problem.raw)
+    elif d.final is d.baseline:
         res_b = res_a = residuals_of(session, d.baseline.phys, problem.raw)
     else:
         with ThreadPoolExecutor(max_workers=2) as pool:
@@ -278,8 +282,9 @@ def _calibration_rows(d: Diagnosis) -> list[list[str]]:
 
 def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagnosis,
                  args: argparse.Namespace, firmware: dict[str, dict[str, float]] | None,
-                 overwrite: bool) -> list[Unexplained]:
-    res_b, res_a, gaps, noise = find_gaps(session, problem, d)
+                 overwrite: bool, baseline: Residuals | None = None) -> list[Unexplained]:
+    """``baseline``: ``residuals_of`` the calibrated start, if already at hand."""
+    res_b, res_a, gaps, noise = find_gaps(session, problem, d, baseline)
     held = session.time >= problem.t_split
     loc_b, loc_a = localise(res_b, held), localise(res_a, held)
     scales = {ch.name: ch.scale for ch in problem.channels}

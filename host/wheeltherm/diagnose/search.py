@@ -8,6 +8,7 @@ import logging
 import math
 import multiprocessing
 import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
@@ -165,7 +166,10 @@ def fit_blanking_levels(problem: Problem) -> set[float]:
     return levels
 
 
-def diagnose(problem: Problem, start: Phys, *, workers: int = 2) -> Diagnosis:
+def diagnose(problem: Problem, start: Phys, *, workers: int = 2,
+             on_calibrated: Callable[[FitResult], None] | None = None) -> Diagnosis:
+    """``on_calibrated(baseline)`` is called once the base calibration is done
+    (the caller may start work on it while the candidates run)."""
     problem.normalise_by(start)
     default_eval = problem.evaluate(start)
     knobs = fx.calibration_knobs(start, fit_blanking_levels(problem))
@@ -173,6 +177,8 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2) -> Diagnosis:
     current = problem.fit(start, knobs, max_nfev=BASE_NFEV)
     log.info("base calibration (%s): %s in %.1f s", ", ".join(knobs),
              ", ".join(f"{k}={v:.4g}" for k, v in current.knobs.items()), time.perf_counter() - t0)
+    if on_calibrated is not None:
+        on_calibrated(current)
     result = Diagnosis(start, default_eval.rmse_test, current, current)
     for round_no in range(1, len(fx.effect_names()) + 1):
         off = [e for e, on in current.phys.effects().items() if not on]
