@@ -189,9 +189,11 @@ def main(argv: list[str] | None = None) -> int:
                 "--report", str(Path(tmp) / "report"), "--json", str(out_json)]
         if not args.firmware:
             verb.append("--no-firmware")
+        load_before = os.getloadavg()[0]
         t0, c0 = time.perf_counter(), _cpu_s()
         rc = cli.main(verb)
         wall, cpu = time.perf_counter() - t0, _cpu_s() - c0
+        load_after = os.getloadavg()[0]
         if rc != 0:
             return rc
         res = json.loads(out_json.read_text())
@@ -201,6 +203,8 @@ def main(argv: list[str] | None = None) -> int:
         "wall_s_target": TARGET_S,
         "wall_s_met": wall <= TARGET_S,
         "cpu_s": round(cpu, 2),
+        # other work on the machine: wall is comparable only near 0, CPU always
+        "load_average_1min": f"{load_before:.1f} -> {load_after:.1f}",
         "firmware": args.firmware,
         "removed": REMOVED_EFFECT,
         "named": ",".join(res["named"]),
