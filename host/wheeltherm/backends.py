@@ -31,7 +31,7 @@ import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import can
 import numpy as np
@@ -228,6 +228,17 @@ class OutputParser:
         return Outputs(frames, np.concatenate([t for _, t in self.parts]), self.every)
 
 
+def write_all(stream: BinaryIO, data: bytes) -> None:
+    """All of ``data`` to an unbuffered pipe: a raw write may take only part
+    of it (a signal arriving mid-write), and the rest would be lost."""
+    view = memoryview(data)
+    while view:
+        n = stream.write(view)
+        if n is None:  # a non-blocking pipe that is full
+            raise BlockingIOError("pipe to the ECU is full")
+        view = view[n:]
+
+
 def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1,
               feed: Callable[[Frames], Iterator[tuple[bytes, int]]] | None = None) -> RunResult:
     """The firmware on its stdio back end over the input frames.  With
@@ -252,7 +263,7 @@ def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1,
         assert proc.stdin
         try:
             for text, n in chunks:
-                proc.stdin.write(text)
+                write_all(proc.stdin, text)
                 written[0] += n
                 bar.update(n)
         except (BrokenPipeError, ValueError, OSError):

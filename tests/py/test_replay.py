@@ -314,3 +314,23 @@ def test_output_parser_keeps_a_partial_line_for_the_next_block() -> None:
     assert parser.pending == b""
     assert [(o.tick, o.frame.arbitration_id, bytes(o.frame.data).hex()) for o in out] == \
         [(0, 0x210, "54f0ffffff000000"), (1, 0x200, "9f009640e9039600")]
+
+
+class _ShortWritePipe:
+    """A raw pipe that takes at most five bytes a write, as one does when a signal lands mid-write."""
+
+    def __init__(self) -> None:
+        self.got = bytearray()
+
+    def write(self, data: memoryview) -> int:
+        part = bytes(data[:5])
+        self.got += part
+        return len(part)
+
+
+def test_stdin_feed_survives_short_writes() -> None:
+    from wheeltherm.backends import write_all
+    pipe = _ShortWritePipe()
+    text = b"".join(b"(%d.000000) vcan0 123#%016X\n" % (i, i) for i in range(50))
+    write_all(pipe, text)
+    assert bytes(pipe.got) == text
