@@ -11,6 +11,11 @@ sensors, and the estimator's wheel loads and brake power against the truth's
 own.  Figures are printed and written as JSON for
 `tools/bench.py --section fidelity=FILE`.  Calibration is not done here:
 these are the numbers a calibration has to beat.
+
+With --blind: the calibrated held-out RMSE (case ``heldout``) and the blind
+cases of issue 7 item 5 (the control, each catalogued effect removed from
+the model, each effect hidden in the truth), a whole diagnose each, on
+--seeds, --jobs cases side by side; --cases picks some.
 """
 
 from __future__ import annotations
@@ -62,12 +67,154 @@ def score(session, truth_out: np.ndarray, wtruth, phys) -> dict[str, float]:
     return fig
 
 
+# -- calibrated held-out RMSE and the blind cases (issue 7 item 5) ----------------------------
+# The same cases as ``tools/bench_diagnose.py --fidelity`` (its REMOVED, HIDDEN and sessions),
+# each case a whole ``diagnose`` in its own process with one model thread, ``--jobs`` cases
+# side by side, so the bench's wall time is bounded by the case count over the jobs.
+
+def _diagnose_bench():
+    sys.path.insert(0, str(REPO / "tools"))
+    import bench_diagnose
+
+    return bench_diagnose
+
+
+def blind_cases(names: list[str] | None) -> list[tuple[str, str]]:
+    bd = _diagnose_bench()
+    cases = ([("heldout", ""), ("control", "")] + [("removed", e) for e in bd.REMOVED]
+             + [("hidden", e) for e in bd.HIDDEN])
+    if names:
+        keep = set(names)
+        cases = [c for c in cases if (f"{c[0]}:{c[1]}" if c[1] else c[0]) in keep]
+    return cases
+
+
+def _session(seed: int, hidden: tuple[str, ...], duration: float):
+    import pickle
+
+    gen = _generator()
+    path = REPO / "build" / "bench" / "blind" / f"s{seed}_{'-'.join(hidden) or 'base'}_{duration:.0f}.pkl"
+    if path.exists():
+        return pickle.loads(path.read_bytes())
+    session = gen.generate(duration, seed, [100.0, 67.0, 33.0, 0.0], list(hidden),
+                           REPO / "data" / "car.toml", REPO / "data" / "truth_params.toml")[0]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_bytes(pickle.dumps(session))
+    tmp.replace(path)
+    return session
+
+
+def run_case(seed: int, kind: str, effect: str, duration: float) -> dict:
+    """One blind case (or the calibrated held-out figures: kind ``heldout``)."""
+    from wheeltherm import effects as fx
+    from wheeltherm.calibrate import Problem
+    from wheeltherm.diagnose import AFFECTS, diagnose
+    from wheeltherm.diagnose.search import BASE_NFEV, fit_blanking_levels
+    from wheeltherm.parallel import single_threaded_blas
+
+    bd = _diagnose_bench()
+    car, params = REPO / "data" / "car.toml", REPO / "data" / "params.toml"
+    t0, c0 = time.perf_counter(), time.process_time()
+    session = _session(seed, (effect,) if kind == "hidden" else (), duration)
+    start = load_phys(car, params, {f"effects.{effect}": False} if kind == "removed" else {})
+    problem = Problem(session, workers=1)
+    row: dict[str, object] = {"seed": seed, "kind": kind, "effect": effect or None}
+    with single_threaded_blas():
+        if kind == "heldout":
+            problem.normalise_by(start)
+            fit = problem.fit(start, fx.calibration_knobs(start, fit_blanking_levels(problem)),
+                              max_nfev=BASE_NFEV)
+            row["heldout"] = bd._by_quantity(fit.evaluation.rmse_test)
+            row["undetermined"] = fit.undetermined
+        else:
+            d = diagnose(problem, start, workers=1)
+            expected = [] if kind == "control" else [effect]
+            row["named"] = d.named
+            row["right"] = d.named[:1] == expected[:1] and (kind != "control" or not d.named)
+            row["round1"] = [(e, round(s, 3)) for e, s in (d.rounds[0] if d.rounds else [])]
+            if row["right"] and effect:
+                chans = [ch for ch in problem.channels if ch.quantity in AFFECTS[effect]]
+                b = sum((d.baseline.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in chans)
+                a = sum((d.final.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in chans)
+                row["affected_rmse_ratio"] = round((a / b) ** 0.5, 3) if b > 0 else None
+    row["wall_s"] = round(time.perf_counter() - t0, 1)
+    row["cpu_s"] = round(time.process_time() - c0, 1)
+    return row
+
+
+def _run_case(args: tuple[int, str, str, float]) -> dict:
+    return run_case(*args)
+
+
+def blind(seeds: list[int], names: list[str] | None, duration: float, jobs: int) -> dict:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    cases = blind_cases(names)
+    for seed in seeds:  # sessions first, once each, so the workers only read them
+        for kind, effect in cases:
+            _session(seed, (effect,) if kind == "hidden" else (), duration)
+    work = [(seed, kind, effect, duration) for seed in seeds for kind, effect in cases]
+    rows: list[dict] = []
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("fork")) as pool:
+        for fut in as_completed([pool.submit(_run_case, w) for w in work]):
+            row = fut.result()
+            rows.append(row)
+            log.info("%s", json.dumps(row))
+    rows.sort(key=lambda r: (r["seed"], str(r["kind"]), str(r["effect"])))
+    figures: dict[str, object] = {"session_s": duration, "seeds": seeds, "jobs": jobs,
+                                  "wall_s": round(time.perf_counter() - t0, 1),
+                                  "cpu_s": round(sum(float(r["cpu_s"]) for r in rows), 1), "cases": rows}
+    named = [r for r in rows if r["kind"] != "heldout"]
+    if named:
+        right = sum(bool(r["right"]) for r in named)
+        controls = [r for r in named if r["kind"] == "control"]
+        ratios = [r.get("affected_rmse_ratio") for r in named if r["right"] and r["effect"]]
+        figures.update({
+            "blind_named_right": f"{right}/{len(named)}",
+            "blind_named_right_frac": round(right / len(named), 3),
+            "blind_named_right_met": right / len(named) >= 0.9,
+            "blind_controls_clean": f"{sum(not r['named'] for r in controls)}/{len(controls)}",
+            "blind_rmse_down_30pct": f"{sum(x is not None and x <= 0.7 for x in ratios)}/{len(ratios)}",
+        })
+    held = [r for r in rows if r["kind"] == "heldout"]
+    if held:
+        worst = {q: max(r["heldout"][q] for r in held) for q in TARGETS}
+        figures["heldout_worst"] = worst
+        figures["heldout_met"] = {q: worst[q] <= TARGETS[q] for q in TARGETS}
+    return figures
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("-o", "--output", type=Path, default=REPO / "build" / "bench" / "fidelity.json")
     ap.add_argument("--duration", type=float, default=1200.0)
+    ap.add_argument("--blind", action="store_true",
+                    help="calibrated held-out RMSE and the blind cases (a diagnose each) instead")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[3, 8], help="with --blind")
+    ap.add_argument("--cases", nargs="+", metavar="KIND[:EFFECT]",
+                    help="with --blind: only these, e.g. heldout control removed:rim_to_gas "
+                         "hidden:tpms_lag (default: all)")
+    ap.add_argument("--jobs", type=int, default=2, help="with --blind: cases side by side")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
+    if args.blind:
+        figures = blind(args.seeds, args.cases, args.duration, args.jobs)
+        out = args.output.with_name("blind.json") if args.output == ap.get_default("output") else args.output
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(figures, indent=2) + "\n")
+        for k, v in figures.items():
+            if k != "cases":
+                print(f"blind.{k:<26} {v}")
+        for r in figures["cases"]:
+            print(f"blind.case seed{r['seed']} {r['kind']}:{r['effect'] or '-'} "
+                  + (f"held-out {r['heldout']}" if r["kind"] == "heldout" else
+                     f"named {','.join(r['named']) or 'none'} {'right' if r['right'] else 'WRONG'} "
+                     f"round1 {r['round1'][:3]}") + f" ({r['wall_s']} s, {r['cpu_s']} s CPU)")
+        print(f"written {out}")
+        return 0
     gen = _generator()
     truth = gen.Truth()
     car, truth_params = REPO / "data" / "car.toml", REPO / "data" / "truth_params.toml"

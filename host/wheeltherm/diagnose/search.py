@@ -27,8 +27,18 @@ log = logging.getLogger(__name__)
 SCORE_THRESHOLD = 0.3
 SCORE_MARGIN = 0.25
 BASE_NFEV = 40
-REFIT_STEPS = 6  # Gauss-Newton steps of the named effect's refit
-CANDIDATE_STEPS = 3  # Gauss-Newton steps of a candidate's quick fit
+CANDIDATE_STEPS = 3  # Gauss-Newton steps of a candidate's quick screen
+# The screen reuses the calibration's Jacobian, which the candidate's effect
+# has made stale: a candidate whose fit must move other knobs far (e.g.
+# road_conduction, two tyre coefficients onto their bounds) screens far below
+# what a proper fit of it achieves.  The screen only ranks; the best
+# ``FULL_FITS`` are then fitted properly (trf from the calibrated values, a
+# fresh Jacobian every iteration, at most ``FULL_NFEV`` iterations) side by
+# side, and the decision is taken on those scores.
+FULL_FITS = 3
+FULL_NFEV = 8
+FULL_METHOD = "trf"  # or "gauss-newton": FULL_STEPS steps of Problem.extend from a fresh Jacobian
+FULL_STEPS = 4
 
 # Which measured quantities an effect drives most: the report and the tests
 # judge a named effect by these.
@@ -52,6 +62,7 @@ class Candidate:
     coefficient: str | None
     score: float
     fit: FitResult
+    screen: float = math.nan  # the quick screen's score (score: the proper fit's, if it had one)
 
 
 @dataclass
@@ -110,44 +121,65 @@ def _try_candidate(effect: str) -> Candidate:
     # Every knob and the coefficient, from the calibrated values (knob values
     # are relative to the starting parameter set, so that scale knobs keep one
     # meaning from round to round): Gauss-Newton steps that reuse the
-    # calibration's Jacobian (``Problem.extend``); the winner is refitted in
-    # full (``_refit``).
-    phys = start.copy()
-    for name, on in current.phys.effects().items():
-        phys[f"effects.{name}"] = on
-    phys[f"effects.{effect}"] = True
+    # calibration's Jacobian (``Problem.extend``): a ranking only, the best
+    # are fitted properly (``_fit_candidate``).
     coef = fx.coefficient_of(effect)
-    fit = problem.extend(phys, current, knobs, coef, iterations=CANDIDATE_STEPS)
+    fit = problem.extend(_candidate_phys(start, current, effect), current, knobs, coef,
+                         iterations=CANDIDATE_STEPS)
     return Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
                                          fit.evaluation.rmse_test), fit)
 
 
-def _refit(problem: Problem, start: Phys, current: FitResult, cand: Candidate,
-           knobs: list[str]) -> FitResult:
-    """Every knob and the named effect's coefficient: more Gauss-Newton steps
-    from the calibrated values, with the uncertainty of each knob."""
+def _candidate_phys(start: Phys, current: FitResult, effect: str) -> Phys:
     phys = start.copy()
-    for name, on in cand.fit.phys.effects().items():
+    for name, on in current.phys.effects().items():
         phys[f"effects.{name}"] = on
-    base = [k for k in knobs if k != cand.coefficient]
-    return problem.extend(phys, current, base, cand.coefficient, iterations=REFIT_STEPS,
-                          with_uncertainty=True)
+    phys[f"effects.{effect}"] = True
+    return phys
+
+
+def _fit_candidate(effect: str) -> Candidate:
+    """The proper fit of one candidate: every knob and its coefficient by trf
+    from the calibrated values, with each knob's uncertainty (the fit the
+    effect is named with).  One thread per worker: the candidates run side by
+    side."""
+    problem: Problem = _WORK["problem"]  # type: ignore[assignment]
+    start: Phys = _WORK["start"]  # type: ignore[assignment]
+    current: FitResult = _WORK["current"]  # type: ignore[assignment]
+    knobs: list[str] = _WORK["knobs"]  # type: ignore[assignment]
+    coef = fx.coefficient_of(effect)
+    names = knobs + ([coef] if coef and coef not in knobs else [])
+    phys = _candidate_phys(start, current, effect)
+    if FULL_METHOD == "trf":
+        fit = problem.fit(phys, names, init=current.knobs, max_nfev=FULL_NFEV)
+    else:
+        fit = problem.extend(phys, current, knobs, coef, iterations=FULL_STEPS,
+                             with_uncertainty=True, fresh=True)
+    return Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
+                                         fit.evaluation.rmse_test), fit)
 
 
 def _run_candidates(problem: Problem, start: Phys, current: FitResult, knobs: list[str],
-                    effects: list[str], workers: int, desc: str) -> list[Candidate]:
+                    effects: list[str], workers: int, desc: str, full: bool = False) -> list[Candidate]:
+    """Each effect's screen (``full``: proper fit), in forked worker processes
+    with one model thread each when ``workers`` > 1."""
     _WORK.update(problem=problem, start=start, current=current, knobs=knobs)
+    job = _fit_candidate if full else _try_candidate
     out: list[Candidate] = []
     bar = tqdm(total=len(effects), desc=desc, unit="effect", disable=None, leave=False)
     if workers > 1 and len(effects) > 1:
         ctx = multiprocessing.get_context("fork")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            for cand in pool.map(_try_candidate, effects):
-                out.append(cand)
-                bar.update()
+        threads, problem.workers = problem.workers, 1
+        try:
+            with ProcessPoolExecutor(max_workers=min(workers, len(effects)), mp_context=ctx) as pool:
+                for cand in pool.map(job, effects):
+                    out.append(cand)
+                    bar.update()
+        finally:
+            problem.workers = threads
     else:
         for e in effects:
-            out.append(_try_candidate(e))
+            out.append(job(e))
             bar.update()
     bar.close()
     _WORK.clear()
@@ -178,19 +210,30 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2) -> Diagnosis:
         off = [e for e, on in current.phys.effects().items() if not on]
         if not off:
             break
-        cands = sorted(_run_candidates(problem, start, current, knobs, off, workers,
-                                       f"round {round_no}"),
-                       key=lambda c: -c.score)
+        screened = sorted(_run_candidates(problem, start, current, knobs, off, workers,
+                                          f"round {round_no}"), key=lambda c: -c.score)
+        top = [c.effect for c in screened[:FULL_FITS]]
+        full = {c.effect: c for c in _run_candidates(problem, start, current, knobs, top, workers,
+                                                     f"round {round_no}, fits", full=True)}
+        cands = []
+        for c in screened:
+            chosen = full.get(c.effect, c)
+            chosen.screen = c.score
+            cands.append(chosen)
+        cands.sort(key=lambda c: -c.score)
         table = [(c.effect, c.score) for c in cands]
         result.rounds.append(table)
-        log.info("round %d: %s", round_no, ", ".join(f"{e} {s:+.3f}" for e, s in table))
-        best = cands[0]
-        runner_up = cands[1].score if len(cands) > 1 else -math.inf
+        log.info("round %d: %s", round_no, ", ".join(
+            f"{c.effect} {c.score:+.3f}" + (f" (screen {c.screen:+.3f})" if c.effect in full else "")
+            for c in cands))
+        # only a properly fitted candidate is named; any other is the runner-up
+        best = next(c for c in cands if c.effect in full)
+        runner_up = max((c.score for c in cands if c is not best), default=-math.inf)
         if best.score < SCORE_THRESHOLD or best.score - runner_up < SCORE_MARGIN:
             break
         if best.coefficient and best.coefficient not in knobs:
             knobs = knobs + [best.coefficient]
-        refit = _refit(problem, start, current, best, knobs)
+        refit = best.fit
         value = refit.knobs.get(best.coefficient) if best.coefficient else None
         result.steps.append(Step(best.effect, best.score, current.evaluation.rmse_test,
                                  refit.evaluation.rmse_test, best.coefficient, value))
