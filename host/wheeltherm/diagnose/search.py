@@ -37,8 +37,6 @@ CANDIDATE_STEPS = 3  # Gauss-Newton steps of a candidate's quick screen
 # side, and the decision is taken on those scores.
 FULL_FITS = 3
 FULL_NFEV = 8
-FULL_METHOD = "trf"  # or "gauss-newton": FULL_STEPS steps of Problem.extend from a fresh Jacobian
-FULL_STEPS = 4
 
 # Which measured quantities an effect drives most: the report and the tests
 # judge a named effect by these.
@@ -149,12 +147,8 @@ def _fit_candidate(effect: str) -> Candidate:
     knobs: list[str] = _WORK["knobs"]  # type: ignore[assignment]
     coef = fx.coefficient_of(effect)
     names = knobs + ([coef] if coef and coef not in knobs else [])
-    phys = _candidate_phys(start, current, effect)
-    if FULL_METHOD == "trf":
-        fit = problem.fit(phys, names, init=current.knobs, max_nfev=FULL_NFEV)
-    else:
-        fit = problem.extend(phys, current, knobs, coef, iterations=FULL_STEPS,
-                             with_uncertainty=True, fresh=True)
+    fit = problem.fit(_candidate_phys(start, current, effect), names, init=current.knobs,
+                      max_nfev=FULL_NFEV)
     return Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
                                          fit.evaluation.rmse_test), fit)
 
