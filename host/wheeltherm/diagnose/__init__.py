@@ -24,10 +24,14 @@ Method (what the numbers in the report mean)
    its coefficient (``effects.EFFECT_COEFFICIENT``) and fitted together with
    every knob by a few Gauss-Newton steps that reuse the calibration's
    Jacobian (``Problem.extend``: only the new coefficient's column and the
-   residual are computed afresh), on the fit part.  Candidates run in
-   parallel in forked worker processes (the fit's Python side holds the GIL);
-   the base calibration's Jacobian columns run on threads (the core releases
-   it; ``wheeltherm.parallel``).
+   residual are computed afresh), on the fit part.  That
+   screen reuses a Jacobian the candidate's effect has made stale, so it
+   only ranks: the best ``search.FULL_FITS`` (3) are then fitted properly
+   (trf from the calibrated values, a fresh Jacobian each iteration, at most
+   ``search.FULL_NFEV`` iterations), and steps 5-6 use those scores.
+   Candidates run in parallel in forked worker processes (the fit's Python
+   side holds the GIL); the base calibration's Jacobian columns run on
+   threads (the core releases it; ``wheeltherm.parallel``).
 5. Score.  Per measured quantity q (pTyre, TTyreGas, TLiner, TDisc) the
    held-out normalised RMS over the corners, E_q; the score of a candidate is
    sum_q ln(E_q before / E_q after).  Each quantity counts once whatever its
@@ -36,8 +40,9 @@ Method (what the numbers in the report mean)
 6. Selection.  The best candidate is named when its score is at least
    ``SCORE_THRESHOLD`` (0.3: e.g. a 26 % lower RMSE in one quantity, the
    others unchanged) and exceeds the runner-up by ``SCORE_MARGIN`` (0.25).
-   It is enabled, refitted with every knob and its coefficient, and the
-   search repeats until no candidate qualifies.  Measured on 20-minute
+   Only a properly fitted candidate is named; its proper fit, with every
+   knob's uncertainty, is the new calibration, and the search repeats until
+   no candidate qualifies.  Measured on 20-minute
    sessions of the independent truth (tools/truth): what is not missing
    scores up to 0.2, a missing effect 0.37 (exhaust_heating hidden, with the
    app in the host reference and a_y held within 3 g) to 0.76
