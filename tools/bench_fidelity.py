@@ -79,10 +79,18 @@ def _diagnose_bench():
     return bench_diagnose
 
 
+# brake_conduction (eq 9) and hub_conduction (D3: eq 9's path with the hub's
+# heat capacity between disc and rim) are two forms of one heat path, the
+# truth's hub/upright conduction: with either left on, the model does not lack
+# the path, so removing one alone tests nothing the data can show.  This case
+# removes the path (both), and either name is right.
+REMOVED_PATHS = ("brake_conduction+hub_conduction",)
+
+
 def blind_cases(names: list[str] | None) -> list[tuple[str, str]]:
     bd = _diagnose_bench()
     cases = ([("heldout", ""), ("control", "")] + [("removed", e) for e in bd.REMOVED]
-             + [("hidden", e) for e in bd.HIDDEN])
+             + [("removed", e) for e in REMOVED_PATHS] + [("hidden", e) for e in bd.HIDDEN])
     if names:
         keep = set(names)
         cases = [c for c in cases if (f"{c[0]}:{c[1]}" if c[1] else c[0]) in keep]
@@ -117,7 +125,8 @@ def run_case(seed: int, kind: str, effect: str, duration: float) -> dict:
     car, params = REPO / "data" / "car.toml", REPO / "data" / "params.toml"
     t0, c0 = time.perf_counter(), time.process_time()
     session = _session(seed, (effect,) if kind == "hidden" else (), duration)
-    start = load_phys(car, params, {f"effects.{effect}": False} if kind == "removed" else {})
+    removed = effect.split("+") if kind == "removed" else []
+    start = load_phys(car, params, {f"effects.{e}": False for e in removed})
     problem = Problem(session, workers=1)
     row: dict[str, object] = {"seed": seed, "kind": kind, "effect": effect or None}
     with single_threaded_blas():
@@ -129,12 +138,15 @@ def run_case(seed: int, kind: str, effect: str, duration: float) -> dict:
             row["undetermined"] = fit.undetermined
         else:
             d = diagnose(problem, start, workers=1)
-            expected = [] if kind == "control" else [effect]
             row["named"] = d.named
-            row["right"] = d.named[:1] == expected[:1] and (kind != "control" or not d.named)
+            if kind == "control":
+                row["right"] = not d.named
+            else:
+                row["right"] = bool(d.named) and d.named[0] in effect.split("+")
             row["round1"] = [(e, round(s, 3)) for e, s in (d.rounds[0] if d.rounds else [])]
             if row["right"] and effect:
-                chans = [ch for ch in problem.channels if ch.quantity in AFFECTS[effect]]
+                affects = AFFECTS.get(d.named[0], tuple(TARGETS))
+                chans = [ch for ch in problem.channels if ch.quantity in affects]
                 b = sum((d.baseline.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in chans)
                 a = sum((d.final.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in chans)
                 row["affected_rmse_ratio"] = round((a / b) ** 0.5, 3) if b > 0 else None
