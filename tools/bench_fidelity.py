@@ -137,7 +137,7 @@ def run_case(seed: int, kind: str, effect: str, duration: float) -> dict:
             row["heldout"] = bd._by_quantity(fit.evaluation.rmse_test)
             row["undetermined"] = fit.undetermined
         else:
-            d = diagnose(problem, start, workers=1)
+            d = diagnose(problem, start, workers=1, max_rounds=1)  # only the first name is judged
             row["named"] = d.named
             if kind == "control":
                 row["right"] = not d.named

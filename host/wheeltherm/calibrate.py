@@ -72,6 +72,7 @@ BAD_POINT = 1e3  # residual of a parameter set the core refuses to compile
 UNDETERMINED_REL = 0.5   # relative 1-sigma above which a knob is "not determined"
 RANK_TOL = 1e-3          # singular value / largest below which a direction is unobserved
 RUN_CACHE = 16           # runs kept by Problem.run
+FRESH_STEP = 0.02        # finite-difference step in ln(knob) of Problem.extend(fresh=True)
 
 
 @dataclass
@@ -350,13 +351,15 @@ class Problem:
 
     @_evaluating
     def extend(self, start: Phys, current: FitResult, knob_names: list[str], new: str | None,
-               iterations: int = 2, with_uncertainty: bool = False) -> FitResult:
+               iterations: int = 2, with_uncertainty: bool = False, fresh: bool = False) -> FitResult:
         """A quick fit of one more knob (or none) with every other knob free:
         Gauss-Newton steps that reuse the current Jacobian for the knobs already
         fitted and take only the new knob's column (and the residual) afresh,
         within the bounds, each step halved until it lowers the cost.  ``start``
-        may switch on what ``current`` lacked (a candidate effect).  The
-        returned Jacobian is the one the last step used."""
+        may switch on what ``current`` lacked (a candidate effect); ``fresh``
+        takes the old knobs' columns afresh too, once, at the start (what
+        that effect changed in them).  The returned Jacobian is the one the
+        last step used."""
         names = list(knob_names) + ([new] if new and new not in knob_names else [])
         space = KnobSpace(start, names)
         theta = space.theta(current.knobs)
@@ -369,6 +372,14 @@ class Problem:
 
         r = resid(theta)
         nfev = 1
+        if fresh and knob_names:
+            def column(i: int) -> np.ndarray:
+                h = FRESH_STEP if theta[i] + FRESH_STEP <= space.hi[i] else -FRESH_STEP
+                th = theta.copy()
+                th[i] += h
+                return (resid(th) - r) / h
+            j_old = np.column_stack(self._evaluations.map(column, range(len(knob_names))))
+            nfev += len(knob_names)
         jac = j_old
         for _ in range(iterations):
             cols = [j_old]

@@ -22,11 +22,9 @@ Method (what the numbers in the report mean)
    determine.
 4. Candidates.  Every effect of the catalogue that is off is switched on with
    its coefficient (``effects.EFFECT_COEFFICIENT``) and fitted together with
-   every knob by a few Gauss-Newton steps that reuse the calibration's
-   Jacobian (``Problem.extend``: only the new coefficient's column and the
-   residual are computed afresh), on the fit part.  That
-   screen reuses a Jacobian the candidate's effect has made stale, so it
-   only ranks: the best ``search.FULL_FITS`` (3) are then fitted properly
+   every knob by a few Gauss-Newton steps from one Jacobian taken afresh at
+   the calibrated values with the candidate on (``Problem.extend(fresh=True)``),
+   on the fit part.  That screen only ranks: the best ``search.FULL_FITS`` (3) are then fitted properly
    (trf from the calibrated values, a fresh Jacobian each iteration, at most
    ``search.FULL_NFEV`` iterations), and steps 5-6 use those scores.
    Candidates run in parallel in forked worker processes (the fit's Python

@@ -28,10 +28,11 @@ SCORE_THRESHOLD = 0.3
 SCORE_MARGIN = 0.25
 BASE_NFEV = 40
 CANDIDATE_STEPS = 3  # Gauss-Newton steps of a candidate's quick screen
-# The screen reuses the calibration's Jacobian, which the candidate's effect
-# has made stale: a candidate whose fit must move other knobs far (e.g.
-# road_conduction, two tyre coefficients onto their bounds) screens far below
-# what a proper fit of it achieves.  The screen only ranks; the best
+# The screen: Gauss-Newton steps from one Jacobian taken afresh at the
+# calibrated values with the candidate on.  The calibration's own Jacobian,
+# which the screen once reused, is stale for a candidate that changes how the
+# other knobs act: road_conduction on the diagnose bench session screened
+# -2.28 with it and +0.36 with a fresh one.  The screen only ranks; the best
 # ``FULL_FITS`` are then fitted properly (trf from the calibrated values, a
 # fresh Jacobian every iteration, at most ``FULL_NFEV`` iterations) side by
 # side, and the decision is taken on those scores.
@@ -118,12 +119,12 @@ def _try_candidate(effect: str) -> Candidate:
     knobs: list[str] = _WORK["knobs"]  # type: ignore[assignment]
     # Every knob and the coefficient, from the calibrated values (knob values
     # are relative to the starting parameter set, so that scale knobs keep one
-    # meaning from round to round): Gauss-Newton steps that reuse the
-    # calibration's Jacobian (``Problem.extend``): a ranking only, the best
-    # are fitted properly (``_fit_candidate``).
+    # meaning from round to round): Gauss-Newton steps from a fresh Jacobian
+    # (``Problem.extend``): a ranking only, the best are fitted properly
+    # (``_fit_candidate``).
     coef = fx.coefficient_of(effect)
     fit = problem.extend(_candidate_phys(start, current, effect), current, knobs, coef,
-                         iterations=CANDIDATE_STEPS)
+                         iterations=CANDIDATE_STEPS, fresh=True)
     return Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
                                          fit.evaluation.rmse_test), fit)
 
@@ -191,7 +192,10 @@ def fit_blanking_levels(problem: Problem) -> set[float]:
     return levels
 
 
-def diagnose(problem: Problem, start: Phys, *, workers: int = 2) -> Diagnosis:
+def diagnose(problem: Problem, start: Phys, *, workers: int = 2,
+             max_rounds: int | None = None) -> Diagnosis:
+    """The search; ``max_rounds`` stops it after that many rounds (a bench
+    that judges only the first effect named)."""
     problem.normalise_by(start)
     default_eval = problem.evaluate(start)
     knobs = fx.calibration_knobs(start, fit_blanking_levels(problem))
@@ -200,7 +204,7 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2) -> Diagnosis:
     log.info("base calibration (%s): %s in %.1f s", ", ".join(knobs),
              ", ".join(f"{k}={v:.4g}" for k, v in current.knobs.items()), time.perf_counter() - t0)
     result = Diagnosis(start, default_eval.rmse_test, current, current)
-    for round_no in range(1, len(fx.effect_names()) + 1):
+    for round_no in range(1, min(len(fx.effect_names()), max_rounds or 99) + 1):
         off = [e for e, on in current.phys.effects().items() if not on]
         if not off:
             break
