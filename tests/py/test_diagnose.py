@@ -32,6 +32,7 @@ from wheeltherm.calibrate import Problem
 from wheeltherm.diagnose import SCORE_THRESHOLD, Diagnosis, diagnose, firmware_rmse
 from wheeltherm.diagnose.localise import UNEXPLAINED_FACTOR, noise_by_quantity
 from wheeltherm.diagnose.report import find_gaps
+from wheeltherm.effects import KnobSpace
 from wheeltherm.logio import load_dbc, session_to_frames, write_log
 from wheeltherm.params import load_phys
 from wheeltherm.replay import ECU_PATH, Source
@@ -293,3 +294,36 @@ def test_firmware_rmse_of_a_session_that_does_not_start_at_zero() -> None:
     assert all(math.isfinite(got[n]) for n in ("pTyreFL", "TTyreGasRR"))
     assert got == ref
     assert 0 < got["TTyreGasRR"] < 5.0
+
+
+def test_candidate_screen_takes_the_jacobian_afresh(base: Session) -> None:
+    """The screen's Jacobian is the candidate's own: road_conduction on changes
+    how the tyre knobs act, and the columns ``Problem.extend(fresh=True)`` uses
+    match central differences of the candidate's residuals (to the forward
+    step's error), not the calibration's columns without the effect."""
+    n = 30000
+    session = Session(base.time[:n], {k: v[:n] for k, v in base.channels.items()})
+    start = load_phys(CAR, PARAMS, {"effects.road_conduction": False})
+    problem = Problem(session, workers=1)
+    problem.normalise_by(start)
+    knobs = ["tyre.h_in_scale", "tyre.h_out_scale"]
+    current = problem.fit(start, knobs, max_nfev=2, with_uncertainty=False)
+    cand = start.copy()
+    cand["effects.road_conduction"] = True
+    ext = problem.extend(cand, current, knobs, "tyre.road_h_w_m2k", iterations=0, fresh=True)
+    space = KnobSpace(cand, knobs + ["tyre.road_h_w_m2k"])
+    theta = space.theta(current.knobs)
+    fresh_err = stale_err = 0.0
+    for i in range(len(knobs)):
+        th_hi, th_lo = theta.copy(), theta.copy()
+        th_hi[i] += 0.005
+        th_lo[i] -= 0.005
+        central = (problem.residuals(problem.run(space.phys(th_hi), problem.n_fit))
+                   - problem.residuals(problem.run(space.phys(th_lo), problem.n_fit))) / 0.01
+        scale = float(np.linalg.norm(central))
+        assert scale > 0
+        assert np.linalg.norm(ext.jac[:, i] - central) <= 0.1 * scale, knobs[i]
+        fresh_err += float(np.linalg.norm(ext.jac[:, i] - central)) / scale
+        stale_err += float(np.linalg.norm(current.jac[:, i] - central)) / scale
+    # the calibration's columns, taken without road conduction, are further off
+    assert fresh_err < 0.5 * stale_err, (fresh_err, stale_err)
