@@ -24,7 +24,7 @@ Figures (targets from issue 2 in brackets; reported met or not):
     after the warm-up, its peak and growth over 10 minutes (--display-seconds)
     (wheeltherm.display.bench, headless textual app on python-can's virtual bus)
   fidelity on the independent truth: held-out RMSE after calibration and the
-    blind-case naming score (tools/bench_diagnose.py --fidelity)
+    blind-case naming score (tools/bench_fidelity.py --blind)
   host: `wheeltherm replay` of the bundled session: wall, CPU, peak RSS and
     the firmware's share of the CPU [<= 5 s, <= 300 MB]; 1 M rows through
     `csv2log` [<= 10 s] (host_figures)
@@ -214,9 +214,17 @@ def fuzz_bench(seconds: int = 10) -> dict:
 def fidelity_bench(blind: bool) -> dict:
     with tempfile.TemporaryDirectory(dir=REPO / "build") as tmp:
         out = Path(tmp) / "fidelity.json"
-        cmd = [sys.executable, str(REPO / "tools" / "bench_diagnose.py"), "--fidelity", "-o", str(out)]
-        subprocess.run(cmd + ([] if blind else ["--no-blind"]), check=True, cwd=REPO)
-        return json.loads(out.read_text())
+        cmd = [sys.executable, str(REPO / "tools" / "bench_fidelity.py"), "--blind", "-o", str(out)]
+        subprocess.run(cmd + ([] if blind else ["--cases", "heldout"]), check=True, cwd=REPO)
+        figures = json.loads(out.read_text())
+    cases = figures.pop("cases")
+    for r in cases:
+        if r["kind"] == "heldout":
+            figures[f"seed{r['seed']}_heldout"] = r["heldout"]
+    figures["cases_detail"] = " ".join(
+        f"seed{r['seed']}:{r['kind']}:{r['effect'] or '-'}->{','.join(r['named']) or 'none'}"
+        f"({'right' if r['right'] else 'wrong'})" for r in cases if r["kind"] != "heldout")
+    return figures
 def _timed(cmd: list[str]) -> tuple[float, float, float, str]:
     """Wall s, CPU s (user + system, children included) and peak RSS MB of a command; its stderr."""
     start = time.perf_counter()
@@ -281,7 +289,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="merge a JSON file of figures measured elsewhere")
     ap.add_argument("--no-replay", action="store_true", help="skip the vcan replay figures")
     ap.add_argument("--no-blind", action="store_true",
-                    help="fidelity: held-out RMSE only, not the blind cases (22 diagnoses)")
+                    help="fidelity: held-out RMSE only, not the blind cases (24 diagnoses, 2 at a time)")
     ap.add_argument("--display-seconds", type=float, default=660.0,
                     help="length of the display's 100 Hz run (memory after a warm-up; default 11 min)")
     ap.add_argument("-o", "--output", type=Path, default=REPO / "bench.json")
