@@ -20,10 +20,12 @@ from ..params import Phys
 
 log = logging.getLogger(__name__)
 
-# Measured on 20-minute sessions of the independent truth (seed 3): what is
-# not missing scores up to 0.2 (contact_patch on the control), a missing
-# effect 0.49 (exhaust_heating hidden) to 0.76 (brake_radiation removed);
-# the threshold sits between, the margin below the smallest real lead (0.28).
+# Measured with the proper fits on 20-minute sessions of the independent truth
+# (seeds 3 and 8, tools/bench_fidelity.py --blind): what is not missing scores
+# up to 0.26 (contact_patch on the seed-8 control), a missing effect that
+# reaches the proper fits 0.96 (blanking_cooling removed) to 2.96
+# (friction_power removed); the threshold sits between, the margin below the
+# smallest real lead.
 SCORE_THRESHOLD = 0.3
 SCORE_MARGIN = 0.25
 BASE_NFEV = 40
