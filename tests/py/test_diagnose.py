@@ -114,7 +114,9 @@ def test_control_names_nothing_and_says_what_it_cannot_explain(base: Session) ->
 @pytest.mark.xfail(strict=True, reason=(
     "known defect, measured 2026-12-15: with rim_to_gas absent from model and truth the calibrated "
     "model leaves the rear tyres short of heat (held-out pTyre 36 mbar) and exhaust_heating stands "
-    "in for it (score 2.4); the same with brake_radiation (2.1). strict: passing again is reported"))
+    "in for it (score 2.4); the same with brake_radiation (2.1). Still missed with the search's proper "
+    "fits of the best 3 (same day, later); exhaust_heating stands in for strain_energy_loss removed "
+    "too (blind bench, seeds 3 and 8). strict: passing again is reported"))
 def test_effect_absent_from_model_and_truth_names_nothing(tmp_path: Path) -> None:
     """The truth lacks rim_to_gas as well: a tool that names what --without
     removed fails here.  Input as a recorded BLF log of the car's bus."""
