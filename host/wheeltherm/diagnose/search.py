@@ -22,10 +22,11 @@ log = logging.getLogger(__name__)
 
 # Measured with the proper fits on 20-minute sessions of the independent truth
 # (seeds 3 and 8, tools/bench_fidelity.py --blind): what is not missing scores
-# up to 0.26 (contact_patch on the seed-8 control), a missing effect that
-# reaches the proper fits 0.96 (blanking_cooling removed) to 2.96
-# (friction_power removed); the threshold sits between, the margin below the
-# smallest real lead.
+# up to 0.26 on the controls (contact_patch, seed 8) but 0.51 (contact_patch,
+# named) with sidewall_heating hidden, a missing effect that reaches the
+# proper fits 0.96 (blanking_cooling removed) to 2.96 (friction_power
+# removed); the threshold sits between, the margin below the smallest real
+# lead.
 SCORE_THRESHOLD = 0.3
 SCORE_MARGIN = 0.25
 BASE_NFEV = 40
