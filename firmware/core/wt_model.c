@@ -189,6 +189,21 @@ static int disc_face(const wt_params_t *p)
     return wt_params_has(p, WT_EFFECT(DISC_SURFACE)) ? WT_NODE_DISC_SURF : WT_NODE_DISC;
 }
 
+/* MODEL.md T3 ([T] SEL, "the operating phases with significant values of
+ * interaction forces"): the tread's shear deformation under the tangential
+ * force adds c_F Fz |v| (F_t / Fz)^2, F_t^2 = Fx^2 + Fy^2, to the rolling
+ * loss.  Each force ratio is held within the friction limit 2, and Fz at
+ * least 100 N (1/Fz inside wt_ratio_mul's range); the one per-tick division
+ * of the model, taken only with the effect on. */
+static wt_w_t sel_force_w(const wt_params_t *p, const wt_corner_loads_t *ld, wt_x_t v_x)
+{
+    const wt_ratio_t inv_fz = wt_ratio_div(WT_X_INT(1), wt_max(ld->fz_n, WT_X_INT(100)));
+    const wt_x_t mu_x = wt_clamp(wt_ratio_mul(ld->fx_n, inv_fz), WT_X_INT(-2), WT_X_INT(2));
+    const wt_x_t mu_y = wt_clamp(wt_ratio_mul(ld->fy_n, inv_fz), WT_X_INT(-2), WT_X_INT(2));
+    const wt_x_t mu2 = wt_add(wt_mul(mu_x, mu_x), wt_mul(mu_y, mu_y));
+    return wt_w_scale(wt_w_ratio(wt_power(ld->fz_n, wt_abs(v_x)), p->sel_mu2_coeff[0]), mu2);
+}
+
 /* Fz, Fx, Fy, sliding speeds and heat sources of one corner. */
 static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_inputs_t *restrict in,
                            const tick_common_t *tc, wt_x_t v_wheel, wt_x_t p_gauge_kpa,
@@ -245,6 +260,9 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     ld->q_sel_w = wt_params_has(p, WT_EFFECT(STRAIN_ENERGY_LOSS))
                       ? wt_w_ratio(wt_w_scale(wt_power(ld->fz_n, wt_abs(v_x)), p_factor), p->sel_coeff[a])
                       : 0;
+    if (wt_params_has(p, WT_EFFECT(SEL_FORCE))) {                                /* T3 */
+        ld->q_sel_w = wt_w_add(ld->q_sel_w, sel_force_w(p, ld, v_x));
+    }
 
     /* contact_patch (MODEL.md T1): L / L0 = 1 + e_F (Fz / Fz0 - 1) - e_p (p - p_nom) / p_nom */
     ld->patch_factor = WT_X_INT(1);

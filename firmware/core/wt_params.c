@@ -446,6 +446,10 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
     if (!(growth >= 0.0 && growth <= 0.1)) { fail(&c, "tyre.cavity_growth_per_bar", growth, "must be within [0, 0.1]"); }
     o->cavity_growth_per_kpa[0] = growth / 100.0;
     o->sel_p_sens_per_kpa[0] = ph->tyre_sel_p_sens_per_bar[0] / 100.0;
+    /* T3 sel_force: SEL / (Fz v) grows with (F_t / Fz)^2 (wt_w_ratio takes < 0.5) */
+    const double sel_mu2 = ph->tyre_sel_mu2_coeff[0];
+    if (!(sel_mu2 >= 0.0 && sel_mu2 < 0.5)) { fail(&c, "tyre.sel_mu2_coeff", sel_mu2, "must be within [0, 0.5)"); }
+    o->sel_mu2_coeff[0] = sel_mu2;
 
     /* SEL split (paper 002 eqs 5-6, and "a large fraction of SEL is dissipated
      * inside the sidewalls"); the model gives the bulk what is left */

@@ -51,7 +51,8 @@
     X(HUB_CONDUCTION,     hub_conduction,     1)                       \
     X(DUCT_AIR_HEATING,   duct_air_heating,   0)                       \
     X(CONTACT_PATCH,      contact_patch,      0)                       \
-    X(PAD_MU_TEMPERATURE, pad_mu_temperature, 0)
+    X(PAD_MU_TEMPERATURE, pad_mu_temperature, 0)                       \
+    X(SEL_FORCE,          sel_force,          0)
 
 enum wt_effect_bit {
 #define WT_X_BIT(ID, name, on) WT_EFFECT_BIT_##ID,
@@ -110,6 +111,7 @@ enum wt_kind { WT_KIND_X = 0, WT_KIND_GAIN = 1, WT_KIND_RATIO = 2, WT_KIND_FLAGS
     X(g_road,             WT_KIND_X, 1)                                              \
     X(sel_coeff,          WT_KIND_RATIO, WT_AXLES) /* SEL / (Fz v), camber included */ \
     X(sel_p_sens_per_kpa, WT_KIND_X, 1)                                              \
+    X(sel_mu2_coeff,      WT_KIND_RATIO, 1)     /* sel_force: SEL / (Fz v) per (F_t/Fz)^2 (MODEL.md T3) */ \
     X(p_nom_kpa,          WT_KIND_X, 1)         /* gauge                          */ \
     X(sel_to_liner,       WT_KIND_X, 1)                                              \
     X(sel_to_side,        WT_KIND_X, 1)         /* with sidewall_heating; else bulk */ \
@@ -218,6 +220,7 @@ static inline int wt_params_has(const wt_params_t *p, uint32_t effect)
     X(tyre, sel_coeff,                 1, 0.010,  0)  /* SEL / (Fz * v)           */  \
     X(tyre, sel_p_sens_per_bar,        1, 0.40,   0)                                 \
     X(tyre, sel_camber_sens_per_rad2,  1, 5.0,    0)                                 \
+    X(tyre, sel_mu2_coeff,             1, 0.03,   0)  /* sel_force: per (F_t/Fz)^2 */ \
     X(tyre, sel_to_liner,              1, 0.15,   0)                                 \
     X(tyre, sel_to_side,               1, 0.35,   0)  /* used by sidewall_heating */ \
     X(tyre, sidewall_height_m,         1, 0.10,   0)                                 \

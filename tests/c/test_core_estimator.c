@@ -351,6 +351,54 @@ static void test_sel_pressure_factor(void **state)
     assert_true(M.corner[WT_FL].loads.q_sel_w == 0);
 }
 
+/* MODEL.md T3, sel_force: SEL + c_F Fz |v| ((Fx/Fz)^2 + (Fy/Fz)^2), each ratio
+ * held within 2; braking and cornering at once, the inner rear wheel over its limit. */
+#ifdef WT_REFERENCE_DOUBLE
+#define TOL_SEL_F_W 1e-9
+#else
+#define TOL_SEL_F_W 0.1  /* the force ratios in Q16.16; measured 0.028 W on 1.2-4 kW */
+#endif
+static void test_sel_force(void **state)
+{
+    (void)state;
+    asym(WT_EFFECT(STRAIN_ENERGY_LOSS) | WT_EFFECT(SEL_FORCE), 1.0);
+    P.sel_mu2_coeff[0] = dr(0.025);
+    wt_model_init(&M, &P);
+    start(300.0);
+    memset(&IN, 0, sizeof IN);
+    IN.imu_valid = 1;
+    IN.t_air_k = dx(300.0);
+    IN.t_track_k = dx(300.0);
+    IN.a_long_ms2 = dx(-8.0);
+    IN.a_lat_ms2 = dx(6.0);
+    IN.p_brake_bar[0] = dx(30.0);
+    IN.p_brake_bar[1] = dx(150.0);  /* rear |Fx| / Fz above 2 */
+    wheels(30.0, 30.0, 30.0, 30.0);
+    wt_model_step(&M, &IN);
+    const double vx = xd(M.v_x_ms), c_f = rd(P.sel_mu2_coeff[0]);
+    int clamped = 0;  /* bit per corner */
+    for (int c = 0; c < 4; c++) {
+        const wt_corner_loads_t *ld = &M.corner[c].loads;
+        const double fz = xd(ld->fz_n);
+        const double mu_x = fmin(fmax(xd(ld->fx_n) / fz, -2.0), 2.0), mu_y = fmin(fmax(xd(ld->fy_n) / fz, -2.0), 2.0);
+        clamped |= (fabs(xd(ld->fx_n) / fz) > 2.0) << c;
+        const double sel = rd(P.sel_coeff[c / 2]) * fz * vx + c_f * fz * vx * (mu_x * mu_x + mu_y * mu_y);
+        near("q_sel with sel_force", wd(ld->q_sel_w), sel, TOL_SEL_F_W);
+    }
+    assert_int_equal(clamped, 1 << WT_RL);  /* the unloaded inner rear wheel only */
+    /* the front: by hand, mu^2 = (Fx^2 + Fy^2) / Fz^2 from the estimator's forces */
+    const wt_corner_loads_t *fl = &M.corner[WT_FL].loads;
+    const double f_t2 = xd(fl->fx_n) * xd(fl->fx_n) + xd(fl->fy_n) * xd(fl->fy_n);
+    const double extra = wd(fl->q_sel_w) - rd(P.sel_coeff[0]) * xd(fl->fz_n) * vx;
+    near("sel_force front, c_F |v| F_t^2 / Fz", extra, c_f * vx * f_t2 / xd(fl->fz_n), TOL_SEL_F_W);
+    assert_true(extra > 100.0);
+    /* the effect off: the rolling loss alone */
+    P.effects[0] = WT_EFFECT(STRAIN_ENERGY_LOSS);
+    wt_model_step(&M, &IN);
+    near("sel_force off", wd(M.corner[WT_FL].loads.q_sel_w), rd(P.sel_coeff[0]) * xd(M.corner[WT_FL].loads.fz_n) * vx,
+         TOL_SEL_F_W);
+}
+
 /* k_conv: bilinear in air speed (0..70 m/s) and blanking (0..100 %), clamped
  * at both edges; air speed itself clamped to WT_V_AIR_MAX_MS.  A table that
  * is not linear (so that a segment or fraction mistake shows), per axle. */
@@ -521,6 +569,7 @@ int main(void)
         cmocka_unit_test(test_drive_and_brake_force),
         cmocka_unit_test(test_sliding_and_friction_power),
         cmocka_unit_test(test_sel_pressure_factor),
+        cmocka_unit_test(test_sel_force),
         cmocka_unit_test(test_kconv_table_edges),
         cmocka_unit_test(test_brake_and_exhaust_per_axle),
         cmocka_unit_test(test_start_soaks_every_node),

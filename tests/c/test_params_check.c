@@ -78,6 +78,8 @@ static const bad_row_t rows[] = {
     { "tyre.sel_coeff", 0, -0.01, NULL, 0, "tyre.sel_coeff (with camber)",
       -0.01 * (1.0 + 5.0 * CAMBER_F * CAMBER_F), "must be within [0, 0.5)" },
     { "tyre.fp_to_tyre", 0, 1.1, NULL, 0, "tyre.fp_to_tyre", 1.1, FRAC },
+    { "tyre.sel_mu2_coeff", 0, 0.5, NULL, 0, "tyre.sel_mu2_coeff", 0.5, "must be within [0, 0.5)" },
+    { "tyre.sel_mu2_coeff", 0, -0.01, NULL, 0, "tyre.sel_mu2_coeff", -0.01, "must be within [0, 0.5)" },
     { "tyre.width_m", 0, 0.0, NULL, 0, "tyre.width_m", 0.0, POS },
     { "tyre.surf_thickness_m", 0, 0.0, NULL, 0, "tyre.surf_thickness_m", 0.0, POS },
     { "tyre.tread_thickness_m", 0, -1.0, NULL, 0, "tyre.tread_thickness_m", -1.0, POS },

@@ -121,7 +121,7 @@ static const char *const effect_keys[] = {
     "brake_radiation", "brake_conduction", "blanking_cooling", "rim_to_gas", "friction_power",
     "strain_energy_loss", "road_conduction", "exhaust_heating", "sidewall_heating", "tpms_lag",
     "disc_surface", "disc_sensor", "disc_ambient_radiation", "hub_conduction", "duct_air_heating",
-    "contact_patch", "pad_mu_temperature",
+    "contact_patch", "pad_mu_temperature", "sel_force",
 };
 
 /* The bit mask a file's [effects] section asks for (every effect must be listed). */
@@ -457,6 +457,7 @@ static void test_sel(void **state)
     for (int a = 0; a < 2; a++) { close_rel("sel_coeff", P.sel_coeff[a], c0 * (1.0 + k * gamma[a] * gamma[a])); }
     assert_true(P.sel_coeff[0] > P.sel_coeff[1]);  /* more camber at the front */
     close_rel("sel_p_sens_per_kpa", P.sel_p_sens_per_kpa[0], T("tyre.sel_p_sens_per_bar") / 100.0);
+    close_rel("sel_mu2_coeff", P.sel_mu2_coeff[0], T("tyre.sel_mu2_coeff"));  /* [M] T3, as given */
     close_rel("sel_to_liner", P.sel_to_liner[0], T("tyre.sel_to_liner"));
     close_rel("sel_to_side", P.sel_to_side[0], T("tyre.sel_to_side"));
 }
@@ -559,7 +560,7 @@ static void test_every_field_named(void **state)
     int kind, count;
     size_t off;
     while (wt_param_info(n, &name, &kind, &count, &off) == 0) { n++; }
-    assert_int_equal(n, 74);  /* a new compiled field needs a hand check here */
+    assert_int_equal(n, 75);  /* a new compiled field needs a hand check here */
 }
 
 int main(void)
