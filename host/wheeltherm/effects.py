@@ -80,6 +80,9 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     Knob("rim.area_in_m2", ("rim.area_in_m2",), False),
     Knob("tyre.fp_to_tyre", ("tyre.fp_to_tyre",), False, 1.0),
     Knob("tyre.sel_coeff", ("tyre.sel_coeff",), False, 0.04, 0.003),
+    # SEL of the interaction forces per (F_t/Fz)^2 (MODEL.md T3): braking and cornering
+    # phases against rolling pin it apart from sel_coeff
+    Knob("tyre.sel_mu2_coeff", ("tyre.sel_mu2_coeff",), False, 0.45, 0.001),
     Knob("tyre.road_h_w_m2k", ("tyre.road_h_w_m2k",), False),
     Knob("tyre.exhaust_h_w_m2k", ("tyre.exhaust_h_w_m2k",), False),
     Knob("tyre.sel_to_side", ("tyre.sel_to_side",), False, 1.0),
@@ -107,6 +110,7 @@ EFFECT_COEFFICIENT: dict[str, str | None] = {
     "duct_air_heating": "brake.duct_to_rim_frac",
     "contact_patch": "tyre.patch_load_exp",
     "pad_mu_temperature": "brake.pad_mu_temp_scale",
+    "sel_force": "tyre.sel_mu2_coeff",
 }
 
 # Always calibrated: the convection coefficients and pad friction, which every
@@ -126,6 +130,7 @@ CALIBRATION_KNOBS: tuple[str, ...] = (
     "brake.front.pad_mu", "brake.rear.pad_mu", *KCONV_SCALES,
     "brake.view_factor_scale", "brake.k_cond_scale",
     "tyre.h_in_scale", "tyre.h_out_scale", "tyre.sel_coeff", "tyre.cavity_growth_per_bar",
+    "tyre.sel_mu2_coeff",
 )
 
 
