@@ -113,6 +113,13 @@ EFFECT_COEFFICIENT: dict[str, str | None] = {
     "sel_force": "tyre.sel_mu2_coeff",
 }
 
+# Effects diagnose's search does not switch on by itself: each is used when a
+# parameter set turns it on, and then its coefficient is calibrated.
+# sel_force (MODEL.md T3): on the truth's 10-minute circuit session it scores
+# 2.3 and is named, but it outranks a hidden exhaust_heating and on the
+# held-out half of fidelity seed 3 it raises the pressure RMSE 4.4 -> 11.8 mbar.
+NOT_SEARCHED: tuple[str, ...] = ("sel_force",)
+
 # Always calibrated: the convection coefficients and pad friction, which every
 # car file guesses and every session pins down.
 BASE_KNOBS: tuple[str, ...] = ("brake.front.pad_mu", "brake.rear.pad_mu", *KCONV_SCALES)

@@ -175,7 +175,7 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2) -> Diagnosis:
              ", ".join(f"{k}={v:.4g}" for k, v in current.knobs.items()), time.perf_counter() - t0)
     result = Diagnosis(start, default_eval.rmse_test, current, current)
     for round_no in range(1, len(fx.effect_names()) + 1):
-        off = [e for e, on in current.phys.effects().items() if not on]
+        off = [e for e, on in current.phys.effects().items() if not on and e not in fx.NOT_SEARCHED]
         if not off:
             break
         cands = sorted(_run_candidates(problem, start, current, knobs, off, workers,
