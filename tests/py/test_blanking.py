@@ -197,9 +197,26 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
 # plan's own laps (100/50/0 %), the hot pressure at 0 % comes within ~13 mbar
 # but the front blanking response falls to +100..+150 °C (the front k_conv to
 # its bound, ambient radiation up): neither duty alone determines both.
+#
+# With the SEL force term (docs/MODEL.md T3, effect sel_force: off in
+# data/params.toml and kept out of diagnose's search, effects.NOT_SEARCHED)
+# switched on in the parameter set, the calibration fits c_F = 0.017 (diagnose
+# names it on this calibration session, score 2.3) and the hot-pressure gap
+# here shrinks (front 17 mbar low open, 35 closed; rear 24, 8), but the heat
+# moves into the brakes (front pad mu 0.61, disc 9.9 kg; h_in to its 0.25
+# bound, view factor and bell conduction still at 0.2): the front peak disc
+# runs 48 °C hot (862 -> 1122 against 814 -> 1022) and the pressure's slope
+# against blanking stays steeper than the truth's, so the five cases still
+# miss (pressure cases 2-3 steps off, disc cases infeasible), and the other
+# day's front hot pressure moves -6 mbar against the truth's +0.6.  On the
+# held-out half of fidelity seed 3 it does not pay either (pressure 4.4 ->
+# 11.8 mbar, gas 0.77 -> 1.47 °C), so it stays off.  What is left is the
+# second missing term: the truth's rim sees the wheel-well air, heated by the
+# disc and hotter as blanking cuts its flow (T_well = T_air + Q/(m c_p)); the
+# model's rim sees T_air.
 CALIBRATION_MISS = pytest.mark.xfail(
     strict=True, reason="calibrated on another circuit's brake duty, the model's hot pressure here is 40-110 mbar "
-                        "low at every level (see above)")
+                        "low at every level; sel_force on halves it but runs the front disc 48 °C hot (see above)")
 
 
 @pytest.mark.parametrize("axle,at,bound", [
