@@ -214,7 +214,7 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2,
         on_calibrated(current)
     result = Diagnosis(start, default_eval.rmse_test, current, current)
     for round_no in range(1, min(len(fx.effect_names()), max_rounds or 99) + 1):
-        off = [e for e, on in current.phys.effects().items() if not on]
+        off = [e for e, on in current.phys.effects().items() if not on and e not in fx.NOT_SEARCHED]
         if not off:
             break
         screened = sorted(_run_candidates(problem, start, current, knobs, off, workers,
