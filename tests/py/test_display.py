@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import gc
 import itertools
 import os
 import subprocess
 import sys
 import time
+import types
 import urllib.request
 from pathlib import Path
 
@@ -309,6 +311,94 @@ def test_memory_is_bounded() -> None:
         assert len(corner.trend) == corner.trend.maxlen == 11
     v = state.view(1030.0)
     assert len(v.corners["FL"].trend_t) == 11 and v.corners["FL"].trend_t[0] >= -5.5
+
+
+def _reachable(*roots: object) -> int:
+    """How many objects hang off the roots (types, modules, functions and textual's
+    widgets not followed: they are code, or the library's, not our per-frame data)."""
+    from textual.dom import DOMNode
+
+    stop = (type, types.ModuleType, types.FunctionType, types.BuiltinFunctionType, types.CodeType, DOMNode)
+    seen = {id(r) for r in roots}
+    todo = list(roots)
+    n = 0
+    while todo:
+        n += 1
+        for ref in gc.get_referents(todo.pop()):
+            if id(ref) not in seen and not isinstance(ref, stop):
+                seen.add(id(ref))
+                todo.append(ref)
+    return n
+
+
+def _varied_traffic(k0: int, ticks: int) -> list[can.Message]:
+    """ECU output whose values, counters and faults all move: every value new, and every
+    kind of bad frame (IDs the DBC does not know, each a new one, short, corrupt, error
+    and remote frames, counter jumps) among them."""
+    out: list[can.Message] = []
+    for k in range(k0, k0 + ticks):
+        x = (k % 997) / 997.0
+        corners = {c: {"liner": 60 + 40 * x + i, "pressure": 1.7 + 0.4 * x, "gas": 50 + 30 * x,
+                       "disc": 200 + 500 * x} for i, c in enumerate(CORNERS)}
+        out += tick(k + k // 97, corners, OverrunCount=k % 50)  # + k // 97: a counter jump now and then
+        if k % 100 == 0:
+            out += [tpms(c, 1.8 + 0.2 * x, 60 + 10 * x, st=k // 100 % 3) for c in CORNERS]
+        if k % 25 == 0:
+            out += [can.Message(arbitration_id=0x400 + k // 25 % 0x300, data=bytes(8), is_extended_id=False),
+                    can.Message(arbitration_id=0x1000 + k, data=bytes(8), is_extended_id=True),
+                    can.Message(arbitration_id=0x200, data=bytes(2), is_extended_id=False),
+                    frame("PredAFL", {"TLinerPredFL": 70.0}, k, corrupt=True),
+                    can.Message(is_error_frame=True),
+                    can.Message(arbitration_id=0x201, is_remote_frame=True, dlc=8, is_extended_id=False)]
+    return out
+
+
+def test_per_frame_memory_is_bounded(tmp_path: Path) -> None:
+    """The state holds what it held after 16 s of 100 Hz output once 16 s more (every
+    value, counter and fault new) have gone through: what it kept per frame, per value or
+    per bad ID would grow by thousands of objects.  The recorder holds no more than its
+    file's text buffer (a few hundred lines) however many frames it has written."""
+    cfg = DisplayConfig(trend_s=5.0, trend_step_s=0.5)
+    state = DisplayState(DBC, cfg)
+    recorder = Recorder(tmp_path / "bus.log")
+    ticks, sizes = 1600, []
+    for phase in range(2):
+        for f in _varied_traffic(phase * ticks, ticks):
+            state.ingest(f, 1000.0 + state.counts.frames / 1000.0)
+            recorder(f)
+        view = state.view(1000.0 + state.counts.frames / 1000.0)
+        sizes.append((_reachable(state), _reachable(view), _reachable(recorder)))
+        assert state.counts.unknown_id > 0 and sum(state.counts.crc_errors.values()) > 0
+        assert state.counts.counter_jumps["PredAFL"] > 0 and state.counts.error_frames > 0
+    recorder.close()
+    assert recorder.frames == state.counts.frames > 2 * ticks * 9
+    (state_1, view_1, rec_1), (state_2, view_2, rec_2) = sizes
+    assert abs(state_2 - state_1) <= 16 and abs(view_2 - view_1) <= 16, sizes
+    assert max(rec_1, rec_2) < 500, sizes
+
+
+def test_the_apps_containers_stay_bounded_through_many_refreshes() -> None:
+    """The app's own data (what it last showed, its widget handles, the last view) is as
+    big after 300 refreshes with new values as after 150."""
+    cfg = DisplayConfig(trend_s=5.0, trend_step_s=0.5)
+
+    async def body(rig: Rig, pilot) -> None:
+        sizes = []
+        traffic = _varied_traffic(0, 3000)
+        per_refresh = len(traffic) // 300
+        for phase in range(2):
+            for r in range(150):
+                k = (phase * 150 + r) * per_refresh
+                rig.state.ingest_many([(f, 1000.0 + (k + j) / 1000.0) for j, f in enumerate(traffic[k:k + per_refresh])])
+                rig.show(1000.0 + (k + per_refresh) / 1000.0)
+                await pilot.pause()
+            sizes.append(_reachable(rig.app._shown, rig.app._widgets, rig.app._plots, rig.app.last_view))
+        assert sizes[1] - sizes[0] <= 50, sizes
+        for c in CORNERS:
+            monitor = rig.app._plots[c].plt.monitor
+            assert len(monitor.x) == 2 and all(0 < len(x) <= 11 for x in monitor.x)
+
+    run(_with_rig(body, cfg=cfg))
 
 
 def test_cli_interface_that_cannot_open(capsys: pytest.CaptureFixture[str]) -> None:

@@ -96,6 +96,8 @@ class DisplayApp(App[int]):
         self._shown: dict[str, tuple[str, str]] = {}
         self._widgets: dict[str, Static] = {}
         self._panels: dict[str, CornerPanel] = {}
+        self._plots: dict[str, PlotextPlot] = {}
+        self._banner: Static | None = None
         self.refreshes = 0
         self._timer: Timer | None = None
 
@@ -110,7 +112,12 @@ class DisplayApp(App[int]):
         yield Footer()
 
     def on_mount(self) -> None:
+        # Held, not queried on every refresh: textual caches query_one's answers keyed by the
+        # DOM's change count, so every change of the DOM (the footer recomposing) would add
+        # another set of entries to the screen's cache (an LRU of 1024, filling slowly).
         self._panels = {c: self.query_one(f"#corner-{c}", CornerPanel) for c in CORNERS}
+        self._plots = {c: self.query_one(f"#{c}-trend", PlotextPlot) for c in CORNERS}
+        self._banner = self.query_one("#alarm", Static)
         for c in CORNERS:
             self._setup_plot(c)
         if self.start_feed:
@@ -170,7 +177,8 @@ class DisplayApp(App[int]):
             for fld, cell in cv.cells.items():
                 self._set(f"{c}-{fld}", cell.text, cell.cls)
             self._panels[c].set_class(bool(cv.alarms), "alarm")
-        banner = self.query_one("#alarm", Static)
+        banner = self._banner
+        assert banner is not None, "refresh_view before the app is mounted"
         if self._shown.get("alarm") != (view.alarm, str(view.alarm_acknowledged)):
             self._shown["alarm"] = (view.alarm, str(view.alarm_acknowledged))
             # layout=False: the banner is one line; showing or hiding it is its class's
@@ -190,12 +198,11 @@ class DisplayApp(App[int]):
         return view
 
     def _setup_plot(self, corner: str) -> None:
-        plt = self.query_one(f"#{corner}-trend", PlotextPlot).plt
-        plt.clear_figure()
+        self._plots[corner].plt.clear_figure()
 
     def _draw_plot(self, corner: str, t: tuple[float, ...], liner: tuple[float, ...],
                    pressure: tuple[float, ...]) -> None:
-        widget = self.query_one(f"#{corner}-trend", PlotextPlot)
+        widget = self._plots[corner]
         plt = widget.plt
         plt.clear_data()
         u = self.state.units

@@ -21,12 +21,16 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import functools
+import gc
 import json
 import math
 import os
 import sys
 import threading
 import time
+import tracemalloc
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -106,7 +110,46 @@ def memory_figures(samples: list[tuple[float, int, int]], seconds: float) -> dic
     }
 
 
-def bench_display(seconds: float = 660.0) -> dict[str, Any]:
+def _trace_report(first: tracemalloc.Snapshot, now: tracemalloc.Snapshot, minute: int, top: int = 12) -> str:
+    """What grew since the first snapshot, by allocating traceback, biggest first."""
+    # Frames still queued on the virtual bus are the backlog (reported apart), not the display's heap.
+    keep = (tracemalloc.Filter(False, tracemalloc.__file__), tracemalloc.Filter(False, "<frozen importlib._bootstrap*"),
+            tracemalloc.Filter(False, "*/can/interfaces/virtual.py", all_frames=True))
+    stats = now.filter_traces(keep).compare_to(first.filter_traces(keep), "traceback")
+    lines = [f"--- minute {minute}: traced {sum(s.size for s in stats) / 1024:.0f} kB, "
+             f"growth since minute 1 {sum(s.size_diff for s in stats) / 1024:+.1f} kB"]
+    for s in stats[:top]:
+        lines.append(f"{s.size_diff / 1024:+9.1f} kB {s.count_diff:+7d} blocks (now {s.size / 1024:.1f} kB)")
+        lines.extend(f"        {fr.filename}:{fr.lineno}" for fr in s.traceback[-8:])
+    return "\n".join(lines) + "\n"
+
+
+def _census() -> Counter[str]:
+    """Live objects by type, and the fill of every cache (functools LRU, textual's LRU and FIFO)."""
+    from textual.cache import FIFOCache, LRUCache
+
+    out: Counter[str] = Counter()
+    for obj in gc.get_objects():
+        out[f"{type(obj).__module__}.{type(obj).__qualname__}"] += 1
+        if isinstance(obj, (LRUCache, FIFOCache)):
+            size = getattr(obj, "maxsize", getattr(obj, "_maxsize", "?"))
+            out[f"cache textual {type(obj).__name__}(maxsize={size}) #{id(obj):x}"] = len(obj)
+        elif isinstance(obj, functools._lru_cache_wrapper):
+            info = obj.cache_info()
+            out[f"cache lru {obj.__module__}.{obj.__qualname__}(maxsize={info.maxsize})"] = info.currsize
+    return out
+
+
+def _census_report(first: Counter[str], now: Counter[str], minute: int, top: int = 25) -> str:
+    grew = sorted(((now[k] - first.get(k, 0), k) for k in now), reverse=True)
+    lines = [f"--- minute {minute}: {sum(v for k, v in now.items() if not k.startswith('cache'))} objects"]
+    lines += [f"{d:+8d}  now {now[k]:8d}  {k}" for d, k in grew[:top] if d > 0]
+    lines += [f"  fill {v:6d}  {k}" for k, v in sorted(now.items()) if k.startswith("cache") and v > 16]
+    return "\n".join(lines) + "\n"
+
+
+def bench_display(seconds: float = 660.0, trace: Path | None = None,
+                  census: Path | None = None) -> dict[str, Any]:
     channel = f"display-bench-{os.getpid()}"
     state = DisplayState(load_dbc(), DisplayConfig())
     open_bus = lambda: can.Bus(interface="virtual", channel=channel)  # noqa: E731
@@ -135,14 +178,41 @@ def bench_display(seconds: float = 660.0) -> dict[str, Any]:
         sender_cpu[0] = time.thread_time() - t_cpu
         bus.shutdown()
 
+    traced_kb: list[int] = []
+    backlog: list[int] = []  # frames sent and not yet taken off the display's bus
+
     def sample() -> None:
         start = time.perf_counter()
         k = 0
+        first: tracemalloc.Snapshot | None = None
+        first_census: Counter[str] | None = None
         while not done.wait(max(0.0, start + k - time.perf_counter())):
             samples.append((time.perf_counter() - start, _rss_kb(), sys.getallocatedblocks()))
+            queue = getattr(feed.bus, "queue", None)
+            backlog.append(queue.qsize() if queue is not None else 0)
+            if trace is not None and k % 60 == 0 and k > 0:
+                traced_kb.append(tracemalloc.get_traced_memory()[0] // 1024)
+                snap = tracemalloc.take_snapshot()
+                if first is None:
+                    first = snap
+                else:
+                    with open(trace, "a") as fh:
+                        fh.write(_trace_report(first, snap, k // 60))
+            if census is not None and k % 60 == 0 and k > 0:
+                now = _census()
+                if first_census is None:
+                    first_census = now
+                else:
+                    with open(census, "a") as fh:
+                        fh.write(_census_report(first_census, now, k // 60))
             k += 1
 
     async def main() -> dict[str, Any]:
+        if census is not None:
+            census.write_text("")
+        if trace is not None:
+            trace.write_text("")
+            tracemalloc.start(10)
         async with app.run_test(size=(130, 44)) as pilot:
             sender = threading.Thread(target=send)
             sampler = threading.Thread(target=sample, daemon=True)
@@ -166,6 +236,9 @@ def bench_display(seconds: float = 660.0) -> dict[str, Any]:
                 **memory_figures(samples, seconds),
                 "crc_errors": float(sum(state.counts.crc_errors.values())),
                 "counter_jumps": float(sum(state.counts.counter_jumps.values())),
+                "backlog_frames_max": float(max(backlog, default=0)),
+                "backlog_frames_each_minute_max": " ".join(str(max(backlog[i:i + 60])) for i in range(0, len(backlog), 60)),
+                **({"tracemalloc_kb_each_minute": " ".join(map(str, traced_kb))} if traced_kb else {}),
             }
 
     return asyncio.run(main())
@@ -176,8 +249,12 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=660.0,
                     help="length of the run (default 11 min; the second half is after the warm-up)")
     ap.add_argument("-o", "--output", type=Path)
+    ap.add_argument("--tracemalloc", type=Path, metavar="FILE",
+                    help="trace the Python heap (slower) and write, every minute, what grew since minute 1")
+    ap.add_argument("--census", type=Path, metavar="FILE",
+                    help="every minute, write which object types and caches grew since minute 1")
     args = ap.parse_args()
-    result = bench_display(args.seconds)
+    result = bench_display(args.seconds, args.tracemalloc, args.census)
     text = json.dumps(result, indent=2)
     if args.output:
         args.output.write_text(text + "\n")
