@@ -21,7 +21,9 @@ Figures (targets from issue 2 in brackets; reported met or not):
     without one, the run recorded in tests/mutation/baseline.json, labelled so,
     with its commit and whether the mutated sources changed since)
   display: CPU use at the firmware's 100 Hz output, refresh rate, resident memory
-    after the warm-up, its peak and growth over 10 minutes (--display-seconds)
+    after the warm-up, its peak and growth over 10 minutes (--display-seconds, or
+    WHEELTHERM_DISPLAY_SECONDS=3600 make bench for the hour: RSS at 1, 10, 30, 60 min and
+    the slope of the last 30), the backlog of frames not yet taken
     (wheeltherm.display.bench, headless textual app on python-can's virtual bus)
   fidelity on the independent truth: held-out RMSE after calibration and the
     blind-case naming score (tools/bench_diagnose.py --fidelity)
@@ -282,8 +284,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-replay", action="store_true", help="skip the vcan replay figures")
     ap.add_argument("--no-blind", action="store_true",
                     help="fidelity: held-out RMSE only, not the blind cases (22 diagnoses)")
-    ap.add_argument("--display-seconds", type=float, default=660.0,
-                    help="length of the display's 100 Hz run (memory after a warm-up; default 11 min)")
+    ap.add_argument("--display-seconds", type=float,
+                    default=float(os.environ.get("WHEELTHERM_DISPLAY_SECONDS", 660.0)),
+                    help="length of the display's 100 Hz run (memory after a warm-up; default 11 min, "
+                         "or $WHEELTHERM_DISPLAY_SECONDS: 3600 for the hour that shows the memory flat)")
     ap.add_argument("-o", "--output", type=Path, default=REPO / "bench.json")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")

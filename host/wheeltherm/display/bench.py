@@ -96,11 +96,17 @@ def memory_figures(samples: list[tuple[float, int, int]], seconds: float) -> dic
     every_min: dict[int, int] = {}
     for t, r, _ in samples:
         every_min.setdefault(int(t // 60), r)
+    at_minutes = {f"rss_kb_at_{m}_min": float([r for t, r, _ in samples if t <= m * 60 + 0.5][-1])
+                  for m in (1, 10, 30, 60) if samples[-1][0] >= m * 60 - 5}
+    if seconds >= 45 * 60:  # a long run: the slope once everything that fills has filled
+        late = [x for x in samples if x[0] >= seconds - 30 * 60]
+        at_minutes["rss_growth_kb_per_min_last_30_min"] = round(_slope_kb_per_min(late), 1)
     return {
         "warmup_s": warm_s,
         "rss_kb_after_warmup": float(after[0][1]),
         "rss_kb_peak": float(max(r for _, r, _ in samples)),
         "rss_kb_end": float(samples[-1][1]),
+        **at_minutes,
         "rss_growth_kb_per_min_after_warmup": round(_slope_kb_per_min(after), 1),
         "rss_growth_kb_last_quarter": float(last[-1][1] - last[0][1]),
         "rss_growth_kb_per_min_last_quarter": round(_slope_kb_per_min(last), 1),
@@ -108,20 +114,6 @@ def memory_figures(samples: list[tuple[float, int, int]], seconds: float) -> dic
         "python_heap_blocks_end": float(samples[-1][2]),
         "rss_kb_each_minute": " ".join(str(every_min[k]) for k in sorted(every_min)),
     }
-
-
-def _trace_report(first: tracemalloc.Snapshot, now: tracemalloc.Snapshot, minute: int, top: int = 12) -> str:
-    """What grew since the first snapshot, by allocating traceback, biggest first."""
-    # Frames still queued on the virtual bus are the backlog (reported apart), not the display's heap.
-    keep = (tracemalloc.Filter(False, tracemalloc.__file__), tracemalloc.Filter(False, "<frozen importlib._bootstrap*"),
-            tracemalloc.Filter(False, "*/can/interfaces/virtual.py", all_frames=True))
-    stats = now.filter_traces(keep).compare_to(first.filter_traces(keep), "traceback")
-    lines = [f"--- minute {minute}: traced {sum(s.size for s in stats) / 1024:.0f} kB, "
-             f"growth since minute 1 {sum(s.size_diff for s in stats) / 1024:+.1f} kB"]
-    for s in stats[:top]:
-        lines.append(f"{s.size_diff / 1024:+9.1f} kB {s.count_diff:+7d} blocks (now {s.size / 1024:.1f} kB)")
-        lines.extend(f"        {fr.filename}:{fr.lineno}" for fr in s.traceback[-8:])
-    return "\n".join(lines) + "\n"
 
 
 def _census() -> Counter[str]:
