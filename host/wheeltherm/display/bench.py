@@ -8,13 +8,24 @@ frames once a second, on an absolute schedule.  Reported: the display's CPU
 (process CPU time less the sender thread's, as a share of one core), the frames
 it took against those sent, the refresh rate it kept, and its resident memory,
 sampled every second: at the end of the warm-up (the first half of the run, at
-least a minute: textual's and rich's render caches are bounded, but take about
-five minutes of 100 Hz input to fill), the peak, and the growth after the
-warm-up (least-squares slope, and over the last quarter of the run).  The
-Python heap's allocated blocks at the end of the warm-up and at the end say
-whether live objects grew or only the allocator's footprint did.
+least a minute), at 1, 10, 30 and 60 minutes, the peak, and the growth after the
+warm-up (least-squares slope, over the last quarter and, in a run of 45 minutes
+or more, over the last 30 minutes); the frames left queued on the bus (the lag);
+the Python heap's allocated blocks at the end of the warm-up and at the end
+(whether live objects grew or only the allocator's footprint did).
 
-    python -m wheeltherm.display.bench [--seconds 660] [-o out.json]
+What fills, measured with ``--census`` (live objects by type and the fill of
+every functools and textual cache, minute by minute): rich's ``cached_cell_len``
+(4096, full within 2 minutes), textual's ANSI-to-truecolor style cache (1024,
+full in 3), rich's ``Style._add`` (1024, about half full after 10 minutes,
+creeping); all bounded LRU caches.  The one that was ours: while the app looked
+its banner and plots up on every refresh, the screen's ``query_one`` cache (1024)
+took five entries more each time the alarm banner showed or hid (a DOM change),
+about 45 a minute here; the app holds its widgets now.  ``--tracemalloc`` traces the heap by
+allocating traceback (slow: on a loaded machine the display then falls behind,
+and the frames queued on the virtual bus are left out of its report).
+
+    python -m wheeltherm.display.bench [--seconds 660] [-o out.json] [--census FILE] [--tracemalloc FILE]
 """
 
 from __future__ import annotations
