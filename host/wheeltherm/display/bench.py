@@ -41,6 +41,7 @@ import sys
 import threading
 import time
 import tracemalloc
+from array import array
 from collections import Counter
 from pathlib import Path
 from typing import Any
@@ -164,7 +165,11 @@ def bench_display(seconds: float = 660.0, trace: Path | None = None,
     cycle = [_frames(k) for k in range(63 * 16)]
     sent = [0]
     sender_cpu = [0.0]
-    samples: list[tuple[float, int, int]] = []
+    # Preallocated: samples appended to lists grew the process by ~10 kB/min themselves.
+    n_samples = int(seconds) + 120
+    sample_t, sample_rss = array("d", bytes(8 * n_samples)), array("q", bytes(8 * n_samples))
+    sample_blocks, backlog = array("q", bytes(8 * n_samples)), array("q", bytes(8 * n_samples))
+    taken = [0]
     done = threading.Event()
 
     def send() -> None:
@@ -182,7 +187,6 @@ def bench_display(seconds: float = 660.0, trace: Path | None = None,
         bus.shutdown()
 
     traced_kb: list[int] = []
-    backlog: list[int] = []  # frames sent and not yet taken off the display's bus
 
     def sample() -> None:
         start = time.perf_counter()
@@ -190,9 +194,13 @@ def bench_display(seconds: float = 660.0, trace: Path | None = None,
         first: tracemalloc.Snapshot | None = None
         first_census: Counter[str] | None = None
         while not done.wait(max(0.0, start + k - time.perf_counter())):
-            samples.append((time.perf_counter() - start, _rss_kb(), sys.getallocatedblocks()))
-            queue = getattr(feed.bus, "queue", None)
-            backlog.append(queue.qsize() if queue is not None else 0)
+            i = taken[0]
+            if i >= n_samples:
+                break
+            queue = getattr(feed.bus, "queue", None)  # frames sent, not yet taken off the bus
+            sample_t[i], sample_rss[i] = time.perf_counter() - start, _rss_kb()
+            sample_blocks[i], backlog[i] = sys.getallocatedblocks(), queue.qsize() if queue is not None else 0
+            taken[0] = i + 1
             if trace is not None and k % 60 == 0 and k > 0:
                 traced_kb.append(tracemalloc.get_traced_memory()[0] // 1024)
                 snap = tracemalloc.take_snapshot()
@@ -227,6 +235,9 @@ def bench_display(seconds: float = 660.0, trace: Path | None = None,
             await pilot.pause(0.2)
             done.set()
             wall = time.perf_counter() - wall0
+            n = taken[0]
+            samples = list(zip(sample_t[:n], sample_rss[:n], sample_blocks[:n]))
+            lag = backlog[:n]
             cpu = time.process_time() - cpu0 - sender_cpu[0]
             return {
                 "seconds": round(wall, 2),
@@ -239,8 +250,8 @@ def bench_display(seconds: float = 660.0, trace: Path | None = None,
                 **memory_figures(samples, seconds),
                 "crc_errors": float(sum(state.counts.crc_errors.values())),
                 "counter_jumps": float(sum(state.counts.counter_jumps.values())),
-                "backlog_frames_max": float(max(backlog, default=0)),
-                "backlog_frames_each_minute_max": " ".join(str(max(backlog[i:i + 60])) for i in range(0, len(backlog), 60)),
+                "backlog_frames_max": float(max(lag, default=0)),
+                "backlog_frames_each_minute_max": " ".join(str(max(lag[i:i + 60])) for i in range(0, n, 60)),
                 **({"tracemalloc_kb_each_minute": " ".join(map(str, traced_kb))} if traced_kb else {}),
             }
 
