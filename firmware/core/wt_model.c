@@ -193,13 +193,13 @@ static int disc_face(const wt_params_t *p)
  * interaction forces"): the tread's shear deformation under the tangential
  * force adds c_F Fz |v| (F_t / Fz)^2, F_t^2 = Fx^2 + Fy^2, to the rolling
  * loss.  Each force ratio is held within the friction limit 2, and Fz at
- * least 100 N (1/Fz inside wt_ratio_mul's range); the one per-tick division
- * of the model, taken only with the effect on. */
+ * least 100 N; the model's one per-tick division (32 bits, Fz in whole
+ * newtons), taken only with the effect on. */
 static wt_w_t sel_force_w(const wt_params_t *p, const wt_corner_loads_t *ld, wt_x_t v_x)
 {
-    const wt_ratio_t inv_fz = wt_ratio_div(WT_X_INT(1), wt_max(ld->fz_n, WT_X_INT(100)));
-    const wt_x_t mu_x = wt_clamp(wt_ratio_mul(ld->fx_n, inv_fz), WT_X_INT(-2), WT_X_INT(2));
-    const wt_x_t mu_y = wt_clamp(wt_ratio_mul(ld->fy_n, inv_fz), WT_X_INT(-2), WT_X_INT(2));
+    const wt_x_t fz_n = wt_max(ld->fz_n, WT_X_INT(100));
+    const wt_x_t mu_x = wt_clamp(wt_div_whole(ld->fx_n, fz_n), WT_X_INT(-2), WT_X_INT(2));
+    const wt_x_t mu_y = wt_clamp(wt_div_whole(ld->fy_n, fz_n), WT_X_INT(-2), WT_X_INT(2));
     const wt_x_t mu2 = wt_add(wt_mul(mu_x, mu_x), wt_mul(mu_y, mu_y));
     return wt_w_scale(wt_w_ratio(wt_power(ld->fz_n, wt_abs(v_x)), p->sel_mu2_coeff[0]), mu2);
 }

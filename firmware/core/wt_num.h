@@ -430,6 +430,19 @@ static inline wt_ratio_t wt_ratio_div(wt_x_t num, wt_x_t den)
 #endif
 }
 
+/* num / den for a per-tick ratio, den >= 1 unit: the fixed build takes den
+ * to whole units so that it is one 32-bit division (SDIV on the M4, no
+ * libgcc call) where wt_ratio_div needs 64 bits; relative error of the
+ * result below 1 / (2 den). */
+static inline wt_x_t wt_div_whole(wt_x_t num, wt_x_t den)
+{
+#ifdef WT_REFERENCE_DOUBLE
+    return num / den;
+#else
+    return num / ((den + ((wt_x_t)1 << (WT_Q_X - 1))) >> WT_Q_X);
+#endif
+}
+
 /* Integer part (floor) of a non-negative quantity: table lookup. */
 static inline int32_t wt_x_floor(wt_x_t x)
 {
