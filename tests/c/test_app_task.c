@@ -743,6 +743,29 @@ static void test_whole_axle_lost_takes_other_axle(void **state)
     assert_true(s_app.model_in.omega_rad_s[WT_RR] == WT_X_INT(120));
 }
 
+/* The front axle lost: both front wheels take the rear axle's mean, RL's
+ * and RR's (not FR's held value, 100 rad/s here). */
+static void test_front_axle_lost_takes_the_rear_mean(void **state)
+{
+    struct wheeltherm_can_wheel_speeds_t m = { NA16, NA16, 9000, 15000 };
+    uint8_t buf[WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH];
+    uint32_t t;
+    (void)state;
+    tick(0);
+    drive(0, 300);
+    assert_int_equal(wheeltherm_can_wheel_speeds_pack(buf, &m, sizeof buf), sizeof buf);
+    for (t = 300; t < 500; t += 10) {
+        wt_app_on_frame(&s_app, WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, buf, sizeof buf, t);
+        tick(t + 10u);
+    }
+    assert_int_equal(status().st_wheel_fl, ST_STALE);
+    assert_int_equal(status().st_wheel_fr, ST_STALE);
+    assert_true(s_app.model_in.omega_rad_s[WT_FL] == WT_X_INT(120));
+    assert_true(s_app.model_in.omega_rad_s[WT_FR] == WT_X_INT(120));
+    assert_true(s_app.model_in.omega_rad_s[WT_RL] == WT_X_INT(90));
+    assert_true(s_app.model_in.omega_rad_s[WT_RR] == WT_X_INT(150));
+}
+
 static void test_brake_states(void **state)
 {
     (void)state;
@@ -1322,6 +1345,7 @@ int main(void)
         cmocka_unit_test_setup(test_clock_wrap, setup),
         cmocka_unit_test_setup(test_wheel_not_available_takes_axle_partner, setup),
         cmocka_unit_test_setup(test_whole_axle_lost_takes_other_axle, setup),
+        cmocka_unit_test_setup(test_front_axle_lost_takes_the_rear_mean, setup),
         cmocka_unit_test_setup(test_brake_states, setup),
         cmocka_unit_test_setup(test_imu_states, setup),
         cmocka_unit_test_setup(test_throttle_states, setup),

@@ -141,6 +141,29 @@ static void test_rim_to_gas_and_gas_law(void **state)
     assert_near(xd(o.p_gauge_kpa), p_abs0 * node(WT_RR, WT_NODE_GAS) / 300.0 - xd(P.p_atm_kpa[0]), 3e-5);  /* 8.4e-6 kPa */
 }
 
+/* MODEL.md T2: a cavity that grows with pressure.  The start fixes
+ * p_abs (1 + g(p_abs)/p_abs) / T with g(p) = c p (p - p_cold); hot, the
+ * pressure solves p + g(p) = p_v, here by the quadratic formula. */
+static void test_gas_law_with_cavity_growth(void **state)
+{
+    (void)state;
+    isolate(0u);
+    const double c = 1e-4;  /* per kPa: 1 %/bar */
+    P.cavity_growth_per_kpa[0] = dr(c);
+    start(300.0);
+    set_node(WT_RR, WT_NODE_GAS, 360.0);
+    wt_corner_out_t o;
+    wt_model_output(&M, WT_RR, &o);
+    const double p_atm = xd(P.p_atm_kpa[0]), p_cold = xd(P.p_nom_kpa[0]) + p_atm;
+    const double p0 = 160.0 + p_atm;
+    const double pv = (p0 + c * p0 * (p0 - p_cold)) * 360.0 / 300.0;
+    const double b = 1.0 - c * p_cold;
+    const double p = (-b + sqrt(b * b + 4.0 * c * pv)) / (2.0 * c);
+    assert_true(pv - p > 0.5);  /* the growth is worth more than 5 mbar here */
+    /* two fixed-point steps, not an exact solve: 0.1 mbar in both builds (0.02 measured) */
+    check(__LINE__, xd(o.p_gauge_kpa), p - p_atm, 0.01);
+}
+
 /* [T] eqs 5-8: conduction surface-bulk-liner, convection liner-gas. */
 static void test_tyre_layers(void **state)
 {
@@ -404,6 +427,7 @@ int main(void)
         cmocka_unit_test(test_radiation),
         cmocka_unit_test(test_conduction),
         cmocka_unit_test(test_rim_to_gas_and_gas_law),
+        cmocka_unit_test(test_gas_law_with_cavity_growth),
         cmocka_unit_test(test_tyre_layers),
         cmocka_unit_test(test_road_and_air),
         cmocka_unit_test(test_friction_power_and_loads),
