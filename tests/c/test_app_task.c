@@ -724,12 +724,13 @@ static void test_wheel_not_available_takes_axle_partner(void **state)
     assert_int_equal(status().model_state, MS_RUNNING);
 }
 
-static void test_whole_axle_lost_takes_other_axle(void **state)
+/* Driven for 300 ms, then 200 ms of wheel frames carrying these raw speeds
+ * (NA16 for a wheel not available) and nothing else. */
+static void drive_then_wheels(uint16_t fl, uint16_t fr, uint16_t rl, uint16_t rr)
 {
-    struct wheeltherm_can_wheel_speeds_t m = { 12000, 12000, NA16, NA16 };
+    struct wheeltherm_can_wheel_speeds_t m = { fl, fr, rl, rr };
     uint8_t buf[WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH];
     uint32_t t;
-    (void)state;
     tick(0);
     drive(0, 300);
     assert_int_equal(wheeltherm_can_wheel_speeds_pack(buf, &m, sizeof buf), sizeof buf);
@@ -737,6 +738,12 @@ static void test_whole_axle_lost_takes_other_axle(void **state)
         wt_app_on_frame(&s_app, WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, buf, sizeof buf, t);
         tick(t + 10u);
     }
+}
+
+static void test_whole_axle_lost_takes_other_axle(void **state)
+{
+    (void)state;
+    drive_then_wheels(12000, 12000, NA16, NA16);
     assert_int_equal(status().st_wheel_rl, ST_STALE);
     assert_int_equal(status().st_wheel_rr, ST_STALE);
     assert_true(s_app.model_in.omega_rad_s[WT_RL] == WT_X_INT(120));
@@ -747,17 +754,8 @@ static void test_whole_axle_lost_takes_other_axle(void **state)
  * and RR's (not FR's held value, 100 rad/s here). */
 static void test_front_axle_lost_takes_the_rear_mean(void **state)
 {
-    struct wheeltherm_can_wheel_speeds_t m = { NA16, NA16, 9000, 15000 };
-    uint8_t buf[WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH];
-    uint32_t t;
     (void)state;
-    tick(0);
-    drive(0, 300);
-    assert_int_equal(wheeltherm_can_wheel_speeds_pack(buf, &m, sizeof buf), sizeof buf);
-    for (t = 300; t < 500; t += 10) {
-        wt_app_on_frame(&s_app, WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, buf, sizeof buf, t);
-        tick(t + 10u);
-    }
+    drive_then_wheels(NA16, NA16, 9000, 15000);
     assert_int_equal(status().st_wheel_fl, ST_STALE);
     assert_int_equal(status().st_wheel_fr, ST_STALE);
     assert_true(s_app.model_in.omega_rad_s[WT_FL] == WT_X_INT(120));
