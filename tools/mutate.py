@@ -58,6 +58,17 @@ GENERATED = [str(GEN / "wt_params_table.c"), str(GEN / "wheeltherm_can.c")]
 MUTATED = CORE + ["firmware/core/wt_num.h"] + APP
 RECORDED = REPO / "tests" / "mutation" / "baseline.json"
 
+# wt_num.h's Cortex-M4 products (#ifdef WT_NUM_ARM_DSP) are compiled by no host
+# test: its mutants are also run through tests/arm/wt_num_dsp_check.c on the M4
+# under QEMU, as `make test` runs it (tests/py/test_arm_num.py).
+ARM_CC = os.environ.get("ARM_CC", "arm-none-eabi-gcc")
+QEMU_ARM = os.environ.get("QEMU_SYSTEM_ARM", "qemu-system-arm")
+ARM_FLAGS = ["-O2", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=soft", "-ffunction-sections", "-fdata-sections",
+             "-DWT_NUM_SATURATE_HOOK=wt_num_check_saturated"]
+ARM_LINK = ["-T", str(REPO / "firmware/ports/mps2/mps2_an386.ld"), "--specs=rdimon.specs", "--specs=nano.specs",
+            "-Wl,--gc-sections"]
+M4_CHECKED = {"firmware/core/wt_num.h"}
+
 
 def source_hashes(root: Path = REPO) -> dict[str, str]:
     """sha256 of each mutated source: what a score was measured on.  A
@@ -137,6 +148,22 @@ def run_test(binary: Path) -> bool:
     return r.returncode == 0
 
 
+def m4_check_passes(tree: Path, out: Path) -> bool:
+    """Whether wt_num_dsp_check, built against tree's headers, passes on the M4 under QEMU."""
+    cmd = [ARM_CC, *CWARN, *ARM_FLAGS, *ARM_LINK, f"-I{tree / 'firmware/core'}",
+           str(REPO / "tests/arm/wt_num_dsp_check.c"), str(REPO / "firmware/ports/mps2/wt_mps2_vectors.c"),
+           "-o", str(out)]
+    if subprocess.run(cmd, capture_output=True).returncode != 0:
+        return False
+    try:
+        r = subprocess.run([QEMU_ARM, "-M", "mps2-an386", "-nographic", "-monitor", "none", "-serial", "none",
+                            "-kernel", str(out), "-semihosting-config", "enable=on,target=native"],
+                           capture_output=True, timeout=TEST_TIMEOUT_S, stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired:
+        return False
+    return r.returncode == 0
+
+
 def strip_comments(text: str) -> str:
     text = re.sub(r"/\*.*?\*/", " ", text, flags=re.S)
     text = re.sub(r"//[^\n]*", " ", text)
@@ -202,12 +229,19 @@ class Builder:
             exe = self.base / name
             if not link([self.base / f"{o.key}.o" for o in objs], exe) or not run_test(exe):
                 raise SystemExit(f"mutate: {name} fails on the unmutated tree: fix that first")
+        self.m4 = shutil.which(ARM_CC) is not None and shutil.which(QEMU_ARM) is not None
+        if not self.m4:
+            log.warning("no %s or %s: wt_num.h's M4 products go unchecked (tools/setup.sh installs both)",
+                        ARM_CC, QEMU_ARM)
+        elif not m4_check_passes(REPO, self.base / "wt_num_dsp_check.elf"):
+            raise SystemExit("mutate: wt_num_dsp_check fails on the unmutated tree: fix that first")
 
     def try_mutant(self, m: Mutant) -> str:
         mdir = self.work / "m"
         shutil.rmtree(mdir, ignore_errors=True)
         mdir.mkdir()
         rebuilt: dict[str, Path] = {}
+        tree = REPO
         if m.file.endswith(".h"):
             # a header: a private copy of the firmware tree, everything recompiled from it
             tree = mdir / "tree"
@@ -234,6 +268,8 @@ class Builder:
                 return "stillborn"
             if not run_test(exe):
                 return "killed"
+        if self.m4 and m.file in M4_CHECKED and not m4_check_passes(tree, mdir / "wt_num_dsp_check.elf"):
+            return "killed"
         return "survived"
 
 

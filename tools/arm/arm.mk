@@ -126,8 +126,15 @@ $(STM32_FAULT_ELF): $(filter-out %/wt_stm32_main.o,$(STM32_OBJ)) $(STM32_DIR)/te
 	$(ARM_CC) $(ARM_CPU) $(STM32_LDFLAGS) $(filter %.o,$^) -o $@
 	$(PY) tools/arm/params_crc.py $@
 
+# The M4's SMLAL/SMMULR products against wt_num.h's portable forms, on the
+# M4 under QEMU (tests/py/test_arm_num.py; tools/mutate.py for wt_num.h).
+NUM_CHECK_ELF := $(MPS2_DIR)/test/wt_num_dsp_check.elf
+$(eval $(call arm_obj,$(MPS2_DIR)/test,tests/arm/wt_num_dsp_check.c,wt_num_dsp_check,-DWT_NUM_SATURATE_HOOK=wt_num_check_saturated))
+$(NUM_CHECK_ELF): $(MPS2_DIR)/test/obj/wt_num_dsp_check.o $(MPS2_DIR)/obj/wt_mps2_vectors.o firmware/ports/mps2/mps2_an386.ld
+	$(ARM_CC) $(ARM_CPU) $(MPS2_LDFLAGS) $(filter %.o,$^) -o $@
+
 # What the tests under tests/py/test_arm_*.py run.
-ARM_TEST_IMAGES := $(STM32_ELF) $(STM32_HANG_ELF) $(STM32_FAULT_ELF) $(MPS2_ELF) $(ARM_ICOUNT)
+ARM_TEST_IMAGES := $(STM32_ELF) $(STM32_HANG_ELF) $(STM32_FAULT_ELF) $(MPS2_ELF) $(NUM_CHECK_ELF) $(ARM_ICOUNT)
 arm-test-images: $(ARM_TEST_IMAGES)
 test-py: $(ARM_TEST_IMAGES)
 bench: $(ARM_TEST_IMAGES)

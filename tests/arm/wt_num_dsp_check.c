@@ -1,0 +1,94 @@
+/*
+ * wt_num_dsp_check - the Cortex-M4 products of wt_num.h (WT_NUM_ARM_DSP:
+ * SMLAL into the rounding constant, SMMULR for a shift of 32) against the
+ * portable 64-bit forms of the same header, on the M4 itself.
+ *
+ * The host's C tests compile only the portable forms, so a wrong shift or
+ * rounding constant in the inline assembly would pass them; the whole-session
+ * replay (tests/py/test_arm_qemu.py) sees it only where the session's values
+ * reach it.  This program checks every shift 1..32 on edge operands and on
+ * pseudo-random ones of every magnitude, the result and whether it
+ * saturated, and exits 0 when all agree.  Run under QEMU's mps2-an386 with
+ * semihosting (tests/py/test_arm_num.py, tools/mutate.py for wt_num.h).
+ */
+#include <inttypes.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "wt_num.h"
+
+#ifndef WT_NUM_ARM_DSP
+#error "built without the DSP products: nothing to check (needs -mcpu=cortex-m4 -mthumb)"
+#endif
+
+static uint32_t s_saturations;
+
+void wt_num_check_saturated(void) { s_saturations++; }
+
+static const int32_t EDGES[] = {
+    0, 1, -1, 2, -2, 3, -3, 0x7FFF, -0x8000, 0x8000, 0x10000, -0x10000, 46340, 46341, -46341,
+    0x55555555, -0x55555556, 0x40000000, -0x40000000, INT32_MAX, INT32_MIN, INT32_MAX - 1, INT32_MIN + 1,
+};
+#define N_EDGES (sizeof EDGES / sizeof EDGES[0])
+
+static uint32_t s_rng = 0x9E3779B9u;
+
+/* xorshift32: reproducible operands, no libc state */
+static uint32_t next_u32(void)
+{
+    s_rng ^= s_rng << 13;
+    s_rng ^= s_rng >> 17;
+    s_rng ^= s_rng << 5;
+    return s_rng;
+}
+
+/* a value of random magnitude (0..31 bits), so that small products, which
+ * the model's are, get as many checks as the saturating ones */
+static int32_t random_operand(void)
+{
+    const uint32_t bits = next_u32() & 31u;
+    return (int32_t)next_u32() >> bits;
+}
+
+static unsigned long s_checked;
+
+static int check(int32_t a, int32_t b, unsigned s)
+{
+    const int32_t want = wt_round_low32((int64_t)a * b, s);
+    const int32_t got = wt_mul_round(a, b, s);
+
+    const uint32_t before = s_saturations;
+    const int32_t want_sat = wt_sat32(wt_rshift_round_prod((int64_t)a * b, s));
+    const uint32_t want_flags = s_saturations - before;
+    const int32_t got_sat = wt_mul_round_sat(a, b, s);
+    const uint32_t got_flags = s_saturations - before - want_flags;
+
+    s_checked++;
+    if (got == want && got_sat == want_sat && got_flags == want_flags) {
+        return 0;
+    }
+    printf("wt_num_dsp_check: a=%" PRId32 " b=%" PRId32 " s=%u: wt_mul_round %" PRId32 " (want %" PRId32
+           "), wt_mul_round_sat %" PRId32 " (want %" PRId32 "), saturated %" PRIu32 " (want %" PRIu32 ")\n",
+           a, b, s, got, want, got_sat, want_sat, got_flags, want_flags);
+    return 1;
+}
+
+int main(void)
+{
+    for (unsigned s = 1u; s <= 32u; s++) {
+        for (unsigned i = 0u; i < N_EDGES; i++) {
+            for (unsigned j = 0u; j < N_EDGES; j++) {
+                if (check(EDGES[i], EDGES[j], s) != 0) {
+                    return 1;
+                }
+            }
+        }
+        for (unsigned k = 0u; k < 4000u; k++) {
+            if (check(random_operand(), random_operand(), s) != 0) {
+                return 1;
+            }
+        }
+    }
+    printf("wt_num_dsp_check: %lu products agree\n", s_checked);
+    return 0;
+}

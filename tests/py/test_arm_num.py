@@ -1,0 +1,28 @@
+"""wt_num.h's Cortex-M4 products (SMLAL, SMMULR: #ifdef WT_NUM_ARM_DSP) on the M4
+itself, under QEMU's mps2-an386, against the header's portable 64-bit forms.
+
+No host C test compiles that path; tests/arm/wt_num_dsp_check.c checks every
+shift on edge and random operands, the result and the saturation flag.
+"""
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+CHECK_ELF = ROOT / "build" / "arm" / "mps2" / "test" / "wt_num_dsp_check.elf"
+QEMU = os.environ.get("QEMU_SYSTEM_ARM", "qemu-system-arm")
+
+
+def test_m4_products_agree_with_the_portable_forms() -> None:
+    assert CHECK_ELF.is_file(), "run `make arm-test-images` first"
+    r = subprocess.run([QEMU, "-M", "mps2-an386", "-nographic", "-monitor", "none", "-serial", "none",
+                        "-kernel", str(CHECK_ELF), "-semihosting-config", "enable=on,target=native"],
+                       capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL)
+    assert r.returncode == 0, r.stdout + r.stderr
+    checked = re.search(r"(\d+) products agree", r.stdout)
+    assert checked, r.stdout
+    # 32 shifts x (23 x 23 edge pairs + 4,000 random): all of them ran
+    assert int(checked.group(1)) == 32 * (23 * 23 + 4000)
