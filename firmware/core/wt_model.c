@@ -204,6 +204,20 @@ static wt_w_t sel_force_w(const wt_params_t *p, const wt_corner_loads_t *ld, wt_
     return wt_w_scale(wt_w_ratio(wt_power(ld->fz_n, wt_abs(v_x)), p->sel_mu2_coeff[0]), mu2);
 }
 
+/* MODEL.md T4 ([T] multi-rib patch, "FP gradient ... camber thrust"): the
+ * load moved to the inboard rib, u/3 of the whole (the outboard rib loses as
+ * much): static camber (compiled) and the lateral force, which loads every
+ * tyre's shoulder on the outside of the turn -- the outboard one of the
+ * outer (right, a_y > 0) wheels, the inboard one of the inner. */
+#define RIB_SHIFT_MAX WT_X_RATIO(8, 30)   /* |u| <= 0.8 (wt_params.c RIB_U_MAX) */
+static wt_x_t rib_shift(const wt_params_t *p, int c, const tick_common_t *tc)
+{
+    const wt_x_t lat = wt_mul(p->rib_shift_per_ay_g[0], tc->ay_over_g);
+    const wt_x_t u = CORNER_IS_RIGHT(c) ? wt_sub(p->rib_shift_static[CORNER_AXLE(c)], lat)
+                                        : wt_add(p->rib_shift_static[CORNER_AXLE(c)], lat);
+    return wt_clamp(u, wt_sub(WT_X_INT(0), RIB_SHIFT_MAX), RIB_SHIFT_MAX);
+}
+
 /* Fz, Fx, Fy, sliding speeds and heat sources of one corner. */
 static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_inputs_t *restrict in,
                            const tick_common_t *tc, wt_x_t v_wheel, wt_x_t p_gauge_kpa,
@@ -246,7 +260,10 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     ld->v_slide_lat_ms = tc->v_slide_lat_ms;
 
     /* [B] eqs 1, 6: Q_in = eta * M_brake * n_wheel */
-    ld->q_brake_w = wt_w_scale_fit(wt_power_fit(torque_nm, omega), p->eta_disc[a]);
+    const wt_w_t q_friction_w = wt_power_fit(torque_nm, omega);
+    ld->q_brake_w = wt_w_scale_fit(q_friction_w, p->eta_disc[a]);
+    /* pad_node (MODEL.md P2): the pads take the rest, 1 - eta (eqs 3, 4) */
+    ld->q_pad_w = wt_params_has(p, WT_EFFECT(PAD_NODE)) ? wt_w_scale_fit(q_friction_w, p->pad_share[a]) : 0;
 
     /* [T] FP: tangential force times sliding speed, the tread's share */
     const wt_w_t fp = wt_w_add(wt_power(wt_abs(ld->fx_n), wt_abs(ld->v_slide_long_ms)),
@@ -273,6 +290,7 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
                                            wt_mul(p->patch_p_sens_per_kpa[0], d_p)),
                                     WT_X_RATIO(1, 4), WT_X_INT(3));
     }
+    ld->rib_shift = wt_params_has(p, WT_EFFECT(TREAD_RIBS)) ? rib_shift(p, c, tc) : 0;
 }
 
 /* Disc convection ([B] eq 7), split between faces and core with
@@ -335,20 +353,65 @@ static wt_x_t disc_at_sensor(const wt_params_t *p, int a, wt_x_t t_core_k, wt_x_
     return lerp(t_surf_k, t_core_k, p->sensor_core_weight[a]);
 }
 
+/* MODEL.md P2: the pads ([B] eqs 3-5 for a node of their own): contact
+ * conduction with the rubbing face while pressed, cooling through their
+ * edges, pistons and caliper; their share of the friction heat is a load
+ * source (load_sources). */
+static void pad_flows(const wt_params_t *restrict p, int a, const wt_model_inputs_t *in, corner_flows_t *restrict f)
+{
+    if (in->p_brake_bar[a] > BRAKING_BAR) {
+        const int face = disc_face(p);
+        flow(f, face, WT_NODE_PAD, wt_flux(p->g_pad_face[a], temp(f, face), temp(f, WT_NODE_PAD)));
+    }
+    source(f, WT_NODE_PAD, wt_flux(p->g_pad_air[a], in->t_air_k, temp(f, WT_NODE_PAD)));
+}
+
+/* MODEL.md T4: the tread surface as three ribs of a third of its width and
+ * mass ([T] eqs 15-20): each rib its third of the outside air, of the
+ * exhaust jet and of the conduction to the one bulk node (eq 5, whose
+ * T_surf,avg it is), road conduction by its load share ("the cooling terms
+ * due to tire-road interaction", per rib), and Fourier conduction to its
+ * neighbours (eq 17's lateral term). */
+static void rib_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *tc,
+                      const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
+{
+    static const int rib[3] = { WT_NODE_SURF_IN, WT_NODE_SURF, WT_NODE_SURF_OUT };
+    const wt_x_t third = WT_X_RATIO(1, 3);
+    const wt_x_t g_air = wt_mul_fit(tc->g_surf_air, third);
+    const wt_x_t g_road = wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION)) ? wt_mul_fit(p->g_road[0], ld->patch_factor) : 0;
+    const wt_x_t road_share[3] = { wt_add_fit(third, ld->rib_shift), third, wt_sub_fit(third, ld->rib_shift) };
+    const wt_x_t g_exh = wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))
+        ? wt_mul_fit(wt_mul_fit(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac), third) : 0;
+    for (int r = 0; r < 3; r++) {
+        const int n = rib[r];
+        const wt_x_t t_n = temp(f, n);
+        source(f, n, wt_flux(g_air, in->t_air_k, t_n));
+        source(f, n, wt_flux(wt_mul_fit(g_road, road_share[r]), in->t_track_k, t_n));
+        source(f, n, wt_flux(g_exh, p->t_exh_k[0], t_n));                          /* eq 13 */
+        flow(f, WT_NODE_BULK, n, wt_flux(p->g_bulk_surf_rib[0], temp(f, WT_NODE_BULK), t_n)); /* eq 5 */
+    }
+    flow(f, WT_NODE_SURF_IN, WT_NODE_SURF, wt_flux(p->g_rib_lat[0], temp(f, WT_NODE_SURF_IN), temp(f, WT_NODE_SURF)));
+    flow(f, WT_NODE_SURF, WT_NODE_SURF_OUT, wt_flux(p->g_rib_lat[0], temp(f, WT_NODE_SURF), temp(f, WT_NODE_SURF_OUT)));
+}
+
 /* Mono-node tyre: surface, bulk, liner, gas ([T] eqs 5-8), sidewalls
  * ([T] eqs 9-12), exhaust ([T] eq 13), TPMS sensor lag. */
 static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *tc,
                        const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
-    source(f, WT_NODE_SURF, wt_flux(tc->g_surf_air, in->t_air_k, temp(f, WT_NODE_SURF)));
-    if (wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION))) {
-        source(f, WT_NODE_SURF, wt_flux(wt_mul_fit(p->g_road[0], ld->patch_factor), in->t_track_k, temp(f, WT_NODE_SURF)));
+    if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) {                               /* T4 */
+        rib_flows(p, c, in, tc, ld, f);
+    } else {
+        source(f, WT_NODE_SURF, wt_flux(tc->g_surf_air, in->t_air_k, temp(f, WT_NODE_SURF)));
+        if (wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION))) {
+            source(f, WT_NODE_SURF, wt_flux(wt_mul_fit(p->g_road[0], ld->patch_factor), in->t_track_k, temp(f, WT_NODE_SURF)));
+        }
+        if (wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))) {                          /* eq 13 */
+            const wt_x_t g_exh = wt_mul_fit(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac);
+            source(f, WT_NODE_SURF, wt_flux(g_exh, p->t_exh_k[0], temp(f, WT_NODE_SURF)));
+        }
+        flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(p->g_bulk_surf[0], temp(f, WT_NODE_BULK), temp(f, WT_NODE_SURF))); /* eq 7 */
     }
-    if (wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))) {                          /* eq 13 */
-        const wt_x_t g_exh = wt_mul_fit(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac);
-        source(f, WT_NODE_SURF, wt_flux(g_exh, p->t_exh_k[0], temp(f, WT_NODE_SURF)));
-    }
-    flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(p->g_bulk_surf[0], temp(f, WT_NODE_BULK), temp(f, WT_NODE_SURF))); /* eq 7 */
     flow(f, WT_NODE_LINER, WT_NODE_BULK, wt_flux(p->g_liner_bulk[0], temp(f, WT_NODE_LINER), temp(f, WT_NODE_BULK))); /* eqs 7, 8 */
     flow(f, WT_NODE_GAS, WT_NODE_LINER, wt_flux(tc->g_liner_gas, temp(f, WT_NODE_GAS), temp(f, WT_NODE_LINER))); /* eq 8 */
 
@@ -371,7 +434,17 @@ static void load_sources(const wt_params_t *restrict p, const tick_common_t *tc,
                          const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
     load_source(f, disc_face(p), ld->q_brake_w);
-    load_source(f, WT_NODE_SURF, ld->q_fp_w);
+    if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) {                               /* T4 */
+        /* FP by rib load: (1 + u, 1, 1 - u) / 3 */
+        const wt_w_t fp_third = wt_w_scale_fit(ld->q_fp_w, WT_X_RATIO(1, 3));
+        const wt_w_t fp_shift = wt_w_scale_fit(ld->q_fp_w, ld->rib_shift);
+        load_source(f, WT_NODE_SURF_IN, wt_w_add_fit(fp_third, fp_shift));
+        load_source(f, WT_NODE_SURF, fp_third);
+        load_source(f, WT_NODE_SURF_OUT, wt_sub_fit(fp_third, fp_shift));
+    } else {
+        load_source(f, WT_NODE_SURF, ld->q_fp_w);
+    }
+    if (wt_params_has(p, WT_EFFECT(PAD_NODE))) { load_source(f, WT_NODE_PAD, ld->q_pad_w); }  /* P2 */
     load_source(f, WT_NODE_BULK, wt_w_scale_fit(ld->q_sel_w, tc->sel_to_bulk));
     load_source(f, WT_NODE_LINER, wt_w_scale_fit(ld->q_sel_w, p->sel_to_liner[0]));
     if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) {
@@ -425,6 +498,7 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
     estimate_loads(m, c, in, tc, v_wheel[c], gauge_pressure_kpa(p, s), &s->loads);
     brake_flows(p, c, in, tc, &s->kconv, &f);
     tyre_flows(p, c, in, tc, &s->loads, &f);
+    if (wt_params_has(p, WT_EFFECT(PAD_NODE))) { pad_flows(p, CORNER_AXLE(c), in, &f); }     /* P2 */
     if (wt_params_has(p, WT_EFFECT(DISC_SENSOR))) {                                /* D5 */
         const int a = CORNER_AXLE(c);
         const wt_x_t seen = disc_at_sensor(p, a, temp(&f, WT_NODE_DISC), temp(&f, WT_NODE_DISC_SURF));
@@ -444,6 +518,9 @@ static int node_used(const wt_params_t *p, int n)
     case WT_NODE_SIDE_SURF:
     case WT_NODE_SIDE_BULK:   return wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING));
     case WT_NODE_TPMS:        return wt_params_has(p, WT_EFFECT(TPMS_LAG));
+    case WT_NODE_PAD:         return wt_params_has(p, WT_EFFECT(PAD_NODE));
+    case WT_NODE_SURF_IN:
+    case WT_NODE_SURF_OUT:    return wt_params_has(p, WT_EFFECT(TREAD_RIBS));
     default:                  return 1;
     }
 }
@@ -469,7 +546,11 @@ void wt_model_init(wt_model_t *m, const wt_params_t *params)
         g[WT_NODE_GAS] = params->gain_gas[0];
         g[WT_NODE_LINER] = params->gain_liner[0];
         g[WT_NODE_BULK] = params->gain_bulk[0];
-        g[WT_NODE_SURF] = params->gain_surf[0];
+        g[WT_NODE_SURF] = wt_params_has(params, WT_EFFECT(TREAD_RIBS)) ? params->gain_surf_rib[0]
+                                                                       : params->gain_surf[0];
+        g[WT_NODE_PAD] = params->gain_pad[a];
+        g[WT_NODE_SURF_IN] = params->gain_surf_rib[0];
+        g[WT_NODE_SURF_OUT] = params->gain_surf_rib[0];
         g[WT_NODE_SIDE_SURF] = params->gain_side_surf[0];
         g[WT_NODE_SIDE_BULK] = params->gain_side_bulk[0];
         g[WT_NODE_TPMS] = params->gain_tpms[0];
@@ -488,6 +569,7 @@ void wt_model_start_corner(wt_model_t *m, int corner, wt_x_t t_gas_k, wt_x_t p_g
     s->t_node[WT_NODE_DISC_SURF] = wt_tk_from_x(t_air_k);
     s->t_node[WT_NODE_DISC_SENSOR] = wt_tk_from_x(t_air_k);
     s->t_node[WT_NODE_HUB] = wt_tk_from_x(t_air_k);
+    s->t_node[WT_NODE_PAD] = wt_tk_from_x(t_air_k);
     const wt_x_t p_abs0 = wt_add(p_gauge_kpa, m->params->p_atm_kpa[0]);
     s->p_abs_per_k = wt_ratio_div(wt_add(p_abs0, cavity_growth_kpa(m->params, p_abs0)), t_gas_k);
     memset(&s->loads, 0, sizeof s->loads);
@@ -521,6 +603,11 @@ void wt_model_output(const wt_model_t *m, int corner, wt_corner_out_t *out)
     out->t_rim_k = wt_tk_to_x_fit(s->t_node[WT_NODE_RIM]);
     out->t_bulk_k = wt_tk_to_x_fit(s->t_node[WT_NODE_BULK]);
     out->t_surf_k = wt_tk_to_x_fit(s->t_node[WT_NODE_SURF]);
+    if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) {                               /* T4: equal masses */
+        const wt_x_t sum = wt_add(wt_add(wt_tk_to_x_fit(s->t_node[WT_NODE_SURF_IN]), out->t_surf_k),
+                                  wt_tk_to_x_fit(s->t_node[WT_NODE_SURF_OUT]));
+        out->t_surf_k = wt_mul(sum, WT_X_RATIO(1, 3));
+    }
 }
 
 #ifdef WT_REFERENCE_DOUBLE

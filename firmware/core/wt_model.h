@@ -23,7 +23,9 @@
  *   (hub_conduction); the disc sensor's junction (disc_sensor), an observer,
  *   gas, liner, bulk, surface (mono-node TRT EVO, paper 002 eqs 4-8),
  *   sidewall surface and bulk (paper 002 eqs 9-12; effect sidewall_heating),
- *   TPMS sensor body (effect tpms_lag).
+ *   TPMS sensor body (effect tpms_lag), the pads (pad_node); with
+ *   tread_ribs the surface is the centre rib and two nodes are the inboard
+ *   and outboard ribs (t_surf_k is then the mean of the three).
  *
  * Sign conventions: a_long > 0 accelerating; a_lat > 0 to the left (left
  * turn), so the right wheels are the outer ones; yaw rate > 0 to the left.
@@ -50,6 +52,9 @@ enum wt_node {
     WT_NODE_DISC_SURF,      /* rubbing surface layer (effect disc_surface) */
     WT_NODE_HUB,            /* hub and bell (effect hub_conduction) */
     WT_NODE_DISC_SENSOR,    /* disc sensor's junction (effect disc_sensor) */
+    WT_NODE_PAD,            /* both pads (effect pad_node) */
+    WT_NODE_SURF_IN,        /* inboard tread rib; WT_NODE_SURF is the centre one (effect tread_ribs) */
+    WT_NODE_SURF_OUT,       /* outboard tread rib (effect tread_ribs) */
     WT_NODES
 };
 
@@ -61,7 +66,8 @@ enum wt_node {
  */
 #define WT_NODE_BIT(n) (1u << (unsigned)(n))
 #define WT_BRAKE_NODES (WT_NODE_BIT(WT_NODE_DISC) | WT_NODE_BIT(WT_NODE_DISC_SURF) | \
-                        WT_NODE_BIT(WT_NODE_HUB) | WT_NODE_BIT(WT_NODE_DISC_SENSOR))
+                        WT_NODE_BIT(WT_NODE_HUB) | WT_NODE_BIT(WT_NODE_DISC_SENSOR) | \
+                        WT_NODE_BIT(WT_NODE_PAD))
 
 /* Inputs of one tick, in model units. */
 typedef struct {
@@ -89,6 +95,8 @@ typedef struct {
     wt_w_t q_fp_w;          /* friction power into the tread */
     wt_w_t q_sel_w;         /* strain energy loss */
     wt_x_t patch_factor;    /* contact-patch length / nominal (contact_patch), 1 without */
+    wt_w_t q_pad_w;         /* friction power into the pads, 1 - eta of eq 6 (pad_node) */
+    wt_x_t rib_shift;       /* u/3: load share moved to the inboard rib (tread_ribs) */
 } wt_corner_loads_t;
 
 /* The k_conv table's blanking interpolation, kept while the blanking share
@@ -116,7 +124,7 @@ typedef struct {
     wt_x_t t_disc_k;        /* as the disc sensor reads it (disc_surface, disc_sensor) */
     wt_x_t t_rim_k;
     wt_x_t t_bulk_k;
-    wt_x_t t_surf_k;
+    wt_x_t t_surf_k;        /* with tread_ribs the mean of the three ribs */
 } wt_corner_out_t;
 
 typedef struct {

@@ -54,6 +54,11 @@ int wt_param_info(int i, const char **name, int *kind, int *count, size_t *offse
 /* Conductance of the disc sensor's lag node: an observer, any value with
  * dt * G / C = dt / tau works; this one keeps C well inside the gain range. */
 #define DISC_SENSOR_G_W_K 50.0
+/* pad backing plates: mild steel */
+#define STEEL_CP_J_KGK 470.0
+/* tread_ribs: the load shift u is held within +-RIB_U_MAX (a shoulder keeps
+ * at least a fifth of a rib's load) */
+#define RIB_U_MAX 0.8
 
 static const double effect_defaults[WT_EFFECT_COUNT] = {
 #define WT_X_ON(ID, name, on) (double)(on),
@@ -200,6 +205,7 @@ typedef struct {
     double duct_vane_ratio;
     double cheek_m, surf_m, sensor_m, sensor_tau_s, rad_amb_m2;
     double hub_kg, hub_cp, hub_g, hub_air, hub_rim, duct_frac, mu_per_100k;
+    double pad_t_m, pad_backing_kg, pad_air;
 } brake_phys_t;
 
 #define BRAKE_PHYS(ph, sec, toml_sec) { toml_sec,                               \
@@ -215,13 +221,42 @@ typedef struct {
     (ph)->sec##_sensor_depth_mm[0] / 1000.0, (ph)->sec##_sensor_tau_s[0],         \
     (ph)->sec##_rad_ambient_area_m2[0], (ph)->sec##_hub_mass_kg[0],               \
     (ph)->sec##_hub_cp_j_kgk[0], (ph)->sec##_hub_g_w_k[0], (ph)->sec##_hub_air_w_k[0], \
-    (ph)->sec##_hub_rim_w_k[0], (ph)->sec##_duct_to_rim_frac[0], (ph)->sec##_pad_mu_per_100k[0] }
+    (ph)->sec##_hub_rim_w_k[0], (ph)->sec##_duct_to_rim_frac[0], (ph)->sec##_pad_mu_per_100k[0], \
+    (ph)->sec##_pad_thickness_mm[0] / 1000.0, (ph)->sec##_pad_backing_kg[0], (ph)->sec##_pad_air_w_k[0] }
 
 /* A brake check named by the brake's own section and key, in the file's units. */
 static const char *brake_key(const brake_phys_t *b, const char *key, char *buf, size_t len)
 {
     snprintf(buf, len, "%s.%s", b->sec, key);
     return buf;
+}
+
+/* pad_node (MODEL.md P2): Fourier conduction through half the friction
+ * material, from the rubbing face to the pad's node centre, over S_p. */
+static double pad_face_g_w_k(const brake_phys_t *b)
+{
+    return (b->pad_t_m > 0.0) ? b->k_pad * b->pad_m2 / (0.5 * b->pad_t_m) : 0.0;
+}
+
+/* pad_node: both pads (friction material and steel backing) as one node
+ * that takes the 1 - eta of eqs 3-4 the disc does not. */
+static void pad_compile(const brake_phys_t *b, int axle, wt_params_t *o, check_t *c)
+{
+    char k[64];
+    need_positive(c, brake_key(b, "pad_thickness_mm", k, sizeof k), b->pad_t_m * 1000.0);
+    need_positive(c, brake_key(b, "pad_area_cm2", k, sizeof k), b->pad_m2 * 1e4);
+    need_positive(c, brake_key(b, "pad_density_kg_m3", k, sizeof k), b->rho_pad);
+    need_positive(c, brake_key(b, "pad_cp_j_kgk", k, sizeof k), b->cp_pad);
+    need_positive(c, brake_key(b, "pad_k_w_mk", k, sizeof k), b->k_pad);
+    if (!(b->pad_backing_kg >= 0.0)) { fail(c, brake_key(b, "pad_backing_kg", k, sizeof k), b->pad_backing_kg, "must be >= 0"); }
+    if (!(b->pad_air >= 0.0)) { fail(c, brake_key(b, "pad_air_w_k", k, sizeof k), b->pad_air, "must be >= 0"); }
+    const double c_pad = b->rho_pad * b->cp_pad * b->pad_m2 * b->pad_t_m + b->pad_backing_kg * STEEL_CP_J_KGK;
+    o->pad_share[axle] = 1.0 - o->eta_disc[axle];
+    o->g_pad_face[axle] = pad_face_g_w_k(b);
+    o->g_pad_air[axle] = b->pad_air;
+    o->gain_pad[axle] = (c_pad > 0.0) ? DT_S / c_pad : 0.0;
+    need_node(c, brake_key(b, "pad_thickness_mm (pad heat capacity)", k, sizeof k), o->gain_pad[axle],
+              o->g_pad_face[axle] + b->pad_air);
 }
 
 static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
@@ -259,8 +294,9 @@ static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
     o->gain_disc[axle] = DT_S / (b->m_disc * b->cp);                          /* eq 5 */
     /* radiation linearised at a 1000 K disc bounds its conductance */
     const double g_rad_max = 4.0 * sigma_over_kgeom * 1e9;
+    const double g_pad_face = pad_face_g_w_k(b);
     need_node(c, brake_key(b, "disc_mass_kg * disc_cp_j_kgk", k, sizeof k), o->gain_disc[axle],
-              g_conv_max + b->k_cond + g_rad_max);
+              g_conv_max + b->k_cond + g_rad_max + g_pad_face);
 
     /* disc_surface: the rubbing layer of both faces as its own node (paper
      * 002 eq 4's layering applied to the disc's Fourier diffusion); the core
@@ -281,7 +317,7 @@ static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
     o->conv_face_frac[axle] = fmin(1.0, b->rub_m2 / b->a_disc);
     const double g_rad_amb_max = 4.0 * SIGMA_W_M2K4 * b->e_disc * b->rad_amb_m2 * 1e9;
     need_node(c, brake_key(b, "surf_layer_mm", k, sizeof k), o->gain_disc_surf[axle],
-              o->g_disc_surf_core[axle] + g_conv_max + g_rad_max + g_rad_amb_max);
+              o->g_disc_surf_core[axle] + g_conv_max + g_rad_max + g_rad_amb_max + g_pad_face);
     need_node(c, brake_key(b, "disc_mass_kg * disc_cp_j_kgk (core)", k, sizeof k), o->gain_disc_core[axle],
               o->g_disc_surf_core[axle] + g_conv_max + b->k_cond + b->hub_g);
 
@@ -323,6 +359,30 @@ static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
         fail(c, brake_key(b, "pad_mu_per_100k", k, sizeof k), b->mu_per_100k, "must be within [-0.5, 0.5]");
     }
     o->pad_mu_per_100k[axle] = b->mu_per_100k;
+
+    pad_compile(b, axle, o, c);
+}
+
+/* tread_ribs (MODEL.md T4): the surface layer as three ribs of equal width
+ * and mass, inboard, centre, outboard ([T] Fig 7, eqs 15-20 with the
+ * masses equal as in its Fig 11); u, the load moved to the inboard
+ * shoulder, from camber and the lateral force, compiled as u/3. */
+static void ribs_compile(const wt_phys_t *ph, wt_params_t *o, check_t *c, const double *camber_rad,
+                         double c_surf_j_k, double w_m, double a_cross_m2, double k_w_mk)
+{
+    const double k_gamma = ph->tyre_rib_shift_per_rad[0], k_y = ph->tyre_rib_shift_per_g[0];
+    if (!(k_gamma >= 0.0 && k_gamma <= 20.0)) { fail(c, "tyre.rib_shift_per_rad", k_gamma, "must be within [0, 20]"); }
+    if (!(k_y >= 0.0 && k_y <= 2.0)) { fail(c, "tyre.rib_shift_per_g", k_y, "must be within [0, 2]"); }
+    for (int a = 0; a < WT_AXLES; a++) {
+        /* negative camber leans the wheel's top inboard and loads the inboard shoulder */
+        o->rib_shift_static[a] = fmax(-RIB_U_MAX, fmin(RIB_U_MAX, -k_gamma * camber_rad[a])) / 3.0;
+    }
+    o->rib_shift_per_ay_g[0] = k_y / 3.0;
+    o->gain_surf_rib[0] = (c_surf_j_k > 0.0) ? DT_S / (c_surf_j_k / 3.0) : 0.0;
+    o->g_bulk_surf_rib[0] = o->g_bulk_surf[0] / 3.0;
+    /* [T] eq 17's lateral term: k over the rib pitch W/3, across the surface
+     * layer's section around the tyre */
+    o->g_rib_lat[0] = (w_m > 0.0) ? k_w_mk * a_cross_m2 / (w_m / 3.0) : 0.0;
 }
 
 int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err_len)
@@ -430,6 +490,7 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
     o->gain_surf[0] = DT_S / (rc_t * a_tread * t_s);
     o->gain_bulk[0] = DT_S / (rc_t * a_tread * t_b);
     o->gain_liner[0] = DT_S / (rc_c * a_tread * t_c);
+    ribs_compile(ph, o, &c, camber_rad, rc_t * a_tread * t_s, w, len * t_s, k_t);
 
     /* inflation gas: constant volume, mass fixed by the cold fill */
     const double p_atm = ph->env_p_atm_kpa[0];
@@ -499,6 +560,9 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
     need_node(&c, "tyre surface", o->gain_surf[0],
               o->g_surf_air0[0] + o->g_surf_air_per_v[0] * v + o->g_road[0] + o->g_bulk_surf[0]
               + o->g_exh_full[1]);
+    need_node(&c, "tyre surface rib (tread_ribs)", o->gain_surf_rib[0],
+              (o->g_surf_air0[0] + o->g_surf_air_per_v[0] * v + o->g_bulk_surf[0] + o->g_exh_full[1]) / 3.0
+              + 3.0 * o->g_road[0] * (1.0 + RIB_U_MAX) / 3.0 + 2.0 * o->g_rib_lat[0]);
     need_node(&c, "tyre bulk", o->gain_bulk[0], o->g_bulk_surf[0] + o->g_liner_bulk[0]);
     need_node(&c, "tyre liner", o->gain_liner[0],
               o->g_liner_bulk[0] + o->g_liner_gas0[0] + o->g_liner_gas_per_v[0] * v);

@@ -52,7 +52,9 @@
     X(DUCT_AIR_HEATING,   duct_air_heating,   0)                       \
     X(CONTACT_PATCH,      contact_patch,      0)                       \
     X(PAD_MU_TEMPERATURE, pad_mu_temperature, 0)                       \
-    X(SEL_FORCE,          sel_force,          0)
+    X(SEL_FORCE,          sel_force,          0)                       \
+    X(PAD_NODE,           pad_node,           0)                       \
+    X(TREAD_RIBS,         tread_ribs,         0)
 
 enum wt_effect_bit {
 #define WT_X_BIT(ID, name, on) WT_EFFECT_BIT_##ID,
@@ -145,7 +147,16 @@ enum wt_kind { WT_KIND_X = 0, WT_KIND_GAIN = 1, WT_KIND_RATIO = 2, WT_KIND_FLAGS
     X(p_atm_kpa,          WT_KIND_X, 1)                                              \
     X(cavity_growth_per_kpa, WT_KIND_RATIO, 1) /* relative cavity volume growth (MODEL.md T2) */ \
     X(p_cold_kpa,         WT_KIND_X, 1)         /* gauge, fallback reference      */ \
-    X(t_cold_k,           WT_KIND_X, 1)
+    X(t_cold_k,           WT_KIND_X, 1)                                              \
+    X(pad_share,          WT_KIND_X, WT_AXLES)  /* pad_node: 1 - eta, the pad's share (eqs 3, 4) */ \
+    X(gain_pad,           WT_KIND_GAIN, WT_AXLES)                                    \
+    X(g_pad_face,         WT_KIND_X, WT_AXLES)  /* pad to disc face while pressed */ \
+    X(g_pad_air,          WT_KIND_X, WT_AXLES)  /* pad to air, through the caliper */ \
+    X(gain_surf_rib,      WT_KIND_GAIN, 1)      /* tread_ribs: a third of the surface */ \
+    X(g_bulk_surf_rib,    WT_KIND_X, 1)                                              \
+    X(g_rib_lat,          WT_KIND_X, 1)         /* between neighbouring ribs      */ \
+    X(rib_shift_static,   WT_KIND_X, WT_AXLES)  /* u/3 from static camber, + inboard */ \
+    X(rib_shift_per_ay_g, WT_KIND_X, 1)         /* u/3 per a_y/g                   */
 
 #ifdef WT_REFERENCE_DOUBLE
 typedef double wt_flags_t;  /* so that the reference struct is all doubles */
@@ -242,7 +253,9 @@ static inline int wt_params_has(const wt_params_t *p, uint32_t effect)
     X(rim, emissivity,                 1, 0.30,   0)                                 \
     X(env, p_atm_kpa,                  1, 101.325, 0)                                \
     WT_PHYS_BRAKE_FIELDS(X, brake_front, 18.74, 134.0, 7.0)                         \
-    WT_PHYS_BRAKE_FIELDS(X, brake_rear,  17.62, 105.0, 4.5)
+    WT_PHYS_BRAKE_FIELDS(X, brake_rear,  17.62, 105.0, 4.5)                         \
+    X(tyre, rib_shift_per_rad,         1, 4.0,    0)  /* tread_ribs: u per rad of camber */ \
+    X(tyre, rib_shift_per_g,           1, 0.3,    0)  /* ... per a_y / g              */
 
 #define WT_PHYS_BRAKE_FIELDS(X, sec, piston_cm2, radius_mm, disc_kg)                 \
     X(sec, piston_area_cm2,    1, piston_cm2, WT_PHYS_REQUIRED)                      \
@@ -274,7 +287,10 @@ static inline int wt_params_has(const wt_params_t *p, uint32_t effect)
     X(sec, hub_air_w_k,        1, 1.5,        0)  /* hub to air                    */ \
     X(sec, hub_rim_w_k,        1, 2.0,        0)  /* hub to rim (bolted face)      */ \
     X(sec, duct_to_rim_frac,   1, 0.05,       0)  /* duct_air_heating                  */ \
-    X(sec, pad_mu_per_100k,    1, 0.04,       0)  /* pad_mu_temperature, face above 20 degC */
+    X(sec, pad_mu_per_100k,    1, 0.04,       0)  /* pad_mu_temperature, face above 20 degC */ \
+    X(sec, pad_thickness_mm,   1, 10.0,       0)  /* pad_node: friction material     */ \
+    X(sec, pad_backing_kg,     1, 0.5,        0)  /* ... both steel backing plates   */ \
+    X(sec, pad_air_w_k,        1, 1.0,        0)  /* ... to air via edges, pistons, caliper */
 
 typedef struct {
 #define WT_X_PHYS(sec, key, n, def, flags) double sec##_##key[n];
