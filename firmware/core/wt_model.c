@@ -604,9 +604,12 @@ void wt_model_output(const wt_model_t *m, int corner, wt_corner_out_t *out)
     out->t_bulk_k = wt_tk_to_x_fit(s->t_node[WT_NODE_BULK]);
     out->t_surf_k = wt_tk_to_x_fit(s->t_node[WT_NODE_SURF]);
     if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) {                               /* T4: equal masses */
-        const wt_x_t sum = wt_add(wt_add(wt_tk_to_x_fit(s->t_node[WT_NODE_SURF_IN]), out->t_surf_k),
-                                  wt_tk_to_x_fit(s->t_node[WT_NODE_SURF_OUT]));
-        out->t_surf_k = wt_mul(sum, WT_X_RATIO(1, 3));
+        /* the mean as the centre plus a third of the shoulders' deviations:
+         * the rounding of 1/3 then scales the deviations, not ~900 K */
+        const wt_x_t centre = out->t_surf_k;
+        const wt_x_t dev = wt_add(wt_sub(wt_tk_to_x_fit(s->t_node[WT_NODE_SURF_IN]), centre),
+                                  wt_sub(wt_tk_to_x_fit(s->t_node[WT_NODE_SURF_OUT]), centre));
+        out->t_surf_k = wt_add(centre, wt_mul(dev, WT_X_RATIO(1, 3)));
     }
 }
 

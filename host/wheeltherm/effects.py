@@ -90,6 +90,10 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     # the carcass's growth with pressure (MODEL.md T2): TPMS pressure against TPMS temperature pins it
     # (0 in data/params.toml, the papers' rigid cavity; fitted from ~1 %/bar, est.)
     Knob("tyre.cavity_growth_per_bar", ("tyre.cavity_growth_per_bar",), False, 0.05, 0.001, 0.01),
+    # pad_node (MODEL.md P2): the pads' cooling through edges, pistons and caliper, 1 W/K (est.)
+    Knob("brake.pad_cooling_scale", ("brake.front.pad_air_w_k", "brake.rear.pad_air_w_k"), True),
+    # tread_ribs (MODEL.md T4): load moved to the inboard rib per rad of camber, 4 (est.)
+    Knob("tyre.rib_shift_per_rad", ("tyre.rib_shift_per_rad",), False, 20.0, 0.5),
 )}
 
 EFFECT_COEFFICIENT: dict[str, str | None] = {
@@ -111,6 +115,8 @@ EFFECT_COEFFICIENT: dict[str, str | None] = {
     "contact_patch": "tyre.patch_load_exp",
     "pad_mu_temperature": "brake.pad_mu_temp_scale",
     "sel_force": "tyre.sel_mu2_coeff",
+    "pad_node": "brake.pad_cooling_scale",
+    "tread_ribs": "tyre.rib_shift_per_rad",
 }
 
 # Effects diagnose's search does not switch on by itself: each is used when a
