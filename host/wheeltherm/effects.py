@@ -124,7 +124,10 @@ EFFECT_COEFFICIENT: dict[str, str | None] = {
 # sel_force (MODEL.md T3): on the truth's 10-minute circuit session it scores
 # 2.3 and is named, but it outranks a hidden exhaust_heating and on the
 # held-out half of fidelity seed 3 it raises the pressure RMSE 4.4 -> 11.8 mbar.
-NOT_SEARCHED: tuple[str, ...] = ("sel_force",)
+# tread_ribs (MODEL.md T4): the ribs' mean follows the mono-node balance, so
+# liner, gas and pressure move by < 0.01 degC / 0.01 mbar: nothing a session's
+# CAN signals could name, only a candidate's fit to pay for.
+NOT_SEARCHED: tuple[str, ...] = ("sel_force", "tread_ribs")
 
 # Always calibrated: the convection coefficients and pad friction, which every
 # car file guesses and every session pins down.

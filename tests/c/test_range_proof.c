@@ -118,7 +118,8 @@ static double conductance_max(void)
         assert_true(P->g_conv_disc[i] >= 0);
         if (x(P->g_conv_disc[i]) > g) { g = x(P->g_conv_disc[i]); }
     }
-    const wt_x_t *fixed[] = { P->g_disc_rim, P->g_disc_surf_core, P->g_disc_hub, P->g_hub_air, P->g_hub_rim };
+    const wt_x_t *fixed[] = { P->g_disc_rim, P->g_disc_surf_core, P->g_disc_hub, P->g_hub_air, P->g_hub_rim,
+                              P->g_pad_face, P->g_pad_air };
     for (size_t i = 0; i < sizeof fixed / sizeof fixed[0]; i++) {
         for (int a = 0; a < WT_AXLES; a++) {
             const double ga = x(fixed[i][a]) < 0 ? -x(fixed[i][a]) : x(fixed[i][a]);
@@ -128,7 +129,9 @@ static double conductance_max(void)
     const double single[] = { x(P->g_liner_bulk[0]), x(P->g_bulk_surf[0]), x(P->g_side_cond[0]),
                               x(P->g_side_gas[0]), x(P->g_tpms[0]), x(P->g_disc_sensor[0]),
                               3.0 * x(P->g_road[0]),  /* times the contact patch factor, clamped to 3 */
-                              x(P->g_exh_full[0]), x(P->g_exh_full[1]) };  /* times throttle in [0, 1] */
+                              x(P->g_exh_full[0]), x(P->g_exh_full[1]),  /* times throttle in [0, 1] */
+                              /* tread_ribs: each rib's air, exhaust and road terms are shares (<= 1.8/3) of the above */
+                              x(P->g_bulk_surf_rib[0]), x(P->g_rib_lat[0]) };
     for (size_t i = 0; i < sizeof single / sizeof single[0]; i++) {
         const double ga = single[i] < 0 ? -single[i] : single[i];
         if (ga > g) { g = ga; }
@@ -225,13 +228,14 @@ static void test_node_sums_fit(void **state)
                              x(P->g_side_air0[0]) + x(P->g_side_air_per_v[0]) * v };
     for (size_t i = 0; i < sizeof speed / sizeof speed[0]; i++) { g_sum += speed[i] < 0 ? -speed[i] : speed[i]; }
     const wt_x_t *axle[] = { P->g_disc_rim, P->g_disc_surf_core, P->g_disc_hub, P->g_hub_air, P->g_hub_rim,
-                             P->g_exh_full };
+                             P->g_exh_full, P->g_pad_face, P->g_pad_air };
     for (size_t i = 0; i < sizeof axle / sizeof axle[0]; i++) {
         const double a = x(axle[i][0]) > x(axle[i][1]) ? x(axle[i][0]) : x(axle[i][1]);
         g_sum += a < 0 ? -a : a;
     }
     const double single[] = { x(P->g_liner_bulk[0]), x(P->g_bulk_surf[0]), x(P->g_side_cond[0]),
-                              x(P->g_side_gas[0]), x(P->g_tpms[0]), x(P->g_disc_sensor[0]), 3.0 * x(P->g_road[0]) };
+                              x(P->g_side_gas[0]), x(P->g_tpms[0]), x(P->g_disc_sensor[0]), 3.0 * x(P->g_road[0]),
+                              2.0 * x(P->g_rib_lat[0]) };  /* a rib's two neighbours */
     for (size_t i = 0; i < sizeof single / sizeof single[0]; i++) { g_sum += single[i] < 0 ? -single[i] : single[i]; }
     const double k4 = t.hi * t.hi * t.hi * t.hi - t.lo * t.lo * t.lo * t.lo;
     double rad = 0.0;

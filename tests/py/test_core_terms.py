@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[2]
 CAR = ROOT / "data" / "car.toml"
 PARAMS = ROOT / "data" / "params.toml"
 NEW = ("disc_surface", "disc_sensor", "disc_ambient_radiation", "hub_conduction",
-       "duct_air_heating", "contact_patch", "pad_mu_temperature")
+       "duct_air_heating", "contact_patch", "pad_mu_temperature", "pad_node", "tread_ribs")
 OUTPUTS = ("TLinerPred", "pTyrePred", "TGasPred", "TDiscPred", "TRimPred", "TBulkPred", "TSurfPred")
 # measured 0.02 degC / 0.03 mbar over 15 minutes, the disc 0.09 degC with
 # pad_mu_temperature (the face feeds back on its own heat input); limits about
@@ -51,8 +51,24 @@ def test_each_term_moves_the_disc_or_the_rim(session):
     assert 20.0 < lead < 400.0, lead
     for effect, channel in (("disc_ambient_radiation", "TDiscPredFL"), ("hub_conduction", "TRimPredFL"),
                             ("duct_air_heating", "TRimPredFL"), ("contact_patch", "TSurfPredRL"),
-                            ("disc_sensor", "TDiscPredRR"), ("pad_mu_temperature", "TDiscPredFR")):
+                            ("disc_sensor", "TDiscPredRR"), ("pad_mu_temperature", "TDiscPredFR"),
+                            ("pad_node", "TDiscPredFL")):
         on = Model(load_phys(CAR, PARAMS, {f"effects.{e}": e in ("disc_surface", effect) for e in NEW}),
                    "ref").run(session)
         moved = float(np.nanmax(np.abs(on[channel] - two[channel])))
         assert moved > 0.2, (effect, moved)
+
+
+def test_tread_ribs_keep_the_surface_mean(session):
+    """MODEL.md T4: the ribs share the tread's heat by camber, but in the
+    linear network their mean follows the mono-node balance; only the
+    load-weighted road term moves it, a little (the rib split itself is
+    checked by hand in tests/c/test_core_pad_ribs.c)."""
+    off = {f"effects.{e}": False for e in NEW}
+    mono = Model(load_phys(CAR, PARAMS, off), "ref").run(session)
+    ribs = Model(load_phys(CAR, PARAMS, {**off, "effects.tread_ribs": True}), "ref").run(session)
+    for c in CORNERS:
+        surf = float(np.nanmax(np.abs(ribs["TSurfPred" + c] - mono["TSurfPred" + c])))
+        liner = float(np.nanmax(np.abs(ribs["TLinerPred" + c] - mono["TLinerPred" + c])))
+        assert 1e-4 < surf < 0.5, (c, surf)
+        assert liner < 0.05, (c, liner)

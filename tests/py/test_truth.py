@@ -271,8 +271,10 @@ def test_catalogue_covers_the_models_effects(truth: Truth) -> None:
     # the truth always has these as structure, never switched off: a disc
     # resolved through its thickness with the sensor at its depth, the hub
     # in the conduction chain, a patch that follows load and pressure, a
-    # rolling loss that grows with the interaction forces (tyre.sel_force_coeff)
-    structural = {"disc_surface", "disc_sensor", "hub_conduction", "contact_patch", "sel_force"}
+    # rolling loss that grows with the interaction forces (tyre.sel_force_coeff),
+    # a pad node, three tread ribs under camber
+    structural = {"disc_surface", "disc_sensor", "hub_conduction", "contact_patch", "sel_force",
+                  "pad_node", "tread_ribs"}
     assert set(model.effects()) - structural <= set(truth.effect_names)
     assert structural <= set(model.effects())
 
