@@ -260,10 +260,7 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     ld->v_slide_lat_ms = tc->v_slide_lat_ms;
 
     /* [B] eqs 1, 6: Q_in = eta * M_brake * n_wheel */
-    const wt_w_t q_friction_w = wt_power_fit(torque_nm, omega);
-    ld->q_brake_w = wt_w_scale_fit(q_friction_w, p->eta_disc[a]);
-    /* pad_node (MODEL.md P2): the pads take the rest, 1 - eta (eqs 3, 4) */
-    ld->q_pad_w = wt_params_has(p, WT_EFFECT(PAD_NODE)) ? wt_w_scale_fit(q_friction_w, p->pad_share[a]) : 0;
+    ld->q_brake_w = wt_w_scale_fit(wt_power_fit(torque_nm, omega), p->eta_disc[a]);
 
     /* [T] FP: tangential force times sliding speed, the tread's share */
     const wt_w_t fp = wt_w_add(wt_power(wt_abs(ld->fx_n), wt_abs(ld->v_slide_long_ms)),
@@ -290,7 +287,6 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
                                            wt_mul(p->patch_p_sens_per_kpa[0], d_p)),
                                     WT_X_RATIO(1, 4), WT_X_INT(3));
     }
-    ld->rib_shift = wt_params_has(p, WT_EFFECT(TREAD_RIBS)) ? rib_shift(p, c, tc) : 0;
 }
 
 /* Disc convection ([B] eq 7), split between faces and core with
@@ -355,15 +351,20 @@ static wt_x_t disc_at_sensor(const wt_params_t *p, int a, wt_x_t t_core_k, wt_x_
 
 /* MODEL.md P2: the pads ([B] eqs 3-5 for a node of their own): contact
  * conduction with the rubbing face while pressed, cooling through their
- * edges, pistons and caliper; their share of the friction heat is a load
- * source (load_sources). */
-static void pad_flows(const wt_params_t *restrict p, int a, const wt_model_inputs_t *in, corner_flows_t *restrict f)
+ * edges, pistons and caliper, and the friction heat the disc does not take,
+ * (1 - eta) Q_f = Q_disc (1 - eta) / eta (eqs 3, 4, 6): the pads' one load
+ * source, added last as load_sources adds the others.  Out of line: a
+ * default set without it pays one branch. */
+static __attribute__((noinline)) void pad_flows(const wt_params_t *restrict p, int a, const wt_model_inputs_t *in,
+                                                wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
     if (in->p_brake_bar[a] > BRAKING_BAR) {
         const int face = disc_face(p);
         flow(f, face, WT_NODE_PAD, wt_flux(p->g_pad_face[a], temp(f, face), temp(f, WT_NODE_PAD)));
     }
     source(f, WT_NODE_PAD, wt_flux(p->g_pad_air[a], in->t_air_k, temp(f, WT_NODE_PAD)));
+    ld->q_pad_w = wt_w_scale_fit(ld->q_brake_w, p->pad_per_disc[a]);
+    load_source(f, WT_NODE_PAD, ld->q_pad_w);
 }
 
 /* MODEL.md T4: the tread surface as three ribs of a third of its width and
@@ -372,7 +373,8 @@ static void pad_flows(const wt_params_t *restrict p, int a, const wt_model_input
  * T_surf,avg it is), road conduction by its load share ("the cooling terms
  * due to tire-road interaction", per rib), and Fourier conduction to its
  * neighbours (eq 17's lateral term). */
-static void rib_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *tc,
+static __attribute__((noinline)) void rib_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in,
+                                                const tick_common_t *tc,
                       const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
     static const int rib[3] = { WT_NODE_SURF_IN, WT_NODE_SURF, WT_NODE_SURF_OUT };
@@ -444,7 +446,6 @@ static void load_sources(const wt_params_t *restrict p, const tick_common_t *tc,
     } else {
         load_source(f, WT_NODE_SURF, ld->q_fp_w);
     }
-    if (wt_params_has(p, WT_EFFECT(PAD_NODE))) { load_source(f, WT_NODE_PAD, ld->q_pad_w); }  /* P2 */
     load_source(f, WT_NODE_BULK, wt_w_scale_fit(ld->q_sel_w, tc->sel_to_bulk));
     load_source(f, WT_NODE_LINER, wt_w_scale_fit(ld->q_sel_w, p->sel_to_liner[0]));
     if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) {
@@ -493,18 +494,20 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
     const wt_params_t *p = m->params;
     wt_corner_state_t *s = &m->corner[c];
     corner_flows_t f;
+#pragma GCC unroll 16
     for (int n = 0; n < WT_NODES; n++) { f.q[n] = 0; }
     f.state = s->t_node;
     estimate_loads(m, c, in, tc, v_wheel[c], gauge_pressure_kpa(p, s), &s->loads);
     brake_flows(p, c, in, tc, &s->kconv, &f);
+    if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) { s->loads.rib_shift = rib_shift(p, c, tc); }  /* T4 */
     tyre_flows(p, c, in, tc, &s->loads, &f);
-    if (wt_params_has(p, WT_EFFECT(PAD_NODE))) { pad_flows(p, CORNER_AXLE(c), in, &f); }     /* P2 */
     if (wt_params_has(p, WT_EFFECT(DISC_SENSOR))) {                                /* D5 */
         const int a = CORNER_AXLE(c);
         const wt_x_t seen = disc_at_sensor(p, a, temp(&f, WT_NODE_DISC), temp(&f, WT_NODE_DISC_SURF));
         source(&f, WT_NODE_DISC_SENSOR, wt_flux(p->g_disc_sensor[0], seen, temp(&f, WT_NODE_DISC_SENSOR)));
     }
     load_sources(p, tc, &s->loads, &f);
+    if (wt_params_has(p, WT_EFFECT(PAD_NODE))) { pad_flows(p, CORNER_AXLE(c), in, &s->loads, &f); }  /* P2 */
     integrate_corner(s->t_node, f.q, m->gain[CORNER_AXLE(c)]);
 }
 

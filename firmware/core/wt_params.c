@@ -251,7 +251,12 @@ static void pad_compile(const brake_phys_t *b, int axle, wt_params_t *o, check_t
     if (!(b->pad_backing_kg >= 0.0)) { fail(c, brake_key(b, "pad_backing_kg", k, sizeof k), b->pad_backing_kg, "must be >= 0"); }
     if (!(b->pad_air >= 0.0)) { fail(c, brake_key(b, "pad_air_w_k", k, sizeof k), b->pad_air, "must be >= 0"); }
     const double c_pad = b->rho_pad * b->cp_pad * b->pad_m2 * b->pad_t_m + b->pad_backing_kg * STEEL_CP_J_KGK;
-    o->pad_share[axle] = 1.0 - o->eta_disc[axle];
+    o->pad_per_disc[axle] = (1.0 - o->eta_disc[axle]) / o->eta_disc[axle];
+    /* the model scales the disc's heat by this share (wt_w_scale_fit: at most 1) */
+    if ((((uint32_t)o->effects[0]) & WT_EFFECT(PAD_NODE)) && !(o->pad_per_disc[axle] <= 1.0)) {
+        fail(c, brake_key(b, "pad_area_cm2 (pad_node: pads' share of the friction heat)", k, sizeof k),
+             1.0 - o->eta_disc[axle], "must be <= 0.5");
+    }
     o->g_pad_face[axle] = pad_face_g_w_k(b);
     o->g_pad_air[axle] = b->pad_air;
     o->gain_pad[axle] = (c_pad > 0.0) ? DT_S / c_pad : 0.0;

@@ -148,7 +148,7 @@ enum wt_kind { WT_KIND_X = 0, WT_KIND_GAIN = 1, WT_KIND_RATIO = 2, WT_KIND_FLAGS
     X(cavity_growth_per_kpa, WT_KIND_RATIO, 1) /* relative cavity volume growth (MODEL.md T2) */ \
     X(p_cold_kpa,         WT_KIND_X, 1)         /* gauge, fallback reference      */ \
     X(t_cold_k,           WT_KIND_X, 1)                                              \
-    X(pad_share,          WT_KIND_X, WT_AXLES)  /* pad_node: 1 - eta, the pad's share (eqs 3, 4) */ \
+    X(pad_per_disc,       WT_KIND_X, WT_AXLES)  /* pad_node: (1 - eta) / eta (eqs 3, 4) */ \
     X(gain_pad,           WT_KIND_GAIN, WT_AXLES)                                    \
     X(g_pad_face,         WT_KIND_X, WT_AXLES)  /* pad to disc face while pressed */ \
     X(g_pad_air,          WT_KIND_X, WT_AXLES)  /* pad to air, through the caliper */ \

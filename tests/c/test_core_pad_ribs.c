@@ -236,7 +236,7 @@ static void test_compile_pad_and_rib_checks(void **state)
     assert_int_equal(wt_params_compile(&phys, &out, err, sizeof err), 0);
     assert_close(DT_S / out.gain_pad[0], C_PAD, 1e-9);
     assert_close(out.g_pad_face[1], G_PF, 1e-12);
-    assert_close(out.pad_share[0], 1.0 - eta_front(), 1e-12);
+    assert_close(out.pad_per_disc[0], (1.0 - eta_front()) / eta_front(), 1e-12);
     assert_close(out.rib_shift_static[0], u_static_front() / 3.0, 1e-12);
     assert_close(out.rib_shift_static[1], 4.0 * 1.5 * PI / 180.0 / 3.0, 1e-12);
     assert_close(out.g_rib_lat[0], g_lat(), 1e-12);
