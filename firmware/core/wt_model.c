@@ -353,10 +353,9 @@ static wt_x_t disc_at_sensor(const wt_params_t *p, int a, wt_x_t t_core_k, wt_x_
  * conduction with the rubbing face while pressed, cooling through their
  * edges, pistons and caliper, and the friction heat the disc does not take,
  * (1 - eta) Q_f = Q_disc (1 - eta) / eta (eqs 3, 4, 6): the pads' one load
- * source, added last as load_sources adds the others.  Out of line: a
- * default set without it pays one branch. */
-static __attribute__((noinline)) void pad_flows(const wt_params_t *restrict p, int a, const wt_model_inputs_t *in,
-                                                wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
+ * source, added last as load_sources adds the others. */
+static void pad_flows(const wt_params_t *restrict p, int a, const wt_model_inputs_t *in,
+                      wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
     if (in->p_brake_bar[a] > BRAKING_BAR) {
         const int face = disc_face(p);
