@@ -53,7 +53,7 @@
     X(CONTACT_PATCH,      contact_patch,      0)                       \
     X(PAD_MU_TEMPERATURE, pad_mu_temperature, 0)                       \
     X(SEL_FORCE,          sel_force,          0)                       \
-    X(PAD_NODE,           pad_node,           0)                       \
+    X(PAD_NODE,           pad_node,           1)                       \
     X(TREAD_RIBS,         tread_ribs,         0)
 
 enum wt_effect_bit {

@@ -968,7 +968,8 @@ static void test_each_node_held_at_its_own_bound(void **state)
     }
     /* the brake side, by hand: a node moved to the wrong side fails here */
     assert_true(WT_BRAKE_NODES == (WT_NODE_BIT(WT_NODE_DISC) | WT_NODE_BIT(WT_NODE_DISC_SURF) |
-                                   WT_NODE_BIT(WT_NODE_HUB) | WT_NODE_BIT(WT_NODE_DISC_SENSOR)));
+                                   WT_NODE_BIT(WT_NODE_HUB) | WT_NODE_BIT(WT_NODE_DISC_SENSOR) |
+                                   WT_NODE_BIT(WT_NODE_PAD)));
     assert_int_equal(status().bounded, 1);
     assert_int_equal(status().model_state, MS_DEGRADED);
 }

@@ -126,9 +126,9 @@ static const bad_row_t rows[] = {
       0.01 / (1300.0 * 1650.0 * 2.0 * 2.0 * PI_D * R_TYRE * 0.10 * 0.5e-6), GAIN },
     { "tyre.tpms_tau_s", 0, 0.001, NULL, 0, "tpms sensor (tyre.tpms_tau_s)", 0.01 / (0.001 * 5.0), GAIN },
     /* explicit Euler: dt G / C = 0.01 / (0.05 * 500) * (k_conv max 295 * 0.30 +
-     * k_cond 1000 + radiation at 1000 K) */
+     * k_cond 1000 + radiation at 1000 K + the pads' contact 1.5 * 0.012 / 0.005) */
     { "brake_rear.disc_mass_kg", 0, 0.05, "brake_rear.k_cond_w_k", 1000.0,
-      "brake.rear.disc_mass_kg * disc_cp_j_kgk", 0.01 / (0.05 * 500.0) * (295.0 * 0.30 + 1000.0 + G_RAD_1000K),
+      "brake.rear.disc_mass_kg * disc_cp_j_kgk", 0.01 / (0.05 * 500.0) * (295.0 * 0.30 + 1000.0 + G_RAD_1000K + 3.6),
       "dt*G/C too large for explicit Euler at 10 ms" },
     /* representability at the top air speed: 8 * 0.25 + 200 * 0.25 * 120 W/K */
     { "rim.h_out_per_v", 0, 200.0, NULL, 0, "air-speed conductance at WT_V_AIR_MAX_MS", 6002.0,
@@ -171,9 +171,10 @@ static const bad_row_t rows[] = {
     { "brake_front.surf_layer_mm", 0, 0.01, NULL, 0, "brake.front.surf_layer_mm",
       0.01 / (RC_DISC * A_RUB * 1e-5), GAIN },
     /* a 0.1 mm layer: dt / (rho c A_rub d) * (path to the core + all the
-     * convection, 295 * 0.30 + radiation to the rim and to the surroundings) */
+     * convection, 295 * 0.30 + radiation to the rim and to the surroundings
+     * + the pads' contact, 1.5 * 0.012 / 0.005) */
     { "brake_front.surf_layer_mm", 0, 0.1, NULL, 0, "brake.front.surf_layer_mm",
-      0.01 / (RC_DISC * A_RUB * 1e-4) * (G_SURF_CORE(1e-4) + 295.0 * 0.30 + G_RAD_1000K + G_RAD_AMB_1000K),
+      0.01 / (RC_DISC * A_RUB * 1e-4) * (G_SURF_CORE(1e-4) + 295.0 * 0.30 + G_RAD_1000K + G_RAD_AMB_1000K + 3.6),
       "dt*G/C too large for explicit Euler at 10 ms" },
     /* the core (the disc less its 3 mm layer) bolted to its hub by 70 kW/K:
      * dt / (m c - rho c A_rub d) * (path to the layer + convection + k_cond 1.5 + hub) */

@@ -121,7 +121,7 @@ static const char *const effect_keys[] = {
     "brake_radiation", "brake_conduction", "blanking_cooling", "rim_to_gas", "friction_power",
     "strain_energy_loss", "road_conduction", "exhaust_heating", "sidewall_heating", "tpms_lag",
     "disc_surface", "disc_sensor", "disc_ambient_radiation", "hub_conduction", "duct_air_heating",
-    "contact_patch", "pad_mu_temperature", "sel_force",
+    "contact_patch", "pad_mu_temperature", "sel_force", "pad_node", "tread_ribs",
 };
 
 /* The bit mask a file's [effects] section asks for (every effect must be listed). */
@@ -374,6 +374,41 @@ static void test_default_effects(void **state)
     assert_true(wt_params_has(&q, WT_EFFECT(DISC_SURFACE)) && wt_params_has(&q, WT_EFFECT(HUB_CONDUCTION)));
     assert_false(wt_params_has(&q, WT_EFFECT(DUCT_AIR_HEATING)) || wt_params_has(&q, WT_EFFECT(CONTACT_PATCH))
                  || wt_params_has(&q, WT_EFFECT(PAD_MU_TEMPERATURE)));
+    /* P2 on (it paid on held-out data), T4 off (it moves no CAN output) */
+    assert_true(wt_params_has(&q, WT_EFFECT(PAD_NODE)));
+    assert_false(wt_params_has(&q, WT_EFFECT(TREAD_RIBS)));
+}
+
+/* MODEL.md P2 and T4: the pad node and the tread ribs' compiled fields. */
+static void test_pad_and_ribs(void **state)
+{
+    (void)state;
+    for (int a = 0; a < 2; a++) {
+        const double xi_d = sqrt(TB(a, "disc_k_w_mk") * TB(a, "disc_density_kg_m3") * TB(a, "disc_cp_j_kgk"));
+        const double xi_p = sqrt(TB(a, "pad_k_w_mk") * TB(a, "pad_density_kg_m3") * TB(a, "pad_cp_j_kgk"));
+        const double s_d = TB(a, "disc_rub_area_cm2") * 1e-4, s_p = TB(a, "pad_area_cm2") * 1e-4;
+        const double eta = xi_d * s_d / (xi_d * s_d + xi_p * s_p);
+        const double t_p = TB(a, "pad_thickness_mm") / 1000.0;
+        close_rel("pad_per_disc", P.pad_per_disc[a], (1.0 - eta) / eta);
+        close_rel("gain_pad", P.gain_pad[a], 0.01 / (TB(a, "pad_density_kg_m3") * TB(a, "pad_cp_j_kgk") * s_p * t_p
+                                                     + TB(a, "pad_backing_kg") * 470.0));
+        close_rel("g_pad_face", P.g_pad_face[a], TB(a, "pad_k_w_mk") * s_p / (t_p / 2.0));
+        close_rel("g_pad_air", P.g_pad_air[a], TB(a, "pad_air_w_k"));
+    }
+    assert_true(fabs(P.g_pad_face[0] - P.g_pad_face[1]) > 0.1);
+    const double r = T("vehicle.tyre_radius_m"), w = T("tyre.width_m");
+    const double t_s = T("tyre.surf_thickness_m"), t_b = T("tyre.tread_thickness_m"), k_t = T("tyre.tread_k_w_mk");
+    const double a_tread = w * 2.0 * PI_D * r;
+    close_rel("gain_surf_rib", P.gain_surf_rib[0],
+              0.01 / (T("tyre.tread_density_kg_m3") * T("tyre.tread_cp_j_kgk") * a_tread * t_s / 3.0));
+    close_rel("g_bulk_surf_rib", P.g_bulk_surf_rib[0], 2.0 * k_t * a_tread / (t_b + t_s) / 3.0);
+    close_rel("g_rib_lat", P.g_rib_lat[0], k_t * 2.0 * PI_D * r * t_s / (w / 3.0));
+    /* negative camber moves load to the inboard rib: u = -k_gamma gamma, compiled as u / 3 */
+    close_rel("rib_shift_static front", P.rib_shift_static[0],
+              -T("tyre.rib_shift_per_rad") * T("vehicle.camber_front_deg") * PI_D / 180.0 / 3.0);
+    close_rel("rib_shift_static rear", P.rib_shift_static[1],
+              -T("tyre.rib_shift_per_rad") * T("vehicle.camber_rear_deg") * PI_D / 180.0 / 3.0);
+    close_rel("rib_shift_per_ay_g", P.rib_shift_per_ay_g[0], T("tyre.rib_shift_per_g") / 3.0);
 }
 
 /* [T] eqs 4-8: unrolled layers of area w * 2 pi r; two half-layers in series
@@ -560,7 +595,7 @@ static void test_every_field_named(void **state)
     int kind, count;
     size_t off;
     while (wt_param_info(n, &name, &kind, &count, &off) == 0) { n++; }
-    assert_int_equal(n, 75);  /* a new compiled field needs a hand check here */
+    assert_int_equal(n, 84);  /* a new compiled field needs a hand check here */
 }
 
 int main(void)
@@ -583,6 +618,7 @@ int main(void)
         cmocka_unit_test(test_hub_duct_pad),
         cmocka_unit_test(test_contact_patch),
         cmocka_unit_test(test_default_effects),
+        cmocka_unit_test(test_pad_and_ribs),
         cmocka_unit_test(test_every_field_named),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
