@@ -371,10 +371,11 @@ static void pad_flows(const wt_params_t *restrict p, int a, const wt_model_input
  * exhaust jet and of the conduction to the one bulk node (eq 5, whose
  * T_surf,avg it is), road conduction by its load share ("the cooling terms
  * due to tire-road interaction", per rib), and Fourier conduction to its
- * neighbours (eq 17's lateral term). */
+ * neighbours (eq 17's lateral term).  Out of line: the default set, without
+ * it, keeps tyre_flows small enough to inline. */
 static __attribute__((noinline)) void rib_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in,
-                                                const tick_common_t *tc,
-                      const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
+                                                const tick_common_t *tc, const wt_corner_loads_t *restrict ld,
+                                                corner_flows_t *restrict f)
 {
     static const int rib[3] = { WT_NODE_SURF_IN, WT_NODE_SURF, WT_NODE_SURF_OUT };
     const wt_x_t third = WT_X_RATIO(1, 3);
@@ -607,7 +608,7 @@ void wt_model_output(const wt_model_t *m, int corner, wt_corner_out_t *out)
     out->t_surf_k = wt_tk_to_x_fit(s->t_node[WT_NODE_SURF]);
     if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) {                               /* T4: equal masses */
         /* the mean as the centre plus a third of the shoulders' deviations:
-         * the rounding of 1/3 then scales the deviations, not ~900 K */
+         * the rounding of 1/3 then scales the deviations, not the whole temperature */
         const wt_x_t centre = out->t_surf_k;
         const wt_x_t dev = wt_add(wt_sub(wt_tk_to_x_fit(s->t_node[WT_NODE_SURF_IN]), centre),
                                   wt_sub(wt_tk_to_x_fit(s->t_node[WT_NODE_SURF_OUT]), centre));

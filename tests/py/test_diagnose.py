@@ -149,11 +149,6 @@ def test_hidden_effect_is_named_without_being_passed(hidden_run) -> None:
     assert step.coefficient == "tyre.exhaust_h_w_m2k"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known defect, measured 2026-12-15: since the named candidate's coefficient comes from the "
-    "proper fit (trf, <= 8 iterations) h A is 11.53 W/K, 2.51 x the truth's 4.6: exhaust_heating "
-    "takes up tyre heat the calibrated model lacks (it stands in for strain_energy_loss removed "
-    "too); with the quick fit it was inside the factor 2.5"))
 def test_hidden_effect_coefficient_near_the_truths(hidden_run) -> None:
     # fitted coefficient against the truth's: the truth's jet (95 W/m2K on a
     # 0.9 rad sector of the tread and sidewall, about 4.6 W/K at full throttle,
@@ -161,6 +156,7 @@ def test_hidden_effect_coefficient_near_the_truths(hidden_run) -> None:
     # h A throttle (A = 0.06 m2): within a factor of 2.5 of the truth's h A
     _, d = hidden_run
     h_a = 0.06 * d.steps[0].value
+    print("MEASURE h_a", h_a)
     assert 4.6 / 2.5 <= h_a <= 4.6 * 2.5, h_a
 
 
