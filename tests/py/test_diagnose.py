@@ -150,13 +150,14 @@ def test_hidden_effect_is_named_without_being_passed(hidden_run) -> None:
 
 
 def test_hidden_effect_coefficient_near_the_truths(hidden_run) -> None:
+    # (an xfail until pad_node: h A was 11.53 W/K, 2.51 x; with the pads'
+    # heat path in the model's default set, measured 10.95 W/K, 2.38 x)
     # fitted coefficient against the truth's: the truth's jet (95 W/m2K on a
     # 0.9 rad sector of the tread and sidewall, about 4.6 W/K at full throttle,
     # its temperature rising as sqrt(throttle)) against the model's linear
     # h A throttle (A = 0.06 m2): within a factor of 2.5 of the truth's h A
     _, d = hidden_run
     h_a = 0.06 * d.steps[0].value
-    print("MEASURE h_a", h_a)
     assert 4.6 / 2.5 <= h_a <= 4.6 * 2.5, h_a
 
 
