@@ -70,6 +70,7 @@ typedef struct {
     wt_x_t g_rim_air, g_rim_gas, g_liner_gas, g_surf_air, g_side_air;
     int32_t conv_iv;        /* k_conv table: air-speed segment and fraction */
     wt_x_t conv_fv;
+    wt_x_t g_rim_well;      /* well_air: the rim's outside area in the well air (taken from g_rim_air) */
 } tick_common_t;
 
 /* Conductance growing linearly with air speed: g0 + g_per_v * v (below
@@ -112,6 +113,11 @@ static void tick_common(const wt_model_t *m, tick_common_t *tc)
     tc->g_surf_air = g_speed(p->g_surf_air0[0], p->g_surf_air_per_v[0], v_air_ms);
     tc->g_side_air = g_speed(p->g_side_air0[0], p->g_side_air_per_v[0], v_air_ms);
     tc->conv_iv = table_index(wt_mul(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &tc->conv_fv);
+    tc->g_rim_well = WT_X_INT(0);
+    if (wt_params_has(p, WT_EFFECT(WELL_AIR))) {                                 /* W1 */
+        tc->g_rim_well = wt_mul_fit(tc->g_rim_air, p->rim_well_frac[0]);
+        tc->g_rim_air = wt_sub_fit(tc->g_rim_air, tc->g_rim_well);
+    }
 }
 
 /* k_conv(v_air, blanking) * A_disc by bilinear interpolation ([B] eq 7):
@@ -296,7 +302,24 @@ static wt_w_t disc_convection(const wt_params_t *restrict p, int a, wt_x_t g_con
     return wt_w_add_fit(q_face, q_core);
 }
 
-/* Disc, hub and rim ([B] eqs 5-9 and MODEL.md D1-D5). */
+/* MODEL.md W1, the wheel well's air: the disc's convective loss -q_conv
+ * heats it, the air through the well carries it away, c_p mdot (T_air -
+ * T_well) with mdot = mdot_0 + rho v (A_well + A_duct phi(b)) (compiled per
+ * blanking row, interpolated along blanking as k_conv is), and the rim's
+ * share of outside area in the well exchanges with it. */
+static void well_air_flows(const wt_params_t *restrict p, int a, const tick_common_t *tc, wt_x_t blanking,
+                           wt_x_t t_air_k, wt_w_t q_conv, corner_flows_t *restrict f)
+{
+    wt_x_t fb;
+    const int32_t ib = table_index(wt_mul_fit(blanking, WT_X_RATIO(100, WT_KCONV_DB_PCT)), WT_KCONV_NB, &fb);
+    const wt_x_t *per_v = &p->g_well_out_per_v[a * WT_KCONV_NB];
+    const wt_x_t g_out = g_speed(p->g_well_out0[a], lerp(per_v[ib], per_v[ib + 1], fb), tc->v_air_ms);
+    source(f, WT_NODE_WELL_AIR, -q_conv);
+    source(f, WT_NODE_WELL_AIR, wt_flux(g_out, t_air_k, temp(f, WT_NODE_WELL_AIR)));
+    flow(f, WT_NODE_WELL_AIR, WT_NODE_RIM, wt_flux(tc->g_rim_well, temp(f, WT_NODE_WELL_AIR), temp(f, WT_NODE_RIM)));
+}
+
+/* Disc, hub and rim ([B] eqs 5-9 and MODEL.md D1-D5, W1). */
 static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *tc,
                         wt_kconv_cache_t *kc, corner_flows_t *restrict f)
 {
@@ -306,6 +329,9 @@ static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inp
     const wt_w_t q_conv = disc_convection(p, a, g_conv_disc(p, a, tc, blanking, kc), in->t_air_k, f); /* eq 7 */
     if (wt_params_has(p, WT_EFFECT(DUCT_AIR_HEATING)) && q_conv < 0) {               /* D4 */
         source(f, WT_NODE_RIM, wt_w_scale_fit(q_conv, wt_sub_fit(WT_X_INT(0), p->duct_to_rim[a])));
+    }
+    if (wt_params_has(p, WT_EFFECT(WELL_AIR))) {                                 /* W1 */
+        well_air_flows(p, a, tc, blanking, in->t_air_k, q_conv, f);
     }
     if (wt_params_has(p, WT_EFFECT(BRAKE_RADIATION))) {                          /* eq 8 */
         flow(f, WT_NODE_RIM, face, wt_radiation_fit(p->rad_disc_rim[a], temp(f, WT_NODE_RIM), temp(f, face)));
@@ -444,6 +470,7 @@ static int node_used(const wt_params_t *p, int n)
     case WT_NODE_SIDE_SURF:
     case WT_NODE_SIDE_BULK:   return wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING));
     case WT_NODE_TPMS:        return wt_params_has(p, WT_EFFECT(TPMS_LAG));
+    case WT_NODE_WELL_AIR:    return wt_params_has(p, WT_EFFECT(WELL_AIR));
     default:                  return 1;
     }
 }
@@ -473,6 +500,7 @@ void wt_model_init(wt_model_t *m, const wt_params_t *params)
         g[WT_NODE_SIDE_SURF] = params->gain_side_surf[0];
         g[WT_NODE_SIDE_BULK] = params->gain_side_bulk[0];
         g[WT_NODE_TPMS] = params->gain_tpms[0];
+        g[WT_NODE_WELL_AIR] = params->gain_well[a];
         for (int n = 0; n < WT_NODES; n++) {
             if (!node_used(params, n)) { g[n] = 0; }
         }
@@ -488,6 +516,7 @@ void wt_model_start_corner(wt_model_t *m, int corner, wt_x_t t_gas_k, wt_x_t p_g
     s->t_node[WT_NODE_DISC_SURF] = wt_tk_from_x(t_air_k);
     s->t_node[WT_NODE_DISC_SENSOR] = wt_tk_from_x(t_air_k);
     s->t_node[WT_NODE_HUB] = wt_tk_from_x(t_air_k);
+    s->t_node[WT_NODE_WELL_AIR] = wt_tk_from_x(t_air_k);
     const wt_x_t p_abs0 = wt_add(p_gauge_kpa, m->params->p_atm_kpa[0]);
     s->p_abs_per_k = wt_ratio_div(wt_add(p_abs0, cavity_growth_kpa(m->params, p_abs0)), t_gas_k);
     memset(&s->loads, 0, sizeof s->loads);

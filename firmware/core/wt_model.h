@@ -23,7 +23,8 @@
  *   (hub_conduction); the disc sensor's junction (disc_sensor), an observer,
  *   gas, liner, bulk, surface (mono-node TRT EVO, paper 002 eqs 4-8),
  *   sidewall surface and bulk (paper 002 eqs 9-12; effect sidewall_heating),
- *   TPMS sensor body (effect tpms_lag).
+ *   TPMS sensor body (effect tpms_lag); the wheel well's air (well_air),
+ *   a tyre-side node: it runs between the air and the disc's convection.
  *
  * Sign conventions: a_long > 0 accelerating; a_lat > 0 to the left (left
  * turn), so the right wheels are the outer ones; yaw rate > 0 to the left.
@@ -50,6 +51,7 @@ enum wt_node {
     WT_NODE_DISC_SURF,      /* rubbing surface layer (effect disc_surface) */
     WT_NODE_HUB,            /* hub and bell (effect hub_conduction) */
     WT_NODE_DISC_SENSOR,    /* disc sensor's junction (effect disc_sensor) */
+    WT_NODE_WELL_AIR,       /* wheel well's air (effect well_air) */
     WT_NODES
 };
 

@@ -41,6 +41,7 @@ int wt_param_info(int i, const char **name, int *kind, int *count, size_t *offse
 #define G_MS2        9.80665
 #define SIGMA_W_M2K4 5.670374419e-8
 #define R_AIR_J_KGK  287.05
+#define CP_AIR_J_KGK 1006.0
 #define C_TO_K       273.15
 #define PI           3.14159265358979323846
 #define TWO_POW_40   1099511627776.0
@@ -200,6 +201,7 @@ typedef struct {
     double duct_vane_ratio;
     double cheek_m, surf_m, sensor_m, sensor_tau_s, rad_amb_m2;
     double hub_kg, hub_cp, hub_g, hub_air, hub_rim, duct_frac, mu_per_100k;
+    double well_area_m2, well_floor_kg_s, duct_area_m2, well_air_j_k;
 } brake_phys_t;
 
 #define BRAKE_PHYS(ph, sec, toml_sec) { toml_sec,                               \
@@ -215,13 +217,57 @@ typedef struct {
     (ph)->sec##_sensor_depth_mm[0] / 1000.0, (ph)->sec##_sensor_tau_s[0],         \
     (ph)->sec##_rad_ambient_area_m2[0], (ph)->sec##_hub_mass_kg[0],               \
     (ph)->sec##_hub_cp_j_kgk[0], (ph)->sec##_hub_g_w_k[0], (ph)->sec##_hub_air_w_k[0], \
-    (ph)->sec##_hub_rim_w_k[0], (ph)->sec##_duct_to_rim_frac[0], (ph)->sec##_pad_mu_per_100k[0] }
+    (ph)->sec##_hub_rim_w_k[0], (ph)->sec##_duct_to_rim_frac[0], (ph)->sec##_pad_mu_per_100k[0], \
+    (ph)->sec##_well_flow_area_m2[0], (ph)->sec##_well_floor_kg_s[0], (ph)->sec##_duct_area_m2[0], \
+    (ph)->sec##_well_air_j_k[0] }
 
 /* A brake check named by the brake's own section and key, in the file's units. */
 static const char *brake_key(const brake_phys_t *b, const char *key, char *buf, size_t len)
 {
     snprintf(buf, len, "%s.%s", b->sec, key);
     return buf;
+}
+
+/* well_air (MODEL.md W1): the wheel well's air as a node of heat capacity
+ * C_w, heated by the disc's convection and carried away by the air through
+ * the well, c_p mdot (T_air - T_well), mdot = mdot_0 + rho v (A_well + A_duct
+ * phi(b)) with phi(b) the duct flow the tape leaves (D6).  The rim's share of
+ * outside area in the well exchanges with it instead of the free air.
+ * Compiled: c_p mdot_0, and c_p rho (A_well + A_duct phi) per blanking row of
+ * the k_conv table (the model interpolates along blanking as it does k_conv). */
+static void well_air_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph, wt_params_t *o, check_t *c)
+{
+    char k[64];
+    if (!(b->well_area_m2 >= 0.0 && b->well_area_m2 <= 0.05)) {
+        fail(c, brake_key(b, "well_flow_area_m2", k, sizeof k), b->well_area_m2, "must be within [0, 0.05] m^2");
+    }
+    if (!(b->well_floor_kg_s >= 0.0 && b->well_floor_kg_s <= 0.5)) {
+        fail(c, brake_key(b, "well_floor_kg_s", k, sizeof k), b->well_floor_kg_s, "must be within [0, 0.5] kg/s");
+    }
+    if (!(b->duct_area_m2 >= 0.0 && b->duct_area_m2 <= 0.02)) {
+        fail(c, brake_key(b, "duct_area_m2", k, sizeof k), b->duct_area_m2, "must be within [0, 0.02] m^2");
+    }
+    /* air at 20 degC and the ambient pressure */
+    const double rho = ph->env_p_atm_kpa[0] * 1000.0 / (R_AIR_J_KGK * (20.0 + C_TO_K));
+    const double ratio = (b->duct_vane_ratio >= 0.0 && b->duct_vane_ratio <= 100.0) ? b->duct_vane_ratio : 0.0;
+    double per_v_max = 0.0;
+    for (int i = 0; i < WT_KCONV_NB; i++) {
+        const double phi = duct_flow_frac((double)(i * WT_KCONV_DB_PCT) / 100.0, ratio);
+        const double per_v = CP_AIR_J_KGK * rho * (b->well_area_m2 + b->duct_area_m2 * phi);
+        o->g_well_out_per_v[(axle * WT_KCONV_NB) + i] = per_v;
+        per_v_max = fmax(per_v_max, per_v);
+    }
+    o->g_well_out0[axle] = CP_AIR_J_KGK * b->well_floor_kg_s;
+    const double g_out_max = o->g_well_out0[axle] + per_v_max * V_MAX_MS;
+    if (!(g_out_max < WT_G_MAX_W_K)) {
+        fail(c, brake_key(b, "well_flow_area_m2 + duct_area_m2", k, sizeof k), g_out_max,
+             "c_p mdot at WT_V_AIR_MAX_MS beyond WT_G_MAX_W_K");
+    }
+    need_positive(c, brake_key(b, "well_air_j_k", k, sizeof k), b->well_air_j_k);
+    o->gain_well[axle] = DT_S / b->well_air_j_k;
+    const double g_rim_max = ph->rim_well_area_frac[0] * ph->rim_area_out_m2[0]
+                             * (ph->rim_h_out_w_m2k[0] + ph->rim_h_out_per_v[0] * V_MAX_MS);
+    need_node(c, brake_key(b, "well_air_j_k", k, sizeof k), o->gain_well[axle], g_out_max + g_rim_max);
 }
 
 static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
@@ -323,6 +369,8 @@ static void brake_compile(const brake_phys_t *b, int axle, const wt_phys_t *ph,
         fail(c, brake_key(b, "pad_mu_per_100k", k, sizeof k), b->mu_per_100k, "must be within [-0.5, 0.5]");
     }
     o->pad_mu_per_100k[axle] = b->mu_per_100k;
+
+    well_air_compile(b, axle, ph, o, c);
 }
 
 int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err_len)
@@ -489,6 +537,8 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
     o->g_rim_air_per_v[0] = ph->rim_h_out_per_v[0] * a_rim_out;
     o->g_rim_gas0[0] = h_in * a_rim_in;
     o->g_rim_gas_per_v[0] = h_in_v * a_rim_in;
+    need_fraction(&c, "rim.well_area_frac", ph->rim_well_area_frac[0]);
+    o->rim_well_frac[0] = ph->rim_well_area_frac[0];
 
     const brake_phys_t brake[WT_AXLES] = { BRAKE_PHYS(ph, brake_front, "brake.front"),
                                                BRAKE_PHYS(ph, brake_rear, "brake.rear") };

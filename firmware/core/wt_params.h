@@ -52,7 +52,8 @@
     X(DUCT_AIR_HEATING,   duct_air_heating,   0)                       \
     X(CONTACT_PATCH,      contact_patch,      0)                       \
     X(PAD_MU_TEMPERATURE, pad_mu_temperature, 0)                       \
-    X(SEL_FORCE,          sel_force,          0)
+    X(SEL_FORCE,          sel_force,          0)                       \
+    X(WELL_AIR,           well_air,           0)
 
 enum wt_effect_bit {
 #define WT_X_BIT(ID, name, on) WT_EFFECT_BIT_##ID,
@@ -145,7 +146,11 @@ enum wt_kind { WT_KIND_X = 0, WT_KIND_GAIN = 1, WT_KIND_RATIO = 2, WT_KIND_FLAGS
     X(p_atm_kpa,          WT_KIND_X, 1)                                              \
     X(cavity_growth_per_kpa, WT_KIND_RATIO, 1) /* relative cavity volume growth (MODEL.md T2) */ \
     X(p_cold_kpa,         WT_KIND_X, 1)         /* gauge, fallback reference      */ \
-    X(t_cold_k,           WT_KIND_X, 1)
+    X(t_cold_k,           WT_KIND_X, 1)                                              \
+    X(gain_well,          WT_KIND_GAIN, WT_AXLES) /* well_air: dt / C of the wheel well's air */ \
+    X(g_well_out0,        WT_KIND_X, WT_AXLES)  /* well_air: c_p mdot at rest      */ \
+    X(g_well_out_per_v,   WT_KIND_X, WT_AXLES * WT_KCONV_NB) /* ... per m/s, per blanking row */ \
+    X(rim_well_frac,      WT_KIND_X, 1)         /* well_air: rim's outside area in the well air */
 
 #ifdef WT_REFERENCE_DOUBLE
 typedef double wt_flags_t;  /* so that the reference struct is all doubles */
@@ -241,6 +246,7 @@ static inline int wt_params_has(const wt_params_t *p, uint32_t effect)
     X(rim, h_out_per_v,                1, 1.5,    0)                                 \
     X(rim, emissivity,                 1, 0.30,   0)                                 \
     X(env, p_atm_kpa,                  1, 101.325, 0)                                \
+    X(rim, well_area_frac,             1, 0.5,    0)  /* well_air: share of area_out in the well */ \
     WT_PHYS_BRAKE_FIELDS(X, brake_front, 18.74, 134.0, 7.0)                         \
     WT_PHYS_BRAKE_FIELDS(X, brake_rear,  17.62, 105.0, 4.5)
 
@@ -274,7 +280,11 @@ static inline int wt_params_has(const wt_params_t *p, uint32_t effect)
     X(sec, hub_air_w_k,        1, 1.5,        0)  /* hub to air                    */ \
     X(sec, hub_rim_w_k,        1, 2.0,        0)  /* hub to rim (bolted face)      */ \
     X(sec, duct_to_rim_frac,   1, 0.05,       0)  /* duct_air_heating                  */ \
-    X(sec, pad_mu_per_100k,    1, 0.04,       0)  /* pad_mu_temperature, face above 20 degC */
+    X(sec, pad_mu_per_100k,    1, 0.04,       0)  /* pad_mu_temperature, face above 20 degC */ \
+    X(sec, well_flow_area_m2,  1, 0.008,      0)  /* well_air: air through the well, rho A v */ \
+    X(sec, well_floor_kg_s,    1, 0.02,       0)  /* well_air: its draught at rest */ \
+    X(sec, duct_area_m2,       1, 0.003,      0)  /* well_air: open duct, rho A v phi(b) */ \
+    X(sec, well_air_j_k,       1, 200.0,      0)  /* well_air: heat capacity of its air */
 
 typedef struct {
 #define WT_X_PHYS(sec, key, n, def, flags) double sec##_##key[n];

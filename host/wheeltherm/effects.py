@@ -90,6 +90,12 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     # the carcass's growth with pressure (MODEL.md T2): TPMS pressure against TPMS temperature pins it
     # (0 in data/params.toml, the papers' rigid cavity; fitted from ~1 %/bar, est.)
     Knob("tyre.cavity_growth_per_bar", ("tyre.cavity_growth_per_bar",), False, 0.05, 0.001, 0.01),
+    # the air through the wheel well (MODEL.md W1): how much of the disc's convected heat stays
+    # in the well air the rim sees (a smaller flow, a hotter well); 2.5x the default areas is
+    # the fixed build's conductance limit at top speed (wt_params_compile)
+    Knob("brake.well_flow_scale", tuple(f"brake.{a}.{k}" for a in AXLES
+                                        for k in ("well_flow_area_m2", "well_floor_kg_s", "duct_area_m2")),
+         True, 2.5, 0.2),
 )}
 
 EFFECT_COEFFICIENT: dict[str, str | None] = {
@@ -111,6 +117,7 @@ EFFECT_COEFFICIENT: dict[str, str | None] = {
     "contact_patch": "tyre.patch_load_exp",
     "pad_mu_temperature": "brake.pad_mu_temp_scale",
     "sel_force": "tyre.sel_mu2_coeff",
+    "well_air": "brake.well_flow_scale",
 }
 
 # Effects diagnose's search does not switch on by itself: each is used when a
@@ -126,7 +133,7 @@ BASE_KNOBS: tuple[str, ...] = ("brake.front.pad_mu", "brake.rear.pad_mu", *KCONV
 
 # Effects whose coefficient the calibration fits whenever they are on: the
 # disc's own structure, which no car sheet gives.
-CALIBRATED_EFFECTS: tuple[str, ...] = ("disc_surface", "hub_conduction", "disc_ambient_radiation")
+CALIBRATED_EFFECTS: tuple[str, ...] = ("disc_surface", "hub_conduction", "disc_ambient_radiation", "well_air")
 
 # What a team calibrates on a car (issue 7 item 2): disc heat capacity, pad
 # mu and brake cooling per axle, the heat paths to the rim (radiation view
