@@ -306,7 +306,8 @@ static wt_w_t disc_convection(const wt_params_t *restrict p, int a, wt_x_t g_con
  * heats it, the air through the well carries it away, c_p mdot (T_air -
  * T_well) with mdot = mdot_0 + rho v (A_well + A_duct phi(b)) (compiled per
  * blanking row, interpolated along blanking as k_conv is), and the rim's
- * share of outside area in the well exchanges with it. */
+ * share of outside area in the well exchanges with it (the hub too, with
+ * hub_conduction: brake_flows). */
 static void well_air_flows(const wt_params_t *restrict p, int a, const tick_common_t *tc, wt_x_t blanking,
                            wt_x_t t_air_k, wt_w_t q_conv, corner_flows_t *restrict f)
 {
@@ -344,7 +345,12 @@ static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inp
     }
     if (wt_params_has(p, WT_EFFECT(HUB_CONDUCTION))) {                           /* D3 */
         flow(f, WT_NODE_DISC, WT_NODE_HUB, wt_flux(p->g_disc_hub[a], temp(f, WT_NODE_DISC), temp(f, WT_NODE_HUB)));
-        source(f, WT_NODE_HUB, wt_flux(p->g_hub_air[a], in->t_air_k, temp(f, WT_NODE_HUB)));
+        if (wt_params_has(p, WT_EFFECT(WELL_AIR))) {                             /* W1: the hub sits in the well */
+            flow(f, WT_NODE_WELL_AIR, WT_NODE_HUB,
+                 wt_flux(p->g_hub_air[a], temp(f, WT_NODE_WELL_AIR), temp(f, WT_NODE_HUB)));
+        } else {
+            source(f, WT_NODE_HUB, wt_flux(p->g_hub_air[a], in->t_air_k, temp(f, WT_NODE_HUB)));
+        }
         flow(f, WT_NODE_HUB, WT_NODE_RIM, wt_flux(p->g_hub_rim[a], temp(f, WT_NODE_HUB), temp(f, WT_NODE_RIM)));
     }
     source(f, WT_NODE_RIM, wt_flux(tc->g_rim_air, in->t_air_k, temp(f, WT_NODE_RIM)));

@@ -91,11 +91,13 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     # (0 in data/params.toml, the papers' rigid cavity; fitted from ~1 %/bar, est.)
     Knob("tyre.cavity_growth_per_bar", ("tyre.cavity_growth_per_bar",), False, 0.05, 0.001, 0.01),
     # the air through the wheel well (MODEL.md W1): how much of the disc's convected heat stays
-    # in the well air the rim sees (a smaller flow, a hotter well); 2.5x the default areas is
-    # the fixed build's conductance limit at top speed (wt_params_compile)
+    # in the well air the rim and hub see (a smaller flow, a hotter well), and the duct's share
+    # of that flow (a larger share, a well that heats up more as the tape closes the duct);
+    # 2.5x both default areas is the fixed build's conductance limit at top speed
+    # (wt_params_compile)
     Knob("brake.well_flow_scale", tuple(f"brake.{a}.{k}" for a in AXLES
-                                        for k in ("well_flow_area_m2", "well_floor_kg_s", "duct_area_m2")),
-         True, 2.5, 0.2),
+                                        for k in ("well_flow_area_m2", "well_floor_kg_s")), True, 2.5, 0.2),
+    Knob("brake.well_duct_scale", tuple(f"brake.{a}.duct_area_m2" for a in AXLES), True, 2.5, 0.2),
 )}
 
 EFFECT_COEFFICIENT: dict[str, str | None] = {
@@ -135,6 +137,9 @@ BASE_KNOBS: tuple[str, ...] = ("brake.front.pad_mu", "brake.rear.pad_mu", *KCONV
 # disc's own structure, which no car sheet gives.
 CALIBRATED_EFFECTS: tuple[str, ...] = ("disc_surface", "hub_conduction", "disc_ambient_radiation", "well_air")
 
+# Knobs an effect brings beyond its coefficient, fitted with it.
+EFFECT_MORE_KNOBS: dict[str, tuple[str, ...]] = {"well_air": ("brake.well_duct_scale",)}
+
 # What a team calibrates on a car (issue 7 item 2): disc heat capacity, pad
 # mu and brake cooling per axle, the heat paths to the rim (radiation view
 # factor and bell/hub conduction), the tyre's inner and outer heat transfer,
@@ -163,9 +168,9 @@ def calibration_knobs(phys: Phys, blanking_pct: Iterable[float] = ()) -> list[st
     if len(levels) >= 2 and any(0.0 < b < 100.0 for b in levels) and on.get("blanking_cooling", True):
         names.append(DUCT_VANE_RATIO)
     for e in CALIBRATED_EFFECTS:
-        k = EFFECT_COEFFICIENT.get(e)
-        if on.get(e) and k and k not in names:
-            names.append(k)
+        for k in (EFFECT_COEFFICIENT.get(e), *EFFECT_MORE_KNOBS.get(e, ())):
+            if on.get(e) and k and k not in names:
+                names.append(k)
     return names
 
 

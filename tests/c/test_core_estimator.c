@@ -496,8 +496,8 @@ static void test_brake_and_exhaust_per_axle(void **state)
 /* A corner starts soaked, with no loads; its outputs are its nodes (the gas
  * as the TPMS reads it with tpms_lag) and the gas law's pressure. */
 /* A started corner is soaked: the brake's nodes (disc, its surface layer and
- * sensor junction, hub) at the air, every other node at the gas, whatever the
- * corner held before. */
+ * sensor junction, hub) and the wheel well's air at the air, every other node
+ * at the gas, whatever the corner held before. */
 static void test_start_soaks_every_node(void **state)
 {
     (void)state;
@@ -506,9 +506,9 @@ static void test_start_soaks_every_node(void **state)
     for (int n = 0; n < WT_NODES; n++) { set_node(WT_RR, n, 500.0); }
     wt_model_start_corner(&M, WT_RR, dx(310.0), P.p_nom_kpa[0], dx(290.0));
     for (int n = 0; n < WT_NODES; n++) {
-        const int brake = (n == WT_NODE_DISC) || (n == WT_NODE_DISC_SURF) || (n == WT_NODE_DISC_SENSOR)
-                          || (n == WT_NODE_HUB);
-        near("start node", node(WT_RR, n), brake ? 290.0 : 310.0, 1e-6);
+        const int at_air = (n == WT_NODE_DISC) || (n == WT_NODE_DISC_SURF) || (n == WT_NODE_DISC_SENSOR)
+                           || (n == WT_NODE_HUB) || (n == WT_NODE_WELL_AIR);
+        near("start node", node(WT_RR, n), at_air ? 290.0 : 310.0, 1e-6);
     }
 }
 

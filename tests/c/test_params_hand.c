@@ -9,10 +9,11 @@
  *       balance, convection, radiation, conduction), paper 000 eq 4 (radiation
  *       geometry factor);
  *   [T] paper 002 eqs 4-13 (mono-node layers, sidewalls, exhaust);
- *   [M] docs/MODEL.md D1-D5, P1, T1 (the disc's rubbing layer and core as
+ *   [M] docs/MODEL.md D1-D5, P1, T1, W1 (the disc's rubbing layer and core as
  *       [T] eq 4's half-layers in series, sensor depth and lag, radiation to
  *       the surroundings as [B] eq 8 with a black body, hub node, duct air,
- *       pad friction with temperature, the linearised contact patch);
+ *       pad friction with temperature, the linearised contact patch, the
+ *       wheel well's air);
  *   load transfer and downforce from the rigid-body balance of paper 000's
  *   load estimator (Fig. 3); the ideal gas law for the inflation gas.
  * Only the TOML is read for the inputs: a key the expectation needs and the
@@ -121,7 +122,7 @@ static const char *const effect_keys[] = {
     "brake_radiation", "brake_conduction", "blanking_cooling", "rim_to_gas", "friction_power",
     "strain_energy_loss", "road_conduction", "exhaust_heating", "sidewall_heating", "tpms_lag",
     "disc_surface", "disc_sensor", "disc_ambient_radiation", "hub_conduction", "duct_air_heating",
-    "contact_patch", "pad_mu_temperature", "sel_force",
+    "contact_patch", "pad_mu_temperature", "sel_force", "well_air",
 };
 
 /* The bit mask a file's [effects] section asks for (every effect must be listed). */
@@ -551,6 +552,28 @@ static void test_contact_patch(void **state)
               T("tyre.patch_pressure_exp") / (T("tyre.cold_pressure_bar") * 100.0));
 }
 
+/* [M] W1: the well's air, C_w = well_air_j_k; the air through it c_p mdot =
+ * c_p mdot_0 + c_p rho v (A_well + A_duct phi(b)) per blanking row 0, 25, ...
+ * 100 %, rho at 20 degC and the file's ambient pressure, phi(b) = (1-b)
+ * sqrt(1+r^2)/sqrt(1+(1-b)^2 r^2) with the axle's duct/vane ratio r (D6). */
+static void test_well_air(void **state)
+{
+    (void)state;
+    const double cp = 1006.0, rho = T("env.p_atm_kpa") * 1000.0 / (R_AIR * 293.15);
+    for (int a = 0; a < 2; a++) {
+        close_rel("gain_well", P.gain_well[a], DT / TB(a, "well_air_j_k"));
+        close_rel("g_well_out0", P.g_well_out0[a], cp * TB(a, "well_floor_kg_s"));
+        const double r = TB(a, "duct_vane_area_ratio");
+        for (int i = 0; i < WT_KCONV_NB; i++) {
+            const double open = 1.0 - 0.25 * i;
+            const double phi = open * sqrt(1.0 + r * r) / sqrt(1.0 + open * open * r * r);
+            close_rel("g_well_out_per_v", P.g_well_out_per_v[a * WT_KCONV_NB + i],
+                      cp * rho * (TB(a, "well_flow_area_m2") + TB(a, "duct_area_m2") * phi));
+        }
+    }
+    close_rel("rim_well_frac", P.rim_well_frac[0], T("rim.well_area_frac"));
+}
+
 /* Every compiled field is checked above (the count guards a new field). */
 static void test_every_field_named(void **state)
 {
@@ -560,7 +583,7 @@ static void test_every_field_named(void **state)
     int kind, count;
     size_t off;
     while (wt_param_info(n, &name, &kind, &count, &off) == 0) { n++; }
-    assert_int_equal(n, 75);  /* a new compiled field needs a hand check here */
+    assert_int_equal(n, 79);  /* a new compiled field needs a hand check here */
 }
 
 int main(void)
@@ -582,6 +605,7 @@ int main(void)
         cmocka_unit_test(test_disc_ambient_radiation),
         cmocka_unit_test(test_hub_duct_pad),
         cmocka_unit_test(test_contact_patch),
+        cmocka_unit_test(test_well_air),
         cmocka_unit_test(test_default_effects),
         cmocka_unit_test(test_every_field_named),
     };

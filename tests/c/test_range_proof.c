@@ -118,6 +118,15 @@ static double conductance_max(void)
         assert_true(P->g_conv_disc[i] >= 0);
         if (x(P->g_conv_disc[i]) > g) { g = x(P->g_conv_disc[i]); }
     }
+    /* well_air: c_p mdot = g0 + g_per_v v per blanking row, linear in v, and
+     * interpolated between rows: largest at a row's top speed */
+    for (int a = 0; a < WT_AXLES; a++) {
+        for (int i = 0; i < WT_KCONV_NB; i++) {
+            const double per_v = x(P->g_well_out_per_v[a * WT_KCONV_NB + i]);
+            assert_true(per_v >= 0.0 && x(P->g_well_out0[a]) >= 0.0 && per_v * v < 32768.0);
+            if (x(P->g_well_out0[a]) + per_v * v > g) { g = x(P->g_well_out0[a]) + per_v * v; }
+        }
+    }
     const wt_x_t *fixed[] = { P->g_disc_rim, P->g_disc_surf_core, P->g_disc_hub, P->g_hub_air, P->g_hub_rim };
     for (size_t i = 0; i < sizeof fixed / sizeof fixed[0]; i++) {
         for (int a = 0; a < WT_AXLES; a++) {
@@ -164,7 +173,7 @@ static void test_shares_in_unit_range(void **state)
                               1.0 - x(P->sel_to_liner[0]),                          /* to the bulk, no sidewall */
                               x(P->conv_face_frac[0]), x(P->conv_face_frac[1]),
                               x(P->sensor_core_weight[0]), x(P->sensor_core_weight[1]),
-                              x(P->duct_to_rim[0]), x(P->duct_to_rim[1]),
+                              x(P->duct_to_rim[0]), x(P->duct_to_rim[1]), x(P->rim_well_frac[0]),
                               throttle.lo, throttle.hi, blanking.lo, blanking.hi };
     for (size_t i = 0; i < sizeof shares / sizeof shares[0]; i++) {
         if (!(shares[i] >= 0.0 && shares[i] <= 1.0)) { fail_msg("share %zu = %g outside [0, 1]", i, shares[i]); }
@@ -217,7 +226,15 @@ static void test_node_sums_fit(void **state)
     for (size_t i = 0; i < WT_AXLES * WT_KCONV_NB * WT_KCONV_NV; i++) {
         if (x(P->g_conv_disc[i]) > conv) { conv = x(P->g_conv_disc[i]); }
     }
-    g_sum += 2.0 * conv;  /* faces + core (their sum), and the duct's share of it (<= 1) */
+    g_sum += 3.0 * conv;  /* faces + core (their sum), and the duct's share of it (<= 1), and the well's */
+    double well = 0.0;    /* well_air: the air through the well, c_p mdot at the top speed */
+    for (int a = 0; a < WT_AXLES; a++) {
+        for (int i = 0; i < WT_KCONV_NB; i++) {
+            const double gw = x(P->g_well_out0[a]) + x(P->g_well_out_per_v[a * WT_KCONV_NB + i]) * v;
+            if (gw > well) { well = gw; }
+        }
+    }
+    g_sum += well;
     const double speed[] = { x(P->g_rim_air0[0]) + x(P->g_rim_air_per_v[0]) * v,
                              x(P->g_rim_gas0[0]) + x(P->g_rim_gas_per_v[0]) * v,
                              x(P->g_liner_gas0[0]) + x(P->g_liner_gas_per_v[0]) * v,
