@@ -127,7 +127,10 @@ EFFECT_COEFFICIENT: dict[str, str | None] = {
 # sel_force (MODEL.md T3): on the truth's 10-minute circuit session it scores
 # 2.3 and is named, but it outranks a hidden exhaust_heating and on the
 # held-out half of fidelity seed 3 it raises the pressure RMSE 4.4 -> 11.8 mbar.
-NOT_SEARCHED: tuple[str, ...] = ("sel_force",)
+# well_air (MODEL.md W1): another path from the disc to the rim, so it competes with the
+# removed brake_radiation / rim_to_gas blind cases, and on the held-out halves of fidelity
+# seeds 3 and 8 it does not pay (pressure 4.4 -> 8.2 and 5.0 -> 9.1 mbar).
+NOT_SEARCHED: tuple[str, ...] = ("sel_force", "well_air")
 
 # Always calibrated: the convection coefficients and pad friction, which every
 # car file guesses and every session pins down.

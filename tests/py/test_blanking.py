@@ -1,9 +1,11 @@
 """The blanking planner against the truth it did not make.
 
 The truth is the independent simulator of tools/truth (through its own
-Python side, tools/truth/wtruth.py, as tools/gen_session.py uses it): a session of it
-is calibrated by ``wheeltherm diagnose`` and the planner, on that calibration,
-plans another day (warmer air and track) on a track profile; the truth is
+Python side, tools/truth/wtruth.py, as tools/gen_session.py uses it): a test
+session of it with two brake duties (the circuit's runs, then a stop-and-go
+stint: two_duty_session) is calibrated by ``wheeltherm diagnose`` and the
+planner, on that calibration, plans another day (warmer air and track) on a
+track profile; the truth is
 swept over the same plan and blanking levels, and its own optimum under the
 same targets is what the planner's recommendation must come within one step
 of.  Plans are short (ten laps of the stop-and-go circuit, about 12 minutes:
@@ -118,8 +120,106 @@ class TruthDay:
 # --- fixtures -------------------------------------------------------------------------
 
 
+# --- a test session with two brake duties ----------------------------------------------
+#
+# The circuit's runs alone (front brakes 10.5 kW on average) do not pin what a
+# stop-and-go plan (23 kW) needs: how the gas heat splits between the brakes'
+# (through the rim) and the tyre's own, and how much of the tyre's own comes
+# from braking and cornering (the SEL of the interaction forces, docs/MODEL.md
+# T3).  A team runs both duties in one test session: the circuit runs at three
+# tapes, then a stint on the stop-and-go layout at the same three, the tape
+# changed in the pits.  The truth drives both; the calibration fits the first
+# CAL_FIT_FRACTION of it (the circuit and most of the stint).
+
+STINT_LAPS = 3
+STINT_BLANKING = [100.0, 50.0, 0.0]
+CAL_FIT_FRACTION = 0.9
+
+
+def _piece(v: np.ndarray, a_long: np.ndarray, a_lat: np.ndarray, yaw: np.ndarray, throttle: np.ndarray,
+           blank_pct: np.ndarray | float, bb: float = BRAKE_BALANCE) -> dict[str, np.ndarray]:
+    return {"v": v, "a_long": a_long, "a_lat": a_lat, "yaw": yaw, "throttle": throttle,
+            "bb": np.full(v.size, bb), "blank": np.broadcast_to(np.asarray(blank_pct, float), v.shape).copy()}
+
+
+def _ramp(v_from: float, v_to: float, accel: float, blank_pct: float) -> dict[str, np.ndarray]:
+    """A straight-line speed change at accel m/s^2 (the truth brakes for a slowing one)."""
+    k = max(int(round(abs(v_to - v_from) / accel * gen.RATE_HZ)), 1)
+    a = np.full(k, np.sign(v_to - v_from) * accel)
+    z = np.zeros(k)
+    return _piece(np.linspace(v_from, v_to, k), a, z, z, np.where(a > 0, 0.6, 0.0), blank_pct)
+
+
+def _pit(blank_before: float, blank_after: float) -> dict[str, np.ndarray]:
+    k = int(round(gen.PIT_STOP_S * gen.RATE_HZ))
+    z = np.zeros(k)
+    return _piece(z, z, z, z, z, np.where(np.arange(k) < k // 2, blank_before, blank_after))
+
+
+def _stint(phys, blank_pct: float) -> dict[str, np.ndarray]:
+    ch = bk.plan_from_profile(STOPGO, phys, STINT_LAPS).channels
+    v = 0.5 * (ch["nWheelFL"] + ch["nWheelFR"]) * float(phys["vehicle.tyre_radius_m"])
+    return _piece(v, ch["aLong"], ch["aLat"], ch["yawRate"], ch["rThrottle"] / 100.0, blank_pct)
+
+
+def two_duty_session(seed: int) -> Session:
+    """The circuit runs of gen_session (CAL_SECONDS, CAL_BLANKING), then the
+    stop-and-go stint at STINT_BLANKING, in one drive of the truth, with
+    gen_session's sensors."""
+    truth = wtruth.Truth()
+    par = truth.load_params(TRUTH, car_sheet=CAR)
+    car = gen.car_from_truth(par)
+    rng = np.random.default_rng(seed)
+    sc = gen.build_scenario(car, CAL_SECONDS, CAL_BLANKING, rng)
+    dyn = gen.driver(car, sc)
+    pieces = [_piece(sc["v"], dyn["a_long"], dyn["a_lat"], dyn["yaw"], dyn["throttle"], sc["blank"])]
+    pieces[0]["bb"] = sc["bb"]
+    phys = load_phys(CAR, PARAMS)
+    last = float(sc["blank"][-1])
+    for pct in STINT_BLANKING:
+        pieces.append(_ramp(float(pieces[-1]["v"][-1]), 0.0, 8.0, last))
+        pieces.append(_pit(last, pct))
+        stint = _stint(phys, pct)
+        pieces.append(_ramp(0.0, float(stint["v"][0]), 4.0, pct))
+        pieces.append(stint)
+        last = pct
+    pieces.append(_ramp(float(pieces[-1]["v"][-1]), 0.0, 8.0, last))
+    drive = {k: np.concatenate([p[k] for p in pieces]) for k in pieces[0]}
+    n = drive["v"].size
+    t = np.arange(n) * gen.DT_S
+    t_air, t_track = gen.environment(t, rng)
+    scenario = {"t": t, "v": drive["v"], "bb": drive["bb"], "blank": drive["blank"]}
+    dyn = {k: drive[k] for k in ("a_long", "a_lat", "yaw", "throttle")}
+    # soaked a little above the air and set to the cold pressure, as gen_session's
+    start = np.stack([t_air[0] + C_TO_K + 2.0 + rng.normal(0, 0.3, 4),
+                      100.0 * (car.cold_pressure_bar + rng.normal(0, 0.01, 4))], axis=1)
+    out = truth.run(par, start, gen.truth_inputs(scenario, dyn, t_air, t_track))
+    ch: dict[str, np.ndarray] = {}
+    for c, name in enumerate(CORNERS):
+        omega = out[:, c, wtruth.OUT_OMEGA]
+        ch[f"nWheel{name}"] = gen._quant(omega + np.where(omega > 0.5, rng.normal(0, 0.02, n), 0.0),
+                                         0.01).clip(0, 400)
+        ch[f"blanking{name}"] = gen._quant(scenario["blank"], 0.5)
+    noise = rng.standard_normal((n, 2))
+    for a, name in enumerate(("pBrakeF", "pBrakeR")):
+        p = out[:, 2 * a, wtruth.OUT_P_BRAKE]
+        ch[name] = gen._quant(np.clip(p + np.where(p > 0.5, 0.3 * noise[:, a], 0.0), 0.0, 250.0), 0.01)
+    ch["aLong"] = gen._quant(dyn["a_long"] + rng.normal(0, 0.08, n), 0.001)
+    ch["aLat"] = gen._quant(dyn["a_lat"] + rng.normal(0, 0.08, n), 0.001)
+    ch["yawRate"] = gen._quant(dyn["yaw"] + rng.normal(0, 0.003, n), 0.0001)
+    ch["rThrottle"] = gen._quant(100.0 * dyn["throttle"], 0.01)
+    ch["TAir"] = gen._quant(t_air, 0.1)
+    ch["TTrack"] = gen._quant(t_track, 0.1)
+    ch.update(gen.sensors(out, rng))
+    return Session(np.round(t, 2), ch, source=f"two-duty test session, seed {seed}")
+
+
+# --- fixtures -------------------------------------------------------------------------
+
+
 @pytest.fixture(scope="module")
 def calibration_session(tmp_path_factory) -> Path:
+    """The circuit runs alone (10 minutes, 100/50/0 %): what the planner reads laps from."""
     session = gen.generate(CAL_SECONDS, 11, CAL_BLANKING, [], CAR, TRUTH)[0]
     path = tmp_path_factory.mktemp("cal") / "cal.csv"
     write_session(path, session)
@@ -127,11 +227,25 @@ def calibration_session(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def calibrated(calibration_session: Path, tmp_path_factory) -> Path:
+def two_duty_calibration_session(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("cal2") / "two_duty.csv"
+    write_session(path, two_duty_session(11))
+    return path
+
+
+@pytest.fixture(scope="module")
+def calibrated(two_duty_calibration_session: Path, tmp_path_factory) -> Path:
+    """diagnose on the two-duty session, from data/params.toml with sel_force on
+    (the SEL of the interaction forces, which the second duty pins)."""
     out = tmp_path_factory.mktemp("diag")
-    rc = cli.main(["diagnose", str(calibration_session), "--car", str(CAR), "--params", str(PARAMS),
+    start = out / "start.toml"
+    text = PARAMS.read_text()
+    assert "\nsel_force = false\n" in text
+    start.write_text(text.replace("\nsel_force = false\n", "\nsel_force = true\n"))
+    rc = cli.main(["diagnose", str(two_duty_calibration_session), "--car", str(CAR), "--params", str(start),
                    "--report", str(out / "report"), "--json", str(out / "diag.json"),
-                   "--params-out", str(out / "params.toml"), "--no-firmware"])
+                   "--params-out", str(out / "params.toml"), "--fit-fraction", str(CAL_FIT_FRACTION),
+                   "--no-firmware"])
     assert rc == 0
     return out / "params.toml"
 
@@ -168,61 +282,46 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
 
 # Known misses, kept as tests that must start passing (strict xfail: a pass
 # fails the run, so the marker goes when the calibration is fixed).  Measured
-# on this plan with the model calibrated by diagnose on the 10-minute session.
-# The disc's response to blanking matches (docs/MODEL.md D6, its duct/vane
-# ratio fitted to 0.6): front peak disc 0 -> 100 % 792 -> 1000 °C against the
-# truth's 814 -> 1022.  The hot pressure does not: 2.025 -> 2.089 bar against
-# 2.088 -> 2.195 (63 mbar low open, 106 closed; rear 1.963-2.001 against
-# 2.004-2.104), so the pressure band binds in all five cases.
+# on this plan with the model calibrated by diagnose on the two-duty session
+# (two_duty_session), sel_force on; diagnose names pad_mu_temperature there
+# (on in the truth).
 #
-# The cause is not the day: on this plan at the calibration session's own air
-# and track (22.5 / 31.5 °C) the gaps are the same to 1 mbar and 1 °C (front
-# hot pressure 2.019 against 2.081 bar at 0 %, 2.085 against 2.190 at 100 %;
-# at 31 / 47 °C 2.020 / 2.082 and 2.084 / 2.189), and from one day to the other
-# model and truth move alike (test_the_other_day_moves_model_and_truth_alike).
-# It is the plan's other duty: the calibration session's circuit makes the
-# front brakes 10.5 kW on average, this stop-and-go 23 kW, and one session's
-# calibration trades the heat the brakes bring to the gas (through the rim)
-# against the tyre's own: it takes the disc-rim radiation and conduction to
-# their lower bound (view_factor_scale and k_cond_scale 0.2), the outside
-# convection to its bound (h_out_scale 0.4) and SEL up (0.016 from 0.010).  On
-# the circuit the held-out gas is within ~1 °C; here the rim runs 14.5 K
-# (front, 0 %) to 21 K (100 %) cold and the gas 7.4 to 12.7 K.  The tyre's own
-# heat does not carry over either: model over truth 1.09 on the circuit, 0.95
-# here (front; rear 1.06, 0.92), the truth's SEL having a (F_t/F_z)^2 term
-# (about 30 % of its tyre heat front, 40 % rear) that the model's lacks.  And
-# the rear pad mu goes to its bound 0.7 (the truth's 0.46), the rear disc to
-# 8.1 kg (4.8) to compensate: rear brake heat 17.0 kW against 11.3, rear
-# peak disc 453 against 544 °C.  Calibrated instead on a session of this
-# plan's own laps (100/50/0 %), the hot pressure at 0 % comes within ~13 mbar
-# but the front blanking response falls to +100..+150 °C (the front k_conv to
-# its bound, ambient radiation up): neither duty alone determines both.
+# Calibrated on the circuit runs alone (the 10-minute session, front brakes
+# 10.5 kW on average against this plan's 23 kW), the model's hot pressure here
+# was 63 mbar low open and 106 closed at the front (rear 80 and 78): one duty
+# traded the brakes' heat to the gas (disc-rim radiation and bell conduction
+# at their lower bounds) against the tyre's own (outside convection at its
+# bound, SEL up), and the truth's SEL has a (F_t/F_z)^2 term.  sel_force on
+# with that session halved the gap but ran the front disc 48 °C hot; the
+# wheel well's air (docs/MODEL.md W1, effect well_air) did not help either:
+# calibrated on that session it takes the well's flow to its lower bound and
+# the duct's share to its upper, the front disc's response to blanking shrinks
+# (770 -> 879 °C against the truth's 814 -> 1022) and the front gap widens to
+# 80 open, 134 closed (rear 79 -> 26).
 #
-# With the SEL force term (docs/MODEL.md T3, effect sel_force: off in
-# data/params.toml and kept out of diagnose's search, effects.NOT_SEARCHED)
-# switched on in the parameter set, the calibration fits c_F = 0.017 (diagnose
-# names it on this calibration session, score 2.3) and the hot-pressure gap
-# here shrinks (front 17 mbar low open, 35 closed; rear 24, 8), but the heat
-# moves into the brakes (front pad mu 0.61, disc 9.9 kg; h_in to its 0.25
-# bound, view factor and bell conduction still at 0.2): the front peak disc
-# runs 48 °C hot (862 -> 1122 against 814 -> 1022) and the pressure's slope
-# against blanking stays steeper than the truth's, so the five cases still
-# miss (pressure cases 2-3 steps off, disc cases infeasible), and the other
-# day's front hot pressure moves -6 mbar against the truth's +0.6.  On the
-# held-out half of fidelity seed 3 it does not pay either (pressure 4.4 ->
-# 11.8 mbar, gas 0.77 -> 1.47 °C), so it stays off.  What is left is the
-# second missing term: the truth's rim sees the wheel-well air, heated by the
-# disc and hotter as blanking cuts its flow (T_well = T_air + Q/(m c_p)); the
-# model's rim sees T_air.
+# The two-duty session (the circuit's runs, then three stop-and-go laps at
+# each of 100, 50 and 0 %) pins what one duty could not.  Here the front hot
+# pressure is 2.074 -> 2.151 bar against the truth's 2.088 -> 2.195 (14 mbar
+# low open, 15 at 40 %, 44 closed), the rear 2.029 -> 2.063 against 2.043 ->
+# 2.079 (14 to 16 low); the front peak disc 819 -> 960 °C against 814 -> 1022
+# (within 6 °C up to 50 %, 62 cold closed), the rear 532 -> 671 against 551
+# -> 726 (19 to 55 cold).  The front disc cases pass; three still miss by two
+# or three steps: the rear disc case (the rear disc 27-33 °C cold at 50-70 %:
+# planner 80 %), and both pressure cases, whose band is only a few steps of
+# the truth's slope wide (front 7 mbar a step at 40 %: planner 60 %; rear 2-5
+# mbar a step: planner 80 %), so 14-15 mbar of offset is two or three steps.
+# With well_air on as well the calibration takes the well's flow to its upper
+# bound (the least well heating; undetermined) and the gaps move by 4-5 mbar
+# (front 13, rear 9 low open), not enough.
 CALIBRATION_MISS = pytest.mark.xfail(
-    strict=True, reason="calibrated on another circuit's brake duty, the model's hot pressure here is 40-110 mbar "
-                        "low at every level; sel_force on halves it but runs the front disc 48 °C hot (see above)")
+    strict=True, reason="calibrated on the two-duty session, the hot pressure here is 14-16 mbar low (front, 40 %; "
+                        "rear) and the rear disc 27-33 °C cold at 50-70 %: two or three steps (see above)")
 
 
 @pytest.mark.parametrize("axle,at,bound", [
-    pytest.param("front", 50.0, "disc", marks=CALIBRATION_MISS),
+    ("front", 50.0, "disc"),
     pytest.param("rear", 60.0, "disc", marks=CALIBRATION_MISS),
-    pytest.param("front", 30.0, "disc", marks=CALIBRATION_MISS),
+    ("front", 30.0, "disc"),
     pytest.param("front", 40.0, "pressure", marks=CALIBRATION_MISS),
     pytest.param("rear", 50.0, "pressure", marks=CALIBRATION_MISS),
 ])

@@ -273,7 +273,10 @@ def test_catalogue_covers_the_models_effects(truth: Truth) -> None:
     # in the conduction chain, a patch that follows load and pressure, a
     # rolling loss that grows with the interaction forces (tyre.sel_force_coeff)
     structural = {"disc_surface", "disc_sensor", "hub_conduction", "contact_patch", "sel_force"}
-    assert set(model.effects()) - structural <= set(truth.effect_names)
+    # the model's wheel-well air node (docs/MODEL.md W1) is the truth's duct_air_heating
+    # (its wheel-well air), of which the model's D4 is the older, one-share form
+    same_as = {"well_air": "duct_air_heating"}
+    assert {same_as.get(e, e) for e in model.effects()} - structural <= set(truth.effect_names)
     assert structural <= set(model.effects())
 
 
