@@ -310,9 +310,14 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
 # planner 80 %), and both pressure cases, whose band is only a few steps of
 # the truth's slope wide (front 7 mbar a step at 40 %: planner 60 %; rear 2-5
 # mbar a step: planner 80 %), so 14-15 mbar of offset is two or three steps.
-# With well_air on as well the calibration takes the well's flow to its upper
-# bound (the least well heating; undetermined) and the gaps move by 4-5 mbar
-# (front 13, rear 9 low open), not enough.
+# With well_air on as well (docs/MODEL.md W1) the calibration puts both its
+# knobs on their upper bounds (the most air through the well, the largest duct
+# share; the flow undetermined); the front hot pressure then comes within 5-9
+# mbar up to 40 % (42 low closed) and the front pressure case passes, the rear
+# is 8-14 mbar low and both rear cases still miss.  A pass that rests on knobs
+# at their bounds, of a term that does not pay on held-out data (fidelity
+# seeds 3 and 8: pressure 4.4 -> 8.2 and 5.0 -> 9.1 mbar), is not taken: the
+# test keeps well_air off, as data/params.toml does.
 CALIBRATION_MISS = pytest.mark.xfail(
     strict=True, reason="calibrated on the two-duty session, the hot pressure here is 14-16 mbar low (front, 40 %; "
                         "rear) and the rear disc 27-33 °C cold at 50-70 %: two or three steps (see above)")
