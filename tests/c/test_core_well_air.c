@@ -17,6 +17,7 @@
  *              closed:   g_out = 20.12 + 20 * 9.6908              = 213.94 W/K
  *   C_well   = 200 J/K
  *   rim in the well: 0.5 * (8 + 1.5 v) W/m2K * 0.25 m^2, at 20 m/s = 4.75 W/K
+ *   hub (with hub_conduction) to the well air: 1.5 W/K, C_hub = 4.0 * 470 = 1880 J/K
  *              (and the same 4.75 W/K left to the free air)
  */
 #include "core_test.h"
@@ -119,6 +120,31 @@ static void test_one_tick(void **state)
     check_near("closed", __LINE__, g_out(20.0, 1.0), 213.94, 0.01);
 }
 
+/* With hub_conduction the hub's air path (hub_air_w_k = 1.5 W/K, C_hub =
+ * 4.0 kg * 470 J/kgK = 1880 J/K) runs to the well's air, not the free air. */
+static void test_hub_in_the_well(void **state)
+{
+    (void)state;
+    setup_well();
+    P.effects[0] = (wt_flags_t)(WT_EFFECT(WELL_AIR) | WT_EFFECT(HUB_CONDUCTION));
+    for (size_t i = 0; i < sizeof P.g_conv_disc / sizeof P.g_conv_disc[0]; i++) { P.g_conv_disc[i] = 0; }
+    start_soaked(300.0, dx(160.0));
+    roll_at(20.0);
+    wt_model_step(&M, &IN);
+    const double v = v_model();
+    set_node(WT_FL, WT_NODE_WELL_AIR, 350.0);
+    for (int n = 0; n < 3; n++) {   /* disc, hub and rim level: no conduction between them */
+        const int nodes[3] = { WT_NODE_DISC, WT_NODE_HUB, WT_NODE_RIM };
+        set_node(WT_FL, nodes[n], 320.0);
+    }
+    wt_model_step(&M, &IN);
+    const double g_rim_well = 0.5 * 0.25 * (8.0 + 1.5 * v);
+    const double q_hub = 1.5 * (350.0 - 320.0);
+    assert_close(node(WT_FL, WT_NODE_HUB) - 320.0, q_hub * DT_S / 1880.0, ABS_TOL_K);
+    const double q_well = g_out(v, 0.0) * (300.0 - 350.0) - q_hub - g_rim_well * (350.0 - 320.0);
+    assert_close(node(WT_FL, WT_NODE_WELL_AIR) - 350.0, q_well * DT_S / C_WELL, ABS_TOL_K);
+}
+
 /* Held disc, rim out of the well: the well settles at the quasi-steady
  * T_air + Q / (c_p mdot), hotter with the duct blanked (less air through). */
 static void test_steady_well_hotter_when_blanked(void **state)
@@ -208,6 +234,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_compiled_flow),
         cmocka_unit_test(test_one_tick),
+        cmocka_unit_test(test_hub_in_the_well),
         cmocka_unit_test(test_steady_well_hotter_when_blanked),
 #ifdef WT_REFERENCE_DOUBLE
         cmocka_unit_test(test_closed_well_conserves_energy),
