@@ -17,8 +17,8 @@
  *              closed:   g_out = 20.12 + 20 * 9.6908              = 213.94 W/K
  *   C_well   = 200 J/K
  *   rim in the well: 0.5 * (8 + 1.5 v) W/m2K * 0.25 m^2, at 20 m/s = 4.75 W/K
- *   hub (with hub_conduction) to the well air: 1.5 W/K, C_hub = 4.0 * 470 = 1880 J/K
  *              (and the same 4.75 W/K left to the free air)
+ *   hub (with hub_conduction) to the well air: 1.5 W/K, C_hub = 4.0 * 470 = 1880 J/K
  */
 #include "core_test.h"
 
