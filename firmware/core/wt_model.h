@@ -23,7 +23,8 @@
  *   (hub_conduction); the disc sensor's junction (disc_sensor), an observer,
  *   gas, liner, bulk, surface (mono-node TRT EVO, paper 002 eqs 4-8),
  *   sidewall surface and bulk (paper 002 eqs 9-12; effect sidewall_heating),
- *   TPMS sensor body (effect tpms_lag), the pads (pad_node); with
+ *   TPMS sensor body (effect tpms_lag), the pads (pad_node); the wheel well's air (well_air),
+ *   a tyre-side node: it runs between the air and the disc's convection; with
  *   tread_ribs the surface is the centre rib and two nodes are the inboard
  *   and outboard ribs (t_surf_k is then the mean of the three).
  *
@@ -55,6 +56,7 @@ enum wt_node {
     WT_NODE_PAD,            /* both pads (effect pad_node) */
     WT_NODE_SURF_IN,        /* inboard tread rib; WT_NODE_SURF is the centre one (effect tread_ribs) */
     WT_NODE_SURF_OUT,       /* outboard tread rib (effect tread_ribs) */
+    WT_NODE_WELL_AIR,       /* wheel well's air (effect well_air) */
     WT_NODES
 };
 

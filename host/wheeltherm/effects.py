@@ -94,6 +94,14 @@ KNOBS: dict[str, Knob] = {k.name: k for k in (
     Knob("brake.pad_cooling_scale", ("brake.front.pad_air_w_k", "brake.rear.pad_air_w_k"), True),
     # tread_ribs (MODEL.md T4): load moved to the inboard rib per rad of camber, 4 (est.)
     Knob("tyre.rib_shift_per_rad", ("tyre.rib_shift_per_rad",), False, 20.0, 0.5),
+    # the air through the wheel well (MODEL.md W1): how much of the disc's convected heat stays
+    # in the well air the rim and hub see (a smaller flow, a hotter well), and the duct's share
+    # of that flow (a larger share, a well that heats up more as the tape closes the duct);
+    # 2.5x both default areas is the fixed build's conductance limit at top speed
+    # (wt_params_compile)
+    Knob("brake.well_flow_scale", tuple(f"brake.{a}.{k}" for a in AXLES
+                                        for k in ("well_flow_area_m2", "well_floor_kg_s")), True, 2.5, 0.2),
+    Knob("brake.well_duct_scale", tuple(f"brake.{a}.duct_area_m2" for a in AXLES), True, 2.5, 0.2),
 )}
 
 EFFECT_COEFFICIENT: dict[str, str | None] = {
@@ -117,6 +125,7 @@ EFFECT_COEFFICIENT: dict[str, str | None] = {
     "sel_force": "tyre.sel_mu2_coeff",
     "pad_node": "brake.pad_cooling_scale",
     "tread_ribs": "tyre.rib_shift_per_rad",
+    "well_air": "brake.well_flow_scale",
 }
 
 # Effects diagnose's search does not switch on by itself: each is used when a
@@ -127,7 +136,10 @@ EFFECT_COEFFICIENT: dict[str, str | None] = {
 # tread_ribs (MODEL.md T4): the ribs' mean follows the mono-node balance, so
 # liner, gas and pressure move by < 0.01 degC / 0.01 mbar: nothing a session's
 # CAN signals could name, only a candidate's fit to pay for.
-NOT_SEARCHED: tuple[str, ...] = ("sel_force", "tread_ribs")
+# well_air (MODEL.md W1): another path from the disc to the rim, so it competes with the
+# removed brake_radiation / rim_to_gas blind cases, and on the held-out halves of fidelity
+# seeds 3 and 8 it does not pay (pressure 4.4 -> 8.2 and 5.0 -> 9.1 mbar).
+NOT_SEARCHED: tuple[str, ...] = ("sel_force", "tread_ribs", "well_air")
 
 # Always calibrated: the convection coefficients and pad friction, which every
 # car file guesses and every session pins down.
@@ -135,7 +147,10 @@ BASE_KNOBS: tuple[str, ...] = ("brake.front.pad_mu", "brake.rear.pad_mu", *KCONV
 
 # Effects whose coefficient the calibration fits whenever they are on: the
 # disc's own structure, which no car sheet gives.
-CALIBRATED_EFFECTS: tuple[str, ...] = ("disc_surface", "hub_conduction", "disc_ambient_radiation")
+CALIBRATED_EFFECTS: tuple[str, ...] = ("disc_surface", "hub_conduction", "disc_ambient_radiation", "well_air")
+
+# Knobs an effect brings beyond its coefficient, fitted with it.
+EFFECT_MORE_KNOBS: dict[str, tuple[str, ...]] = {"well_air": ("brake.well_duct_scale",)}
 
 # What a team calibrates on a car (issue 7 item 2): disc heat capacity, pad
 # mu and brake cooling per axle, the heat paths to the rim (radiation view
@@ -165,9 +180,9 @@ def calibration_knobs(phys: Phys, blanking_pct: Iterable[float] = ()) -> list[st
     if len(levels) >= 2 and any(0.0 < b < 100.0 for b in levels) and on.get("blanking_cooling", True):
         names.append(DUCT_VANE_RATIO)
     for e in CALIBRATED_EFFECTS:
-        k = EFFECT_COEFFICIENT.get(e)
-        if on.get(e) and k and k not in names:
-            names.append(k)
+        for k in (EFFECT_COEFFICIENT.get(e), *EFFECT_MORE_KNOBS.get(e, ())):
+            if on.get(e) and k and k not in names:
+                names.append(k)
     return names
 
 

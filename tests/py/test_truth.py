@@ -275,7 +275,10 @@ def test_catalogue_covers_the_models_effects(truth: Truth) -> None:
     # a pad node, three tread ribs under camber
     structural = {"disc_surface", "disc_sensor", "hub_conduction", "contact_patch", "sel_force",
                   "pad_node", "tread_ribs"}
-    assert set(model.effects()) - structural <= set(truth.effect_names)
+    # the model's wheel-well air node (docs/MODEL.md W1) is the truth's duct_air_heating
+    # (its wheel-well air), of which the model's D4 is the older, one-share form
+    same_as = {"well_air": "duct_air_heating"}
+    assert {same_as.get(e, e) for e in model.effects()} - structural <= set(truth.effect_names)
     assert structural <= set(model.effects())
 
 
