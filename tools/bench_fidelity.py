@@ -139,10 +139,20 @@ def run_case(seed: int, kind: str, effect: str, duration: float) -> dict:
         else:
             d = diagnose(problem, start, workers=1, max_rounds=1)  # only the first name is judged
             row["named"] = d.named
+            row["ambiguous"] = d.ambiguous
+            row["indistinguishable"] = {e: [k, round(c, 3)] for e, (k, c) in d.indistinguishable.items()}
             if kind == "control":
-                row["right"] = not d.named
+                row["right"] = not d.named and not d.ambiguous
             else:
                 row["right"] = bool(d.named) and d.named[0] in effect.split("+")
+            # honest, not right: the diagnose said it cannot tell the effect from
+            # another (an ambiguous group holding it, or nothing named and its
+            # coefficient trading off with a calibrated knob)
+            row["outcome"] = "right" if row["right"] else "wrong"
+            if kind != "control" and not row["right"] and not d.named:
+                parts = effect.split("+")
+                if any(e in d.ambiguous for e in parts) or any(e in d.indistinguishable for e in parts):
+                    row["outcome"] = "ambiguous"
             row["round1"] = [(e, round(s, 3)) for e, s in (d.rounds[0] if d.rounds else [])]
             if row["right"] and effect:
                 affects = AFFECTS.get(d.named[0], tuple(TARGETS))
@@ -182,12 +192,15 @@ def blind(seeds: list[int], names: list[str] | None, duration: float, jobs: int)
     named = [r for r in rows if r["kind"] != "heldout"]
     if named:
         right = sum(bool(r["right"]) for r in named)
+        ambiguous = sum(r.get("outcome") == "ambiguous" for r in named)
         controls = [r for r in named if r["kind"] == "control"]
         ratios = [r.get("affected_rmse_ratio") for r in named if r["right"] and r["effect"]]
         figures.update({
             "blind_named_right": f"{right}/{len(named)}",
             "blind_named_right_frac": round(right / len(named), 3),
             "blind_named_right_met": right / len(named) >= 0.9,
+            "blind_ambiguous": f"{ambiguous}/{len(named)}",
+            "blind_wrong": f"{len(named) - right - ambiguous}/{len(named)}",
             "blind_controls_clean": f"{sum(not r['named'] for r in controls)}/{len(controls)}",
             "blind_rmse_down_30pct": f"{sum(x is not None and x <= 0.7 for x in ratios)}/{len(ratios)}",
         })
@@ -223,7 +236,10 @@ def main(argv: list[str] | None = None) -> int:
         for r in figures["cases"]:
             print(f"blind.case seed{r['seed']} {r['kind']}:{r['effect'] or '-'} "
                   + (f"held-out {r['heldout']}" if r["kind"] == "heldout" else
-                     f"named {','.join(r['named']) or 'none'} {'right' if r['right'] else 'WRONG'} "
+                     f"named {','.join(r['named']) or 'none'} {r.get('outcome', '').upper()} "
+                     + (f"ambiguous {','.join(r['ambiguous'])} " if r.get("ambiguous") else "")
+                     + (f"indistinguishable {r['indistinguishable']} " if r.get("indistinguishable") else "")
+                     + 
                      f"round1 {r['round1'][:3]}") + f" ({r['wall_s']} s, {r['cpu_s']} s CPU)")
         print(f"written {out}")
         return 0

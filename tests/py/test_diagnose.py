@@ -344,3 +344,75 @@ def test_candidate_screen_takes_the_jacobian_afresh(base: Session) -> None:
         stale_err += float(np.linalg.norm(current.jac[:, i] - central)) / scale
     # the calibration's columns, taken without road conduction, are further off
     assert fresh_err < 0.5 * stale_err, (fresh_err, stale_err)
+
+
+def _toy(preds: dict[str, dict[str, np.ndarray]], meas: np.ndarray, n_fit: int):
+    """A problem of two channels sampled every tick, and fits whose held-out
+    predictions are given (no model run: what the naming rule does with them)."""
+    from types import SimpleNamespace
+
+    from wheeltherm.calibrate import Channel, Evaluation, FitResult
+
+    n = meas.size
+    idx = np.arange(n)
+    chans = [Channel(name, name[:-2], c, idx, meas, idx < n_fit, 1.0)
+             for c, name in enumerate(("TLinerFL", "TDiscFL"))]
+    problem = SimpleNamespace(channels=chans, n_fit=n_fit, n=n)
+    fits = {k: FitResult({}, None, Evaluation(p, {}, {}, 0.0), 0) for k, p in preds.items()}  # type: ignore[arg-type]
+    return problem, fits
+
+
+def test_lead_noise_tells_a_steady_lead_from_one_block() -> None:
+    """The jackknife of the score difference: a candidate better by the same
+    ratio everywhere leads with little noise; one better in a single held-out
+    block leads by as much with noise of the lead's order (within noise: the
+    two cannot be told apart)."""
+    from wheeltherm.diagnose.search import lead_noise
+
+    rng = np.random.default_rng(1)
+    n, n_fit = 8000, 4000
+    meas = np.zeros(n)
+    err = rng.normal(0.0, 1.0, n)
+    local = err.copy()
+    local[n_fit:n_fit + 500] *= 1e-3  # perfect in one of the 8 held-out blocks only
+    ratio = (np.mean(err[n_fit:] ** 2) / np.mean(local[n_fit:] ** 2)) ** 0.5
+    steady = err / ratio  # the same held-out RMS, spread evenly
+    problem, f = _toy({k: {"TLinerFL": v, "TDiscFL": v} for k, v in
+                       (("base", err), ("steady", steady), ("local", local), ("twin", err.copy()))},
+                      meas, n_fit)
+    lead = 2 * math.log(ratio)
+    assert lead_noise(problem, f["base"], f["twin"]) == 0.0
+    steady_noise = lead_noise(problem, f["steady"], f["base"])
+    local_noise = lead_noise(problem, f["local"], f["base"])
+    assert steady_noise < 0.01 * lead, (steady_noise, lead)
+    assert local_noise > 0.3 * lead, (local_noise, lead)
+
+
+def test_signature_similarity_of_two_candidates() -> None:
+    from wheeltherm.diagnose.search import signature_similarity
+
+    n, n_fit = 2000, 1000
+    t = np.linspace(0.0, 20.0, n)
+    meas = np.sin(t)
+    problem, f = _toy({"now": {"TLinerFL": np.zeros(n), "TDiscFL": np.zeros(n)},
+                       "a": {"TLinerFL": np.sin(t), "TDiscFL": np.zeros(n)},
+                       "b": {"TLinerFL": 0.5 * np.sin(t), "TDiscFL": np.zeros(n)},
+                       "c": {"TLinerFL": np.zeros(n), "TDiscFL": np.cos(t)}}, meas, n_fit)
+    assert signature_similarity(problem, f["now"], f["a"], f["b"]) == pytest.approx(1.0)
+    assert abs(signature_similarity(problem, f["now"], f["a"], f["c"])) < 1e-9
+
+
+def test_a_coefficient_that_trades_off_with_a_calibrated_knob_is_indistinguishable() -> None:
+    from wheeltherm.calibrate import Estimate, FitResult
+    from wheeltherm.diagnose.search import Candidate, trades_off_with
+
+    def cand(corr: float, determined: bool) -> Candidate:
+        est = {"brake.k_cond_scale": Estimate("brake.k_cond_scale", 1.0, 1.0, 0.2, 5.0, 2.0, False,
+                                              determined, "brake.hub_scale", corr)}
+        return Candidate("brake_conduction", "brake.k_cond_scale", 0.1,
+                         FitResult({}, None, None, 0, est), full=True)  # type: ignore[arg-type]
+
+    assert trades_off_with(cand(-0.98, False), ["brake.hub_scale"]) == ("brake.hub_scale", -0.98)
+    assert trades_off_with(cand(-0.98, True), ["brake.hub_scale"]) is None  # determined after all
+    assert trades_off_with(cand(-0.80, False), ["brake.hub_scale"]) is None  # other reasons
+    assert trades_off_with(cand(-0.98, False), ["tyre.h_in_scale"]) is None  # not calibrated

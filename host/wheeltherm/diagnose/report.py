@@ -76,6 +76,10 @@ def result_json(problem: Problem, d: Diagnosis, gaps: list[Unexplained] | None =
                    "coefficient": s.coefficient,
                    "value": None if s.value is None else round(s.value, 6)} for s in d.steps],
         "named": d.named,
+        "ambiguous": d.ambiguous,
+        "ambiguous_noise": None if not math.isfinite(d.ambiguous_noise) else round(d.ambiguous_noise, 4),
+        "indistinguishable": {e: {"trades_off_with": k, "correlation": round(c, 4)}
+                              for e, (k, c) in d.indistinguishable.items()},
         "final_rmse": clean(d.final.evaluation.rmse_test),
         "default_rmse": clean(d.default_rmse),
         "calibrated": {k: round(v, 6) for k, v in d.final.knobs.items()},
@@ -312,6 +316,14 @@ def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagno
     else:
         verdict = ("No effect cleared the threshold, and the held-out residual is within "
                    f"{UNEXPLAINED_FACTOR:g} x the sensors' noise everywhere.")
+    if d.ambiguous:
+        verdict += (" Then **" + "** and **".join(d.ambiguous) + "** explain the held-out residual "
+                    f"alike: their scores lie within the noise of the lead (1-sigma "
+                    f"{d.ambiguous_noise:.3f}, jackknife over held-out blocks), so this session cannot "
+                    "tell them apart and neither is switched on.")
+    for e, (k, c) in d.indistinguishable.items():
+        verdict += (f" `{e}` cannot be told from the calibrated `{k}` on this session (its coefficient "
+                    f"trades off with it, correlation {c:+.2f}).")
     md += ["## Result", "", verdict, ""]
     rows = [[s.effect, f"{s.score:.3f}", s.coefficient or "-",
              "-" if s.value is None else f"{s.value:.4g}"] for s in d.steps]
@@ -362,7 +374,8 @@ def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagno
     md += [_table(header, rows), ""]
     md += ["## Candidates per round", "",
            f"score = sum over quantities of ln(held-out error before / after); named when "
-           f">= {SCORE_THRESHOLD} and >= {SCORE_MARGIN} above the runner-up.", ""]
+           f">= {SCORE_THRESHOLD} and >= {SCORE_MARGIN} (and twice the lead's jackknife noise) above the "
+           "runner-up.", ""]
     for i, r in enumerate(d.rounds, 1):
         md.append(f"- round {i}: " + ", ".join(f"{e} {s:+.3f}" for e, s in r))
     md.append("")

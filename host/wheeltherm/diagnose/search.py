@@ -42,6 +42,26 @@ CANDIDATE_STEPS = 3  # Gauss-Newton steps of a candidate's quick screen
 # side, and the decision is taken on those scores.
 FULL_FITS = 3
 FULL_NFEV = 8
+# The screen ranks by how much of the fit part's residual a candidate's steps
+# explain (ln of the fit-part cost before / after), what its Gauss-Newton
+# steps minimise: the held-out score of an unconverged three-step fit is an
+# extrapolation (the held-out part runs blanking levels the fit part does
+# not) and ranked rim_to_gas removed (seed 8) out of the proper fits.  The
+# held-out score of the proper fits still decides.
+#
+# Identifiability.  Two candidates are told apart only when the lead of the
+# best over the next is larger than its noise: the delete-one-block jackknife
+# of the score difference over ``NOISE_BLOCKS`` time blocks of the held-out
+# part (the before-model cancels in a difference, so it costs no model run).
+# A proper fit within ``NOISE_SIGMAS`` of that noise (or within SCORE_MARGIN)
+# above the threshold makes the round ambiguous: the candidates are reported
+# side by side and none is switched on.  A candidate whose coefficient trades
+# off with a knob already calibrated (|correlation| >= COLLINEAR in the
+# Gauss-Newton covariance, and not determined) cannot be told from that
+# knob's effect on this session: reported as indistinguishable from it.
+NOISE_BLOCKS = 8
+NOISE_SIGMAS = 2.0
+COLLINEAR = 0.95
 
 # Which measured quantities an effect drives most: the report and the tests
 # judge a named effect by these.
@@ -66,6 +86,8 @@ class Candidate:
     score: float
     fit: FitResult
     screen: float = math.nan  # the quick screen's score (score: the proper fit's, if it had one)
+    screen_fit: float = math.nan  # the screen's ln(fit-part cost before / after): its rank
+    full: bool = False  # had a proper fit
 
 
 @dataclass
@@ -86,6 +108,11 @@ class Diagnosis:
     final: FitResult
     steps: list[Step] = field(default_factory=list)
     rounds: list[list[tuple[str, float]]] = field(default_factory=list)
+    # the last round's proper fits that could not be told apart (best first), if any
+    ambiguous: list[str] = field(default_factory=list)
+    ambiguous_noise: float = math.nan  # the jackknife 1-sigma of the lead they were within
+    # effect -> (calibrated knob its coefficient trades off with, correlation), per round 1
+    indistinguishable: dict[str, tuple[str, float]] = field(default_factory=dict)
 
     @property
     def named(self) -> list[str]:
@@ -99,6 +126,64 @@ def group_errors(problem: Problem, rmse: dict[str, float]) -> dict[str, float]:
         v = rmse.get(ch.name, math.nan)
         acc.setdefault(ch.quantity, []).append((v / ch.scale) ** 2 if math.isfinite(v) else math.inf)
     return {q: math.sqrt(float(np.mean(v))) for q, v in acc.items()}
+
+
+def _held_rms(problem: Problem, pred: dict[str, np.ndarray], keep: np.ndarray) -> dict[str, float]:
+    """Held-out normalised RMS per quantity over the samples whose tick is in ``keep``."""
+    acc: dict[str, list[float]] = {}
+    for ch in problem.channels:
+        e = (pred[ch.name] - ch.meas) / ch.scale
+        m = ~ch.fit & np.isfinite(e) & keep[ch.idx]
+        acc.setdefault(ch.quantity, []).append(float(np.mean(e[m] ** 2)) if m.any() else math.nan)
+    return {q: math.sqrt(float(np.nanmean(v))) for q, v in acc.items()}
+
+
+def lead_noise(problem: Problem, a: FitResult, b: FitResult, blocks: int = NOISE_BLOCKS) -> float:
+    """1-sigma of score(a) - score(b) (= sum over quantities of ln(err_b / err_a),
+    the before-model cancels): delete-one-block jackknife over ``blocks``
+    contiguous time blocks of the held-out part."""
+    if not a.evaluation.pred or not b.evaluation.pred:
+        return math.inf
+    edges = np.linspace(problem.n_fit, problem.n, blocks + 1).astype(int)
+    block = np.full(problem.n, -1)
+    for i in range(blocks):
+        block[edges[i]:edges[i + 1]] = i
+
+    def lead(keep: np.ndarray) -> float:
+        ea, eb = _held_rms(problem, a.evaluation.pred, keep), _held_rms(problem, b.evaluation.pred, keep)
+        return sum(math.log(max(eb[q], 1e-12) / max(ea[q], 1e-12)) for q in ea
+                   if math.isfinite(ea[q]) and math.isfinite(eb[q]))
+
+    leave = np.array([lead(block != i) for i in range(blocks)])
+    return float(math.sqrt((blocks - 1) / blocks * float(np.sum((leave - leave.mean()) ** 2))))
+
+
+def signature_similarity(problem: Problem, current: FitResult, a: FitResult, b: FitResult) -> float:
+    """Cosine between what two candidates change in the held-out predictions
+    (normalised per channel): near 1, they act alike on this session."""
+    da, db = [], []
+    for ch in problem.channels:
+        p0, pa, pb = (f.evaluation.pred.get(ch.name) for f in (current, a, b))
+        if p0 is None or pa is None or pb is None:
+            continue
+        m = ~ch.fit & np.isfinite(p0) & np.isfinite(pa) & np.isfinite(pb)
+        da.append((pa[m] - p0[m]) / ch.scale / math.sqrt(max(m.sum(), 1)))
+        db.append((pb[m] - p0[m]) / ch.scale / math.sqrt(max(m.sum(), 1)))
+    if not da:
+        return math.nan
+    va, vb = np.concatenate(da), np.concatenate(db)
+    den = float(np.linalg.norm(va) * np.linalg.norm(vb))
+    return float(va @ vb / den) if den > 0 else math.nan
+
+
+def trades_off_with(cand: Candidate, calibrated: list[str]) -> tuple[str, float] | None:
+    """The calibrated knob a proper fit's coefficient cannot be told from, if any."""
+    est = (cand.fit.estimates or {}).get(cand.coefficient or "")
+    if est is None or est.determined or est.correlated_with not in calibrated:
+        return None
+    if not math.isfinite(est.correlation) or abs(est.correlation) < COLLINEAR:
+        return None
+    return est.correlated_with, est.correlation
 
 
 def score(problem: Problem, before: dict[str, float], after: dict[str, float]) -> float:
@@ -129,8 +214,11 @@ def _try_candidate(effect: str) -> Candidate:
     coef = fx.coefficient_of(effect)
     fit = problem.extend(_candidate_phys(start, current, effect), current, knobs, coef,
                          iterations=CANDIDATE_STEPS, fresh=True)
-    return Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
+    cand = Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
                                          fit.evaluation.rmse_test), fit)
+    c0, c1 = current.evaluation.cost_fit, fit.evaluation.cost_fit
+    cand.screen_fit = math.log(max(c0, 1e-300) / c1) if c1 > 0 and math.isfinite(c1) else -math.inf
+    return cand
 
 
 def _candidate_phys(start: Phys, current: FitResult, effect: str) -> Phys:
@@ -155,7 +243,7 @@ def _fit_candidate(effect: str) -> Candidate:
     fit = problem.fit(_candidate_phys(start, current, effect), names, init=current.knobs,
                       max_nfev=FULL_NFEV)
     return Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
-                                         fit.evaluation.rmse_test), fit)
+                                         fit.evaluation.rmse_test), fit, full=True)
 
 
 def _run_candidates(problem: Problem, start: Phys, current: FitResult, knobs: list[str],
@@ -218,26 +306,50 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2,
         if not off:
             break
         screened = sorted(_run_candidates(problem, start, current, knobs, off, workers,
-                                          f"round {round_no}"), key=lambda c: -c.score)
+                                          f"round {round_no}"), key=lambda c: -c.screen_fit)
         top = [c.effect for c in screened[:FULL_FITS]]
         full = {c.effect: c for c in _run_candidates(problem, start, current, knobs, top, workers,
                                                      f"round {round_no}, fits", full=True)}
         cands = []
         for c in screened:
             chosen = full.get(c.effect, c)
-            chosen.screen = c.score
+            chosen.screen, chosen.screen_fit = c.score, c.screen_fit
             cands.append(chosen)
         cands.sort(key=lambda c: -c.score)
         table = [(c.effect, c.score) for c in cands]
         result.rounds.append(table)
         log.info("round %d: %s", round_no, ", ".join(
-            f"{c.effect} {c.score:+.3f}" + (f" (screen {c.screen:+.3f})" if c.effect in full else "")
+            f"{c.effect} {c.score:+.3f}" + (f" (screen {c.screen:+.3f}, fit part {c.screen_fit:+.3f})"
+                                            if c.full else f" (fit part {c.screen_fit:+.3f})")
             for c in cands))
+        if round_no == 1:
+            for c in cands:
+                tie = trades_off_with(c, knobs) if c.full else None
+                if tie is not None:
+                    result.indistinguishable[c.effect] = tie
+                    log.info("%s: its %s trades off with the calibrated %s (correlation %+.2f)",
+                             c.effect, c.coefficient, *tie)
         # only a properly fitted candidate is named; any other is the runner-up
-        best = next(c for c in cands if c.effect in full)
-        runner_up = max((c.score for c in cands if c is not best), default=-math.inf)
-        if best.score < SCORE_THRESHOLD or best.score - runner_up < SCORE_MARGIN:
+        best = next(c for c in cands if c.full)
+        if best.score < SCORE_THRESHOLD:
             break
+        rivals = []
+        for c in cands:
+            if c is best or not c.full or c.score < SCORE_THRESHOLD:
+                continue
+            noise = lead_noise(problem, best.fit, c.fit)
+            sim = signature_similarity(problem, current, best.fit, c.fit)
+            log.info("round %d: %s leads %s by %.3f, noise %.3f (1 sigma), signatures' cosine %.2f",
+                     round_no, best.effect, c.effect, best.score - c.score, noise, sim)
+            if best.score - c.score < max(SCORE_MARGIN, NOISE_SIGMAS * noise):
+                rivals.append((c, noise))
+        if rivals:
+            result.ambiguous = [best.effect] + [c.effect for c, _ in rivals]
+            result.ambiguous_noise = max(n for _, n in rivals)
+            break
+        runner_up = max((c.score for c in cands if c is not best), default=-math.inf)
+        if best.score - runner_up < SCORE_MARGIN:
+            break  # close behind but under the threshold (or only screened): not named
         if best.coefficient and best.coefficient not in knobs:
             knobs = knobs + [best.coefficient]
         refit = best.fit
