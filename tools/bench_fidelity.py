@@ -113,7 +113,24 @@ def _session(seed: int, hidden: tuple[str, ...], duration: float):
     return session
 
 
-def run_case(seed: int, kind: str, effect: str, duration: float) -> dict:
+def _dump_round1(path: Path, problem, d) -> None:
+    """Round 1's candidates (held-out predictions, scores, estimates) and the
+    channels, to study a naming rule without running the model again."""
+    import pickle
+
+    def fit(f):
+        return {"knobs": f.knobs, "pred": f.evaluation.pred, "rmse_test": f.evaluation.rmse_test,
+                "cost_fit": f.evaluation.cost_fit, "estimates": f.estimates}
+    data = {"n": problem.n, "n_fit": problem.n_fit,
+            "channels": [(c.name, c.quantity, c.corner, c.idx, c.meas, c.fit, c.scale) for c in problem.channels],
+            "start": fit(d.round_start[0]),
+            "candidates": [{"effect": c.effect, "full": c.full, "score": c.score, "screen": c.screen,
+                            "screen_fit": c.screen_fit, "fit": fit(c.fit)} for c in d.candidates[0]]}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(pickle.dumps(data))
+
+
+def run_case(seed: int, kind: str, effect: str, duration: float, dump: Path | None = None) -> dict:
     """One blind case (or the calibrated held-out figures: kind ``heldout``)."""
     from wheeltherm import effects as fx
     from wheeltherm.calibrate import Problem
@@ -154,6 +171,8 @@ def run_case(seed: int, kind: str, effect: str, duration: float) -> dict:
                 if any(e in d.ambiguous for e in parts) or any(e in d.indistinguishable for e in parts):
                     row["outcome"] = "ambiguous"
             row["round1"] = [(e, round(s, 3)) for e, s in (d.rounds[0] if d.rounds else [])]
+            if dump is not None and d.candidates:
+                _dump_round1(dump / f"s{seed}_{kind}_{effect or 'none'}.pkl", problem, d)
             if row["right"] and effect:
                 affects = AFFECTS.get(d.named[0], tuple(TARGETS))
                 chans = [ch for ch in problem.channels if ch.quantity in affects]
@@ -165,11 +184,12 @@ def run_case(seed: int, kind: str, effect: str, duration: float) -> dict:
     return row
 
 
-def _run_case(args: tuple[int, str, str, float]) -> dict:
+def _run_case(args: tuple[int, str, str, float, Path | None]) -> dict:
     return run_case(*args)
 
 
-def blind(seeds: list[int], names: list[str] | None, duration: float, jobs: int) -> dict:
+def blind(seeds: list[int], names: list[str] | None, duration: float, jobs: int,
+          dump: Path | None = None) -> dict:
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -177,7 +197,7 @@ def blind(seeds: list[int], names: list[str] | None, duration: float, jobs: int)
     for seed in seeds:  # sessions first, once each, so the workers only read them
         for kind, effect in cases:
             _session(seed, (effect,) if kind == "hidden" else (), duration)
-    work = [(seed, kind, effect, duration) for seed in seeds for kind, effect in cases]
+    work = [(seed, kind, effect, duration, dump) for seed in seeds for kind, effect in cases]
     rows: list[dict] = []
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("fork")) as pool:
@@ -223,10 +243,12 @@ def main(argv: list[str] | None = None) -> int:
                     help="with --blind: only these, e.g. heldout control removed:rim_to_gas "
                          "hidden:tpms_lag (default: all)")
     ap.add_argument("--jobs", type=int, default=2, help="with --blind: cases side by side")
+    ap.add_argument("--dump", type=Path, metavar="DIR",
+                    help="with --blind: each case's round-1 candidates (pickles) into DIR")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     if args.blind:
-        figures = blind(args.seeds, args.cases, args.duration, args.jobs)
+        figures = blind(args.seeds, args.cases, args.duration, args.jobs, args.dump)
         out = args.output.with_name("blind.json") if args.output == ap.get_default("output") else args.output
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(json.dumps(figures, indent=2) + "\n")

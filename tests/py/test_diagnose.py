@@ -406,13 +406,14 @@ def test_a_coefficient_that_trades_off_with_a_calibrated_knob_is_indistinguishab
     from wheeltherm.calibrate import Estimate, FitResult
     from wheeltherm.diagnose.search import Candidate, trades_off_with
 
-    def cand(corr: float, determined: bool) -> Candidate:
-        est = {"brake.k_cond_scale": Estimate("brake.k_cond_scale", 1.0, 1.0, 0.2, 5.0, 2.0, False,
-                                              determined, "brake.hub_scale", corr)}
-        return Candidate("brake_conduction", "brake.k_cond_scale", 0.1,
+    def cand(corr: float, score: float) -> Candidate:
+        est = {"brake.k_cond_scale": Estimate("brake.k_cond_scale", 1.0, 1.0, 0.2, 5.0, 0.16, False,
+                                              True, "brake.hub_scale", corr)}
+        return Candidate("brake_conduction", "brake.k_cond_scale", score,
                          FitResult({}, None, None, 0, est), full=True)  # type: ignore[arg-type]
 
-    assert trades_off_with(cand(-0.98, False), ["brake.hub_scale"]) == ("brake.hub_scale", -0.98)
-    assert trades_off_with(cand(-0.98, True), ["brake.hub_scale"]) is None  # determined after all
-    assert trades_off_with(cand(-0.80, False), ["brake.hub_scale"]) is None  # other reasons
-    assert trades_off_with(cand(-0.98, False), ["tyre.h_in_scale"]) is None  # not calibrated
+    hub = ["brake.hub_scale"]
+    assert trades_off_with(cand(-0.95, -0.32), hub, 0.30) == ("brake.hub_scale", -0.95)
+    assert trades_off_with(cand(-0.95, 0.9), hub, 0.30) is None  # it explains something after all
+    assert trades_off_with(cand(-0.80, -0.32), hub, 0.30) is None  # the data tell them apart
+    assert trades_off_with(cand(-0.95, -0.32), ["tyre.h_in_scale"], 0.30) is None  # not calibrated

@@ -10,7 +10,7 @@ import multiprocessing
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from tqdm import tqdm
@@ -57,8 +57,10 @@ FULL_NFEV = 8
 # above the threshold makes the round ambiguous: the candidates are reported
 # side by side and none is switched on.  A candidate whose coefficient trades
 # off with a knob already calibrated (|correlation| >= COLLINEAR in the
-# Gauss-Newton covariance, and not determined) cannot be told from that
-# knob's effect on this session: reported as indistinguishable from it.
+# Gauss-Newton covariance) while its score is within the noise of nothing
+# (removed brake_conduction, seed 8: k_cond_scale against hub_scale -0.95,
+# score -0.32 +- 0.30) cannot be told from that knob's effect on this
+# session: reported as indistinguishable from it.
 NOISE_BLOCKS = 8
 NOISE_SIGMAS = 2.0
 COLLINEAR = 0.95
@@ -113,6 +115,9 @@ class Diagnosis:
     ambiguous_noise: float = math.nan  # the jackknife 1-sigma of the lead they were within
     # effect -> (calibrated knob its coefficient trades off with, correlation), per round 1
     indistinguishable: dict[str, tuple[str, float]] = field(default_factory=dict)
+    # every round's candidates, best first, and the fit each round started from
+    candidates: list[list[Candidate]] = field(default_factory=list, repr=False)
+    round_start: list[FitResult] = field(default_factory=list, repr=False)
 
     @property
     def named(self) -> list[str]:
@@ -176,12 +181,17 @@ def signature_similarity(problem: Problem, current: FitResult, a: FitResult, b: 
     return float(va @ vb / den) if den > 0 else math.nan
 
 
-def trades_off_with(cand: Candidate, calibrated: list[str]) -> tuple[str, float] | None:
-    """The calibrated knob a proper fit's coefficient cannot be told from, if any."""
+def trades_off_with(cand: Candidate, calibrated: list[str], noise: float) -> tuple[str, float] | None:
+    """The calibrated knob a properly fitted candidate cannot be told from, if
+    any: its coefficient trades off with that knob (|correlation| >=
+    COLLINEAR) and its score is within ``NOISE_SIGMAS`` x ``noise`` (the
+    score's jackknife 1-sigma) of nothing, so the knob already does its work."""
     est = (cand.fit.estimates or {}).get(cand.coefficient or "")
-    if est is None or est.determined or est.correlated_with not in calibrated:
+    if est is None or est.correlated_with not in calibrated:
         return None
     if not math.isfinite(est.correlation) or abs(est.correlation) < COLLINEAR:
+        return None
+    if abs(cand.score) >= NOISE_SIGMAS * noise:
         return None
     return est.correlated_with, est.correlation
 
@@ -212,13 +222,31 @@ def _try_candidate(effect: str) -> Candidate:
     # (``Problem.extend``): a ranking only, the best are fitted properly
     # (``_fit_candidate``).
     coef = fx.coefficient_of(effect)
-    fit = problem.extend(_candidate_phys(start, current, effect), current, knobs, coef,
+    phys = _candidate_phys(start, current, effect)
+    fit = problem.extend(phys, _barely_on(phys, current, coef), knobs, coef,
                          iterations=CANDIDATE_STEPS, fresh=True)
     cand = Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
                                          fit.evaluation.rmse_test), fit)
     c0, c1 = current.evaluation.cost_fit, fit.evaluation.cost_fit
     cand.screen_fit = math.log(max(c0, 1e-300) / c1) if c1 > 0 and math.isfinite(c1) else -math.inf
     return cand
+
+
+def _barely_on(phys: Phys, current: FitResult, coef: str | None) -> FitResult:
+    """The calibrated fit with the candidate's coefficient at its lower bound:
+    where a candidate's fit starts.  The calibration without the effect has
+    already made up for part of it (a removed road_conduction or
+    strain_energy_loss: the tyre's heat transfer knobs moved), so switching
+    it on at the parameter set's full value jumps away from the calibrated
+    point (road_conduction removed, seed 8: fit-part cost up by e^0.95 at the
+    jump, the quick screen's steps did not recover) and is judged at that
+    jump; barely on, the fit starts where the calibration stands and the
+    steps find how much of the effect the data want."""
+    if coef is None or coef in current.knobs:
+        return current
+    space = fx.KnobSpace(phys, [coef])
+    low = float(space.x0[0] * math.exp(space.lo[0] + 1e-6))
+    return replace(current, knobs={**current.knobs, coef: low})
 
 
 def _candidate_phys(start: Phys, current: FitResult, effect: str) -> Phys:
@@ -240,8 +268,8 @@ def _fit_candidate(effect: str) -> Candidate:
     knobs: list[str] = _WORK["knobs"]  # type: ignore[assignment]
     coef = fx.coefficient_of(effect)
     names = knobs + ([coef] if coef and coef not in knobs else [])
-    fit = problem.fit(_candidate_phys(start, current, effect), names, init=current.knobs,
-                      max_nfev=FULL_NFEV)
+    phys = _candidate_phys(start, current, effect)
+    fit = problem.fit(phys, names, init=_barely_on(phys, current, coef).knobs, max_nfev=FULL_NFEV)
     return Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
                                          fit.evaluation.rmse_test), fit, full=True)
 
@@ -318,19 +346,23 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2,
         cands.sort(key=lambda c: -c.score)
         table = [(c.effect, c.score) for c in cands]
         result.rounds.append(table)
+        result.candidates.append(cands)
+        result.round_start.append(current)
         log.info("round %d: %s", round_no, ", ".join(
             f"{c.effect} {c.score:+.3f}" + (f" (screen {c.screen:+.3f}, fit part {c.screen_fit:+.3f})"
                                             if c.full else f" (fit part {c.screen_fit:+.3f})")
             for c in cands))
         if round_no == 1:
             for c in cands:
-                tie = trades_off_with(c, knobs) if c.full else None
+                tie = trades_off_with(c, knobs, lead_noise(problem, c.fit, current)) if c.full else None
                 if tie is not None:
                     result.indistinguishable[c.effect] = tie
                     log.info("%s: its %s trades off with the calibrated %s (correlation %+.2f)",
                              c.effect, c.coefficient, *tie)
         # only a properly fitted candidate is named; any other is the runner-up
         best = next(c for c in cands if c.full)
+        log.info("round %d: %s's score %.3f, its jackknife noise %.3f (1 sigma)", round_no, best.effect,
+                 best.score, lead_noise(problem, best.fit, current))
         if best.score < SCORE_THRESHOLD:
             break
         rivals = []
