@@ -223,8 +223,11 @@ def _try_candidate(effect: str) -> Candidate:
     # (``_fit_candidate``).
     coef = fx.coefficient_of(effect)
     phys = _candidate_phys(start, current, effect)
-    fit = problem.extend(phys, _barely_on(phys, current, coef), knobs, coef,
-                         iterations=CANDIDATE_STEPS, fresh=True)
+    low = _barely_on(phys, current, coef)
+    fits = [problem.extend(phys, at, knobs, coef, iterations=CANDIDATE_STEPS, fresh=True,
+                           with_uncertainty=True)
+            for at in ((current,) if low is current else (current, low))]
+    fit = min(fits, key=lambda f: f.evaluation.cost_fit)
     cand = Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
                                          fit.evaluation.rmse_test), fit)
     c0, c1 = current.evaluation.cost_fit, fit.evaluation.cost_fit
@@ -241,7 +244,12 @@ def _barely_on(phys: Phys, current: FitResult, coef: str | None) -> FitResult:
     point (road_conduction removed, seed 8: fit-part cost up by e^0.95 at the
     jump, the quick screen's steps did not recover) and is judged at that
     jump; barely on, the fit starts where the calibration stands and the
-    steps find how much of the effect the data want."""
+    steps find how much of the effect the data want.  Neither start is always
+    the better one (removed rim_to_gas, seed 8: from the full value the
+    screen explains e^1.05 of the fit part's cost, barely on e^0.23), so the
+    screen takes both and keeps the one with the lower fit-part cost (the
+    held-out part plays no part in the choice); the proper fit goes on from
+    there."""
     if coef is None or coef in current.knobs:
         return current
     space = fx.KnobSpace(phys, [coef])
@@ -269,16 +277,20 @@ def _fit_candidate(effect: str) -> Candidate:
     coef = fx.coefficient_of(effect)
     names = knobs + ([coef] if coef and coef not in knobs else [])
     phys = _candidate_phys(start, current, effect)
-    fit = problem.fit(phys, names, init=_barely_on(phys, current, coef).knobs, max_nfev=FULL_NFEV)
+    screened: dict[str, FitResult] = _WORK.get("screened", {})  # type: ignore[assignment]
+    init = screened[effect].knobs if effect in screened else current.knobs
+    fit = problem.fit(phys, names, init=init, max_nfev=FULL_NFEV)
     return Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
                                          fit.evaluation.rmse_test), fit, full=True)
 
 
 def _run_candidates(problem: Problem, start: Phys, current: FitResult, knobs: list[str],
-                    effects: list[str], workers: int, desc: str, full: bool = False) -> list[Candidate]:
-    """Each effect's screen (``full``: proper fit), in forked worker processes
-    with one model thread each when ``workers`` > 1."""
-    _WORK.update(problem=problem, start=start, current=current, knobs=knobs)
+                    effects: list[str], workers: int, desc: str, full: bool = False,
+                    screened: dict[str, FitResult] | None = None) -> list[Candidate]:
+    """Each effect's screen (``full``: proper fit, from its screen's values in
+    ``screened``), in forked worker processes with one model thread each when
+    ``workers`` > 1."""
+    _WORK.update(problem=problem, start=start, current=current, knobs=knobs, screened=screened or {})
     job = _fit_candidate if full else _try_candidate
     out: list[Candidate] = []
     bar = tqdm(total=len(effects), desc=desc, unit="effect", disable=None, leave=False)
@@ -337,7 +349,8 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2,
                                           f"round {round_no}"), key=lambda c: -c.screen_fit)
         top = [c.effect for c in screened[:FULL_FITS]]
         full = {c.effect: c for c in _run_candidates(problem, start, current, knobs, top, workers,
-                                                     f"round {round_no}, fits", full=True)}
+                                                     f"round {round_no}, fits", full=True,
+                                                     screened={c.effect: c.fit for c in screened})}
         cands = []
         for c in screened:
             chosen = full.get(c.effect, c)
@@ -354,7 +367,7 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2,
             for c in cands))
         if round_no == 1:
             for c in cands:
-                tie = trades_off_with(c, knobs, lead_noise(problem, c.fit, current)) if c.full else None
+                tie = trades_off_with(c, knobs, lead_noise(problem, c.fit, current))
                 if tie is not None:
                     result.indistinguishable[c.effect] = tie
                     log.info("%s: its %s trades off with the calibrated %s (correlation %+.2f)",
