@@ -36,18 +36,21 @@ CANDIDATE_STEPS = 3  # Gauss-Newton steps of a candidate's quick screen
 # calibrated values with the candidate on.  The calibration's own Jacobian,
 # which the screen once reused, is stale for a candidate that changes how the
 # other knobs act: road_conduction on the diagnose bench session screened
-# -2.28 with it and +0.36 with a fresh one.  The screen only ranks; the best
-# ``FULL_FITS`` are then fitted properly (trf from the calibrated values, a
-# fresh Jacobian every iteration, at most ``FULL_NFEV`` iterations) side by
-# side, and the decision is taken on those scores.
-FULL_FITS = 3
+# -2.28 with it and +0.36 with a fresh one.  Each candidate is screened from
+# two starts (``_barely_on``).  The screen only ranks; the chosen candidates
+# are then fitted properly (trf from the screen's values, a fresh Jacobian
+# every iteration, at most ``FULL_NFEV`` iterations) side by side, and the
+# decision is taken on those scores.
+FULL_FITS = 2
 FULL_NFEV = 8
-# The screen ranks by how much of the fit part's residual a candidate's steps
-# explain (ln of the fit-part cost before / after), what its Gauss-Newton
-# steps minimise: the held-out score of an unconverged three-step fit is an
-# extrapolation (the held-out part runs blanking levels the fit part does
-# not) and ranked rim_to_gas removed (seed 8) out of the proper fits.  The
-# held-out score of the proper fits still decides.
+# The proper fits go to the best ``FULL_FITS`` by each of two rankings of the
+# screen, as a candidate's evidence can lie in either part of the session:
+# how much of the fit part's residual its steps explain (ln of the fit-part
+# cost before / after, what the steps minimise: removed rim_to_gas, seed 8,
+# ranked first there and out of the best 3 by held-out score), and its
+# held-out score (removed blanking_cooling, seed 8: the fit part's levels
+# barely show it, e^0.008, the open duct of the held-out part does, +1.07).
+# The held-out score of the proper fits decides.
 #
 # Identifiability.  Two candidates are told apart only when the lead of the
 # best over the next is larger than its noise: the delete-one-block jackknife
@@ -345,9 +348,10 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2,
         off = [e for e, on in current.phys.effects().items() if not on and e not in fx.NOT_SEARCHED]
         if not off:
             break
-        screened = sorted(_run_candidates(problem, start, current, knobs, off, workers,
-                                          f"round {round_no}"), key=lambda c: -c.screen_fit)
-        top = [c.effect for c in screened[:FULL_FITS]]
+        screened = _run_candidates(problem, start, current, knobs, off, workers, f"round {round_no}")
+        top = list(dict.fromkeys(
+            [c.effect for c in sorted(screened, key=lambda c: -c.screen_fit)[:FULL_FITS]]
+            + [c.effect for c in sorted(screened, key=lambda c: -c.score)[:FULL_FITS]]))
         full = {c.effect: c for c in _run_candidates(problem, start, current, knobs, top, workers,
                                                      f"round {round_no}, fits", full=True,
                                                      screened={c.effect: c.fit for c in screened})}
