@@ -24,9 +24,14 @@ Method (what the numbers in the report mean)
    its coefficient (``effects.EFFECT_COEFFICIENT``) and fitted together with
    every knob by a few Gauss-Newton steps from one Jacobian taken afresh at
    the calibrated values with the candidate on (``Problem.extend(fresh=True)``),
-   on the fit part.  That screen only ranks: the best ``search.FULL_FITS`` (3) are then fitted properly
-   (trf from the calibrated values, a fresh Jacobian each iteration, at most
-   ``search.FULL_NFEV`` iterations), and steps 5-6 use those scores.
+   on the fit part, from two starts (the coefficient at the parameter set's
+   value, and at its lower bound: the effect barely on, where the
+   calibration without it stands); the start with the lower fit-part cost is
+   kept.  That screen only ranks: the best ``search.FULL_FITS`` (2) by the
+   fit-part cost it explains and the best 2 by held-out score are then
+   fitted properly (trf from the screen's values, a fresh Jacobian each
+   iteration, at most ``search.FULL_NFEV`` iterations), and steps 5-6 use
+   those scores.
    Candidates run in parallel in forked worker processes (the fit's Python
    side holds the GIL); the base calibration's Jacobian columns run on
    threads (the core releases it; ``wheeltherm.parallel``).
@@ -35,17 +40,21 @@ Method (what the numbers in the report mean)
    sum_q ln(E_q before / E_q after).  Each quantity counts once whatever its
    error level, and a candidate that helps one quantity by hurting another
    gains nothing.
-6. Selection.  The best candidate is named when its score is at least
-   ``SCORE_THRESHOLD`` (0.3: e.g. a 26 % lower RMSE in one quantity, the
-   others unchanged) and exceeds the runner-up by ``SCORE_MARGIN`` (0.25).
-   Only a properly fitted candidate is named; its proper fit, with every
-   knob's uncertainty, is the new calibration, and the search repeats until
-   no candidate qualifies.  Measured on 20-minute
-   sessions of the independent truth (tools/truth): what is not missing
-   scores up to 0.2, a missing effect 0.37 (exhaust_heating hidden, with the
-   app in the host reference and a_y held within 3 g) to 0.76
-   (brake_radiation removed).  The threshold sits between; it rests on a
-   handful of sessions of one seed.
+6. Selection.  The best properly fitted candidate is named when its score
+   is at least ``SCORE_THRESHOLD`` (0.3: e.g. a 26 % lower RMSE in one
+   quantity, the others unchanged) and exceeds the runner-up by
+   ``SCORE_MARGIN`` (0.25).  Identifiability: when another properly fitted
+   candidate above the threshold is within ``SCORE_MARGIN`` or within
+   ``search.NOISE_SIGMAS`` (2) of the lead's noise (the delete-one-block
+   jackknife of the score difference over 8 held-out time blocks), the round
+   is ambiguous: the report and the JSON (``"ambiguous"``) name the
+   candidates side by side and none is switched on.  A candidate whose
+   coefficient trades off with a calibrated knob (|correlation| >= 0.95)
+   while its score is within 2 sigma of nothing is reported as
+   indistinguishable from that knob (``"indistinguishable"``: e.g.
+   brake_conduction against hub_conduction's ``brake.hub_scale``).  The
+   named candidate's proper fit, with every knob's uncertainty, is the new
+   calibration, and the search repeats until no candidate qualifies.
 7. Localisation.  Residuals (prediction minus measurement) of the calibrated
    start and of the final model by driving phase (``metrics.phases``), speed
    band, axle and corner, and per minute; tables and PNGs in the report.
