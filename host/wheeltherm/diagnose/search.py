@@ -22,12 +22,14 @@ from ..params import Phys
 log = logging.getLogger(__name__)
 
 # Measured with the proper fits on 20-minute sessions of the independent truth
-# (seeds 3 and 8, tools/bench_fidelity.py --blind): what is not missing scores
-# up to 0.26 on the controls (contact_patch, seed 8) but 0.51 (contact_patch,
-# named) with sidewall_heating hidden, a missing effect that reaches the
-# proper fits 0.96 (blanking_cooling removed) to 2.96 (friction_power
-# removed); the threshold sits between, the margin below the smallest real
-# lead.
+# (seeds 3 and 8, tools/bench_fidelity.py --blind, two-start screen and both
+# rankings): what is not missing scores up to 0.26 on the controls
+# (contact_patch, seed 8; 0.07 on seed 3) but 0.44-0.50 (contact_patch) and
+# 0.65-0.69 (exhaust_heating) with sidewall_heating hidden, where the two are
+# within noise of each other and the round is ambiguous; a missing effect
+# that is named scores 1.0 (blanking_cooling removed) to 7.4
+# (strain_energy_loss removed), exhaust_heating hidden 0.60 / 1.06.  The
+# threshold sits between, the margin below the smallest real lead.
 SCORE_THRESHOLD = 0.3
 SCORE_MARGIN = 0.25
 BASE_NFEV = 40
