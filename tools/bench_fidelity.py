@@ -219,6 +219,10 @@ def blind(seeds: list[int], names: list[str] | None, duration: float, jobs: int,
             "blind_named_right": f"{right}/{len(named)}",
             "blind_named_right_frac": round(right / len(named), 3),
             "blind_named_right_met": right / len(named) >= 0.9,
+            # without the removed-path cases (two effects at once): one effect per case
+            "blind_named_right_single": "{}/{}".format(
+                sum(bool(r["right"]) for r in named if "+" not in str(r["effect"])),
+                sum("+" not in str(r["effect"]) for r in named)),
             "blind_ambiguous": f"{ambiguous}/{len(named)}",
             "blind_wrong": f"{len(named) - right - ambiguous}/{len(named)}",
             "blind_controls_clean": f"{sum(not r['named'] for r in controls)}/{len(controls)}",
