@@ -115,8 +115,9 @@ def test_control_names_nothing_and_says_what_it_cannot_explain(base: Session) ->
     "known defect, measured 2026-12-15: with rim_to_gas absent from model and truth the calibrated "
     "model leaves the rear tyres short of heat (held-out pTyre 36 mbar) and exhaust_heating stands "
     "in for it (score 2.4); the same with brake_radiation (2.1). Still missed with the search's proper "
-    "fits of the best 3 (same day, later); exhaust_heating stands in for strain_energy_loss removed "
-    "too (blind bench, seeds 3 and 8). strict: passing again is reported"))
+    "fits of the best 3 (same day, later), and with the two-start screen and both rankings (19:55: "
+    "exhaust_heating 4.66, contact_patch 0.23 next), though strain_energy_loss removed is no longer "
+    "stood in for (named, 6.3 / 7.4 on the blind bench). strict: passing again is reported"))
 def test_effect_absent_from_model_and_truth_names_nothing(tmp_path: Path) -> None:
     """The truth lacks rim_to_gas as well: a tool that names what --without
     removed fails here.  Input as a recorded BLF log of the car's bus."""
@@ -151,9 +152,10 @@ def test_hidden_effect_is_named_without_being_passed(hidden_run) -> None:
 
 @pytest.mark.xfail(strict=True, reason=(
     "known defect, measured 2026-12-15: since the named candidate's coefficient comes from the "
-    "proper fit (trf, <= 8 iterations) h A is 11.53 W/K, 2.51 x the truth's 4.6: exhaust_heating "
-    "takes up tyre heat the calibrated model lacks (it stands in for strain_energy_loss removed "
-    "too); with the quick fit it was inside the factor 2.5"))
+    "proper fit (trf, <= 8 iterations) h A is 11.53 W/K, 2.51 x the truth's 4.6 (12.24 W/K, 2.66 x, "
+    "with the two-start screen the proper fit goes on from, 19:55): exhaust_heating takes up tyre "
+    "heat the calibrated model lacks (it stands in for rim_to_gas absent from model and truth); "
+    "with the quick fit it was inside the factor 2.5"))
 def test_hidden_effect_coefficient_near_the_truths(hidden_run) -> None:
     # fitted coefficient against the truth's: the truth's jet (95 W/m2K on a
     # 0.9 rad sector of the tread and sidewall, about 4.6 W/K at full throttle,
