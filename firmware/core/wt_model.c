@@ -70,6 +70,7 @@ typedef struct {
     wt_x_t g_rim_air, g_rim_gas, g_liner_gas, g_surf_air, g_side_air;
     int32_t conv_iv;        /* k_conv table: air-speed segment and fraction */
     wt_x_t conv_fv;
+    wt_x_t g_rim_well;      /* well_air: the rim's outside area in the well air (taken from g_rim_air) */
 } tick_common_t;
 
 /* Conductance growing linearly with air speed: g0 + g_per_v * v (below
@@ -112,6 +113,11 @@ static void tick_common(const wt_model_t *m, tick_common_t *tc)
     tc->g_surf_air = g_speed(p->g_surf_air0[0], p->g_surf_air_per_v[0], v_air_ms);
     tc->g_side_air = g_speed(p->g_side_air0[0], p->g_side_air_per_v[0], v_air_ms);
     tc->conv_iv = table_index(wt_mul(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &tc->conv_fv);
+    tc->g_rim_well = WT_X_INT(0);
+    if (wt_params_has(p, WT_EFFECT(WELL_AIR))) {                                 /* W1 */
+        tc->g_rim_well = wt_mul_fit(tc->g_rim_air, p->rim_well_frac[0]);
+        tc->g_rim_air = wt_sub_fit(tc->g_rim_air, tc->g_rim_well);
+    }
 }
 
 /* k_conv(v_air, blanking) * A_disc by bilinear interpolation ([B] eq 7):
@@ -202,6 +208,20 @@ static wt_w_t sel_force_w(const wt_params_t *p, const wt_corner_loads_t *ld, wt_
     const wt_x_t mu_y = wt_clamp(wt_div_whole(ld->fy_n, fz_n), WT_X_INT(-2), WT_X_INT(2));
     const wt_x_t mu2 = wt_add(wt_mul(mu_x, mu_x), wt_mul(mu_y, mu_y));
     return wt_w_scale(wt_w_ratio(wt_power(ld->fz_n, wt_abs(v_x)), p->sel_mu2_coeff[0]), mu2);
+}
+
+/* MODEL.md T4 ([T] multi-rib patch, "FP gradient ... camber thrust"): the
+ * load moved to the inboard rib, u/3 of the whole (the outboard rib loses as
+ * much): static camber (compiled) and the lateral force, which loads every
+ * tyre's shoulder on the outside of the turn -- the outboard one of the
+ * outer (right, a_y > 0) wheels, the inboard one of the inner. */
+#define RIB_SHIFT_MAX WT_X_RATIO(8, 30)   /* |u| <= 0.8 (wt_params.c RIB_U_MAX) */
+static wt_x_t rib_shift(const wt_params_t *p, int c, const tick_common_t *tc)
+{
+    const wt_x_t lat = wt_mul(p->rib_shift_per_ay_g[0], tc->ay_over_g);
+    const wt_x_t u = CORNER_IS_RIGHT(c) ? wt_sub(p->rib_shift_static[CORNER_AXLE(c)], lat)
+                                        : wt_add(p->rib_shift_static[CORNER_AXLE(c)], lat);
+    return wt_clamp(u, wt_sub(WT_X_INT(0), RIB_SHIFT_MAX), RIB_SHIFT_MAX);
 }
 
 /* Fz, Fx, Fy, sliding speeds and heat sources of one corner. */
@@ -296,7 +316,25 @@ static wt_w_t disc_convection(const wt_params_t *restrict p, int a, wt_x_t g_con
     return wt_w_add_fit(q_face, q_core);
 }
 
-/* Disc, hub and rim ([B] eqs 5-9 and MODEL.md D1-D5). */
+/* MODEL.md W1, the wheel well's air: the disc's convective loss -q_conv
+ * heats it, the air through the well carries it away, c_p mdot (T_air -
+ * T_well) with mdot = mdot_0 + rho v (A_well + A_duct phi(b)) (compiled per
+ * blanking row, interpolated along blanking as k_conv is), and the rim's
+ * share of outside area in the well exchanges with it (the hub too, with
+ * hub_conduction: brake_flows). */
+static void well_air_flows(const wt_params_t *restrict p, int a, const tick_common_t *tc, wt_x_t blanking,
+                           wt_x_t t_air_k, wt_w_t q_conv, corner_flows_t *restrict f)
+{
+    wt_x_t fb;
+    const int32_t ib = table_index(wt_mul_fit(blanking, WT_X_RATIO(100, WT_KCONV_DB_PCT)), WT_KCONV_NB, &fb);
+    const wt_x_t *per_v = &p->g_well_out_per_v[a * WT_KCONV_NB];
+    const wt_x_t g_out = g_speed(p->g_well_out0[a], lerp(per_v[ib], per_v[ib + 1], fb), tc->v_air_ms);
+    source(f, WT_NODE_WELL_AIR, -q_conv);
+    source(f, WT_NODE_WELL_AIR, wt_flux(g_out, t_air_k, temp(f, WT_NODE_WELL_AIR)));
+    flow(f, WT_NODE_WELL_AIR, WT_NODE_RIM, wt_flux(tc->g_rim_well, temp(f, WT_NODE_WELL_AIR), temp(f, WT_NODE_RIM)));
+}
+
+/* Disc, hub and rim ([B] eqs 5-9 and MODEL.md D1-D5, W1). */
 static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *tc,
                         wt_kconv_cache_t *kc, corner_flows_t *restrict f)
 {
@@ -306,6 +344,9 @@ static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inp
     const wt_w_t q_conv = disc_convection(p, a, g_conv_disc(p, a, tc, blanking, kc), in->t_air_k, f); /* eq 7 */
     if (wt_params_has(p, WT_EFFECT(DUCT_AIR_HEATING)) && q_conv < 0) {               /* D4 */
         source(f, WT_NODE_RIM, wt_w_scale_fit(q_conv, wt_sub_fit(WT_X_INT(0), p->duct_to_rim[a])));
+    }
+    if (wt_params_has(p, WT_EFFECT(WELL_AIR))) {                                 /* W1 */
+        well_air_flows(p, a, tc, blanking, in->t_air_k, q_conv, f);
     }
     if (wt_params_has(p, WT_EFFECT(BRAKE_RADIATION))) {                          /* eq 8 */
         flow(f, WT_NODE_RIM, face, wt_radiation_fit(p->rad_disc_rim[a], temp(f, WT_NODE_RIM), temp(f, face)));
@@ -318,7 +359,12 @@ static void brake_flows(const wt_params_t *restrict p, int c, const wt_model_inp
     }
     if (wt_params_has(p, WT_EFFECT(HUB_CONDUCTION))) {                           /* D3 */
         flow(f, WT_NODE_DISC, WT_NODE_HUB, wt_flux(p->g_disc_hub[a], temp(f, WT_NODE_DISC), temp(f, WT_NODE_HUB)));
-        source(f, WT_NODE_HUB, wt_flux(p->g_hub_air[a], in->t_air_k, temp(f, WT_NODE_HUB)));
+        if (wt_params_has(p, WT_EFFECT(WELL_AIR))) {                             /* W1: the hub sits in the well */
+            flow(f, WT_NODE_WELL_AIR, WT_NODE_HUB,
+                 wt_flux(p->g_hub_air[a], temp(f, WT_NODE_WELL_AIR), temp(f, WT_NODE_HUB)));
+        } else {
+            source(f, WT_NODE_HUB, wt_flux(p->g_hub_air[a], in->t_air_k, temp(f, WT_NODE_HUB)));
+        }
         flow(f, WT_NODE_HUB, WT_NODE_RIM, wt_flux(p->g_hub_rim[a], temp(f, WT_NODE_HUB), temp(f, WT_NODE_RIM)));
     }
     source(f, WT_NODE_RIM, wt_flux(tc->g_rim_air, in->t_air_k, temp(f, WT_NODE_RIM)));
@@ -335,20 +381,71 @@ static wt_x_t disc_at_sensor(const wt_params_t *p, int a, wt_x_t t_core_k, wt_x_
     return lerp(t_surf_k, t_core_k, p->sensor_core_weight[a]);
 }
 
+/* MODEL.md P2: the pads ([B] eqs 3-5 for a node of their own): contact
+ * conduction with the rubbing face while pressed, cooling through their
+ * edges, pistons and caliper, and the friction heat the disc does not take,
+ * (1 - eta) Q_f = Q_disc (1 - eta) / eta (eqs 3, 4, 6): the pads' one load
+ * source, added last as load_sources adds the others. */
+static void pad_flows(const wt_params_t *restrict p, int a, const wt_model_inputs_t *in,
+                      wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
+{
+    if (in->p_brake_bar[a] > BRAKING_BAR) {
+        const int face = disc_face(p);
+        flow(f, face, WT_NODE_PAD, wt_flux(p->g_pad_face[a], temp(f, face), temp(f, WT_NODE_PAD)));
+    }
+    source(f, WT_NODE_PAD, wt_flux(p->g_pad_air[a], in->t_air_k, temp(f, WT_NODE_PAD)));
+    ld->q_pad_w = wt_w_scale_fit(ld->q_brake_w, p->pad_per_disc[a]);
+    load_source(f, WT_NODE_PAD, ld->q_pad_w);
+}
+
+/* MODEL.md T4: the tread surface as three ribs of a third of its width and
+ * mass ([T] eqs 15-20): each rib its third of the outside air, of the
+ * exhaust jet and of the conduction to the one bulk node (eq 5, whose
+ * T_surf,avg it is), road conduction by its load share ("the cooling terms
+ * due to tire-road interaction", per rib), and Fourier conduction to its
+ * neighbours (eq 17's lateral term).  Out of line: the default set, without
+ * it, keeps tyre_flows small enough to inline. */
+static __attribute__((noinline)) void rib_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in,
+                                                const tick_common_t *tc, const wt_corner_loads_t *restrict ld,
+                                                corner_flows_t *restrict f)
+{
+    static const int rib[3] = { WT_NODE_SURF_IN, WT_NODE_SURF, WT_NODE_SURF_OUT };
+    const wt_x_t third = WT_X_RATIO(1, 3);
+    const wt_x_t g_air = wt_mul_fit(tc->g_surf_air, third);
+    const wt_x_t g_road = wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION)) ? wt_mul_fit(p->g_road[0], ld->patch_factor) : 0;
+    const wt_x_t road_share[3] = { wt_add_fit(third, ld->rib_shift), third, wt_sub_fit(third, ld->rib_shift) };
+    const wt_x_t g_exh = wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))
+        ? wt_mul_fit(wt_mul_fit(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac), third) : 0;
+    for (int r = 0; r < 3; r++) {
+        const int n = rib[r];
+        const wt_x_t t_n = temp(f, n);
+        source(f, n, wt_flux(g_air, in->t_air_k, t_n));
+        source(f, n, wt_flux(wt_mul_fit(g_road, road_share[r]), in->t_track_k, t_n));
+        source(f, n, wt_flux(g_exh, p->t_exh_k[0], t_n));                          /* eq 13 */
+        flow(f, WT_NODE_BULK, n, wt_flux(p->g_bulk_surf_rib[0], temp(f, WT_NODE_BULK), t_n)); /* eq 5 */
+    }
+    flow(f, WT_NODE_SURF_IN, WT_NODE_SURF, wt_flux(p->g_rib_lat[0], temp(f, WT_NODE_SURF_IN), temp(f, WT_NODE_SURF)));
+    flow(f, WT_NODE_SURF, WT_NODE_SURF_OUT, wt_flux(p->g_rib_lat[0], temp(f, WT_NODE_SURF), temp(f, WT_NODE_SURF_OUT)));
+}
+
 /* Mono-node tyre: surface, bulk, liner, gas ([T] eqs 5-8), sidewalls
  * ([T] eqs 9-12), exhaust ([T] eq 13), TPMS sensor lag. */
 static void tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in, const tick_common_t *tc,
                        const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
-    source(f, WT_NODE_SURF, wt_flux(tc->g_surf_air, in->t_air_k, temp(f, WT_NODE_SURF)));
-    if (wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION))) {
-        source(f, WT_NODE_SURF, wt_flux(wt_mul_fit(p->g_road[0], ld->patch_factor), in->t_track_k, temp(f, WT_NODE_SURF)));
+    if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) {                               /* T4 */
+        rib_flows(p, c, in, tc, ld, f);
+    } else {
+        source(f, WT_NODE_SURF, wt_flux(tc->g_surf_air, in->t_air_k, temp(f, WT_NODE_SURF)));
+        if (wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION))) {
+            source(f, WT_NODE_SURF, wt_flux(wt_mul_fit(p->g_road[0], ld->patch_factor), in->t_track_k, temp(f, WT_NODE_SURF)));
+        }
+        if (wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))) {                          /* eq 13 */
+            const wt_x_t g_exh = wt_mul_fit(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac);
+            source(f, WT_NODE_SURF, wt_flux(g_exh, p->t_exh_k[0], temp(f, WT_NODE_SURF)));
+        }
+        flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(p->g_bulk_surf[0], temp(f, WT_NODE_BULK), temp(f, WT_NODE_SURF))); /* eq 7 */
     }
-    if (wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))) {                          /* eq 13 */
-        const wt_x_t g_exh = wt_mul_fit(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac);
-        source(f, WT_NODE_SURF, wt_flux(g_exh, p->t_exh_k[0], temp(f, WT_NODE_SURF)));
-    }
-    flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(p->g_bulk_surf[0], temp(f, WT_NODE_BULK), temp(f, WT_NODE_SURF))); /* eq 7 */
     flow(f, WT_NODE_LINER, WT_NODE_BULK, wt_flux(p->g_liner_bulk[0], temp(f, WT_NODE_LINER), temp(f, WT_NODE_BULK))); /* eqs 7, 8 */
     flow(f, WT_NODE_GAS, WT_NODE_LINER, wt_flux(tc->g_liner_gas, temp(f, WT_NODE_GAS), temp(f, WT_NODE_LINER))); /* eq 8 */
 
@@ -371,7 +468,16 @@ static void load_sources(const wt_params_t *restrict p, const tick_common_t *tc,
                          const wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
     load_source(f, disc_face(p), ld->q_brake_w);
-    load_source(f, WT_NODE_SURF, ld->q_fp_w);
+    if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) {                               /* T4 */
+        /* FP by rib load: (1 + u, 1, 1 - u) / 3 */
+        const wt_w_t fp_third = wt_w_scale_fit(ld->q_fp_w, WT_X_RATIO(1, 3));
+        const wt_w_t fp_shift = wt_w_scale_fit(ld->q_fp_w, ld->rib_shift);
+        load_source(f, WT_NODE_SURF_IN, wt_w_add_fit(fp_third, fp_shift));
+        load_source(f, WT_NODE_SURF, fp_third);
+        load_source(f, WT_NODE_SURF_OUT, wt_sub_fit(fp_third, fp_shift));
+    } else {
+        load_source(f, WT_NODE_SURF, ld->q_fp_w);
+    }
     load_source(f, WT_NODE_BULK, wt_w_scale_fit(ld->q_sel_w, tc->sel_to_bulk));
     load_source(f, WT_NODE_LINER, wt_w_scale_fit(ld->q_sel_w, p->sel_to_liner[0]));
     if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) {
@@ -420,10 +526,12 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
     const wt_params_t *p = m->params;
     wt_corner_state_t *s = &m->corner[c];
     corner_flows_t f;
+#pragma GCC unroll 16
     for (int n = 0; n < WT_NODES; n++) { f.q[n] = 0; }
     f.state = s->t_node;
     estimate_loads(m, c, in, tc, v_wheel[c], gauge_pressure_kpa(p, s), &s->loads);
     brake_flows(p, c, in, tc, &s->kconv, &f);
+    if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) { s->loads.rib_shift = rib_shift(p, c, tc); }  /* T4 */
     tyre_flows(p, c, in, tc, &s->loads, &f);
     if (wt_params_has(p, WT_EFFECT(DISC_SENSOR))) {                                /* D5 */
         const int a = CORNER_AXLE(c);
@@ -431,6 +539,7 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
         source(&f, WT_NODE_DISC_SENSOR, wt_flux(p->g_disc_sensor[0], seen, temp(&f, WT_NODE_DISC_SENSOR)));
     }
     load_sources(p, tc, &s->loads, &f);
+    if (wt_params_has(p, WT_EFFECT(PAD_NODE))) { pad_flows(p, CORNER_AXLE(c), in, &s->loads, &f); }  /* P2 */
     integrate_corner(s->t_node, f.q, m->gain[CORNER_AXLE(c)]);
 }
 
@@ -444,6 +553,10 @@ static int node_used(const wt_params_t *p, int n)
     case WT_NODE_SIDE_SURF:
     case WT_NODE_SIDE_BULK:   return wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING));
     case WT_NODE_TPMS:        return wt_params_has(p, WT_EFFECT(TPMS_LAG));
+    case WT_NODE_PAD:         return wt_params_has(p, WT_EFFECT(PAD_NODE));
+    case WT_NODE_SURF_IN:
+    case WT_NODE_SURF_OUT:    return wt_params_has(p, WT_EFFECT(TREAD_RIBS));
+    case WT_NODE_WELL_AIR:    return wt_params_has(p, WT_EFFECT(WELL_AIR));
     default:                  return 1;
     }
 }
@@ -469,10 +582,15 @@ void wt_model_init(wt_model_t *m, const wt_params_t *params)
         g[WT_NODE_GAS] = params->gain_gas[0];
         g[WT_NODE_LINER] = params->gain_liner[0];
         g[WT_NODE_BULK] = params->gain_bulk[0];
-        g[WT_NODE_SURF] = params->gain_surf[0];
+        g[WT_NODE_SURF] = wt_params_has(params, WT_EFFECT(TREAD_RIBS)) ? params->gain_surf_rib[0]
+                                                                       : params->gain_surf[0];
+        g[WT_NODE_PAD] = params->gain_pad[a];
+        g[WT_NODE_SURF_IN] = params->gain_surf_rib[0];
+        g[WT_NODE_SURF_OUT] = params->gain_surf_rib[0];
         g[WT_NODE_SIDE_SURF] = params->gain_side_surf[0];
         g[WT_NODE_SIDE_BULK] = params->gain_side_bulk[0];
         g[WT_NODE_TPMS] = params->gain_tpms[0];
+        g[WT_NODE_WELL_AIR] = params->gain_well[a];
         for (int n = 0; n < WT_NODES; n++) {
             if (!node_used(params, n)) { g[n] = 0; }
         }
@@ -488,6 +606,8 @@ void wt_model_start_corner(wt_model_t *m, int corner, wt_x_t t_gas_k, wt_x_t p_g
     s->t_node[WT_NODE_DISC_SURF] = wt_tk_from_x(t_air_k);
     s->t_node[WT_NODE_DISC_SENSOR] = wt_tk_from_x(t_air_k);
     s->t_node[WT_NODE_HUB] = wt_tk_from_x(t_air_k);
+    s->t_node[WT_NODE_PAD] = wt_tk_from_x(t_air_k);
+    s->t_node[WT_NODE_WELL_AIR] = wt_tk_from_x(t_air_k);
     const wt_x_t p_abs0 = wt_add(p_gauge_kpa, m->params->p_atm_kpa[0]);
     s->p_abs_per_k = wt_ratio_div(wt_add(p_abs0, cavity_growth_kpa(m->params, p_abs0)), t_gas_k);
     memset(&s->loads, 0, sizeof s->loads);
@@ -521,6 +641,14 @@ void wt_model_output(const wt_model_t *m, int corner, wt_corner_out_t *out)
     out->t_rim_k = wt_tk_to_x_fit(s->t_node[WT_NODE_RIM]);
     out->t_bulk_k = wt_tk_to_x_fit(s->t_node[WT_NODE_BULK]);
     out->t_surf_k = wt_tk_to_x_fit(s->t_node[WT_NODE_SURF]);
+    if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) {                               /* T4: equal masses */
+        /* the mean as the centre plus a third of the shoulders' deviations:
+         * the rounding of 1/3 then scales the deviations, not the whole temperature */
+        const wt_x_t centre = out->t_surf_k;
+        const wt_x_t dev = wt_add(wt_sub(wt_tk_to_x_fit(s->t_node[WT_NODE_SURF_IN]), centre),
+                                  wt_sub(wt_tk_to_x_fit(s->t_node[WT_NODE_SURF_OUT]), centre));
+        out->t_surf_k = wt_add(centre, wt_mul(dev, WT_X_RATIO(1, 3)));
+    }
 }
 
 #ifdef WT_REFERENCE_DOUBLE

@@ -9,10 +9,11 @@
  *       balance, convection, radiation, conduction), paper 000 eq 4 (radiation
  *       geometry factor);
  *   [T] paper 002 eqs 4-13 (mono-node layers, sidewalls, exhaust);
- *   [M] docs/MODEL.md D1-D5, P1, T1 (the disc's rubbing layer and core as
+ *   [M] docs/MODEL.md D1-D5, P1, T1, W1 (the disc's rubbing layer and core as
  *       [T] eq 4's half-layers in series, sensor depth and lag, radiation to
  *       the surroundings as [B] eq 8 with a black body, hub node, duct air,
- *       pad friction with temperature, the linearised contact patch);
+ *       pad friction with temperature, the linearised contact patch, the
+ *       wheel well's air);
  *   load transfer and downforce from the rigid-body balance of paper 000's
  *   load estimator (Fig. 3); the ideal gas law for the inflation gas.
  * Only the TOML is read for the inputs: a key the expectation needs and the
@@ -121,7 +122,7 @@ static const char *const effect_keys[] = {
     "brake_radiation", "brake_conduction", "blanking_cooling", "rim_to_gas", "friction_power",
     "strain_energy_loss", "road_conduction", "exhaust_heating", "sidewall_heating", "tpms_lag",
     "disc_surface", "disc_sensor", "disc_ambient_radiation", "hub_conduction", "duct_air_heating",
-    "contact_patch", "pad_mu_temperature", "sel_force",
+    "contact_patch", "pad_mu_temperature", "sel_force", "pad_node", "tread_ribs", "well_air",
 };
 
 /* The bit mask a file's [effects] section asks for (every effect must be listed). */
@@ -374,6 +375,41 @@ static void test_default_effects(void **state)
     assert_true(wt_params_has(&q, WT_EFFECT(DISC_SURFACE)) && wt_params_has(&q, WT_EFFECT(HUB_CONDUCTION)));
     assert_false(wt_params_has(&q, WT_EFFECT(DUCT_AIR_HEATING)) || wt_params_has(&q, WT_EFFECT(CONTACT_PATCH))
                  || wt_params_has(&q, WT_EFFECT(PAD_MU_TEMPERATURE)));
+    /* P2 on (it paid on held-out data), T4 off (it moves no CAN output) */
+    assert_true(wt_params_has(&q, WT_EFFECT(PAD_NODE)));
+    assert_false(wt_params_has(&q, WT_EFFECT(TREAD_RIBS)));
+}
+
+/* MODEL.md P2 and T4: the pad node and the tread ribs' compiled fields. */
+static void test_pad_and_ribs(void **state)
+{
+    (void)state;
+    for (int a = 0; a < 2; a++) {
+        const double xi_d = sqrt(TB(a, "disc_k_w_mk") * TB(a, "disc_density_kg_m3") * TB(a, "disc_cp_j_kgk"));
+        const double xi_p = sqrt(TB(a, "pad_k_w_mk") * TB(a, "pad_density_kg_m3") * TB(a, "pad_cp_j_kgk"));
+        const double s_d = TB(a, "disc_rub_area_cm2") * 1e-4, s_p = TB(a, "pad_area_cm2") * 1e-4;
+        const double eta = xi_d * s_d / (xi_d * s_d + xi_p * s_p);
+        const double t_p = TB(a, "pad_thickness_mm") / 1000.0;
+        close_rel("pad_per_disc", P.pad_per_disc[a], (1.0 - eta) / eta);
+        close_rel("gain_pad", P.gain_pad[a], 0.01 / (TB(a, "pad_density_kg_m3") * TB(a, "pad_cp_j_kgk") * s_p * t_p
+                                                     + TB(a, "pad_backing_kg") * 470.0));
+        close_rel("g_pad_face", P.g_pad_face[a], TB(a, "pad_k_w_mk") * s_p / (t_p / 2.0));
+        close_rel("g_pad_air", P.g_pad_air[a], TB(a, "pad_air_w_k"));
+    }
+    assert_true(fabs(P.g_pad_face[0] - P.g_pad_face[1]) > 0.1);
+    const double r = T("vehicle.tyre_radius_m"), w = T("tyre.width_m");
+    const double t_s = T("tyre.surf_thickness_m"), t_b = T("tyre.tread_thickness_m"), k_t = T("tyre.tread_k_w_mk");
+    const double a_tread = w * 2.0 * PI_D * r;
+    close_rel("gain_surf_rib", P.gain_surf_rib[0],
+              0.01 / (T("tyre.tread_density_kg_m3") * T("tyre.tread_cp_j_kgk") * a_tread * t_s / 3.0));
+    close_rel("g_bulk_surf_rib", P.g_bulk_surf_rib[0], 2.0 * k_t * a_tread / (t_b + t_s) / 3.0);
+    close_rel("g_rib_lat", P.g_rib_lat[0], k_t * 2.0 * PI_D * r * t_s / (w / 3.0));
+    /* negative camber moves load to the inboard rib: u = -k_gamma gamma, compiled as u / 3 */
+    close_rel("rib_shift_static front", P.rib_shift_static[0],
+              -T("tyre.rib_shift_per_rad") * T("vehicle.camber_front_deg") * PI_D / 180.0 / 3.0);
+    close_rel("rib_shift_static rear", P.rib_shift_static[1],
+              -T("tyre.rib_shift_per_rad") * T("vehicle.camber_rear_deg") * PI_D / 180.0 / 3.0);
+    close_rel("rib_shift_per_ay_g", P.rib_shift_per_ay_g[0], T("tyre.rib_shift_per_g") / 3.0);
 }
 
 /* [T] eqs 4-8: unrolled layers of area w * 2 pi r; two half-layers in series
@@ -551,6 +587,28 @@ static void test_contact_patch(void **state)
               T("tyre.patch_pressure_exp") / (T("tyre.cold_pressure_bar") * 100.0));
 }
 
+/* [M] W1: the well's air, C_w = well_air_j_k; the air through it c_p mdot =
+ * c_p mdot_0 + c_p rho v (A_well + A_duct phi(b)) per blanking row 0, 25, ...
+ * 100 %, rho at 20 degC and the file's ambient pressure, phi(b) = (1-b)
+ * sqrt(1+r^2)/sqrt(1+(1-b)^2 r^2) with the axle's duct/vane ratio r (D6). */
+static void test_well_air(void **state)
+{
+    (void)state;
+    const double cp = 1006.0, rho = T("env.p_atm_kpa") * 1000.0 / (R_AIR * 293.15);
+    for (int a = 0; a < 2; a++) {
+        close_rel("gain_well", P.gain_well[a], DT / TB(a, "well_air_j_k"));
+        close_rel("g_well_out0", P.g_well_out0[a], cp * TB(a, "well_floor_kg_s"));
+        const double r = TB(a, "duct_vane_area_ratio");
+        for (int i = 0; i < WT_KCONV_NB; i++) {
+            const double open = 1.0 - 0.25 * i;
+            const double phi = open * sqrt(1.0 + r * r) / sqrt(1.0 + open * open * r * r);
+            close_rel("g_well_out_per_v", P.g_well_out_per_v[a * WT_KCONV_NB + i],
+                      cp * rho * (TB(a, "well_flow_area_m2") + TB(a, "duct_area_m2") * phi));
+        }
+    }
+    close_rel("rim_well_frac", P.rim_well_frac[0], T("rim.well_area_frac"));
+}
+
 /* Every compiled field is checked above (the count guards a new field). */
 static void test_every_field_named(void **state)
 {
@@ -560,7 +618,7 @@ static void test_every_field_named(void **state)
     int kind, count;
     size_t off;
     while (wt_param_info(n, &name, &kind, &count, &off) == 0) { n++; }
-    assert_int_equal(n, 75);  /* a new compiled field needs a hand check here */
+    assert_int_equal(n, 88);  /* a new compiled field needs a hand check here */
 }
 
 int main(void)
@@ -582,7 +640,9 @@ int main(void)
         cmocka_unit_test(test_disc_ambient_radiation),
         cmocka_unit_test(test_hub_duct_pad),
         cmocka_unit_test(test_contact_patch),
+        cmocka_unit_test(test_well_air),
         cmocka_unit_test(test_default_effects),
+        cmocka_unit_test(test_pad_and_ribs),
         cmocka_unit_test(test_every_field_named),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
