@@ -10,7 +10,7 @@ import multiprocessing
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from tqdm import tqdm
@@ -22,12 +22,14 @@ from ..params import Phys
 log = logging.getLogger(__name__)
 
 # Measured with the proper fits on 20-minute sessions of the independent truth
-# (seeds 3 and 8, tools/bench_fidelity.py --blind): what is not missing scores
-# up to 0.26 on the controls (contact_patch, seed 8) but 0.51 (contact_patch,
-# named) with sidewall_heating hidden, a missing effect that reaches the
-# proper fits 0.96 (blanking_cooling removed) to 2.96 (friction_power
-# removed); the threshold sits between, the margin below the smallest real
-# lead.
+# (seeds 3 and 8, tools/bench_fidelity.py --blind, two-start screen and both
+# rankings): what is not missing scores up to 0.26 on the controls
+# (contact_patch, seed 8; 0.07 on seed 3) but 0.44-0.50 (contact_patch) and
+# 0.65-0.69 (exhaust_heating) with sidewall_heating hidden, where the two are
+# within noise of each other and the round is ambiguous; a missing effect
+# that is named scores 1.0 (blanking_cooling removed) to 7.4
+# (strain_energy_loss removed), exhaust_heating hidden 0.60 / 1.06.  The
+# threshold sits between, the margin below the smallest real lead.
 SCORE_THRESHOLD = 0.3
 SCORE_MARGIN = 0.25
 BASE_NFEV = 40
@@ -36,12 +38,37 @@ CANDIDATE_STEPS = 3  # Gauss-Newton steps of a candidate's quick screen
 # calibrated values with the candidate on.  The calibration's own Jacobian,
 # which the screen once reused, is stale for a candidate that changes how the
 # other knobs act: road_conduction on the diagnose bench session screened
-# -2.28 with it and +0.36 with a fresh one.  The screen only ranks; the best
-# ``FULL_FITS`` are then fitted properly (trf from the calibrated values, a
-# fresh Jacobian every iteration, at most ``FULL_NFEV`` iterations) side by
-# side, and the decision is taken on those scores.
-FULL_FITS = 3
+# -2.28 with it and +0.36 with a fresh one.  Each candidate is screened from
+# two starts (``_barely_on``).  The screen only ranks; the chosen candidates
+# are then fitted properly (trf from the screen's values, a fresh Jacobian
+# every iteration, at most ``FULL_NFEV`` iterations) side by side, and the
+# decision is taken on those scores.
+FULL_FITS = 2
 FULL_NFEV = 8
+# The proper fits go to the best ``FULL_FITS`` by each of two rankings of the
+# screen, as a candidate's evidence can lie in either part of the session:
+# how much of the fit part's residual its steps explain (ln of the fit-part
+# cost before / after, what the steps minimise: removed rim_to_gas, seed 8,
+# ranked first there and out of the best 3 by held-out score), and its
+# held-out score (removed blanking_cooling, seed 8: the fit part's levels
+# barely show it, e^0.008, the open duct of the held-out part does, +1.07).
+# The held-out score of the proper fits decides.
+#
+# Identifiability.  Two candidates are told apart only when the lead of the
+# best over the next is larger than its noise: the delete-one-block jackknife
+# of the score difference over ``NOISE_BLOCKS`` time blocks of the held-out
+# part (the before-model cancels in a difference, so it costs no model run).
+# A proper fit within ``NOISE_SIGMAS`` of that noise (or within SCORE_MARGIN)
+# above the threshold makes the round ambiguous: the candidates are reported
+# side by side and none is switched on.  A candidate whose coefficient trades
+# off with a knob already calibrated (|correlation| >= COLLINEAR in the
+# Gauss-Newton covariance) while its score is within the noise of nothing
+# (removed brake_conduction, seed 8: k_cond_scale against hub_scale -0.95,
+# score -0.32 +- 0.30) cannot be told from that knob's effect on this
+# session: reported as indistinguishable from it.
+NOISE_BLOCKS = 8
+NOISE_SIGMAS = 2.0
+COLLINEAR = 0.95
 
 # Which measured quantities an effect drives most: the report and the tests
 # judge a named effect by these.
@@ -66,6 +93,8 @@ class Candidate:
     score: float
     fit: FitResult
     screen: float = math.nan  # the quick screen's score (score: the proper fit's, if it had one)
+    screen_fit: float = math.nan  # the screen's ln(fit-part cost before / after): its rank
+    full: bool = False  # had a proper fit
 
 
 @dataclass
@@ -86,6 +115,14 @@ class Diagnosis:
     final: FitResult
     steps: list[Step] = field(default_factory=list)
     rounds: list[list[tuple[str, float]]] = field(default_factory=list)
+    # the last round's proper fits that could not be told apart (best first), if any
+    ambiguous: list[str] = field(default_factory=list)
+    ambiguous_noise: float = math.nan  # the jackknife 1-sigma of the lead they were within
+    # effect -> (calibrated knob its coefficient trades off with, correlation), per round 1
+    indistinguishable: dict[str, tuple[str, float]] = field(default_factory=dict)
+    # every round's candidates, best first, and the fit each round started from
+    candidates: list[list[Candidate]] = field(default_factory=list, repr=False)
+    round_start: list[FitResult] = field(default_factory=list, repr=False)
 
     @property
     def named(self) -> list[str]:
@@ -99,6 +136,69 @@ def group_errors(problem: Problem, rmse: dict[str, float]) -> dict[str, float]:
         v = rmse.get(ch.name, math.nan)
         acc.setdefault(ch.quantity, []).append((v / ch.scale) ** 2 if math.isfinite(v) else math.inf)
     return {q: math.sqrt(float(np.mean(v))) for q, v in acc.items()}
+
+
+def _held_rms(problem: Problem, pred: dict[str, np.ndarray], keep: np.ndarray) -> dict[str, float]:
+    """Held-out normalised RMS per quantity over the samples whose tick is in ``keep``."""
+    acc: dict[str, list[float]] = {}
+    for ch in problem.channels:
+        e = (pred[ch.name] - ch.meas) / ch.scale
+        m = ~ch.fit & np.isfinite(e) & keep[ch.idx]
+        acc.setdefault(ch.quantity, []).append(float(np.mean(e[m] ** 2)) if m.any() else math.nan)
+    return {q: math.sqrt(float(np.nanmean(v))) for q, v in acc.items()}
+
+
+def lead_noise(problem: Problem, a: FitResult, b: FitResult, blocks: int = NOISE_BLOCKS) -> float:
+    """1-sigma of score(a) - score(b) (= sum over quantities of ln(err_b / err_a),
+    the before-model cancels): delete-one-block jackknife over ``blocks``
+    contiguous time blocks of the held-out part."""
+    if not a.evaluation.pred or not b.evaluation.pred:
+        return math.inf
+    edges = np.linspace(problem.n_fit, problem.n, blocks + 1).astype(int)
+    block = np.full(problem.n, -1)
+    for i in range(blocks):
+        block[edges[i]:edges[i + 1]] = i
+
+    def lead(keep: np.ndarray) -> float:
+        ea, eb = _held_rms(problem, a.evaluation.pred, keep), _held_rms(problem, b.evaluation.pred, keep)
+        return sum(math.log(max(eb[q], 1e-12) / max(ea[q], 1e-12)) for q in ea
+                   if math.isfinite(ea[q]) and math.isfinite(eb[q]))
+
+    leave = np.array([lead(block != i) for i in range(blocks)])
+    return float(math.sqrt((blocks - 1) / blocks * float(np.sum((leave - leave.mean()) ** 2))))
+
+
+def signature_similarity(problem: Problem, current: FitResult, a: FitResult, b: FitResult) -> float:
+    """Cosine between what two candidates change in the held-out predictions
+    (normalised per channel): near 1, they act alike on this session."""
+    da, db = [], []
+    for ch in problem.channels:
+        p0, pa, pb = (f.evaluation.pred.get(ch.name) for f in (current, a, b))
+        if p0 is None or pa is None or pb is None:
+            continue
+        m = ~ch.fit & np.isfinite(p0) & np.isfinite(pa) & np.isfinite(pb)
+        da.append((pa[m] - p0[m]) / ch.scale / math.sqrt(max(m.sum(), 1)))
+        db.append((pb[m] - p0[m]) / ch.scale / math.sqrt(max(m.sum(), 1)))
+    if not da:
+        return math.nan
+    va, vb = np.concatenate(da), np.concatenate(db)
+    den = float(np.linalg.norm(va) * np.linalg.norm(vb))
+    return float(va @ vb / den) if den > 0 else math.nan
+
+
+def trades_off_with(cand: Candidate, calibrated: list[str], noise: float) -> tuple[str, float] | None:
+    """The calibrated knob a properly fitted candidate cannot be told from, if
+    any: its coefficient trades off with that knob (|correlation| >=
+    COLLINEAR) and its score is within ``NOISE_SIGMAS`` x ``noise`` (the
+    score's jackknife 1-sigma) of nothing, so the knob already does its work."""
+    est = (cand.fit.estimates or {}).get(cand.coefficient or "")
+    if est is None or est.correlated_with not in calibrated:
+        return None
+    if not math.isfinite(est.correlation) or abs(est.correlation) < COLLINEAR:
+        return None
+    if abs(cand.score) >= NOISE_SIGMAS * noise:
+        return None
+    return est.correlated_with, est.correlation
 
 
 def score(problem: Problem, before: dict[str, float], after: dict[str, float]) -> float:
@@ -127,10 +227,39 @@ def _try_candidate(effect: str) -> Candidate:
     # (``Problem.extend``): a ranking only, the best are fitted properly
     # (``_fit_candidate``).
     coef = fx.coefficient_of(effect)
-    fit = problem.extend(_candidate_phys(start, current, effect), current, knobs, coef,
-                         iterations=CANDIDATE_STEPS, fresh=True)
-    return Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
+    phys = _candidate_phys(start, current, effect)
+    low = _barely_on(phys, current, coef)
+    fits = [problem.extend(phys, at, knobs, coef, iterations=CANDIDATE_STEPS, fresh=True,
+                           with_uncertainty=True)
+            for at in ((current,) if low is current else (current, low))]
+    fit = min(fits, key=lambda f: f.evaluation.cost_fit)
+    cand = Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
                                          fit.evaluation.rmse_test), fit)
+    c0, c1 = current.evaluation.cost_fit, fit.evaluation.cost_fit
+    cand.screen_fit = math.log(max(c0, 1e-300) / c1) if c1 > 0 and math.isfinite(c1) else -math.inf
+    return cand
+
+
+def _barely_on(phys: Phys, current: FitResult, coef: str | None) -> FitResult:
+    """The calibrated fit with the candidate's coefficient at its lower bound:
+    where a candidate's fit starts.  The calibration without the effect has
+    already made up for part of it (a removed road_conduction or
+    strain_energy_loss: the tyre's heat transfer knobs moved), so switching
+    it on at the parameter set's full value jumps away from the calibrated
+    point (road_conduction removed, seed 8: fit-part cost up by e^0.95 at the
+    jump, the quick screen's steps did not recover) and is judged at that
+    jump; barely on, the fit starts where the calibration stands and the
+    steps find how much of the effect the data want.  Neither start is always
+    the better one (removed rim_to_gas, seed 8: from the full value the
+    screen explains e^1.05 of the fit part's cost, barely on e^0.23), so the
+    screen takes both and keeps the one with the lower fit-part cost (the
+    held-out part plays no part in the choice); the proper fit goes on from
+    there."""
+    if coef is None or coef in current.knobs:
+        return current
+    space = fx.KnobSpace(phys, [coef])
+    low = float(space.x0[0] * math.exp(space.lo[0] + 1e-6))
+    return replace(current, knobs={**current.knobs, coef: low})
 
 
 def _candidate_phys(start: Phys, current: FitResult, effect: str) -> Phys:
@@ -152,17 +281,21 @@ def _fit_candidate(effect: str) -> Candidate:
     knobs: list[str] = _WORK["knobs"]  # type: ignore[assignment]
     coef = fx.coefficient_of(effect)
     names = knobs + ([coef] if coef and coef not in knobs else [])
-    fit = problem.fit(_candidate_phys(start, current, effect), names, init=current.knobs,
-                      max_nfev=FULL_NFEV)
+    phys = _candidate_phys(start, current, effect)
+    screened: dict[str, FitResult] = _WORK.get("screened", {})  # type: ignore[assignment]
+    init = screened[effect].knobs if effect in screened else current.knobs
+    fit = problem.fit(phys, names, init=init, max_nfev=FULL_NFEV)
     return Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
-                                         fit.evaluation.rmse_test), fit)
+                                         fit.evaluation.rmse_test), fit, full=True)
 
 
 def _run_candidates(problem: Problem, start: Phys, current: FitResult, knobs: list[str],
-                    effects: list[str], workers: int, desc: str, full: bool = False) -> list[Candidate]:
-    """Each effect's screen (``full``: proper fit), in forked worker processes
-    with one model thread each when ``workers`` > 1."""
-    _WORK.update(problem=problem, start=start, current=current, knobs=knobs)
+                    effects: list[str], workers: int, desc: str, full: bool = False,
+                    screened: dict[str, FitResult] | None = None) -> list[Candidate]:
+    """Each effect's screen (``full``: proper fit, from its screen's values in
+    ``screened``), in forked worker processes with one model thread each when
+    ``workers`` > 1."""
+    _WORK.update(problem=problem, start=start, current=current, knobs=knobs, screened=screened or {})
     job = _fit_candidate if full else _try_candidate
     out: list[Candidate] = []
     bar = tqdm(total=len(effects), desc=desc, unit="effect", disable=None, leave=False)
@@ -217,27 +350,57 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2,
         off = [e for e, on in current.phys.effects().items() if not on and e not in fx.NOT_SEARCHED]
         if not off:
             break
-        screened = sorted(_run_candidates(problem, start, current, knobs, off, workers,
-                                          f"round {round_no}"), key=lambda c: -c.score)
-        top = [c.effect for c in screened[:FULL_FITS]]
+        screened = _run_candidates(problem, start, current, knobs, off, workers, f"round {round_no}")
+        top = list(dict.fromkeys(
+            [c.effect for c in sorted(screened, key=lambda c: -c.screen_fit)[:FULL_FITS]]
+            + [c.effect for c in sorted(screened, key=lambda c: -c.score)[:FULL_FITS]]))
         full = {c.effect: c for c in _run_candidates(problem, start, current, knobs, top, workers,
-                                                     f"round {round_no}, fits", full=True)}
+                                                     f"round {round_no}, fits", full=True,
+                                                     screened={c.effect: c.fit for c in screened})}
         cands = []
         for c in screened:
             chosen = full.get(c.effect, c)
-            chosen.screen = c.score
+            chosen.screen, chosen.screen_fit = c.score, c.screen_fit
             cands.append(chosen)
         cands.sort(key=lambda c: -c.score)
         table = [(c.effect, c.score) for c in cands]
         result.rounds.append(table)
+        result.candidates.append(cands)
+        result.round_start.append(current)
         log.info("round %d: %s", round_no, ", ".join(
-            f"{c.effect} {c.score:+.3f}" + (f" (screen {c.screen:+.3f})" if c.effect in full else "")
+            f"{c.effect} {c.score:+.3f}" + (f" (screen {c.screen:+.3f}, fit part {c.screen_fit:+.3f})"
+                                            if c.full else f" (fit part {c.screen_fit:+.3f})")
             for c in cands))
+        if round_no == 1:
+            for c in cands:
+                tie = trades_off_with(c, knobs, lead_noise(problem, c.fit, current))
+                if tie is not None:
+                    result.indistinguishable[c.effect] = tie
+                    log.info("%s: its %s trades off with the calibrated %s (correlation %+.2f)",
+                             c.effect, c.coefficient, *tie)
         # only a properly fitted candidate is named; any other is the runner-up
-        best = next(c for c in cands if c.effect in full)
-        runner_up = max((c.score for c in cands if c is not best), default=-math.inf)
-        if best.score < SCORE_THRESHOLD or best.score - runner_up < SCORE_MARGIN:
+        best = next(c for c in cands if c.full)
+        log.info("round %d: %s's score %.3f, its jackknife noise %.3f (1 sigma)", round_no, best.effect,
+                 best.score, lead_noise(problem, best.fit, current))
+        if best.score < SCORE_THRESHOLD:
             break
+        rivals = []
+        for c in cands:
+            if c is best or not c.full or c.score < SCORE_THRESHOLD:
+                continue
+            noise = lead_noise(problem, best.fit, c.fit)
+            sim = signature_similarity(problem, current, best.fit, c.fit)
+            log.info("round %d: %s leads %s by %.3f, noise %.3f (1 sigma), signatures' cosine %.2f",
+                     round_no, best.effect, c.effect, best.score - c.score, noise, sim)
+            if best.score - c.score < max(SCORE_MARGIN, NOISE_SIGMAS * noise):
+                rivals.append((c, noise))
+        if rivals:
+            result.ambiguous = [best.effect] + [c.effect for c, _ in rivals]
+            result.ambiguous_noise = max(n for _, n in rivals)
+            break
+        runner_up = max((c.score for c in cands if c is not best), default=-math.inf)
+        if best.score - runner_up < SCORE_MARGIN:
+            break  # close behind but under the threshold (or only screened): not named
         if best.coefficient and best.coefficient not in knobs:
             knobs = knobs + [best.coefficient]
         refit = best.fit
