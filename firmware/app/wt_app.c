@@ -630,6 +630,8 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     pack_preds(app, &preds);   /* may set Bounded */
     if (app->bounded) { app->count.bounded++; }
     app->model_state = model_state(app, st);
-    send_preds(app, &preds);
-    send_status(app);
+    if (app->frames_off == 0u) {
+        send_preds(app, &preds);
+        send_status(app);
+    }
 }

@@ -15,7 +15,9 @@
  *     WT_APP_CATCHUP_TICKS per call: the rest of a longer gap is counted, not
  *     integrated), then sends through wt_port_send() PredA<corner> and
  *     PredB<corner> for every started corner (FL FR RL RR, all PredA then all
- *     PredB) and Status, once per call.  Values are converted with the
+ *     PredB) and Status, once per call; none when wt_app_t.frames_off is set (a port that
+ *     reads the outputs from the struct, the host's batch runs: every output
+ *     and status the same, only no frame packed, CRC'd or sent).  Values are converted with the
  *     generated scale maps and clamped to each signal's DBC range before
  *     packing, so nothing wraps.
  *   - now_ms is any monotonic millisecond clock (wrap-around is harmless:
@@ -170,6 +172,7 @@ typedef struct {
     uint8_t wheels_implausible;         /* the latest wheel frame was */
     uint8_t wheels_were_valid;          /* at the previous step */
     uint8_t default_params;             /* wt_app_note_default_params() was called */
+    uint8_t frames_off;                 /* set by the port after wt_app_init(): send no frame */
     uint8_t alive[WT_APP_FRAMES_PER_TICK];
     wt_app_counters_t count;
     /* What the last tick did (tests, the host reference): */

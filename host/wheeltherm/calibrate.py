@@ -6,7 +6,9 @@ which also rejects unphysical values) and runs the reference build of
 firmware/core over it at 10 ms.  Only the comparison is decimated: the
 residuals are taken every ``sample_period_s`` (default 0.5 s, twice the
 TPMS rate), where the measured channel has a value, and the core returns
-only the ticks of that grid (``wt_hl_run_every``: the same values).
+only the ticks of that grid, with the app's output frames off
+(``wt_hl_run_quiet``: the same values as every tick of a plain run, a fifth
+less work).
 
 Evaluations run side by side (``wheeltherm.parallel``): the columns of the
 finite-difference Jacobian on ``workers`` threads (the core releases the
@@ -214,7 +216,7 @@ class Problem:
 
     def __init__(self, session: Session, *, fit_fraction: float = 0.6,
                  sample_period_s: float = 0.5, workers: int | None = None,
-                 sampled_runs: bool = True) -> None:
+                 sampled_runs: bool = True, quiet_runs: bool = True) -> None:
         self.session = session
         self.workers = workers  # threads of the Jacobian's evaluations (None: parallel.default_workers)
         self.lib = library("ref")
@@ -227,6 +229,8 @@ class Problem:
         grid_idx = np.arange(0, self.n, step)
         # the core returns every `every`-th tick: the sample grid (1: every tick)
         self.every = step if sampled_runs else 1
+        # the app's output frames off (wt_hl_run_quiet): the same outputs
+        self.frames = not quiet_runs
         self._runs: dict[tuple[bytes, int | None], np.ndarray | None] = {}
         self._runs_lock = threading.Lock()
         self._evaluations: Evaluations | None = None  # set while a fit runs (_evaluating)
@@ -272,7 +276,7 @@ class Problem:
             # the first ticks of a whole run are the shorter run: the same state, step by step
             return whole[:-(-upto // self.every)]
         raw = self.raw if upto is None else self.raw[:upto]
-        out = model.run_raw(raw, self.every)
+        out = model.run_raw(raw, self.every, self.frames)
         out.flags.writeable = False
         with self._runs_lock:
             self._runs[key] = out

@@ -81,6 +81,8 @@ class CoreLibrary:
         lib.wt_hl_run_every.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int32, ctypes.c_int32,
                                         ctypes.c_void_p]
         lib.wt_hl_run_every.restype = ctypes.c_int
+        lib.wt_hl_run_quiet.argtypes = lib.wt_hl_run_every.argtypes
+        lib.wt_hl_run_quiet.restype = ctypes.c_int
         lib.wt_param_info.argtypes = [ctypes.c_int, ctypes.POINTER(ctypes.c_char_p),
                                       ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_int),
                                       ctypes.POINTER(ctypes.c_size_t)]
@@ -114,12 +116,15 @@ class CoreLibrary:
             fields.append(ParamField(name.value.decode(), kind.value, count.value, off.value))
         return fields
 
-    def run(self, params: ctypes.Array, raw_inputs: np.ndarray, every: int = 1) -> np.ndarray:
+    def run(self, params: ctypes.Array, raw_inputs: np.ndarray, every: int = 1,
+            frames: bool = True) -> np.ndarray:
         """Run the batch: raw_inputs (n, in_cols) int32 -> (n, 4, out_per_corner) float64
         in model units.  With every > 1 only ticks 0, every, 2 every ... are
         returned (row j is tick j * every): the same values, 1/every of the
-        memory.  The GIL is released during the run (ctypes), and the run
-        keeps its state on its own stack: threads may run it side by side."""
+        memory.  ``frames=False``: the app packs and sends no output frame
+        (``wt_hl_run_quiet``): the same outputs for a fifth less work.  The
+        GIL is released during the run (ctypes), and the run keeps its state
+        on its own stack: threads may run it side by side."""
         raw = np.ascontiguousarray(raw_inputs, dtype=np.int32)
         if raw.ndim != 2 or raw.shape[1] != len(self.in_names):
             raise ValueError(f"raw inputs must be (n, {len(self.in_names)})")
@@ -128,7 +133,10 @@ class CoreLibrary:
         n = raw.shape[0]
         n_out = len(self.out_names)
         out = np.zeros((-(-n // every), 4, n_out), dtype=np.float64 if self.is_double else np.int64)
-        if every == 1:
+        if not frames:
+            rc = self.lib.wt_hl_run_quiet(ctypes.addressof(params), raw.ctypes.data, n, every,
+                                          out.ctypes.data)
+        elif every == 1:
             rc = self.lib.wt_hl_run(ctypes.addressof(params), raw.ctypes.data, n, out.ctypes.data)
         else:
             rc = self.lib.wt_hl_run_every(ctypes.addressof(params), raw.ctypes.data, n, every,
@@ -196,8 +204,8 @@ class Model:
         else:
             raise ValueError(f"unknown build {kind!r}")
 
-    def run_raw(self, raw_inputs: np.ndarray, every: int = 1) -> np.ndarray:
-        return self.lib.run(self.params, raw_inputs, every)
+    def run_raw(self, raw_inputs: np.ndarray, every: int = 1, frames: bool = True) -> np.ndarray:
+        return self.lib.run(self.params, raw_inputs, every, frames)
 
     def run(self, channels: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Run over a 100 Hz session (CSV channel names, CSV units) and return the

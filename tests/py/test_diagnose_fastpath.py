@@ -1,7 +1,8 @@
 """diagnose's fast path against the plain one (issue 10 item 2: results do not
 change).
 
-Fast: the core returns only the sample grid's ticks (``wt_hl_run_every``), the
+Fast: the core returns only the sample grid's ticks (``wt_hl_run_every``) with
+the app's output frames off (``wt_hl_run_quiet``: no packing, no CRC), the
 Jacobian's columns run on two threads, BLAS on one, runs are cached, the
 candidates fit in two processes.  Plain: every tick returned and indexed in
 Python, one evaluation at a time in the calling thread, as before.  On a
@@ -35,6 +36,8 @@ from wheeltherm.parallel import Evaluations, single_threaded_blas
 from wheeltherm.params import load_phys
 from wheeltherm.session import Session
 from gen_module import gen_session as _load_generator
+from test_app_properties import random_session
+from wheeltherm.inputs import raw_input_matrix
 
 ROOT = Path(__file__).resolve().parents[2]
 CAR = ROOT / "data" / "car.toml"
@@ -65,6 +68,26 @@ def test_sampled_run_is_every_tick_run_at_the_grid(session: Session, start) -> N
         assert np.array_equal(sampled, full[::every])
 
 
+@pytest.mark.parametrize("kind", ["ref", "fix"])
+@pytest.mark.parametrize("wild", [False, True])
+def test_quiet_run_is_the_plain_run(kind: str, wild: bool) -> None:
+    """Frames off changes no output column of any tick, in either build: on a
+    car that drives and on inputs anywhere in their ranges (implausible wheel
+    speeds, lost and "not available" inputs, states held at their bounds)."""
+    phys = load_phys(CAR, PARAMS)
+    model = Model(phys, kind)
+    raw = raw_input_matrix(random_session(11, 3.0, wild=wild), model.lib.in_names)
+    plain = model.run_raw(raw)
+    col = {name: i for i, name in enumerate(model.lib.out_names)}
+    if wild:  # the app's paths the frames could touch were taken
+        assert plain[-1, 0, col["not_available"]] > 0
+        assert plain[:, 0, col["implausible"]].any() and plain[:, 0, col["bounded"]].any()
+    for every in (1, 7):
+        quiet = model.run_raw(raw, every, frames=False)
+        assert quiet.shape == plain[::every].shape
+        assert np.array_equal(quiet, plain[::every], equal_nan=True)
+
+
 def test_runs_cached_and_keyed_by_the_parameters(session: Session, start) -> None:
     problem = Problem(session)
     a = problem.run(start, problem.n_fit)
@@ -86,7 +109,7 @@ def test_evaluations_in_order_and_blas_held_to_one_thread() -> None:
 
 
 def test_fast_diagnosis_is_the_plain_one(session: Session, start) -> None:
-    plain = Problem(session, sampled_runs=False, workers=1)
+    plain = Problem(session, sampled_runs=False, quiet_runs=False, workers=1)
     fast = Problem(session, workers=2)
     d_plain = diagnose(plain, start, workers=1)
     d_fast = diagnose(fast, start, workers=2)

@@ -166,13 +166,15 @@ static void write_row(const wt_app_t *app, wt_hl_out_t *out)
 /* The port's loop over the rows: frames of row k - 1 before tick k. */
 typedef void (*after_tick_t)(const wt_app_t *app, int32_t k, void *ctx);
 
-static int run(const wt_params_t *params, const int32_t *in, int32_t n_ticks, after_tick_t after, void *ctx)
+static int run(const wt_params_t *params, const int32_t *in, int32_t n_ticks, uint8_t frames_off,
+               after_tick_t after, void *ctx)
 {
     wt_app_t app;   /* on the stack (a few KB): calls from several threads are safe */
     struct wt_port port = { 0u };
     if (params == NULL || in == NULL || n_ticks < 0) { return -1; }
     t_saturations = 0u;
     wt_app_init(&app, params, &port);
+    app.frames_off = frames_off;
     for (int32_t k = 0; k < n_ticks; k++) {
         if (k > 0) { deliver_row(&app, &in[(size_t)(k - 1) * WT_HL_IN_COLS], (uint32_t)(k - 1) * WT_DT_MS); }
         wt_app_tick(&app, (uint32_t)k * WT_DT_MS);
@@ -189,7 +191,7 @@ static void record_outputs(const wt_app_t *app, int32_t k, void *ctx)
 int wt_hl_run(const wt_params_t *params, const int32_t *in, int32_t n_ticks, wt_hl_out_t *out)
 {
     if (out == NULL) { return -1; }
-    return run(params, in, n_ticks, record_outputs, out);
+    return run(params, in, n_ticks, 0u, record_outputs, out);
 }
 
 typedef struct {
@@ -208,7 +210,15 @@ int wt_hl_run_every(const wt_params_t *params, const int32_t *in, int32_t n_tick
 {
     every_sink_t sink = { out, every };
     if (out == NULL || every < 1) { return -1; }
-    return run(params, in, n_ticks, record_every, &sink);
+    return run(params, in, n_ticks, 0u, record_every, &sink);
+}
+
+int wt_hl_run_quiet(const wt_params_t *params, const int32_t *in, int32_t n_ticks, int32_t every,
+                    wt_hl_out_t *out)
+{
+    every_sink_t sink = { out, every };
+    if (out == NULL || every < 1) { return -1; }
+    return run(params, in, n_ticks, 1u, record_every, &sink);
 }
 
 typedef struct {
@@ -232,7 +242,7 @@ int wt_hl_model_inputs(const wt_params_t *params, const int32_t *in, int32_t n_t
 {
     inputs_sink_t sink = { model_in, started_mask };
     if (model_in == NULL || started_mask == NULL) { return -1; }
-    return run(params, in, n_ticks, record_inputs, &sink);
+    return run(params, in, n_ticks, 0u, record_inputs, &sink);
 }
 
 int wt_hl_is_double(void)

@@ -101,6 +101,16 @@ int wt_hl_run_every(const wt_params_t *params, const int32_t *in, int32_t n_tick
                     wt_hl_out_t *out);
 
 /*
+ * wt_hl_run_every with the app's output frames off (wt_app_t.frames_off):
+ * the outputs are read from the app, as in every run here, so every output
+ * column is the same (tx_fail too: the host's port refuses no frame); the
+ * app only packs, CRCs and sends no frame, a fifth of a tick's work.  For
+ * the calibration's many runs.  Returns 0, or -1 for bad arguments.
+ */
+int wt_hl_run_quiet(const wt_params_t *params, const int32_t *in, int32_t n_ticks, int32_t every,
+                    wt_hl_out_t *out);
+
+/*
  * The same run, recording instead what the model received each tick and
  * which corners had started (for the benchmark of wt_model_step alone).
  */
