@@ -160,22 +160,20 @@ def _fit_candidate(effect: str) -> Candidate:
 
 def _run_candidates(problem: Problem, start: Phys, current: FitResult, knobs: list[str],
                     effects: list[str], workers: int, desc: str, full: bool = False) -> list[Candidate]:
-    """Each effect's screen (``full``: proper fit), in forked worker processes
-    with one model thread each when ``workers`` > 1."""
+    """Each effect's screen (``full``: proper fit), when ``workers`` > 1 each
+    in its own forked process with the problem's model threads: the cores
+    stay busy to the end (three fits in two processes left one core idle
+    through a whole fit)."""
     _WORK.update(problem=problem, start=start, current=current, knobs=knobs)
     job = _fit_candidate if full else _try_candidate
     out: list[Candidate] = []
     bar = tqdm(total=len(effects), desc=desc, unit="effect", disable=None, leave=False)
     if workers > 1 and len(effects) > 1:
         ctx = multiprocessing.get_context("fork")
-        threads, problem.workers = problem.workers, 1
-        try:
-            with ProcessPoolExecutor(max_workers=min(workers, len(effects)), mp_context=ctx) as pool:
-                for cand in pool.map(job, effects):
-                    out.append(cand)
-                    bar.update()
-        finally:
-            problem.workers = threads
+        with ProcessPoolExecutor(max_workers=len(effects), mp_context=ctx) as pool:
+            for cand in pool.map(job, effects):
+                out.append(cand)
+                bar.update()
     else:
         for e in effects:
             out.append(job(e))
