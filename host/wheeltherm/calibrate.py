@@ -192,6 +192,39 @@ def estimates(space: KnobSpace, theta: np.ndarray, jac: np.ndarray, residuals: n
     return out
 
 
+class _FitSamples:
+    """Where ``Problem.residuals`` takes every channel's fit-part samples from
+    in a run (flat indices of row of the sample grid, corner, output column),
+    laid out channel after channel, with each sample's measurement and
+    divisors; the blocks of one core output (channels are ordered by
+    quantity)."""
+
+    def __init__(self, problem: "Problem", scales: tuple[float, ...]) -> None:
+        self.scales = scales
+        rows, corners, cols, meas, scale, sqrt_n = [], [], [], [], [], []
+        self.blocks: list[tuple[str, int, int]] = []
+        start = 0
+        for ch in problem.channels:
+            n_fit = int(ch.fit.sum())
+            output = QUANTITIES[ch.quantity]
+            rows.append(ch.idx[:n_fit] // problem.every)
+            corners.append(np.full(n_fit, ch.corner))
+            cols.append(np.full(n_fit, problem.col[output]))
+            meas.append(ch.meas[:n_fit])
+            scale.append(np.full(n_fit, ch.scale))
+            sqrt_n.append(np.full(n_fit, math.sqrt(n_fit)))
+            if self.blocks and self.blocks[-1][0] == output:
+                self.blocks[-1] = (output, self.blocks[-1][1], start + n_fit)
+            else:
+                self.blocks.append((output, start, start + n_fit))
+            start += n_fit
+        at = (np.concatenate(rows) * len(CORNERS) + np.concatenate(corners)) * len(problem.col)
+        self.value_at = at + np.concatenate(cols)
+        self.started_at = at + problem.col["started"]
+        self.meas, self.scale, self.sqrt_n = (np.concatenate(x) for x in (meas, scale, sqrt_n))
+        self.last_row = int(np.concatenate(rows).max()) if at.size else -1
+
+
 F = TypeVar("F", bound=Callable[..., Any])
 
 
@@ -234,6 +267,7 @@ class Problem:
         self._runs: dict[tuple[bytes, int | None], np.ndarray | None] = {}
         self._runs_lock = threading.Lock()
         self._evaluations: Evaluations | None = None  # set while a fit runs (_evaluating)
+        self._samples: _FitSamples | None = None  # residuals' gather indices (_fit_samples)
         self.channels: list[Channel] = []
         for quantity in QUANTITIES:
             for c, corner in enumerate(CORNERS):
@@ -288,7 +322,32 @@ class Problem:
         return {ch.name: self.predictions_of(out, ch) for ch in self.channels}
 
     def residuals(self, out: np.ndarray | None) -> np.ndarray:
-        """Normalised fit-part residuals of a run (``BAD_POINT`` everywhere if it failed)."""
+        """Normalised fit-part residuals of a run (``BAD_POINT`` everywhere if it
+        failed): every channel's samples gathered from the run at once, then
+        the same operations as ``residuals_by_channel``, element by element
+        (the same doubles)."""
+        g = self._fit_samples()
+        if out is None:
+            return np.full(g.meas.size, BAD_POINT)
+        if out.shape[0] <= g.last_row:
+            return self.residuals_by_channel(out)  # a shorter run than the fit part
+        flat = out.reshape(-1)  # (rows, corners, outputs) C-ordered: flat indices
+        values = flat.take(g.value_at)
+        pred = np.empty_like(values)
+        for output, a, b in g.blocks:
+            pred[a:b] = model_to_csv_units(output, values[a:b])
+        pred[flat.take(g.started_at) <= 0] = np.nan
+        r = (pred - g.meas) / g.scale / g.sqrt_n
+        return np.where(np.isfinite(r), r, 0.0)
+
+    def _fit_samples(self) -> "_FitSamples":
+        scales = tuple(ch.scale for ch in self.channels)
+        if self._samples is None or self._samples.scales != scales:  # normalise_by changes them
+            self._samples = _FitSamples(self, scales)
+        return self._samples
+
+    def residuals_by_channel(self, out: np.ndarray | None) -> np.ndarray:
+        """``residuals``, one channel at a time."""
         parts = []
         for ch in self.channels:
             n_fit = int(ch.fit.sum())

@@ -88,6 +88,24 @@ def test_quiet_run_is_the_plain_run(kind: str, wild: bool) -> None:
         assert np.array_equal(quiet, plain[::every], equal_nan=True)
 
 
+def test_residuals_gathered_at_once_are_the_per_channel_ones(session: Session, start) -> None:
+    """The same doubles, before and after normalise_by changes the scales, with
+    the NaN of corners not started yet (the first ticks) set to 0."""
+    problem = Problem(session)
+    for normalise in (False, True):
+        if normalise:
+            problem.normalise_by(start)
+        out = problem.run(start, problem.n_fit)
+        fast, plain = problem.residuals(out), problem.residuals_by_channel(out)
+        assert fast.dtype == plain.dtype and np.array_equal(fast, plain)
+        assert np.array_equal(problem.residuals(None), problem.residuals_by_channel(None))
+    col = problem.col["started"]
+    late = out.copy()
+    late[:40, :, col] = 0.0  # corners not started for the first 20 s
+    assert np.array_equal(problem.residuals(late), problem.residuals_by_channel(late))
+    assert (problem.residuals(late) == 0.0).sum() > (problem.residuals(out) == 0.0).sum()
+
+
 def test_runs_cached_and_keyed_by_the_parameters(session: Session, start) -> None:
     problem = Problem(session)
     a = problem.run(start, problem.n_fit)
