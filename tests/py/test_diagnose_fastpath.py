@@ -4,8 +4,10 @@ change).
 Fast: the core returns only the sample grid's ticks (``wt_hl_run_every``) with
 the app's output frames off (``wt_hl_run_quiet``: no packing, no CRC), the
 Jacobian's columns run on two threads, BLAS on one, runs are cached, the
-candidates fit in two processes.  Plain: every tick returned and indexed in
-Python, one evaluation at a time in the calling thread, as before.  On a
+residuals are gathered from a run at once, each candidate fits in its own
+process.  Plain: every tick returned and indexed in Python, frames packed and
+sent, one evaluation at a time in the calling thread, as before (the
+residuals channel by channel: test of its own, the same doubles).  On a
 session of the independent truth with brake_radiation removed from the model
 both must calibrate the same knobs to the same values, score every candidate
 the same and name the same effects.  Stated tolerance: 1e-9 relative (the same
