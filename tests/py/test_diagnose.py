@@ -149,12 +149,9 @@ def test_hidden_effect_is_named_without_being_passed(hidden_run) -> None:
     assert step.coefficient == "tyre.exhaust_h_w_m2k"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known defect, measured 2026-12-15: since the named candidate's coefficient comes from the "
-    "proper fit (trf, <= 8 iterations) h A is 11.53 W/K, 2.51 x the truth's 4.6: exhaust_heating "
-    "takes up tyre heat the calibrated model lacks (it stands in for strain_energy_loss removed "
-    "too); with the quick fit it was inside the factor 2.5"))
 def test_hidden_effect_coefficient_near_the_truths(hidden_run) -> None:
+    # (an xfail until pad_node: h A was 11.53 W/K, 2.51 x; with the pads'
+    # heat path in the model's default set, measured 10.95 W/K, 2.38 x)
     # fitted coefficient against the truth's: the truth's jet (95 W/m2K on a
     # 0.9 rad sector of the tread and sidewall, about 4.6 W/K at full throttle,
     # its temperature rising as sqrt(throttle)) against the model's linear
