@@ -6,7 +6,9 @@ which also rejects unphysical values) and runs the reference build of
 firmware/core over it at 10 ms.  Only the comparison is decimated: the
 residuals are taken every ``sample_period_s`` (default 0.5 s, twice the
 TPMS rate), where the measured channel has a value, and the core returns
-only the ticks of that grid (``wt_hl_run_every``: the same values).
+only the ticks of that grid, with the app's output frames off
+(``wt_hl_run_quiet``: the same values as every tick of a plain run, a fifth
+less work).
 
 Evaluations run side by side (``wheeltherm.parallel``): the columns of the
 finite-difference Jacobian on ``workers`` threads (the core releases the
@@ -190,6 +192,39 @@ def estimates(space: KnobSpace, theta: np.ndarray, jac: np.ndarray, residuals: n
     return out
 
 
+class _FitSamples:
+    """Where ``Problem.residuals`` takes every channel's fit-part samples from
+    in a run (flat indices of row of the sample grid, corner, output column),
+    laid out channel after channel, with each sample's measurement and
+    divisors; the blocks of one core output (channels are ordered by
+    quantity)."""
+
+    def __init__(self, problem: "Problem", scales: tuple[float, ...]) -> None:
+        self.scales = scales
+        rows, corners, cols, meas, scale, sqrt_n = [], [], [], [], [], []
+        self.blocks: list[tuple[str, int, int]] = []
+        start = 0
+        for ch in problem.channels:
+            n_fit = int(ch.fit.sum())
+            output = QUANTITIES[ch.quantity]
+            rows.append(ch.idx[:n_fit] // problem.every)
+            corners.append(np.full(n_fit, ch.corner))
+            cols.append(np.full(n_fit, problem.col[output]))
+            meas.append(ch.meas[:n_fit])
+            scale.append(np.full(n_fit, ch.scale))
+            sqrt_n.append(np.full(n_fit, math.sqrt(n_fit)))
+            if self.blocks and self.blocks[-1][0] == output:
+                self.blocks[-1] = (output, self.blocks[-1][1], start + n_fit)
+            else:
+                self.blocks.append((output, start, start + n_fit))
+            start += n_fit
+        at = (np.concatenate(rows) * len(CORNERS) + np.concatenate(corners)) * len(problem.col)
+        self.value_at = at + np.concatenate(cols)
+        self.started_at = at + problem.col["started"]
+        self.meas, self.scale, self.sqrt_n = (np.concatenate(x) for x in (meas, scale, sqrt_n))
+        self.last_row = int(np.concatenate(rows).max()) if at.size else -1
+
+
 F = TypeVar("F", bound=Callable[..., Any])
 
 
@@ -214,7 +249,7 @@ class Problem:
 
     def __init__(self, session: Session, *, fit_fraction: float = 0.6,
                  sample_period_s: float = 0.5, workers: int | None = None,
-                 sampled_runs: bool = True) -> None:
+                 sampled_runs: bool = True, quiet_runs: bool = True) -> None:
         self.session = session
         self.workers = workers  # threads of the Jacobian's evaluations (None: parallel.default_workers)
         self.lib = library("ref")
@@ -227,9 +262,12 @@ class Problem:
         grid_idx = np.arange(0, self.n, step)
         # the core returns every `every`-th tick: the sample grid (1: every tick)
         self.every = step if sampled_runs else 1
+        # the app's output frames off (wt_hl_run_quiet): the same outputs
+        self.frames = not quiet_runs
         self._runs: dict[tuple[bytes, int | None], np.ndarray | None] = {}
         self._runs_lock = threading.Lock()
         self._evaluations: Evaluations | None = None  # set while a fit runs (_evaluating)
+        self._samples: _FitSamples | None = None  # residuals' gather indices (_fit_samples)
         self.channels: list[Channel] = []
         for quantity in QUANTITIES:
             for c, corner in enumerate(CORNERS):
@@ -272,7 +310,7 @@ class Problem:
             # the first ticks of a whole run are the shorter run: the same state, step by step
             return whole[:-(-upto // self.every)]
         raw = self.raw if upto is None else self.raw[:upto]
-        out = model.run_raw(raw, self.every)
+        out = model.run_raw(raw, self.every, self.frames)
         out.flags.writeable = False
         with self._runs_lock:
             self._runs[key] = out
@@ -284,7 +322,32 @@ class Problem:
         return {ch.name: self.predictions_of(out, ch) for ch in self.channels}
 
     def residuals(self, out: np.ndarray | None) -> np.ndarray:
-        """Normalised fit-part residuals of a run (``BAD_POINT`` everywhere if it failed)."""
+        """Normalised fit-part residuals of a run (``BAD_POINT`` everywhere if it
+        failed): every channel's samples gathered from the run at once, then
+        the same operations as ``residuals_by_channel``, element by element
+        (the same doubles)."""
+        g = self._fit_samples()
+        if out is None:
+            return np.full(g.meas.size, BAD_POINT)
+        if out.shape[0] <= g.last_row:
+            return self.residuals_by_channel(out)  # a shorter run than the fit part
+        flat = out.reshape(-1)  # (rows, corners, outputs) C-ordered: flat indices
+        values = flat.take(g.value_at)
+        pred = np.empty_like(values)
+        for output, a, b in g.blocks:
+            pred[a:b] = model_to_csv_units(output, values[a:b])
+        pred[flat.take(g.started_at) <= 0] = np.nan
+        r = (pred - g.meas) / g.scale / g.sqrt_n
+        return np.where(np.isfinite(r), r, 0.0)
+
+    def _fit_samples(self) -> "_FitSamples":
+        scales = tuple(ch.scale for ch in self.channels)
+        if self._samples is None or self._samples.scales != scales:  # normalise_by changes them
+            self._samples = _FitSamples(self, scales)
+        return self._samples
+
+    def residuals_by_channel(self, out: np.ndarray | None) -> np.ndarray:
+        """``residuals``, one channel at a time."""
         parts = []
         for ch in self.channels:
             n_fit = int(ch.fit.sum())
