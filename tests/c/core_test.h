@@ -96,4 +96,27 @@ static inline void check_near(const char *what, int line, double got, double wan
     }
 }
 
+/* Parameters with only `effects` on and every exchange with the outside
+ * (air, road, exhaust) and between the tyre's layers switched off: one term
+ * at a time. */
+static inline void isolate(uint32_t effects)
+{
+    P = base;
+    P.effects[0] = (wt_flags_t)effects;
+    for (size_t i = 0; i < sizeof P.g_conv_disc / sizeof P.g_conv_disc[0]; i++) { P.g_conv_disc[i] = 0; }
+    P.g_rim_air0[0] = 0; P.g_rim_air_per_v[0] = 0;
+    P.g_surf_air0[0] = 0; P.g_surf_air_per_v[0] = 0;
+    P.g_side_air0[0] = 0; P.g_side_air_per_v[0] = 0;
+    P.g_liner_gas0[0] = 0; P.g_liner_gas_per_v[0] = 0;
+    P.g_liner_bulk[0] = 0; P.g_bulk_surf[0] = 0; P.g_bulk_surf_rib[0] = 0;
+    P.g_rim_gas0[0] = 0; P.g_rim_gas_per_v[0] = 0;
+    P.g_disc_rim[0] = 0; P.g_disc_rim[1] = 0;
+}
+
+/* To abs_tol plus the including test's REL_TOL of the expected value; a
+ * node's change over one tick, against its start value, to its ABS_TOL_K. */
+#define assert_close(got, want, abs_tol) \
+    check_near("assert_close", __LINE__, (got), (want), (abs_tol) + REL_TOL * fabs(want))
+#define assert_step(c, n, t0, want_dt) assert_close(node((c), (n)) - (t0), (want_dt), ABS_TOL_K)
+
 #endif /* CORE_TEST_H */

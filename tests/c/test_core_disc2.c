@@ -39,31 +39,7 @@ static const double C_SURF = 972.0, C_CORE_F = 2528.0, C_CORE_R = 1278.0, C_DISC
 static const double G_SC = 1060.0, F_FACE = 0.3, EPS_A = 0.048, C_HUB = 1880.0;
 static const double C_RIM = 9.0 * 900.0;
 
-/* Only `effects` on and every exchange with the outside switched off. */
-static void isolate(uint32_t effects)
-{
-    P = base;
-    P.effects[0] = (wt_flags_t)effects;
-    for (size_t i = 0; i < sizeof P.g_conv_disc / sizeof P.g_conv_disc[0]; i++) { P.g_conv_disc[i] = 0; }
-    P.g_rim_air0[0] = 0; P.g_rim_air_per_v[0] = 0;
-    P.g_surf_air0[0] = 0; P.g_surf_air_per_v[0] = 0;
-    P.g_liner_gas0[0] = 0; P.g_liner_gas_per_v[0] = 0;
-    P.g_liner_bulk[0] = 0; P.g_bulk_surf[0] = 0;
-    P.g_rim_gas0[0] = 0; P.g_rim_gas_per_v[0] = 0;
-    P.g_disc_rim[0] = 0; P.g_disc_rim[1] = 0;
-}
-
 static void start(double t_k) { start_soaked(t_k, dx(160.0)); }
-
-/* To abs_tol plus REL_TOL of the expected value. */
-#define assert_close(got, want, abs_tol) \
-    check_near("assert_close", __LINE__, (got), (want), (abs_tol) + REL_TOL * fabs(want))
-
-/* Change of a node over one tick, against its start value. */
-static void assert_step(int c, int n, double t0, double want_dt)
-{
-    assert_close(node(c, n) - t0, want_dt, ABS_TOL_K);
-}
 
 /* D1: the friction heat enters the rubbing layer; the core sees it only
  * through G_sc. */

@@ -22,22 +22,6 @@
 #define NEAR_TOL(tol, want) (tol)
 #endif
 
-/* Parameters with only `effects` on and every exchange with the outside
- * (air, road, exhaust) switched off: one term at a time. */
-static void isolate(uint32_t effects)
-{
-    P = base;
-    P.effects[0] = (wt_flags_t)effects;
-    for (size_t i = 0; i < sizeof P.g_conv_disc / sizeof P.g_conv_disc[0]; i++) { P.g_conv_disc[i] = 0; }
-    P.g_rim_air0[0] = 0; P.g_rim_air_per_v[0] = 0;
-    P.g_surf_air0[0] = 0; P.g_surf_air_per_v[0] = 0;
-    P.g_side_air0[0] = 0; P.g_side_air_per_v[0] = 0;
-    P.g_liner_gas0[0] = 0; P.g_liner_gas_per_v[0] = 0;
-    P.g_liner_bulk[0] = 0; P.g_bulk_surf[0] = 0;
-    P.g_rim_gas0[0] = 0; P.g_rim_gas_per_v[0] = 0;
-    P.g_disc_rim[0] = 0; P.g_disc_rim[1] = 0;
-}
-
 static void start(double t_k) { start_soaked(t_k, dx(160.0)); }
 
 /* WT_TEST_MEASURE=1 prints each check's error and limit (core_test.h). */

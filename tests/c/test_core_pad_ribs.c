@@ -44,29 +44,7 @@ static double c_surf(void) { return 1150.0 * 2000.0 * 0.20 * 2.0 * PI * R_TYRE_M
 static double g_lat(void) { return 0.25 * (2.0 * PI * R_TYRE_M * 0.0015) / (0.20 / 3.0); }
 static double u_static_front(void) { return 4.0 * 2.5 * PI / 180.0; }
 
-/* Only `effects` on and every exchange with the outside switched off. */
-static void isolate(uint32_t effects)
-{
-    P = base;
-    P.effects[0] = (wt_flags_t)effects;
-    for (size_t i = 0; i < sizeof P.g_conv_disc / sizeof P.g_conv_disc[0]; i++) { P.g_conv_disc[i] = 0; }
-    P.g_rim_air0[0] = 0; P.g_rim_air_per_v[0] = 0;
-    P.g_surf_air0[0] = 0; P.g_surf_air_per_v[0] = 0;
-    P.g_liner_gas0[0] = 0; P.g_liner_gas_per_v[0] = 0;
-    P.g_liner_bulk[0] = 0; P.g_bulk_surf[0] = 0; P.g_bulk_surf_rib[0] = 0;
-    P.g_rim_gas0[0] = 0; P.g_rim_gas_per_v[0] = 0;
-    P.g_disc_rim[0] = 0; P.g_disc_rim[1] = 0;
-}
-
 static void start(double t_k) { start_soaked(t_k, dx(160.0)); }
-
-#define assert_close(got, want, abs_tol) \
-    check_near("assert_close", __LINE__, (got), (want), (abs_tol) + REL_TOL * fabs(want))
-
-static void assert_step(int c, int n, double t0, double want_dt)
-{
-    assert_close(node(c, n) - t0, want_dt, ABS_TOL_K);
-}
 
 static double q_w(wt_w_t q)
 {

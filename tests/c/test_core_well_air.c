@@ -59,9 +59,6 @@ static void setup_well(void)
     P.g_rim_gas0[0] = 0; P.g_rim_gas_per_v[0] = 0;
 }
 
-#define assert_close(got, want, abs_tol) \
-    check_near("assert_close", __LINE__, (got), (want), (abs_tol) + REL_TOL * fabs(want))
-
 /* Every corner rolling at v (no braking: the vehicle speed is the front's mean). */
 static void roll_at(double v_ms)
 {
