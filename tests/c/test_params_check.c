@@ -200,6 +200,11 @@ static const bad_row_t rows[] = {
     { "brake_front.duct_to_rim_frac", 0, 1.5, NULL, 0, "brake.front.duct_to_rim_frac", 1.5, FRAC },
     { "brake_rear.pad_mu_per_100k", 0, 0.6, NULL, 0, "brake.rear.pad_mu_per_100k", 0.6, "must be within [-0.5, 0.5]" },
     { "brake_front.pad_mu_per_100k", 0, -0.6, NULL, 0, "brake.front.pad_mu_per_100k", -0.6, "must be within [-0.5, 0.5]" },
+    /* pad_node: friction material of 1e-6 kg/m^3 and no backing plate, C_p =
+     * 1e-6 * 1000 * 0.012 * 0.010 = 1.2e-10 J/K: however small, a heat
+     * capacity gives its gain dt/C_p (not a pad that never warms) */
+    { "brake_front.pad_density_kg_m3", 0, 1e-6, "brake_front.pad_backing_kg", 0.0,
+      "brake.front.pad_thickness_mm (pad heat capacity)", 0.01 / (1e-6 * 1000.0 * 0.012 * 0.010), GAIN },
     /* the new fields in the range checks: sigma eps A 2^40 with 1 m^2 exposed,
      * and the layer-to-core path of a 300 W/mK disc, 300 * 0.09 / 4.5 mm */
     { "brake_rear.rad_ambient_area_m2", 0, 1.0, NULL, 0, "rad_disc_amb", SIGMA * 0.60 * 1.0 * 1099511627776.0,
