@@ -156,8 +156,8 @@ def test_hidden_effect_is_named_without_being_passed(hidden_run) -> None:
     "calibrated values: 10.95 W/K, 2.38 x): the proper fit now goes on from the screen's values "
     "and exhaust_heating takes up more of the tyre heat the calibrated model lacks"))
 def test_hidden_effect_coefficient_near_the_truths(hidden_run) -> None:
-    # (an xfail until pad_node: h A was 11.53 W/K, 2.51 x; with the pads'
-    # heat path in the model's default set, measured 10.95 W/K, 2.38 x)
+    # (before pad_node h A was 11.53 W/K, 2.51 x; with pad_node and the old
+    # screen it passed, 10.95 W/K, 2.38 x: see the reason above)
     # fitted coefficient against the truth's: the truth's jet (95 W/m2K on a
     # 0.9 rad sector of the tread and sidewall, about 4.6 W/K at full throttle,
     # its temperature rising as sqrt(throttle)) against the model's linear
