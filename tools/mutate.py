@@ -62,7 +62,8 @@ RECORDED = REPO / "tests" / "mutation" / "baseline.json"
 # test: its mutants are also run through tests/arm/wt_num_dsp_check.c on the M4
 # under QEMU, as `make test` runs it (tests/py/test_arm_num.py).
 ARM_CC = os.environ.get("ARM_CC", "arm-none-eabi-gcc")
-QEMU_ARM = os.environ.get("QEMU_SYSTEM_ARM", "qemu-system-arm")
+sys.path.insert(0, str(REPO / "tools" / "arm"))
+from mps2_replay import QEMU as QEMU_ARM, qemu_cmd  # noqa: E402
 ARM_FLAGS = ["-O2", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=soft", "-ffunction-sections", "-fdata-sections",
              "-DWT_NUM_SATURATE_HOOK=wt_num_check_saturated"]
 ARM_LINK = ["-T", str(REPO / "firmware/ports/mps2/mps2_an386.ld"), "--specs=rdimon.specs", "--specs=nano.specs",
@@ -156,9 +157,7 @@ def m4_check_passes(tree: Path, out: Path) -> bool:
     if subprocess.run(cmd, capture_output=True).returncode != 0:
         return False
     try:
-        r = subprocess.run([QEMU_ARM, "-M", "mps2-an386", "-nographic", "-monitor", "none", "-serial", "none",
-                            "-kernel", str(out), "-semihosting-config", "enable=on,target=native"],
-                           capture_output=True, timeout=TEST_TIMEOUT_S, stdin=subprocess.DEVNULL)
+        r = subprocess.run(qemu_cmd(out), capture_output=True, timeout=TEST_TIMEOUT_S, stdin=subprocess.DEVNULL)
     except subprocess.TimeoutExpired:
         return False
     return r.returncode == 0

@@ -6,9 +6,14 @@ under qemu-system-arm -M mps2-an386 with semihosting."""
 from __future__ import annotations
 
 import subprocess
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools" / "arm"))
+
+from mps2_replay import qemu_cmd  # noqa: E402
+
 SRC = [ROOT / "tests" / "arm" / "test_inputs_div32.c", ROOT / "firmware" / "app" / "wt_inputs.c"]
 INC = [f"-I{ROOT / d}" for d in ("firmware/core", "firmware/app", "build/gen")]
 WARN = ["-Wall", "-Wextra", "-Wconversion", "-Werror", "-std=c11", "-pedantic", "-O2"]
@@ -29,8 +34,6 @@ def test_32_bit_conversion_equals_wt_x_from_raw_on_cortex_m4(tmp_path: Path) -> 
                     *map(str, SRC), str(ROOT / "firmware" / "ports" / "mps2" / "wt_mps2_vectors.c"),
                     "-T", str(ROOT / "firmware" / "ports" / "mps2" / "mps2_an386.ld"),
                     "--specs=rdimon.specs", "--specs=nano.specs", "-o", str(elf)], check=True)
-    r = subprocess.run(["qemu-system-arm", "-M", "mps2-an386", "-nographic", "-monitor", "none",
-                        "-serial", "none", "-kernel", str(elf), "-semihosting-config", "enable=on,target=native"],
-                       capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL)
+    r = subprocess.run(qemu_cmd(elf), capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "0 differ" in r.stdout

@@ -6,21 +6,22 @@ shift on edge and random operands, the result and the saturation flag.
 """
 from __future__ import annotations
 
-import os
 import re
 import subprocess
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools" / "arm"))
+
+from mps2_replay import qemu_cmd  # noqa: E402
+
 CHECK_ELF = ROOT / "build" / "arm" / "mps2" / "test" / "wt_num_dsp_check.elf"
-QEMU = os.environ.get("QEMU_SYSTEM_ARM", "qemu-system-arm")
 
 
 def test_m4_products_agree_with_the_portable_forms() -> None:
     assert CHECK_ELF.is_file(), "run `make arm-test-images` first"
-    r = subprocess.run([QEMU, "-M", "mps2-an386", "-nographic", "-monitor", "none", "-serial", "none",
-                        "-kernel", str(CHECK_ELF), "-semihosting-config", "enable=on,target=native"],
-                       capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL)
+    r = subprocess.run(qemu_cmd(CHECK_ELF), capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL)
     assert r.returncode == 0, r.stdout + r.stderr
     checked = re.search(r"(\d+) products agree", r.stdout)
     assert checked, r.stdout

@@ -64,10 +64,12 @@ def parse_records(blob: bytes) -> list[Out]:
     return [Out(t, i, d[:n]) for t, i, n, d in RECORD.iter_unpack(blob)]
 
 
-def qemu_cmd(elf: Path, in_path: Path, out_path: Path, plugin: list[str] | None = None) -> list[str]:
+def qemu_cmd(elf: Path, *argv: str, plugin: list[str] | None = None) -> list[str]:
+    """QEMU's mps2-an386 running a semihosted image, ``argv`` its main's
+    argv (none: main's argc is 0)."""
+    config = ",".join(["enable=on", "target=native", *(f"arg={a}" for a in argv)])
     cmd = [QEMU, "-M", "mps2-an386", "-nographic", "-monitor", "none", "-serial", "none",
-           "-kernel", str(elf),
-           "-semihosting-config", f"enable=on,target=native,arg=replay,arg={in_path},arg={out_path}"]
+           "-kernel", str(elf), "-semihosting-config", config]
     if plugin:
         cmd += ["-plugin", ",".join(plugin), "-d", "plugin"]
     return cmd
@@ -79,7 +81,7 @@ def run_target(src: Source, elf: Path = MPS2_ELF, plugin: list[str] | None = Non
     with tempfile.TemporaryDirectory() as tmp:
         in_path, out_path = Path(tmp) / "in.bin", Path(tmp) / "out.bin"
         in_path.write_bytes(input_records(src))
-        r = subprocess.run(qemu_cmd(elf, in_path, out_path, plugin), capture_output=True, text=True,
+        r = subprocess.run(qemu_cmd(elf, "replay", str(in_path), str(out_path), plugin=plugin), capture_output=True, text=True,
                            timeout=timeout, stdin=subprocess.DEVNULL)
         if r.returncode != 0:
             raise RuntimeError(f"{elf.name} under {QEMU} exited {r.returncode}: {r.stderr.strip()[-500:]}")
