@@ -295,95 +295,55 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
 
 # Known misses, kept as tests that must start passing (strict xfail: a pass
 # fails the run, so the marker goes when the calibration is fixed).  Measured
-# on this plan with the model calibrated by diagnose on the two-duty session
-# (two_duty_session), sel_force on; diagnose names pad_mu_temperature there
-# (on in the truth).
+# on this plan with the model calibrated as the fixtures do: diagnose on the
+# two-duty session (two_duty_session: the circuit alone, front brakes 10.5 kW
+# against this plan's 23 kW, left the hot pressure here 63-106 mbar low),
+# sel_force on.  Diagnose names nothing there (pad_mu_temperature 0.45,
+# within the margin of duct_air_heating 0.29); held-out RMSE on the session's
+# last tenth: pressure 17 / 11 mbar front / rear, disc 18 / 14 °C, liner 2.5 /
+# 2.6 °C; the front disc mass and the bell's conduction on their bounds.
 #
-# Calibrated on the circuit runs alone (the 10-minute session, front brakes
-# 10.5 kW on average against this plan's 23 kW), the model's hot pressure here
-# was 63 mbar low open and 106 closed at the front (rear 80 and 78): one duty
-# traded the brakes' heat to the gas (disc-rim radiation and bell conduction
-# at their lower bounds) against the tyre's own (outside convection at its
-# bound, SEL up), and the truth's SEL has a (F_t/F_z)^2 term.  sel_force on
-# with that session halved the gap but ran the front disc 48 °C hot; the
-# wheel well's air (docs/MODEL.md W1, effect well_air) did not help either:
-# calibrated on that session it takes the well's flow to its lower bound and
-# the duct's share to its upper, the front disc's response to blanking shrinks
-# (770 -> 879 °C against the truth's 814 -> 1022) and the front gap widens to
-# 80 open, 134 closed (rear 79 -> 26).
+# So calibrated, the front peak disc runs 806 -> 961 °C against the truth's
+# 814 -> 1022, the rear 529 -> 671 against 551 -> 726: 29-34 °C cold at
+# 50-70 %, and the planner takes 80 % for the truth's 60 % (the case below).
+# The hot pressure is 17.5 mbar low at the front at 40 %, 12 at the rear at
+# 50 %; --pressure-bias takes the held-out mean error (-16.6 / -11.1 mbar)
+# off and the gap at the truth's optimum is then within 1 mbar: both pressure
+# cases pass.  The other day's change (test_the_other_day_moves_model_and_
+# truth_alike) is 4-6.5 mbar more negative in the model than in the truth in
+# every calibration below (here -3.7 against +0.6 at the front, open).
 #
-# The two-duty session (the circuit's runs, then three stop-and-go laps at
-# each of 100, 50 and 0 %) pins what one duty could not.  Here the front hot
-# pressure is 2.074 -> 2.151 bar against the truth's 2.088 -> 2.195 (14 mbar
-# low open, 15 at 40 %, 44 closed), the rear 2.029 -> 2.063 against 2.043 ->
-# 2.079 (14 to 16 low); the front peak disc 819 -> 960 °C against 814 -> 1022
-# (within 6 °C up to 50 %, 62 cold closed), the rear 532 -> 671 against 551
-# -> 726 (19 to 55 cold).  These figures are of diagnose's one-start screen,
-# with which the front disc cases passed; its two-start screen calibrates a
-# little differently and the front 30 % case misses again (its own xfail
-# below).  Three missed by two
-# or three steps: the rear disc case (the rear disc 27-33 °C cold at 50-70 %:
-# planner 80 %), and both pressure cases, whose band is only a few steps of
-# the truth's slope wide (front 7 mbar a step at 40 %: planner 60 %; rear 2-5
-# mbar a step: planner 80 %), so 14-15 mbar of offset is two or three steps.
-# With well_air on as well (docs/MODEL.md W1) the calibration puts both its
-# knobs on their upper bounds (the most air through the well, the largest duct
-# share; the flow undetermined); the front hot pressure then comes within 5-9
-# mbar up to 40 % (42 low closed) and the front pressure case passes, the rear
-# is 8-14 mbar low and both rear cases still miss.  A pass that rests on knobs
-# at their bounds, of a term that does not pay on held-out data (fidelity
-# seeds 3 and 8: pressure 4.4 -> 8.2 and 5.0 -> 9.1 mbar), is not taken: the
-# test keeps well_air off, as data/params.toml does.
-#
-# Why the pressure is low (measured on this plan at the truth's optimum, front
-# 40 %, hot-lap means; test_pressure_gap_is_the_gas_temperature_gap): 17 mbar
-# front, 14 rear on the planned day, 13.5 and 10.5 on the calibration day's
-# weather on the same laps, so the other day adds only 3-4 mbar.  About 2 mbar
-# is the gas law (the model's, fed the truth's gas temperature, is 2.1-2.5 mbar
-# below the truth's pressure); the rest is the gas itself, 1.5-1.9 K cold, with
-# the rim 3-5 K and the liner 1-3 K cold and the tread bulk 5 K hot.  The
-# calibration makes up for a heat path it lacks with brake heat: pad mu
-# 0.61/0.63 where the truth's runs 0.44/0.45 here (the brakes' force is 1.24x
-# what the logged deceleration needs, 1.40-1.42x the truth's on the plan), the
-# front disc mass on its bound (12 kg).  Pinning mu to the deceleration makes it
-# worse (-32 mbar front, h_out on its lower bound).  The truth's wheel-well air
-# (34 K above the air at the front, 18 at the rear, on this plan) warms the rim
-# barrel and the inboard sidewall: switched off in the truth, its hot pressure
-# drops 24 / 13 mbar.  The model has that for the rim only (W1, or D4 whose
-# heat falls as the tape cuts the disc's convection: calibrated with D4 on, the
-# offset is +2/+0.5 kPa open, +0.4/-0.3 at 40 %, but -6.7 kPa closed).  Missing
-# from the model (firmware/core): the well air over the inboard sidewall; also
-# the disc's c(T) (the truth's rises 45 % by 700 degC: the disc mass on its
-# bound) and the pad's window and fade (P1 can only bite harder warm).  What
-# the planner does about it meanwhile: the calibrated model's held-out error
-# joins its uncertainty (test_uncertainty_range_covers_the_truths_optimum), and
-# with --pressure-bias its mean held-out pressure error on the calibration
-# session (front -14.0, rear -11.6 mbar: most of the 15 / 12 mbar RMSE, a
-# bias) comes off its pressure predictions; the gap at the truth's optimum is
-# then -2 to -5 mbar front (30-50 %), -2.4 rear (50 %), and the front 30 % disc
-# case and both pressure cases come within one step.  The rear disc is not a
-# pressure matter: 28-31 degC cold at 50-70 %, the planner takes 80 %.
-#
-# The disc's c(T) and the pads' fade are in the model now (docs/MODEL.md D7,
-# P3), off and not searched.  With pad_mu_fade on and disc_cp_temperature left
-# to the search, diagnose on the two-duty session names it (and
-# duct_air_heating, share 0.01) by itself; so
-# calibrated, the rear peak disc runs 521 -> 701 degC against the truth's 551
-# -> 726, the planner takes 70 % and all five cases come within one step.  But
-# the calibration then puts the outside convection on its bound (x2.5; front
-# disc mass 12 kg, pad mu 0.69 against the truth's 0.44), and the other day's
-# front hot pressure, open, moves -5.9 mbar where the truth's moves +0.6
-# (test_the_other_day_moves_model_and_truth_alike, 5 mbar): a pass resting on
-# a bound that breaks the carry-over is not taken.  c(T) alone: the rear
-# disc misses still (80 %), both pressure cases miss (13-16 mbar low); c(T)
-# and P1: the rear disc passes, both pressure cases miss; P1 and the fade
-# (diagnose adds c(T) again): the front pressure case misses (20 %).  What
-# would let the calibration off its bounds is the heat path it lacks, the
-# well air over the inboard sidewall (the sidewall work).
+# Tried for the rear disc, each with the effects on in the start parameters
+# and calibrated the same way (cases within one step of 5; held-out RMSE
+# front / rear):
+# - disc c(T) and pad fade (docs/MODEL.md D7, P3): 5 of 5, but the outside
+#   convection on its bound (x2.5), and the other day's front hot pressure
+#   moves -5.9 mbar where the truth's moves +0.6 (5 allowed).
+# - the sidewalls with the inboard one in the well's air (S1,
+#   sidewall_heating): diagnose's search scores it -2.3 here.  On, its
+#   coefficient is not fitted (effects.CALIBRATED_EFFECTS) and the cavity
+#   and outside convection go to their lower bounds (the cavity's h_in also
+#   carries rim -> gas: the front hot pressure rises 53 mbar 0 -> 100 %, the
+#   truth's 107); disc 36 / 22 °C held out; the rear disc case passes (70 %),
+#   both pressure cases miss (10 %, 80 %).  With well_air, or D7 and P3, the
+#   same misses; with all three, 4 of 5 (rear pressure 80 %), the well's
+#   knobs on their bounds.
+# - S1 with its coefficient sel_to_side fitted (not done today when it is
+#   on from the start): no knob on a bound, held out pressure 13 / 8 mbar,
+#   disc 7 / 7 °C, liner 0.7 / 1.2 °C; 3 of 5 (pressure 60 %, 80 %), the
+#   other day 5.3 mbar off.  The well share tyre.sidewall_well_frac fitted as
+#   well (0.24): pressure 15 / 9, disc 8 / 9, liner 0.7 / 1.3; 4 of 5, the
+#   rear disc passes (70 %), the rear pressure misses (80 %: 22 mbar low at
+#   50 % on this plan against a held-out bias of 8).  And well_air: 4 of 5
+#   (rear pressure 70 %), the other day 5.0 mbar off.
+# None is taken: either a knob on its bound, or the other day's carry-over,
+# or a pressure case breaks.  What is left: the rear pressure's carry-over
+# from the session's last tenth to the plan with S1 on, and the other day's
+# 4-6.5 mbar, which every calibration shares.
 CALIBRATION_MISS = pytest.mark.xfail(
-    strict=True, reason="calibrated on the two-duty session, the rear disc runs 28-31 °C cold at 50-70 % "
-                        "(planner 80 %, truth 60 %; with c(T) and the pad fade on it passes but the "
-                        "other day's front pressure misses; see above)")
+    strict=True, reason="calibrated on the two-duty session, the rear disc runs 29-34 °C cold at 50-70 % "
+                        "(planner 80 %, truth 60 %); c(T) with the pad fade, or the sidewalls in the "
+                        "well air, bring it within one step but break another case (see above)")
 
 
 @pytest.mark.parametrize("axle,at,bound", [
@@ -430,8 +390,8 @@ def test_uncertainty_range_covers_the_truths_optimum(day, calibrated: Path, trut
     (diagnose's final_rmse on the calibration session, never the planned day's
     truth) on each quantity in turn, reaches to within one step of the truth's
     optimum, in every case of the accuracy test, the missed ones included:
-    the model's 10-17 mbar (see CALIBRATION_MISS) is about one held-out
-    sigma (front 15, rear 12 mbar)."""
+    the model's 12-18 mbar (see CALIBRATION_MISS) is about one held-out
+    sigma (front 17, rear 11.5 mbar)."""
     phys, plan, channels = day
     _, unc = bk.load_parameters(CAR, calibrated, calibrated.parent / "diag.json")
     for a in bk.AXLES:    # a held-out error of a few mbar, °C: it measures the model, not the sensors
