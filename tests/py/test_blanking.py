@@ -328,18 +328,23 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
 #   both pressure cases miss (10 %, 80 %).  With well_air, or D7 and P3, the
 #   same misses; with all three, 4 of 5 (rear pressure 80 %), the well's
 #   knobs on their bounds.
-# - S1 with its coefficient sel_to_side fitted (not done today when it is
-#   on from the start): no knob on a bound, held out pressure 13 / 8 mbar,
-#   disc 7 / 7 °C, liner 0.7 / 1.2 °C; 3 of 5 (pressure 60 %, 80 %), the
-#   other day 5.3 mbar off.  The well share tyre.sidewall_well_frac fitted as
-#   well (0.24): pressure 15 / 9, disc 8 / 9, liner 0.7 / 1.3; 4 of 5, the
-#   rear disc passes (70 %), the rear pressure misses (80 %: 22 mbar low at
-#   50 % on this plan against a held-out bias of 8).  And well_air: 4 of 5
-#   (rear pressure 70 %), the other day 5.0 mbar off.
+# - S1 with its coefficient sel_to_side fitted (not done today when it is on
+#   from the start): no knob on a bound (front disc mass 12 -> 9 kg, pad mu
+#   0.64 -> 0.49, bell conduction 0.2 -> 1.0), held out pressure 13 / 8 mbar,
+#   disc 7 / 7 °C, liner 0.7 / 1.2 °C: 14 of 16 channels better, about +2.3 by
+#   the search's score, so the search's screen (from the calibration without
+#   it) misses that point.  Planned with it (diagnose then adds
+#   contact_patch): 3 of 5 (pressure 60 %, 80 %), the other day 5.3 mbar off.
+#   The well share tyre.sidewall_well_frac fitted as well (0.24): pressure 15
+#   / 9, disc 8 / 9, liner 0.7 / 1.3; 4 of 5, the rear disc passes (70 %), the
+#   rear pressure misses (80 %: 22 mbar low at 50 % on this plan against a
+#   held-out bias of 8).  And well_air: 4 of 5 (rear pressure 70 %), the other
+#   day 5.0 mbar off.
 # None is taken: either a knob on its bound, or the other day's carry-over,
 # or a pressure case breaks.  What is left: the rear pressure's carry-over
 # from the session's last tenth to the plan with S1 on, and the other day's
-# 4-6.5 mbar, which every calibration shares.
+# 4-6.5 mbar, which every calibration shares (as calibrated here, the
+# model's liner warms 0.8 °C less than the truth's from one day to the other).
 CALIBRATION_MISS = pytest.mark.xfail(
     strict=True, reason="calibrated on the two-duty session, the rear disc runs 29-34 °C cold at 50-70 % "
                         "(planner 80 %, truth 60 %); c(T) with the pad fade, or the sidewalls in the "
