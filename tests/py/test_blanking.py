@@ -311,7 +311,8 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
 # off and the gap at the truth's optimum is then within 1 mbar: both pressure
 # cases pass.  The other day's change (test_the_other_day_moves_model_and_
 # truth_alike) is 4-6.5 mbar more negative in the model than in the truth in
-# every calibration below (here -3.7 against +0.6 at the front, open).
+# every calibration below but the road's (here -3.7 against +0.6 at the
+# front, open).
 #
 # Tried for the rear disc, each with the effects on in the start parameters
 # and calibrated the same way (cases within one step of 5; held-out RMSE
@@ -340,11 +341,17 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
 #   rear pressure misses (80 %: 22 mbar low at 50 % on this plan against a
 #   held-out bias of 8).  And well_air: 4 of 5 (rear pressure 70 %), the other
 #   day 5.0 mbar off.
+# - the road's contact conductance fitted (road_h, not calibrated today;
+#   1,500 W/m2K as set): 3,300, the outside convection on its lower
+#   bound, and the other day's change overshoots (+4.1 against +0.6 front
+#   open); the rear disc misses still (80 %).  With D7 and P3: 5,150 W/m2K,
+#   5 of 5, h_out on its lower bound, the other day 5.2 mbar off at the rear.
 # None is taken: either a knob on its bound, or the other day's carry-over,
 # or a pressure case breaks.  What is left: the rear pressure's carry-over
 # from the session's last tenth to the plan with S1 on, and the other day's
-# 4-6.5 mbar, which every calibration shares (as calibrated here, the
-# model's liner warms 0.8 °C less than the truth's from one day to the other).
+# 4-6.5 mbar (as calibrated here, the model's liner warms 0.8 °C less than
+# the truth's from one day to the other), which the road's conductance
+# moves but this session cannot pin apart from h_out.
 CALIBRATION_MISS = pytest.mark.xfail(
     strict=True, reason="calibrated on the two-duty session, the rear disc runs 29-34 °C cold at 50-70 % "
                         "(planner 80 %, truth 60 %); c(T) with the pad fade, or the sidewalls in the "
