@@ -14,7 +14,11 @@ ARM_CC      := $(ARM_PREFIX)gcc
 ARM_OBJCOPY := $(ARM_PREFIX)objcopy
 ARM_DIR     := $(BUILD)/arm
 CAN_BITRATE ?= 500000
-ARM_OPT     ?= -O2
+# -fno-schedule-insns: GCC's first scheduling pass (before register
+# allocation) lengthens live ranges for a pipeline the single-issue M4 does
+# not have; without it the tick spills less: 5,251 -> 5,173 instructions
+# (tools/arm/arm_bench.py --quick), the second pass (after allocation) kept.
+ARM_OPT     ?= -O2 -fno-schedule-insns
 # Soft-float ABI and no FPU instructions: the firmware is fixed-point, and
 # budget.py checks that no floating-point symbol made it into the image.
 ARM_CPU     := -mcpu=cortex-m4 -mthumb -mfloat-abi=soft
