@@ -287,24 +287,43 @@ static void wheel_fallbacks(const uint8_t st[WT_IN_COUNT], wt_model_inputs_t *in
     }
 }
 
+/* The inputs a status replaces by 0 (a brake or throttle not OK, blanking
+ * never received) take it after the conversion, as the model value 0 and no
+ * clamp bit: what converting a raw 0 gives, for signals without an offset
+ * (a copy of the raw inputs to zero them first cost some fifty Cortex-M4
+ * instructions a tick). */
+_Static_assert(WT_CAN_PBRAKEF_OFF == 0 && WT_CAN_PBRAKER_OFF == 0 && WT_CAN_RTHROTTLE_OFF == 0
+               && WT_CAN_BLANKINGFL_OFF == 0 && WT_CAN_BLANKINGFR_OFF == 0 && WT_CAN_BLANKINGRL_OFF == 0
+               && WT_CAN_BLANKINGRR_OFF == 0, "an input replaced by 0 whose raw 0 is not the model's 0");
+_Static_assert(WT_CAN_PBRAKEF_RAW_MIN <= 0 && WT_CAN_PBRAKER_RAW_MIN <= 0 && WT_CAN_RTHROTTLE_RAW_MIN <= 0
+               && WT_CAN_BLANKINGFL_RAW_MIN <= 0 && WT_CAN_BLANKINGFR_RAW_MIN <= 0
+               && WT_CAN_BLANKINGRL_RAW_MIN <= 0 && WT_CAN_BLANKINGRR_RAW_MIN <= 0,
+               "an input replaced by 0 whose raw 0 would be clamped");
+
 /* Build what the model receives from the latest values, statuses and
  * fallbacks.  Returns the clamp bits. */
 static uint32_t model_inputs(wt_app_t *app, const uint8_t st[WT_IN_COUNT], wt_model_inputs_t *in)
 {
-    wt_raw_inputs_t raw = app->raw;
     uint32_t clamped;
     int i;
+    app->raw.imu_valid = (uint8_t)(st[WT_IN_IMU] == ST_OK);
+    clamped = wt_inputs_to_model(&app->raw, in);
 #pragma GCC unroll 4
     for (i = 0; i < WT_AXLES; i++) {
-        if (st[WT_IN_BRAKE_F + i] != ST_OK) { raw.p_brake[i] = 0; }
+        if (st[WT_IN_BRAKE_F + i] != ST_OK) {
+            in->p_brake_bar[i] = WT_X_INT(0);
+            clamped &= ~WT_IN_BIT(WT_IN_BRAKE_F + i);
+        }
     }
-    raw.imu_valid = (uint8_t)(st[WT_IN_IMU] == ST_OK);
-    if (st[WT_IN_THROTTLE] != ST_OK) { raw.throttle = 0; }
+    if (st[WT_IN_THROTTLE] != ST_OK) {
+        in->throttle_frac = WT_X_INT(0);
+        clamped &= ~WT_IN_BIT(WT_IN_THROTTLE);
+    }
     if (st[WT_IN_BLANKING] == ST_MISSING) {
 #pragma GCC unroll 4
-        for (i = 0; i < WT_CORNERS; i++) { raw.blanking[i] = 0; }
+        for (i = 0; i < WT_CORNERS; i++) { in->blanking_frac[i] = WT_X_INT(0); }
+        clamped &= ~WT_IN_BIT(WT_IN_BLANKING);
     }
-    clamped = wt_inputs_to_model(&raw, in);
     wheel_fallbacks(st, in);
     if (st[WT_IN_ENV] == ST_MISSING) {
         in->t_air_k = app->params->t_cold_k[0];

@@ -518,6 +518,13 @@ static void disc_heat_capacity(const wt_params_t *restrict p, int a, corner_flow
     }
 }
 
+/* The road's conductance ([T] eq 5), scaled by the patch length with
+ * contact_patch (T1); without it the factor is exactly 1, so no product. */
+static wt_x_t g_road_patch(const wt_params_t *p, const wt_corner_loads_t *ld)
+{
+    return wt_params_has(p, WT_EFFECT(CONTACT_PATCH)) ? wt_mul_fit(p->g_road[0], ld->patch_factor) : p->g_road[0];
+}
+
 /* MODEL.md T4: the tread surface as three ribs of a third of its width and
  * mass ([T] eqs 15-20): each rib its third of the outside air and of the
  * exhaust jet, road conduction by its load share ("the cooling terms due to
@@ -532,7 +539,7 @@ static __attribute__((noinline)) void rib_flows(const wt_params_t *restrict p, i
     static const int rib[3] = { WT_NODE_SURF_IN, WT_NODE_SURF, WT_NODE_SURF_OUT };
     const wt_x_t third = WT_X_RATIO(1, 3);
     const wt_x_t g_air = wt_mul_fit(tc->g_surf_air, third);
-    const wt_x_t g_road = wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION)) ? wt_mul_fit(p->g_road[0], ld->patch_factor) : 0;
+    const wt_x_t g_road = wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION)) ? g_road_patch(p, ld) : 0;
     const wt_x_t road_share[3] = { wt_add_fit(third, ld->rib_shift), third, wt_sub_fit(third, ld->rib_shift) };
     const wt_x_t g_exh = wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))
         ? wt_mul_fit(wt_mul_fit(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac), third) : 0;
@@ -559,7 +566,7 @@ static void fast_tyre_flows(const wt_params_t *restrict p, int c, const wt_model
     }
     source(f, WT_NODE_SURF, wt_flux(tc->g_surf_air, in->t_air_k, temp(f, WT_NODE_SURF)));
     if (wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION))) {
-        source(f, WT_NODE_SURF, wt_flux(wt_mul_fit(p->g_road[0], ld->patch_factor), in->t_track_k, temp(f, WT_NODE_SURF)));
+        source(f, WT_NODE_SURF, wt_flux(g_road_patch(p, ld), in->t_track_k, temp(f, WT_NODE_SURF)));
     }
     if (wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))) {                          /* eq 13 */
         const wt_x_t g_exh = wt_mul_fit(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac);
@@ -672,6 +679,7 @@ static wt_x_t gauge_pressure_kpa(const wt_params_t *p, const wt_corner_state_t *
 /* The last three of fast_nodes only with their effects: integrate_fast. */
 static const uint8_t fast_nodes[] = { WT_NODE_DISC, WT_NODE_DISC_SURF, WT_NODE_DISC_SENSOR, WT_NODE_PAD,
                                       WT_NODE_SURF, WT_NODE_SURF_IN, WT_NODE_SURF_OUT, WT_NODE_WELL_AIR };
+/* The last four of slow_nodes only with their effects: integrate_slow. */
 static const uint8_t slow_nodes[] = { WT_NODE_RIM, WT_NODE_GAS, WT_NODE_LINER, WT_NODE_BULK,
                                       WT_NODE_SIDE_SURF, WT_NODE_SIDE_BULK, WT_NODE_TPMS, WT_NODE_HUB };
 #define N_FAST (sizeof fast_nodes / sizeof fast_nodes[0])
@@ -696,12 +704,26 @@ static __attribute__((noinline)) void integrate_fast(const wt_params_t *p, wt_tk
     }
 }
 
-static void integrate_slow(wt_tk_t *restrict t, const wt_w_t *restrict q, const wt_gain_t *restrict gain)
+/* The slow nodes of every effect set, then the others only with their
+ * effect (sidewall_heating, tpms_lag, hub_conduction): a node less is some
+ * twelve instructions (wt_integrate_n's 64-bit check and n-fold step). */
+static void integrate_slow(const wt_params_t *p, wt_tk_t *restrict t, const wt_w_t *restrict q,
+                           const wt_gain_t *restrict gain)
 {
 #pragma GCC unroll 8
-    for (unsigned k = 0; k < N_SLOW; k++) {
+    for (unsigned k = 0; k < N_SLOW - 4u; k++) {
         const int n = slow_nodes[k];
         wt_integrate_n(&t[n], q[n], gain[n], WT_SLOW_EVERY);
+    }
+    if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) {
+        wt_integrate_n(&t[WT_NODE_SIDE_SURF], q[WT_NODE_SIDE_SURF], gain[WT_NODE_SIDE_SURF], WT_SLOW_EVERY);
+        wt_integrate_n(&t[WT_NODE_SIDE_BULK], q[WT_NODE_SIDE_BULK], gain[WT_NODE_SIDE_BULK], WT_SLOW_EVERY);
+    }
+    if (wt_params_has(p, WT_EFFECT(TPMS_LAG))) {
+        wt_integrate_n(&t[WT_NODE_TPMS], q[WT_NODE_TPMS], gain[WT_NODE_TPMS], WT_SLOW_EVERY);
+    }
+    if (wt_params_has(p, WT_EFFECT(HUB_CONDUCTION))) {
+        wt_integrate_n(&t[WT_NODE_HUB], q[WT_NODE_HUB], gain[WT_NODE_HUB], WT_SLOW_EVERY);
     }
 }
 
@@ -738,7 +760,7 @@ static __attribute__((noinline)) void slow_sources(const wt_model_t *m, int c, c
     }
     s->loads.q_sel_w = rolling_loss_w(p, a, &s->loads, m->v_x_ms, gauge_pressure_kpa(p, s));
     slow_load_sources(p, tc, &s->loads, f);
-    integrate_slow(s->t_node, f->q, m->gain[a]);
+    integrate_slow(p, s->t_node, f->q, m->gain[a]);
     s->p_gauge_kpa = gauge_pressure_kpa(p, s);
 }
 
@@ -879,7 +901,8 @@ void wt_model_output(const wt_model_t *m, int corner, wt_corner_out_t *out)
     const wt_corner_state_t *s = &m->corner[corner];
     out->t_liner_k = wt_tk_to_x_fit(s->t_node[WT_NODE_LINER]);
     out->p_gauge_kpa = s->p_gauge_kpa;   /* the gas moves only on the slow tick, which refreshes it */
-    out->t_gas_k = wt_tk_to_x_fit(s->t_node[wt_params_has(p, WT_EFFECT(TPMS_LAG)) ? WT_NODE_TPMS : WT_NODE_GAS]);
+    out->t_gas_k = wt_params_has(p, WT_EFFECT(TPMS_LAG)) ? wt_tk_to_x_fit(s->t_node[WT_NODE_TPMS])
+                                                          : wt_tk_to_x_fit(s->t_node[WT_NODE_GAS]);
     out->t_disc_k = wt_params_has(p, WT_EFFECT(DISC_SENSOR))
         ? wt_tk_to_x_fit(s->t_node[WT_NODE_DISC_SENSOR])
         : disc_at_sensor(p, CORNER_AXLE(corner), wt_tk_to_x_fit(s->t_node[WT_NODE_DISC]),
