@@ -364,13 +364,15 @@ static uint32_t start_corners(wt_app_t *app, uint32_t now_ms, uint32_t fresh, wt
  * ticks (rounded), at most WT_APP_CATCHUP_TICKS; the rest is counted. */
 static uint32_t steps_due(wt_app_t *app, uint32_t now_ms)
 {
-    uint32_t due;
+    uint32_t gap_ms, due;
     if (!app->have_tick) {
         app->have_tick = 1u;
         app->tick_ms = now_ms;
         return 1u;
     }
-    due = (uint32_t)(((uint64_t)(uint32_t)(now_ms - app->tick_ms) + WT_DT_MS / 2u) / WT_DT_MS);
+    /* rounded, (gap + DT/2) / DT, in 32 bits without the sum's overflow */
+    gap_ms = now_ms - app->tick_ms;
+    due = gap_ms / WT_DT_MS + ((gap_ms % WT_DT_MS >= WT_DT_MS - WT_DT_MS / 2u) ? 1u : 0u);
     app->tick_ms += due * WT_DT_MS;
     if (due > 1u) { app->count.overrun_ticks += due - 1u; }
     if (due > WT_APP_CATCHUP_TICKS) {

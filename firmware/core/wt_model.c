@@ -155,7 +155,7 @@ static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const tick_common_t *t
                           wt_kconv_cache_t *kc)
 {
     const int32_t iv = tc->conv_iv;
-    if (!kc->valid || (kc->iv != iv) || (kc->blanking_frac != blanking)) {
+    if ((kc->iv != iv) || (kc->blanking_frac != blanking)) {   /* iv < 0 from wt_model_start_corner */
         const wt_x_t *tab = &p->g_conv_disc[axle * WT_KCONV_NB * WT_KCONV_NV];
         wt_x_t fb;
         const int32_t ib = table_index(wt_mul_fit(blanking, WT_X_RATIO(100, WT_KCONV_DB_PCT)), WT_KCONV_NB, &fb);
@@ -164,7 +164,6 @@ static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const tick_common_t *t
         kc->g_hi = lerp(row0[iv + 1], row1[iv + 1], fb);
         kc->iv = iv;
         kc->blanking_frac = blanking;
-        kc->valid = 1u;
     }
     return lerp(kc->g_lo, kc->g_hi, tc->conv_fv);
 }
@@ -863,7 +862,7 @@ void wt_model_start_corner(wt_model_t *m, int corner, wt_x_t t_gas_k, wt_x_t p_g
     memset(&s->loads, 0, sizeof s->loads);
     memset(s->q_held, 0, sizeof s->q_held);
     s->p_gauge_kpa = p_gauge_kpa;
-    s->kconv.valid = 0u;
+    s->kconv.iv = -1;   /* no segment: the first step interpolates along blanking */
     s->started = 1u;
 }
 

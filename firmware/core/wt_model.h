@@ -121,12 +121,12 @@ typedef struct {
 } wt_corner_loads_t;
 
 /* The k_conv table's blanking interpolation, kept while the blanking share
- * and the air-speed segment stay: k_conv A at the segment's two speeds. */
+ * and the air-speed segment stay: k_conv A at the segment's two speeds.
+ * iv < 0 (a corner just started): none kept. */
 typedef struct {
     wt_x_t blanking_frac;
     int32_t iv;
     wt_x_t g_lo, g_hi;
-    uint8_t valid;
 } wt_kconv_cache_t;
 
 typedef struct {

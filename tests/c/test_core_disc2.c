@@ -114,7 +114,7 @@ static void test_kconv_cache_follows_the_speed_band(void **state)
     fresh = M;
     for (int c = 0; c < WT_CORNERS; c++) { IN.omega_rad_s[c] = dx(4.0 / R_TYRE_M); }    /* segment 0 */
     for (int k = 0; k < 200; k++) {
-        for (int c = 0; c < WT_CORNERS; c++) { fresh.corner[c].kconv.valid = 0u; }
+        for (int c = 0; c < WT_CORNERS; c++) { fresh.corner[c].kconv.iv = -1; }
         wt_model_step(&M, &IN);
         wt_model_step(&fresh, &IN);
     }
