@@ -18,7 +18,9 @@ CAN_BITRATE ?= 500000
 # allocation) lengthens live ranges for a pipeline the single-issue M4 does
 # not have; without it the tick spills less: 5,251 -> 5,173 instructions
 # (tools/arm/arm_bench.py --quick), the second pass (after allocation) kept.
-ARM_OPT     ?= -O2 -fno-schedule-insns
+# -fno-tree-pre: partial redundancy elimination keeps values live across the
+# corner loop for the same effect: 5,043 -> 4,995, and less flash.
+ARM_OPT     ?= -O2 -fno-schedule-insns -fno-tree-pre
 # Soft-float ABI and no FPU instructions: the firmware is fixed-point, and
 # budget.py checks that no floating-point symbol made it into the image.
 ARM_CPU     := -mcpu=cortex-m4 -mthumb -mfloat-abi=soft
