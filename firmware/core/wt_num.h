@@ -39,8 +39,10 @@
  * (the int32 add and sub overflow, which the UBSan test builds report).
  * Products: every multiply and its rounded shift goes through wt_mul_round
  * or wt_mul_round_sat, which on a Cortex-M4 (ARMv7E-M, WT_NUM_ARM_DSP) are
- * one SMLAL into the rounding constant (SMMULR for a shift of 32), written
- * as inline assembly, and everywhere else the same arithmetic in C; the two
+ * one SMLAL into the rounding constant (SMMULR for a shift of 32; SMULL
+ * and the carry of the rounding bit for an unsaturated product by a constant
+ * shift, wt_smull_round_const), written as inline assembly, and everywhere
+ * else the same arithmetic in C; the two
  * builds are compared bit for bit (tests/py/test_arm_qemu.py).
  */
 #ifndef WT_NUM_H
@@ -197,6 +199,27 @@ static inline void wt_smlal_round(int32_t a, int32_t b, unsigned s, uint32_t *lo
 }
 #endif
 
+#if defined(WT_NUM_ARM_DSP) && defined(__OPTIMIZE__)
+/* wt_mul_round for a shift known at compile time, 0 < s < 32, in four
+ * instructions instead of five: SMULL; LSRS of the low word, whose carry out
+ * is bit s - 1 of the product (the rounding bit); ORR of the high word's
+ * part; ADC of the carry -- the low word of (a b + 2^(s-1)) >> s, as
+ * wt_round_low32 (tests/arm/wt_num_dsp_check.c checks it on the M4). */
+#define WT_NUM_ARM_CONST_SHIFT 1
+static inline __attribute__((always_inline)) int32_t wt_smull_round_const(int32_t a, int32_t b, unsigned s)
+{
+    uint32_t lo, hi, r;
+    __asm__("smull %0, %1, %3, %4\n\t"
+            "lsrs %2, %0, %5\n\t"
+            "orr %2, %2, %1, lsl %6\n\t"
+            "adc %2, %2, #0"
+            : "=r"(lo), "=r"(hi), "=r"(r)
+            : "r"(a), "r"(b), "n"(s), "n"(32u - s)
+            : "cc");
+    return (int32_t)r;
+}
+#endif
+
 static inline int32_t wt_mul_round(int32_t a, int32_t b, unsigned s)
 {
 #ifdef WT_NUM_ARM_DSP
@@ -205,6 +228,9 @@ static inline int32_t wt_mul_round(int32_t a, int32_t b, unsigned s)
         __asm__("smmulr %0, %1, %2" : "=r"(r) : "r"(a), "r"(b));
         return r;
     }
+#ifdef WT_NUM_ARM_CONST_SHIFT
+    if (__builtin_constant_p(s)) { return wt_smull_round_const(a, b, s); }
+#endif
     uint32_t lo;
     int32_t hi;
     wt_smlal_round(a, b, s, &lo, &hi);

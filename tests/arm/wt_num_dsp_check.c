@@ -1,12 +1,14 @@
 /*
  * wt_num_dsp_check - the Cortex-M4 products of wt_num.h (WT_NUM_ARM_DSP:
- * SMLAL into the rounding constant, SMMULR for a shift of 32) against the
- * portable 64-bit forms of the same header, on the M4 itself.
+ * SMLAL into the rounding constant; SMULL, LSRS, ORR, ADC for a shift known
+ * at compile time; SMMULR for a shift of 32) against the portable 64-bit
+ * forms of the same header, on the M4 itself.
  *
  * The host's C tests compile only the portable forms, so a wrong shift or
  * rounding constant in the inline assembly would pass them; the whole-session
  * replay (tests/py/test_arm_qemu.py) sees it only where the session's values
- * reach it.  This program checks every shift 1..32 on edge operands and on
+ * reach it.  This program checks every shift 1..32, passed as a variable
+ * and as a constant (the two code paths), on edge operands and on
  * pseudo-random ones of every magnitude, the result and whether it
  * saturated, and exits 0 when all agree.  Run under QEMU's mps2-an386 with
  * semihosting (tests/py/test_arm_num.py, tools/mutate.py for wt_num.h).
@@ -52,10 +54,21 @@ static int32_t random_operand(void)
 
 static unsigned long s_checked;
 
+/* wt_mul_round with its shift a compile-time constant, as the model calls it
+ * (WT_NUM_ARM_CONST_SHIFT: SMULL, LSRS, ORR, ADC): one function per shift;
+ * check() calls wt_mul_round with a variable shift too (SMLAL). */
+#define MUL_ROUND_AT(S) static int32_t mul_round_##S(int32_t a, int32_t b) { return wt_mul_round(a, b, S##u); }
+#define SHIFTS(X) X(1) X(2) X(3) X(4) X(5) X(6) X(7) X(8) X(9) X(10) X(11) X(12) X(13) X(14) X(15) X(16) \
+                  X(17) X(18) X(19) X(20) X(21) X(22) X(23) X(24) X(25) X(26) X(27) X(28) X(29) X(30) X(31) X(32)
+SHIFTS(MUL_ROUND_AT)
+#define MUL_ROUND_ENTRY(S) mul_round_##S,
+static int32_t (*const MUL_ROUND_CONST[])(int32_t, int32_t) = { SHIFTS(MUL_ROUND_ENTRY) };
+
 static int check(int32_t a, int32_t b, unsigned s)
 {
     const int32_t want = wt_round_low32((int64_t)a * b, s);
     const int32_t got = wt_mul_round(a, b, s);
+    const int32_t got_const = MUL_ROUND_CONST[s - 1u](a, b);
 
     const uint32_t before = s_saturations;
     const int32_t want_sat = wt_sat32(wt_rshift_round_prod((int64_t)a * b, s));
@@ -64,12 +77,13 @@ static int check(int32_t a, int32_t b, unsigned s)
     const uint32_t got_flags = s_saturations - before - want_flags;
 
     s_checked++;
-    if (got == want && got_sat == want_sat && got_flags == want_flags) {
+    if (got == want && got_const == want && got_sat == want_sat && got_flags == want_flags) {
         return 0;
     }
-    printf("wt_num_dsp_check: a=%" PRId32 " b=%" PRId32 " s=%u: wt_mul_round %" PRId32 " (want %" PRId32
-           "), wt_mul_round_sat %" PRId32 " (want %" PRId32 "), saturated %" PRIu32 " (want %" PRIu32 ")\n",
-           a, b, s, got, want, got_sat, want_sat, got_flags, want_flags);
+    printf("wt_num_dsp_check: a=%" PRId32 " b=%" PRId32 " s=%u: wt_mul_round %" PRId32 " (constant shift %" PRId32
+           ", want %" PRId32 "), wt_mul_round_sat %" PRId32 " (want %" PRId32 "), saturated %" PRIu32
+           " (want %" PRIu32 ")\n",
+           a, b, s, got, got_const, want, got_sat, want_sat, got_flags, want_flags);
     return 1;
 }
 
