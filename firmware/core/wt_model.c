@@ -63,6 +63,8 @@ static void load_source(corner_flows_t *f, int node, wt_w_t p)
     f->q[node] = wt_w_add(f->q[node], p);
 }
 
+_Static_assert(WT_SLOW_EVERY >= WT_CORNERS, "two corners in one slow slot (wt_model_step finds one)");
+
 /* What is the same for the four corners this tick. */
 typedef struct {
     wt_x_t v_air_ms;        /* |v_x|, at most WT_V_AIR_MAX_MS */
@@ -168,9 +170,13 @@ static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const tick_common_t *t
     return lerp(kc->g_lo, kc->g_hi, tc->conv_fv);
 }
 
-static wt_x_t mean2(wt_x_t a, wt_x_t b) { return wt_mul(wt_add(a, b), WT_X_RATIO(1, 2)); }
+static wt_x_t mean2_fit(wt_x_t a, wt_x_t b) { return wt_mul_fit(wt_add_fit(a, b), WT_X_RATIO(1, 2)); }
 
-/* Vehicle speed, yaw rate, longitudinal and lateral acceleration (paper 000, Fig. 3). */
+/* Vehicle speed, yaw rate, longitudinal and lateral acceleration (paper 000, Fig. 3).
+ * The speeds -- of the wheels, the yaw rate's side difference, the centre
+ * line and the car -- come from DBC-clamped wheel speeds and yaw rate and
+ * fit unsaturated (tests/c/test_range_proof.c, test_speed_chain_fits); the
+ * accelerations do not. */
 static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const wt_x_t *v_wheel)
 {
     const wt_params_t *p = m->params;
@@ -180,12 +186,12 @@ static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const w
     /* yaw rate: the IMU's, or the free axle's right-minus-left speed over the track */
     const wt_x_t yaw = in->imu_valid
         ? in->yaw_rate_rad_s
-        : wt_mul(wt_sub(v_wheel[2 * free_axle + 1], v_wheel[2 * free_axle]), p->inv_track_per_m[0]);
+        : wt_mul_fit(wt_sub_fit(v_wheel[2 * free_axle + 1], v_wheel[2 * free_axle]), p->inv_track_per_m[0]);
     /* in a left turn the right wheels run faster than the centre line by this */
-    const wt_x_t dv_side = wt_mul(yaw, p->half_track_m[0]);
+    const wt_x_t dv_side = wt_mul_fit(yaw, p->half_track_m[0]);
     wt_x_t v_centre[WT_CORNERS];
     for (int c = 0; c < WT_CORNERS; c++) {
-        v_centre[c] = CORNER_IS_RIGHT(c) ? wt_sub(v_wheel[c], dv_side) : wt_add(v_wheel[c], dv_side);
+        v_centre[c] = CORNER_IS_RIGHT(c) ? wt_sub_fit(v_wheel[c], dv_side) : wt_add_fit(v_wheel[c], dv_side);
     }
     /* the undriven axle rolls freely except under braking, when the fastest
      * wheel slips least; with four driven wheels the slowest one is best */
@@ -195,7 +201,7 @@ static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const w
     } else if (driven == 2u) {
         v_x = wt_min(wt_min(v_centre[0], v_centre[1]), wt_min(v_centre[2], v_centre[3]));
     } else {
-        v_x = mean2(v_wheel[2 * free_axle], v_wheel[2 * free_axle + 1]);
+        v_x = mean2_fit(v_wheel[2 * free_axle], v_wheel[2 * free_axle + 1]);
     }
 
     if (in->imu_valid) {
@@ -350,9 +356,10 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     ld->fy_n = wt_mul(tc->ay_over_g, fz_body);
 
     ld->v_wheel_ms = v_wheel;
-    /* against the ground speed of this wheel, not of the car's centre */
-    const wt_x_t v_ground = CORNER_IS_RIGHT(c) ? wt_add(v_x, m->dv_side_ms) : wt_sub(v_x, m->dv_side_ms);
-    ld->v_slide_long_ms = wt_sub(v_wheel, v_ground);
+    /* against the ground speed of this wheel, not of the car's centre (speeds
+     * unsaturated: estimate_vehicle) */
+    const wt_x_t v_ground = CORNER_IS_RIGHT(c) ? wt_add_fit(v_x, m->dv_side_ms) : wt_sub_fit(v_x, m->dv_side_ms);
+    ld->v_slide_long_ms = wt_sub_fit(v_wheel, v_ground);
     ld->v_slide_lat_ms = tc->v_slide_lat_ms;
 
     /* [B] eqs 1, 6: Q_in = eta * M_brake * n_wheel */
@@ -873,10 +880,12 @@ void wt_model_step(wt_model_t *m, const wt_model_inputs_t *in)
     estimate_vehicle(m, in, v_wheel);
     tick_common_t tc;
     tick_common(m, &tc);
-    /* the one corner (if any) whose slow tick this is */
-    int slow_corner = WT_CORNERS;
-    for (int c = 0; c < WT_CORNERS; c++) {
-        if (m->slow_phase == WT_SLOW_SLOT(c) && m->corner[c].started) { slow_corner = c; }
+    /* the one corner (if any) whose slow tick this is: the slots rise with
+     * the corner, so only the first corner at or past the phase can own it */
+    const unsigned phase = m->slow_phase;
+    int slow_corner = (int)((phase * WT_CORNERS + WT_SLOW_EVERY - 1u) / WT_SLOW_EVERY);
+    if ((slow_corner >= WT_CORNERS) || (WT_SLOW_SLOT(slow_corner) != phase) || !m->corner[slow_corner].started) {
+        slow_corner = WT_CORNERS;
     }
     if (slow_corner < WT_CORNERS) { slow_common(m->params, &tc); }
     axle_loads_t al[WT_AXLES];

@@ -14,7 +14,8 @@
  *
  * What is not proven here keeps its saturation: the rest of the load
  * estimator (estimate_vehicle, estimate_loads: forces from a derived
- * acceleration have no bound short of Q16.16's), the powers made of them
+ * acceleration have no bound short of Q16.16's; the speeds are proven, in
+ * test_speed_chain_fits), the powers made of them
  * (q_fp, q_sel: saturated to Q23.8 where computed) and each node's sum of heat flows
  * (saturated once, in wt_integrate).
  */
@@ -347,6 +348,31 @@ static void test_brake_chain_fits(void **state)
     fits("brake power torque omega, W (Q23.8 limit 2^23 W)", p * k * 1.5 * w + 1.0, W_LIMIT);
 }
 
+/* The speed chain of estimate_vehicle and estimate_loads, unsaturated: the
+ * wheels' speeds omega r (DBC), the yaw rate (the IMU's, DBC, or the free
+ * axle's difference over the track), the side difference yaw * track / 2,
+ * the centre-line speeds v_wheel -+ that, the car's speed (a max, min or mean
+ * of those or of the wheels), the wheel's ground speed and its slip. */
+static void test_speed_chain_fits(void **state)
+{
+    (void)state;
+    const range_t omega = SIG_RANGE(NWHEELFL), yaw_imu = SIG_RANGE(YAWRATE);
+    const double w = (omega.hi > -omega.lo ? omega.hi : -omega.lo) * x(P->r_tyre_m[0]);
+    const double wheel_diff = 2.0 * w;
+    const double yaw_wheels = wheel_diff * x(P->inv_track_per_m[0]);
+    const double yaw = yaw_wheels > yaw_imu.hi ? (yaw_wheels > -yaw_imu.lo ? yaw_wheels : -yaw_imu.lo)
+                                               : (yaw_imu.hi > -yaw_imu.lo ? yaw_imu.hi : -yaw_imu.lo);
+    const double dv_side = yaw * x(P->half_track_m[0]);
+    assert_true(x(P->inv_track_per_m[0]) >= 0.0 && x(P->half_track_m[0]) >= 0.0);
+    fits("right minus left wheel speed, m/s (Q16.16)", wheel_diff, 32768.0);
+    fits("yaw rate from the wheels, rad/s (Q16.16)", yaw_wheels, 32768.0);
+    fits("side speed difference yaw track / 2, m/s (Q16.16)", dv_side + 1.0, 32768.0);
+    fits("centre-line speed, car speed, m/s (Q16.16)", w + dv_side + 1.0, 32768.0);
+    fits("two wheels' speeds summed (mean), m/s (Q16.16)", 2.0 * w, 32768.0);
+    fits("ground speed of a wheel, m/s (Q16.16)", w + 2.0 * dv_side + 2.0, 32768.0);
+    fits("wheel slip speed, m/s (Q16.16)", 2.0 * w + 2.0 * dv_side + 3.0, 32768.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -359,6 +385,7 @@ int main(void)
         cmocka_unit_test(test_table_positions_fit),
         cmocka_unit_test(test_ratios_fit),
         cmocka_unit_test(test_brake_chain_fits),
+        cmocka_unit_test(test_speed_chain_fits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
