@@ -218,6 +218,37 @@ static inline __attribute__((always_inline)) int32_t wt_smull_round_const(int32_
             : "cc");
     return (int32_t)r;
 }
+
+/* The portable wt_mul_round_sat, out of line: the rare path of the one
+ * below (inlined, it cost some 30 bytes of flash a product). */
+static __attribute__((noinline, cold, unused)) int32_t wt_mul_round_sat_outside(int32_t a, int32_t b, unsigned s)
+{
+    return wt_sat32(wt_rshift_round_prod((int64_t)a * b, s));
+}
+
+/* wt_mul_round_sat for a constant shift, 0 < s < 32: SMULL; the product
+ * shifted right fits in int32 when its high word fits in s bits (SSAT leaves
+ * it unchanged), and the rounding carry (LSRS, ORR, ADCS as above) does not
+ * overflow it.  Otherwise the portable form, which saturates and counts. */
+static inline __attribute__((always_inline)) int32_t wt_smull_round_sat_const(int32_t a, int32_t b, unsigned s)
+{
+    uint32_t lo, hi, fit, r;
+    __asm__ goto("smull %0, %1, %4, %5\n\t"
+                 "ssat %2, %6, %1\n\t"
+                 "cmp %2, %1\n\t"
+                 "bne %l[outside]\n\t"
+                 "lsrs %3, %0, %6\n\t"
+                 "orr %3, %3, %1, lsl %7\n\t"
+                 "adcs %3, %3, #0\n\t"
+                 "bvs %l[outside]"
+                 : "=&r"(lo), "=&r"(hi), "=&r"(fit), "=&r"(r)
+                 : "r"(a), "r"(b), "n"(s), "n"(32u - s)
+                 : "cc"
+                 : outside);
+    return (int32_t)r;
+outside:
+    return wt_mul_round_sat_outside(a, b, s);
+}
 #endif
 
 static inline int32_t wt_mul_round(int32_t a, int32_t b, unsigned s)
@@ -243,6 +274,9 @@ static inline int32_t wt_mul_round(int32_t a, int32_t b, unsigned s)
 /* wt_mul_round, saturated to int32. */
 static inline int32_t wt_mul_round_sat(int32_t a, int32_t b, unsigned s)
 {
+#ifdef WT_NUM_ARM_CONST_SHIFT
+    if (__builtin_constant_p(s) && (s < 32u)) { return wt_smull_round_sat_const(a, b, s); }
+#endif
 #ifdef WT_NUM_ARM_DSP
     uint32_t lo;
     int32_t hi;

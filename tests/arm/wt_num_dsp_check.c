@@ -54,15 +54,19 @@ static int32_t random_operand(void)
 
 static unsigned long s_checked;
 
-/* wt_mul_round with its shift a compile-time constant, as the model calls it
- * (WT_NUM_ARM_CONST_SHIFT: SMULL, LSRS, ORR, ADC): one function per shift;
- * check() calls wt_mul_round with a variable shift too (SMLAL). */
-#define MUL_ROUND_AT(S) static int32_t mul_round_##S(int32_t a, int32_t b) { return wt_mul_round(a, b, S##u); }
+/* wt_mul_round and wt_mul_round_sat with the shift a compile-time constant,
+ * as the model calls them (WT_NUM_ARM_CONST_SHIFT: SMULL, LSRS, ORR, ADC;
+ * SSAT for the saturating check): one function per shift; check() calls them
+ * with a variable shift too (SMLAL). */
+#define MUL_ROUND_AT(S) static int32_t mul_round_##S(int32_t a, int32_t b) { return wt_mul_round(a, b, S##u); } \
+    static int32_t mul_round_sat_##S(int32_t a, int32_t b) { return wt_mul_round_sat(a, b, S##u); }
 #define SHIFTS(X) X(1) X(2) X(3) X(4) X(5) X(6) X(7) X(8) X(9) X(10) X(11) X(12) X(13) X(14) X(15) X(16) \
                   X(17) X(18) X(19) X(20) X(21) X(22) X(23) X(24) X(25) X(26) X(27) X(28) X(29) X(30) X(31) X(32)
 SHIFTS(MUL_ROUND_AT)
 #define MUL_ROUND_ENTRY(S) mul_round_##S,
 static int32_t (*const MUL_ROUND_CONST[])(int32_t, int32_t) = { SHIFTS(MUL_ROUND_ENTRY) };
+#define MUL_ROUND_SAT_ENTRY(S) mul_round_sat_##S,
+static int32_t (*const MUL_ROUND_SAT_CONST[])(int32_t, int32_t) = { SHIFTS(MUL_ROUND_SAT_ENTRY) };
 
 static int check(int32_t a, int32_t b, unsigned s)
 {
@@ -75,15 +79,18 @@ static int check(int32_t a, int32_t b, unsigned s)
     const uint32_t want_flags = s_saturations - before;
     const int32_t got_sat = wt_mul_round_sat(a, b, s);
     const uint32_t got_flags = s_saturations - before - want_flags;
+    const int32_t got_sat_const = MUL_ROUND_SAT_CONST[s - 1u](a, b);
+    const uint32_t got_flags_const = s_saturations - before - want_flags - got_flags;
 
     s_checked++;
-    if (got == want && got_const == want && got_sat == want_sat && got_flags == want_flags) {
+    if (got == want && got_const == want && got_sat == want_sat && got_sat_const == want_sat
+        && got_flags == want_flags && got_flags_const == want_flags) {
         return 0;
     }
     printf("wt_num_dsp_check: a=%" PRId32 " b=%" PRId32 " s=%u: wt_mul_round %" PRId32 " (constant shift %" PRId32
-           ", want %" PRId32 "), wt_mul_round_sat %" PRId32 " (want %" PRId32 "), saturated %" PRIu32
-           " (want %" PRIu32 ")\n",
-           a, b, s, got, got_const, want, got_sat, want_sat, got_flags, want_flags);
+           ", want %" PRId32 "), wt_mul_round_sat %" PRId32 " (constant shift %" PRId32 ", want %" PRId32
+           "), saturated %" PRIu32 " (constant shift %" PRIu32 ", want %" PRIu32 ")\n",
+           a, b, s, got, got_const, want, got_sat, got_sat_const, want_sat, got_flags, got_flags_const, want_flags);
     return 1;
 }
 
