@@ -436,7 +436,7 @@ static inline wt_x_t wt_x_from_raw(int32_t raw, int32_t num, int32_t den, int32_
  * (x * den - offset_num) / num.  With num a power of two (every output
  * signal of the DBC) the division by num * 2^16 is a shift: once inlined with
  * the signal's constants, no __aeabi_ldivmod. */
-static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t offset_num)
+static inline int32_t wt_x_to_raw_exact(wt_x_t x, int32_t num, int32_t den, int32_t offset_num)
 {
     int64_t n = (int64_t)x * den - (int64_t)offset_num * 65536;
     if ((num > 0) && ((num & (num - 1)) == 0)) {
@@ -447,6 +447,27 @@ static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t of
     int64_t d = (int64_t)num * 65536;
     int64_t half = (n >= 0) ? (d / 2) : -(d / 2);
     return wt_sat32((n + half) / d);
+}
+
+/* wt_x_to_raw_exact, quicker for the signals of the DBC's outputs (num a
+ * power of two up to 2^15, 0 < den < 2^15, 0 <= offset_num < 2^24; all
+ * constants once inlined): with offset_num = q num + m, 0 <= m < num, the
+ * result is (x den - m 2^16) / (num 2^16) - q, and rounded half up -- one
+ * product and its shift (wt_mul_round when m = 0) -- it is the same as half
+ * away from zero wherever it is 1 or more (the numerator is then positive).
+ * Below, the exact form.  |x den| < 2^46, so nothing here overflows
+ * (tests/c/test_num.c compares the two over every output signal's range). */
+static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t offset_num)
+{
+    if ((num > 0) && (num < 32768) && ((num & (num - 1)) == 0) && (den > 0) && (den < 32768)
+        && (offset_num >= 0) && (offset_num < (1 << 24))) {
+        const unsigned s = 16u + (unsigned)__builtin_ctz((unsigned)num);
+        const int32_t q = offset_num / num;
+        const int64_t m_q16 = (int64_t)(offset_num - q * num) * 65536;
+        const int32_t r = ((m_q16 == 0) ? wt_mul_round(x, den, s) : wt_round_low32((int64_t)x * den - m_q16, s)) - q;
+        if (__builtin_expect(r > 0, 1)) { return r; }
+    }
+    return wt_x_to_raw_exact(x, num, den, offset_num);
 }
 
 #endif /* WT_REFERENCE_DOUBLE */

@@ -242,6 +242,35 @@ static void test_raw_conversions(void **state)
     assert_int_equal(wt_x_to_raw(MIN32, 1, 1, 0), -32768);
 }
 
+/* wt_x_to_raw's quick form (a product rounded half up, where the scale
+ * allows it) against the division, on scales with ties on both sides of 0
+ * (the DBC's own output signals: tests/c/test_outputs_convert.c): every
+ * value of a window around raw 0, where half up and half away part. */
+#define QUICK_VS_EXACT(NUM, DEN, OFF)                                                                       \
+    do {                                                                                                   \
+        for (int32_t x = -(5 << 16); x <= (5 << 16); x++) {                                                \
+            const int32_t off_x = (int32_t)(((int64_t)(OFF) << 16) / (DEN));                               \
+            const int32_t v = x + off_x;                                                                   \
+            if (wt_x_to_raw(v, NUM, DEN, OFF) != wt_x_to_raw_exact(v, NUM, DEN, OFF)) {                    \
+                fail_msg("wt_x_to_raw(%ld, %d, %d, %d): %ld, the division %ld", (long)v, NUM, DEN, OFF,    \
+                         (long)wt_x_to_raw(v, NUM, DEN, OFF), (long)wt_x_to_raw_exact(v, NUM, DEN, OFF));  \
+            }                                                                                              \
+        }                                                                                                  \
+    } while (0)
+
+static void test_raw_out_quick_form(void **state)
+{
+    (void)state;
+    assert_int_equal(wt_x_to_raw(-WT_X_RATIO(1, 2), 1, 1, 0), -1);   /* a tie below 0: away from it */
+    assert_int_equal(wt_x_to_raw(WT_X_RATIO(1, 2), 1, 1, 0), 1);
+    assert_int_equal(wt_x_to_raw(WT_X_RATIO(1, 2), 2, 1, 3), -1);    /* (0.5 - 3) / 2 = -1.25 */
+    QUICK_VS_EXACT(1, 1, 0);
+    QUICK_VS_EXACT(2, 1, 3);
+    QUICK_VS_EXACT(4, 5, 7);
+    QUICK_VS_EXACT(1, 4, 2);
+    QUICK_VS_EXACT(8, 3, 1000);
+}
+
 static void test_abs_min_max_clamp_floor(void **state)
 {
     (void)state;
@@ -321,6 +350,7 @@ int main(void)
         cmocka_unit_test(test_integrate_n),
         cmocka_unit_test(test_ratio),
         cmocka_unit_test(test_raw_conversions),
+        cmocka_unit_test(test_raw_out_quick_form),
         cmocka_unit_test(test_abs_min_max_clamp_floor),
         cmocka_unit_test(test_flux),
         cmocka_unit_test(test_radiation),
