@@ -20,12 +20,6 @@
 
 /* Brake pressure above which a corner counts as braking, for the speed estimate. */
 #define BRAKING_BAR WT_X_INT(2)
-/* The lateral acceleration the loads use is held within 3 g: no car on this
- * model's tyres corners harder, and beyond it the estimate is an artefact (the
- * free axle's wheels slipping under braking read as yaw).  It also keeps
- * Fy = a_y / g * Fz inside Q16.16 at any wheel load the DBC allows, so the
- * fixed build does not saturate where the double one does not. */
-#define A_LAT_MAX_MS2 WT_X_RATIO(29420, 1000)
 #define CORNER_AXLE(c) ((c) >> 1)
 #define CORNER_IS_RIGHT(c) (((c) & 1) != 0)
 
@@ -107,16 +101,19 @@ static int32_t table_index(wt_x_t pos, int32_t n, wt_x_t *frac)
     return i;
 }
 
+/* The lateral terms below come from a_y within WT_A_LAT_MAX_MS2 and the air
+ * speed within WT_V_AIR_MAX_MS, and fit unsaturated (tests/c/test_range_proof.c,
+ * test_lateral_chain_fits); v^2 of the car's speed does not. */
 static void tick_common(const wt_model_t *m, tick_common_t *tc)
 {
     const wt_params_t *p = m->params;
     const wt_x_t v_air_ms = wt_min(wt_abs(m->v_x_ms), WT_X_INT(WT_V_AIR_MAX_MS));
     tc->v_air_ms = v_air_ms;
     tc->v2_m2s2 = wt_mul(m->v_x_ms, m->v_x_ms);
-    tc->v_slide_lat_ms = wt_mul(v_air_ms, wt_mul(wt_abs(m->a_y_ms2), p->alpha_per_ay[0]));
-    tc->ay_over_g = wt_mul(m->a_y_ms2, p->inv_g_s2_per_m[0]);
+    tc->v_slide_lat_ms = wt_mul_fit(v_air_ms, wt_mul_fit(wt_abs(m->a_y_ms2), p->alpha_per_ay[0]));
+    tc->ay_over_g = wt_mul_fit(m->a_y_ms2, p->inv_g_s2_per_m[0]);
     tc->g_surf_air = g_speed(p->g_surf_air0[0], p->g_surf_air_per_v[0], v_air_ms);
-    tc->conv_iv = table_index(wt_mul(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &tc->conv_fv);
+    tc->conv_iv = table_index(wt_mul_fit(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &tc->conv_fv);
 }
 
 /* What only the slow terms take (at most one corner a tick: wt_model_step). */
@@ -214,7 +211,7 @@ static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const w
         m->a_x_ms2 = wt_add(m->a_x_ms2, wt_mul(wt_sub(dv_dt, m->a_x_ms2), p->ax_filter_alpha[0]));
         m->a_y_ms2 = wt_mul(v_x, yaw);
     }
-    m->a_y_ms2 = wt_clamp(m->a_y_ms2, wt_sub(WT_X_INT(0), A_LAT_MAX_MS2), A_LAT_MAX_MS2);
+    m->a_y_ms2 = wt_clamp(m->a_y_ms2, wt_sub(WT_X_INT(0), WT_A_LAT_MAX_MS2), WT_A_LAT_MAX_MS2);
     m->v_x_prev_ms = v_x;
     m->have_prev = 1u;
     m->v_x_ms = v_x;
@@ -304,7 +301,7 @@ static void estimate_axle(const wt_model_t *restrict m, int a, const wt_model_in
     const wt_params_t *p = m->params;
     const wt_x_t a_x = m->a_x_ms2;
     const wt_x_t d_long = wt_mul(p->fz_per_ax[a], a_x);
-    al->d_lat_n = wt_mul(p->fz_per_ay[a], m->a_y_ms2);
+    al->d_lat_n = wt_mul_fit(p->fz_per_ay[a], m->a_y_ms2);   /* a_y held: tick_common */
     al->fz_long_n = (a == 0) ? wt_sub(p->fz_static_n[a], d_long) : wt_add(p->fz_static_n[a], d_long);
     al->fz_aero_n = wt_mul(p->fz_aero_per_v2[a], tc->v2_m2s2);
     al->torque_nm = wt_mul_fit(in->p_brake_bar[a], p->brake_torque_per_bar[a]);  /* [B] eq 2 */

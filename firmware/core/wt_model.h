@@ -90,6 +90,14 @@ enum wt_node {
 /* The phase (wt_model_t.slow_phase) at which corner c takes its slow tick. */
 #define WT_SLOW_SLOT(c) ((unsigned)(c) * WT_SLOW_EVERY / WT_CORNERS)
 
+/* The lateral acceleration the loads use is held within 3 g: no car on this
+ * model's tyres corners harder, and beyond it the estimate is an artefact (the
+ * free axle's wheels slipping under braking read as yaw).  It also keeps
+ * Fy = a_y / g * Fz inside Q16.16 at any wheel load the DBC allows, so the
+ * fixed build does not saturate where the double one does not, and bounds
+ * the lateral terms (tests/c/test_range_proof.c). */
+#define WT_A_LAT_MAX_MS2 WT_X_RATIO(29420, 1000)
+
 /* Inputs of one tick, in model units. */
 typedef struct {
     wt_x_t omega_rad_s[WT_CORNERS];

@@ -373,6 +373,28 @@ static void test_speed_chain_fits(void **state)
     fits("wheel slip speed, m/s (Q16.16)", 2.0 * w + 2.0 * dv_side + 3.0, 32768.0);
 }
 
+/* The lateral terms of tick_common and estimate_axle, unsaturated: a_y held
+ * within WT_A_LAT_MAX_MS2 (estimate_vehicle, every step), the air speed
+ * within WT_V_AIR_MAX_MS: the lateral slip speed v |a_y| alpha, a_y / g, the
+ * lateral load transfer a_y Fz/a_y of each axle, and the k_conv position. */
+static void test_lateral_chain_fits(void **state)
+{
+    (void)state;
+    const double ay = x(WT_A_LAT_MAX_MS2), v = WT_V_AIR_MAX_MS;
+    const double alpha = x(P->alpha_per_ay[0]) < 0 ? -x(P->alpha_per_ay[0]) : x(P->alpha_per_ay[0]);
+    const double inv_g = x(P->inv_g_s2_per_m[0]) < 0 ? -x(P->inv_g_s2_per_m[0]) : x(P->inv_g_s2_per_m[0]);
+    double fz_per_ay = 0.0;
+    for (int a = 0; a < WT_AXLES; a++) {
+        const double k = x(P->fz_per_ay[a]) < 0 ? -x(P->fz_per_ay[a]) : x(P->fz_per_ay[a]);
+        if (k > fz_per_ay) { fz_per_ay = k; }
+    }
+    fits("slip angle |a_y| alpha, rad (Q16.16)", ay * alpha + 1.0, 32768.0);
+    fits("lateral slip speed v |a_y| alpha, m/s (Q16.16)", v * (ay * alpha + 1.0), 32768.0);
+    fits("a_y / g (Q16.16)", ay * inv_g + 1.0, 32768.0);
+    fits("lateral load transfer a_y Fz/a_y, N (Q16.16)", ay * fz_per_ay + 1.0, 32768.0);
+    fits("k_conv position v / dv (Q16.16)", v / WT_KCONV_DV_MS + 1.0, 32768.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -386,6 +408,7 @@ int main(void)
         cmocka_unit_test(test_ratios_fit),
         cmocka_unit_test(test_brake_chain_fits),
         cmocka_unit_test(test_speed_chain_fits),
+        cmocka_unit_test(test_lateral_chain_fits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
