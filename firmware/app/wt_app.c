@@ -81,7 +81,7 @@ static wt_x_t wheel_speed_ms(const wt_params_t *p, int32_t raw)
     wt_raw_inputs_t r = zero;
     wt_model_inputs_t in;
     r.n_wheel[0] = raw;
-    (void)wt_inputs_to_model(&r, &in);
+    (void)wt_inputs_fast_to_model(&r, &in);   /* the wheels' half */
     return wt_mul(in.omega_rad_s[0], p->r_tyre_m[0]);
 }
 
@@ -92,8 +92,9 @@ static int wheels_plausible(const wt_app_t *app, const int32_t raw[WT_CORNERS], 
     const int axle = (p->driven_axle[0] == 0u) ? 1 : 0;
     const int l = 2 * axle, r = l + 1;
     wt_model_inputs_t in;
-    /* a brake never received reads 0 bar: wt_app_init zeroes app->raw */
-    (void)wt_inputs_to_model(&app->raw, &in);
+    /* a brake never received reads 0 bar: wt_app_init zeroes app->raw (the
+     * brakes and wheels are in the fast half) */
+    (void)wt_inputs_fast_to_model(&app->raw, &in);
     if ((in.p_brake_bar[0] > BRAKING_BAR) || (in.p_brake_bar[1] > BRAKING_BAR) || na[l] || na[r]) { return 1; }
     {
         const wt_x_t v_l = wheel_speed_ms(p, raw[l]);
@@ -301,13 +302,24 @@ _Static_assert(WT_CAN_PBRAKEF_RAW_MIN <= 0 && WT_CAN_PBRAKER_RAW_MIN <= 0 && WT_
                "an input replaced by 0 whose raw 0 would be clamped");
 
 /* Build what the model receives from the latest values, statuses and
- * fallbacks.  Returns the clamp bits. */
-static uint32_t model_inputs(wt_app_t *app, const uint8_t st[WT_IN_COUNT], wt_model_inputs_t *in)
+ * fallbacks.  Returns the clamp bits.  The environment and blanking values
+ * change only when their frame comes (on_input_frame marks it fresh), about
+ * once a second: converted then, and kept (a hundred Cortex-M4 instructions
+ * a tick less). */
+static uint32_t model_inputs(wt_app_t *app, const uint8_t st[WT_IN_COUNT], uint32_t fresh, wt_model_inputs_t *in)
 {
     uint32_t clamped;
     int i;
     app->raw.imu_valid = (uint8_t)(st[WT_IN_IMU] == ST_OK);
-    clamped = wt_inputs_to_model(&app->raw, in);
+    if (!app->have_slow_in || ((fresh & (WT_IN_BIT(WT_IN_ENV) | WT_IN_BIT(WT_IN_BLANKING))) != 0u)) {
+        app->slow_clamped = wt_inputs_slow_to_model(&app->raw, &app->slow_in);
+        app->have_slow_in = 1u;
+    }
+    clamped = wt_inputs_fast_to_model(&app->raw, in) | app->slow_clamped;
+    in->t_air_k = app->slow_in.t_air_k;
+    in->t_track_k = app->slow_in.t_track_k;
+#pragma GCC unroll 4
+    for (i = 0; i < WT_CORNERS; i++) { in->blanking_frac[i] = app->slow_in.blanking_frac[i]; }
 #pragma GCC unroll 4
     for (i = 0; i < WT_AXLES; i++) {
         if (st[WT_IN_BRAKE_F + i] != ST_OK) {
@@ -635,7 +647,7 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     }
     app->wheels_were_valid = wheels_valid;
 
-    clamped = model_inputs(app, st, in);
+    clamped = model_inputs(app, st, fresh, in);
     clamped |= start_corners(app, now_ms, fresh, in->t_air_k);
     app->count.clamps += popcount(clamped & fresh);
 #pragma GCC unroll 4

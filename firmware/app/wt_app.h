@@ -164,6 +164,9 @@ typedef struct {
     wt_raw_inputs_t raw;                /* latest valid raw values */
     wt_app_rx_t rx[WT_IN_COUNT];
     uint32_t fresh;                     /* WT_IN_BIT(id): a valid value arrived since the last tick */
+    wt_model_inputs_t slow_in;          /* environment and blanking, converted when their frame last came */
+    uint32_t slow_clamped;              /* their clamp bits */
+    uint8_t have_slow_in;
     wt_app_tpms_t tpms[WT_CORNERS];
     uint32_t first_frame_ms;
     uint32_t tick_ms;                   /* time the model has been integrated to */

@@ -71,7 +71,7 @@ static inline __attribute__((always_inline)) wt_x_t convert(int32_t raw, int32_t
 #define CONVERT(SIG, raw, clamped) convert((raw), WT_CAN_##SIG##_NUM, WT_CAN_##SIG##_DEN, WT_CAN_##SIG##_OFF, \
                                            WT_CAN_##SIG##_RAW_MIN, WT_CAN_##SIG##_RAW_MAX, (clamped))
 
-uint32_t wt_inputs_to_model(const wt_raw_inputs_t *raw, wt_model_inputs_t *out)
+uint32_t wt_inputs_fast_to_model(const wt_raw_inputs_t *raw, wt_model_inputs_t *out)
 {
     uint32_t mask = 0u;
     int c;
@@ -99,6 +99,14 @@ uint32_t wt_inputs_to_model(const wt_raw_inputs_t *raw, wt_model_inputs_t *out)
     clamped = 0;
     out->throttle_frac = CONVERT(RTHROTTLE, raw->throttle, &clamped);
     if (clamped) { mask |= WT_IN_BIT(WT_IN_THROTTLE); }
+    return mask;
+}
+
+uint32_t wt_inputs_slow_to_model(const wt_raw_inputs_t *raw, wt_model_inputs_t *out)
+{
+    uint32_t mask = 0u;
+    int c;
+    int clamped;
 
     clamped = 0;
     out->t_air_k = CONVERT(TAIR, raw->t_air, &clamped);
@@ -112,6 +120,11 @@ uint32_t wt_inputs_to_model(const wt_raw_inputs_t *raw, wt_model_inputs_t *out)
     if (clamped) { mask |= WT_IN_BIT(WT_IN_BLANKING); }
 
     return mask;
+}
+
+uint32_t wt_inputs_to_model(const wt_raw_inputs_t *raw, wt_model_inputs_t *out)
+{
+    return wt_inputs_fast_to_model(raw, out) | wt_inputs_slow_to_model(raw, out);
 }
 
 int wt_tpms_to_model(int32_t p_raw, int32_t t_raw, wt_x_t *p_gauge_kpa, wt_x_t *t_gas_k)

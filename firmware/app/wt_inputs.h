@@ -59,6 +59,16 @@ typedef struct {
 uint32_t wt_inputs_to_model(const wt_raw_inputs_t *raw, wt_model_inputs_t *out);
 
 /*
+ * The two halves of wt_inputs_to_model (which returns their union): the
+ * signals of the frames sent every tick (wheels, brakes, IMU, throttle), and
+ * those of the slow frames (environment and blanking, 1 Hz in the DBC), which
+ * the app converts only when one of their frames came.  Each writes only its
+ * own fields of out and returns only its own clamp bits.
+ */
+uint32_t wt_inputs_fast_to_model(const wt_raw_inputs_t *raw, wt_model_inputs_t *out);
+uint32_t wt_inputs_slow_to_model(const wt_raw_inputs_t *raw, wt_model_inputs_t *out);
+
+/*
  * TPMS: raw pressure (bar gauge units of the DBC) and gas temperature (degC
  * units of the DBC) to kPa gauge and K, clamped to the DBC ranges (the four
  * TPMS frames share one layout).  Returns nonzero if either value was

@@ -1173,6 +1173,52 @@ static void test_every_input_value_reaches_the_model(void **state)
     assert_true(s_app.model.corner[WT_RL].loads.q_brake_w > s_app.model.corner[WT_FL].loads.q_brake_w);
 }
 
+/* The environment and blanking values (their frames come at 1 Hz) are
+ * converted when a frame comes and kept between frames (wt_app.c
+ * model_inputs): each new frame's values reach the model at the next tick,
+ * the other slow frame's stay, and a clamped value stays CLAMPED on every
+ * tick until the next frame, counted once. */
+static void test_slow_inputs_follow_their_frames(void **state)
+{
+    const wt_model_inputs_t *in = &s_app.model_in;
+    (void)state;
+    tick(0);
+    car_env(180, 312, 0);
+    car_blanking4(20, 50, 120, 199, 0);
+    tick(10);
+    tick(20);
+    tick(30);
+    ASSERT_X(in->t_air_k, 1800 + 27315, 100);
+    ASSERT_X(in->t_track_k, 3120 + 27315, 100);
+    ASSERT_X(in->blanking_frac[WT_RL], 120, 200);
+    car_env(-55, 401, 30);                            /* -5.5, 40.1 degC */
+    tick(40);
+    ASSERT_X(in->t_air_k, -550 + 27315, 100);
+    ASSERT_X(in->t_track_k, 4010 + 27315, 100);
+    ASSERT_X(in->blanking_frac[WT_RL], 120, 200);
+    car_blanking4(0, 200, 100, 7, 40);
+    tick(50);
+    tick(60);
+    ASSERT_X(in->blanking_frac[WT_FL], 0, 200);
+    ASSERT_X(in->blanking_frac[WT_FR], 200, 200);
+    ASSERT_X(in->blanking_frac[WT_RL], 100, 200);
+    ASSERT_X(in->blanking_frac[WT_RR], 7, 200);
+    ASSERT_X(in->t_air_k, -550 + 27315, 100);
+    const uint8_t clamps = status().clamp_count;
+    car_env(700, 250, 60);                            /* 70 degC air: above the DBC's 60 */
+    tick(70);
+    assert_int_equal(status().st_env, ST_CLAMPED);
+    tick(80);
+    tick(90);
+    assert_int_equal(status().st_env, ST_CLAMPED);
+    assert_true(in->t_air_k == WT_X_RATIO(6000 + 27315, 100));
+    assert_int_equal((uint8_t)(status().clamp_count - clamps), 1);
+    car_env(200, 250, 90);
+    tick(100);
+    assert_int_equal(status().st_env, ST_OK);
+    ASSERT_X(in->t_air_k, 2000 + 27315, 100);
+}
+
 /* A TPMS fault flag (a frame with a valid layout and status SENSOR_FAULT) on
  * any one corner after valid readings: that corner's input is STALE at once,
  * the others stay OK, the model is DEGRADED; a good reading again: RUNNING. */
@@ -1351,6 +1397,7 @@ int main(void)
         cmocka_unit_test_setup(test_imu_states, setup),
         cmocka_unit_test_setup(test_throttle_states, setup),
         cmocka_unit_test_setup(test_environment_states, setup),
+        cmocka_unit_test_setup(test_slow_inputs_follow_their_frames, setup),
         cmocka_unit_test_setup(test_blanking_states, setup),
         cmocka_unit_test_setup(test_tpms_not_available_is_a_fault, setup),
         cmocka_unit_test_setup(test_implausible_wheels_rejected, setup),

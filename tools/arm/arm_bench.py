@@ -39,8 +39,11 @@ SKIP_TICKS = 600
 FRAMES_PER_TICK = 9
 CPU_HZ = 168e6
 TARGET_TICK, TARGET_CORE = 1500, 1000
-# function, calls per tick
-MEASURED = [("wt_app_tick", 1), ("wt_model_step", 1), ("wt_inputs_to_model", 1), ("wt_model_output", 4),
+# function, calls per tick; None: called on some ticks only (the slow inputs,
+# converted when their 1 Hz frame came), counted from the first tick and
+# taken per measured tick of wt_app_tick
+MEASURED = [("wt_app_tick", 1), ("wt_model_step", 1), ("wt_inputs_fast_to_model", 1),
+            ("wt_inputs_slow_to_model", None), ("wt_model_output", 4),
             ("wt_crc8_e2e", FRAMES_PER_TICK), ("wt_port_send", FRAMES_PER_TICK)]
 LINE = re.compile(r"^icount (\S+) (.*)$", re.M)
 
@@ -53,17 +56,23 @@ def symbols(elf: Path) -> dict[str, int]:
 def per_tick(session: Path, seconds: float) -> dict[str, dict[str, float]]:
     src = mps2_replay.truncated(load_source(session, load_dbc()), seconds)
     syms = symbols(mps2_replay.MPS2_ELF)
-    args = [str(PLUGIN)] + [f"fn=0x{syms[name]:x}:{name}:{SKIP_TICKS * n}" for name, n in MEASURED]
+    args = [str(PLUGIN)] + [f"fn=0x{syms[name]:x}:{name}:{SKIP_TICKS * (n or 0)}" for name, n in MEASURED]
     _, log = mps2_replay.run_target(src, plugin=args)
+    counts = {name: {k: int(v) for k, v in (f.split("=") for f in fields.split())}
+              for name, fields in LINE.findall(log)}
     res: dict[str, dict[str, float]] = {}
-    for name, fields in LINE.findall(log):
-        kv = {k: int(v) for k, v in (f.split("=") for f in fields.split())}
-        n = dict(MEASURED)[name]
-        ticks = kv["calls"] / n
+    for name, n in MEASURED:
+        kv = counts.get(name, {"calls": 0, "insns": 0, "max": 0})
+        ticks = kv["calls"] / n if n else counts["wt_app_tick"]["calls"]
         res[name] = {k: v / ticks for k, v in kv.items() if k not in ("calls", "min", "max")}
         res[name]["max_per_call"] = kv["max"]
         res[name]["ticks"] = ticks
     return res
+
+
+def inputs_per_tick(t: dict[str, dict[str, float]]) -> float:
+    """Input conversion a tick: the fast half every tick, the slow half when its frame came."""
+    return t["wt_inputs_fast_to_model"]["insns"] + t["wt_inputs_slow_to_model"]["insns"]
 
 
 def image_budget() -> dict:
@@ -99,7 +108,7 @@ def measure(session: Path = ROOT / "data" / "sample_session.csv", seconds: float
         "core_met": core["insns"] <= TARGET_CORE,
         "core_mix": {k: round(core[k], 1) for k in ("alu", "loads", "stores", "ldrd", "multi", "mul", "mull",
                                                      "div", "branches", "taken")},
-        "inputs_instructions": round(t["wt_inputs_to_model"]["insns"], 1),
+        "inputs_instructions": round(inputs_per_tick(t), 1),
         "output_conversion_instructions": round(t["wt_model_output"]["insns"], 1),
         "crc_instructions": round(t["wt_crc8_e2e"]["insns"], 1),
         "flash_bytes": b["flash_bytes"],
@@ -159,7 +168,7 @@ def quick(seconds: float) -> str:
     t = per_tick(ROOT / "data" / "sample_session.csv", seconds)
     tick, core, send = t["wt_app_tick"], t["wt_model_step"], t["wt_port_send"]
     return (f"whole tick {tick['insns'] - send['insns']:.1f} (max {tick['max_per_call'] - send['insns']:.0f}), "
-            f"core {core['insns']:.1f}, inputs {t['wt_inputs_to_model']['insns']:.1f}, "
+            f"core {core['insns']:.1f}, inputs {inputs_per_tick(t):.1f}, "
             f"output conversion {t['wt_model_output']['insns']:.1f}, crc {t['wt_crc8_e2e']['insns']:.1f} "
             f"instructions per tick over {tick['ticks']:.0f} ticks; port transport (wt_port_send, RAM "
             f"buffer, not in the whole tick) {send['insns']:.1f}, tick with it {tick['insns']:.1f}")
