@@ -20,12 +20,6 @@
 
 /* Brake pressure above which a corner counts as braking, for the speed estimate. */
 #define BRAKING_BAR WT_X_INT(2)
-/* The lateral acceleration the loads use is held within 3 g: no car on this
- * model's tyres corners harder, and beyond it the estimate is an artefact (the
- * free axle's wheels slipping under braking read as yaw).  It also keeps
- * Fy = a_y / g * Fz inside Q16.16 at any wheel load the DBC allows, so the
- * fixed build does not saturate where the double one does not. */
-#define A_LAT_MAX_MS2 WT_X_RATIO(29420, 1000)
 #define CORNER_AXLE(c) ((c) >> 1)
 #define CORNER_IS_RIGHT(c) (((c) & 1) != 0)
 
@@ -62,6 +56,8 @@ static void load_source(corner_flows_t *f, int node, wt_w_t p)
 {
     f->q[node] = wt_w_add(f->q[node], p);
 }
+
+_Static_assert(WT_SLOW_EVERY >= WT_CORNERS, "two corners in one slow slot (wt_model_step finds one)");
 
 /* What is the same for the four corners this tick. */
 typedef struct {
@@ -105,16 +101,19 @@ static int32_t table_index(wt_x_t pos, int32_t n, wt_x_t *frac)
     return i;
 }
 
+/* The lateral terms below come from a_y within WT_A_LAT_MAX_MS2 and the air
+ * speed within WT_V_AIR_MAX_MS, and fit unsaturated (tests/c/test_range_proof.c,
+ * test_lateral_chain_fits); v^2 of the car's speed does not. */
 static void tick_common(const wt_model_t *m, tick_common_t *tc)
 {
     const wt_params_t *p = m->params;
     const wt_x_t v_air_ms = wt_min(wt_abs(m->v_x_ms), WT_X_INT(WT_V_AIR_MAX_MS));
     tc->v_air_ms = v_air_ms;
     tc->v2_m2s2 = wt_mul(m->v_x_ms, m->v_x_ms);
-    tc->v_slide_lat_ms = wt_mul(v_air_ms, wt_mul(wt_abs(m->a_y_ms2), p->alpha_per_ay[0]));
-    tc->ay_over_g = wt_mul(m->a_y_ms2, p->inv_g_s2_per_m[0]);
+    tc->v_slide_lat_ms = wt_mul_fit(v_air_ms, wt_mul_fit(wt_abs(m->a_y_ms2), p->alpha_per_ay[0]));
+    tc->ay_over_g = wt_mul_fit(m->a_y_ms2, p->inv_g_s2_per_m[0]);
     tc->g_surf_air = g_speed(p->g_surf_air0[0], p->g_surf_air_per_v[0], v_air_ms);
-    tc->conv_iv = table_index(wt_mul(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &tc->conv_fv);
+    tc->conv_iv = table_index(wt_mul_fit(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &tc->conv_fv);
 }
 
 /* What only the slow terms take (at most one corner a tick: wt_model_step). */
@@ -155,7 +154,7 @@ static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const tick_common_t *t
                           wt_kconv_cache_t *kc)
 {
     const int32_t iv = tc->conv_iv;
-    if (!kc->valid || (kc->iv != iv) || (kc->blanking_frac != blanking)) {
+    if ((kc->iv != iv) || (kc->blanking_frac != blanking)) {   /* iv < 0 from wt_model_start_corner */
         const wt_x_t *tab = &p->g_conv_disc[axle * WT_KCONV_NB * WT_KCONV_NV];
         wt_x_t fb;
         const int32_t ib = table_index(wt_mul_fit(blanking, WT_X_RATIO(100, WT_KCONV_DB_PCT)), WT_KCONV_NB, &fb);
@@ -164,14 +163,17 @@ static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const tick_common_t *t
         kc->g_hi = lerp(row0[iv + 1], row1[iv + 1], fb);
         kc->iv = iv;
         kc->blanking_frac = blanking;
-        kc->valid = 1u;
     }
     return lerp(kc->g_lo, kc->g_hi, tc->conv_fv);
 }
 
-static wt_x_t mean2(wt_x_t a, wt_x_t b) { return wt_mul(wt_add(a, b), WT_X_RATIO(1, 2)); }
+static wt_x_t mean2_fit(wt_x_t a, wt_x_t b) { return wt_mul_fit(wt_add_fit(a, b), WT_X_RATIO(1, 2)); }
 
-/* Vehicle speed, yaw rate, longitudinal and lateral acceleration (paper 000, Fig. 3). */
+/* Vehicle speed, yaw rate, longitudinal and lateral acceleration (paper 000, Fig. 3).
+ * The speeds -- of the wheels, the yaw rate's side difference, the centre
+ * line and the car -- come from DBC-clamped wheel speeds and yaw rate and
+ * fit unsaturated (tests/c/test_range_proof.c, test_speed_chain_fits); the
+ * accelerations do not. */
 static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const wt_x_t *v_wheel)
 {
     const wt_params_t *p = m->params;
@@ -181,12 +183,12 @@ static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const w
     /* yaw rate: the IMU's, or the free axle's right-minus-left speed over the track */
     const wt_x_t yaw = in->imu_valid
         ? in->yaw_rate_rad_s
-        : wt_mul(wt_sub(v_wheel[2 * free_axle + 1], v_wheel[2 * free_axle]), p->inv_track_per_m[0]);
+        : wt_mul_fit(wt_sub_fit(v_wheel[2 * free_axle + 1], v_wheel[2 * free_axle]), p->inv_track_per_m[0]);
     /* in a left turn the right wheels run faster than the centre line by this */
-    const wt_x_t dv_side = wt_mul(yaw, p->half_track_m[0]);
+    const wt_x_t dv_side = wt_mul_fit(yaw, p->half_track_m[0]);
     wt_x_t v_centre[WT_CORNERS];
     for (int c = 0; c < WT_CORNERS; c++) {
-        v_centre[c] = CORNER_IS_RIGHT(c) ? wt_sub(v_wheel[c], dv_side) : wt_add(v_wheel[c], dv_side);
+        v_centre[c] = CORNER_IS_RIGHT(c) ? wt_sub_fit(v_wheel[c], dv_side) : wt_add_fit(v_wheel[c], dv_side);
     }
     /* the undriven axle rolls freely except under braking, when the fastest
      * wheel slips least; with four driven wheels the slowest one is best */
@@ -196,7 +198,7 @@ static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const w
     } else if (driven == 2u) {
         v_x = wt_min(wt_min(v_centre[0], v_centre[1]), wt_min(v_centre[2], v_centre[3]));
     } else {
-        v_x = mean2(v_wheel[2 * free_axle], v_wheel[2 * free_axle + 1]);
+        v_x = mean2_fit(v_wheel[2 * free_axle], v_wheel[2 * free_axle + 1]);
     }
 
     if (in->imu_valid) {
@@ -209,7 +211,7 @@ static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const w
         m->a_x_ms2 = wt_add(m->a_x_ms2, wt_mul(wt_sub(dv_dt, m->a_x_ms2), p->ax_filter_alpha[0]));
         m->a_y_ms2 = wt_mul(v_x, yaw);
     }
-    m->a_y_ms2 = wt_clamp(m->a_y_ms2, wt_sub(WT_X_INT(0), A_LAT_MAX_MS2), A_LAT_MAX_MS2);
+    m->a_y_ms2 = wt_clamp(m->a_y_ms2, wt_sub(WT_X_INT(0), WT_A_LAT_MAX_MS2), WT_A_LAT_MAX_MS2);
     m->v_x_prev_ms = v_x;
     m->have_prev = 1u;
     m->v_x_ms = v_x;
@@ -299,7 +301,7 @@ static void estimate_axle(const wt_model_t *restrict m, int a, const wt_model_in
     const wt_params_t *p = m->params;
     const wt_x_t a_x = m->a_x_ms2;
     const wt_x_t d_long = wt_mul(p->fz_per_ax[a], a_x);
-    al->d_lat_n = wt_mul(p->fz_per_ay[a], m->a_y_ms2);
+    al->d_lat_n = wt_mul_fit(p->fz_per_ay[a], m->a_y_ms2);   /* a_y held: tick_common */
     al->fz_long_n = (a == 0) ? wt_sub(p->fz_static_n[a], d_long) : wt_add(p->fz_static_n[a], d_long);
     al->fz_aero_n = wt_mul(p->fz_aero_per_v2[a], tc->v2_m2s2);
     al->torque_nm = wt_mul_fit(in->p_brake_bar[a], p->brake_torque_per_bar[a]);  /* [B] eq 2 */
@@ -351,9 +353,10 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     ld->fy_n = wt_mul(tc->ay_over_g, fz_body);
 
     ld->v_wheel_ms = v_wheel;
-    /* against the ground speed of this wheel, not of the car's centre */
-    const wt_x_t v_ground = CORNER_IS_RIGHT(c) ? wt_add(v_x, m->dv_side_ms) : wt_sub(v_x, m->dv_side_ms);
-    ld->v_slide_long_ms = wt_sub(v_wheel, v_ground);
+    /* against the ground speed of this wheel, not of the car's centre (speeds
+     * unsaturated: estimate_vehicle) */
+    const wt_x_t v_ground = CORNER_IS_RIGHT(c) ? wt_add_fit(v_x, m->dv_side_ms) : wt_sub_fit(v_x, m->dv_side_ms);
+    ld->v_slide_long_ms = wt_sub_fit(v_wheel, v_ground);
     ld->v_slide_lat_ms = tc->v_slide_lat_ms;
 
     /* [B] eqs 1, 6: Q_in = eta * M_brake * n_wheel */
@@ -518,6 +521,13 @@ static void disc_heat_capacity(const wt_params_t *restrict p, int a, corner_flow
     }
 }
 
+/* The road's conductance ([T] eq 5), scaled by the patch length with
+ * contact_patch (T1); without it the factor is exactly 1, so no product. */
+static wt_x_t g_road_patch(const wt_params_t *p, const wt_corner_loads_t *ld)
+{
+    return wt_params_has(p, WT_EFFECT(CONTACT_PATCH)) ? wt_mul_fit(p->g_road[0], ld->patch_factor) : p->g_road[0];
+}
+
 /* MODEL.md T4: the tread surface as three ribs of a third of its width and
  * mass ([T] eqs 15-20): each rib its third of the outside air and of the
  * exhaust jet, road conduction by its load share ("the cooling terms due to
@@ -532,7 +542,7 @@ static __attribute__((noinline)) void rib_flows(const wt_params_t *restrict p, i
     static const int rib[3] = { WT_NODE_SURF_IN, WT_NODE_SURF, WT_NODE_SURF_OUT };
     const wt_x_t third = WT_X_RATIO(1, 3);
     const wt_x_t g_air = wt_mul_fit(tc->g_surf_air, third);
-    const wt_x_t g_road = wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION)) ? wt_mul_fit(p->g_road[0], ld->patch_factor) : 0;
+    const wt_x_t g_road = wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION)) ? g_road_patch(p, ld) : 0;
     const wt_x_t road_share[3] = { wt_add_fit(third, ld->rib_shift), third, wt_sub_fit(third, ld->rib_shift) };
     const wt_x_t g_exh = wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))
         ? wt_mul_fit(wt_mul_fit(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac), third) : 0;
@@ -559,7 +569,7 @@ static void fast_tyre_flows(const wt_params_t *restrict p, int c, const wt_model
     }
     source(f, WT_NODE_SURF, wt_flux(tc->g_surf_air, in->t_air_k, temp(f, WT_NODE_SURF)));
     if (wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION))) {
-        source(f, WT_NODE_SURF, wt_flux(wt_mul_fit(p->g_road[0], ld->patch_factor), in->t_track_k, temp(f, WT_NODE_SURF)));
+        source(f, WT_NODE_SURF, wt_flux(g_road_patch(p, ld), in->t_track_k, temp(f, WT_NODE_SURF)));
     }
     if (wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))) {                          /* eq 13 */
         const wt_x_t g_exh = wt_mul_fit(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac);
@@ -672,6 +682,7 @@ static wt_x_t gauge_pressure_kpa(const wt_params_t *p, const wt_corner_state_t *
 /* The last three of fast_nodes only with their effects: integrate_fast. */
 static const uint8_t fast_nodes[] = { WT_NODE_DISC, WT_NODE_DISC_SURF, WT_NODE_DISC_SENSOR, WT_NODE_PAD,
                                       WT_NODE_SURF, WT_NODE_SURF_IN, WT_NODE_SURF_OUT, WT_NODE_WELL_AIR };
+/* The last four of slow_nodes only with their effects: integrate_slow. */
 static const uint8_t slow_nodes[] = { WT_NODE_RIM, WT_NODE_GAS, WT_NODE_LINER, WT_NODE_BULK,
                                       WT_NODE_SIDE_SURF, WT_NODE_SIDE_BULK, WT_NODE_TPMS, WT_NODE_HUB };
 #define N_FAST (sizeof fast_nodes / sizeof fast_nodes[0])
@@ -696,12 +707,26 @@ static __attribute__((noinline)) void integrate_fast(const wt_params_t *p, wt_tk
     }
 }
 
-static void integrate_slow(wt_tk_t *restrict t, const wt_w_t *restrict q, const wt_gain_t *restrict gain)
+/* The slow nodes of every effect set, then the others only with their
+ * effect (sidewall_heating, tpms_lag, hub_conduction): a node less is some
+ * twelve instructions (wt_integrate_n's 64-bit check and n-fold step). */
+static void integrate_slow(const wt_params_t *p, wt_tk_t *restrict t, const wt_w_t *restrict q,
+                           const wt_gain_t *restrict gain)
 {
 #pragma GCC unroll 8
-    for (unsigned k = 0; k < N_SLOW; k++) {
+    for (unsigned k = 0; k < N_SLOW - 4u; k++) {
         const int n = slow_nodes[k];
         wt_integrate_n(&t[n], q[n], gain[n], WT_SLOW_EVERY);
+    }
+    if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) {
+        wt_integrate_n(&t[WT_NODE_SIDE_SURF], q[WT_NODE_SIDE_SURF], gain[WT_NODE_SIDE_SURF], WT_SLOW_EVERY);
+        wt_integrate_n(&t[WT_NODE_SIDE_BULK], q[WT_NODE_SIDE_BULK], gain[WT_NODE_SIDE_BULK], WT_SLOW_EVERY);
+    }
+    if (wt_params_has(p, WT_EFFECT(TPMS_LAG))) {
+        wt_integrate_n(&t[WT_NODE_TPMS], q[WT_NODE_TPMS], gain[WT_NODE_TPMS], WT_SLOW_EVERY);
+    }
+    if (wt_params_has(p, WT_EFFECT(HUB_CONDUCTION))) {
+        wt_integrate_n(&t[WT_NODE_HUB], q[WT_NODE_HUB], gain[WT_NODE_HUB], WT_SLOW_EVERY);
     }
 }
 
@@ -738,7 +763,7 @@ static __attribute__((noinline)) void slow_sources(const wt_model_t *m, int c, c
     }
     s->loads.q_sel_w = rolling_loss_w(p, a, &s->loads, m->v_x_ms, gauge_pressure_kpa(p, s));
     slow_load_sources(p, tc, &s->loads, f);
-    integrate_slow(s->t_node, f->q, m->gain[a]);
+    integrate_slow(p, s->t_node, f->q, m->gain[a]);
     s->p_gauge_kpa = gauge_pressure_kpa(p, s);
 }
 
@@ -841,7 +866,7 @@ void wt_model_start_corner(wt_model_t *m, int corner, wt_x_t t_gas_k, wt_x_t p_g
     memset(&s->loads, 0, sizeof s->loads);
     memset(s->q_held, 0, sizeof s->q_held);
     s->p_gauge_kpa = p_gauge_kpa;
-    s->kconv.valid = 0u;
+    s->kconv.iv = -1;   /* no segment: the first step interpolates along blanking */
     s->started = 1u;
 }
 
@@ -852,10 +877,12 @@ void wt_model_step(wt_model_t *m, const wt_model_inputs_t *in)
     estimate_vehicle(m, in, v_wheel);
     tick_common_t tc;
     tick_common(m, &tc);
-    /* the one corner (if any) whose slow tick this is */
-    int slow_corner = WT_CORNERS;
-    for (int c = 0; c < WT_CORNERS; c++) {
-        if (m->slow_phase == WT_SLOW_SLOT(c) && m->corner[c].started) { slow_corner = c; }
+    /* the one corner (if any) whose slow tick this is: the slots rise with
+     * the corner, so only the first corner at or past the phase can own it */
+    const unsigned phase = m->slow_phase;
+    int slow_corner = (int)((phase * WT_CORNERS + WT_SLOW_EVERY - 1u) / WT_SLOW_EVERY);
+    if ((slow_corner >= WT_CORNERS) || (WT_SLOW_SLOT(slow_corner) != phase) || !m->corner[slow_corner].started) {
+        slow_corner = WT_CORNERS;
     }
     if (slow_corner < WT_CORNERS) { slow_common(m->params, &tc); }
     axle_loads_t al[WT_AXLES];
@@ -879,7 +906,8 @@ void wt_model_output(const wt_model_t *m, int corner, wt_corner_out_t *out)
     const wt_corner_state_t *s = &m->corner[corner];
     out->t_liner_k = wt_tk_to_x_fit(s->t_node[WT_NODE_LINER]);
     out->p_gauge_kpa = s->p_gauge_kpa;   /* the gas moves only on the slow tick, which refreshes it */
-    out->t_gas_k = wt_tk_to_x_fit(s->t_node[wt_params_has(p, WT_EFFECT(TPMS_LAG)) ? WT_NODE_TPMS : WT_NODE_GAS]);
+    out->t_gas_k = wt_params_has(p, WT_EFFECT(TPMS_LAG)) ? wt_tk_to_x_fit(s->t_node[WT_NODE_TPMS])
+                                                          : wt_tk_to_x_fit(s->t_node[WT_NODE_GAS]);
     out->t_disc_k = wt_params_has(p, WT_EFFECT(DISC_SENSOR))
         ? wt_tk_to_x_fit(s->t_node[WT_NODE_DISC_SENSOR])
         : disc_at_sensor(p, CORNER_AXLE(corner), wt_tk_to_x_fit(s->t_node[WT_NODE_DISC]),

@@ -39,8 +39,10 @@
  * (the int32 add and sub overflow, which the UBSan test builds report).
  * Products: every multiply and its rounded shift goes through wt_mul_round
  * or wt_mul_round_sat, which on a Cortex-M4 (ARMv7E-M, WT_NUM_ARM_DSP) are
- * one SMLAL into the rounding constant (SMMULR for a shift of 32), written
- * as inline assembly, and everywhere else the same arithmetic in C; the two
+ * one SMLAL into the rounding constant (SMMULR for a shift of 32; SMULL
+ * and the carry of the rounding bit for an unsaturated product by a constant
+ * shift, wt_smull_round_const), written as inline assembly, and everywhere
+ * else the same arithmetic in C; the two
  * builds are compared bit for bit (tests/py/test_arm_qemu.py).
  */
 #ifndef WT_NUM_H
@@ -197,6 +199,58 @@ static inline void wt_smlal_round(int32_t a, int32_t b, unsigned s, uint32_t *lo
 }
 #endif
 
+#if defined(WT_NUM_ARM_DSP) && defined(__OPTIMIZE__)
+/* wt_mul_round for a shift known at compile time, 0 < s < 32, in four
+ * instructions instead of five: SMULL; LSRS of the low word, whose carry out
+ * is bit s - 1 of the product (the rounding bit); ORR of the high word's
+ * part; ADC of the carry -- the low word of (a b + 2^(s-1)) >> s, as
+ * wt_round_low32 (tests/arm/wt_num_dsp_check.c checks it on the M4). */
+#define WT_NUM_ARM_CONST_SHIFT 1
+static inline __attribute__((always_inline)) int32_t wt_smull_round_const(int32_t a, int32_t b, unsigned s)
+{
+    uint32_t lo, hi, r;
+    __asm__("smull %0, %1, %3, %4\n\t"
+            "lsrs %2, %0, %5\n\t"
+            "orr %2, %2, %1, lsl %6\n\t"
+            "adc %2, %2, #0"
+            : "=r"(lo), "=r"(hi), "=r"(r)
+            : "r"(a), "r"(b), "n"(s), "n"(32u - s)
+            : "cc");
+    return (int32_t)r;
+}
+
+/* The portable wt_mul_round_sat, out of line: the rare path of the one
+ * below (inlined, it cost some 30 bytes of flash a product). */
+static __attribute__((noinline, cold, unused)) int32_t wt_mul_round_sat_outside(int32_t a, int32_t b, unsigned s)
+{
+    return wt_sat32(wt_rshift_round_prod((int64_t)a * b, s));
+}
+
+/* wt_mul_round_sat for a constant shift, 0 < s < 32: SMULL; the product
+ * shifted right fits in int32 when its high word fits in s bits (SSAT leaves
+ * it unchanged), and the rounding carry (LSRS, ORR, ADCS as above) does not
+ * overflow it.  Otherwise the portable form, which saturates and counts. */
+static inline __attribute__((always_inline)) int32_t wt_smull_round_sat_const(int32_t a, int32_t b, unsigned s)
+{
+    uint32_t lo, hi, fit, r;
+    __asm__ goto("smull %0, %1, %4, %5\n\t"
+                 "ssat %2, %6, %1\n\t"
+                 "cmp %2, %1\n\t"
+                 "bne %l[outside]\n\t"
+                 "lsrs %3, %0, %6\n\t"
+                 "orr %3, %3, %1, lsl %7\n\t"
+                 "adcs %3, %3, #0\n\t"
+                 "bvs %l[outside]"
+                 : "=&r"(lo), "=&r"(hi), "=&r"(fit), "=&r"(r)
+                 : "r"(a), "r"(b), "n"(s), "n"(32u - s)
+                 : "cc"
+                 : outside);
+    return (int32_t)r;
+outside:
+    return wt_mul_round_sat_outside(a, b, s);
+}
+#endif
+
 static inline int32_t wt_mul_round(int32_t a, int32_t b, unsigned s)
 {
 #ifdef WT_NUM_ARM_DSP
@@ -205,6 +259,9 @@ static inline int32_t wt_mul_round(int32_t a, int32_t b, unsigned s)
         __asm__("smmulr %0, %1, %2" : "=r"(r) : "r"(a), "r"(b));
         return r;
     }
+#ifdef WT_NUM_ARM_CONST_SHIFT
+    if (__builtin_constant_p(s)) { return wt_smull_round_const(a, b, s); }
+#endif
     uint32_t lo;
     int32_t hi;
     wt_smlal_round(a, b, s, &lo, &hi);
@@ -217,6 +274,9 @@ static inline int32_t wt_mul_round(int32_t a, int32_t b, unsigned s)
 /* wt_mul_round, saturated to int32. */
 static inline int32_t wt_mul_round_sat(int32_t a, int32_t b, unsigned s)
 {
+#ifdef WT_NUM_ARM_CONST_SHIFT
+    if (__builtin_constant_p(s) && (s < 32u)) { return wt_smull_round_sat_const(a, b, s); }
+#endif
 #ifdef WT_NUM_ARM_DSP
     uint32_t lo;
     int32_t hi;
@@ -376,7 +436,7 @@ static inline wt_x_t wt_x_from_raw(int32_t raw, int32_t num, int32_t den, int32_
  * (x * den - offset_num) / num.  With num a power of two (every output
  * signal of the DBC) the division by num * 2^16 is a shift: once inlined with
  * the signal's constants, no __aeabi_ldivmod. */
-static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t offset_num)
+static inline int32_t wt_x_to_raw_exact(wt_x_t x, int32_t num, int32_t den, int32_t offset_num)
 {
     int64_t n = (int64_t)x * den - (int64_t)offset_num * 65536;
     if ((num > 0) && ((num & (num - 1)) == 0)) {
@@ -387,6 +447,27 @@ static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t of
     int64_t d = (int64_t)num * 65536;
     int64_t half = (n >= 0) ? (d / 2) : -(d / 2);
     return wt_sat32((n + half) / d);
+}
+
+/* wt_x_to_raw_exact, quicker for the signals of the DBC's outputs (num a
+ * power of two up to 2^15, 0 < den < 2^15, 0 <= offset_num < 2^24; all
+ * constants once inlined): with offset_num = q num + m, 0 <= m < num, the
+ * result is (x den - m 2^16) / (num 2^16) - q, and rounded half up -- one
+ * product and its shift (wt_mul_round when m = 0) -- it is the same as half
+ * away from zero wherever it is 1 or more (the numerator is then positive).
+ * Below, the exact form.  |x den| < 2^46, so nothing here overflows
+ * (tests/c/test_num.c compares the two over every output signal's range). */
+static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t offset_num)
+{
+    if ((num > 0) && (num < 32768) && ((num & (num - 1)) == 0) && (den > 0) && (den < 32768)
+        && (offset_num >= 0) && (offset_num < (1 << 24))) {
+        const unsigned s = 16u + (unsigned)__builtin_ctz((unsigned)num);
+        const int32_t q = offset_num / num;
+        const int64_t m_q16 = (int64_t)(offset_num - q * num) * 65536;
+        const int32_t r = ((m_q16 == 0) ? wt_mul_round(x, den, s) : wt_round_low32((int64_t)x * den - m_q16, s)) - q;
+        if (__builtin_expect(r > 0, 1)) { return r; }
+    }
+    return wt_x_to_raw_exact(x, num, den, offset_num);
 }
 
 #endif /* WT_REFERENCE_DOUBLE */
