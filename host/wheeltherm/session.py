@@ -209,45 +209,39 @@ def _read_fast(p: str, fb: io.BufferedReader) -> Session | None:
     if not any(header):
         return None
     _check_header(p, header)
-    body_at = fb.tell()
-    # Lines counted first (a cheap pass): one row-major table for at most one
-    # row per line, filled block by block; the channels are its columns
-    # (strided views: no transposed copy).
-    n_lines = sum(block.count(b"\n") + 1 for block in _blocks(fb))
-    fb.seek(body_at)
-    table_all = np.empty((n_lines, len(header)))
+    # One column-major table, filled block by block: the channels are its
+    # rows (contiguous, no copy). Sized from the file's length and the first
+    # block's bytes per line, a little over, so that the unused end of each
+    # row (paged in by huge pages) stays small; grown if the guess was short.
+    body_bytes = os.fstat(fb.fileno()).st_size - fb.tell()
+    table_all = np.empty((len(header), 0))
     required = [col for col, name in enumerate(header) if name in CHANNELS and CHANNELS[name].required]
     rows = 0
     for chunk in _blocks(fb):
         if chunk.translate(None, _NUMERIC_BYTES):
             return None  # a letter, a quote, a CR or other sign: the row reader names it
-        # An empty cell reads as NaN; "nan" itself cannot be in the file (no letters).
-        lines = b"\n" + chunk + (b"" if chunk.endswith(b"\n") else b"\n")
-        del chunk
-        if b",," in lines or b"\n," in lines or b",\n" in lines:
-            lines = lines.replace(b",,", b",nan,").replace(b",,", b",nan,")
-            lines = lines.replace(b"\n,", b"\nnan,").replace(b",\n", b",nan\n")
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                table = np.loadtxt(io.BytesIO(lines), delimiter=",", dtype=np.float64, ndmin=2)
-        except ValueError:
+        table = _load_block(chunk)
+        if table is None:
             return None
-        del lines
         if table.size == 0:
             continue
-        if table.shape[1] != len(header) or rows + table.shape[0] > table_all.shape[0]:
+        if table.shape[1] != len(header):
             return None
         # checked per block, while it is in cache: no infinities, no empty required cell
         if np.isinf(table).any() or np.isnan(table[:, required]).any():
             return None
-        table_all[rows: rows + table.shape[0]] = table
-        rows += table.shape[0]
-        del table
+        n = table.shape[0]
+        if rows + n > table_all.shape[1]:
+            guess = int(body_bytes / len(chunk) * n * 1.02) + 1024
+            bigger = np.empty((len(header), max(guess, rows + n, 2 * table_all.shape[1])))
+            bigger[:, :rows] = table_all[:, :rows]
+            table_all = bigger
+        table_all[:, rows: rows + n] = table.T
+        rows += n
+        del chunk, table
     if rows == 0:
         return None
-    table_all = table_all[:rows]
-    values = {name: table_all[:, col] for col, name in enumerate(header) if name in CHANNELS}
+    values = {name: table_all[col, :rows] for col, name in enumerate(header) if name in CHANNELS}
     time = values.pop("time")
     if time.size > 1 and not np.all(np.diff(time) > 0):
         return None
@@ -255,6 +249,25 @@ def _read_fast(p: str, fb: io.BufferedReader) -> Session | None:
     if unknown:
         log.warning("%s: ignoring columns not in the session contract: %s", p, ", ".join(unknown))
     return Session(time, values, source=p)
+
+
+def _load_block(chunk: bytes) -> np.ndarray | None:
+    """The numbers of a block of whole lines as a 2-D table; an empty cell reads
+    as NaN ("nan" itself cannot be in the file: no letters). None if numpy's
+    parser refuses the block."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return np.loadtxt(io.BytesIO(chunk), delimiter=",", dtype=np.float64, ndmin=2)
+        except ValueError:
+            pass  # an empty cell, or a row the row reader will name
+        lines = b"\n" + chunk + (b"" if chunk.endswith(b"\n") else b"\n")
+        lines = lines.replace(b",,", b",nan,").replace(b",,", b",nan,")
+        lines = lines.replace(b"\n,", b"\nnan,").replace(b",\n", b",nan\n")
+        try:
+            return np.loadtxt(io.BytesIO(lines), delimiter=",", dtype=np.float64, ndmin=2)
+        except ValueError:
+            return None
 
 
 def _read_rows(p: str, text: str) -> Session:
