@@ -139,6 +139,7 @@ _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 
 MAX_GAP_S = 60.0  # default limit of check_gap
 FAST_CHUNK_BYTES = 8 << 20
+TRANSPOSE_ROWS = 512
 _NUMERIC_BYTES = b"0123456789.,+-eE \n"
 
 
@@ -227,16 +228,20 @@ def _read_fast(p: str, fb: io.BufferedReader) -> Session | None:
             continue
         if table.shape[1] != len(header):
             return None
-        # checked per block, while it is in cache: no infinities, no empty required cell
-        if np.isinf(table).any() or np.isnan(table[:, required]).any():
-            return None
         n = table.shape[0]
         if rows + n > table_all.shape[1]:
             guess = int(body_bytes / len(chunk) * n * 1.02) + 1024
             bigger = np.empty((len(header), max(guess, rows + n, 2 * table_all.shape[1])))
             bigger[:, :rows] = table_all[:, :rows]
             table_all = bigger
-        table_all[:, rows: rows + n] = table.T
+        # Transposed a few hundred rows at a time: each piece stays in cache.
+        for a in range(0, n, TRANSPOSE_ROWS):
+            b = min(a + TRANSPOSE_ROWS, n)
+            table_all[:, rows + a: rows + b] = table[a:b].T
+        block = table_all[:, rows: rows + n]
+        # checked per block, while it is in cache: no infinities, no empty required cell
+        if np.isinf(block).any() or any(np.isnan(block[col]).any() for col in required):
+            return None
         rows += n
         del chunk, table
     if rows == 0:
