@@ -55,6 +55,7 @@ RT_TAIL_S = 0.1  # real time: how long to listen after the last frame
 RCVBUF_BYTES = 8 << 20
 FEED_FRAMES = 1 << 15  # input frames formatted and written at once
 READ_BYTES = 1 << 20  # ECU output read at once
+PARSE_BYTES = 1 << 20  # ECU output parsed at once
 STDIO_IFNAME = "wt0"
 
 
@@ -190,9 +191,20 @@ class OutputParser:
         self.pending = b""
         self.parts: list[tuple[Frames, np.ndarray]] = []
         self.bad_line: str | None = None
+        self._blocks: list[bytes] = []
+        self._unparsed = 0
 
     def feed(self, block: bytes) -> None:
-        buf = self.pending + block
+        # A pipe hands over 64 kB at a time; parsed a megabyte at a time, the
+        # fixed cost of each parse (some 2 ms) is paid a sixteenth as often.
+        self._blocks.append(block)
+        self._unparsed += len(block)
+        if self._unparsed >= PARSE_BYTES:
+            self._flush()
+
+    def _flush(self) -> None:
+        buf = self.pending + b"".join(self._blocks)
+        self._blocks, self._unparsed = [], 0
         cut = buf.rfind(b"\n") + 1
         self.pending = buf[cut:]
         if cut:
@@ -222,6 +234,8 @@ class OutputParser:
         return parse_candump(b"\n".join(good) + b"\n") if good else (Frames.empty(), np.zeros(0, np.int64))
 
     def result(self) -> Outputs:
+        """The frames of every whole line fed; what follows the last newline stays in ``pending``."""
+        self._flush()
         if not self.parts:
             return Outputs(Frames.empty(), np.zeros(0, dtype=np.int64), self.every)
         frames = Frames.concat([f for f, _ in self.parts])

@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import io
 import logging
+import os
+import pickle
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -148,11 +151,61 @@ def plot_corners(
     *,
     brake_threshold_bar: float = 2.0,
     overwrite: bool = False,
+    workers: int = 1,
 ) -> list[Path]:
-    """``<stem>_FL.png`` ... ``<stem>_RR.png`` in out_dir."""
+    """``<stem>_FL.png`` ... ``<stem>_RR.png`` in out_dir.
+
+    With ``workers`` > 1 (and fork), a forked copy of this process draws
+    every other corner meanwhile: drawing is Python and holds the GIL, and
+    the copy shares the sessions and the imported matplotlib with this one."""
     d = Path(out_dir)
-    return [
-        plot_corner(pred, meas, c, d / f"{stem}_{c}.png",
-                    brake_threshold_bar=brake_threshold_bar, overwrite=overwrite)
-        for c in CORNERS
-    ]
+    paths = {c: d / f"{stem}_{c}.png" for c in CORNERS}
+
+    def draw(corners: tuple[str, ...]) -> None:
+        for c in corners:
+            plot_corner(pred, meas, c, paths[c], brake_threshold_bar=brake_threshold_bar, overwrite=overwrite)
+
+    if workers > 1 and hasattr(os, "fork"):
+        _draw_beside(draw, CORNERS[1::2], CORNERS[0::2])
+    else:
+        draw(CORNERS)
+    return [paths[c] for c in CORNERS]
+
+
+def _draw_beside(draw: Callable[[tuple[str, ...]], None], theirs: tuple[str, ...],
+                 mine: tuple[str, ...]) -> None:
+    """draw(theirs) in a forked child while draw(mine) runs here; an error of
+    the child's is raised here, after both are done."""
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: report, and leave without running the parent's exit handlers
+        os.close(read_end)
+        status = 0
+        try:
+            draw(theirs)
+            answer = b""
+        except BaseException as exc:  # noqa: BLE001 - handed to the parent
+            answer = pickle.dumps(exc)
+            status = 1
+        try:
+            with os.fdopen(write_end, "wb") as fh:
+                fh.write(answer)
+        finally:
+            os._exit(status)
+    os.close(write_end)
+    try:
+        draw(mine)
+    finally:
+        with os.fdopen(read_end, "rb") as fh:
+            answer = fh.read()
+        _, status = os.waitpid(pid, 0)
+    if answer:
+        raise pickle.loads(answer)
+    if status != 0:
+        raise RuntimeError(f"the process drawing {', '.join(theirs)} {_status_text(status)}")
+
+
+def _status_text(status: int) -> str:
+    if os.WIFSIGNALED(status):
+        return f"was killed by signal {os.WTERMSIG(status)}"
+    return f"exited with status {os.waitstatus_to_exitcode(status)}"

@@ -48,6 +48,7 @@ from .golden import (  # noqa: F401
 from .logio import check_log_suffix, write_log
 from .metrics import compare, format_table
 from .forked import SessionJob
+from .parallel import default_workers
 from .plots import import_matplotlib, plot_corners
 from .session import CORNERS, MAX_GAP_S, Session, read_session, write_session
 from .source import TICK_US, Source, last_tick, load_source, to_us  # noqa: F401
@@ -96,7 +97,7 @@ def replay(args: argparse.Namespace, emit: Callable[[str], None] | None = None) 
     make_dir(record_path.parent)
     # Forked now, while this process is small: the plots and the prediction CSV
     # are made there while the record is written here.
-    plots = None if args.no_plots else SessionJob(src.measured, plot_corners, prepare=import_matplotlib)
+    plots = None if args.no_plots else SessionJob(src.measured, plot_job, prepare=import_matplotlib)
     csv = SessionJob(src.measured, write_pred_csv)
     jobs = (plots, csv)
     try:
@@ -105,6 +106,11 @@ def replay(args: argparse.Namespace, emit: Callable[[str], None] | None = None) 
         for job in jobs:
             if job is not None:
                 job.close()
+
+
+def plot_job(pred: Session, measured: Session, out_dir: Path, stem: str) -> list[Path]:
+    """The corners' plots, drawn two processes at a time where there are two cores."""
+    return plot_corners(pred, measured, out_dir, stem, workers=default_workers())
 
 
 def write_pred_csv(pred: Session, measured: Session | None, path: Path) -> Path:
