@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import logging
 import math
+import multiprocessing
 import os
 import re
 import socket
@@ -31,6 +32,7 @@ import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from multiprocessing.connection import Connection
 from typing import Any, BinaryIO
 
 import can
@@ -41,6 +43,7 @@ from tqdm import tqdm
 from .codec import Frames, is_e2e
 from .errors import WheelthermError
 from .logio import _NotSimple, candump_text, parse_candump
+from .parallel import frozen_heap
 from .source import TICK_US, Source, last_tick, to_us
 
 log = logging.getLogger(__name__)
@@ -242,6 +245,76 @@ class OutputParser:
         return Outputs(frames, np.concatenate([t for _, t in self.parts]), self.every)
 
 
+def read_outputs(stdout: BinaryIO, parser: OutputParser) -> tuple[Outputs, bytes, str | None]:
+    """The ECU's stdout to its end: the output frames, what followed the last
+    newline, and the first unreadable line."""
+    while True:
+        block = stdout.read(READ_BYTES)
+        if not block:
+            break
+        parser.feed(block)
+    return parser.result(), parser.pending, parser.bad_line
+
+
+class ForkedOutputReader:
+    """:func:`read_outputs` in a forked child, beside this process feeding the
+    ECU's stdin: parsing the output is the larger half of a stdio replay's
+    Python, and on its own core it no longer waits for the GIL behind the
+    feeding. The child has the only copy of the stdout pipe; it sends back
+    the frames' columns (a few bytes each a frame)."""
+
+    def __init__(self, proc: multiprocessing.process.BaseProcess, conn: Connection, every: int) -> None:
+        self._proc = proc
+        self._conn = conn
+        self._every = every
+
+    @classmethod
+    def start(cls, ecu: subprocess.Popen, t0_us: int, every: int) -> ForkedOutputReader | None:  # type: ignore[type-arg]
+        """None where fork is not available, or in a daemonic process (which
+        may not have children): then the caller reads."""
+        if "fork" not in multiprocessing.get_all_start_methods() or multiprocessing.current_process().daemon:
+            return None
+        assert ecu.stdin and ecu.stdout and ecu.stderr
+        ctx = multiprocessing.get_context("fork")
+        receive, send = ctx.Pipe(duplex=False)
+        # The child must not hold the ECU's stdin open (the ECU would never see
+        # its end) nor its stderr, nor the receiving end of its own answer.
+        others = [ecu.stdin.fileno(), ecu.stderr.fileno(), receive.fileno()]
+        with frozen_heap():
+            child = ctx.Process(target=_read_outputs_child, daemon=True,
+                                args=(ecu.stdout, others, send, t0_us, every))
+            child.start()
+        send.close()
+        ecu.stdout.close()
+        return cls(child, receive, every)
+
+    def result(self) -> tuple[Outputs, bytes, str | None]:
+        try:
+            kind, value = self._conn.recv()
+        except EOFError:
+            raise RuntimeError("the process reading the ECU's output ended without an answer") from None
+        finally:
+            self._conn.close()
+            self._proc.join()
+        if kind == "error":
+            raise value
+        (t, ids, dlc, data, ext, channel, channels, tick), pending, bad_line = value
+        outputs = Outputs(Frames(t, ids, dlc, data, ext, channel, channels), tick, self._every)
+        return outputs, pending, bad_line
+
+
+def _read_outputs_child(stdout: BinaryIO, others: list[int], conn: Connection, t0_us: int, every: int) -> None:
+    for fd in others:
+        os.close(fd)
+    try:
+        outputs, pending, bad_line = read_outputs(stdout, OutputParser(t0_us, every))
+        columns = (outputs.t, outputs.ids, outputs.dlc, outputs.data, outputs.ext, outputs.channel,
+                   list(outputs.channels), outputs.tick)
+        conn.send(("ok", (columns, pending, bad_line)))
+    except BaseException as exc:  # noqa: BLE001 - handed to the caller
+        conn.send(("error", exc))
+
+
 def write_all(stream: BinaryIO, data: bytes) -> None:
     """All of ``data`` to an unbuffered pipe: a raw write may take only part
     of it (a signal arriving mid-write), and the rest would be lost."""
@@ -296,16 +369,15 @@ def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1,
         stderr_text.append(proc.stderr.read())
 
     start = time.perf_counter()
+    # Forked before the threads start: a fork copies only the calling thread.
+    reader = ForkedOutputReader.start(proc, src.t0_us, every)
     threads = [threading.Thread(target=feeder, daemon=True), threading.Thread(target=drain_stderr, daemon=True)]
     for t in threads:
         t.start()
-    parser = OutputParser(src.t0_us, every)
-    cpu_ecu: float | None = None
-    while True:
-        block = proc.stdout.read(READ_BYTES)
-        if not block:
-            break
-        parser.feed(block)
+    if reader is not None:
+        outputs, pending, bad_line = reader.result()
+    else:
+        outputs, pending, bad_line = read_outputs(proc.stdout, OutputParser(src.t0_us, every))
     # Reaped here rather than by proc.wait() for the firmware's own CPU time.
     _, status, usage = os.wait4(proc.pid, 0)
     rc = proc.returncode = os.waitstatus_to_exitcode(status)
@@ -316,7 +388,6 @@ def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1,
     if failure:
         raise failure[0]
     wall = time.perf_counter() - start
-    outputs = parser.result()
     stopped = None
     err = b"".join(stderr_text).decode("utf-8", "replace").strip()
     if rc != 0 or written[0] < len(src.inputs):
@@ -325,11 +396,11 @@ def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1,
             stopped += f": {err.splitlines()[-1]}"
     elif err:
         log.warning("wheeltherm-ecu: %s", err)
-    if parser.pending:
-        what = f"its output ended mid-line: {parser.pending[:60].decode('ascii', 'replace')!r}"
+    if pending:
+        what = f"its output ended mid-line: {pending[:60].decode('ascii', 'replace')!r}"
         stopped = f"{stopped}; {what}" if stopped else f"wheeltherm-ecu {what}"
-    if parser.bad_line is not None:
-        what = f"unreadable output line {parser.bad_line!r}"
+    if bad_line is not None:
+        what = f"unreadable output line {bad_line!r}"
         stopped = f"{stopped}; {what}" if stopped else f"wheeltherm-ecu wrote an {what}"
     record = stdio_record(src, written[0], outputs)
     ticks = int(np.unique(outputs.tick).size)
