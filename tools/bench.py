@@ -260,7 +260,7 @@ def million_rows_csv() -> Path:
 def host_figures() -> dict:
     """Issue 10's host targets, each beside its figure."""
     wt = str(REPO / ".venv" / "bin" / "wheeltherm")
-    out: dict = {}
+    out: dict = {"load_average_1min_before": os.getloadavg()[0]}
     with tempfile.TemporaryDirectory(dir=REPO / "build") as tmp:
         wall, cpu, rss, err = _timed([wt, "-v", "replay", str(REPO / "data" / "sample_session.csv"),
                                       "--out", str(Path(tmp) / "replay")])
@@ -279,6 +279,7 @@ def host_figures() -> dict:
             "csv2log_1M_rows_wall_s": round(wall, 2), "csv2log_1M_rows_wall_s_target": 10.0,
             "csv2log_1M_rows_cpu_s": round(cpu, 2), "csv2log_1M_rows_peak_mb": round(rss, 1),
         })
+    out["load_average_1min_after"] = os.getloadavg()[0]
     out["replay_met"] = out["replay_sample_wall_s"] <= 5.0 and out["replay_sample_peak_mb"] <= 300
     out["csv2log_met"] = out["csv2log_1M_rows_wall_s"] <= 10.0
     return out

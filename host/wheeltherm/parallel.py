@@ -48,8 +48,8 @@ REUSED_BYTES = 32 << 20  # glibc's own ceiling of its adaptive mmap threshold
 
 def keep_freed_memory() -> None:
     """Have glibc keep freed blocks below 32 MB for reuse instead of handing
-    them back to the kernel (the console script sets a 128 KB threshold for
-    the replay's sake).  A model evaluation allocates and drops some 2 MB of
+    them back to the kernel (the console script's own setting, 16 MB, is
+    for the replay's bounded peak).  A model evaluation allocates and drops some 2 MB of
     outputs and residual vectors, the linear algebra between them vectors of
     the residual's length: each fresh mapping is zeroed page by page on first
     touch, which cost about 1.5 ms of system time per evaluation (a sixth of
