@@ -351,8 +351,8 @@ def profile2_crc(data: np.ndarray, length: int, data_id: int) -> np.ndarray:
     b = data.view(np.uint8).reshape(-1, 8)
     crc = np.full(len(data), 0xFF, dtype=np.uint8)
     for i in range(1, length):
-        crc = _CRC_TABLE[crc ^ b[:, i]]
-    crc = _CRC_TABLE[crc ^ np.uint8(data_id & 0xFF)]
+        crc = np.take(_CRC_TABLE, crc ^ b[:, i])
+    crc = np.take(_CRC_TABLE, crc ^ np.uint8(data_id & 0xFF))
     return crc ^ np.uint8(0xFF)
 
 

@@ -64,13 +64,27 @@ for _c in b"abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.-":
     _NAMECHAR[_c] = True
 
 
+# Lookup tables, gathered with np.take (several times faster than indexing
+# with small-integer arrays): a byte's two hex digits as one uint16, the
+# three hex digits of a standard ID, the three decimal digits of 0..999.
+_HEX2 = np.ascontiguousarray(np.stack([_HEX[np.arange(256) >> 4], _HEX[np.arange(256) & 0xF]], axis=1)
+                             ).view(np.uint16).ravel()
+_HEX3 = np.stack([_HEX[(np.arange(4096) >> s) & 0xF] for s in (8, 4, 0)], axis=1)
+_DEC3 = np.stack([48 + np.arange(1000) // 100, 48 + np.arange(1000) // 10 % 10, 48 + np.arange(1000) % 10],
+                 axis=1).astype(np.uint8)
+
+
 def _digits(values: np.ndarray, width: int) -> np.ndarray:
     """(n, width) ASCII decimal digits of non-negative integers, zero padded."""
     out = np.empty((values.size, width), dtype=np.uint8)
-    v = values.astype(np.int64).copy()
-    for col in range(width - 1, -1, -1):
-        out[:, col] = 48 + (v % 10)
-        v //= 10
+    v = values.astype(np.int64)
+    col = width
+    while col > 0:  # three digits a lookup, from the right
+        q = v // 1000  # (np.divmod on integers is many times slower)
+        take = min(3, col)
+        out[:, col - take: col] = np.take(_DEC3, v - q * 1000, axis=0)[:, 3 - take:]
+        v = q
+        col -= take
     return out
 
 
@@ -99,14 +113,15 @@ def candump_text(frames: Frames, channels: list[str] | None = None, direction: s
     if us is None:
         scaled = frames.t * 1e6
         us = np.rint(scaled).astype(np.int64)
-    sec, usec = np.divmod(us, 1_000_000)
+    sec = us // 1_000_000
+    usec = us - sec * 1_000_000
     if np.any(sec < 0) or np.any(sec >= 10**15):
         raise ValueError("timestamp out of the candump range")
     nd = np.maximum(1, np.floor(np.log10(np.maximum(sec, 1))).astype(np.int64) + 1)
     nd = np.where(sec >= 10 ** np.minimum(nd, 15), nd + 1, nd)  # log10 rounding at powers of ten
     sec_w = int(nd.max())
     sec_chars = _digits(sec, sec_w)
-    sec_keep = np.arange(sec_w)[None, :] >= (sec_w - nd)[:, None]
+    sec_keep = None if int(nd.min()) == sec_w else np.arange(sec_w)[None, :] >= (sec_w - nd)[:, None]
     name_w = max(len(x) for x in names)
     name_tab = np.zeros((len(names), name_w), dtype=np.uint8)
     name_len = np.zeros(len(names), dtype=np.int64)
@@ -115,16 +130,16 @@ def candump_text(frames: Frames, channels: list[str] | None = None, direction: s
         name_tab[i, : len(b)] = np.frombuffer(b, dtype=np.uint8)
         name_len[i] = len(b)
     ch = frames.channel.astype(np.int64)
-    name_chars = name_tab[ch]
-    name_keep = np.arange(name_w)[None, :] < name_len[ch][:, None]
-    ids = frames.ids.astype(np.int64)
-    id_chars = np.stack([_HEX[(ids >> (4 * k)) & 0xF] for k in range(7, -1, -1)], axis=1)
-    id_keep = np.ones((n, 8), dtype=bool)
-    id_keep[~frames.ext, :5] = False
-    b = frames.byte_matrix()
-    data_chars = np.empty((n, 16), dtype=np.uint8)
-    data_chars[:, 0::2] = _HEX[b >> 4]
-    data_chars[:, 1::2] = _HEX[b & 0xF]
+    name_chars = np.take(name_tab, ch, axis=0)
+    name_keep = None if np.all(name_len == name_w) else np.arange(name_w)[None, :] < name_len[ch][:, None]
+    if frames.ext.any():
+        ids = frames.ids.astype(np.int64)
+        id_chars = np.stack([_HEX[(ids >> (4 * k)) & 0xF] for k in range(7, -1, -1)], axis=1)
+        id_keep = np.ones((n, 8), dtype=bool)
+        id_keep[~frames.ext, :5] = False
+    else:  # standard IDs only: three digits each
+        id_chars, id_keep = np.take(_HEX3, frames.ids & 0xFFF, axis=0), None
+    data_chars = np.take(_HEX2, frames.byte_matrix()).view(np.uint8).reshape(n, 16)
     data_keep = np.arange(16)[None, :] < (2 * frames.dlc.astype(np.int64))[:, None]
     tail = (direction or "").encode() + b"\n"
     pieces = [(b"(", None), (sec_chars, sec_keep), (b".", None), (_digits(usec, 6), None), (b") ", None),
@@ -132,7 +147,7 @@ def candump_text(frames: Frames, channels: list[str] | None = None, direction: s
               (data_chars, data_keep), (tail, None)]
     width = sum(len(p) if isinstance(p, bytes) else p.shape[1] for p, _ in pieces)
     chars = np.empty((n, width), dtype=np.uint8)
-    keep = np.ones((n, width), dtype=bool)
+    keep = np.ones((n, width), dtype=bool)  # filled where a piece has a mask
     col = 0
     for piece, mask in pieces:
         if isinstance(piece, bytes):
@@ -144,7 +159,7 @@ def candump_text(frames: Frames, channels: list[str] | None = None, direction: s
         if mask is not None:
             keep[:, col: col + w] = mask
         col += w
-    text = chars[keep].tobytes()
+    text = chars[keep].tobytes() if any(m is not None for _, m in pieces) else chars.tobytes()
     if not exact:
         # f"{t:f}" rounds the exact binary value; where t * 1e6 lies next to a
         # half, the product's own rounding could decide otherwise: redo those.
@@ -231,10 +246,10 @@ def parse_candump(buf: bytes) -> tuple[Frames, np.ndarray]:
         if d_dir and np.any(~np.isin(m[:, L - 1], np.frombuffer(b"RTrt", dtype=np.uint8))):
             raise _NotSimple
         name = m[:, co + 2: sp2]
-        if not np.all(_NAMECHAR[name]):
+        if not np.all(np.take(_NAMECHAR, name)):
             raise _NotSimple
-        idv = _HEXVAL[m[:, sp2 + 1: ho]].astype(np.int64)
-        dv = _HEXVAL[m[:, ho + 1: data_end]].astype(np.uint64)
+        idv = np.take(_HEXVAL, m[:, sp2 + 1: ho]).astype(np.int64)
+        dv = np.take(_HEXVAL, m[:, ho + 1: data_end]).astype(np.uint64)
         if np.any(idv == 255) or np.any(dv == 255):
             raise _NotSimple
         p10 = 10 ** np.arange(sec_d.shape[1] - 1, -1, -1, dtype=np.int64)

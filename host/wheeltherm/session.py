@@ -376,8 +376,9 @@ def _digit_matrix(values: np.ndarray, width: int) -> np.ndarray:
     out = np.empty((values.size, width), dtype=np.uint8)
     v = values.copy()
     for col in range(width - 1, -1, -1):
-        v, r = np.divmod(v, 10)
-        out[:, col] = r
+        q = v // 10  # (np.divmod on integers is many times slower)
+        out[:, col] = v - q * 10
+        v = q
     return out
 
 
@@ -410,7 +411,8 @@ def format_g10(values: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     mi = np.where(fast & ~zero, m, 0).astype(np.int64)
     d = np.where(fast & ~zero, d, 0)
     p10 = 10 ** np.arange(0, 14, dtype=np.int64)
-    ipart, fpart = np.divmod(mi, p10[d])
+    ipart = mi // p10[d]
+    fpart = mi - ipart * p10[d]
     sign = (np.full((n, 1), 45, dtype=np.uint8), (fast & np.signbit(v))[:, None])
     # Only as many digit columns as this batch needs (DBC values have few decimals).
     iw = len(str(int(ipart.max()))) if n else 1
@@ -418,7 +420,9 @@ def format_g10(values: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     ndig = 1 + sum(((ipart >= p10[j]).astype(np.int64) for j in range(1, iw)), np.zeros(n, np.int64))
     int_keep = (np.arange(iw)[None, :] >= (iw - ndig)[:, None]) & fast[:, None]
     f13 = fpart * p10[13 - d]
-    q = next(q for q in range(14) if not np.any(f13 % p10[13 - q]))
+    # fraction digits needed: the fewest q with f13 a multiple of 10**(13 - q)
+    # (a floor division by a scalar is fast in numpy, its % is not)
+    q = next(q for q in range(14) if not np.any(f13 - f13 // p10[13 - q] * p10[13 - q]))
     frac_chars = _digit_matrix(f13 // p10[13 - q], q)
     nz = frac_chars != 0
     last = np.where(nz.any(axis=1), q - np.argmax(nz[:, ::-1], axis=1), 0) if q else np.zeros(n, np.int64)
