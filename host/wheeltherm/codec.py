@@ -232,9 +232,13 @@ class Frames:
     def take(self, key: Any) -> Frames:
         """Rows by slice, index array or mask, as the same type."""
         out = type(self).__new__(type(self))
+        # an index array by np.take: several times faster than indexing with it
+        by_index = isinstance(key, np.ndarray) and key.dtype.kind in "iu"
         for name in Frames.__slots__:
             if name == "channels":
                 out.channels = list(self.channels)
+            elif by_index:
+                setattr(out, name, np.take(getattr(self, name), key, axis=0))
             else:
                 setattr(out, name, getattr(self, name)[key])
         self._copy_extra(out, key)

@@ -492,7 +492,7 @@ def hold_index(t_src: np.ndarray, t_dst: np.ndarray) -> np.ndarray:
 
 def held(v_src: np.ndarray, idx: np.ndarray) -> np.ndarray:
     """Values at a hold_index (NaN where it is -1); one index serves every channel of a time base."""
-    out = np.asarray(v_src, dtype=np.float64)[np.maximum(idx, 0)]
+    out = np.take(np.asarray(v_src, dtype=np.float64), np.maximum(idx, 0))
     before = idx < 0
     if before.any():
         out[before] = np.nan
