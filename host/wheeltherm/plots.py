@@ -179,15 +179,17 @@ def _draw_beside(draw: Callable[[tuple[str, ...]], None], theirs: tuple[str, ...
     read_end, write_end = os.pipe()
     pid = os.fork()
     if pid == 0:  # the child: report, and leave without running the parent's exit handlers
-        os.close(read_end)
-        status = 0
+        status = 1
         try:
-            draw(theirs)
-            answer = b""
-        except BaseException as exc:  # noqa: BLE001 - handed to the parent
-            answer = pickle.dumps(exc)
-            status = 1
-        try:
+            os.close(read_end)
+            try:
+                draw(theirs)
+                answer, status = b"", 0
+            except BaseException as exc:  # noqa: BLE001 - handed to the parent
+                try:
+                    answer = pickle.dumps(exc)
+                except Exception:  # noqa: BLE001 - an exception that does not pickle
+                    answer = pickle.dumps(RuntimeError(f"{type(exc).__name__}: {exc}"))
             with os.fdopen(write_end, "wb") as fh:
                 fh.write(answer)
         finally:

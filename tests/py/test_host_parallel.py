@@ -1,0 +1,109 @@
+"""The host's side-by-side paths give what the plain ones give: the ECU's
+output read in a forked child, the corner plots drawn two processes at a
+time, the session CSV read through its column table (issue 10)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wheeltherm import backends, plots
+from wheeltherm.codec import Frames
+from wheeltherm.logio import load_dbc
+from wheeltherm.session import Session, _read_rows, read_session, write_session
+from wheeltherm.source import load_source
+
+ROOT = Path(__file__).resolve().parents[2]
+SAMPLE = ROOT / "data" / "sample_session.csv"
+DBC = load_dbc()
+
+
+@pytest.fixture(scope="module")
+def stretch(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The first 40 s of the bundled session as its own CSV."""
+    sample = read_session(SAMPLE)
+    m = sample.time < sample.time[0] + 40.0
+    path = tmp_path_factory.mktemp("stretch") / "stretch.csv"
+    write_session(path, Session(sample.time[m], {k: v[m] for k, v in sample.channels.items()}))
+    return path
+
+
+def _columns(f: Frames) -> list[bytes]:
+    return [np.ascontiguousarray(getattr(f, c)).tobytes() for c in ("t", "ids", "dlc", "data", "ext", "channel")]
+
+
+def test_forked_output_reader_gives_what_reading_here_gives(stretch: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    src = load_source(stretch, DBC)
+    forked = backends.run_stdio(src)
+    monkeypatch.setattr(backends.ForkedOutputReader, "start", classmethod(lambda cls, *a: None))
+    here = backends.run_stdio(src)
+    assert forked.stopped is None and here.stopped is None
+    assert len(forked.outputs) > 1000
+    assert _columns(forked.outputs) == _columns(here.outputs)
+    assert forked.outputs.tick.tobytes() == here.outputs.tick.tobytes()
+    assert forked.outputs.channels == here.outputs.channels
+    assert _columns(forked.record) == _columns(here.record)
+    assert (forked.sent, forked.ticks) == (here.sent, here.ticks)
+
+
+def test_forked_output_reader_with_every_third_tick(stretch: Path) -> None:
+    src = load_source(stretch, DBC)
+    all_ticks = backends.run_stdio(src)
+    third = backends.run_stdio(src, every=3)
+    keep = all_ticks.outputs.tick % 3 == 0
+    assert third.outputs.every == 3
+    assert _columns(third.outputs) == _columns(all_ticks.outputs.take(keep))
+
+
+def test_plots_two_at_a_time_are_the_same_files(stretch: Path, tmp_path: Path) -> None:
+    s = read_session(stretch)
+    (tmp_path / "one").mkdir()
+    (tmp_path / "two").mkdir()
+    one = plots.plot_corners(s, s, tmp_path / "one", "x", workers=1)
+    two = plots.plot_corners(s, s, tmp_path / "two", "x", workers=2)
+    assert [p.name for p in one] == [p.name for p in two] == [f"x_{c}.png" for c in ("FL", "FR", "RL", "RR")]
+    for a, b in zip(one, two):
+        assert a.read_bytes() == b.read_bytes(), a.name
+
+
+def test_a_plot_failing_in_the_forked_copy_is_raised_here(stretch: Path, tmp_path: Path,
+                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    s = read_session(stretch)
+    drawn = plots.plot_corner
+
+    def fails_on_fr(pred: Session, meas: Session, corner: str, path: Path, **kw: object) -> Path:
+        if corner == "FR":  # drawn by the forked copy (every other corner)
+            raise ValueError("no FR today")
+        return drawn(pred, meas, corner, path, **kw)
+
+    monkeypatch.setattr(plots, "plot_corner", fails_on_fr)
+    with pytest.raises(ValueError, match="no FR today"):
+        plots.plot_corners(s, s, tmp_path, "x", workers=2)
+    assert (tmp_path / "x_FL.png").exists()
+
+
+def test_column_table_reads_what_the_row_reader_reads(tmp_path: Path) -> None:
+    """Empty optional cells, a blank line, no newline at the end, blocks of
+    several sizes: the fast reader's channels equal the row reader's."""
+    sample = read_session(SAMPLE)
+    n = 5000
+    chans = {k: v[:n].copy() for k, v in sample.channels.items()}
+    chans["TLinerFL"][::7] = np.nan
+    chans["TDiscRR"][-1] = np.nan
+    path = tmp_path / "s.csv"
+    write_session(path, Session(sample.time[:n], chans))
+    text = path.read_bytes()
+    cut = text.index(b"\n", len(text) // 2) + 1
+    path.write_bytes(text[:cut] + b"\n" + text[cut:].rstrip(b"\n"))
+    rows = _read_rows(str(path), path.read_text())
+    for block in (1 << 12, 1 << 16, 8 << 20):
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr("wheeltherm.session.FAST_CHUNK_BYTES", block)
+            mp.setattr("wheeltherm.session._read_rows", lambda *a: pytest.fail("the row reader was used"))
+            fast = read_session(path)
+        assert fast.time.tobytes() == rows.time.tobytes()
+        assert fast.names == rows.names
+        for name in rows.channels:
+            assert fast[name].tobytes() == rows[name].tobytes(), (block, name)
