@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from .parallel import frozen_heap
 from .session import Session
 
 Job = Callable[..., Any]  # job(pred, meas, *args) -> result
@@ -39,7 +40,8 @@ class SessionJob:
             ctx = multiprocessing.get_context("fork")
             parent, child = ctx.Pipe()
             self._proc = ctx.Process(target=self._serve, args=(child, parent), daemon=True)
-            self._proc.start()
+            with frozen_heap():  # the child's collections leave the shared pages alone
+                self._proc.start()
             child.close()
             self._conn = parent
 

@@ -9,6 +9,7 @@ drawing a 16-minute session at 100 Hz takes a fraction of the time.
 
 from __future__ import annotations
 
+import gc
 import io
 import logging
 import os
@@ -177,7 +178,12 @@ def _draw_beside(draw: Callable[[tuple[str, ...]], None], theirs: tuple[str, ...
     """draw(theirs) in a forked child while draw(mine) runs here; an error of
     the child's is raised here, after both are done."""
     read_end, write_end = os.pipe()
+    # The objects so far frozen out of the collector's walks, in the child for
+    # good: its collections would otherwise copy every page of the heap it shares.
+    gc.freeze()
     pid = os.fork()
+    if pid:
+        gc.unfreeze()
     if pid == 0:  # the child: report, and leave without running the parent's exit handlers
         status = 1
         try:
