@@ -403,8 +403,18 @@ def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1,
         what = f"unreadable output line {bad_line!r}"
         stopped = f"{stopped}; {what}" if stopped else f"wheeltherm-ecu wrote an {what}"
     record = stdio_record(src, written[0], outputs)
-    ticks = int(np.unique(outputs.tick).size)
+    ticks = _distinct(outputs.tick)
     return RunResult(outputs, record, written[0], ticks, wall, stopped, cpu_ecu_s=cpu_ecu)
+
+
+def _distinct(values: np.ndarray) -> int:
+    """How many different values; without a hash table or a sort where they are in order."""
+    if values.size == 0:
+        return 0
+    steps = np.diff(values)
+    if np.all(steps >= 0):
+        return 1 + int(np.count_nonzero(steps))
+    return int(np.unique(values).size)
 
 
 def stdio_record(src: Source, sent: int, outputs: Outputs) -> Frames:
