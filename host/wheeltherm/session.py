@@ -423,9 +423,12 @@ def format_g10(values: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     # fraction digits needed: the fewest q with f13 a multiple of 10**(13 - q)
     # (a floor division by a scalar is fast in numpy, its % is not)
     q = next(q for q in range(14) if not np.any(f13 - f13 // p10[13 - q] * p10[13 - q]))
-    frac_chars = _digit_matrix(f13 // p10[13 - q], q)
-    nz = frac_chars != 0
-    last = np.where(nz.any(axis=1), q - np.argmax(nz[:, ::-1], axis=1), 0) if q else np.zeros(n, np.int64)
+    fq = f13 // p10[13 - q]
+    frac_chars = _digit_matrix(fq, q)
+    # digits kept: q less the trailing zeros, one for each k with fq % 10**k != 0
+    last = np.zeros(n, np.int64)
+    for k in range(1, q + 1):
+        last += fq - fq // p10[k] * p10[k] != 0
     frac_keep = np.arange(q)[None, :] < last[:, None]
     dot = (np.full((n, 1), 46, dtype=np.uint8), (last > 0)[:, None])
     pieces = [sign, (int_chars + 48, int_keep), dot, (frac_chars + 48, frac_keep)]
