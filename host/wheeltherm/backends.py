@@ -2,7 +2,8 @@
 
 stdio  ``wheeltherm-ecu --stdio`` with pipes: no bus, any machine. The input
        frames go in as candump text formatted column-wise in chunks; the
-       ECU's output is read in large blocks and parsed column-wise
+       ECU's output is read by a forked child, beside the feeding, and
+       parsed a megabyte at a time column-wise
        (:func:`wheeltherm.logio.parse_candump`), never line by line, so the
        host keeps up with the firmware. A last line cut short (the ECU died
        mid-write) is reported, not parsed.
