@@ -2,7 +2,8 @@
 
 stdio  ``wheeltherm-ecu --stdio`` with pipes: no bus, any machine. The input
        frames go in as candump text formatted column-wise in chunks; the
-       ECU's output is read in large blocks and parsed column-wise
+       ECU's output is read by a forked child, beside the feeding, and
+       parsed a megabyte at a time column-wise
        (:func:`wheeltherm.logio.parse_candump`), never line by line, so the
        host keeps up with the firmware. A last line cut short (the ECU died
        mid-write) is reported, not parsed.
@@ -22,6 +23,7 @@ from __future__ import annotations
 
 import logging
 import math
+import multiprocessing
 import os
 import re
 import socket
@@ -31,6 +33,7 @@ import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from multiprocessing.connection import Connection
 from typing import Any, BinaryIO
 
 import can
@@ -41,6 +44,7 @@ from tqdm import tqdm
 from .codec import Frames, is_e2e
 from .errors import WheelthermError
 from .logio import _NotSimple, candump_text, parse_candump
+from .parallel import frozen_heap
 from .source import TICK_US, Source, last_tick, to_us
 
 log = logging.getLogger(__name__)
@@ -55,6 +59,7 @@ RT_TAIL_S = 0.1  # real time: how long to listen after the last frame
 RCVBUF_BYTES = 8 << 20
 FEED_FRAMES = 1 << 15  # input frames formatted and written at once
 READ_BYTES = 1 << 20  # ECU output read at once
+PARSE_BYTES = 1 << 20  # ECU output parsed at once
 STDIO_IFNAME = "wt0"
 
 
@@ -190,9 +195,20 @@ class OutputParser:
         self.pending = b""
         self.parts: list[tuple[Frames, np.ndarray]] = []
         self.bad_line: str | None = None
+        self._blocks: list[bytes] = []
+        self._unparsed = 0
 
     def feed(self, block: bytes) -> None:
-        buf = self.pending + block
+        # A pipe hands over 64 kB at a time; parsed a megabyte at a time, the
+        # fixed cost of each parse (some 2 ms) is paid a sixteenth as often.
+        self._blocks.append(block)
+        self._unparsed += len(block)
+        if self._unparsed >= PARSE_BYTES:
+            self._flush()
+
+    def _flush(self) -> None:
+        buf = self.pending + b"".join(self._blocks)
+        self._blocks, self._unparsed = [], 0
         cut = buf.rfind(b"\n") + 1
         self.pending = buf[cut:]
         if cut:
@@ -222,10 +238,82 @@ class OutputParser:
         return parse_candump(b"\n".join(good) + b"\n") if good else (Frames.empty(), np.zeros(0, np.int64))
 
     def result(self) -> Outputs:
+        """The frames of every whole line fed; what follows the last newline stays in ``pending``."""
+        self._flush()
         if not self.parts:
             return Outputs(Frames.empty(), np.zeros(0, dtype=np.int64), self.every)
         frames = Frames.concat([f for f, _ in self.parts])
         return Outputs(frames, np.concatenate([t for _, t in self.parts]), self.every)
+
+
+def read_outputs(stdout: BinaryIO, parser: OutputParser) -> tuple[Outputs, bytes, str | None]:
+    """The ECU's stdout to its end: the output frames, what followed the last
+    newline, and the first unreadable line."""
+    while True:
+        block = stdout.read(READ_BYTES)
+        if not block:
+            break
+        parser.feed(block)
+    return parser.result(), parser.pending, parser.bad_line
+
+
+class ForkedOutputReader:
+    """:func:`read_outputs` in a forked child, beside this process feeding the
+    ECU's stdin: parsing the output is the larger half of a stdio replay's
+    Python, and on its own core it no longer waits for the GIL behind the
+    feeding. The child has the only copy of the stdout pipe; it sends back
+    the frames' columns (a few bytes each a frame)."""
+
+    def __init__(self, proc: multiprocessing.process.BaseProcess, conn: Connection, every: int) -> None:
+        self._proc = proc
+        self._conn = conn
+        self._every = every
+
+    @classmethod
+    def start(cls, ecu: subprocess.Popen, t0_us: int, every: int) -> ForkedOutputReader | None:  # type: ignore[type-arg]
+        """None where fork is not available, or in a daemonic process (which
+        may not have children): then the caller reads."""
+        if "fork" not in multiprocessing.get_all_start_methods() or multiprocessing.current_process().daemon:
+            return None
+        assert ecu.stdin and ecu.stdout and ecu.stderr
+        ctx = multiprocessing.get_context("fork")
+        receive, send = ctx.Pipe(duplex=False)
+        # The child must not hold the ECU's stdin open (the ECU would never see
+        # its end) nor its stderr, nor the receiving end of its own answer.
+        others = [ecu.stdin.fileno(), ecu.stderr.fileno(), receive.fileno()]
+        with frozen_heap():
+            child = ctx.Process(target=_read_outputs_child, daemon=True,
+                                args=(ecu.stdout, others, send, t0_us, every))
+            child.start()
+        send.close()
+        ecu.stdout.close()
+        return cls(child, receive, every)
+
+    def result(self) -> tuple[Outputs, bytes, str | None]:
+        try:
+            kind, value = self._conn.recv()
+        except EOFError:
+            raise RuntimeError("the process reading the ECU's output ended without an answer") from None
+        finally:
+            self._conn.close()
+            self._proc.join()
+        if kind == "error":
+            raise value
+        (t, ids, dlc, data, ext, channel, channels, tick), pending, bad_line = value
+        outputs = Outputs(Frames(t, ids, dlc, data, ext, channel, channels), tick, self._every)
+        return outputs, pending, bad_line
+
+
+def _read_outputs_child(stdout: BinaryIO, others: list[int], conn: Connection, t0_us: int, every: int) -> None:
+    for fd in others:
+        os.close(fd)
+    try:
+        outputs, pending, bad_line = read_outputs(stdout, OutputParser(t0_us, every))
+        columns = (outputs.t, outputs.ids, outputs.dlc, outputs.data, outputs.ext, outputs.channel,
+                   list(outputs.channels), outputs.tick)
+        conn.send(("ok", (columns, pending, bad_line)))
+    except BaseException as exc:  # noqa: BLE001 - handed to the caller
+        conn.send(("error", exc))
 
 
 def write_all(stream: BinaryIO, data: bytes) -> None:
@@ -282,16 +370,15 @@ def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1,
         stderr_text.append(proc.stderr.read())
 
     start = time.perf_counter()
+    # Forked before the threads start: a fork copies only the calling thread.
+    reader = ForkedOutputReader.start(proc, src.t0_us, every)
     threads = [threading.Thread(target=feeder, daemon=True), threading.Thread(target=drain_stderr, daemon=True)]
     for t in threads:
         t.start()
-    parser = OutputParser(src.t0_us, every)
-    cpu_ecu: float | None = None
-    while True:
-        block = proc.stdout.read(READ_BYTES)
-        if not block:
-            break
-        parser.feed(block)
+    if reader is not None:
+        outputs, pending, bad_line = reader.result()
+    else:
+        outputs, pending, bad_line = read_outputs(proc.stdout, OutputParser(src.t0_us, every))
     # Reaped here rather than by proc.wait() for the firmware's own CPU time.
     _, status, usage = os.wait4(proc.pid, 0)
     rc = proc.returncode = os.waitstatus_to_exitcode(status)
@@ -302,7 +389,6 @@ def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1,
     if failure:
         raise failure[0]
     wall = time.perf_counter() - start
-    outputs = parser.result()
     stopped = None
     err = b"".join(stderr_text).decode("utf-8", "replace").strip()
     if rc != 0 or written[0] < len(src.inputs):
@@ -311,15 +397,25 @@ def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1,
             stopped += f": {err.splitlines()[-1]}"
     elif err:
         log.warning("wheeltherm-ecu: %s", err)
-    if parser.pending:
-        what = f"its output ended mid-line: {parser.pending[:60].decode('ascii', 'replace')!r}"
+    if pending:
+        what = f"its output ended mid-line: {pending[:60].decode('ascii', 'replace')!r}"
         stopped = f"{stopped}; {what}" if stopped else f"wheeltherm-ecu {what}"
-    if parser.bad_line is not None:
-        what = f"unreadable output line {parser.bad_line!r}"
+    if bad_line is not None:
+        what = f"unreadable output line {bad_line!r}"
         stopped = f"{stopped}; {what}" if stopped else f"wheeltherm-ecu wrote an {what}"
     record = stdio_record(src, written[0], outputs)
-    ticks = int(np.unique(outputs.tick).size)
+    ticks = _distinct(outputs.tick)
     return RunResult(outputs, record, written[0], ticks, wall, stopped, cpu_ecu_s=cpu_ecu)
+
+
+def _distinct(values: np.ndarray) -> int:
+    """How many different values; without a hash table or a sort where they are in order."""
+    if values.size == 0:
+        return 0
+    steps = np.diff(values)
+    if np.all(steps >= 0):
+        return 1 + int(np.count_nonzero(steps))
+    return int(np.unique(values).size)
 
 
 def stdio_record(src: Source, sent: int, outputs: Outputs) -> Frames:

@@ -232,9 +232,13 @@ class Frames:
     def take(self, key: Any) -> Frames:
         """Rows by slice, index array or mask, as the same type."""
         out = type(self).__new__(type(self))
+        # an index array by np.take: several times faster than indexing with it
+        by_index = isinstance(key, np.ndarray) and key.dtype.kind in "iu"
         for name in Frames.__slots__:
             if name == "channels":
                 out.channels = list(self.channels)
+            elif by_index:
+                setattr(out, name, np.take(getattr(self, name), key, axis=0))
             else:
                 setattr(out, name, getattr(self, name)[key])
         self._copy_extra(out, key)
@@ -351,8 +355,8 @@ def profile2_crc(data: np.ndarray, length: int, data_id: int) -> np.ndarray:
     b = data.view(np.uint8).reshape(-1, 8)
     crc = np.full(len(data), 0xFF, dtype=np.uint8)
     for i in range(1, length):
-        crc = _CRC_TABLE[crc ^ b[:, i]]
-    crc = _CRC_TABLE[crc ^ np.uint8(data_id & 0xFF)]
+        crc = np.take(_CRC_TABLE, crc ^ b[:, i])
+    crc = np.take(_CRC_TABLE, crc ^ np.uint8(data_id & 0xFF))
     return crc ^ np.uint8(0xFF)
 
 

@@ -139,6 +139,7 @@ _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 
 MAX_GAP_S = 60.0  # default limit of check_gap
 FAST_CHUNK_BYTES = 8 << 20
+TRANSPOSE_ROWS = 512
 _NUMERIC_BYTES = b"0123456789.,+-eE \n"
 
 
@@ -209,45 +210,43 @@ def _read_fast(p: str, fb: io.BufferedReader) -> Session | None:
     if not any(header):
         return None
     _check_header(p, header)
-    body_at = fb.tell()
-    # Lines counted first (a cheap pass): one row-major table for at most one
-    # row per line, filled block by block; the channels are its columns
-    # (strided views: no transposed copy).
-    n_lines = sum(block.count(b"\n") + 1 for block in _blocks(fb))
-    fb.seek(body_at)
-    table_all = np.empty((n_lines, len(header)))
+    # One column-major table, filled block by block: the channels are its
+    # rows (contiguous, no copy). Sized from the file's length and the first
+    # block's bytes per line, a little over, so that the unused end of each
+    # row (paged in by huge pages) stays small; grown if the guess was short.
+    body_bytes = os.fstat(fb.fileno()).st_size - fb.tell()
+    table_all = np.empty((len(header), 0))
     required = [col for col, name in enumerate(header) if name in CHANNELS and CHANNELS[name].required]
     rows = 0
     for chunk in _blocks(fb):
         if chunk.translate(None, _NUMERIC_BYTES):
             return None  # a letter, a quote, a CR or other sign: the row reader names it
-        # An empty cell reads as NaN; "nan" itself cannot be in the file (no letters).
-        lines = b"\n" + chunk + (b"" if chunk.endswith(b"\n") else b"\n")
-        del chunk
-        if b",," in lines or b"\n," in lines or b",\n" in lines:
-            lines = lines.replace(b",,", b",nan,").replace(b",,", b",nan,")
-            lines = lines.replace(b"\n,", b"\nnan,").replace(b",\n", b",nan\n")
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                table = np.loadtxt(io.BytesIO(lines), delimiter=",", dtype=np.float64, ndmin=2)
-        except ValueError:
+        table = _load_block(chunk)
+        if table is None:
             return None
-        del lines
         if table.size == 0:
             continue
-        if table.shape[1] != len(header) or rows + table.shape[0] > table_all.shape[0]:
+        if table.shape[1] != len(header):
             return None
+        n = table.shape[0]
+        if rows + n > table_all.shape[1]:
+            guess = int(body_bytes / len(chunk) * n * 1.02) + 1024
+            bigger = np.empty((len(header), max(guess, rows + n, 2 * table_all.shape[1])))
+            bigger[:, :rows] = table_all[:, :rows]
+            table_all = bigger
+        # Transposed a few hundred rows at a time: each piece stays in cache.
+        for a in range(0, n, TRANSPOSE_ROWS):
+            b = min(a + TRANSPOSE_ROWS, n)
+            table_all[:, rows + a: rows + b] = table[a:b].T
+        block = table_all[:, rows: rows + n]
         # checked per block, while it is in cache: no infinities, no empty required cell
-        if np.isinf(table).any() or np.isnan(table[:, required]).any():
+        if np.isinf(block).any() or any(np.isnan(block[col]).any() for col in required):
             return None
-        table_all[rows: rows + table.shape[0]] = table
-        rows += table.shape[0]
-        del table
+        rows += n
+        del chunk, table
     if rows == 0:
         return None
-    table_all = table_all[:rows]
-    values = {name: table_all[:, col] for col, name in enumerate(header) if name in CHANNELS}
+    values = {name: table_all[col, :rows] for col, name in enumerate(header) if name in CHANNELS}
     time = values.pop("time")
     if time.size > 1 and not np.all(np.diff(time) > 0):
         return None
@@ -255,6 +254,25 @@ def _read_fast(p: str, fb: io.BufferedReader) -> Session | None:
     if unknown:
         log.warning("%s: ignoring columns not in the session contract: %s", p, ", ".join(unknown))
     return Session(time, values, source=p)
+
+
+def _load_block(chunk: bytes) -> np.ndarray | None:
+    """The numbers of a block of whole lines as a 2-D table; an empty cell reads
+    as NaN ("nan" itself cannot be in the file: no letters). None if numpy's
+    parser refuses the block."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return np.loadtxt(io.BytesIO(chunk), delimiter=",", dtype=np.float64, ndmin=2)
+        except ValueError:
+            pass  # an empty cell, or a row the row reader will name
+        lines = b"\n" + chunk + (b"" if chunk.endswith(b"\n") else b"\n")
+        lines = lines.replace(b",,", b",nan,").replace(b",,", b",nan,")
+        lines = lines.replace(b"\n,", b"\nnan,").replace(b",\n", b",nan\n")
+        try:
+            return np.loadtxt(io.BytesIO(lines), delimiter=",", dtype=np.float64, ndmin=2)
+        except ValueError:
+            return None
 
 
 def _read_rows(p: str, text: str) -> Session:
@@ -358,8 +376,9 @@ def _digit_matrix(values: np.ndarray, width: int) -> np.ndarray:
     out = np.empty((values.size, width), dtype=np.uint8)
     v = values.copy()
     for col in range(width - 1, -1, -1):
-        v, r = np.divmod(v, 10)
-        out[:, col] = r
+        q = v // 10  # (np.divmod on integers is many times slower)
+        out[:, col] = v - q * 10
+        v = q
     return out
 
 
@@ -392,7 +411,8 @@ def format_g10(values: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     mi = np.where(fast & ~zero, m, 0).astype(np.int64)
     d = np.where(fast & ~zero, d, 0)
     p10 = 10 ** np.arange(0, 14, dtype=np.int64)
-    ipart, fpart = np.divmod(mi, p10[d])
+    ipart = mi // p10[d]
+    fpart = mi - ipart * p10[d]
     sign = (np.full((n, 1), 45, dtype=np.uint8), (fast & np.signbit(v))[:, None])
     # Only as many digit columns as this batch needs (DBC values have few decimals).
     iw = len(str(int(ipart.max()))) if n else 1
@@ -400,10 +420,15 @@ def format_g10(values: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     ndig = 1 + sum(((ipart >= p10[j]).astype(np.int64) for j in range(1, iw)), np.zeros(n, np.int64))
     int_keep = (np.arange(iw)[None, :] >= (iw - ndig)[:, None]) & fast[:, None]
     f13 = fpart * p10[13 - d]
-    q = next(q for q in range(14) if not np.any(f13 % p10[13 - q]))
-    frac_chars = _digit_matrix(f13 // p10[13 - q], q)
-    nz = frac_chars != 0
-    last = np.where(nz.any(axis=1), q - np.argmax(nz[:, ::-1], axis=1), 0) if q else np.zeros(n, np.int64)
+    # fraction digits needed: the fewest q with f13 a multiple of 10**(13 - q)
+    # (a floor division by a scalar is fast in numpy, its % is not)
+    q = next(q for q in range(14) if not np.any(f13 - f13 // p10[13 - q] * p10[13 - q]))
+    fq = f13 // p10[13 - q]
+    frac_chars = _digit_matrix(fq, q)
+    # digits kept: q less the trailing zeros, one for each k with fq % 10**k != 0
+    last = np.zeros(n, np.int64)
+    for k in range(1, q + 1):
+        last += fq - fq // p10[k] * p10[k] != 0
     frac_keep = np.arange(q)[None, :] < last[:, None]
     dot = (np.full((n, 1), 46, dtype=np.uint8), (last > 0)[:, None])
     pieces = [sign, (int_chars + 48, int_keep), dot, (frac_chars + 48, frac_keep)]
@@ -470,7 +495,7 @@ def hold_index(t_src: np.ndarray, t_dst: np.ndarray) -> np.ndarray:
 
 def held(v_src: np.ndarray, idx: np.ndarray) -> np.ndarray:
     """Values at a hold_index (NaN where it is -1); one index serves every channel of a time base."""
-    out = np.asarray(v_src, dtype=np.float64)[np.maximum(idx, 0)]
+    out = np.take(np.asarray(v_src, dtype=np.float64), np.maximum(idx, 0))
     before = idx < 0
     if before.any():
         out[before] = np.nan
