@@ -465,3 +465,44 @@ def test_a_coefficient_that_trades_off_with_a_calibrated_knob_is_indistinguishab
     assert trades_off_with(cand(-0.95, 0.9), hub, 0.30) is None  # it explains something after all
     assert trades_off_with(cand(-0.80, -0.32), hub, 0.30) is None  # the data tell them apart
     assert trades_off_with(cand(-0.95, -0.32), ["tyre.h_in_scale"], 0.30) is None  # not calibrated
+
+
+def test_a_screen_left_above_the_calibration_steps_on_from_a_fresh_jacobian() -> None:
+    """A candidate's screen that ends with a fit-part cost above the
+    calibration's (road_conduction removed, seed 8: e^0.78 above, held-out
+    -1.4; its proper fit +0.54) takes CANDIDATE_STEPS more Gauss-Newton steps
+    from a Jacobian taken afresh where it ended, and is ranked from there; a
+    screen below the calibration's cost is ranked as it ended."""
+    from types import SimpleNamespace
+
+    from wheeltherm.calibrate import Evaluation, FitResult
+    from wheeltherm.diagnose import search
+
+    start = load_phys(CAR, PARAMS, {"effects.road_conduction": False})
+
+    def fit(cost: float, knobs: dict[str, float]) -> FitResult:
+        return FitResult(knobs, start, Evaluation({}, {}, {"TLinerFL": cost}, cost), 0)
+
+    current = fit(1.0, {"tyre.h_out_scale": 1.0})
+    for first, steps_on in ((2.0, True), (0.5, False)):
+        calls: list[tuple[dict[str, float], bool, int]] = []
+
+        def extend(phys, at, knobs, new, iterations, fresh, with_uncertainty, first=first):
+            calls.append((dict(at.knobs), fresh, iterations))
+            return fit(first if len(calls) <= 2 else 0.8, {**at.knobs, new: 100.0 * len(calls)})
+
+        problem = SimpleNamespace(extend=extend, channels=[SimpleNamespace(name="TLinerFL", quantity="TLiner",
+                                                                           scale=1.0)])
+        search._WORK.update(problem=problem, start=start, current=current, knobs=["tyre.h_out_scale"])
+        try:
+            cand = search._try_candidate("road_conduction")
+        finally:
+            search._WORK.clear()
+        assert len(calls) == (3 if steps_on else 2)  # the screen's two starts, then on if above
+        if steps_on:
+            # on from the better start's end (both ended at 2.0: the first), a fresh Jacobian
+            assert calls[2] == ({"tyre.h_out_scale": 1.0, "tyre.road_h_w_m2k": 100.0}, True,
+                                search.CANDIDATE_STEPS)
+            assert cand.screen_fit == pytest.approx(math.log(1.0 / 0.8))
+        else:
+            assert cand.screen_fit == pytest.approx(math.log(1.0 / 0.5))

@@ -294,6 +294,11 @@ def _try_candidate(effect: str) -> Candidate:
                            with_uncertainty=True)
             for at in ((current,) if low is current else (current, low))]
     fit = min(fits, key=lambda f: f.evaluation.cost_fit)
+    if fit.evaluation.cost_fit > current.evaluation.cost_fit:
+        # not back to the calibration's fit-part cost, which the candidate barely on all
+        # but contains: its steps outran the Jacobian they were taken from (``_barely_on``)
+        fit = problem.extend(phys, fit, knobs, coef, iterations=CANDIDATE_STEPS, fresh=True,
+                             with_uncertainty=True)
     cand = Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
                                          fit.evaluation.rmse_test), fit)
     c0, c1 = current.evaluation.cost_fit, fit.evaluation.cost_fit
