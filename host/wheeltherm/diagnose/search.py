@@ -41,10 +41,17 @@ CANDIDATE_STEPS = 3  # Gauss-Newton steps of a candidate's quick screen
 # which the screen once reused, is stale for a candidate that changes how the
 # other knobs act: road_conduction on the diagnose bench session screened
 # -2.28 with it and +0.36 with a fresh one.  Each candidate is screened from
-# two starts (``_barely_on``).  The screen only ranks; the chosen candidates
-# are then fitted properly (trf from the screen's values, a fresh Jacobian
-# every iteration, at most ``FULL_NFEV`` iterations) side by side, and the
-# decision is taken on those scores.
+# two starts (``_barely_on``).  A screen whose steps leave the fit-part cost
+# above the calibration's has not found where the candidate stands (barely on,
+# the candidate all but contains the calibration, so its fit is no worse on
+# the part it is fitted to): its steps outran the Jacobian they came from, and
+# it takes CANDIDATE_STEPS more from one taken afresh where it ended.  Removed
+# road_conduction, seed 8: the two starts' steps left the fit part e^0.78 above
+# the calibration (held-out -1.40, out of both rankings); stepped on, e^0.15
+# below it and +0.53 (its proper fit +0.54, named).  The screen only ranks;
+# the chosen candidates are then fitted properly (trf from the screen's
+# values, a fresh Jacobian every iteration, at most ``FULL_NFEV`` iterations)
+# side by side, and the decision is taken on those scores.
 FULL_FITS = 2
 FULL_NFEV = 8
 # The proper fits go to the best ``FULL_FITS`` by each of two rankings of the
