@@ -157,6 +157,17 @@ EFFECT_COEFFICIENT: dict[str, str | None] = {
 # with pad_mu_fade on, diagnose names disc_cp_temperature and duct_air_heating).
 NOT_SEARCHED: tuple[str, ...] = ("sel_force", "tread_ribs", "well_air", "disc_cp_temperature", "pad_mu_fade")
 
+# Effects whose term does not vanish with their coefficient: at its lower bound each still
+# adds what the calibration lacks (sidewall_heating: the walls' nodes, their heat capacity
+# and their exchange with gas, rim and air; contact_patch: the patch's pressure term,
+# ``tyre.patch_pressure_exp``, beside its coefficient's load term), so barely on it does not
+# contain the calibration, and a fit that ends above the calibration's cost has not
+# thereby failed to converge (``diagnose.search._try_candidate``).  Stepped on regardless,
+# sidewall_heating's screen reaches the proper fits with tpms_lag hidden on fidelity seed 3,
+# and its proper fit outscores tpms_lag's there (held-out 2.46 against 1.36, fit part +0.22
+# against +1.52): the walls' heat capacity between gas and rim stands in for the sensor's lag.
+NOT_NESTED: tuple[str, ...] = ("sidewall_heating", "contact_patch")
+
 # Always calibrated: the convection coefficients and pad friction, which every
 # car file guesses and every session pins down.
 BASE_KNOBS: tuple[str, ...] = ("brake.front.pad_mu", "brake.rear.pad_mu", *KCONV_SCALES)

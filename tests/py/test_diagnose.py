@@ -472,11 +472,13 @@ def test_a_screen_left_above_the_calibration_steps_on_from_a_fresh_jacobian() ->
     calibration's (road_conduction removed, seed 8: e^0.78 above, held-out
     -1.4; its proper fit +0.54) takes CANDIDATE_STEPS more Gauss-Newton steps
     from a Jacobian taken afresh where it ended, and is ranked from there; a
-    screen below the calibration's cost is ranked as it ended."""
+    screen below the calibration's cost is ranked as it ended, and so is one of
+    an effect whose term stays as its coefficient goes to zero (NOT_NESTED)."""
     from types import SimpleNamespace
 
     from wheeltherm.calibrate import Evaluation, FitResult
     from wheeltherm.diagnose import search
+    from wheeltherm.effects import coefficient_of as fx_coef
 
     start = load_phys(CAR, PARAMS, {"effects.road_conduction": False})
 
@@ -484,7 +486,8 @@ def test_a_screen_left_above_the_calibration_steps_on_from_a_fresh_jacobian() ->
         return FitResult(knobs, start, Evaluation({}, {}, {"TLinerFL": cost}, cost), 0)
 
     current = fit(1.0, {"tyre.h_out_scale": 1.0})
-    for first, steps_on in ((2.0, True), (0.5, False)):
+    for effect, first, steps_on in (("road_conduction", 2.0, True), ("road_conduction", 0.5, False),
+                                    ("sidewall_heating", 2.0, False)):  # NOT_NESTED: the walls stay
         calls: list[tuple[dict[str, float], bool, int]] = []
 
         def extend(phys, at, knobs, new, iterations, fresh, with_uncertainty, first=first):
@@ -495,14 +498,14 @@ def test_a_screen_left_above_the_calibration_steps_on_from_a_fresh_jacobian() ->
                                                                            scale=1.0)])
         search._WORK.update(problem=problem, start=start, current=current, knobs=["tyre.h_out_scale"])
         try:
-            cand = search._try_candidate("road_conduction")
+            cand = search._try_candidate(effect)
         finally:
             search._WORK.clear()
         assert len(calls) == (3 if steps_on else 2)  # the screen's two starts, then on if above
         if steps_on:
             # on from the better start's end (both ended at 2.0: the first), a fresh Jacobian
-            assert calls[2] == ({"tyre.h_out_scale": 1.0, "tyre.road_h_w_m2k": 100.0}, True,
+            assert calls[2] == ({"tyre.h_out_scale": 1.0, fx_coef(effect): 100.0}, True,
                                 search.CANDIDATE_STEPS)
             assert cand.screen_fit == pytest.approx(math.log(1.0 / 0.8))
         else:
-            assert cand.screen_fit == pytest.approx(math.log(1.0 / 0.5))
+            assert cand.screen_fit == pytest.approx(math.log(1.0 / first))

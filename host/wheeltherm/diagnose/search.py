@@ -45,7 +45,9 @@ CANDIDATE_STEPS = 3  # Gauss-Newton steps of a candidate's quick screen
 # above the calibration's has not found where the candidate stands (barely on,
 # the candidate all but contains the calibration, so its fit is no worse on
 # the part it is fitted to): its steps outran the Jacobian they came from, and
-# it takes CANDIDATE_STEPS more from one taken afresh where it ended.  Removed
+# it takes CANDIDATE_STEPS more from one taken afresh where it ended (not an
+# effect whose term stays as its coefficient goes to zero, ``effects.NOT_NESTED``:
+# barely on it does not contain the calibration).  Removed
 # road_conduction, seed 8: the two starts' steps left the fit part e^0.78 above
 # the calibration (held-out -1.40, out of both rankings); stepped on, e^0.15
 # below it and +0.53 (its proper fit +0.54, named).  The screen only ranks;
@@ -301,7 +303,7 @@ def _try_candidate(effect: str) -> Candidate:
                            with_uncertainty=True)
             for at in ((current,) if low is current else (current, low))]
     fit = min(fits, key=lambda f: f.evaluation.cost_fit)
-    if fit.evaluation.cost_fit > current.evaluation.cost_fit:
+    if fit.evaluation.cost_fit > current.evaluation.cost_fit and effect not in fx.NOT_NESTED:
         # not back to the calibration's fit-part cost, which the candidate barely on all
         # but contains: its steps outran the Jacobian they were taken from (``_barely_on``)
         fit = problem.extend(phys, fit, knobs, coef, iterations=CANDIDATE_STEPS, fresh=True,
