@@ -329,8 +329,9 @@ def _barely_on(phys: Phys, current: FitResult, coef: str | None) -> FitResult:
     strain_energy_loss: the tyre's heat transfer knobs moved), so switching
     it on at the parameter set's full value jumps away from the calibrated
     point (road_conduction removed, seed 8: fit-part cost up by e^0.95 at the
-    jump, the quick screen's steps did not recover) and is judged at that
-    jump; barely on, the fit starts where the calibration stands and the
+    jump, the quick screen's steps did not recover; nor, from either start,
+    did they come back to the calibration's cost, so it now steps on:
+    ``_try_candidate``) and is judged at that jump; barely on, the fit starts where the calibration stands and the
     steps find how much of the effect the data want.  Neither start is always
     the better one (removed rim_to_gas, seed 8: from the full value the
     screen explains e^1.05 of the fit part's cost, barely on e^0.23), so the
