@@ -471,7 +471,8 @@ def test_a_screen_left_above_the_calibration_steps_on_from_a_fresh_jacobian() ->
     """A candidate's screen that ends with a fit-part cost above the
     calibration's (road_conduction removed, seed 8: e^0.78 above, held-out
     -1.4; its proper fit +0.54) takes CANDIDATE_STEPS more Gauss-Newton steps
-    from a Jacobian taken afresh where it ended, and is ranked from there; a
+    from a Jacobian taken afresh where it ended, and is ranked from there (its
+    proper fit still goes on from the screen's own end); a
     screen below the calibration's cost is ranked as it ended, and so is one of
     an effect whose term stays as its coefficient goes to zero (NOT_NESTED)."""
     from types import SimpleNamespace
@@ -507,5 +508,8 @@ def test_a_screen_left_above_the_calibration_steps_on_from_a_fresh_jacobian() ->
             assert calls[2] == ({"tyre.h_out_scale": 1.0, fx_coef(effect): 100.0}, True,
                                 search.CANDIDATE_STEPS)
             assert cand.screen_fit == pytest.approx(math.log(1.0 / 0.8))
+            # ranked from there, but its proper fit goes on from the screen's own end
+            assert cand.fit.knobs[fx_coef(effect)] == 300.0
+            assert cand.fit_start is not None and cand.fit_start.knobs[fx_coef(effect)] == 100.0
         else:
             assert cand.screen_fit == pytest.approx(math.log(1.0 / first))

@@ -29,7 +29,8 @@ Method (what the numbers in the report mean)
    calibration without it stands); the start with the lower fit-part cost is
    kept, and if its cost is still above the calibration's (which the
    candidate barely on all but contains), it takes as many steps again from a
-   Jacobian taken afresh where it ended.  That screen only ranks: the best ``search.FULL_FITS`` (2) by the
+   Jacobian taken afresh where it ended, for its rank (its proper fit goes on
+   from the screen's own end).  That screen only ranks: the best ``search.FULL_FITS`` (2) by the
    fit-part cost it explains and the best 2 by held-out score are then
    fitted properly (trf from the screen's values, a fresh Jacobian each
    iteration, at most ``search.FULL_NFEV`` iterations), and steps 5-6 use

@@ -50,7 +50,12 @@ CANDIDATE_STEPS = 3  # Gauss-Newton steps of a candidate's quick screen
 # barely on it does not contain the calibration).  Removed
 # road_conduction, seed 8: the two starts' steps left the fit part e^0.78 above
 # the calibration (held-out -1.40, out of both rankings); stepped on, e^0.15
-# below it and +0.53 (its proper fit +0.54, named).  The screen only ranks;
+# below it and +0.53 (its proper fit +0.54, named).  That is for its rank
+# only: its proper fit goes on from the screen's own end as before, so every
+# proper fit the search made without the step is made the same.  From the
+# stepped-on values the proper fit lands elsewhere in its eight iterations
+# (removed road_conduction on the diagnose bench session, seed 21: 0.12
+# against 0.64; fidelity seed 3: 0.60 against 1.14).  The screen only ranks;
 # the chosen candidates are then fitted properly (trf from the screen's
 # values, a fresh Jacobian every iteration, at most ``FULL_NFEV`` iterations)
 # side by side, and the decision is taken on those scores.
@@ -139,6 +144,9 @@ class Candidate:
     screen: float = math.nan  # the quick screen's score (score: the proper fit's, if it had one)
     screen_fit: float = math.nan  # the screen's ln(fit-part cost before / after): its rank
     full: bool = False  # had a proper fit
+    # a screen's own end, where its proper fit would go on from (fit: where it is
+    # ranked, stepped on if it ended above the calibration's cost)
+    fit_start: FitResult | None = field(default=None, repr=False)
 
 
 @dataclass
@@ -309,14 +317,15 @@ def _try_candidate(effect: str) -> Candidate:
     fits = [problem.extend(phys, at, knobs, coef, iterations=CANDIDATE_STEPS, fresh=True,
                            with_uncertainty=True)
             for at in ((current,) if low is current else (current, low))]
-    fit = min(fits, key=lambda f: f.evaluation.cost_fit)
+    own = fit = min(fits, key=lambda f: f.evaluation.cost_fit)
     if fit.evaluation.cost_fit > current.evaluation.cost_fit and effect not in fx.NOT_NESTED:
         # not back to the calibration's fit-part cost, which the candidate barely on all
-        # but contains: its steps outran the Jacobian they were taken from (``_barely_on``)
+        # but contains: its steps outran the Jacobian they were taken from (``_barely_on``);
+        # stepped on for its rank only, the proper fit still goes on from its own end
         fit = problem.extend(phys, fit, knobs, coef, iterations=CANDIDATE_STEPS, fresh=True,
                              with_uncertainty=True)
     cand = Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
-                                         fit.evaluation.rmse_test), fit)
+                                         fit.evaluation.rmse_test), fit, fit_start=own)
     c0, c1 = current.evaluation.cost_fit, fit.evaluation.cost_fit
     cand.screen_fit = math.log(max(c0, 1e-300) / c1) if c1 > 0 and math.isfinite(c1) else -math.inf
     return cand
@@ -449,7 +458,8 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2,
             + [c.effect for c in sorted(screened, key=lambda c: -c.score)[:FULL_FITS]]))
         full = {c.effect: c for c in _run_candidates(problem, start, current, knobs, top, workers,
                                                      f"round {round_no}, fits", full=True,
-                                                     screened={c.effect: c.fit for c in screened})}
+                                                     screened={c.effect: c.fit_start or c.fit
+                                                               for c in screened})}
         cands = []
         for c in screened:
             chosen = full.get(c.effect, c)
