@@ -41,10 +41,24 @@ CANDIDATE_STEPS = 3  # Gauss-Newton steps of a candidate's quick screen
 # which the screen once reused, is stale for a candidate that changes how the
 # other knobs act: road_conduction on the diagnose bench session screened
 # -2.28 with it and +0.36 with a fresh one.  Each candidate is screened from
-# two starts (``_barely_on``).  The screen only ranks; the chosen candidates
-# are then fitted properly (trf from the screen's values, a fresh Jacobian
-# every iteration, at most ``FULL_NFEV`` iterations) side by side, and the
-# decision is taken on those scores.
+# two starts (``_barely_on``).  A screen whose steps leave the fit-part cost
+# above the calibration's has not found where the candidate stands (barely on,
+# the candidate all but contains the calibration, so its fit is no worse on
+# the part it is fitted to): its steps outran the Jacobian they came from, and
+# it takes CANDIDATE_STEPS more from one taken afresh where it ended (not an
+# effect whose term stays as its coefficient goes to zero, ``effects.NOT_NESTED``:
+# barely on it does not contain the calibration).  Removed
+# road_conduction, seed 8: the two starts' steps left the fit part e^0.78 above
+# the calibration (held-out -1.40, out of both rankings); stepped on, e^0.15
+# below it and +0.53 (its proper fit +0.54, named).  That is for its rank
+# only: its proper fit goes on from the screen's own end as before, so every
+# proper fit the search made without the step is made the same.  From the
+# stepped-on values the proper fit lands elsewhere in its eight iterations
+# (removed road_conduction on the diagnose bench session, seed 21: 0.12
+# against 0.64; fidelity seed 3: 0.60 against 1.14).  The screen only ranks;
+# the chosen candidates are then fitted properly (trf from the screen's
+# values, a fresh Jacobian every iteration, at most ``FULL_NFEV`` iterations)
+# side by side, and the decision is taken on those scores.
 FULL_FITS = 2
 FULL_NFEV = 8
 # The proper fits go to the best ``FULL_FITS`` by each of two rankings of the
@@ -67,7 +81,14 @@ FULL_NFEV = 8
 # Gauss-Newton covariance) while its score is within the noise of nothing
 # (removed brake_conduction, seed 8: k_cond_scale against hub_scale -0.95,
 # score -0.32 +- 0.30) cannot be told from that knob's effect on this
-# session: reported as indistinguishable from it.
+# session: reported as indistinguishable from it.  There that is the answer
+# the physics gives, not a miss: the truth's conduction path (tools/truth:
+# vane, bell, hub, rim, under one switch, the hub's heat capacity in it) is
+# hub_conduction's (docs/MODEL.md D3), which stays on; eq 9's direct
+# disc-rim conductance is the same path without the hub's capacity, nothing
+# the truth has beside it, and its fits score below nothing (seeds 3 / 8,
+# held-out -0.10 / -0.11).  Removed together (tools/bench_fidelity.py
+# REMOVED_PATHS), the path is named: hub_conduction 3.02 / 3.22.
 #
 # The fit part breaks a tie.  A rival within the held-out
 # noise of the best is still told apart from it when the best also leads on
@@ -123,6 +144,9 @@ class Candidate:
     screen: float = math.nan  # the quick screen's score (score: the proper fit's, if it had one)
     screen_fit: float = math.nan  # the screen's ln(fit-part cost before / after): its rank
     full: bool = False  # had a proper fit
+    # a screen's own end, where its proper fit would go on from (fit: where it is
+    # ranked, stepped on if it ended above the calibration's cost)
+    fit_start: FitResult | None = field(default=None, repr=False)
 
 
 @dataclass
@@ -293,9 +317,15 @@ def _try_candidate(effect: str) -> Candidate:
     fits = [problem.extend(phys, at, knobs, coef, iterations=CANDIDATE_STEPS, fresh=True,
                            with_uncertainty=True)
             for at in ((current,) if low is current else (current, low))]
-    fit = min(fits, key=lambda f: f.evaluation.cost_fit)
+    own = fit = min(fits, key=lambda f: f.evaluation.cost_fit)
+    if fit.evaluation.cost_fit > current.evaluation.cost_fit and effect not in fx.NOT_NESTED:
+        # not back to the calibration's fit-part cost, which the candidate barely on all
+        # but contains: its steps outran the Jacobian they were taken from (``_barely_on``);
+        # stepped on for its rank only, the proper fit still goes on from its own end
+        fit = problem.extend(phys, fit, knobs, coef, iterations=CANDIDATE_STEPS, fresh=True,
+                             with_uncertainty=True)
     cand = Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
-                                         fit.evaluation.rmse_test), fit)
+                                         fit.evaluation.rmse_test), fit, fit_start=own)
     c0, c1 = current.evaluation.cost_fit, fit.evaluation.cost_fit
     cand.screen_fit = math.log(max(c0, 1e-300) / c1) if c1 > 0 and math.isfinite(c1) else -math.inf
     return cand
@@ -308,8 +338,9 @@ def _barely_on(phys: Phys, current: FitResult, coef: str | None) -> FitResult:
     strain_energy_loss: the tyre's heat transfer knobs moved), so switching
     it on at the parameter set's full value jumps away from the calibrated
     point (road_conduction removed, seed 8: fit-part cost up by e^0.95 at the
-    jump, the quick screen's steps did not recover) and is judged at that
-    jump; barely on, the fit starts where the calibration stands and the
+    jump, the quick screen's steps did not recover; nor, from either start,
+    did they come back to the calibration's cost, so it now steps on:
+    ``_try_candidate``) and is judged at that jump; barely on, the fit starts where the calibration stands and the
     steps find how much of the effect the data want.  Neither start is always
     the better one (removed rim_to_gas, seed 8: from the full value the
     screen explains e^1.05 of the fit part's cost, barely on e^0.23), so the
@@ -427,7 +458,8 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2,
             + [c.effect for c in sorted(screened, key=lambda c: -c.score)[:FULL_FITS]]))
         full = {c.effect: c for c in _run_candidates(problem, start, current, knobs, top, workers,
                                                      f"round {round_no}, fits", full=True,
-                                                     screened={c.effect: c.fit for c in screened})}
+                                                     screened={c.effect: c.fit_start or c.fit
+                                                               for c in screened})}
         cands = []
         for c in screened:
             chosen = full.get(c.effect, c)
