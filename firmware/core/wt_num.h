@@ -450,7 +450,7 @@ static inline int32_t wt_x_to_raw_exact(wt_x_t x, int32_t num, int32_t den, int3
 }
 
 /* wt_x_to_raw_exact, quicker for the signals of the DBC's outputs (num a
- * power of two up to 2^15, 0 < den < 2^15, 0 <= offset_num < 2^24; all
+ * power of two below 2^15, 0 < den < 2^15, 0 <= offset_num < 2^24; all
  * constants once inlined): with offset_num = q num + m, 0 <= m < num, the
  * result is (x den - m 2^16) / (num 2^16) - q, and rounded half up -- one
  * product and its shift (wt_mul_round when m = 0) -- it is the same as half
