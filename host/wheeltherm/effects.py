@@ -151,9 +151,10 @@ EFFECT_COEFFICIENT: dict[str, str | None] = {
 # well_air (MODEL.md W1): another path from the disc to the rim, so it competes with the
 # removed brake_radiation / rim_to_gas blind cases, and on the held-out halves of fidelity
 # seeds 3 and 8 it does not pay (pressure 4.4 -> 8.2 and 5.0 -> 9.1 mbar).
-# disc_cp_temperature and pad_mu_fade (MODEL.md D7, P3): off until the heat path the
-# calibrations lean on bounds for (the well air over the inboard sidewall) is in; searched,
-# they change what every session names (on the two-duty session of test_blanking.py,
+# disc_cp_temperature and pad_mu_fade (MODEL.md D7, P3): calibrated with them on, knobs
+# sit on their bounds, with or without the well air over the inboard sidewall (S1; the
+# figures in tests/py/test_blanking.py's CALIBRATION_MISS); searched, they change what
+# every session names (on the two-duty session of test_blanking.py,
 # with pad_mu_fade on, diagnose names disc_cp_temperature and duct_air_heating).
 NOT_SEARCHED: tuple[str, ...] = ("sel_force", "tread_ribs", "well_air", "disc_cp_temperature", "pad_mu_fade")
 
