@@ -456,7 +456,8 @@ static inline int32_t wt_x_to_raw_exact(wt_x_t x, int32_t num, int32_t den, int3
  * product and its shift (wt_mul_round when m = 0) -- it is the same as half
  * away from zero wherever it is 1 or more (the numerator is then positive).
  * Below, the exact form.  |x den| < 2^46, so nothing here overflows
- * (tests/c/test_num.c compares the two over every output signal's range). */
+ * (tests/c/test_outputs_convert.c compares the two over every output
+ * signal's range; tests/c/test_num.c on other scales around 0). */
 static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t offset_num)
 {
     if ((num > 0) && (num < 32768) && ((num & (num - 1)) == 0) && (den > 0) && (den < 32768)
