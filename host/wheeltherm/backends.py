@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import logging
 import math
-import multiprocessing
 import os
 import re
 import socket
@@ -33,7 +32,6 @@ import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from multiprocessing.connection import Connection
 from typing import Any, BinaryIO
 
 import can
@@ -44,7 +42,7 @@ from tqdm import tqdm
 from .codec import Frames, is_e2e
 from .errors import WheelthermError
 from .logio import _NotSimple, candump_text, parse_candump
-from .parallel import frozen_heap
+from .forked import ForkedCall
 from .source import TICK_US, Source, last_tick, to_us
 
 log = logging.getLogger(__name__)
@@ -264,56 +262,34 @@ class ForkedOutputReader:
     feeding. The child has the only copy of the stdout pipe; it sends back
     the frames' columns (a few bytes each a frame)."""
 
-    def __init__(self, proc: multiprocessing.process.BaseProcess, conn: Connection, every: int) -> None:
-        self._proc = proc
-        self._conn = conn
+    def __init__(self, call: ForkedCall, every: int) -> None:
+        self._call = call
         self._every = every
 
     @classmethod
     def start(cls, ecu: subprocess.Popen, t0_us: int, every: int) -> ForkedOutputReader | None:  # type: ignore[type-arg]
-        """None where fork is not available, or in a daemonic process (which
-        may not have children): then the caller reads."""
-        if "fork" not in multiprocessing.get_all_start_methods() or multiprocessing.current_process().daemon:
+        """None where fork is not available: then the caller reads."""
+        if not hasattr(os, "fork"):
             return None
         assert ecu.stdin and ecu.stdout and ecu.stderr
-        ctx = multiprocessing.get_context("fork")
-        receive, send = ctx.Pipe(duplex=False)
         # The child must not hold the ECU's stdin open (the ECU would never see
-        # its end) nor its stderr, nor the receiving end of its own answer.
-        others = [ecu.stdin.fileno(), ecu.stderr.fileno(), receive.fileno()]
-        with frozen_heap():
-            child = ctx.Process(target=_read_outputs_child, daemon=True,
-                                args=(ecu.stdout, others, send, t0_us, every))
-            child.start()
-        send.close()
+        # its end) nor its stderr.
+        call = ForkedCall(_read_output_columns, ecu.stdout, t0_us, every,
+                          close_fds=[ecu.stdin.fileno(), ecu.stderr.fileno()])
         ecu.stdout.close()
-        return cls(child, receive, every)
+        return cls(call, every)
 
     def result(self) -> tuple[Outputs, bytes, str | None]:
-        try:
-            kind, value = self._conn.recv()
-        except EOFError:
-            raise RuntimeError("the process reading the ECU's output ended without an answer") from None
-        finally:
-            self._conn.close()
-            self._proc.join()
-        if kind == "error":
-            raise value
-        (t, ids, dlc, data, ext, channel, channels, tick), pending, bad_line = value
+        (t, ids, dlc, data, ext, channel, channels, tick), pending, bad_line = self._call.result()
         outputs = Outputs(Frames(t, ids, dlc, data, ext, channel, channels), tick, self._every)
         return outputs, pending, bad_line
 
 
-def _read_outputs_child(stdout: BinaryIO, others: list[int], conn: Connection, t0_us: int, every: int) -> None:
-    for fd in others:
-        os.close(fd)
-    try:
-        outputs, pending, bad_line = read_outputs(stdout, OutputParser(t0_us, every))
-        columns = (outputs.t, outputs.ids, outputs.dlc, outputs.data, outputs.ext, outputs.channel,
-                   list(outputs.channels), outputs.tick)
-        conn.send(("ok", (columns, pending, bad_line)))
-    except BaseException as exc:  # noqa: BLE001 - handed to the caller
-        conn.send(("error", exc))
+def _read_output_columns(stdout: BinaryIO, t0_us: int, every: int) -> tuple[tuple[Any, ...], bytes, str | None]:
+    outputs, pending, bad_line = read_outputs(stdout, OutputParser(t0_us, every))
+    columns = (outputs.t, outputs.ids, outputs.dlc, outputs.data, outputs.ext, outputs.channel,
+               list(outputs.channels), outputs.tick)
+    return columns, pending, bad_line
 
 
 def write_all(stream: BinaryIO, data: bytes) -> None:

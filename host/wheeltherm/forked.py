@@ -10,8 +10,11 @@ child array by array as raw bytes, never as one pickled copy.
 
 from __future__ import annotations
 
+import gc
 import multiprocessing
-from collections.abc import Callable
+import os
+import pickle
+from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection
 from typing import Any
 
@@ -21,6 +24,60 @@ from .parallel import frozen_heap
 from .session import Session
 
 Job = Callable[..., Any]  # job(pred, meas, *args) -> result
+
+
+class ForkedCall:
+    """``fn(*args)`` in a child made by ``os.fork``, beside the caller, and
+    :meth:`result` its value or its error raised here. Unlike a
+    multiprocessing process it may be started from a daemonic one (the plots
+    are drawn in SessionJob's child). ``close_fds``: descriptors the child must
+    not hold (a pipe whose end another process waits for)."""
+
+    def __init__(self, fn: Callable[..., Any], *args: Any, close_fds: Sequence[int] = ()) -> None:
+        self._what = getattr(fn, "__name__", "a job")
+        read_end, write_end = os.pipe()
+        # The objects so far frozen out of the collector's walks, in the child
+        # for good: its collections would otherwise copy every page of the heap
+        # it shares with this one.
+        gc.freeze()
+        pid = os.fork()
+        if pid == 0:  # the child: answer, and leave without the caller's exit handlers
+            status = 1
+            try:
+                os.close(read_end)
+                for fd in close_fds:
+                    os.close(fd)
+                try:
+                    answer, status = pickle.dumps(("ok", fn(*args))), 0
+                except BaseException as exc:  # noqa: BLE001 - handed to the caller
+                    try:
+                        answer = pickle.dumps(("error", exc))
+                    except Exception:  # noqa: BLE001 - an exception that does not pickle
+                        answer = pickle.dumps(("error", RuntimeError(f"{type(exc).__name__}: {exc}")))
+                with os.fdopen(write_end, "wb") as fh:
+                    fh.write(answer)
+            finally:
+                os._exit(status)
+        gc.unfreeze()
+        os.close(write_end)
+        self._pid, self._read_end = pid, read_end
+
+    def result(self) -> Any:
+        with os.fdopen(self._read_end, "rb") as fh:
+            answer = fh.read()
+        _, status = os.waitpid(self._pid, 0)
+        if not answer:
+            raise RuntimeError(f"the process running {self._what} {_status_text(status)} without an answer")
+        kind, value = pickle.loads(answer)
+        if kind == "error":
+            raise value
+        return value
+
+
+def _status_text(status: int) -> str:
+    if os.WIFSIGNALED(status):
+        return f"was killed by signal {os.WTERMSIG(status)}"
+    return f"exited with status {os.waitstatus_to_exitcode(status)}"
 
 
 class SessionJob:

@@ -9,16 +9,16 @@ drawing a 16-minute session at 100 Hz takes a fraction of the time.
 
 from __future__ import annotations
 
-import gc
+import contextlib
 import io
 import logging
 import os
-import pickle
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
+from .forked import ForkedCall
 from .metrics import PAIRS
 from .session import CHANNELS, CORNERS, Session, write_atomic
 
@@ -176,44 +176,12 @@ def plot_corners(
 def _draw_beside(draw: Callable[[tuple[str, ...]], None], theirs: tuple[str, ...],
                  mine: tuple[str, ...]) -> None:
     """draw(theirs) in a forked child while draw(mine) runs here; an error of
-    the child's is raised here, after both are done."""
-    read_end, write_end = os.pipe()
-    # The objects so far frozen out of the collector's walks, in the child for
-    # good: its collections would otherwise copy every page of the heap it shares.
-    gc.freeze()
-    pid = os.fork()
-    if pid:
-        gc.unfreeze()
-    if pid == 0:  # the child: report, and leave without running the parent's exit handlers
-        status = 1
-        try:
-            os.close(read_end)
-            try:
-                draw(theirs)
-                answer, status = b"", 0
-            except BaseException as exc:  # noqa: BLE001 - handed to the parent
-                try:
-                    answer = pickle.dumps(exc)
-                except Exception:  # noqa: BLE001 - an exception that does not pickle
-                    answer = pickle.dumps(RuntimeError(f"{type(exc).__name__}: {exc}"))
-            with os.fdopen(write_end, "wb") as fh:
-                fh.write(answer)
-        finally:
-            os._exit(status)
-    os.close(write_end)
+    the child's is raised here, after both are done (this one's own first)."""
+    child = ForkedCall(draw, theirs)
     try:
         draw(mine)
-    finally:
-        with os.fdopen(read_end, "rb") as fh:
-            answer = fh.read()
-        _, status = os.waitpid(pid, 0)
-    if answer:
-        raise pickle.loads(answer)
-    if status != 0:
-        raise RuntimeError(f"the process drawing {', '.join(theirs)} {_status_text(status)}")
-
-
-def _status_text(status: int) -> str:
-    if os.WIFSIGNALED(status):
-        return f"was killed by signal {os.WTERMSIG(status)}"
-    return f"exited with status {os.waitstatus_to_exitcode(status)}"
+    except BaseException:
+        with contextlib.suppress(Exception):
+            child.result()  # reaped; this process's own error is the one raised
+        raise
+    child.result()
