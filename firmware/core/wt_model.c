@@ -454,18 +454,27 @@ static void slow_brake_flows(const wt_params_t *restrict p, int c, const wt_mode
     if (wt_params_has(p, WT_EFFECT(BRAKE_RADIATION))) {                          /* eq 8 */
         flow(f, WT_NODE_RIM, face, wt_radiation_fit(p->rad_disc_rim[a], temp(f, WT_NODE_RIM), temp(f, face)));
     }
-    if (wt_params_has(p, WT_EFFECT(BRAKE_CONDUCTION))) {                         /* eq 9 */
+    /* brake_conduction is the disc's conduction into the wheel: eq 9's bell
+     * to rim, and with hub_conduction the bell to hub and hub to rim of D3 as
+     * well; without it the hub is a mass in the air, conducting to nothing */
+    const int conducts = wt_params_has(p, WT_EFFECT(BRAKE_CONDUCTION));
+    if (conducts) {                                                              /* eq 9 */
         flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_flux(p->g_disc_rim[a], temp(f, WT_NODE_RIM), temp(f, WT_NODE_DISC)));
     }
     if (wt_params_has(p, WT_EFFECT(HUB_CONDUCTION))) {                           /* D3 */
-        flow(f, WT_NODE_DISC, WT_NODE_HUB, wt_flux(p->g_disc_hub[a], temp(f, WT_NODE_DISC), temp(f, WT_NODE_HUB)));
+        if (conducts) {
+            flow(f, WT_NODE_DISC, WT_NODE_HUB,
+                 wt_flux(p->g_disc_hub[a], temp(f, WT_NODE_DISC), temp(f, WT_NODE_HUB)));
+        }
         if (wt_params_has(p, WT_EFFECT(WELL_AIR))) {                             /* W1: the hub sits in the well */
             flow(f, WT_NODE_WELL_AIR, WT_NODE_HUB,
                  wt_flux(p->g_hub_air[a], temp(f, WT_NODE_WELL_AIR), temp(f, WT_NODE_HUB)));
         } else {
             source(f, WT_NODE_HUB, wt_flux(p->g_hub_air[a], in->t_air_k, temp(f, WT_NODE_HUB)));
         }
-        flow(f, WT_NODE_HUB, WT_NODE_RIM, wt_flux(p->g_hub_rim[a], temp(f, WT_NODE_HUB), temp(f, WT_NODE_RIM)));
+        if (conducts) {
+            flow(f, WT_NODE_HUB, WT_NODE_RIM, wt_flux(p->g_hub_rim[a], temp(f, WT_NODE_HUB), temp(f, WT_NODE_RIM)));
+        }
     }
     source(f, WT_NODE_RIM, wt_flux(tc->g_rim_air, in->t_air_k, temp(f, WT_NODE_RIM)));
     if (wt_params_has(p, WT_EFFECT(RIM_TO_GAS))) {

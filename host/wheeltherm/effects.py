@@ -169,6 +169,12 @@ NOT_SEARCHED: tuple[str, ...] = ("sel_force", "tread_ribs", "well_air", "disc_cp
 # against +1.52): the walls' heat capacity between gas and rim stands in for the sensor's lag.
 NOT_NESTED: tuple[str, ...] = ("sidewall_heating", "contact_patch")
 
+# Effects whose term works through another's: hub_conduction (MODEL.md D3) is the hub's heat
+# capacity in brake_conduction's path (the disc's conduction into the wheel, as the truth's one
+# switch has it), and without that path the hub conducts to nothing.  A candidate brings the
+# effect it works through (``diagnose.search._candidate_phys``).
+WORKS_THROUGH: dict[str, tuple[str, ...]] = {"hub_conduction": ("brake_conduction",)}
+
 # Always calibrated: the convection coefficients and pad friction, which every
 # car file guesses and every session pins down.
 BASE_KNOBS: tuple[str, ...] = ("brake.front.pad_mu", "brake.rear.pad_mu", *KCONV_SCALES)

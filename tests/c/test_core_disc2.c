@@ -194,11 +194,12 @@ static void test_radiation_to_ambient(void **state)
     assert_step(WT_RL, WT_NODE_DISC, 800.0, -p * DT_S / 2250.0);
 }
 
-/* D3: disc -> hub -> air and rim. */
+/* D3: disc -> hub -> air and rim, the conduction path of brake_conduction
+ * (isolate() zeroes eq 9's direct conductance). */
 static void test_hub_conduction(void **state)
 {
     (void)state;
-    isolate(WT_EFFECT(HUB_CONDUCTION));
+    isolate(WT_EFFECT(HUB_CONDUCTION) | WT_EFFECT(BRAKE_CONDUCTION));
     start(300.0);
     set_node(WT_FR, WT_NODE_DISC, 500.0);
     set_node(WT_FR, WT_NODE_HUB, 350.0);
@@ -208,6 +209,24 @@ static void test_hub_conduction(void **state)
     assert_step(WT_FR, WT_NODE_DISC, 500.0, -p_dh * DT_S / C_DISC_F);
     assert_step(WT_FR, WT_NODE_HUB, 350.0, (p_dh + p_ha - p_hr) * SLOW * DT_S / C_HUB);
     assert_step(WT_FR, WT_NODE_RIM, 320.0, p_hr * SLOW * DT_S / C_RIM);
+}
+
+/* D3 without brake_conduction: the hub is a mass in the air; disc and rim
+ * conduct nothing to it (the truth's switch, tools/truth: vane, bell, hub and
+ * rim conduct under one effect, the hub's air path stays). */
+static void test_hub_without_the_conduction_path(void **state)
+{
+    (void)state;
+    isolate(WT_EFFECT(HUB_CONDUCTION));
+    start(300.0);
+    set_node(WT_FR, WT_NODE_DISC, 500.0);
+    set_node(WT_FR, WT_NODE_HUB, 350.0);
+    set_node(WT_FR, WT_NODE_RIM, 320.0);
+    step_slow(WT_FR);
+    const double p_ha = 1.5 * -50.0;
+    assert_step(WT_FR, WT_NODE_DISC, 500.0, 0.0);
+    assert_step(WT_FR, WT_NODE_HUB, 350.0, p_ha * SLOW * DT_S / C_HUB);
+    assert_step(WT_FR, WT_NODE_RIM, 320.0, 0.0);
 }
 
 /* D4: a share of the disc's convective loss warms the rim; none when the
@@ -366,6 +385,7 @@ int main(void)
         cmocka_unit_test(test_disc_sensor_lag),
         cmocka_unit_test(test_radiation_to_ambient),
         cmocka_unit_test(test_hub_conduction),
+        cmocka_unit_test(test_hub_without_the_conduction_path),
         cmocka_unit_test(test_duct_air_heating),
         cmocka_unit_test(test_contact_patch),
         cmocka_unit_test(test_pad_mu_temperature),

@@ -450,6 +450,27 @@ def test_signature_similarity_of_two_candidates() -> None:
     assert abs(signature_similarity(problem, f["now"], f["a"], f["c"])) < 1e-9
 
 
+def test_a_candidate_brings_the_effect_it_works_through() -> None:
+    """hub_conduction is the hub's heat capacity in brake_conduction's path
+    (MODEL.md D3): with the path removed as well, its candidate switches the
+    path on and fits the path's coefficient beside its own; with the path on,
+    it is fitted as before; any other candidate changes only its own switch."""
+    from wheeltherm.calibrate import FitResult
+    from wheeltherm.diagnose.search import _candidate_knobs, _candidate_phys
+
+    knobs = ["brake.front.pad_mu"]
+    for path_on in (False, True):
+        start = load_phys(CAR, PARAMS, {"effects.brake_conduction": path_on, "effects.hub_conduction": False})
+        current = FitResult({}, start, None, 0)  # type: ignore[arg-type]
+        on = _candidate_phys(start, current, "hub_conduction").effects()
+        assert on["hub_conduction"] and on["brake_conduction"]
+        assert _candidate_knobs(knobs, current, "hub_conduction") == (
+            knobs if path_on else knobs + ["brake.k_cond_scale"])
+        other = _candidate_phys(start, current, "tpms_lag").effects()
+        assert other["tpms_lag"] and other["brake_conduction"] == path_on and not other["hub_conduction"]
+        assert _candidate_knobs(knobs, current, "tpms_lag") == knobs
+
+
 def test_a_coefficient_that_trades_off_with_a_calibrated_knob_is_indistinguishable() -> None:
     from wheeltherm.calibrate import Estimate, FitResult
     from wheeltherm.diagnose.search import Candidate, trades_off_with

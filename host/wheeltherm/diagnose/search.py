@@ -313,6 +313,7 @@ def _try_candidate(effect: str) -> Candidate:
     # (``_fit_candidate``).
     coef = fx.coefficient_of(effect)
     phys = _candidate_phys(start, current, effect)
+    knobs = _candidate_knobs(knobs, current, effect)
     low = _barely_on(phys, current, coef)
     fits = [problem.extend(phys, at, knobs, coef, iterations=CANDIDATE_STEPS, fresh=True,
                            with_uncertainty=True)
@@ -354,11 +355,22 @@ def _barely_on(phys: Phys, current: FitResult, coef: str | None) -> FitResult:
     return replace(current, knobs={**current.knobs, coef: low})
 
 
+def _candidate_knobs(knobs: list[str], current: FitResult, effect: str) -> list[str]:
+    """The knobs a candidate is fitted with beside its coefficient: the
+    calibration's, and the coefficient of each effect it brings along
+    (``effects.WORKS_THROUGH``) that is off in the calibration."""
+    on = current.phys.effects()
+    more = [k for e in fx.WORKS_THROUGH.get(effect, ())
+            if not on.get(e) and (k := fx.coefficient_of(e)) and k not in knobs]
+    return knobs + more
+
+
 def _candidate_phys(start: Phys, current: FitResult, effect: str) -> Phys:
     phys = start.copy()
     for name, on in current.phys.effects().items():
         phys[f"effects.{name}"] = on
-    phys[f"effects.{effect}"] = True
+    for name in (effect, *fx.WORKS_THROUGH.get(effect, ())):
+        phys[f"effects.{name}"] = True
     return phys
 
 
@@ -372,7 +384,8 @@ def _fit_candidate(effect: str) -> Candidate:
     current: FitResult = _WORK["current"]  # type: ignore[assignment]
     knobs: list[str] = _WORK["knobs"]  # type: ignore[assignment]
     coef = fx.coefficient_of(effect)
-    names = knobs + ([coef] if coef and coef not in knobs else [])
+    names = _candidate_knobs(knobs, current, effect)
+    names += [coef] if coef and coef not in names else []
     phys = _candidate_phys(start, current, effect)
     screened: dict[str, FitResult] = _WORK.get("screened", {})  # type: ignore[assignment]
     init = screened[effect].knobs if effect in screened else current.knobs
