@@ -79,11 +79,11 @@ def _diagnose_bench():
     return bench_diagnose
 
 
-# brake_conduction (eq 9) and hub_conduction (D3: eq 9's path with the hub's
-# heat capacity between disc and rim) are two forms of one heat path, the
-# truth's hub/upright conduction: with either left on, the model does not lack
-# the path, so removing one alone tests nothing the data can show.  This case
-# removes the path (both), and either name is right.
+# brake_conduction (the disc's conduction into the wheel: eq 9, and D3's links
+# with hub_conduction) and hub_conduction (D3: the hub's heat capacity in that
+# path) together: the model without the path or the hub, the truth's
+# hub/upright conduction.  Either name is right (hub_conduction's candidate
+# brings the path along, effects.WORKS_THROUGH).
 REMOVED_PATHS = ("brake_conduction+hub_conduction",)
 
 

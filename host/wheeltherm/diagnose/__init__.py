@@ -63,8 +63,7 @@ Method (what the numbers in the report mean)
    named that round.  A candidate whose
    coefficient trades off with a calibrated knob (|correlation| >= 0.95)
    while its score is within 2 sigma of nothing is reported as
-   indistinguishable from that knob (``"indistinguishable"``: e.g.
-   brake_conduction against hub_conduction's ``brake.hub_scale``).  The
+   indistinguishable from that knob (``"indistinguishable"``).  The
    named candidate's proper fit, with every knob's uncertainty, is the new
    calibration, and the search repeats until no candidate qualifies.
 7. Localisation.  Residuals (prediction minus measurement) of the calibrated

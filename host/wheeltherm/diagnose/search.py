@@ -79,16 +79,11 @@ FULL_NFEV = 8
 # side by side and none is switched on.  A candidate whose coefficient trades
 # off with a knob already calibrated (|correlation| >= COLLINEAR in the
 # Gauss-Newton covariance) while its score is within the noise of nothing
-# (removed brake_conduction, seed 8: k_cond_scale against hub_scale -0.95,
-# score -0.32 +- 0.30) cannot be told from that knob's effect on this
-# session: reported as indistinguishable from it.  There that is the answer
-# the physics gives, not a miss: the truth's conduction path (tools/truth:
-# vane, bell, hub, rim, under one switch, the hub's heat capacity in it) is
-# hub_conduction's (docs/MODEL.md D3), which stays on; eq 9's direct
-# disc-rim conductance is the same path without the hub's capacity, nothing
-# the truth has beside it, and its fits score below nothing (seeds 3 / 8,
-# held-out -0.10 / -0.11).  Removed together (tools/bench_fidelity.py
-# REMOVED_PATHS), the path is named: hub_conduction 3.02 / 3.22.
+# cannot be told from that knob's effect on this session: reported as
+# indistinguishable from it.  (Removed brake_conduction with hub_conduction's
+# disc-hub link left on once was such a case, k_cond_scale against hub_scale
+# -0.95, score -0.32 +- 0.30; the switch now cuts the whole path, as the
+# truth's does: docs/MODEL.md eq 9, D3.)
 #
 # The fit part breaks a tie.  A rival within the held-out
 # noise of the best is still told apart from it when the best also leads on
