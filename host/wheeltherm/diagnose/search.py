@@ -61,6 +61,10 @@ CANDIDATE_STEPS = 3  # Gauss-Newton steps of a candidate's quick screen
 # side by side, and the decision is taken on those scores.
 FULL_FITS = 2
 FULL_NFEV = 8
+# At 16 (tried on fidelity seeds 3 / 8: the controls, hidden sidewall_heating, removed
+# blanking_cooling) the controls stay clean and their CPU about the same (trf stops on its
+# tolerances first), blanking_cooling seed 8 stays ambiguous, and hidden sidewall_heating
+# is named on neither seed (seed 8: 0.64 behind exhaust_heating's 0.75, where at 8 it leads)
 # The proper fits go to the best ``FULL_FITS`` by each of two rankings of the
 # screen, as a candidate's evidence can lie in either part of the session:
 # how much of the fit part's residual its steps explain (ln of the fit-part
