@@ -233,15 +233,29 @@ def two_duty_calibration_session(tmp_path_factory) -> Path:
     return path
 
 
+def rear_rubbing_area_cm2() -> float:
+    """The rear disc's rubbing ring, from the car sheet: data/params.toml leaves
+    both axles at the schema's 900 cm^2, the front disc's; the rear brake
+    (paper 001's system 3) rubs at 105 mm against the front's 134, and the same
+    pads (the same ring height) sweep 2 x 2 pi r_eff h, so its ring is
+    smaller by r_eff,rear / r_eff,front (705 cm^2)."""
+    phys = load_phys(CAR, PARAMS)
+    return float(phys["brake.front.disc_rub_area_cm2"]) * float(phys["brake.rear.effective_radius_mm"]) \
+        / float(phys["brake.front.effective_radius_mm"])
+
+
 @pytest.fixture(scope="module")
 def calibrated(two_duty_calibration_session: Path, tmp_path_factory) -> Path:
     """diagnose on the two-duty session, from data/params.toml with sel_force on
-    (the SEL of the interaction forces, which the second duty pins)."""
+    (the SEL of the interaction forces, which the second duty pins) and the
+    rear disc's own rubbing ring (rear_rubbing_area_cm2)."""
     out = tmp_path_factory.mktemp("diag")
     start = out / "start.toml"
     text = PARAMS.read_text()
-    assert "\nsel_force = false\n" in text
-    start.write_text(text.replace("\nsel_force = false\n", "\nsel_force = true\n"))
+    assert "\nsel_force = false\n" in text and "disc_rub_area_cm2" not in text
+    text = text.replace("\nsel_force = false\n", "\nsel_force = true\n")
+    text = text.replace("\n[brake.rear]\n", f"\n[brake.rear]\ndisc_rub_area_cm2 = {rear_rubbing_area_cm2():.1f}\n", 1)
+    start.write_text(text)
     rc = cli.main(["diagnose", str(two_duty_calibration_session), "--car", str(CAR), "--params", str(start),
                    "--report", str(out / "report"), "--json", str(out / "diag.json"),
                    "--params-out", str(out / "params.toml"), "--fit-fraction", str(CAL_FIT_FRACTION),
@@ -360,7 +374,7 @@ CALIBRATION_MISS = pytest.mark.xfail(
 
 @pytest.mark.parametrize("axle,at,bound", [
     ("front", 50.0, "disc"),
-    pytest.param("rear", 60.0, "disc", marks=CALIBRATION_MISS),
+    ("rear", 60.0, "disc"),
     ("front", 30.0, "disc"),
     ("front", 40.0, "pressure"),
     ("rear", 50.0, "pressure"),
