@@ -307,69 +307,66 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
     return bk.Targets(p_top, p_top - rows[0.0].hot_pressure_bar, (0.0, 200.0), (200.0, hi), 2)
 
 
-# Known misses, kept as tests that must start passing (strict xfail: a pass
-# fails the run, so the marker goes when the calibration is fixed).  Measured
-# on this plan with the model calibrated as the fixtures do: diagnose on the
-# two-duty session (two_duty_session: the circuit alone, front brakes 10.5 kW
-# against this plan's 23 kW, left the hot pressure here 63-106 mbar low),
-# sel_force on.  Diagnose names nothing there (pad_mu_temperature 0.45,
-# within the margin of duct_air_heating 0.29); held-out RMSE on the session's
-# last tenth: pressure 17 / 11 mbar front / rear, disc 18 / 14 °C, liner 2.5 /
-# 2.6 °C; the front disc mass and the bell's conduction on their bounds.
+# Measured on this plan with the model calibrated as the fixtures do
+# (diagnose on two_duty_session, sel_force on, the rear disc's own rubbing
+# ring): diagnose names pad_mu_temperature (0.74; its coefficient on its lower
+# bound, 0.2 of the set's slope); held-out RMSE on the session's last tenth
+# pressure 14 / 12 mbar front / rear, disc 9 / 10 degC, liner 2.4 / 2.6 degC.
+# The rear peak disc runs 545 -> 682 degC against the truth's 551 -> 726 (-6
+# at 0 %, -20 at 60 %, -23 at 70 %), the front 815 -> 956 against 814 -> 1022.
+# The rear disc case: the limit (641 degC, half-way between the truth's 631 at
+# 60 % and 651 at 70 %) binds; the model meets it at 70 % (627) and misses it
+# at 80 % by 3 degC (644): 70 %, within one step, with 3 degC to spare.
+# The other cases: front disc 60 % (truth 50) and 30 (30), front pressure 50
+# (40), rear pressure 60 (50), with --pressure-bias's -13.7 / -11.4 mbar; the
+# other day's hot-pressure change is 3.4-4.2 mbar more negative in the model
+# than in the truth (5 allowed), its disc within 2.8 degC, liner 0.6 degC.
 #
-# So calibrated, the front peak disc runs 806 -> 961 °C against the truth's
-# 814 -> 1022, the rear 529 -> 671 against 551 -> 726: 29-34 °C cold at
-# 50-70 %, and the planner takes 80 % for the truth's 60 % (the case below).
-# The hot pressure is 17.5 mbar low at the front at 40 %, 12 at the rear at
-# 50 %; --pressure-bias takes the held-out mean error (-16.6 / -11.1 mbar)
-# off and the gap at the truth's optimum is then within 1 mbar: both pressure
-# cases pass.  The other day's change (test_the_other_day_moves_model_and_
-# truth_alike) is 4-6.5 mbar more negative in the model than in the truth in
-# every calibration below but the road's (here -3.7 against +0.6 at the
-# front, open).
+# The rear disc was the strict xfail here (planner 80 %, truth 60 %) while
+# the calibration started from data/params.toml, which gives both axles the
+# schema's 900 cm^2 rubbing ring, the front disc's.  The rear disc ran 23 degC
+# cold at 0 % and 29-34 at 50-70 %: at 60 % its per-stop rise in the last lap
+# was 82 degC against the truth's 113, while its temperature between stops
+# matched (518 against 518), and the front's rise matched (161 against 151).
+# So the miss was the rear face's heat per area, not its cooling or the duct:
+# the rear ring was 21 % larger than the truth's (744 cm^2, which the model
+# cannot know; the car sheet's radius gives 705) and the shared
+# brake.surf_layer_scale fitted the front.  From the car sheet's effective
+# radius (rear_rubbing_area_cm2) the rear per-stop rise in the last lap at
+# 60 % is 97 degC, the rear disc held-out RMSE 14 -> 10 degC.  Controls, each
+# calibrated the same way: pad_mu_temperature on from the start with the 900
+# cm^2 rear ring, 4 of 5 (rear 80 %, 29 degC cold at 60 %); the ring with disc
+# c(T) (D7), 3 of 5 (the pressure cases: 18 / 11 mbar low at the optimum
+# against held-out biases of 6 / 9); with c(T) and the pad fade (P3), 4 of 5
+# and the other day's change 6-7 mbar off.
 #
-# Tried for the rear disc, each with the effects on in the start parameters
-# and calibrated the same way (cases within one step of 5; held-out RMSE
-# front / rear):
-# - disc c(T) and pad fade (docs/MODEL.md D7, P3): 5 of 5, but the outside
-#   convection on its bound (x2.5), and the other day's front hot pressure
-#   moves -5.9 mbar where the truth's moves +0.6 (5 allowed).
-# - the sidewalls with the inboard one in the well's air (S1,
-#   sidewall_heating): diagnose's search scores it -2.3 here.  On, its
-#   coefficient is not fitted (effects.CALIBRATED_EFFECTS) and the cavity
-#   and outside convection go to their lower bounds (the cavity's h_in also
-#   carries rim -> gas: the front hot pressure rises 53 mbar 0 -> 100 %, the
-#   truth's 107); disc 36 / 22 °C held out; the rear disc case passes (70 %),
-#   both pressure cases miss (10 %, 80 %).  With well_air, or D7 and P3, the
-#   same misses; with all three, 4 of 5 (rear pressure 80 %), the well's
-#   knobs on their bounds.
-# - S1 with its coefficient sel_to_side fitted (not done today when it is on
-#   from the start): no knob on a bound (front disc mass 12 -> 9 kg, pad mu
-#   0.64 -> 0.49, bell conduction 0.2 -> 1.0), held out pressure 13 / 8 mbar,
-#   disc 7 / 7 °C, liner 0.7 / 1.2 °C: 14 of 16 channels better, about +2.3 by
-#   the search's score, so the search's screen (from the calibration without
-#   it) misses that point.  Planned with it (diagnose then adds
-#   contact_patch): 3 of 5 (pressure 60 %, 80 %), the other day 5.3 mbar off.
-#   The well share tyre.sidewall_well_frac fitted as well (0.24): pressure 15
-#   / 9, disc 8 / 9, liner 0.7 / 1.3; 4 of 5, the rear disc passes (70 %), the
-#   rear pressure misses (80 %: 22 mbar low at 50 % on this plan against a
-#   held-out bias of 8).  And well_air: 4 of 5 (rear pressure 70 %), the other
-#   day 5.0 mbar off.
-# - the road's contact conductance fitted (road_h, not calibrated today;
-#   1,500 W/m2K as set): 3,300, the outside convection on its lower
-#   bound, and the other day's change overshoots (+4.1 against +0.6 front
-#   open); the rear disc misses still (80 %).  With D7 and P3: 5,150 W/m2K,
-#   5 of 5, h_out on its lower bound, the other day 5.2 mbar off at the rear.
-# None is taken: either a knob on its bound, or the other day's carry-over,
-# or a pressure case breaks.  What is left: the rear pressure's carry-over
-# from the session's last tenth to the plan with S1 on, and the other day's
-# 4-6.5 mbar (as calibrated here, the model's liner warms 0.8 °C less than
-# the truth's from one day to the other), which the road's conductance
-# moves but this session cannot pin apart from h_out.
-CALIBRATION_MISS = pytest.mark.xfail(
-    strict=True, reason="calibrated on the two-duty session, the rear disc runs 29-34 °C cold at 50-70 % "
-                        "(planner 80 %, truth 60 %); c(T) with the pad fade, or the sidewalls in the "
-                        "well air, bring it within one step but break another case (see above)")
+# What is left (both axles): the model's disc saturates over the ten laps
+# where the truth's still climbs when blanked (rear 60 %: last laps +10 against
+# +19 degC), so its peak rises 137 degC from open to closed against 175 at the
+# rear, 141 against 208 at the front; the calibration puts the ambient
+# radiation at 4.1 x its area (0.33 m^2 at emissivity 0.6, 12-15 times the
+# truth's emitting area), a T^4 loss standing in for what the model lacks at 600-1000 degC.
+# The knobs' uncertainty from diagnose's Jacobian (1-5 % each) alone gives the
+# rear case 70-80 %; with the held-out error as well every case reaches the
+# truth's optimum within one step (test_uncertainty_range_covers_...), and the
+# levels that meet the targets in every case are 60-70 % (the truth's 60).
+# Before the ring (the 900 cm^2 rear), the Jacobian alone gave 80-80 %, two
+# steps off: a structural miss that no knob's sigma covers.
+#
+# Tried before the ring (each with the effects on in the start parameters,
+# calibrated the same way; cases within one step of 5):
+# - D7 and P3: 5 of 5, but the outside convection on its bound (x2.5), and
+#   the other day's front hot pressure moves -5.9 mbar where the truth's
+#   moves +0.6 (5 allowed).
+# - S1 (sidewall_heating; diagnose's search scores it -2.3 here) on from the
+#   start, its coefficient not fitted (effects.CALIBRATED_EFFECTS): 3 of 5
+#   (both pressure cases), the cavity and outside convection on their lower
+#   bounds; with well_air, or D7 and P3, the same; with all three 4 of 5.
+# - S1 with sel_to_side fitted: no knob on a bound, 14 of 16 held-out
+#   channels better, but 3 of 5 and the other day 5.3 mbar off; with
+#   sidewall_well_frac fitted as well 4 of 5 (rear pressure 80 %).
+# - the road's contact conductance fitted: the other day's change overshoots
+#   (+4.1 against +0.6 mbar), h_out on its lower bound; rear disc 80 %.
 
 
 @pytest.mark.parametrize("axle,at,bound", [
@@ -415,9 +412,9 @@ def test_uncertainty_range_covers_the_truths_optimum(day, calibrated: Path, trut
     recommendations, with the calibrated model off by its own held-out error
     (diagnose's final_rmse on the calibration session, never the planned day's
     truth) on each quantity in turn, reaches to within one step of the truth's
-    optimum, in every case of the accuracy test, the missed ones included:
-    the model's 12-18 mbar (see CALIBRATION_MISS) is about one held-out
-    sigma (front 17, rear 11.5 mbar)."""
+    optimum, in every case of the accuracy test: the model's
+    13-17 mbar low hot pressure here is about one held-out sigma (front 14,
+    rear 12 mbar), its rear disc 20 degC cold at 60 % two (10 degC)."""
     phys, plan, channels = day
     _, unc = bk.load_parameters(CAR, calibrated, calibrated.parent / "diag.json")
     for a in bk.AXLES:    # a held-out error of a few mbar, °C: it measures the model, not the sensors
@@ -441,7 +438,7 @@ def test_pressure_gap_is_the_gas_temperature_gap(day, truth_day: TruthDay) -> No
     growing with pressure, cold-set at the day's air) turns the truth's gas
     temperature into the truth's pressure within 3.5 mbar, and the pressure gap
     is the gas gap times the model's own kPa per K (the gas runs 1-2 K low
-    here: the heat that reaches it, see CALIBRATION_MISS)."""
+    here: the heat that reaches it, see the figures above the accuracy test)."""
     phys, plan, channels = day
     runner = bk.Runner(plan, channels, [Model(phys)], bk.Targets())
     out = runner.outputs(0, 40.0, 40.0)
