@@ -153,7 +153,7 @@ EFFECT_COEFFICIENT: dict[str, str | None] = {
 # seeds 3 and 8 it does not pay (pressure 4.4 -> 8.2 and 5.0 -> 9.1 mbar).
 # disc_cp_temperature and pad_mu_fade (MODEL.md D7, P3): calibrated with them on, knobs
 # sit on their bounds, with or without the well air over the inboard sidewall (S1; the
-# figures in tests/py/test_blanking.py's CALIBRATION_MISS); searched, they change what
+# figures above tests/py/test_blanking.py's accuracy test); searched, they change what
 # every session names (on the two-duty session of test_blanking.py,
 # with pad_mu_fade on, diagnose names disc_cp_temperature and duct_air_heating).
 NOT_SEARCHED: tuple[str, ...] = ("sel_force", "tread_ribs", "well_air", "disc_cp_temperature", "pad_mu_fade")
