@@ -53,6 +53,7 @@ from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
 import numpy as np
+from scipy.linalg import qr
 from scipy.optimize import least_squares, lsq_linear
 from scipy.optimize._numdiff import approx_derivative  # what least_squares' own '2-point' Jacobian calls
 
@@ -232,6 +233,29 @@ def estimates(space: KnobSpace, theta: np.ndarray, jac: np.ndarray, residuals: n
         out[name] = Estimate(name, values[name], x0, x0 * math.exp(space.lo[i]), x0 * math.exp(space.hi[i]),
                              rel, bound, (not bound) and rel <= UNDETERMINED_REL, partner, corr)
     return out
+
+
+def bounded_lstsq(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``lsq_linear(a, b, bounds=(lo, hi)).x`` for a tall ``a`` (m residuals,
+    p knobs, m >> p), solved on p + 1 rows instead of m.  The QR of [a | b]
+    is [[R, Q^T b], [0, c]] with |c| the part of b no column of a reaches,
+    so ||a x - b||^2 = ||R x - Q^T b||^2 + c^2 for every x: [R; 0] x ~
+    [Q^T b; |c|] has the same cost function (also the cost lsq_linear's
+    stopping rule divides by) and the same bounded minimum, found by the same
+    trf iterations on 18 rows instead of some 23,000, whose matrix-vector
+    products (some 200 a call, each a pass over a 3 MB Jacobian) made the
+    screens' steps a tenth of diagnose's CPU.  The two agree to rounding,
+    which in the directions the session hardly sees (undetermined knobs:
+    tiny singular values) reaches about 1e-7 of the step; the cost to 1e-11."""
+    m, p = a.shape
+    if m <= p + 1:
+        return lsq_linear(a, b, bounds=(lo, hi)).x
+    ab = np.empty((m, p + 1), order="F")  # LAPACK's own layout: no copy inside qr
+    ab[:, :p] = a
+    ab[:, p] = b
+    r = qr(ab, mode="r", overwrite_a=True, check_finite=False)[0]
+    reduced_a = np.vstack([r[:p, :p], np.zeros((1, p))])
+    return lsq_linear(reduced_a, np.append(r[:p, p], abs(r[p, p])), bounds=(lo, hi)).x
 
 
 class _FitSamples:
@@ -579,7 +603,7 @@ class Problem:
             jac = np.hstack(cols)
             lo = np.maximum(space.lo - theta, -1.0)
             hi = np.minimum(space.hi - theta, 1.0)
-            step = lsq_linear(jac, -r, bounds=(np.minimum(lo, 0.0), np.maximum(hi, 0.0))).x
+            step = bounded_lstsq(jac, -r, np.minimum(lo, 0.0), np.maximum(hi, 0.0))
             cost = float(r @ r)
             for _halving in range(4):
                 r_new = resid(theta + step)
