@@ -485,16 +485,10 @@ static unsigned popcount(uint32_t v)
 
 /* --- sending ------------------------------------------------------------------ */
 
-/* inline: with the signal's constants wt_x_to_raw's division folds to a shift */
-static inline int32_t to_raw(wt_app_t *app, wt_x_t x, int32_t num, int32_t den, int32_t off, int32_t lo, int32_t hi)
-{
-    int32_t r = wt_x_to_raw(x, num, den, off);
-    if (r < lo) { app->bounded = 1u; return lo; }
-    if (r > hi) { app->bounded = 1u; return hi; }
-    return r;
-}
-#define TO_RAW(x, SIG) to_raw(app, (x), WT_CAN_##SIG##_NUM, WT_CAN_##SIG##_DEN, WT_CAN_##SIG##_OFF, \
-                              WT_CAN_##SIG##_RAW_MIN, WT_CAN_##SIG##_RAW_MAX)
+/* A prediction's raw value, held within its DBC range (Bounded when it had
+ * to be); inline, with the signal's constants the conversion is one product. */
+#define TO_RAW(x, SIG) wt_x_to_raw_held((x), WT_CAN_##SIG##_NUM, WT_CAN_##SIG##_DEN, WT_CAN_##SIG##_OFF, \
+                                        WT_CAN_##SIG##_RAW_MIN, WT_CAN_##SIG##_RAW_MAX, &app->bounded)
 
 static uint8_t next_alive(wt_app_t *app, int out)
 {

@@ -96,6 +96,15 @@ static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t of
     if (r < -2147483648.0) { return INT32_MIN; }
     return (int32_t)(r >= 0.0 ? r + 0.5 : r - 0.5);
 }
+/* wt_x_to_raw held within [lo, hi], *held set when it had to be. */
+static inline int32_t wt_x_to_raw_held(wt_x_t x, int32_t num, int32_t den, int32_t offset_num, int32_t lo,
+                                       int32_t hi, uint8_t *held)
+{
+    const int32_t r = wt_x_to_raw(x, num, den, offset_num);
+    if (r < lo) { *held = 1u; return lo; }
+    if (r > hi) { *held = 1u; return hi; }
+    return r;
+}
 
 #else /* fixed point */
 
@@ -469,6 +478,31 @@ static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t of
         if (__builtin_expect(r > 0, 1)) { return r; }
     }
     return wt_x_to_raw_exact(x, num, den, offset_num);
+}
+
+/* wt_x_to_raw held within a signal's raw range [lo, hi]; *held set when it
+ * had to be.  The common case is one product and one unsigned compare: the
+ * quick form's value, when it lies in [max(lo, 1), hi], is the exact one and
+ * needs no hold (two checks of wt_x_to_raw and the two of the range in one).
+ * Otherwise the exact form and the hold (tests/c/test_outputs_convert.c). */
+static inline int32_t wt_x_to_raw_held(wt_x_t x, int32_t num, int32_t den, int32_t offset_num, int32_t lo,
+                                       int32_t hi, uint8_t *held)
+{
+    if ((num > 0) && (num < 32768) && ((num & (num - 1)) == 0) && (den > 0) && (den < 32768)
+        && (offset_num >= 0) && (offset_num < (1 << 24)) && (hi >= 1)) {
+        const unsigned s = 16u + (unsigned)__builtin_ctz((unsigned)num);
+        const int32_t q = offset_num / num;
+        const int64_t m_q16 = (int64_t)(offset_num - q * num) * 65536;
+        const int32_t r = ((m_q16 == 0) ? wt_mul_round(x, den, s) : wt_round_low32((int64_t)x * den - m_q16, s)) - q;
+        const int32_t first = (lo > 1) ? lo : 1;
+        if (__builtin_expect((uint32_t)(r - first) <= (uint32_t)(hi - first), 1)) { return r; }
+    }
+    {
+        const int32_t r = wt_x_to_raw_exact(x, num, den, offset_num);
+        if (r < lo) { *held = 1u; return lo; }
+        if (r > hi) { *held = 1u; return hi; }
+        return r;
+    }
 }
 
 #endif /* WT_REFERENCE_DOUBLE */

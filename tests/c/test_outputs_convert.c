@@ -10,6 +10,8 @@
  * (where the two roundings part), every fifth value across the rest, and
  * every exact tie (x den - m 2^16 an odd multiple of num 2^15) across the
  * whole range, where half up and half away from zero differ below 0.
+ * The same values through wt_x_to_raw_held, the app's TO_RAW, against the
+ * division held within the signal's raw range, and its flag.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -33,6 +35,7 @@ typedef struct {
     const char *name;
     int32_t (*quick)(wt_x_t x);
     int32_t (*exact)(wt_x_t x);
+    int32_t (*held)(wt_x_t x, uint8_t *was_held);
     int32_t num, den, off, raw_min, raw_max;
 } out_signal_t;
 
@@ -44,8 +47,13 @@ typedef struct {
     static int32_t exact_##SIG(wt_x_t x)                                                                    \
     {                                                                                                       \
         return wt_x_to_raw_exact(x, WT_CAN_##SIG##_NUM, WT_CAN_##SIG##_DEN, WT_CAN_##SIG##_OFF);             \
+    }                                                                                                       \
+    static int32_t held_##SIG(wt_x_t x, uint8_t *was_held)                                                  \
+    {                                                                                                       \
+        return wt_x_to_raw_held(x, WT_CAN_##SIG##_NUM, WT_CAN_##SIG##_DEN, WT_CAN_##SIG##_OFF,               \
+                                WT_CAN_##SIG##_RAW_MIN, WT_CAN_##SIG##_RAW_MAX, was_held);                  \
     }
-#define OUT_ROW(SIG) { #SIG, quick_##SIG, exact_##SIG, WT_CAN_##SIG##_NUM, WT_CAN_##SIG##_DEN, WT_CAN_##SIG##_OFF, \
+#define OUT_ROW(SIG) { #SIG, quick_##SIG, exact_##SIG, held_##SIG, WT_CAN_##SIG##_NUM, WT_CAN_##SIG##_DEN, WT_CAN_##SIG##_OFF, \
                        WT_CAN_##SIG##_RAW_MIN, WT_CAN_##SIG##_RAW_MAX }
 
 OUT_SIGNAL(TLINERPREDFL)
@@ -75,10 +83,19 @@ static void check(const out_signal_t *sig, int64_t x64)
     if ((x64 < INT32_MIN) || (x64 > INT32_MAX)) { return; }
     const wt_x_t x = (wt_x_t)x64;
     const int32_t quick = sig->quick(x), exact = sig->exact(x);
+    /* the app's form: the division, then held within the raw range */
+    const int32_t want_held = (exact < sig->raw_min) ? sig->raw_min : (exact > sig->raw_max) ? sig->raw_max : exact;
+    uint8_t was_held = 0u;
+    const int32_t held = sig->held(x, &was_held);
     s_checked++;
     if (quick != exact) {
         fail_msg("%s: x = %ld (%.6f): wt_x_to_raw %ld, the division %ld", sig->name, (long)x, (double)x / 65536.0,
                  (long)quick, (long)exact);
+    }
+    if ((held != want_held) || (was_held != (uint8_t)(want_held != exact))) {
+        fail_msg("%s: x = %ld (%.6f): wt_x_to_raw_held %ld (held %u), the division held %ld (held %u)", sig->name,
+                 (long)x, (double)x / 65536.0, (long)held, (unsigned)was_held, (long)want_held,
+                 (unsigned)(want_held != exact));
     }
 }
 
