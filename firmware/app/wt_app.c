@@ -497,10 +497,17 @@ static uint8_t next_alive(wt_app_t *app, int out)
     return a;
 }
 
-static void send(wt_app_t *app, uint32_t id, uint8_t *buf, uint8_t len)
+/* Every output frame is 8 bytes long (the DBC): the CRC's 8-byte form. */
+_Static_assert(WHEELTHERM_CAN_PRED_AFL_LENGTH == 8 && WHEELTHERM_CAN_PRED_BFL_LENGTH == 8
+               && WHEELTHERM_CAN_PRED_AFR_LENGTH == 8 && WHEELTHERM_CAN_PRED_BFR_LENGTH == 8
+               && WHEELTHERM_CAN_PRED_ARL_LENGTH == 8 && WHEELTHERM_CAN_PRED_BRL_LENGTH == 8
+               && WHEELTHERM_CAN_PRED_ARR_LENGTH == 8 && WHEELTHERM_CAN_PRED_BRR_LENGTH == 8
+               && WHEELTHERM_CAN_STATUS_LENGTH == 8, "an output frame not 8 bytes long");
+
+static void send(wt_app_t *app, uint32_t id, uint8_t buf[8])
 {
-    buf[0] = wt_crc8_e2e(buf, len, (uint8_t)(id & 0xFFu));
-    if (wt_port_send(app->port, id, buf, len) != WT_PORT_OK) { app->count.tx_fail++; }
+    buf[0] = wt_crc8_e2e_8(buf, (uint8_t)(id & 0xFFu));
+    if (wt_port_send(app->port, id, buf, 8u) != WT_PORT_OK) { app->count.tx_fail++; }
 }
 
 /* The generated code has one struct and one pack function per message, so the
@@ -520,7 +527,7 @@ static void send(wt_app_t *app, uint32_t id, uint8_t *buf, uint8_t len)
         uint8_t buf[WHEELTHERM_CAN_PRED_A##CU##_LENGTH];                                 \
         m->alive_counter = next_alive(app, OUT_PRED_A + (CORNER));                       \
         if (wheeltherm_can_pred_a##cl##_pack(buf, m, sizeof buf) < 0) { return; }        \
-        send(app, WHEELTHERM_CAN_PRED_A##CU##_FRAME_ID, buf, (uint8_t)sizeof buf);       \
+        send(app, WHEELTHERM_CAN_PRED_A##CU##_FRAME_ID, buf);                   \
     }                                                                                    \
     static void pack_pred_b_##cl(wt_app_t *app, struct wheeltherm_can_pred_b##cl##_t *m) \
     {                                                                                    \
@@ -536,7 +543,7 @@ static void send(wt_app_t *app, uint32_t id, uint8_t *buf, uint8_t len)
         uint8_t buf[WHEELTHERM_CAN_PRED_B##CU##_LENGTH];                                 \
         m->alive_counter = next_alive(app, OUT_PRED_B + (CORNER));                       \
         if (wheeltherm_can_pred_b##cl##_pack(buf, m, sizeof buf) < 0) { return; }        \
-        send(app, WHEELTHERM_CAN_PRED_B##CU##_FRAME_ID, buf, (uint8_t)sizeof buf);       \
+        send(app, WHEELTHERM_CAN_PRED_B##CU##_FRAME_ID, buf);                   \
     }
 
 DEFINE_PRED_SENDERS(fl, FL, WT_FL)
@@ -605,7 +612,7 @@ static void send_status(wt_app_t *app)
     m.implausible = app->wheels_implausible;
     m.bounded = app->bounded;
     if (wheeltherm_can_status_pack(buf, &m, sizeof buf) < 0) { return; }
-    send(app, WHEELTHERM_CAN_STATUS_FRAME_ID, buf, (uint8_t)sizeof buf);
+    send(app, WHEELTHERM_CAN_STATUS_FRAME_ID, buf);
 }
 
 void wt_app_tick(wt_app_t *app, uint32_t now_ms)

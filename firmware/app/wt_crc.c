@@ -35,12 +35,19 @@ uint8_t wt_crc8_e2e(const uint8_t *data, uint8_t len, uint8_t data_id)
 {
     uint8_t crc = 0xFFu;
     uint8_t i;
-    if (len == 8u) {   /* every frame the app sends: unrolled, three instructions a byte */
-#pragma GCC unroll 7
-        for (i = 1u; i < 8u; i++) { crc = crc8_table[crc ^ data[i]]; }
-    } else {
-        for (i = 1u; i < len; i++) { crc = crc8_table[crc ^ data[i]]; }
-    }
+    if (len == 8u) { return wt_crc8_e2e_8(data, data_id); }
+    for (i = 1u; i < len; i++) { crc = crc8_table[crc ^ data[i]]; }
     crc = crc8_table[crc ^ data_id];
     return (uint8_t)(crc ^ 0xFFu);
+}
+
+/* Unrolled, in the caller-saved registers: three instructions a byte and
+ * some five around them (the general form's length test and saved register
+ * were eight a frame, tools/arm/arm_bench.py). */
+uint8_t wt_crc8_e2e_8(const uint8_t data[8], uint8_t data_id)
+{
+    uint32_t crc = crc8_table[data[1] ^ 0xFFu];
+#pragma GCC unroll 6
+    for (unsigned i = 2u; i < 8u; i++) { crc = crc8_table[crc ^ data[i]]; }
+    return (uint8_t)(crc8_table[crc ^ data_id] ^ 0xFFu);
 }

@@ -14,4 +14,7 @@
 /* CRC for byte 0 of a frame of len bytes (len >= 2); data[0] is not read. */
 uint8_t wt_crc8_e2e(const uint8_t *data, uint8_t len, uint8_t data_id);
 
+/* The same for an 8-byte frame (every frame the app sends). */
+uint8_t wt_crc8_e2e_8(const uint8_t data[8], uint8_t data_id);
+
 #endif /* WT_CRC_H */

@@ -45,6 +45,9 @@ static void test_profile2_vectors(void **state)
     (void)state;
     for (i = 0; i < sizeof vectors / sizeof vectors[0]; i++) {
         assert_int_equal(wt_crc8_e2e(vectors[i].data, vectors[i].len, vectors[i].data_id), vectors[i].crc);
+        if (vectors[i].len == 8u) {   /* the app's form for its 8-byte frames */
+            assert_int_equal(wt_crc8_e2e_8(vectors[i].data, vectors[i].data_id), vectors[i].crc);
+        }
     }
 }
 

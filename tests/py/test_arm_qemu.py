@@ -76,7 +76,7 @@ def test_instruction_counter_plugin(session: Source) -> None:
         if len(p) == 3:
             syms[p[2]] = int(p[0], 16)
     plugin = [str(ROOT / "build" / "arm" / "wt_icount.so"), f"fn=0x{syms['wt_model_step']:x}:model",
-              f"fn=0x{syms['wt_crc8_e2e']:x}:crc", f"fn=0x{syms['wt_app_tick']:x}:tick", "skip=0"]
+              f"fn=0x{syms['wt_crc8_e2e_8']:x}:crc", f"fn=0x{syms['wt_app_tick']:x}:tick", "skip=0"]
     out, log = mps2_replay.run_target(src, plugin=plugin)
     stats = {}
     for line in log.splitlines():

@@ -44,7 +44,7 @@ TARGET_TICK, TARGET_CORE = 1500, 1000
 # taken per measured tick of wt_app_tick
 MEASURED = [("wt_app_tick", 1), ("wt_model_step", 1), ("wt_inputs_fast_to_model", 1),
             ("wt_inputs_slow_to_model", None), ("wt_model_output", 4),
-            ("wt_crc8_e2e", FRAMES_PER_TICK), ("wt_port_send", FRAMES_PER_TICK)]
+            ("wt_crc8_e2e_8", FRAMES_PER_TICK), ("wt_port_send", FRAMES_PER_TICK)]
 LINE = re.compile(r"^icount (\S+) (.*)$", re.M)
 
 
@@ -110,7 +110,7 @@ def measure(session: Path = ROOT / "data" / "sample_session.csv", seconds: float
                                                      "div", "branches", "taken")},
         "inputs_instructions": round(inputs_per_tick(t), 1),
         "output_conversion_instructions": round(t["wt_model_output"]["insns"], 1),
-        "crc_instructions": round(t["wt_crc8_e2e"]["insns"], 1),
+        "crc_instructions": round(t["wt_crc8_e2e_8"]["insns"], 1),
         "flash_bytes": b["flash_bytes"],
         "ram_bytes": b["ram_bytes"],
         "stack_worst_bytes": b["stack_bytes"],
@@ -169,7 +169,7 @@ def quick(seconds: float) -> str:
     tick, core, send = t["wt_app_tick"], t["wt_model_step"], t["wt_port_send"]
     return (f"whole tick {tick['insns'] - send['insns']:.1f} (max {tick['max_per_call'] - send['insns']:.0f}), "
             f"core {core['insns']:.1f}, inputs {inputs_per_tick(t):.1f}, "
-            f"output conversion {t['wt_model_output']['insns']:.1f}, crc {t['wt_crc8_e2e']['insns']:.1f} "
+            f"output conversion {t['wt_model_output']['insns']:.1f}, crc {t['wt_crc8_e2e_8']['insns']:.1f} "
             f"instructions per tick over {tick['ticks']:.0f} ticks; port transport (wt_port_send, RAM "
             f"buffer, not in the whole tick) {send['insns']:.1f}, tick with it {tick['insns']:.1f}")
 
