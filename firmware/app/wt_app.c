@@ -416,18 +416,26 @@ static wt_x_t node_max(int n)
  * ones (WT_SLOW_NODES) only after their corner's slow tick, the one step in
  * WT_SLOW_EVERY that changes them (wt_model.h).  The nodes not used pass
  * (their start value is inside), so only the corner that fails it is
- * walked node by node. */
+ * walked node by node.  Per class of node (brake, tyre) the offsets from
+ * T_MIN are ORed and the OR compared once (wt_tk_span): three instructions
+ * a node, not five.  A corner whose nodes are all inside can fail it (an OR
+ * above the span, each part below), hot, above some 200 degC in the tyre or
+ * 970 degC in the brake: walked node by node too, and nothing held. */
 static int corner_outside(const wt_corner_state_t *s, int slow_tick)
 {
-    int outside = 0;
+    uint32_t brake = 0u, tyre = 0u;   /* the nodes' wt_tk_span, ORed by class */
     int n;
 #pragma GCC unroll 16
     for (n = 0; n < WT_NODES; n++) {
         if (((WT_SLOW_NODES & WT_NODE_BIT(n)) == 0u) || slow_tick) {
-            outside |= !wt_tk_inside(s->t_node[n], T_MIN, node_max(n));
+            if ((WT_BRAKE_NODES & WT_NODE_BIT(n)) != 0u) {
+                brake |= wt_tk_span(s->t_node[n], T_MIN, T_DISC_MAX);
+            } else {
+                tyre |= wt_tk_span(s->t_node[n], T_MIN, T_TYRE_MAX);
+            }
         }
     }
-    return outside;
+    return (brake >= wt_tk_span_limit(T_MIN, T_DISC_MAX)) || (tyre >= wt_tk_span_limit(T_MIN, T_TYRE_MAX));
 }
 
 static int bound_states(wt_model_t *m)
@@ -437,15 +445,17 @@ static int bound_states(wt_model_t *m)
     for (c = 0; c < WT_CORNERS; c++) {
         wt_corner_state_t *s = &m->corner[c];
         if (!s->started || !corner_outside(s, c == (int)m->slow_corner)) { continue; }
+        int outside = 0;   /* corner_outside's OR can fail with every node inside */
         for (k = 0; k < (int)m->n_nodes; k++) {
             const int n = m->node[k];
             const wt_x_t hi = node_max(n);
             wt_tk_t *t = &s->t_node[n];
             if (wt_tk_inside(*t, T_MIN, hi)) { continue; }
+            outside = 1;
             if (!(*t >= wt_tk_from_x(T_MIN))) { *t = wt_tk_from_x(T_MIN); held = 1; }  /* also NaN, double build */
             if (*t > wt_tk_from_x(hi)) { *t = wt_tk_from_x(hi); held = 1; }
         }
-        wt_model_corner_changed(m, c);
+        if (outside) { wt_model_corner_changed(m, c); }
     }
     return held;
 }

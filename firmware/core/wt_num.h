@@ -72,6 +72,8 @@ static inline wt_x_t wt_tk_to_x(wt_tk_t t) { return t; }
 static inline wt_x_t wt_tk_to_x_floor(wt_tk_t t) { return t; }
 static inline wt_x_t wt_tk_to_x_fit(wt_tk_t t) { return t; }
 static inline int wt_tk_inside(wt_tk_t t, wt_x_t lo, wt_x_t hi) { return (t >= lo) && (t < hi); }
+static inline uint32_t wt_tk_span(wt_tk_t t, wt_x_t lo, wt_x_t hi) { return wt_tk_inside(t, lo, hi) ? 0u : UINT32_MAX; }
+static inline uint32_t wt_tk_span_limit(wt_x_t lo, wt_x_t hi) { (void)lo; (void)hi; return 1u; }
 static inline void wt_integrate(wt_tk_t *t, wt_w_t p, wt_gain_t gain) { *t += p * gain; }
 static inline void wt_integrate_n(wt_tk_t *t, wt_w_t p, wt_gain_t gain, int32_t n) { *t += p * gain * n; }
 static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r) { return a * r; }
@@ -372,6 +374,19 @@ static inline int wt_tk_inside(wt_tk_t t, wt_x_t lo, wt_x_t hi)
 {
     return ((uint32_t)wt_tk_to_x_floor(t) - (uint32_t)lo) < ((uint32_t)hi - (uint32_t)lo);
 }
+
+/* Several states against one range [lo, hi) at once: the OR of their
+ * wt_tk_span is below wt_tk_span_limit only when every one lies inside (an
+ * OR is at least each of its operands), one OR a state instead of a compare.
+ * It can fail with all inside (the OR above the limit, its parts below): a
+ * caller then tests each with wt_tk_inside.  The double build: 0 inside,
+ * all ones outside, against 1 -- exact. */
+static inline uint32_t wt_tk_span(wt_tk_t t, wt_x_t lo, wt_x_t hi)
+{
+    (void)hi;
+    return (uint32_t)wt_tk_to_x_floor(t) - (uint32_t)lo;
+}
+static inline uint32_t wt_tk_span_limit(wt_x_t lo, wt_x_t hi) { return (uint32_t)hi - (uint32_t)lo; }
 
 /* T += P * dt/C: Q23.8 times Q-9.40 = Q48 exactly, then an add without a
  * check: |P * gain| < 2^62 for any int32 operands, and with the state inside

@@ -976,6 +976,37 @@ static void test_each_node_held_at_its_own_bound(void **state)
     assert_int_equal(status().model_state, MS_DEGRADED);
 }
 
+/* Brake nodes all inside their range but whose offsets from the minimum OR
+ * to more than the range (the disc 1024.5 K above it, the pads 1000.5 K,
+ * 1550 K the span; the disc's layers and sensor with the disc): the quick test of the bound fails, the walk node by node
+ * holds nothing, no Bounded, and the corner's pressure is left as it was. */
+static void test_hot_nodes_inside_not_held(void **state)
+{
+    const wt_x_t t_min = WT_X_RATIO(WT_APP_T_MIN_CK + 27315, 100);
+    const wt_x_t t_disc_max = WT_X_RATIO(WT_APP_T_DISC_MAX_CK + 27315, 100);
+    wt_corner_state_t *rl = &s_app.model.corner[WT_RL];
+    wt_x_t p_gauge_kpa;
+    (void)state;
+    tick(0);
+    drive(0, 200);
+    rl->t_node[WT_NODE_DISC] = wt_tk_from_x(t_min + WT_X_RATIO(20490, 20));
+    rl->t_node[WT_NODE_DISC_SURF] = rl->t_node[WT_NODE_DISC];   /* no gradient in the disc */
+    rl->t_node[WT_NODE_DISC_SENSOR] = rl->t_node[WT_NODE_DISC];
+    rl->t_node[WT_NODE_PAD] = wt_tk_from_x(t_min + WT_X_RATIO(20010, 20));
+    assert_true((wt_tk_span(rl->t_node[WT_NODE_DISC], t_min, t_disc_max)
+                 | wt_tk_span(rl->t_node[WT_NODE_PAD], t_min, t_disc_max)) >= wt_tk_span_limit(t_min, t_disc_max));
+    p_gauge_kpa = rl->p_gauge_kpa;
+    car_fast(200);
+    s_app.model.slow_phase = (uint8_t)(WT_SLOW_SLOT(WT_RL) + 1u);   /* not RL's slow tick */
+    tick(210);
+    assert_int_equal(status().bounded, 0);
+    assert_int_equal(s_app.count.bounded, 0);
+    assert_true(wt_tk_to_x(rl->t_node[WT_NODE_DISC]) >= t_min + WT_X_INT(1024));   /* the OR still above */
+    assert_true(wt_tk_to_x(rl->t_node[WT_NODE_PAD]) > t_min + WT_X_INT(999));
+    assert_true(wt_tk_to_x(rl->t_node[WT_NODE_PAD]) < t_min + WT_X_INT(1002));
+    assert_int_equal(rl->p_gauge_kpa, p_gauge_kpa);
+}
+
 /* A port whose stored parameters failed their check says so: ModelState
  * DEFAULT_PARAMS from the first tick, before any input, and while the model
  * runs; the inputs' states still show; wt_app_init clears it. */
@@ -1403,6 +1434,7 @@ int main(void)
         cmocka_unit_test_setup(test_implausible_wheels_rejected, setup),
         cmocka_unit_test_setup(test_disc_held_at_physical_bound, setup),
         cmocka_unit_test_setup(test_each_node_held_at_its_own_bound, setup),
+        cmocka_unit_test_setup(test_hot_nodes_inside_not_held, setup),
         cmocka_unit_test_setup(test_default_params_shown_from_boot, setup),
         cmocka_unit_test_setup(test_boot_in_a_moving_car, setup),
         cmocka_unit_test_setup(test_send_failures_counted, setup),
