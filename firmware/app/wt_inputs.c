@@ -29,7 +29,10 @@ _Static_assert(WT_SAME_SIG(BLANKINGFL, BLANKINGFR) && WT_SAME_SIG(BLANKINGFL, BL
  * r |m| + den/2 fits in 32 bits for every DBC value once clamped (asserted
  * below), so the division is a 32-bit one, by a constant: a multiplication
  * by its reciprocal (inlined with the signal's generated scale; q and r fold
- * at compile time).  Bit-identical to
+ * at compile time).  The result's magnitude, 65536 |m| / den rounded, is
+ * below 2^31 for every value of every signal (asserted below: their
+ * physical ranges lie inside Q16.16's), so it is taken in 32 bits with no
+ * saturation.  Bit-identical to
  * wt_x_from_raw over every raw value of every signal
  * (tests/py/test_arm_inputs.py).
  */
@@ -41,8 +44,8 @@ static inline __attribute__((always_inline)) wt_x_t x_from_raw_div32(int32_t raw
     const uint32_t den = (uint32_t)den_s;
     const uint32_t q = 65536u / den;
     const uint32_t r = 65536u - q * den;
-    const int64_t mag = (int64_t)a * q + (int64_t)((a * r + den / 2u) / den);
-    return wt_sat32((m < 0) ? -mag : mag);
+    const uint32_t mag = a * q + (a * r + den / 2u) / den;   /* below 2^31: WT_Q16_OK */
+    return (m < 0) ? -(int32_t)mag : (int32_t)mag;
 }
 #define X_FROM_RAW(r, num, den, off) x_from_raw_div32((r), (num), (den), (off))
 /* r |m| + den/2 < 2^32 at both ends of the signal's range (r < den) */
@@ -57,6 +60,17 @@ _Static_assert(WT_DIV32_OK(NWHEELFL) && WT_DIV32_OK(NWHEELFR) && WT_DIV32_OK(NWH
                && WT_DIV32_OK(BLANKINGFL) && WT_DIV32_OK(BLANKINGFR) && WT_DIV32_OK(BLANKINGRL)
                && WT_DIV32_OK(BLANKINGRR) && WT_DIV32_OK(PTYREFL) && WT_DIV32_OK(TTYREGASFL),
                "a DBC scale too large for the 32-bit division of x_from_raw_div32");
+/* 65536 |m| / den + 1 < 2^31 at both ends of the signal's range */
+#define WT_Q16_END(RAW, NAME) \
+    ((((RAW) * WT_CAN_##NAME##_NUM + WT_CAN_##NAME##_OFF) < 0 ? -((RAW) * WT_CAN_##NAME##_NUM + WT_CAN_##NAME##_OFF) \
+      : ((RAW) * WT_CAN_##NAME##_NUM + WT_CAN_##NAME##_OFF)) * 65536LL / WT_CAN_##NAME##_DEN + 1 < 2147483648LL)
+#define WT_Q16_OK(NAME) (WT_Q16_END(WT_CAN_##NAME##_RAW_MIN, NAME) && WT_Q16_END(WT_CAN_##NAME##_RAW_MAX, NAME))
+_Static_assert(WT_Q16_OK(NWHEELFL) && WT_Q16_OK(NWHEELFR) && WT_Q16_OK(NWHEELRL) && WT_Q16_OK(NWHEELRR)
+               && WT_Q16_OK(PBRAKEF) && WT_Q16_OK(PBRAKER) && WT_Q16_OK(ALONG) && WT_Q16_OK(ALAT)
+               && WT_Q16_OK(YAWRATE) && WT_Q16_OK(RTHROTTLE) && WT_Q16_OK(TAIR) && WT_Q16_OK(TTRACK)
+               && WT_Q16_OK(BLANKINGFL) && WT_Q16_OK(BLANKINGFR) && WT_Q16_OK(BLANKINGRL)
+               && WT_Q16_OK(BLANKINGRR) && WT_Q16_OK(PTYREFL) && WT_Q16_OK(TTYREGASFL),
+               "a DBC signal whose range does not fit Q16.16 (x_from_raw_div32 takes it in 32 bits)");
 #endif
 
 /* Clamp raw into the signal's range, convert; *clamped |= 1 when it was outside. */
