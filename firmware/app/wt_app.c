@@ -52,8 +52,8 @@ void wt_app_note_default_params(wt_app_t *app) { app->default_params = 1u; }
 
 static void mark_rx(wt_app_t *app, int id, uint32_t now_ms)
 {
-    app->rx[id].last_ms = now_ms;
-    app->rx[id].received = 1u;
+    app->last_ms[id] = now_ms;
+    app->received |= WT_IN_BIT(id);
     app->fresh |= WT_IN_BIT(id);
 }
 
@@ -248,11 +248,27 @@ void wt_app_on_frame(wt_app_t *app, uint32_t id, const uint8_t *data, uint8_t le
 /* --- the tick ------------------------------------------------------------------- */
 
 /* OK, STALE or MISSING from reception alone; CLAMPED is decided later. */
-static inline uint8_t rx_status(const wt_app_t *app, int i, uint32_t now_ms)
+static inline uint8_t rx_status(const wt_app_t *app, int i, uint32_t now_ms, uint32_t received)
 {
-    if (!app->rx[i].received) { return ST_MISSING; }
-    if ((uint32_t)(now_ms - app->rx[i].last_ms) > s_timeout_ms[i]) { return ST_STALE; }
+    if ((received & WT_IN_BIT(i)) == 0u) { return ST_MISSING; }
+    if ((uint32_t)(now_ms - app->last_ms[i]) > s_timeout_ms[i]) { return ST_STALE; }
     return ST_OK;
+}
+
+/* Every input's status from reception, unrolled (each timeout a constant
+ * in its compare); once every input has been received, as in a running
+ * car, without the test of each one's bit (a constant mask). */
+#define ALL_INPUTS (WT_IN_BIT(WT_IN_COUNT) - 1u)
+static void rx_statuses(const wt_app_t *app, uint32_t now_ms, uint8_t st[WT_IN_COUNT])
+{
+    int i;
+    if (app->received == ALL_INPUTS) {
+#pragma GCC unroll 14
+        for (i = 0; i < WT_IN_COUNT; i++) { st[i] = rx_status(app, i, now_ms, ALL_INPUTS); }
+    } else {
+#pragma GCC unroll 14
+        for (i = 0; i < WT_IN_COUNT; i++) { st[i] = rx_status(app, i, now_ms, app->received); }
+    }
 }
 
 static inline int usable(uint8_t st) { return (st == ST_OK) || (st == ST_CLAMPED); }
@@ -640,11 +656,7 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     app->count.ticks++;
     app->fresh = 0u;
     steps = steps_due(app, now_ms);
-    /* unrolled: each input's timeout a constant in its compare */
-#pragma GCC unroll 14
-    for (i = 0; i < WT_IN_COUNT; i++) {
-        st[i] = rx_status(app, i, now_ms);
-    }
+    rx_statuses(app, now_ms, st);
 #pragma GCC unroll 4
     for (i = 0; i < WT_CORNERS; i++) {
         if (app->tpms[i].fault && (st[WT_IN_TPMS_FL + i] == ST_OK)) { st[WT_IN_TPMS_FL + i] = ST_STALE; }
@@ -676,7 +688,7 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     app->count.steps += steps;
 
     /* the clamp bits set, rarely any: a loop over those, not over every input */
-    for (b = clamped & (WT_IN_BIT(WT_IN_COUNT) - 1u); b != 0u; b &= b - 1u) {
+    for (b = clamped & ALL_INPUTS; b != 0u; b &= b - 1u) {
         i = __builtin_ctz(b);
         if (st[i] == ST_OK) { st[i] = ST_CLAMPED; }
     }

@@ -129,11 +129,6 @@
  */
 
 typedef struct {
-    uint32_t last_ms;   /* time of the last valid value */
-    uint8_t received;   /* a valid value has been seen */
-} wt_app_rx_t;
-
-typedef struct {
     int32_t p_raw, t_raw;   /* last valid reading */
     uint8_t fault;          /* the latest frame was not a valid reading */
     uint8_t clamped;        /* the last valid reading was out of range */
@@ -162,7 +157,8 @@ typedef struct {
     wt_port_t *port;
     wt_model_t model;
     wt_raw_inputs_t raw;                /* latest valid raw values */
-    wt_app_rx_t rx[WT_IN_COUNT];
+    uint32_t last_ms[WT_IN_COUNT];      /* time of each input's last valid value */
+    uint32_t received;                  /* WT_IN_BIT(id): a valid value has been seen */
     uint32_t fresh;                     /* WT_IN_BIT(id): a valid value arrived since the last tick */
     wt_model_inputs_t slow_in;          /* environment and blanking, converted when their frame last came */
     uint32_t slow_clamped;              /* their clamp bits */
