@@ -271,7 +271,10 @@ static void rx_statuses(const wt_app_t *app, uint32_t now_ms, uint8_t st[WT_IN_C
     }
 }
 
-static inline int usable(uint8_t st) { return (st == ST_OK) || (st == ST_CLAMPED); }
+/* OK or CLAMPED: the DBC's codes make that bit 0 clear, one test. */
+_Static_assert(((ST_OK & 1u) == 0u) && ((ST_CLAMPED & 1u) == 0u) && ((ST_STALE & 1u) == 1u)
+               && ((ST_MISSING & 1u) == 1u), "the status codes' bit 0 no longer tells usable ones");
+static inline int usable(uint8_t st) { return (st & 1u) == 0u; }
 
 /* A wheel without a valid speed takes its axle partner's, else the other
  * axle's mean, else 0: an estimate that makes no slip and no heat of its own. */
@@ -495,10 +498,11 @@ static uint8_t model_state(const wt_app_t *app, const uint8_t st[WT_IN_COUNT])
         if (!app->model.corner[c].started) { return MS_WAIT_TPMS; }
         if (app->tpms[c].fallback) { degraded = 1u; }
     }
+    /* one of them not usable: bit 0 set in their OR (usable) */
+    uint32_t codes = 0u;
 #pragma GCC unroll 10
-    for (i = 0; i < sizeof required / sizeof required[0]; i++) {
-        if (!usable(st[required[i]])) { degraded = 1u; }
-    }
+    for (i = 0; i < sizeof required / sizeof required[0]; i++) { codes |= st[required[i]]; }
+    if (!usable((uint8_t)codes)) { degraded = 1u; }
     return degraded ? MS_DEGRADED : MS_RUNNING;
 }
 
