@@ -26,6 +26,20 @@ ARM_OPT     ?= -O2 -fno-schedule-insns -fno-tree-pre
 ARM_CPU     := -mcpu=cortex-m4 -mthumb -mfloat-abi=soft
 ARM_CFLAGS  := $(CWARN) $(ARM_OPT) -g $(ARM_CPU) -ffunction-sections -fdata-sections -fno-common \
                -fstack-usage -fcallgraph-info=su
+# Link-time optimisation for the app and the generated CAN code only: the
+# cantools pack functions (one call per output frame, each reading its
+# message struct again after every byte it stores, a uint8_t store aliasing
+# it) inline into the tick, whose messages are locals: 4,355 -> 4,289
+# instructions a tick (tools/arm/arm_bench.py --quick), 1.2 KB less flash.
+# The core, the CRC and the ports stay out of it, so the functions the
+# bench and the tests count (wt_app_tick, wt_model_step, wt_port_send ...)
+# stay functions.  Their frames and call edges come from the link (the
+# ltrans .su/.ci files, written beside the objects for budget.py).
+ARM_LTO     := -flto
+ARM_LTO_SRC := firmware/app/wt_app.c $(GEN)/wheeltherm_can.c
+arm_lto     = $(if $(filter $(1),$(ARM_LTO_SRC)),$(ARM_LTO))
+arm_lto_link = $(ARM_OPT) $(ARM_LTO) -g -ffunction-sections -fdata-sections -fno-common -fstack-usage \
+               -fcallgraph-info=su -dumpdir $(1)/
 ARM_INC     := -Ifirmware/core -Ifirmware/app -I$(GEN)
 ARM_GEN     := $(CAN_GEN) $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
 ARM_HDR     := firmware/core/*.h $(APP_HDR)
@@ -53,7 +67,8 @@ ARM_ICOUNT  := $(ARM_DIR)/wt_icount.so
 define arm_obj
 $(1)/obj/$(3).o: $(2) $(ARM_HDR) $(ARM_GEN) $(wildcard $(dir $(2))*.h) tools/arm/arm.mk | setup
 	@mkdir -p $$(@D)
-	$(ARM_CC) $(ARM_CFLAGS) $(4) $(ARM_INC) -I$(dir $(2)) -c $$< -o $$@
+	@rm -f $$(basename $$@).su $$(basename $$@).ci
+	$(ARM_CC) $(ARM_CFLAGS) $(call arm_lto,$(2)) $(4) $(ARM_INC) -I$(dir $(2)) -c $$< -o $$@
 endef
 arm_objname = $(basename $(notdir $(1)))
 
@@ -78,7 +93,8 @@ FORCE:
 
 # Linked, the sector's CRC written in, then .bin/.hex and the budgets.
 $(STM32_ELF): $(STM32_OBJ) $(STM32_LD) tools/arm/params_crc.py tools/arm/budget.py
-	$(ARM_CC) $(ARM_CPU) $(STM32_LDFLAGS) -Wl,-Map=$(STM32_DIR)/wheeltherm-stm32f4.map $(STM32_OBJ) -o $@.tmp
+	$(ARM_CC) $(ARM_CPU) $(call arm_lto_link,$(STM32_DIR)/obj) $(STM32_LDFLAGS) -Wl,-Map=$(STM32_DIR)/wheeltherm-stm32f4.map \
+	    $(STM32_OBJ) -o $@.tmp
 	$(PY) tools/arm/params_crc.py $@.tmp
 	$(PY) tools/arm/budget.py $@.tmp --objdir $(STM32_DIR)/obj $(ARM_BUDGET) \
 	    --entry wt_stm32_reset --isr wt_stm32_systick_irq,wt_stm32_can_tx_irq,wt_stm32_can_rx0_irq,wt_stm32_can_sce_irq,wt_stm32_fault
@@ -106,7 +122,7 @@ else
 endif
 
 $(MPS2_ELF): $(MPS2_OBJ) firmware/ports/mps2/mps2_an386.ld
-	$(ARM_CC) $(ARM_CPU) $(MPS2_LDFLAGS) $(MPS2_OBJ) -o $@
+	$(ARM_CC) $(ARM_CPU) $(call arm_lto_link,$(MPS2_DIR)/obj) $(MPS2_LDFLAGS) $(MPS2_OBJ) -o $@
 
 mps2-replay: $(MPS2_ELF)
 
@@ -122,14 +138,14 @@ arm-icount: $(ARM_ICOUNT)
 STM32_HANG_ELF := $(STM32_DIR)/test/wheeltherm-stm32f4-hang.elf
 $(eval $(call arm_obj,$(STM32_DIR)/test,firmware/ports/stm32f4/wt_stm32_main.c,wt_stm32_main,$(STM32_DEFS) -DWT_STM32_TEST_HANG_AT_TICK=50))
 $(STM32_HANG_ELF): $(filter-out %/wt_stm32_main.o,$(STM32_OBJ)) $(STM32_DIR)/test/obj/wt_stm32_main.o $(STM32_LD) tools/arm/params_crc.py
-	$(ARM_CC) $(ARM_CPU) $(STM32_LDFLAGS) $(filter %.o,$^) -o $@
+	$(ARM_CC) $(ARM_CPU) $(call arm_lto_link,$(@D)) $(STM32_LDFLAGS) $(filter %.o,$^) -o $@
 	$(PY) tools/arm/params_crc.py $@
 
 # Test image: an undefined instruction at tick 50, for the fault handler.
 STM32_FAULT_ELF := $(STM32_DIR)/test/wheeltherm-stm32f4-fault.elf
 $(eval $(call arm_obj,$(STM32_DIR)/test,firmware/ports/stm32f4/wt_stm32_main.c,wt_stm32_main_fault,$(STM32_DEFS) -DWT_STM32_TEST_FAULT_AT_TICK=50))
 $(STM32_FAULT_ELF): $(filter-out %/wt_stm32_main.o,$(STM32_OBJ)) $(STM32_DIR)/test/obj/wt_stm32_main_fault.o $(STM32_LD) tools/arm/params_crc.py
-	$(ARM_CC) $(ARM_CPU) $(STM32_LDFLAGS) $(filter %.o,$^) -o $@
+	$(ARM_CC) $(ARM_CPU) $(call arm_lto_link,$(@D)) $(STM32_LDFLAGS) $(filter %.o,$^) -o $@
 	$(PY) tools/arm/params_crc.py $@
 
 # The M4's SMLAL/SMMULR products against wt_num.h's portable forms, on the
