@@ -94,12 +94,29 @@ static void test_every_table_entry(void **state)
     }
 }
 
+/* The 8-byte form, every entry reached the same way (byte 1, then the data
+ * id), the other bytes a running pattern. */
+static void test_every_table_entry_8(void **state)
+{
+    unsigned b, id;
+    (void)state;
+    for (b = 0; b < 256u; b++) {
+        for (id = 0; id < 256u; id += 17u) {
+            uint8_t frame[8] = { 0xA5, (uint8_t)b, (uint8_t)(b * 7u), (uint8_t)(id + 3u), 0x00, 0xFF,
+                                 (uint8_t)(b ^ id), (uint8_t)(b + id) };
+            assert_int_equal(wt_crc8_e2e_8(frame, (uint8_t)id), crc8_bitwise((const uint8_t[8]){
+                frame[1], frame[2], frame[3], frame[4], frame[5], frame[6], frame[7], (uint8_t)id }, 8));
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_profile2_vectors),
         cmocka_unit_test(test_crc_field_not_covered),
         cmocka_unit_test(test_every_table_entry),
+        cmocka_unit_test(test_every_table_entry_8),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
