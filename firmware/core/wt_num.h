@@ -302,11 +302,42 @@ static inline int32_t wt_mul_round_sat(int32_t a, int32_t b, unsigned s)
 #endif
 }
 
+#ifdef WT_NUM_ARM_DSP
+/* QADD and QSUB: the saturating add and subtract in one instruction, the
+ * same results as the portable form below (INT32_MAX or INT32_MIN on
+ * overflow; tests/arm/wt_num_dsp_check.c).  The sticky Q flag they set is
+ * read by nothing. */
+static inline int32_t wt_qadd32(int32_t a, int32_t b)
+{
+    int32_t r;
+    __asm__("qadd %0, %1, %2" : "=r"(r) : "r"(a), "r"(b));
+    return r;
+}
+static inline int32_t wt_qsub32(int32_t a, int32_t b)
+{
+    int32_t r;
+    __asm__("qsub %0, %1, %2" : "=r"(r) : "r"(a), "r"(b));
+    return r;
+}
+/* On the M4 without a saturation count (which needs the branch), and with
+ * neither operand a constant (ADDS/SUBS take it as an immediate, and the
+ * compiler folds what it can). */
+#if !defined(WT_NUM_SATURATE_HOOK)
+#define WT_NUM_ARM_QADD(a, b) (!__builtin_constant_p(a) && !__builtin_constant_p(b))
+#endif
+#endif
+#ifndef WT_NUM_ARM_QADD
+#define WT_NUM_ARM_QADD(a, b) 0
+#endif
+
 /* Saturating int32 add and subtract: the overflow flag of one ADDS/SUBS, no
- * 64-bit intermediate. */
+ * 64-bit intermediate (QADD, QSUB on the M4). */
 static inline int32_t wt_add32_sat(int32_t a, int32_t b)
 {
     int32_t r;
+#ifdef WT_NUM_ARM_DSP
+    if (WT_NUM_ARM_QADD(a, b)) { return wt_qadd32(a, b); }
+#endif
     if (__builtin_expect(__builtin_add_overflow(a, b, &r), 0)) {
         WT_NUM_SATURATED();
         return (b > 0) ? INT32_MAX : INT32_MIN;
@@ -317,6 +348,9 @@ static inline int32_t wt_add32_sat(int32_t a, int32_t b)
 static inline int32_t wt_sub32_sat(int32_t a, int32_t b)
 {
     int32_t r;
+#ifdef WT_NUM_ARM_DSP
+    if (WT_NUM_ARM_QADD(a, b)) { return wt_qsub32(a, b); }
+#endif
     if (__builtin_expect(__builtin_sub_overflow(a, b, &r), 0)) {
         WT_NUM_SATURATED();
         return (b < 0) ? INT32_MAX : INT32_MIN;

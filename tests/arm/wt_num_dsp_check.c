@@ -12,6 +12,8 @@
  * pseudo-random ones of every magnitude, the result and whether it
  * saturated, and exits 0 when all agree.  Run under QEMU's mps2-an386 with
  * semihosting (tests/py/test_arm_num.py, tools/mutate.py for wt_num.h).
+ * And the saturating add and subtract (QADD, QSUB) against their portable
+ * forms, on the same edge and random operands.
  */
 #include <inttypes.h>
 #include <stdint.h>
@@ -94,8 +96,35 @@ static int check(int32_t a, int32_t b, unsigned s)
     return 1;
 }
 
+/* QADD and QSUB (wt_add32_sat, wt_sub32_sat on the M4) against the portable
+ * forms, which this build takes (WT_NUM_SATURATE_HOOK), result and count. */
+static unsigned long s_sums;
+
+static int check_sum(int32_t a, int32_t b)
+{
+    const uint32_t before = s_saturations;
+    const int32_t want_add = wt_add32_sat(a, b);
+    const int32_t want_sub = wt_sub32_sat(a, b);
+    const uint32_t saturated = s_saturations - before;
+    const int32_t got_add = wt_qadd32(a, b), got_sub = wt_qsub32(a, b);
+    s_sums++;
+    if ((got_add == want_add) && (got_sub == want_sub) && (s_saturations - before == saturated)) { return 0; }
+    printf("wt_num_dsp_check: a=%" PRId32 " b=%" PRId32 ": QADD %" PRId32 " (want %" PRId32 "), QSUB %" PRId32
+           " (want %" PRId32 ")\n", a, b, got_add, want_add, got_sub, want_sub);
+    return 1;
+}
+
 int main(void)
 {
+    for (unsigned i = 0u; i < N_EDGES; i++) {
+        for (unsigned j = 0u; j < N_EDGES; j++) {
+            if (check_sum(EDGES[i], EDGES[j]) != 0) { return 1; }
+        }
+    }
+    for (unsigned k = 0u; k < 20000u; k++) {
+        if (check_sum(random_operand(), random_operand()) != 0) { return 1; }
+    }
+    printf("wt_num_dsp_check: %lu sums agree\n", s_sums);
     for (unsigned s = 1u; s <= 32u; s++) {
         for (unsigned i = 0u; i < N_EDGES; i++) {
             for (unsigned j = 0u; j < N_EDGES; j++) {

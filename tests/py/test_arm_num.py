@@ -27,3 +27,6 @@ def test_m4_products_agree_with_the_portable_forms() -> None:
     assert checked, r.stdout
     # 32 shifts x (23 x 23 edge pairs + 4,000 random): all of them ran
     assert int(checked.group(1)) == 32 * (23 * 23 + 4000)
+    sums = re.search(r"(\d+) sums agree", r.stdout)
+    assert sums, r.stdout
+    assert int(sums.group(1)) == 23 * 23 + 20000   # QADD and QSUB against the portable forms
