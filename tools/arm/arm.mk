@@ -35,7 +35,11 @@ ARM_CFLAGS  := $(CWARN) $(ARM_OPT) -g $(ARM_CPU) -ffunction-sections -fdata-sect
 # bench and the tests count (wt_app_tick, wt_model_step, wt_port_send ...)
 # stay functions.  Their frames and call edges come from the link (the
 # ltrans .su/.ci files, written beside the objects for budget.py).
-ARM_LTO     := -flto
+# max-inline-insns-auto=40 (15 at -O2): two of the packs, which IPA-CP had
+# cloned and left out of line, and some small helpers inline too: 4,191 ->
+# 4,080 a tick, +384 B of flash (the same from 25 to 60; 80 inlines more
+# and is slower).
+ARM_LTO     := -flto --param max-inline-insns-auto=40
 ARM_LTO_SRC := firmware/app/wt_app.c $(GEN)/wheeltherm_can.c
 arm_lto     = $(if $(filter $(1),$(ARM_LTO_SRC)),$(ARM_LTO))
 arm_lto_link = $(ARM_OPT) $(ARM_LTO) -g -ffunction-sections -fdata-sections -fno-common -fstack-usage \
