@@ -20,7 +20,11 @@ CAN_BITRATE ?= 500000
 # (tools/arm/arm_bench.py --quick), the second pass (after allocation) kept.
 # -fno-tree-pre: partial redundancy elimination keeps values live across the
 # corner loop for the same effect: 5,043 -> 4,995, and less flash.
-ARM_OPT     ?= -O2 -fno-schedule-insns -fno-tree-pre
+# -fsplit-paths (of -O3): a join whose two paths are each short is duplicated
+# into them: core 2,124 -> 2,114, tick 4,080 -> 4,070, no flash.  (Of -O3,
+# -fpeel-loops would unroll the corner loop four times: -39 a tick for
+# +1.4 KB of flash, four times the flash of every new term: not taken.)
+ARM_OPT     ?= -O2 -fno-schedule-insns -fno-tree-pre -fsplit-paths
 # Soft-float ABI and no FPU instructions: the firmware is fixed-point, and
 # budget.py checks that no floating-point symbol made it into the image.
 ARM_CPU     := -mcpu=cortex-m4 -mthumb -mfloat-abi=soft
