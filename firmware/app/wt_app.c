@@ -2,7 +2,6 @@
  * wt_app.c - the 100 Hz application task (contract: wt_app.h, wt_port.h).
  */
 #include <stddef.h>
-#include <string.h>
 #include "wt_app.h"
 #include "wt_can_scale.h"
 #include "wt_crc.h"
@@ -484,17 +483,15 @@ static int bound_states(wt_model_t *m)
 int wt_app_hold_bounds(wt_model_t *m) { return bound_states(m); }
 #endif
 
-/* The inputs ModelState requires: the wheels and brakes (codes 0..5), the
- * TPMS (8..11), read four and two codes at a time (memcpy: one load each),
- * one of them not usable when bit 0 of a byte is set in their OR (usable):
- * which byte a code lands in does not matter. */
-_Static_assert(WT_IN_WHEEL_FL == 0 && WT_IN_WHEEL_RR == 3 && WT_IN_BRAKE_F == 4 && WT_IN_BRAKE_R == 5
-               && WT_IN_TPMS_FL == 8 && WT_IN_TPMS_RR == 11, "the required inputs moved (model_state)");
 static uint8_t model_state(const wt_app_t *app, const uint8_t st[WT_IN_COUNT])
 {
+    static const int required[] = {
+        WT_IN_WHEEL_FL, WT_IN_WHEEL_FR, WT_IN_WHEEL_RL, WT_IN_WHEEL_RR, WT_IN_BRAKE_F, WT_IN_BRAKE_R,
+        WT_IN_TPMS_FL, WT_IN_TPMS_FR, WT_IN_TPMS_RL, WT_IN_TPMS_RR,
+    };
     uint8_t degraded = (uint8_t)(app->wheels_implausible || app->bounded);
-    uint32_t wheels, tpms;
-    uint16_t brakes;
+    uint32_t codes = 0u;
+    size_t i;
     int c;
     if (app->default_params) { return MS_DEFAULT_PARAMS; }   /* a configuration fault: shown from boot */
 #pragma GCC unroll 4
@@ -502,10 +499,10 @@ static uint8_t model_state(const wt_app_t *app, const uint8_t st[WT_IN_COUNT])
         if (!app->model.corner[c].started) { return MS_WAIT_TPMS; }
         if (app->tpms[c].fallback) { degraded = 1u; }
     }
-    memcpy(&wheels, &st[WT_IN_WHEEL_FL], sizeof wheels);
-    memcpy(&brakes, &st[WT_IN_BRAKE_F], sizeof brakes);
-    memcpy(&tpms, &st[WT_IN_TPMS_FL], sizeof tpms);
-    if (((wheels | brakes | tpms) & 0x01010101u) != 0u) { degraded = 1u; }
+    /* one of them not usable: bit 0 set in their OR (usable) */
+#pragma GCC unroll 10
+    for (i = 0; i < sizeof required / sizeof required[0]; i++) { codes |= st[required[i]]; }
+    if (!usable((uint8_t)codes)) { degraded = 1u; }
     return degraded ? MS_DEGRADED : MS_RUNNING;
 }
 
