@@ -52,8 +52,8 @@ void wt_app_note_default_params(wt_app_t *app) { app->default_params = 1u; }
 
 static void mark_rx(wt_app_t *app, int id, uint32_t now_ms)
 {
-    app->rx[id].last_ms = now_ms;
-    app->rx[id].received = 1u;
+    app->last_ms[id] = now_ms;
+    app->received |= WT_IN_BIT(id);
     app->fresh |= WT_IN_BIT(id);
 }
 
@@ -248,14 +248,33 @@ void wt_app_on_frame(wt_app_t *app, uint32_t id, const uint8_t *data, uint8_t le
 /* --- the tick ------------------------------------------------------------------- */
 
 /* OK, STALE or MISSING from reception alone; CLAMPED is decided later. */
-static inline uint8_t rx_status(const wt_app_t *app, int i, uint32_t now_ms)
+static inline uint8_t rx_status(const wt_app_t *app, int i, uint32_t now_ms, uint32_t received)
 {
-    if (!app->rx[i].received) { return ST_MISSING; }
-    if ((uint32_t)(now_ms - app->rx[i].last_ms) > s_timeout_ms[i]) { return ST_STALE; }
+    if ((received & WT_IN_BIT(i)) == 0u) { return ST_MISSING; }
+    if ((uint32_t)(now_ms - app->last_ms[i]) > s_timeout_ms[i]) { return ST_STALE; }
     return ST_OK;
 }
 
-static inline int usable(uint8_t st) { return (st == ST_OK) || (st == ST_CLAMPED); }
+/* Every input's status from reception, unrolled (each timeout a constant
+ * in its compare); once every input has been received, as in a running
+ * car, without the test of each one's bit (a constant mask). */
+#define ALL_INPUTS (WT_IN_BIT(WT_IN_COUNT) - 1u)
+static void rx_statuses(const wt_app_t *app, uint32_t now_ms, uint8_t st[WT_IN_COUNT])
+{
+    int i;
+    if (app->received == ALL_INPUTS) {
+#pragma GCC unroll 14
+        for (i = 0; i < WT_IN_COUNT; i++) { st[i] = rx_status(app, i, now_ms, ALL_INPUTS); }
+    } else {
+#pragma GCC unroll 14
+        for (i = 0; i < WT_IN_COUNT; i++) { st[i] = rx_status(app, i, now_ms, app->received); }
+    }
+}
+
+/* OK or CLAMPED: the DBC's codes make that bit 0 clear, one test. */
+_Static_assert(((ST_OK & 1u) == 0u) && ((ST_CLAMPED & 1u) == 0u) && ((ST_STALE & 1u) == 1u)
+               && ((ST_MISSING & 1u) == 1u), "the status codes' bit 0 no longer tells usable ones");
+static inline int usable(uint8_t st) { return (st & 1u) == 0u; }
 
 /* A wheel without a valid speed takes its axle partner's, else the other
  * axle's mean, else 0: an estimate that makes no slip and no heat of its own. */
@@ -416,18 +435,26 @@ static wt_x_t node_max(int n)
  * ones (WT_SLOW_NODES) only after their corner's slow tick, the one step in
  * WT_SLOW_EVERY that changes them (wt_model.h).  The nodes not used pass
  * (their start value is inside), so only the corner that fails it is
- * walked node by node. */
+ * walked node by node.  Per class of node (brake, tyre) the offsets from
+ * T_MIN are ORed and the OR compared once (wt_tk_span): three instructions
+ * a node, not five.  A corner whose nodes are all inside can fail it (an OR
+ * above the span, each part below), hot, above some 200 degC in the tyre or
+ * 970 degC in the brake: walked node by node too, and nothing held. */
 static int corner_outside(const wt_corner_state_t *s, int slow_tick)
 {
-    int outside = 0;
+    uint32_t brake = 0u, tyre = 0u;   /* the nodes' wt_tk_span, ORed by class */
     int n;
 #pragma GCC unroll 16
     for (n = 0; n < WT_NODES; n++) {
         if (((WT_SLOW_NODES & WT_NODE_BIT(n)) == 0u) || slow_tick) {
-            outside |= !wt_tk_inside(s->t_node[n], T_MIN, node_max(n));
+            if ((WT_BRAKE_NODES & WT_NODE_BIT(n)) != 0u) {
+                brake |= wt_tk_span(s->t_node[n], T_MIN, T_DISC_MAX);
+            } else {
+                tyre |= wt_tk_span(s->t_node[n], T_MIN, T_TYRE_MAX);
+            }
         }
     }
-    return outside;
+    return (brake >= wt_tk_span_limit(T_MIN, T_DISC_MAX)) || (tyre >= wt_tk_span_limit(T_MIN, T_TYRE_MAX));
 }
 
 static int bound_states(wt_model_t *m)
@@ -437,15 +464,17 @@ static int bound_states(wt_model_t *m)
     for (c = 0; c < WT_CORNERS; c++) {
         wt_corner_state_t *s = &m->corner[c];
         if (!s->started || !corner_outside(s, c == (int)m->slow_corner)) { continue; }
+        int outside = 0;   /* corner_outside's OR can fail with every node inside */
         for (k = 0; k < (int)m->n_nodes; k++) {
             const int n = m->node[k];
             const wt_x_t hi = node_max(n);
             wt_tk_t *t = &s->t_node[n];
             if (wt_tk_inside(*t, T_MIN, hi)) { continue; }
+            outside = 1;
             if (!(*t >= wt_tk_from_x(T_MIN))) { *t = wt_tk_from_x(T_MIN); held = 1; }  /* also NaN, double build */
             if (*t > wt_tk_from_x(hi)) { *t = wt_tk_from_x(hi); held = 1; }
         }
-        wt_model_corner_changed(m, c);
+        if (outside) { wt_model_corner_changed(m, c); }
     }
     return held;
 }
@@ -461,6 +490,7 @@ static uint8_t model_state(const wt_app_t *app, const uint8_t st[WT_IN_COUNT])
         WT_IN_TPMS_FL, WT_IN_TPMS_FR, WT_IN_TPMS_RL, WT_IN_TPMS_RR,
     };
     uint8_t degraded = (uint8_t)(app->wheels_implausible || app->bounded);
+    uint32_t codes = 0u;
     size_t i;
     int c;
     if (app->default_params) { return MS_DEFAULT_PARAMS; }   /* a configuration fault: shown from boot */
@@ -469,10 +499,10 @@ static uint8_t model_state(const wt_app_t *app, const uint8_t st[WT_IN_COUNT])
         if (!app->model.corner[c].started) { return MS_WAIT_TPMS; }
         if (app->tpms[c].fallback) { degraded = 1u; }
     }
+    /* one of them not usable: bit 0 set in their OR (usable) */
 #pragma GCC unroll 10
-    for (i = 0; i < sizeof required / sizeof required[0]; i++) {
-        if (!usable(st[required[i]])) { degraded = 1u; }
-    }
+    for (i = 0; i < sizeof required / sizeof required[0]; i++) { codes |= st[required[i]]; }
+    if (!usable((uint8_t)codes)) { degraded = 1u; }
     return degraded ? MS_DEGRADED : MS_RUNNING;
 }
 
@@ -485,16 +515,10 @@ static unsigned popcount(uint32_t v)
 
 /* --- sending ------------------------------------------------------------------ */
 
-/* inline: with the signal's constants wt_x_to_raw's division folds to a shift */
-static inline int32_t to_raw(wt_app_t *app, wt_x_t x, int32_t num, int32_t den, int32_t off, int32_t lo, int32_t hi)
-{
-    int32_t r = wt_x_to_raw(x, num, den, off);
-    if (r < lo) { app->bounded = 1u; return lo; }
-    if (r > hi) { app->bounded = 1u; return hi; }
-    return r;
-}
-#define TO_RAW(x, SIG) to_raw(app, (x), WT_CAN_##SIG##_NUM, WT_CAN_##SIG##_DEN, WT_CAN_##SIG##_OFF, \
-                              WT_CAN_##SIG##_RAW_MIN, WT_CAN_##SIG##_RAW_MAX)
+/* A prediction's raw value, held within its DBC range (Bounded when it had
+ * to be); inline, with the signal's constants the conversion is one product. */
+#define TO_RAW(x, SIG) wt_x_to_raw_held((x), WT_CAN_##SIG##_NUM, WT_CAN_##SIG##_DEN, WT_CAN_##SIG##_OFF, \
+                                        WT_CAN_##SIG##_RAW_MIN, WT_CAN_##SIG##_RAW_MAX, &app->bounded)
 
 static uint8_t next_alive(wt_app_t *app, int out)
 {
@@ -503,10 +527,17 @@ static uint8_t next_alive(wt_app_t *app, int out)
     return a;
 }
 
-static void send(wt_app_t *app, uint32_t id, uint8_t *buf, uint8_t len)
+/* Every output frame is 8 bytes long (the DBC): the CRC's 8-byte form. */
+_Static_assert(WHEELTHERM_CAN_PRED_AFL_LENGTH == 8 && WHEELTHERM_CAN_PRED_BFL_LENGTH == 8
+               && WHEELTHERM_CAN_PRED_AFR_LENGTH == 8 && WHEELTHERM_CAN_PRED_BFR_LENGTH == 8
+               && WHEELTHERM_CAN_PRED_ARL_LENGTH == 8 && WHEELTHERM_CAN_PRED_BRL_LENGTH == 8
+               && WHEELTHERM_CAN_PRED_ARR_LENGTH == 8 && WHEELTHERM_CAN_PRED_BRR_LENGTH == 8
+               && WHEELTHERM_CAN_STATUS_LENGTH == 8, "an output frame not 8 bytes long");
+
+static void send(wt_app_t *app, uint32_t id, uint8_t buf[8])
 {
-    buf[0] = wt_crc8_e2e(buf, len, (uint8_t)(id & 0xFFu));
-    if (wt_port_send(app->port, id, buf, len) != WT_PORT_OK) { app->count.tx_fail++; }
+    buf[0] = wt_crc8_e2e_8(buf, (uint8_t)(id & 0xFFu));
+    if (wt_port_send(app->port, id, buf, 8u) != WT_PORT_OK) { app->count.tx_fail++; }
 }
 
 /* The generated code has one struct and one pack function per message, so the
@@ -526,7 +557,7 @@ static void send(wt_app_t *app, uint32_t id, uint8_t *buf, uint8_t len)
         uint8_t buf[WHEELTHERM_CAN_PRED_A##CU##_LENGTH];                                 \
         m->alive_counter = next_alive(app, OUT_PRED_A + (CORNER));                       \
         if (wheeltherm_can_pred_a##cl##_pack(buf, m, sizeof buf) < 0) { return; }        \
-        send(app, WHEELTHERM_CAN_PRED_A##CU##_FRAME_ID, buf, (uint8_t)sizeof buf);       \
+        send(app, WHEELTHERM_CAN_PRED_A##CU##_FRAME_ID, buf);                   \
     }                                                                                    \
     static void pack_pred_b_##cl(wt_app_t *app, struct wheeltherm_can_pred_b##cl##_t *m) \
     {                                                                                    \
@@ -542,7 +573,7 @@ static void send(wt_app_t *app, uint32_t id, uint8_t *buf, uint8_t len)
         uint8_t buf[WHEELTHERM_CAN_PRED_B##CU##_LENGTH];                                 \
         m->alive_counter = next_alive(app, OUT_PRED_B + (CORNER));                       \
         if (wheeltherm_can_pred_b##cl##_pack(buf, m, sizeof buf) < 0) { return; }        \
-        send(app, WHEELTHERM_CAN_PRED_B##CU##_FRAME_ID, buf, (uint8_t)sizeof buf);       \
+        send(app, WHEELTHERM_CAN_PRED_B##CU##_FRAME_ID, buf);                   \
     }
 
 DEFINE_PRED_SENDERS(fl, FL, WT_FL)
@@ -611,7 +642,7 @@ static void send_status(wt_app_t *app)
     m.implausible = app->wheels_implausible;
     m.bounded = app->bounded;
     if (wheeltherm_can_status_pack(buf, &m, sizeof buf) < 0) { return; }
-    send(app, WHEELTHERM_CAN_STATUS_FRAME_ID, buf, (uint8_t)sizeof buf);
+    send(app, WHEELTHERM_CAN_STATUS_FRAME_ID, buf);
 }
 
 void wt_app_tick(wt_app_t *app, uint32_t now_ms)
@@ -629,11 +660,7 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     app->count.ticks++;
     app->fresh = 0u;
     steps = steps_due(app, now_ms);
-    /* unrolled: each input's timeout a constant in its compare */
-#pragma GCC unroll 14
-    for (i = 0; i < WT_IN_COUNT; i++) {
-        st[i] = rx_status(app, i, now_ms);
-    }
+    rx_statuses(app, now_ms, st);
 #pragma GCC unroll 4
     for (i = 0; i < WT_CORNERS; i++) {
         if (app->tpms[i].fault && (st[WT_IN_TPMS_FL + i] == ST_OK)) { st[WT_IN_TPMS_FL + i] = ST_STALE; }
@@ -665,7 +692,7 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     app->count.steps += steps;
 
     /* the clamp bits set, rarely any: a loop over those, not over every input */
-    for (b = clamped & (WT_IN_BIT(WT_IN_COUNT) - 1u); b != 0u; b &= b - 1u) {
+    for (b = clamped & ALL_INPUTS; b != 0u; b &= b - 1u) {
         i = __builtin_ctz(b);
         if (st[i] == ST_OK) { st[i] = ST_CLAMPED; }
     }

@@ -72,6 +72,8 @@ static inline wt_x_t wt_tk_to_x(wt_tk_t t) { return t; }
 static inline wt_x_t wt_tk_to_x_floor(wt_tk_t t) { return t; }
 static inline wt_x_t wt_tk_to_x_fit(wt_tk_t t) { return t; }
 static inline int wt_tk_inside(wt_tk_t t, wt_x_t lo, wt_x_t hi) { return (t >= lo) && (t < hi); }
+static inline uint32_t wt_tk_span(wt_tk_t t, wt_x_t lo, wt_x_t hi) { return wt_tk_inside(t, lo, hi) ? 0u : UINT32_MAX; }
+static inline uint32_t wt_tk_span_limit(wt_x_t lo, wt_x_t hi) { (void)lo; (void)hi; return 1u; }
 static inline void wt_integrate(wt_tk_t *t, wt_w_t p, wt_gain_t gain) { *t += p * gain; }
 static inline void wt_integrate_n(wt_tk_t *t, wt_w_t p, wt_gain_t gain, int32_t n) { *t += p * gain * n; }
 static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r) { return a * r; }
@@ -95,6 +97,15 @@ static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t of
     if (r > 2147483647.0) { return INT32_MAX; }
     if (r < -2147483648.0) { return INT32_MIN; }
     return (int32_t)(r >= 0.0 ? r + 0.5 : r - 0.5);
+}
+/* wt_x_to_raw held within [lo, hi], *held set when it had to be. */
+static inline int32_t wt_x_to_raw_held(wt_x_t x, int32_t num, int32_t den, int32_t offset_num, int32_t lo,
+                                       int32_t hi, uint8_t *held)
+{
+    const int32_t r = wt_x_to_raw(x, num, den, offset_num);
+    if (r < lo) { *held = 1u; return lo; }
+    if (r > hi) { *held = 1u; return hi; }
+    return r;
 }
 
 #else /* fixed point */
@@ -291,11 +302,42 @@ static inline int32_t wt_mul_round_sat(int32_t a, int32_t b, unsigned s)
 #endif
 }
 
+#ifdef WT_NUM_ARM_DSP
+/* QADD and QSUB: the saturating add and subtract in one instruction, the
+ * same results as the portable form below (INT32_MAX or INT32_MIN on
+ * overflow; tests/arm/wt_num_dsp_check.c).  The sticky Q flag they set is
+ * read by nothing. */
+static inline int32_t wt_qadd32(int32_t a, int32_t b)
+{
+    int32_t r;
+    __asm__("qadd %0, %1, %2" : "=r"(r) : "r"(a), "r"(b));
+    return r;
+}
+static inline int32_t wt_qsub32(int32_t a, int32_t b)
+{
+    int32_t r;
+    __asm__("qsub %0, %1, %2" : "=r"(r) : "r"(a), "r"(b));
+    return r;
+}
+/* On the M4 without a saturation count (which needs the branch), and with
+ * neither operand a constant (ADDS/SUBS take it as an immediate, and the
+ * compiler folds what it can). */
+#if !defined(WT_NUM_SATURATE_HOOK)
+#define WT_NUM_ARM_QADD(a, b) (!__builtin_constant_p(a) && !__builtin_constant_p(b))
+#endif
+#endif
+#ifndef WT_NUM_ARM_QADD
+#define WT_NUM_ARM_QADD(a, b) 0
+#endif
+
 /* Saturating int32 add and subtract: the overflow flag of one ADDS/SUBS, no
- * 64-bit intermediate. */
+ * 64-bit intermediate (QADD, QSUB on the M4). */
 static inline int32_t wt_add32_sat(int32_t a, int32_t b)
 {
     int32_t r;
+#ifdef WT_NUM_ARM_DSP
+    if (WT_NUM_ARM_QADD(a, b)) { return wt_qadd32(a, b); }
+#endif
     if (__builtin_expect(__builtin_add_overflow(a, b, &r), 0)) {
         WT_NUM_SATURATED();
         return (b > 0) ? INT32_MAX : INT32_MIN;
@@ -306,6 +348,9 @@ static inline int32_t wt_add32_sat(int32_t a, int32_t b)
 static inline int32_t wt_sub32_sat(int32_t a, int32_t b)
 {
     int32_t r;
+#ifdef WT_NUM_ARM_DSP
+    if (WT_NUM_ARM_QADD(a, b)) { return wt_qsub32(a, b); }
+#endif
     if (__builtin_expect(__builtin_sub_overflow(a, b, &r), 0)) {
         WT_NUM_SATURATED();
         return (b < 0) ? INT32_MAX : INT32_MIN;
@@ -363,6 +408,19 @@ static inline int wt_tk_inside(wt_tk_t t, wt_x_t lo, wt_x_t hi)
 {
     return ((uint32_t)wt_tk_to_x_floor(t) - (uint32_t)lo) < ((uint32_t)hi - (uint32_t)lo);
 }
+
+/* Several states against one range [lo, hi) at once: the OR of their
+ * wt_tk_span is below wt_tk_span_limit only when every one lies inside (an
+ * OR is at least each of its operands), one OR a state instead of a compare.
+ * It can fail with all inside (the OR above the limit, its parts below): a
+ * caller then tests each with wt_tk_inside.  The double build: 0 inside,
+ * all ones outside, against 1 -- exact. */
+static inline uint32_t wt_tk_span(wt_tk_t t, wt_x_t lo, wt_x_t hi)
+{
+    (void)hi;
+    return (uint32_t)wt_tk_to_x_floor(t) - (uint32_t)lo;
+}
+static inline uint32_t wt_tk_span_limit(wt_x_t lo, wt_x_t hi) { return (uint32_t)hi - (uint32_t)lo; }
 
 /* T += P * dt/C: Q23.8 times Q-9.40 = Q48 exactly, then an add without a
  * check: |P * gain| < 2^62 for any int32 operands, and with the state inside
@@ -469,6 +527,31 @@ static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t of
         if (__builtin_expect(r > 0, 1)) { return r; }
     }
     return wt_x_to_raw_exact(x, num, den, offset_num);
+}
+
+/* wt_x_to_raw held within a signal's raw range [lo, hi]; *held set when it
+ * had to be.  The common case is one product and one unsigned compare: the
+ * quick form's value, when it lies in [max(lo, 1), hi], is the exact one and
+ * needs no hold (two checks of wt_x_to_raw and the two of the range in one).
+ * Otherwise the exact form and the hold (tests/c/test_outputs_convert.c). */
+static inline int32_t wt_x_to_raw_held(wt_x_t x, int32_t num, int32_t den, int32_t offset_num, int32_t lo,
+                                       int32_t hi, uint8_t *held)
+{
+    if ((num > 0) && (num < 32768) && ((num & (num - 1)) == 0) && (den > 0) && (den < 32768)
+        && (offset_num >= 0) && (offset_num < (1 << 24)) && (hi >= 1)) {
+        const unsigned s = 16u + (unsigned)__builtin_ctz((unsigned)num);
+        const int32_t q = offset_num / num;
+        const int64_t m_q16 = (int64_t)(offset_num - q * num) * 65536;
+        const int32_t r = ((m_q16 == 0) ? wt_mul_round(x, den, s) : wt_round_low32((int64_t)x * den - m_q16, s)) - q;
+        const int32_t first = (lo > 1) ? lo : 1;
+        if (__builtin_expect((uint32_t)(r - first) <= (uint32_t)(hi - first), 1)) { return r; }
+    }
+    {
+        const int32_t r = wt_x_to_raw_exact(x, num, den, offset_num);
+        if (r < lo) { *held = 1u; return lo; }
+        if (r > hi) { *held = 1u; return hi; }
+        return r;
+    }
 }
 
 #endif /* WT_REFERENCE_DOUBLE */
