@@ -1,7 +1,8 @@
 /*
  * test_core_disc2.c - the terms of issue 7 against values worked out by hand
- * from the physical inputs (wt_params.h defaults; data/car.toml and
- * data/params.toml do not change these): two-node disc, disc sensor depth and
+ * from the physical inputs (wt_params.h defaults; data/params.toml does not
+ * change these, data/car.toml only the fixed build's tyre radius and rear
+ * rubbing ring, below): two-node disc, disc sensor depth and
  * lag, radiation to ambient, hub conduction, duct-air heating of the rim,
  * load- and pressure-dependent contact patch.  See docs/MODEL.md D1-D5, T1.
  *
@@ -10,6 +11,8 @@
  *   C_surf   = 7200 * 500 * 0.09 m^2 * 0.003 m        =  972 J/K
  *   C_core   = C_disc - C_surf                        = 2528 J/K  (rear 1278)
  *   G_sc     = 53 W/mK * 0.09 m^2 / ((0.012 - 0.003) / 2) m = 1060 W/K
+ *   the fixed build's rear takes data/car.toml's 705.2 cm^2 ring: C_surf 761.616,
+ *   C_core 1488.384, G_sc 830.5689
  *   f_face   = 0.09 / 0.30                            = 0.3
  *   eps A    = 0.6 * 0.08 m^2                         = 0.048 m^2
  *   C_hub    = 4.0 kg * 470 J/kgK                     = 1880 J/K
@@ -35,7 +38,13 @@
 #define R_TYRE_M 0.300
 #endif
 #define SIGMA 5.670374419e-8
-static const double C_SURF = 972.0, C_CORE_F = 2528.0, C_CORE_R = 1278.0, C_DISC_F = 3500.0;
+static const double C_SURF = 972.0, C_CORE_F = 2528.0, C_DISC_F = 3500.0;
+/* the rear ring: the schema default in the reference build, data/car.toml's in the fixed */
+#ifdef WT_REFERENCE_DOUBLE
+static const double C_SURF_R = 972.0, C_CORE_R = 1278.0, G_SC_R = 1060.0;
+#else
+static const double C_SURF_R = 761.616, C_CORE_R = 1488.384, G_SC_R = 830.5689;
+#endif
 static const double G_SC = 1060.0, F_FACE = 0.3, EPS_A = 0.048, C_HUB = 1880.0;
 static const double C_RIM = 9.0 * 900.0;
 
@@ -77,9 +86,9 @@ static void test_surface_to_core_conduction(void **state)
     wt_model_step(&M, &IN);
     assert_step(WT_FL, WT_NODE_DISC_SURF, 600.0, -G_SC * 200.0 * DT_S / C_SURF);
     assert_step(WT_FL, WT_NODE_DISC, 400.0, G_SC * 200.0 * DT_S / C_CORE_F);
-    /* rear: rub area and layer equal, so G_sc and C_surf too; the core is lighter */
-    assert_step(WT_RR, WT_NODE_DISC_SURF, 450.0, -G_SC * 100.0 * DT_S / C_SURF);
-    assert_step(WT_RR, WT_NODE_DISC, 350.0, G_SC * 100.0 * DT_S / C_CORE_R);
+    /* rear: its own ring (G_sc, C_surf) and a lighter core */
+    assert_step(WT_RR, WT_NODE_DISC_SURF, 450.0, -G_SC_R * 100.0 * DT_S / C_SURF_R);
+    assert_step(WT_RR, WT_NODE_DISC, 350.0, G_SC_R * 100.0 * DT_S / C_CORE_R);
 }
 
 /* eq 7 split: the faces' share of A_disc cools the layer, the rest the core. */
