@@ -233,28 +233,26 @@ def two_duty_calibration_session(tmp_path_factory) -> Path:
     return path
 
 
-def rear_rubbing_area_cm2() -> float:
-    """The rear disc's rubbing ring, from the car sheet: data/params.toml leaves
-    both axles at the schema's 900 cm^2, the front disc's; the rear brake
+def test_rear_rubbing_ring_from_the_car_sheets_radius() -> None:
+    """data/car.toml gives the rear disc its own rubbing ring: the rear brake
     (paper 001's system 3) rubs at 105 mm against the front's 134, and the same
-    pads (the same ring height) sweep 2 x 2 pi r_eff h, so its ring is
-    smaller by r_eff,rear / r_eff,front (705 cm^2)."""
+    pads (the same ring height) sweep 2 x 2 pi r_eff h, so its ring is smaller
+    by r_eff,rear / r_eff,front (705 cm^2, not the schema's 900, the front's)."""
     phys = load_phys(CAR, PARAMS)
-    return float(phys["brake.front.disc_rub_area_cm2"]) * float(phys["brake.rear.effective_radius_mm"]) \
-        / float(phys["brake.front.effective_radius_mm"])
+    ratio = float(phys["brake.rear.effective_radius_mm"]) / float(phys["brake.front.effective_radius_mm"])
+    assert float(phys["brake.rear.disc_rub_area_cm2"]) == pytest.approx(
+        float(phys["brake.front.disc_rub_area_cm2"]) * ratio, abs=0.1)
 
 
 @pytest.fixture(scope="module")
 def calibrated(two_duty_calibration_session: Path, tmp_path_factory) -> Path:
     """diagnose on the two-duty session, from data/params.toml with sel_force on
-    (the SEL of the interaction forces, which the second duty pins) and the
-    rear disc's own rubbing ring (rear_rubbing_area_cm2)."""
+    (the SEL of the interaction forces, which the second duty pins)."""
     out = tmp_path_factory.mktemp("diag")
     start = out / "start.toml"
     text = PARAMS.read_text()
-    assert "\nsel_force = false\n" in text and "disc_rub_area_cm2" not in text
+    assert "\nsel_force = false\n" in text
     text = text.replace("\nsel_force = false\n", "\nsel_force = true\n")
-    text = text.replace("\n[brake.rear]\n", f"\n[brake.rear]\ndisc_rub_area_cm2 = {rear_rubbing_area_cm2():.1f}\n", 1)
     start.write_text(text)
     rc = cli.main(["diagnose", str(two_duty_calibration_session), "--car", str(CAR), "--params", str(start),
                    "--report", str(out / "report"), "--json", str(out / "diag.json"),
@@ -308,7 +306,7 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
 
 
 # Measured on this plan with the model calibrated as the fixtures do
-# (diagnose on two_duty_session, sel_force on, the rear disc's own rubbing
+# (diagnose on two_duty_session, sel_force on, data/car.toml's rear rubbing
 # ring): diagnose names pad_mu_temperature (0.74; its coefficient on its lower
 # bound, 0.2 of the set's slope); held-out RMSE on the session's last tenth
 # pressure 14 / 12 mbar front / rear, disc 9 / 10 degC, liner 2.4 / 2.6 degC.
@@ -323,22 +321,23 @@ def _targets(truth: dict[str, dict[float, bk.AxleFigures]], axle: str, at: float
 # than in the truth (5 allowed), its disc within 2.8 degC, liner 0.6 degC.
 #
 # The rear disc was the strict xfail here (planner 80 %, truth 60 %) while
-# the calibration started from data/params.toml, which gives both axles the
-# schema's 900 cm^2 rubbing ring, the front disc's.  The rear disc ran 23 degC
+# the model gave both axles the schema's 900 cm^2 rubbing ring, the front
+# disc's (data/car.toml now gives each its own).  The rear disc ran 23 degC
 # cold at 0 % and 29-34 at 50-70 %: at 60 % its per-stop rise in the last lap
 # was 82 degC against the truth's 113, while its temperature between stops
 # matched (518 against 518), and the front's rise matched (161 against 151).
 # So the miss was the rear face's heat per area, not its cooling or the duct:
 # the rear ring was 21 % larger than the truth's (744 cm^2, which the model
 # cannot know; the car sheet's radius gives 705) and the shared
-# brake.surf_layer_scale fitted the front.  From the car sheet's effective
-# radius (rear_rubbing_area_cm2) the rear per-stop rise in the last lap at
-# 60 % is 97 degC, the rear disc held-out RMSE 14 -> 10 degC.  Controls, each
-# calibrated the same way: pad_mu_temperature on from the start with the 900
-# cm^2 rear ring, 4 of 5 (rear 80 %, 29 degC cold at 60 %); the ring with disc
-# c(T) (D7), 3 of 5 (the pressure cases: 18 / 11 mbar low at the optimum
-# against held-out biases of 6 / 9); with c(T) and the pad fade (P3), 4 of 5
-# and the other day's change 6-7 mbar off.
+# brake.surf_layer_scale fitted the front.  With the ring from the car
+# sheet's effective radius (test_rear_rubbing_ring_from_the_car_sheets_radius)
+# the rear per-stop rise in the last lap at 60 % is 97 degC, the rear disc
+# held-out RMSE 14 -> 10 degC.  Controls, each calibrated the same way:
+# pad_mu_temperature on from the start with the 900 cm^2 rear ring, 4 of 5
+# (rear 80 %, 29 degC cold at 60 %); the ring with disc c(T) (D7), 3 of 5
+# (the pressure cases: 18 / 11 mbar low at the optimum against held-out
+# biases of 6 / 9); with c(T) and the pad fade (P3), 4 of 5 and the other
+# day's change 6-7 mbar off.
 #
 # What is left (both axles): the model's disc saturates over the ten laps
 # where the truth's still climbs when blanked (rear 60 %: last laps +10 against
