@@ -203,17 +203,24 @@ static void test_radiation_to_ambient(void **state)
     assert_step(WT_RL, WT_NODE_DISC, 800.0, -p * DT_S / 2250.0);
 }
 
-/* D3: disc -> hub -> air and rim, the conduction path of brake_conduction
- * (isolate() zeroes eq 9's direct conductance). */
-static void test_hub_conduction(void **state)
+/* The hub cases: front-right disc 500 K, hub 350 K, rim 320 K in 300 K air,
+ * one slow step of the effects in `effects`. */
+static void step_hub_case(uint32_t effects)
 {
-    (void)state;
-    isolate(WT_EFFECT(HUB_CONDUCTION) | WT_EFFECT(BRAKE_CONDUCTION));
+    isolate(effects);
     start(300.0);
     set_node(WT_FR, WT_NODE_DISC, 500.0);
     set_node(WT_FR, WT_NODE_HUB, 350.0);
     set_node(WT_FR, WT_NODE_RIM, 320.0);
     step_slow(WT_FR);
+}
+
+/* D3: disc -> hub -> air and rim, the conduction path of brake_conduction
+ * (isolate() zeroes eq 9's direct conductance). */
+static void test_hub_conduction(void **state)
+{
+    (void)state;
+    step_hub_case(WT_EFFECT(HUB_CONDUCTION) | WT_EFFECT(BRAKE_CONDUCTION));
     const double p_dh = 3.0 * 150.0, p_ha = 1.5 * -50.0, p_hr = 2.0 * 30.0;
     assert_step(WT_FR, WT_NODE_DISC, 500.0, -p_dh * DT_S / C_DISC_F);
     assert_step(WT_FR, WT_NODE_HUB, 350.0, (p_dh + p_ha - p_hr) * SLOW * DT_S / C_HUB);
@@ -226,12 +233,7 @@ static void test_hub_conduction(void **state)
 static void test_hub_without_the_conduction_path(void **state)
 {
     (void)state;
-    isolate(WT_EFFECT(HUB_CONDUCTION));
-    start(300.0);
-    set_node(WT_FR, WT_NODE_DISC, 500.0);
-    set_node(WT_FR, WT_NODE_HUB, 350.0);
-    set_node(WT_FR, WT_NODE_RIM, 320.0);
-    step_slow(WT_FR);
+    step_hub_case(WT_EFFECT(HUB_CONDUCTION));
     const double p_ha = 1.5 * -50.0;
     assert_step(WT_FR, WT_NODE_DISC, 500.0, 0.0);
     assert_step(WT_FR, WT_NODE_HUB, 350.0, p_ha * SLOW * DT_S / C_HUB);
