@@ -557,7 +557,7 @@ static void send(wt_app_t *app, uint32_t id, uint8_t buf[8])
         uint8_t buf[WHEELTHERM_CAN_PRED_A##CU##_LENGTH];                                 \
         m->alive_counter = next_alive(app, OUT_PRED_A + (CORNER));                       \
         if (wheeltherm_can_pred_a##cl##_pack(buf, m, sizeof buf) < 0) { return; }        \
-        send(app, WHEELTHERM_CAN_PRED_A##CU##_FRAME_ID, buf);                   \
+        send(app, WHEELTHERM_CAN_PRED_A##CU##_FRAME_ID, buf);                            \
     }                                                                                    \
     static void pack_pred_b_##cl(wt_app_t *app, struct wheeltherm_can_pred_b##cl##_t *m) \
     {                                                                                    \
@@ -573,7 +573,7 @@ static void send(wt_app_t *app, uint32_t id, uint8_t buf[8])
         uint8_t buf[WHEELTHERM_CAN_PRED_B##CU##_LENGTH];                                 \
         m->alive_counter = next_alive(app, OUT_PRED_B + (CORNER));                       \
         if (wheeltherm_can_pred_b##cl##_pack(buf, m, sizeof buf) < 0) { return; }        \
-        send(app, WHEELTHERM_CAN_PRED_B##CU##_FRAME_ID, buf);                   \
+        send(app, WHEELTHERM_CAN_PRED_B##CU##_FRAME_ID, buf);                            \
     }
 
 DEFINE_PRED_SENDERS(fl, FL, WT_FL)

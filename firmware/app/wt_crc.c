@@ -3,8 +3,9 @@
 /* CRC-8/AUTOSAR (poly 0x2F) of each byte value, for the CRC register kept
  * inverted: with T[b] the byte b shifted through the polynomial eight times,
  * inv_table[y] = ~T[y ^ 0xFF], so that the register's complement c' = ~c
- * steps as c' = inv_table[c' ^ b] where c steps as T[c ^ b].  The initial value 0xFF is then 0 and the final
- * XOR 0xFF nothing: four instructions a frame fewer (tools/arm/arm_bench.py).
+ * steps as c' = inv_table[c' ^ b] where c steps as T[c ^ b].  The initial
+ * value 0xFF is then 0 and the final XOR 0xFF nothing: four instructions a
+ * frame fewer (tools/arm/arm_bench.py).
  * A table, not the bitwise loop: the nine output frames of a tick cost
  * about 3,500 Cortex-M4 instructions bitwise and about 250 with it.
  * tests/c/test_app_crc.c checks every entry against the bitwise definition. */
