@@ -48,28 +48,24 @@ static inline __attribute__((always_inline)) wt_x_t x_from_raw_div32(int32_t raw
     return (m < 0) ? -(int32_t)mag : (int32_t)mag;
 }
 #define X_FROM_RAW(r, num, den, off) x_from_raw_div32((r), (num), (den), (off))
-/* r |m| + den/2 < 2^32 at both ends of the signal's range (r < den) */
-#define WT_DIV32_END(RAW, NAME) \
+/* |m| = |raw num + off| of a signal at a raw value, in 64 bits */
+#define WT_ABS_M(RAW, NAME) \
     ((((RAW) * WT_CAN_##NAME##_NUM + WT_CAN_##NAME##_OFF) < 0 ? -((RAW) * WT_CAN_##NAME##_NUM + WT_CAN_##NAME##_OFF) \
-      : ((RAW) * WT_CAN_##NAME##_NUM + WT_CAN_##NAME##_OFF)) * (int64_t)WT_CAN_##NAME##_DEN < 4294967296LL / 2)
+      : ((RAW) * WT_CAN_##NAME##_NUM + WT_CAN_##NAME##_OFF)) * 1LL)
+/* OK(NAME) for every input signal the app converts */
+#define WT_EVERY_INPUT(OK) \
+    (OK(NWHEELFL) && OK(NWHEELFR) && OK(NWHEELRL) && OK(NWHEELRR) && OK(PBRAKEF) && OK(PBRAKER) && OK(ALONG) \
+     && OK(ALAT) && OK(YAWRATE) && OK(RTHROTTLE) && OK(TAIR) && OK(TTRACK) && OK(BLANKINGFL) && OK(BLANKINGFR) \
+     && OK(BLANKINGRL) && OK(BLANKINGRR) && OK(PTYREFL) && OK(TTYREGASFL))
+/* r |m| + den/2 < 2^32 at both ends of the signal's range (r < den) */
+#define WT_DIV32_END(RAW, NAME) (WT_ABS_M(RAW, NAME) * WT_CAN_##NAME##_DEN < 4294967296LL / 2)
 #define WT_DIV32_OK(NAME) (WT_DIV32_END(WT_CAN_##NAME##_RAW_MIN, NAME) && WT_DIV32_END(WT_CAN_##NAME##_RAW_MAX, NAME) \
                            && WT_CAN_##NAME##_DEN > 0 && WT_CAN_##NAME##_DEN <= 65536)
-_Static_assert(WT_DIV32_OK(NWHEELFL) && WT_DIV32_OK(NWHEELFR) && WT_DIV32_OK(NWHEELRL) && WT_DIV32_OK(NWHEELRR)
-               && WT_DIV32_OK(PBRAKEF) && WT_DIV32_OK(PBRAKER) && WT_DIV32_OK(ALONG) && WT_DIV32_OK(ALAT)
-               && WT_DIV32_OK(YAWRATE) && WT_DIV32_OK(RTHROTTLE) && WT_DIV32_OK(TAIR) && WT_DIV32_OK(TTRACK)
-               && WT_DIV32_OK(BLANKINGFL) && WT_DIV32_OK(BLANKINGFR) && WT_DIV32_OK(BLANKINGRL)
-               && WT_DIV32_OK(BLANKINGRR) && WT_DIV32_OK(PTYREFL) && WT_DIV32_OK(TTYREGASFL),
-               "a DBC scale too large for the 32-bit division of x_from_raw_div32");
+_Static_assert(WT_EVERY_INPUT(WT_DIV32_OK), "a DBC scale too large for the 32-bit division of x_from_raw_div32");
 /* 65536 |m| / den + 1 < 2^31 at both ends of the signal's range */
-#define WT_Q16_END(RAW, NAME) \
-    ((((RAW) * WT_CAN_##NAME##_NUM + WT_CAN_##NAME##_OFF) < 0 ? -((RAW) * WT_CAN_##NAME##_NUM + WT_CAN_##NAME##_OFF) \
-      : ((RAW) * WT_CAN_##NAME##_NUM + WT_CAN_##NAME##_OFF)) * 65536LL / WT_CAN_##NAME##_DEN + 1 < 2147483648LL)
+#define WT_Q16_END(RAW, NAME) (WT_ABS_M(RAW, NAME) * 65536LL / WT_CAN_##NAME##_DEN + 1 < 2147483648LL)
 #define WT_Q16_OK(NAME) (WT_Q16_END(WT_CAN_##NAME##_RAW_MIN, NAME) && WT_Q16_END(WT_CAN_##NAME##_RAW_MAX, NAME))
-_Static_assert(WT_Q16_OK(NWHEELFL) && WT_Q16_OK(NWHEELFR) && WT_Q16_OK(NWHEELRL) && WT_Q16_OK(NWHEELRR)
-               && WT_Q16_OK(PBRAKEF) && WT_Q16_OK(PBRAKER) && WT_Q16_OK(ALONG) && WT_Q16_OK(ALAT)
-               && WT_Q16_OK(YAWRATE) && WT_Q16_OK(RTHROTTLE) && WT_Q16_OK(TAIR) && WT_Q16_OK(TTRACK)
-               && WT_Q16_OK(BLANKINGFL) && WT_Q16_OK(BLANKINGFR) && WT_Q16_OK(BLANKINGRL)
-               && WT_Q16_OK(BLANKINGRR) && WT_Q16_OK(PTYREFL) && WT_Q16_OK(TTYREGASFL),
+_Static_assert(WT_EVERY_INPUT(WT_Q16_OK),
                "a DBC signal whose range does not fit Q16.16 (x_from_raw_div32 takes it in 32 bits)");
 #endif
 
