@@ -50,6 +50,15 @@
 
 #include <stdint.h>
 
+/* A raw value r held within [lo, hi], *held set when it had to be (both
+ * builds' wt_x_to_raw_held). */
+static inline int32_t wt_raw_held(int32_t r, int32_t lo, int32_t hi, uint8_t *held)
+{
+    if (r < lo) { *held = 1u; return lo; }
+    if (r > hi) { *held = 1u; return hi; }
+    return r;
+}
+
 #ifdef WT_REFERENCE_DOUBLE
 
 typedef double wt_x_t;
@@ -102,10 +111,7 @@ static inline int32_t wt_x_to_raw(wt_x_t x, int32_t num, int32_t den, int32_t of
 static inline int32_t wt_x_to_raw_held(wt_x_t x, int32_t num, int32_t den, int32_t offset_num, int32_t lo,
                                        int32_t hi, uint8_t *held)
 {
-    const int32_t r = wt_x_to_raw(x, num, den, offset_num);
-    if (r < lo) { *held = 1u; return lo; }
-    if (r > hi) { *held = 1u; return hi; }
-    return r;
+    return wt_raw_held(wt_x_to_raw(x, num, den, offset_num), lo, hi, held);
 }
 
 #else /* fixed point */
@@ -546,12 +552,7 @@ static inline int32_t wt_x_to_raw_held(wt_x_t x, int32_t num, int32_t den, int32
         const int32_t first = (lo > 1) ? lo : 1;
         if (__builtin_expect((uint32_t)(r - first) <= (uint32_t)(hi - first), 1)) { return r; }
     }
-    {
-        const int32_t r = wt_x_to_raw_exact(x, num, den, offset_num);
-        if (r < lo) { *held = 1u; return lo; }
-        if (r > hi) { *held = 1u; return hi; }
-        return r;
-    }
+    return wt_raw_held(wt_x_to_raw_exact(x, num, den, offset_num), lo, hi, held);
 }
 
 #endif /* WT_REFERENCE_DOUBLE */
