@@ -10,7 +10,6 @@ child array by array as raw bytes, never as one pickled copy.
 
 from __future__ import annotations
 
-import gc
 import multiprocessing
 import os
 import pickle
@@ -36,29 +35,12 @@ class ForkedCall:
     def __init__(self, fn: Callable[..., Any], *args: Any, close_fds: Sequence[int] = ()) -> None:
         self._what = getattr(fn, "__name__", "a job")
         read_end, write_end = os.pipe()
-        # The objects so far frozen out of the collector's walks, in the child
-        # for good: its collections would otherwise copy every page of the heap
-        # it shares with this one.
-        gc.freeze()
-        pid = os.fork()
-        if pid == 0:  # the child: answer, and leave without the caller's exit handlers
-            status = 1
-            try:
-                os.close(read_end)
-                for fd in close_fds:
-                    os.close(fd)
-                try:
-                    answer, status = pickle.dumps(("ok", fn(*args))), 0
-                except BaseException as exc:  # noqa: BLE001 - handed to the caller
-                    try:
-                        answer = pickle.dumps(("error", exc))
-                    except Exception:  # noqa: BLE001 - an exception that does not pickle
-                        answer = pickle.dumps(("error", RuntimeError(f"{type(exc).__name__}: {exc}")))
-                with os.fdopen(write_end, "wb") as fh:
-                    fh.write(answer)
-            finally:
-                os._exit(status)
-        gc.unfreeze()
+        # The child answers and leaves inside frozen_heap: the heap stays out
+        # of its collector's walks for good.
+        with frozen_heap():
+            pid = os.fork()
+            if pid == 0:
+                _answer_and_exit(fn, args, [read_end, *close_fds], write_end)
         os.close(write_end)
         self._pid, self._read_end = pid, read_end
 
@@ -72,6 +54,27 @@ class ForkedCall:
         if kind == "error":
             raise value
         return value
+
+
+def _answer_and_exit(fn: Callable[..., Any], args: tuple[Any, ...], close_fds: Sequence[int],
+                     write_end: int) -> None:
+    """The forked child: ``fn(*args)``, its value or error pickled down the
+    pipe, and out without the caller's exit handlers."""
+    status = 1
+    try:
+        for fd in close_fds:
+            os.close(fd)
+        try:
+            answer, status = pickle.dumps(("ok", fn(*args))), 0
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller
+            try:
+                answer = pickle.dumps(("error", exc))
+            except Exception:  # noqa: BLE001 - an exception that does not pickle
+                answer = pickle.dumps(("error", RuntimeError(f"{type(exc).__name__}: {exc}")))
+        with os.fdopen(write_end, "wb") as fh:
+            fh.write(answer)
+    finally:
+        os._exit(status)
 
 
 def _status_text(status: int) -> str:
