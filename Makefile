@@ -23,9 +23,11 @@ $(VENV)/.wheeltherm-installed: tools/setup.sh host/pyproject.toml
 # --- the host libraries (reference and fixed): firmware/firmware.mk
 
 # --- the parameter table the fixed firmware links, from TOML through the reference library
-$(GEN)/wt_params_table.c: $(CAR) $(PARAMS) tools/paramgen.py $(BUILD)/lib/libwheeltherm_ref.so | setup
-	@mkdir -p $(@D)
-	$(PY) tools/paramgen.py --car $(CAR) --params $(PARAMS) -o $@
+# (and its effect set, which the Cortex-M4 images fix at compile time: tools/arm/arm.mk)
+$(GEN)/wt_params_table.c $(GEN)/wt_params_effects.h &: $(CAR) $(PARAMS) tools/paramgen.py $(BUILD)/lib/libwheeltherm_ref.so | setup
+	@mkdir -p $(GEN)
+	$(PY) tools/paramgen.py --car $(CAR) --params $(PARAMS) -o $(GEN)/wt_params_table.c \
+	    --effects-header $(GEN)/wt_params_effects.h
 
 include firmware/firmware.mk
 include tools/truth/truth.mk

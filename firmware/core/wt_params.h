@@ -191,7 +191,32 @@ typedef struct {
 /* The parameter set the firmware was built with (generated from TOML). */
 extern const wt_params_t wt_params_default;
 
+/*
+ * The effect set: the table's own (p->effects), or fixed when the image is
+ * built.  An ECU image ships one parameter table, so the Cortex-M4 build
+ * (tools/arm/arm.mk: WT_EFFECTS_FIXED_TABLE) fixes the effect set at that
+ * table's (build/gen/wt_params_effects.h, written by tools/paramgen.py with
+ * the table): every wt_params_has() is then a constant, the compiler drops
+ * the terms and nodes of the effects that are off, and the tests of those
+ * that are on.  Such an image must run on a table of that set only:
+ * wt_params_effects_supported() is the port's check of a table's
+ * effects field it was given
+ * (the STM32F4 port refuses another one as it does a bad CRC), and the
+ * generated table asserts at compile time that it is the set's.  The host
+ * library and the Linux ECU keep the table's own set.
+ */
+#if defined(WT_EFFECTS_FIXED_TABLE) && !defined(WT_REFERENCE_DOUBLE)
+#include "wt_params_effects.h"
+#define WT_EFFECTS_FIXED WT_PARAMS_TABLE_EFFECTS
+#endif
+
+#ifdef WT_EFFECTS_FIXED
+static inline uint32_t wt_params_effects(const wt_params_t *p) { (void)p; return WT_EFFECTS_FIXED; }
+static inline int wt_params_effects_supported(uint32_t effects) { return effects == (uint32_t)WT_EFFECTS_FIXED; }
+#else
 static inline uint32_t wt_params_effects(const wt_params_t *p) { return (uint32_t)p->effects[0]; }
+static inline int wt_params_effects_supported(uint32_t effects) { (void)effects; return 1; }
+#endif
 static inline int wt_params_has(const wt_params_t *p, uint32_t effect)
 {
     return (wt_params_effects(p) & effect) != 0u;

@@ -36,6 +36,12 @@ HEADER = ROOT / "firmware" / "ports" / "stm32f4" / "wt_stm32.h"
 PARAMS_CRC = ROOT / "tools" / "arm" / "params_crc.py"
 DBC = ROOT / "dbc" / "wheeltherm.dbc"
 WAIT_S = 180  # a bound on waiting for the guest, not a timing assertion
+# The effect set the image is built for (tools/paramgen.py writes it with the table) and the
+# WT_EFFECT() bit of each effect, in the order of wt_params.h's WT_EFFECTS list.
+TABLE_EFFECTS = int(re.search(r"#define WT_PARAMS_TABLE_EFFECTS (0x[0-9A-F]+)u",
+                              (ROOT / "build" / "gen" / "wt_params_effects.h").read_text())[1], 16)
+EFFECT_BIT = {name: 1 << i for i, name in enumerate(re.findall(
+    r"^\s+X\((\w+),\s+\w+,\s+[01]\)", (ROOT / "firmware" / "core" / "wt_params.h").read_text(), re.M))}
 
 
 def header_fields() -> list[str]:
@@ -223,6 +229,10 @@ def last_status(d: dict[str, int]) -> dict:
     (("--corrupt",), "WT_PARAMS_DEFAULTS_BAD_CRC", False),
     (("--set-word", "0", "0x12345678"), "WT_PARAMS_DEFAULTS_BAD_HEADER", False),   # bad magic, good CRC
     (("--set-word", "32", "0x1"), "WT_PARAMS_FLASH", True),                        # edited, CRC rewritten
+    # the image's effect set is fixed at the built-in table's (wt_params.h, WT_EFFECTS_FIXED): a good
+    # sector with one effect more (tread_ribs) or one less (pad_node) is refused
+    (("--set-word", "16", hex(TABLE_EFFECTS | EFFECT_BIT["TREAD_RIBS"])), "WT_PARAMS_DEFAULTS_EFFECTS", False),
+    (("--set-word", "16", hex(TABLE_EFFECTS & ~EFFECT_BIT["PAD_NODE"])), "WT_PARAMS_DEFAULTS_EFFECTS", False),
 ])
 def test_parameter_sector_crc_and_fallback(board, tmp_path: Path, change: tuple[str, ...], source: str,
                                            uses_sector: bool) -> None:

@@ -28,8 +28,12 @@ ARM_OPT     ?= -O2 -fno-schedule-insns -fno-tree-pre -fsplit-paths
 # Soft-float ABI and no FPU instructions: the firmware is fixed-point, and
 # budget.py checks that no floating-point symbol made it into the image.
 ARM_CPU     := -mcpu=cortex-m4 -mthumb -mfloat-abi=soft
+# WT_EFFECTS_FIXED_TABLE: the effect set fixed at the generated table's
+# (firmware/core/wt_params.h): the effects' tests fold and the terms and
+# nodes of the effects that are off go; a parameter sector of another set is
+# refused (wt_stm32_params.c).
 ARM_CFLAGS  := $(CWARN) $(ARM_OPT) -g $(ARM_CPU) -ffunction-sections -fdata-sections -fno-common \
-               -fstack-usage -fcallgraph-info=su
+               -fstack-usage -fcallgraph-info=su -DWT_EFFECTS_FIXED_TABLE
 # Link-time optimisation for the app and the generated CAN code only: the
 # cantools pack functions (one call per output frame, each reading its
 # message struct again after every byte it stores, a uint8_t store aliasing
@@ -49,7 +53,7 @@ arm_lto     = $(if $(filter $(1),$(ARM_LTO_SRC)),$(ARM_LTO))
 arm_lto_link = $(ARM_OPT) $(ARM_LTO) -g -ffunction-sections -fdata-sections -fno-common -fstack-usage \
                -fcallgraph-info=su -dumpdir $(1)/
 ARM_INC     := -Ifirmware/core -Ifirmware/app -I$(GEN)
-ARM_GEN     := $(CAN_GEN) $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c
+ARM_GEN     := $(CAN_GEN) $(GEN)/wt_can_scale.h $(GEN)/wt_params_table.c $(GEN)/wt_params_effects.h
 ARM_HDR     := firmware/core/*.h $(APP_HDR)
 ARM_FW_SRC  := $(CORE_SRC) $(APP_SRC) $(GEN)/wheeltherm_can.c $(GEN)/wt_params_table.c
 

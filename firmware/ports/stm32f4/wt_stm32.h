@@ -24,7 +24,10 @@
 #define WT_STM32_DIAG_MAGIC 0x57544447u   /* "WTDG" */
 
 enum wt_stm32_clock_source { WT_CLOCK_HSI = 1, WT_CLOCK_PLL_HSE = 2 };
-enum wt_stm32_params_source { WT_PARAMS_FLASH = 1, WT_PARAMS_DEFAULTS_BAD_CRC = 2, WT_PARAMS_DEFAULTS_BAD_HEADER = 3 };
+/* WT_PARAMS_DEFAULTS_EFFECTS: a good sector whose effect set is not the one the image was built for
+ * (wt_params.h, WT_EFFECTS_FIXED) */
+enum wt_stm32_params_source { WT_PARAMS_FLASH = 1, WT_PARAMS_DEFAULTS_BAD_CRC = 2, WT_PARAMS_DEFAULTS_BAD_HEADER = 3,
+                              WT_PARAMS_DEFAULTS_EFFECTS = 4 };
 enum wt_stm32_can_state { WT_CAN_OFF = 0, WT_CAN_INIT_TIMEOUT = 1, WT_CAN_ON = 2, WT_CAN_BUS_OFF = 3 };
 
 typedef struct {

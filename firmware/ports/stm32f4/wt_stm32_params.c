@@ -52,6 +52,16 @@ const wt_params_t *wt_stm32_params_load(uint32_t *source)
         *source = WT_PARAMS_DEFAULTS_BAD_CRC;
         return &wt_params_default;
     }
+    /* the image's effect set is fixed at the built-in table's
+     * (wt_params.h, WT_EFFECTS_FIXED): a table of another set would run
+     * with its terms cut to this one's, so it is refused as a bad CRC is */
+    {
+        const volatile wt_params_t *t = (const volatile wt_params_t *)(const volatile void *)(h + 1);
+        if (!wt_params_effects_supported((uint32_t)t->effects[0])) {
+            *source = WT_PARAMS_DEFAULTS_EFFECTS;
+            return &wt_params_default;
+        }
+    }
     *source = WT_PARAMS_FLASH;
     return &wt_stm32_params_sector_table;
 }
