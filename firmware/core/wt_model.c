@@ -441,7 +441,7 @@ static wt_w_t fast_brake_flows(const wt_params_t *restrict p, int c, const wt_mo
 }
 
 /* The brake's slow terms: every flow that reaches the rim or the hub ([B]
- * eqs 8, 9, MODEL.md D3, W1; D4 in slow_sources). */
+ * eqs 8, 9, MODEL.md D3, W1; D4 in slow_tick). */
 static void slow_brake_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in,
                              const tick_common_t *tc, corner_flows_t *restrict f)
 {
@@ -697,15 +697,35 @@ static const uint8_t slow_nodes[] = { WT_NODE_RIM, WT_NODE_GAS, WT_NODE_LINER, W
 #define N_FAST (sizeof fast_nodes / sizeof fast_nodes[0])
 #define N_SLOW (sizeof slow_nodes / sizeof slow_nodes[0])
 
+static int node_used(const wt_params_t *p, int n);
+/* Whether node n's flows are summed and integrated: with the effect set
+ * fixed, only the nodes it uses (a constant, so the others' code goes); with
+ * the table's own set, every one the lists name, a node without its effect
+ * taking no flow and a zero gain, so no test at run time. */
+#ifdef WT_EFFECTS_FIXED
+#define NODE_LIVE(p, n) node_used((p), (n))
+#else
+#define NODE_LIVE(p, n) 1
+#endif
+
+/* Out of line with the table's own effect set (the flows stay in memory
+ * then: the out-of-line terms of the effects take their address); with the
+ * set fixed, inline, so that the flows are never stored. */
+#ifdef WT_EFFECTS_FIXED
+#define INTEGRATE_FAST_INLINE inline
+#else
+#define INTEGRATE_FAST_INLINE __attribute__((noinline))
+#endif
+
 /* The fast nodes of the default effect set, then the others only with
  * their effect (tread_ribs, well_air): a node less is five instructions. */
-static __attribute__((noinline)) void integrate_fast(const wt_params_t *p, wt_tk_t *restrict t,
+static INTEGRATE_FAST_INLINE void integrate_fast(const wt_params_t *p, wt_tk_t *restrict t,
                                                      const wt_w_t *restrict q, const wt_gain_t *restrict gain)
 {
 #pragma GCC unroll 8
     for (unsigned k = 0; k < N_FAST - 3u; k++) {
         const int n = fast_nodes[k];
-        wt_integrate(&t[n], q[n], gain[n]);
+        if (NODE_LIVE(p, n)) { wt_integrate(&t[n], q[n], gain[n]); }
     }
     if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) {
         wt_integrate(&t[WT_NODE_SURF_IN], q[WT_NODE_SURF_IN], gain[WT_NODE_SURF_IN]);
@@ -739,43 +759,48 @@ static void integrate_slow(const wt_params_t *p, wt_tk_t *restrict t, const wt_w
     }
 }
 
-/* A corner's slow tick, first half: every network term that reaches a slow
- * node, from the states at the start of the tick (as the fast terms), into
- * f, whose fast nodes start at 0 on this tick: their side is held and taken
- * every tick until the next slow tick (corner_step), so the heat one side
- * loses is what the other gains.  Out of line, as slow_sources: they run on
- * one tick in WT_SLOW_EVERY. */
-static __attribute__((noinline)) void slow_flows(const wt_model_t *m, int c, const wt_model_inputs_t *in,
-                                                 const tick_common_t *tc, wt_corner_state_t *restrict s,
-                                                 corner_flows_t *restrict f)
-{
-    const wt_params_t *p = m->params;
-#pragma GCC unroll 8
-    for (unsigned k = 0; k < N_SLOW; k++) { f->q[slow_nodes[k]] = 0; }
-    slow_brake_flows(p, c, in, tc, f);
-    slow_tyre_flows(p, in, tc, f);
-#pragma GCC unroll 8
-    for (unsigned k = 0; k < N_FAST; k++) { s->q_held[fast_nodes[k]] = f->q[fast_nodes[k]]; }
-}
-
-/* Second half: the slow sources -- the rolling loss, sampled here, and the
- * duct air's share of this tick's convection (D4) -- then the slow nodes'
- * step, the ten ticks' heat at once, and the gas pressure it moves. */
-static __attribute__((noinline)) void slow_sources(const wt_model_t *m, int c, const tick_common_t *tc,
-                                                   wt_w_t q_conv, wt_corner_state_t *restrict s,
-                                                   corner_flows_t *restrict f)
+/* A corner's slow tick ([B] eqs 8, 9, [T] eqs 5-12, MODEL.md D3, D4, W1,
+ * S1, T2): every network term that reaches a slow node, from the states at
+ * the start of the tick (as the fast terms: the fast nodes are integrated
+ * after this), into flows of its own, whose fast nodes' side is held and
+ * taken every tick until the next slow tick (corner_step), so the heat one
+ * side loses is what the other gains; then the slow sources -- the rolling
+ * loss, sampled here, and the duct air's share of this tick's convection
+ * (D4) -- the slow nodes' step, the ten ticks' heat at once, and the gas
+ * pressure it moves.  Out of line and with its own flows: it runs on one
+ * tick in WT_SLOW_EVERY, and the fast flows stay out of memory (corner_step). */
+static __attribute__((noinline)) void slow_tick(const wt_model_t *m, int c, const wt_model_inputs_t *in,
+                                                const tick_common_t *tc, wt_w_t q_conv,
+                                                wt_corner_state_t *restrict s)
 {
     const wt_params_t *p = m->params;
     const int a = CORNER_AXLE(c);
+    corner_flows_t f;
+    f.state = s->t_node;
+#pragma GCC unroll 8
+    for (unsigned k = 0; k < N_SLOW; k++) { f.q[slow_nodes[k]] = 0; }
+#pragma GCC unroll 8
+    for (unsigned k = 0; k < N_FAST; k++) { f.q[fast_nodes[k]] = 0; }
+    slow_brake_flows(p, c, in, tc, &f);
+    slow_tyre_flows(p, in, tc, &f);
+#pragma GCC unroll 8
+    for (unsigned k = 0; k < N_FAST; k++) { s->q_held[fast_nodes[k]] = f.q[fast_nodes[k]]; }
     if (wt_params_has(p, WT_EFFECT(DUCT_AIR_HEATING)) && q_conv < 0) {               /* D4 */
-        source(f, WT_NODE_RIM, wt_w_scale_fit(q_conv, wt_sub_fit(WT_X_INT(0), p->duct_to_rim[a])));
+        source(&f, WT_NODE_RIM, wt_w_scale_fit(q_conv, wt_sub_fit(WT_X_INT(0), p->duct_to_rim[a])));
     }
     s->loads.q_sel_w = rolling_loss_w(p, a, &s->loads, m->v_x_ms, gauge_pressure_kpa(p, s));
-    slow_load_sources(p, tc, &s->loads, f);
-    integrate_slow(p, s->t_node, f->q, m->gain[a]);
+    slow_load_sources(p, tc, &s->loads, &f);
+    integrate_slow(p, s->t_node, f.q, m->gain[a]);
     s->p_gauge_kpa = gauge_pressure_kpa(p, s);
 }
 
+/* One corner's tick.  The fast nodes' flows f start at 0 and take the
+ * fast terms, then (on the corner's slow tick, after the slow terms are
+ * evaluated) the held slow side: the network's sum is a plain (modular)
+ * sum until the load sources saturate it, so its order does not change
+ * it.  f is this function's alone (its address goes to no out-of-line
+ * call): with the effect set fixed (WT_EFFECTS_FIXED) the compiler keeps
+ * the used nodes' flows in registers. */
 static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const wt_x_t *v_wheel,
                         const tick_common_t *tc, const axle_loads_t *al, int slow)
 {
@@ -783,12 +808,8 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
     wt_corner_state_t *s = &m->corner[c];
     corner_flows_t f;
 #pragma GCC unroll 8
-    for (unsigned k = 0; k < N_FAST; k++) {
-        const int n = fast_nodes[k];
-        f.q[n] = slow ? 0 : s->q_held[n];
-    }
+    for (unsigned k = 0; k < N_FAST; k++) { f.q[fast_nodes[k]] = 0; }
     f.state = s->t_node;
-    if (slow) { slow_flows(m, c, in, tc, s, &f); }
     estimate_loads(m, c, in, tc, &al[CORNER_AXLE(c)], v_wheel[c], s->p_gauge_kpa, &s->loads);
     if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) { s->loads.rib_shift = rib_shift(p, c, tc); }  /* T4 */
     const wt_w_t q_conv = fast_brake_flows(p, c, in, tc, &s->kconv, &f);
@@ -798,7 +819,12 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
         const wt_x_t seen = disc_at_sensor(p, a, temp(&f, WT_NODE_DISC), temp(&f, WT_NODE_DISC_SURF));
         source(&f, WT_NODE_DISC_SENSOR, wt_flux(p->g_disc_sensor[0], seen, temp(&f, WT_NODE_DISC_SENSOR)));
     }
-    if (slow) { slow_sources(m, c, tc, q_conv, s, &f); }
+    if (slow) { slow_tick(m, c, in, tc, q_conv, s); }
+#pragma GCC unroll 8
+    for (unsigned k = 0; k < N_FAST; k++) {
+        const int n = fast_nodes[k];
+        if (NODE_LIVE(p, n)) { f.q[n] += s->q_held[n]; }
+    }
     fast_load_sources(p, &s->loads, &f);
     if (wt_params_has(p, WT_EFFECT(PAD_NODE))) { pad_flows(p, CORNER_AXLE(c), in, &s->loads, &f); }  /* P2 */
     if (wt_params_has(p, WT_EFFECT(DISC_CP_TEMPERATURE))) { disc_heat_capacity(p, CORNER_AXLE(c), &f); }  /* D7 */
