@@ -285,7 +285,9 @@ typedef struct {
 /* Brake torque over the rolling radius, and the drive share. */
 static wt_x_t longitudinal_force(const wt_params_t *p, int a, wt_x_t a_x, wt_x_t torque_nm)
 {
-    const wt_x_t fx = wt_sub_fit(WT_X_INT(0), wt_mul_fit(torque_nm, p->inv_r_tyre_per_m[0]));
+    /* off the brake the torque's force is 0, exactly: no product */
+    const wt_x_t fx = (torque_nm == WT_X_INT(0)) ? WT_X_INT(0)
+                                                 : wt_sub_fit(WT_X_INT(0), wt_mul_fit(torque_nm, p->inv_r_tyre_per_m[0]));
     return (a_x > WT_X_INT(0)) ? wt_add(fx, wt_mul(p->fx_drive_per_ax[a], a_x)) : fx;
 }
 
@@ -359,12 +361,14 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     ld->v_slide_long_ms = wt_sub_fit(v_wheel, v_ground);
     ld->v_slide_lat_ms = tc->v_slide_lat_ms;
 
-    /* [B] eqs 1, 6: Q_in = eta * M_brake * n_wheel */
-    ld->q_brake_w = wt_w_scale_fit(wt_power_fit(torque_nm, omega), p->eta_disc[a]);
+    /* [B] eqs 1, 6: Q_in = eta * M_brake * n_wheel.  Off the brake (most
+     * ticks) the torque is 0 and so, exactly, are its products: not taken. */
+    ld->q_brake_w = (torque_nm == WT_X_INT(0)) ? 0 : wt_w_scale_fit(wt_power_fit(torque_nm, omega), p->eta_disc[a]);
 
-    /* [T] FP: tangential force times sliding speed, the tread's share */
-    const wt_w_t fp = wt_w_add(wt_power(wt_abs(ld->fx_n), wt_abs(ld->v_slide_long_ms)),
-                               wt_power(wt_abs(ld->fy_n), ld->v_slide_lat_ms));
+    /* [T] FP: tangential force times sliding speed, the tread's share (no
+     * longitudinal product without a force: the free axle off the brake) */
+    const wt_w_t fp_long = (ld->fx_n == WT_X_INT(0)) ? 0 : wt_power(wt_abs(ld->fx_n), wt_abs(ld->v_slide_long_ms));
+    const wt_w_t fp = wt_w_add(fp_long, wt_power(wt_abs(ld->fy_n), ld->v_slide_lat_ms));
     ld->q_fp_w = wt_params_has(p, WT_EFFECT(FRICTION_POWER)) ? wt_w_scale(fp, p->fp_to_tyre[0]) : 0;
 
     /* contact_patch (MODEL.md T1): L / L0 = 1 + e_F (Fz / Fz0 - 1) - e_p (p - p_nom) / p_nom */
@@ -503,7 +507,7 @@ static void pad_flows(const wt_params_t *restrict p, int a, const wt_model_input
         flow(f, face, WT_NODE_PAD, wt_flux(p->g_pad_face[a], temp(f, face), temp(f, WT_NODE_PAD)));
     }
     source(f, WT_NODE_PAD, wt_flux(p->g_pad_air[a], in->t_air_k, temp(f, WT_NODE_PAD)));
-    ld->q_pad_w = wt_w_scale_fit(ld->q_brake_w, p->pad_per_disc[a]);
+    ld->q_pad_w = (ld->q_brake_w == 0) ? 0 : wt_w_scale_fit(ld->q_brake_w, p->pad_per_disc[a]);  /* 0 off the brake */
     load_source(f, WT_NODE_PAD, ld->q_pad_w);
 }
 
