@@ -698,8 +698,17 @@ static const uint8_t fast_nodes[] = { WT_NODE_DISC, WT_NODE_DISC_SURF, WT_NODE_D
 /* The last four of slow_nodes only with their effects: integrate_slow. */
 static const uint8_t slow_nodes[] = { WT_NODE_RIM, WT_NODE_GAS, WT_NODE_LINER, WT_NODE_BULK,
                                       WT_NODE_SIDE_SURF, WT_NODE_SIDE_BULK, WT_NODE_TPMS, WT_NODE_HUB };
+/* The fast nodes a slow term reaches (slow_brake_flows, slow_tyre_flows):
+ * the disc and its faces (eqs 8, 9, D3), the tread surface or its ribs (eq
+ * 5), the well's air (W1, S1); not the disc sensor's junction nor the pads,
+ * whose every exchange is fast.  Only these hold a flow between slow ticks;
+ * a slow term into another would be lost, which the reference build's
+ * energy balance (wt_model_corner_heat_j, tests/c) would show. */
+static const uint8_t held_nodes[] = { WT_NODE_DISC, WT_NODE_DISC_SURF, WT_NODE_SURF, WT_NODE_SURF_IN,
+                                      WT_NODE_SURF_OUT, WT_NODE_WELL_AIR };
 #define N_FAST (sizeof fast_nodes / sizeof fast_nodes[0])
 #define N_SLOW (sizeof slow_nodes / sizeof slow_nodes[0])
+#define N_HELD (sizeof held_nodes / sizeof held_nodes[0])
 
 static int node_used(const wt_params_t *p, int n);
 /* Whether node n's flows are summed and integrated: with the effect set
@@ -788,7 +797,7 @@ static __attribute__((noinline)) void slow_tick(const wt_model_t *m, int c, cons
     slow_brake_flows(p, c, in, tc, &f);
     slow_tyre_flows(p, in, tc, &f);
 #pragma GCC unroll 8
-    for (unsigned k = 0; k < N_FAST; k++) { s->q_held[fast_nodes[k]] = f.q[fast_nodes[k]]; }
+    for (unsigned k = 0; k < N_HELD; k++) { s->q_held[held_nodes[k]] = f.q[held_nodes[k]]; }
     if (wt_params_has(p, WT_EFFECT(DUCT_AIR_HEATING)) && q_conv < 0) {               /* D4 */
         source(&f, WT_NODE_RIM, wt_w_scale_fit(q_conv, wt_sub_fit(WT_X_INT(0), p->duct_to_rim[a])));
     }
@@ -825,8 +834,8 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
     }
     if (slow) { slow_tick(m, c, in, tc, q_conv, s); }
 #pragma GCC unroll 8
-    for (unsigned k = 0; k < N_FAST; k++) {
-        const int n = fast_nodes[k];
+    for (unsigned k = 0; k < N_HELD; k++) {
+        const int n = held_nodes[k];
         if (NODE_LIVE(p, n)) { f.q[n] += s->q_held[n]; }
     }
     fast_load_sources(p, &s->loads, &f);
