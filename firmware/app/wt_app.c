@@ -440,12 +440,22 @@ static wt_x_t node_max(int n)
  * a node, not five.  A corner whose nodes are all inside can fail it (an OR
  * above the span, each part below), hot, above some 200 degC in the tyre or
  * 970 degC in the brake: walked node by node too, and nothing held. */
+/* The nodes corner_outside looks at: with the effect set fixed, the ones it
+ * uses (the others keep their start value, inside: leaving them out of the
+ * OR only spares walks that hold nothing); otherwise every one, no test. */
+#ifdef WT_EFFECTS_FIXED
+#define SPAN_NODES WT_NODES_USED(WT_EFFECTS_FIXED)
+#else
+#define SPAN_NODES (WT_NODE_BIT(WT_NODES) - 1u)
+#endif
+
 static int corner_outside(const wt_corner_state_t *s, int slow_tick)
 {
     uint32_t brake = 0u, tyre = 0u;   /* the nodes' wt_tk_span, ORed by class */
     int n;
 #pragma GCC unroll 16
     for (n = 0; n < WT_NODES; n++) {
+        if ((SPAN_NODES & WT_NODE_BIT(n)) == 0u) { continue; }
         if (((WT_SLOW_NODES & WT_NODE_BIT(n)) == 0u) || slow_tick) {
             if ((WT_BRAKE_NODES & WT_NODE_BIT(n)) != 0u) {
                 brake |= wt_tk_span(s->t_node[n], T_MIN, T_DISC_MAX);

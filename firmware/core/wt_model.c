@@ -844,22 +844,10 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
     integrate_fast(p, s->t_node, f.q, m->gain[CORNER_AXLE(c)]);
 }
 
-/* Whether the effect set gives node n any flow. */
+/* Whether the effect set gives node n any flow (wt_model.h, WT_NODES_USED). */
 static int node_used(const wt_params_t *p, int n)
 {
-    switch (n) {
-    case WT_NODE_DISC_SURF:   return wt_params_has(p, WT_EFFECT(DISC_SURFACE));
-    case WT_NODE_HUB:         return wt_params_has(p, WT_EFFECT(HUB_CONDUCTION));
-    case WT_NODE_DISC_SENSOR: return wt_params_has(p, WT_EFFECT(DISC_SENSOR));
-    case WT_NODE_SIDE_SURF:
-    case WT_NODE_SIDE_BULK:   return wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING));
-    case WT_NODE_TPMS:        return wt_params_has(p, WT_EFFECT(TPMS_LAG));
-    case WT_NODE_PAD:         return wt_params_has(p, WT_EFFECT(PAD_NODE));
-    case WT_NODE_SURF_IN:
-    case WT_NODE_SURF_OUT:    return wt_params_has(p, WT_EFFECT(TREAD_RIBS));
-    case WT_NODE_WELL_AIR:    return wt_params_has(p, WELL_AIR_NODE_EFFECTS);
-    default:                  return 1;
-    }
+    return (WT_NODES_USED(wt_params_effects(p)) & WT_NODE_BIT(n)) != 0u;
 }
 
 void wt_model_init(wt_model_t *m, const wt_params_t *params)

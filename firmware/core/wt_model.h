@@ -72,6 +72,26 @@ enum wt_node {
                         WT_NODE_BIT(WT_NODE_PAD))
 
 /*
+ * The nodes an effect set e (WT_EFFECT() bits) uses: every node but those
+ * of the effects that are off (the others keep their start value).  A
+ * constant with the effect set fixed (wt_params.h, WT_EFFECTS_FIXED).
+ */
+#define WT_NODE_IF(e, EFFECTS, n) ((((e) & (EFFECTS)) != 0u) ? WT_NODE_BIT(n) : 0u)
+#define WT_NODES_USED(e)                                                                                    \
+    (((WT_NODE_BIT(WT_NODES) - 1u) & ~(WT_NODE_BIT(WT_NODE_DISC_SURF) | WT_NODE_BIT(WT_NODE_HUB) |           \
+                                      WT_NODE_BIT(WT_NODE_DISC_SENSOR) | WT_NODE_BIT(WT_NODE_SIDE_SURF) |   \
+                                      WT_NODE_BIT(WT_NODE_SIDE_BULK) | WT_NODE_BIT(WT_NODE_TPMS) |          \
+                                      WT_NODE_BIT(WT_NODE_PAD) | WT_NODE_BIT(WT_NODE_SURF_IN) |             \
+                                      WT_NODE_BIT(WT_NODE_SURF_OUT) | WT_NODE_BIT(WT_NODE_WELL_AIR)))       \
+     | WT_NODE_IF(e, WT_EFFECT(DISC_SURFACE), WT_NODE_DISC_SURF) | WT_NODE_IF(e, WT_EFFECT(HUB_CONDUCTION), WT_NODE_HUB) \
+     | WT_NODE_IF(e, WT_EFFECT(DISC_SENSOR), WT_NODE_DISC_SENSOR)                                           \
+     | WT_NODE_IF(e, WT_EFFECT(SIDEWALL_HEATING), WT_NODE_SIDE_SURF)                                        \
+     | WT_NODE_IF(e, WT_EFFECT(SIDEWALL_HEATING), WT_NODE_SIDE_BULK)                                        \
+     | WT_NODE_IF(e, WT_EFFECT(TPMS_LAG), WT_NODE_TPMS) | WT_NODE_IF(e, WT_EFFECT(PAD_NODE), WT_NODE_PAD)   \
+     | WT_NODE_IF(e, WT_EFFECT(TREAD_RIBS), WT_NODE_SURF_IN) | WT_NODE_IF(e, WT_EFFECT(TREAD_RIBS), WT_NODE_SURF_OUT) \
+     | WT_NODE_IF(e, WT_EFFECT(WELL_AIR) | WT_EFFECT(SIDEWALL_HEATING), WT_NODE_WELL_AIR))
+
+/*
  * Two rates.  The fast nodes -- the disc, its rubbing layer and sensor, the
  * pads, the tread surface (its ribs) and the wheel well's air, time
  * constants of seconds and less, heated by friction -- are integrated every
