@@ -923,6 +923,10 @@ void wt_model_step(wt_model_t *m, const wt_model_inputs_t *in)
     if (slow_corner < WT_CORNERS) { slow_common(m->params, &tc); }
     axle_loads_t al[WT_AXLES];
     for (int a = 0; a < WT_AXLES; a++) { estimate_axle(m, a, in, &tc, &al[a]); }
+    /* unrolled: each corner's side and axle are constants (on the M4 -57
+     * instructions a tick for 3.3 KB of flash, which the fixed effect set
+     * freed; tools/arm/arm.mk) */
+#pragma GCC unroll 4
     for (int c = 0; c < WT_CORNERS; c++) {
         if (m->corner[c].started) { corner_step(m, c, in, v_wheel, &tc, al, c == slow_corner); }
     }
