@@ -445,9 +445,14 @@ static inline void wt_integrate_n(wt_tk_t *t, wt_w_t p, wt_gain_t gain, int32_t 
 {
     const int64_t lim = ((int64_t)1 << 62) / n;
     int64_t d = (int64_t)p * gain;
-    if (__builtin_expect((d > lim) || (d < -lim), 0)) {
-        WT_NUM_SATURATED();
-        d = (d > 0) ? lim : -lim;
+    /* the common case from the upper word alone, one unsigned compare: with
+     * it in [-h, h), h = floor(lim / 2^32), |d| < h 2^32 <= lim */
+    const uint32_t h = (uint32_t)(lim >> 32);
+    if (__builtin_expect((uint32_t)((uint32_t)(d >> 32) + h) >= 2u * h, 0)) {
+        if ((d > lim) || (d < -lim)) {
+            WT_NUM_SATURATED();
+            d = (d > 0) ? lim : -lim;
+        }
     }
     *t += d * n;
 }

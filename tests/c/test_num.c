@@ -183,6 +183,23 @@ static void test_integrate_n(void **state)
     t = -top;
     wt_integrate_n(&t, MIN32, INT32_MAX, 10);
     assert_true(t == -top - 10 * lim);
+    /* around the upper-word quick test's edge, h 2^32 = 0x0666666600000000
+     * (h = floor(lim / 2^32)): beyond it and below lim exact, above lim held */
+    const int32_t p_edge = 0x19999998;   /* p 2^30 = h 2^32 */
+    for (int32_t k = 0; k < 2; k++) {
+        t = 0;
+        wt_integrate_n(&t, p_edge + k, (wt_gain_t)1 << 30, 10);
+        assert_true(t == 10 * ((int64_t)(p_edge + k) << 30));
+        t = 0;
+        wt_integrate_n(&t, -(p_edge + k), (wt_gain_t)1 << 30, 10);
+        assert_true(t == -10 * ((int64_t)(p_edge + k) << 30));
+    }
+    t = 0;
+    wt_integrate_n(&t, p_edge + 2, (wt_gain_t)1 << 30, 10);   /* 0x0666666680000000 > lim */
+    assert_true(t == 10 * lim);
+    t = 0;
+    wt_integrate_n(&t, p_edge - 1, (wt_gain_t)1 << 30, 10);   /* inside the quick test */
+    assert_true(t == 10 * ((int64_t)(p_edge - 1) << 30));
 }
 
 static void test_ratio(void **state)
