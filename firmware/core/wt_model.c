@@ -445,7 +445,7 @@ static wt_w_t fast_brake_flows(const wt_params_t *restrict p, int c, const wt_mo
 }
 
 /* The brake's slow terms: every flow that reaches the rim or the hub ([B]
- * eqs 8, 9, MODEL.md D3, W1; D4 in slow_tick). */
+ * eqs 8, 9, MODEL.md D3, W1; D4 in slow_sources). */
 static void slow_brake_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in,
                              const tick_common_t *tc, corner_flows_t *restrict f)
 {
@@ -772,22 +772,18 @@ static void integrate_slow(const wt_params_t *p, wt_tk_t *restrict t, const wt_w
     }
 }
 
-/* A corner's slow tick ([B] eqs 8, 9, [T] eqs 5-12, MODEL.md D3, D4, W1,
- * S1, T2): every network term that reaches a slow node, from the states at
- * the start of the tick (as the fast terms: the fast nodes are integrated
- * after this), into flows of its own, whose fast nodes' side is held and
- * taken every tick until the next slow tick (corner_step), so the heat one
- * side loses is what the other gains; then the slow sources -- the rolling
- * loss, sampled here, and the duct air's share of this tick's convection
- * (D4) -- the slow nodes' step, the ten ticks' heat at once, and the gas
- * pressure it moves.  Out of line and with its own flows: it runs on one
- * tick in WT_SLOW_EVERY, and the fast flows stay out of memory (corner_step). */
-static __attribute__((noinline)) void slow_tick(const wt_model_t *m, int c, const wt_model_inputs_t *in,
-                                                const tick_common_t *tc, wt_w_t q_conv,
-                                                wt_corner_state_t *restrict s)
+/* A corner's slow tick, first half ([B] eqs 8, 9, [T] eqs 5-12, MODEL.md
+ * D3, W1, S1): every network term that reaches a slow node, from the states
+ * at the start of the tick (as the fast terms), into flows of its own, kept
+ * in s->q_held: the fast nodes' side is held and taken every tick until the
+ * next slow tick (corner_step), so the heat one side loses is what the other
+ * gains; the slow nodes' sums wait there for the second half, this tick.
+ * Out of line, as slow_sources: they run on one tick in WT_SLOW_EVERY, and
+ * the fast flows' address goes to neither (corner_step). */
+static __attribute__((noinline)) void slow_flows(const wt_model_t *m, int c, const wt_model_inputs_t *in,
+                                                 const tick_common_t *tc, wt_corner_state_t *restrict s)
 {
     const wt_params_t *p = m->params;
-    const int a = CORNER_AXLE(c);
     corner_flows_t f;
     f.state = s->t_node;
 #pragma GCC unroll 8
@@ -798,6 +794,23 @@ static __attribute__((noinline)) void slow_tick(const wt_model_t *m, int c, cons
     slow_tyre_flows(p, in, tc, &f);
 #pragma GCC unroll 8
     for (unsigned k = 0; k < N_HELD; k++) { s->q_held[held_nodes[k]] = f.q[held_nodes[k]]; }
+#pragma GCC unroll 8
+    for (unsigned k = 0; k < N_SLOW; k++) { s->q_held[slow_nodes[k]] = f.q[slow_nodes[k]]; }
+}
+
+/* Second half: the slow nodes' sums from the first, the slow sources -- the
+ * rolling loss, sampled here, and the duct air's share of this tick's
+ * convection (D4) -- then the slow nodes' step, the ten ticks' heat at once,
+ * and the gas pressure it moves. */
+static __attribute__((noinline)) void slow_sources(const wt_model_t *m, int c, const tick_common_t *tc,
+                                                   wt_w_t q_conv, wt_corner_state_t *restrict s)
+{
+    const wt_params_t *p = m->params;
+    const int a = CORNER_AXLE(c);
+    corner_flows_t f;
+    f.state = s->t_node;
+#pragma GCC unroll 8
+    for (unsigned k = 0; k < N_SLOW; k++) { f.q[slow_nodes[k]] = s->q_held[slow_nodes[k]]; }
     if (wt_params_has(p, WT_EFFECT(DUCT_AIR_HEATING)) && q_conv < 0) {               /* D4 */
         source(&f, WT_NODE_RIM, wt_w_scale_fit(q_conv, wt_sub_fit(WT_X_INT(0), p->duct_to_rim[a])));
     }
@@ -807,21 +820,25 @@ static __attribute__((noinline)) void slow_tick(const wt_model_t *m, int c, cons
     s->p_gauge_kpa = gauge_pressure_kpa(p, s);
 }
 
-/* One corner's tick.  The fast nodes' flows f start at 0 and take the
- * fast terms, then (on the corner's slow tick, after the slow terms are
- * evaluated) the held slow side: the network's sum is a plain (modular)
- * sum until the load sources saturate it, so its order does not change
- * it.  f is this function's alone (its address goes to no out-of-line
- * call): with the effect set fixed (WT_EFFECTS_FIXED) the compiler keeps
- * the used nodes' flows in registers. */
+/* One corner's tick.  The fast nodes' flows f start with the held slow side
+ * (on the slow tick, from slow_flows first) and take the fast terms.  f is
+ * this function's alone (its address goes to no out-of-line call): with the
+ * effect set fixed (WT_EFFECTS_FIXED) the compiler keeps the used nodes'
+ * flows in registers. */
 static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const wt_x_t *v_wheel,
                         const tick_common_t *tc, const axle_loads_t *al, int slow)
 {
     const wt_params_t *p = m->params;
     wt_corner_state_t *s = &m->corner[c];
     corner_flows_t f;
+    if (slow) { slow_flows(m, c, in, tc, s); }
 #pragma GCC unroll 8
     for (unsigned k = 0; k < N_FAST; k++) { f.q[fast_nodes[k]] = 0; }
+#pragma GCC unroll 8
+    for (unsigned k = 0; k < N_HELD; k++) {
+        const int n = held_nodes[k];
+        if (NODE_LIVE(p, n)) { f.q[n] = s->q_held[n]; }
+    }
     f.state = s->t_node;
     estimate_loads(m, c, in, tc, &al[CORNER_AXLE(c)], v_wheel[c], s->p_gauge_kpa, &s->loads);
     if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) { s->loads.rib_shift = rib_shift(p, c, tc); }  /* T4 */
@@ -832,12 +849,7 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
         const wt_x_t seen = disc_at_sensor(p, a, temp(&f, WT_NODE_DISC), temp(&f, WT_NODE_DISC_SURF));
         source(&f, WT_NODE_DISC_SENSOR, wt_flux(p->g_disc_sensor[0], seen, temp(&f, WT_NODE_DISC_SENSOR)));
     }
-    if (slow) { slow_tick(m, c, in, tc, q_conv, s); }
-#pragma GCC unroll 8
-    for (unsigned k = 0; k < N_HELD; k++) {
-        const int n = held_nodes[k];
-        if (NODE_LIVE(p, n)) { f.q[n] += s->q_held[n]; }
-    }
+    if (slow) { slow_sources(m, c, tc, q_conv, s); }
     fast_load_sources(p, &s->loads, &f);
     if (wt_params_has(p, WT_EFFECT(PAD_NODE))) { pad_flows(p, CORNER_AXLE(c), in, &s->loads, &f); }  /* P2 */
     if (wt_params_has(p, WT_EFFECT(DISC_CP_TEMPERATURE))) { disc_heat_capacity(p, CORNER_AXLE(c), &f); }  /* D7 */

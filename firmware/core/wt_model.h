@@ -159,7 +159,8 @@ typedef struct {
 
 typedef struct {
     wt_tk_t t_node[WT_NODES];
-    wt_w_t q_held[WT_NODES];    /* the slow terms' flow into each fast node, since the last slow tick */
+    wt_w_t q_held[WT_NODES];    /* the slow terms' flow into each fast node, since the last slow tick
+                                 * (a slow node's entry: its network sum on that tick, for its step) */
     wt_x_t p_gauge_kpa;         /* at the last slow tick (the gas changes only then) */
     wt_ratio_t p_abs_per_k;     /* ideal-gas reference, kPa/K */
     wt_corner_loads_t loads;
