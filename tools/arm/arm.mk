@@ -23,7 +23,8 @@ CAN_BITRATE ?= 500000
 # -fsplit-paths (of -O3): a join whose two paths are each short is duplicated
 # into them: core 2,124 -> 2,114, tick 4,080 -> 4,070, no flash.  (Of -O3,
 # -fpeel-loops would unroll the corner loop four times: -39 a tick for
-# +1.4 KB of flash, four times the flash of every new term: not taken.)
+# +1.4 KB of flash then; with the effect set fixed, which freed 3.7 KB, the
+# loop is unrolled in wt_model_step itself: -57 for 3.3 KB.)
 ARM_OPT     ?= -O2 -fno-schedule-insns -fno-tree-pre -fsplit-paths
 # Soft-float ABI and no FPU instructions: the firmware is fixed-point, and
 # budget.py checks that no floating-point symbol made it into the image.
