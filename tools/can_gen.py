@@ -11,14 +11,16 @@ functions and their prototypes; everything else is cantools' text unchanged.
 from __future__ import annotations
 
 import argparse
-import os
 import re
 import sys
-import tempfile
 from pathlib import Path
 
 import cantools
 from cantools.database.can.c_source import generate
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
+from wheeltherm.atomic import write_atomic  # noqa: E402
+from wheeltherm.errors import WheelthermError  # noqa: E402
 
 # a prototype, with the doc comment cantools writes above it
 PROTOTYPE = re.compile(r"/\*\*(?:(?!\*/).)*?\*/\s*bool \w+_is_in_phys_range\(double value\);\n\n?", re.S)
@@ -32,13 +34,6 @@ def strip_floating_point(text: str) -> str:
     return text
 
 
-def write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("dbc", type=Path)
@@ -50,8 +45,13 @@ def main(argv: list[str] | None = None) -> int:
     header, source, _, _ = generate(db, name, f"{name}.h", f"{name}.c", f"{name}_fuzzer.c",
                                     floating_point_numbers=False, use_round=True)
     args.output_directory.mkdir(parents=True, exist_ok=True)
-    write(args.output_directory / f"{name}.h", strip_floating_point(header))
-    write(args.output_directory / f"{name}.c", strip_floating_point(source))
+    try:
+        for path, text in ((args.output_directory / f"{name}.h", header),
+                           (args.output_directory / f"{name}.c", source)):
+            write_atomic(path, strip_floating_point(text).encode(), overwrite=True)
+    except WheelthermError as e:
+        print(f"can_gen: {e}", file=sys.stderr)
+        return 2
     return 0
 
 

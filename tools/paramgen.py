@@ -14,9 +14,7 @@ from __future__ import annotations
 import argparse
 import ctypes
 import logging
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +22,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
 
 from wheeltherm.core import KIND_FLAGS, KIND_RATIO, library, quantise_field  # noqa: E402
+from wheeltherm.atomic import write_atomic  # noqa: E402
 from wheeltherm.errors import WheelthermError  # noqa: E402
 from wheeltherm.params import load_phys  # noqa: E402
 
@@ -102,12 +101,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"paramgen: {e}", file=sys.stderr)
         return 2
     outputs = [(args.output, text)] + ([(args.effects_header, effects)] if args.effects_header else [])
-    for path, body in outputs:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".params-")
-        with os.fdopen(fd, "w") as fh:
-            fh.write(body)
-        os.replace(tmp, path)
+    try:
+        for path, body in outputs:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_atomic(path, body.encode(), overwrite=True)
+    except WheelthermError as e:
+        print(f"paramgen: {e}", file=sys.stderr)
+        return 2
     logging.info("paramgen: %s from %s", args.output, " + ".join(phys.sources))
     return 0
 

@@ -38,10 +38,15 @@ DBC = ROOT / "dbc" / "wheeltherm.dbc"
 WAIT_S = 180  # a bound on waiting for the guest, not a timing assertion
 # The effect set the image is built for (tools/paramgen.py writes it with the table) and the
 # WT_EFFECT() bit of each effect, in the order of wt_params.h's WT_EFFECTS list.
-TABLE_EFFECTS = int(re.search(r"#define WT_PARAMS_TABLE_EFFECTS (0x[0-9A-F]+)u",
-                              (ROOT / "build" / "gen" / "wt_params_effects.h").read_text())[1], 16)
-EFFECT_BIT = {name: 1 << i for i, name in enumerate(re.findall(
-    r"^\s+X\((\w+),\s+\w+,\s+[01]\)", (ROOT / "firmware" / "core" / "wt_params.h").read_text(), re.M))}
+# (read when a test runs, not when the file is collected: the build writes the header)
+def effects_word(one_more: str = "", one_less: str = "") -> str:
+    table = int(re.search(r"#define WT_PARAMS_TABLE_EFFECTS (0x[0-9A-F]+)u",
+                          (ROOT / "build" / "gen" / "wt_params_effects.h").read_text())[1], 16)
+    bit = {name: 1 << i for i, name in enumerate(re.findall(
+        r"^\s+X\((\w+),\s+\w+,\s+[01]\)", (ROOT / "firmware" / "core" / "wt_params.h").read_text(), re.M))}
+    more, less = (bit[one_more] if one_more else 0), (bit[one_less] if one_less else 0)
+    assert not table & more and table & less == less, "the test's effects must be off / on in the table"
+    return hex((table | more) & ~less)
 
 
 def header_fields() -> list[str]:
@@ -231,12 +236,12 @@ def last_status(d: dict[str, int]) -> dict:
     (("--set-word", "32", "0x1"), "WT_PARAMS_FLASH", True),                        # edited, CRC rewritten
     # the image's effect set is fixed at the built-in table's (wt_params.h, WT_EFFECTS_FIXED): a good
     # sector with one effect more (tread_ribs) or one less (pad_node) is refused
-    (("--set-word", "16", hex(TABLE_EFFECTS | EFFECT_BIT["TREAD_RIBS"])), "WT_PARAMS_DEFAULTS_EFFECTS", False),
-    (("--set-word", "16", hex(TABLE_EFFECTS & ~EFFECT_BIT["PAD_NODE"])), "WT_PARAMS_DEFAULTS_EFFECTS", False),
+    (("--set-word", "16", ("TREAD_RIBS", "")), "WT_PARAMS_DEFAULTS_EFFECTS", False),
+    (("--set-word", "16", ("", "PAD_NODE")), "WT_PARAMS_DEFAULTS_EFFECTS", False),
 ])
-def test_parameter_sector_crc_and_fallback(board, tmp_path: Path, change: tuple[str, ...], source: str,
-                                           uses_sector: bool) -> None:
-    elf = image_copy(tmp_path, *change)
+def test_parameter_sector_crc_and_fallback(board, tmp_path: Path, change: tuple[str | tuple[str, str], ...],
+                                           source: str, uses_sector: bool) -> None:
+    elf = image_copy(tmp_path, *(effects_word(*c) if isinstance(c, tuple) else c for c in change))
     b = board(elf)
     d = b.wait(lambda d: d["ticks"] >= 20, "20 ticks")
     assert d["params_source"] == header_enum(source)
