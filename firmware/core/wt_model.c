@@ -606,6 +606,16 @@ static void sidewall_flows(const wt_params_t *restrict p, const wt_model_inputs_
     flow(f, WT_NODE_RIM, WT_NODE_SIDE_BULK, wt_flux(p->g_side_bead[0], temp(f, WT_NODE_RIM), t_bulk)); /* S1 */
 }
 
+/* The TPMS body's mount on the rim (MODEL.md, TPMS lag): the sensor is
+ * strapped or valve-mounted on the rim's well, so besides the gas it
+ * exchanges with the rim through its mount, a share s of its whole
+ * conductance G; with G (T_gas - T) taken as before, the mount adds
+ * s G (T_rim - T_gas).  An observer: it loads neither the gas nor the rim. */
+static void tpms_rim_flow(const wt_params_t *restrict p, corner_flows_t *restrict f)
+{
+    source(f, WT_NODE_TPMS, wt_flux(p->g_tpms_rim[0], temp(f, WT_NODE_RIM), temp(f, WT_NODE_GAS)));
+}
+
 /* The tyre's slow terms: bulk, liner, gas ([T] eqs 5-8), sidewalls ([T]
  * eqs 9-12), TPMS sensor lag, and the surface's (or each rib's) conduction
  * to the bulk. */
@@ -628,6 +638,7 @@ static void slow_tyre_flows(const wt_params_t *restrict p, const wt_model_inputs
      * through the rim, which the lag parameter stands for. */
     if (wt_params_has(p, WT_EFFECT(TPMS_LAG))) {
         source(f, WT_NODE_TPMS, wt_flux(p->g_tpms[0], temp(f, WT_NODE_GAS), temp(f, WT_NODE_TPMS)));
+        tpms_rim_flow(p, f);
     }
 }
 

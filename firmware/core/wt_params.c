@@ -667,10 +667,15 @@ int wt_params_compile(const wt_phys_t *ph, wt_params_t *o, char *err, size_t err
     o->g_side_gas_per_v[0] = h_in_v * a_side;                               /* eq 10, as eq 8 */
     o->side_well_frac[0] = ph->tyre_sidewall_well_frac[0];
 
-    /* TPMS sensor body: a first-order lag of time constant tau = C / G */
+    /* TPMS sensor body: a first-order lag of time constant tau = C / G, G
+     * its whole conductance, the share s of it through its mount to the rim
+     * (MODEL.md TPMS lag): (1 - s) G (T_gas - T) + s G (T_rim - T)
+     * = G (T_gas - T) + s G (T_rim - T_gas) */
     o->g_tpms[0] = 5.0;
     need_positive(&c, "tyre.tpms_tau_s", ph->tyre_tpms_tau_s[0]);
+    need_range(&c, "tyre.tpms_rim_share", ph->tyre_tpms_rim_share[0], 0.0, 0.9, "");
     o->gain_tpms[0] = DT_S / (ph->tyre_tpms_tau_s[0] * o->g_tpms[0]);
+    o->g_tpms_rim[0] = ph->tyre_tpms_rim_share[0] * o->g_tpms[0];
 
     /* rim */
     const double a_rim_in = ph->rim_area_in_m2[0], a_rim_out = ph->rim_area_out_m2[0];

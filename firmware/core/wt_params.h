@@ -131,6 +131,7 @@ enum wt_kind { WT_KIND_X = 0, WT_KIND_GAIN = 1, WT_KIND_RATIO = 2, WT_KIND_FLAGS
     X(g_side_gas,         WT_KIND_X, 1)                                              \
     X(gain_tpms,          WT_KIND_GAIN, 1)                                           \
     X(g_tpms,             WT_KIND_X, 1)                                              \
+    X(g_tpms_rim,         WT_KIND_X, 1)         /* tpms_lag: the body's mount on the rim */ \
     X(gain_disc_core,     WT_KIND_GAIN, WT_AXLES) /* disc minus its surface layer */ \
     X(gain_disc_surf,     WT_KIND_GAIN, WT_AXLES) /* rubbing surface layer        */ \
     X(g_disc_surf_core,   WT_KIND_X, WT_AXLES)                                       \
@@ -254,6 +255,7 @@ static inline int wt_params_has(const wt_params_t *p, uint32_t effect)
     X(tyre, exhaust_area_m2,           1, 0.06,   0)                                 \
     X(tyre, exhaust_temp_c,            1, 300.0,  0)                                 \
     X(tyre, tpms_tau_s,                1, 15.0,   0)                                 \
+    X(tyre, tpms_rim_share,            1, 0.0,    0)  /* tpms_lag: G_rim / G of the body */ \
     X(tyre, gas_cv_j_kgk,              1, 718.0,  0)                                 \
     X(tyre, cavity_growth_per_bar,     1, 0.0,    0)  /* T2: V = V0 (1 + c (p - p_cold)); 0 rigid */ \
     X(tyre, patch_load_exp,            1, 0.8,    0)  /* contact_patch: L ~ Fz^e  */ \

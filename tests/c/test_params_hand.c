@@ -504,6 +504,8 @@ static void test_gas(void **state)
     close_rel("cavity_growth_per_kpa", P.cavity_growth_per_kpa[0], T("tyre.cavity_growth_per_bar") / 100.0);
     /* TPMS body: first-order lag of tau = C / G */
     close_rel("gain_tpms", P.gain_tpms[0], DT / (T("tyre.tpms_tau_s") * P.g_tpms[0]));
+    /* ... its mount on the rim: the share s of G, s G (T_rim - T_gas) */
+    close_rel("g_tpms_rim", P.g_tpms_rim[0], T("tyre.tpms_rim_share") * P.g_tpms[0]);
 }
 
 /* SEL = c (1 + k_camber gamma^2) Fz v (camber per axle, in rad), the pressure

@@ -138,7 +138,7 @@ static double conductance_max(void)
         }
     }
     const double single[] = { x(P->g_liner_bulk[0]), x(P->g_bulk_surf[0]), x(P->g_side_cond[0]),
-                              x(P->g_side_bead[0]), x(P->g_tpms[0]), x(P->g_disc_sensor[0]),
+                              x(P->g_side_bead[0]), x(P->g_tpms[0]), x(P->g_tpms_rim[0]), x(P->g_disc_sensor[0]),
                               3.0 * x(P->g_road[0]),  /* times the contact patch factor, clamped to 3 */
                               x(P->g_exh_full[0]), x(P->g_exh_full[1]),  /* times throttle in [0, 1] */
                               /* tread_ribs: each rib's air, exhaust and road terms are shares (<= 1.8/3) of the above */
@@ -257,8 +257,8 @@ static void test_node_sums_fit(void **state)
         g_sum += a < 0 ? -a : a;
     }
     const double single[] = { x(P->g_liner_bulk[0]), x(P->g_bulk_surf[0]), x(P->g_side_cond[0]),
-                              x(P->g_side_bead[0]), x(P->g_tpms[0]), x(P->g_disc_sensor[0]), 3.0 * x(P->g_road[0]),
-                              2.0 * x(P->g_rib_lat[0]) };  /* a rib's two neighbours */
+                              x(P->g_side_bead[0]), x(P->g_tpms[0]), x(P->g_tpms_rim[0]), x(P->g_disc_sensor[0]),
+                              3.0 * x(P->g_road[0]), 2.0 * x(P->g_rib_lat[0]) };  /* a rib's two neighbours */
     for (size_t i = 0; i < sizeof single / sizeof single[0]; i++) { g_sum += single[i] < 0 ? -single[i] : single[i]; }
     const double k4 = t.hi * t.hi * t.hi * t.hi - t.lo * t.lo * t.lo * t.lo;
     double rad = 0.0;

@@ -72,3 +72,31 @@ def test_tread_ribs_keep_the_surface_mean(session):
         liner = float(np.nanmax(np.abs(ribs["TLinerPred" + c] - mono["TLinerPred" + c])))
         assert 1e-4 < surf < 0.5, (c, surf)
         assert liner < 0.05, (c, liner)
+
+
+def test_tpms_mount_pulls_the_reading_towards_the_rim(session):
+    """MODEL.md TPMS lag: the body's mount on the rim, a share s of its
+    conductance, moves the reading from the lagged gas towards the rim by
+    s (T_rim - T_gas), lagged alike, and loads nothing (an observer), in both
+    builds."""
+    share, tau_s = 0.3, 15.0
+    plain = load_phys(CAR, PARAMS, {"effects.tpms_lag": False})
+    lag0 = load_phys(CAR, PARAMS, {"effects.tpms_lag": True, "tyre.tpms_rim_share": 0.0})
+    lag = load_phys(CAR, PARAMS, {"effects.tpms_lag": True, "tyre.tpms_rim_share": share})
+    for kind in ("ref", "fix"):
+        gas, r0, rs = (Model(p, kind).run(session) for p in (plain, lag0, lag))
+        for c in CORNERS:
+            # an observer: the gas (through the pressure) and the rim are untouched
+            assert float(np.nanmax(np.abs(rs["pTyrePred" + c] - gas["pTyrePred" + c]))) < 1e-6, (kind, c)
+            assert float(np.nanmax(np.abs(rs["TRimPred" + c] - gas["TRimPred" + c]))) < 1e-3, (kind, c)
+            # the reading's shift is s (T_rim - T_gas) through the same first-order lag
+            pull = np.nan_to_num(gas["TRimPred" + c] - gas["TGasPred" + c])
+            a = 0.01 / tau_s
+            want = np.empty_like(pull)
+            acc = 0.0
+            for i, x in enumerate(share * pull):
+                want[i] = acc
+                acc += a * (x - acc)
+            got = np.nan_to_num(rs["TGasPred" + c] - r0["TGasPred" + c])
+            assert float(np.max(np.abs(pull))) > 2.0, (kind, c)  # the rim and gas differ
+            assert float(np.max(np.abs(got - want))) < 0.05 * float(np.max(np.abs(want))) + 0.02, (kind, c)
