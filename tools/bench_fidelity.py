@@ -135,6 +135,7 @@ def run_case(seed: int, kind: str, effect: str, duration: float, dump: Path | No
     from wheeltherm import effects as fx
     from wheeltherm.calibrate import Problem
     from wheeltherm.diagnose import AFFECTS, diagnose
+    from wheeltherm.diagnose.search import ACTS_ON
     from wheeltherm.diagnose.search import BASE_NFEV, fit_blanking_levels
     from wheeltherm.parallel import single_threaded_blas
 
@@ -179,6 +180,16 @@ def run_case(seed: int, kind: str, effect: str, duration: float, dump: Path | No
                 b = sum((d.baseline.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in chans)
                 a = sum((d.final.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in chans)
                 row["affected_rmse_ratio"] = round((a / b) ** 0.5, 3) if b > 0 else None
+                # beside it, not instead: over the corners the effect's term reaches
+                # (ACTS_ON: the exhaust jet heats the rear treads only, [002] eq 13),
+                # the issue's "affected channel"; the figure above also counts the
+                # front corners, whose change is the other knobs' refit
+                where = ACTS_ON.get(d.named[0])
+                if where is not None:
+                    own = [ch for ch in chans if ch.corner in where]
+                    b = sum((d.baseline.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in own)
+                    a = sum((d.final.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in own)
+                    row["affected_rmse_ratio_where_it_acts"] = round((a / b) ** 0.5, 3) if b > 0 else None
     row["wall_s"] = round(time.perf_counter() - t0, 1)
     row["cpu_s"] = round(time.process_time() - c0, 1)
     return row
@@ -227,6 +238,11 @@ def blind(seeds: list[int], names: list[str] | None, duration: float, jobs: int,
             "blind_wrong": f"{len(named) - right - ambiguous}/{len(named)}",
             "blind_controls_clean": f"{sum(not r['named'] for r in controls)}/{len(controls)}",
             "blind_rmse_down_30pct": f"{sum(x is not None and x <= 0.7 for x in ratios)}/{len(ratios)}",
+            # the same, an effect that acts on some corners only judged on those (ACTS_ON)
+            "blind_rmse_down_30pct_where_it_acts": "{}/{}".format(
+                sum(x is not None and x <= 0.7 for x in (
+                    r.get("affected_rmse_ratio_where_it_acts", r.get("affected_rmse_ratio"))
+                    for r in named if r["right"] and r["effect"])), len(ratios)),
         })
     held = [r for r in rows if r["kind"] == "heldout"]
     if held:

@@ -268,11 +268,14 @@ static void test_sidewall(void **state)
                   (p_gas + p_bead - p_cond) * SLOW * gd(P.gain_side_bulk[0]));
 }
 
-/* tpms_lag: the reported gas temperature follows the gas with tau = C/G. */
+/* tpms_lag: the reported gas temperature follows the gas with tau = C/G,
+ * towards T_gas + s (T_rim - T_gas) with the body's mount on the rim (s =
+ * g_tpms_rim / g_tpms; the rim held at the start here). */
 static void test_tpms_lag(void **state)
 {
     (void)state;
     isolate(WT_EFFECT(TPMS_LAG));
+    P.g_tpms_rim[0] = dx(0.25 * xd(P.g_tpms[0]));  /* both builds: the schema's share is 0 */
     start(300.0);
     set_node(WT_FL, WT_NODE_GAS, 310.0);
     const double tau_s = 0.01 / (gd(P.gain_tpms[0]) * xd(P.g_tpms[0]));
@@ -282,11 +285,13 @@ static void test_tpms_lag(void **state)
     wt_model_output(&M, WT_FL, &o);
     /* after one time constant, 1 - 1/e of the step (explicit Euler at the
      * slow step: (1 - SLOW dt/tau)^n) */
-    const double want = 300.0 + 10.0 * (1.0 - pow(1.0 - 0.01 * SLOW / tau_s, n));
+    const double share = xd(P.g_tpms_rim[0]) / xd(P.g_tpms[0]);
+    const double want = 300.0 + (10.0 + share * (300.0 - 310.0)) * (1.0 - pow(1.0 - 0.01 * SLOW / tau_s, n));
     /* fixed 9.1e-6 K (each slow step takes SLOW ticks of a Q23.8 power's
      * rounding at once; 1.3e-6 K at one tick a step), reference 3e-13 K */
     check(__LINE__, xd(o.t_gas_k), want, 3e-5);
     assert_same(node(WT_FL, WT_NODE_GAS), 310.0);  /* an observer: gas untouched */
+    assert_same(node(WT_FL, WT_NODE_RIM), 300.0);  /* ... and the rim */
 }
 
 /* Closed corner: internal links only, no sources, no losses: heat constant. */

@@ -644,7 +644,7 @@ static void test_every_field_named(void **state)
     int kind, count;
     size_t off;
     while (wt_param_info(n, &name, &kind, &count, &off) == 0) { n++; }
-    assert_int_equal(n, 94);  /* a new compiled field needs a hand check here */
+    assert_int_equal(n, 95);  /* a new compiled field needs a hand check here */
 }
 
 int main(void)
