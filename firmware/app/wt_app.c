@@ -2,6 +2,9 @@
  * wt_app.c - the 100 Hz application task (contract: wt_app.h, wt_port.h).
  */
 #include <stddef.h>
+#if defined(WT_REFERENCE_DOUBLE) && defined(__SSE2__)
+#include <emmintrin.h>   /* corner_outside of the double build */
+#endif
 #include "wt_app.h"
 #include "wt_can_scale.h"
 #include "wt_crc.h"
@@ -440,6 +443,56 @@ static wt_x_t node_max(int n)
  * a node, not five.  A corner whose nodes are all inside can fail it (an OR
  * above the span, each part below), hot, above some 200 degC in the tyre or
  * 970 degC in the brake: walked node by node too, and nothing held. */
+#if defined(WT_REFERENCE_DOUBLE) && defined(__SSE2__)
+/* The double build on x86-64 (the host's calibration, whose runs made this
+ * test a fifth of their instructions, some 40 nodes a tick one compare pair
+ * at a time): the same answer, two nodes per SSE2 compare.  A node is
+ * outside when it is not >= T_MIN (NaN included) or not < its class's
+ * maximum; each pair's result is ANDed with whether its nodes are tested on
+ * this tick (the slow nodes only on their corner's slow tick), and one
+ * movemask a corner says whether any tested node is outside. */
+#define NODE_HI(n) ((((WT_BRAKE_NODES >> (n)) & 1u) != 0u) ? T_DISC_MAX : T_TYRE_MAX)
+#define NODE_FAST(n) ((((WT_SLOW_NODES >> (n)) & 1u) != 0u) ? 0u : UINT64_MAX)
+_Static_assert(WT_NODES == 16, "node_hi and fast_node list every node");
+static const double node_hi[WT_NODES] = {
+    NODE_HI(0), NODE_HI(1), NODE_HI(2), NODE_HI(3), NODE_HI(4), NODE_HI(5), NODE_HI(6), NODE_HI(7),
+    NODE_HI(8), NODE_HI(9), NODE_HI(10), NODE_HI(11), NODE_HI(12), NODE_HI(13), NODE_HI(14), NODE_HI(15)
+};
+static const uint64_t fast_node[WT_NODES] = {
+    NODE_FAST(0), NODE_FAST(1), NODE_FAST(2), NODE_FAST(3), NODE_FAST(4), NODE_FAST(5), NODE_FAST(6),
+    NODE_FAST(7), NODE_FAST(8), NODE_FAST(9), NODE_FAST(10), NODE_FAST(11), NODE_FAST(12), NODE_FAST(13),
+    NODE_FAST(14), NODE_FAST(15)
+};
+
+/* Nonzero lanes: the nodes n, n + 1 that are not inside their range. */
+static __m128d pair_outside(const wt_corner_state_t *s, int n)
+{
+    const __m128d t = _mm_loadu_pd(&s->t_node[n]);
+    return _mm_or_pd(_mm_cmpnge_pd(t, _mm_set1_pd(T_MIN)), _mm_cmpnlt_pd(t, _mm_loadu_pd(&node_hi[n])));
+}
+
+static int corner_outside(const wt_corner_state_t *s, int slow_tick)
+{
+    __m128d bad = _mm_setzero_pd();
+    int n;
+    if (slow_tick) {
+#pragma GCC unroll 8
+        for (n = 0; n < WT_NODES; n += 2) { bad = _mm_or_pd(bad, pair_outside(s, n)); }
+    } else {
+        /* the pairs with a fast node, a slow one's lane masked off (both
+         * tests below constant once unrolled) */
+#pragma GCC unroll 8
+        for (n = 0; n < WT_NODES; n += 2) {
+            const uint32_t slow = (WT_SLOW_NODES >> (unsigned)n) & 3u;
+            if (slow == 3u) { continue; }
+            __m128d out = pair_outside(s, n);
+            if (slow != 0u) { out = _mm_and_pd(out, _mm_castsi128_pd(_mm_loadu_si128((const __m128i *)&fast_node[n]))); }
+            bad = _mm_or_pd(bad, out);
+        }
+    }
+    return _mm_movemask_pd(bad) != 0;
+}
+#else
 static int corner_outside(const wt_corner_state_t *s, int slow_tick)
 {
     uint32_t brake = 0u, tyre = 0u;   /* the nodes' wt_tk_span, ORed by class */
@@ -456,6 +509,7 @@ static int corner_outside(const wt_corner_state_t *s, int slow_tick)
     }
     return (brake >= wt_tk_span_limit(T_MIN, T_DISC_MAX)) || (tyre >= wt_tk_span_limit(T_MIN, T_TYRE_MAX));
 }
+#endif
 
 static int bound_states(wt_model_t *m)
 {

@@ -57,7 +57,7 @@ from scipy.linalg import qr
 from scipy.optimize import least_squares, lsq_linear
 from scipy.optimize._numdiff import approx_derivative  # what least_squares' own '2-point' Jacobian calls
 
-from .core import CORNERS, Model, Recording, library, model_to_csv_units
+from .core import AXLE_CORNERS, CORNERS, Model, Recording, library, model_to_csv_units
 from .errors import WheelthermError
 from .effects import KnobSpace
 from .inputs import TPMS_OK_STATUS, raw_input_matrix
@@ -335,6 +335,10 @@ class Problem:
         self._recording: Recording | None = None
         self._runs: dict[tuple[bytes, int | None], np.ndarray | None] = {}
         self._runs_lock = threading.Lock()
+        # the cached runs made on the recording (``_axle_base``), and each
+        # compiled double's axle (-1: shared)
+        self._recorded_runs: set[tuple[bytes, int | None]] = set()
+        self._param_axles = self.lib.param_axles()
         self._evaluations: Evaluations | None = None  # set while a fit runs (_evaluating)
         self._samples: _FitSamples | None = None  # residuals' gather indices (_fit_samples)
         self.channels: list[Channel] = []
@@ -377,27 +381,62 @@ class Problem:
             if key in self._runs:
                 return self._runs[key]
             whole = self._runs.get((key[0], None))
+            base = self._axle_base(key) if whole is None else None
         if whole is not None and upto is not None:
             # the first ticks of a whole run are the shorter run: the same state, step by step
             return whole[:-(-upto // self.every)]
-        out = self._run_recorded(model, upto)
+        out = self._run_recorded(model, upto, base)
+        recorded = out is not None
         if out is None:
             raw = self.raw if upto is None else self.raw[:upto]
             out = model.run_raw(raw, self.every, self.frames)
         out.flags.writeable = False
         with self._runs_lock:
             self._runs[key] = out
+            if recorded:
+                self._recorded_runs.add(key)
             while len(self._runs) > RUN_CACHE:
-                del self._runs[next(iter(self._runs))]
+                self._recorded_runs.discard(old := next(iter(self._runs)))
+                del self._runs[old]
         return out
 
-    def _run_recorded(self, model: Model, upto: int | None) -> np.ndarray | None:
+    def _axle_base(self, key: tuple[bytes, int | None]) -> tuple[int, np.ndarray] | None:
+        """A cached run on the recording over the same ticks whose parameters
+        differ from ``key``'s only in one axle's part of the per-axle fields
+        (a Jacobian's column of an axle's knob, beside its centre): that axle
+        and the run, whose other axle's corners are this run's (the corners
+        share nothing a parameter of the other axle reaches:
+        ``wt_hl_run_recorded_corners``).  Called with the lock held."""
+        if not self.recorded or self.frames:
+            return None
+        mine = np.frombuffer(key[0], dtype=np.uint64)
+        for other in reversed(self._runs):
+            if other[1] != key[1] or other not in self._recorded_runs or self._runs[other] is None:
+                continue
+            axles = np.unique(self._param_axles[mine != np.frombuffer(other[0], dtype=np.uint64)])
+            if axles.size == 1 and axles[0] >= 0:
+                base = self._runs.pop(other)
+                self._runs[other] = base  # kept as the most recent: the next columns' centre too
+                return int(axles[0]), base
+        return None
+
+    def _run_recorded(self, model: Model, upto: int | None,
+                      base: tuple[int, np.ndarray] | None = None) -> np.ndarray | None:
+        """The model alone on the recording; with ``base`` (``_axle_base``),
+        only the changed axle's corners, the other's from the base run."""
         if not self.recorded or self.frames or model.kind != "ref":
             return None
         with self._runs_lock:
             if self._recording is None:
                 self._recording = model.lib.record(model.params, self.raw)
-        return model.lib.run_recorded(model.params, self._recording, self.every, upto)
+        if base is None:
+            return model.lib.run_recorded(model.params, self._recording, self.every, upto)
+        axle, run = base
+        out = model.lib.run_recorded(model.params, self._recording, self.every, upto, AXLE_CORNERS[axle])
+        if out is not None:
+            kept = [c for c in range(len(CORNERS)) if not (AXLE_CORNERS[axle] >> c) & 1]
+            out[:, kept, :] = run[:, kept, :]
+        return out
 
     def predictions(self, out: np.ndarray) -> dict[str, np.ndarray]:
         return {ch.name: self.predictions_of(out, ch) for ch in self.channels}

@@ -31,6 +31,8 @@ REPO = Path(__file__).resolve().parents[2]
 KIND_X, KIND_GAIN, KIND_RATIO, KIND_FLAGS = 0, 1, 2, 3
 Q_SHIFT = {KIND_X: 16, KIND_GAIN: 40, KIND_RATIO: 32, KIND_FLAGS: 0}
 C_TO_K = 273.15
+ALL_CORNERS = 0b1111  # run_recorded's corners: bit c for corner c (FL FR RL RR)
+AXLE_CORNERS = (0b0011, 0b1100)  # the front axle's corners, the rear's
 
 # hostlib output -> CSV prediction channel (unit conversion from model units)
 PREDICTION_CHANNELS = {
@@ -89,6 +91,10 @@ class CoreLibrary:
         lib.wt_hl_run_recorded.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int32,
                                            ctypes.c_int32, ctypes.c_void_p]
         lib.wt_hl_run_recorded.restype = ctypes.c_int
+        lib.wt_hl_run_recorded_corners.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
+                                                   ctypes.c_int32, ctypes.c_int32, ctypes.c_uint32,
+                                                   ctypes.c_void_p]
+        lib.wt_hl_run_recorded_corners.restype = ctypes.c_int
         lib.wt_hl_recording_size.restype = ctypes.c_size_t
         lib.wt_hl_tick_rec_size.restype = ctypes.c_size_t
         lib.wt_param_info.argtypes = [ctypes.c_int, ctypes.POINTER(ctypes.c_char_p),
@@ -115,6 +121,25 @@ class CoreLibrary:
         self.effect_names = []
         while (name := lib.wt_effect_name(len(self.effect_names))) is not None:
             self.effect_names.append(name.decode())
+
+    def param_axles(self) -> np.ndarray:
+        """Per double of the compiled parameters (reference build): the axle
+        it belongs to, or -1 for a field both axles share.  Every field of
+        more than one element is per axle, axle-major (its count WT_AXLES
+        times its per-axle count: wt_params.h), and the core reads an axle's
+        part only for that axle's corners."""
+        if not self.is_double:
+            raise ValueError("the compiled doubles are the reference build's")
+        if sum(f.count for f in self.param_fields) * 8 != self.params_size:
+            raise RuntimeError("wt_params_t is not its fields' doubles alone")
+        axles = np.full(self.params_size // 8, -1, dtype=np.int8)
+        for f in self.param_fields:
+            if f.count > 1:
+                if f.count % len(AXLE_CORNERS):
+                    raise RuntimeError(f"{f.name}: {f.count} elements, not per axle")
+                per_axle = f.count // len(AXLE_CORNERS)
+                axles[f.offset // 8: f.offset // 8 + f.count] = np.arange(f.count) // per_axle
+        return axles
 
     def _param_fields(self) -> list[ParamField]:
         fields = []
@@ -165,14 +190,16 @@ class CoreLibrary:
         return Recording(self, rec, ticks, raw.shape[0])
 
     def run_recorded(self, params: ctypes.Array, recording: "Recording", every: int = 1,
-                     upto: int | None = None) -> np.ndarray | None:
+                     upto: int | None = None, corners: int = ALL_CORNERS) -> np.ndarray | None:
         """The model alone over a recording's first ``upto`` ticks (all: None),
         every ``every``-th tick as ``run(..., every, frames=False)`` returns
         it, but only the prediction columns (``PREDICTION_CHANNELS``) and
         ``started`` are written (the others are 0).  None when these
         parameters would have made the app hand the model other inputs (its
         fields of ``WT_HL_APP_PARAMS`` differ from the recording's): run the
-        app then.  The GIL is released, as in ``run``."""
+        app then.  ``corners`` (bit c: corner c): only those corners run
+        (``wt_hl_run_recorded_corners``), the others' rows are as an
+        unstarted corner's.  The GIL is released, as in ``run``."""
         if recording.lib is not self:
             raise ValueError("a recording of another build")
         n = recording.n_ticks if upto is None else min(upto, recording.n_ticks)
@@ -180,8 +207,13 @@ class CoreLibrary:
             raise ValueError(f"every must be >= 1, not {every}")
         out = np.zeros((-(-n // every), 4, len(self.out_names)),
                        dtype=np.float64 if self.is_double else np.int64)
-        rc = self.lib.wt_hl_run_recorded(ctypes.addressof(params), recording.rec, recording.ticks.ctypes.data,
-                                         n, every, out.ctypes.data)
+        if corners == ALL_CORNERS:
+            rc = self.lib.wt_hl_run_recorded(ctypes.addressof(params), recording.rec, recording.ticks.ctypes.data,
+                                             n, every, out.ctypes.data)
+        else:
+            rc = self.lib.wt_hl_run_recorded_corners(ctypes.addressof(params), recording.rec,
+                                                     recording.ticks.ctypes.data, n, every, corners,
+                                                     out.ctypes.data)
         if rc == -2:
             return None
         if rc != 0:

@@ -298,3 +298,85 @@ def test_fit_leaves_its_last_jacobian_the_same_doubles(session: Session, start) 
         assert np.array_equal(f.jac, plain.jac)
         assert repr(f.estimates) == repr(est)  # (NaN correlations compare unequal)
         assert f.undetermined == [e.name for e in est.values() if not e.determined]
+
+
+def _axle_knobs(phys) -> dict[str, int]:
+    """The calibration's knobs and the candidates' coefficients whose change
+    compiles into one axle's part of the per-axle fields only, with that axle."""
+    from wheeltherm import effects as fx
+    from wheeltherm.effects import KnobSpace
+
+    lib = Model(phys, "ref").lib
+    axles = lib.param_axles()
+    centre = np.frombuffer(bytes(Model(phys, "ref").compiled), dtype=np.uint64)
+    names = fx.calibration_knobs(phys, {0.0, 50.0, 100.0}) + [
+        c for e in fx.effect_names() if (c := fx.coefficient_of(e))]
+    found = {}
+    for name in dict.fromkeys(names):
+        space = KnobSpace(phys, [name])
+        moved = np.frombuffer(bytes(Model(space.phys(space.theta({}) + 0.05), "ref").compiled), dtype=np.uint64)
+        changed = np.unique(axles[moved != centre])
+        if changed.size == 1 and changed[0] >= 0:
+            found[name] = int(changed[0])
+    return found
+
+
+@pytest.mark.parametrize("every_effect", [False, True])
+def test_one_axles_column_is_the_whole_run(session: Session, start, every_effect: bool) -> None:
+    """A Jacobian column of a knob that only one axle's parameters take
+    (``Problem._axle_base``) runs that axle's corners alone
+    (``wt_hl_run_recorded_corners``) and takes the other axle's from the
+    centre's run: every output column the same doubles as the run of all four
+    corners, with the default effects and with every effect on (the disc's
+    layers, hub, pads, ribs, well air and sidewalls too)."""
+    from wheeltherm import effects as fx
+    from wheeltherm.effects import KnobSpace
+
+    phys = start.copy()
+    if every_effect:
+        for e in fx.effect_names():
+            phys[f"effects.{e}"] = True
+    knobs = _axle_knobs(phys)
+    # the disc's mass, the pads' mu and the ducts' k_conv of either axle at least
+    acting = {"brake.front.pad_mu": 0, "brake.rear.pad_mu": 1,
+              "brake.front.disc_mass_kg": 0, "brake.rear.kconv_scale": 1}
+    assert acting.items() <= knobs.items()
+    problem = Problem(session)
+    centre = problem.run(phys, problem.n_fit)
+    for name, axle in knobs.items():
+        space = KnobSpace(phys, [name])
+        for step in (0.3, -0.3):
+            moved = space.phys(space.theta({}) + step)
+            model = Model(moved, "ref")
+            key = (bytes(model.compiled), problem.n_fit)
+            with problem._runs_lock:
+                base = problem._axle_base(key)
+            assert base is not None and base[0] == axle  # the centre, or a column before on this axle
+            fast = problem.run(moved, problem.n_fit)
+            whole = model.lib.run_recorded(model.params, problem._recording, problem.every, problem.n_fit)
+            assert fast.tobytes() == whole.tobytes(), (name, step)
+            other = [c for c in range(4) if c // 2 != axle]
+            if name in acting:  # (an effect's coefficient with the effect off moves nothing)
+                assert not np.array_equal(fast[:, [2 * axle, 2 * axle + 1]], centre[:, [2 * axle, 2 * axle + 1]])
+            assert np.array_equal(fast[:, other], centre[:, other])
+
+
+def test_run_of_some_corners_is_the_run_of_all(session: Session, start) -> None:
+    """``wt_hl_run_recorded_corners``: every mask's corners the same doubles
+    as the run of all four, the others as a corner that never started; all
+    four is ``wt_hl_run_recorded``; a bit above the corners is refused."""
+    problem = Problem(session)
+    problem.run(start, problem.n_fit)
+    model = Model(start, "ref")
+    rec = problem._recording
+    whole = model.lib.run_recorded(model.params, rec, 7, 20000)
+    assert whole[:, :, problem.col["started"]].max() > 0
+    for mask in (0b0001, 0b0011, 0b1100, 0b1010, 0b1111, 0):
+        part = model.lib.run_recorded(model.params, rec, 7, 20000, mask)
+        for c in range(4):
+            if (mask >> c) & 1:
+                assert part[:, c].tobytes() == whole[:, c].tobytes(), (mask, c)
+            else:
+                assert not part[:, c].any(), (mask, c)
+    with pytest.raises(RuntimeError):
+        model.lib.run_recorded(model.params, rec, 7, 20000, 0b10000)

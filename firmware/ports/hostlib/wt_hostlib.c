@@ -305,9 +305,11 @@ static void write_predictions(const wt_model_t *m, wt_hl_out_t *out)
     }
 }
 
-/* As wt_app_tick() drives the model: restart, starts, then each step and the bounds. */
-int wt_hl_run_recorded(const wt_params_t *params, const wt_hl_recording_t *rec,
-                       const wt_hl_tick_rec_t *ticks, int32_t n_ticks, int32_t every, wt_hl_out_t *out)
+/* As wt_app_tick() drives the model: restart, starts, then each step and the
+ * bounds; only the corners of `corners` (bit c: corner c) are started, the
+ * others stay unstarted, so that the model steps and the bounds skip them. */
+static int run_recorded(const wt_params_t *params, const wt_hl_recording_t *rec, const wt_hl_tick_rec_t *ticks,
+                        int32_t n_ticks, int32_t every, uint32_t corners, wt_hl_out_t *out)
 {
     wt_model_t m;
     if (params == NULL || rec == NULL || ticks == NULL || out == NULL || n_ticks < 0 || every < 1) { return -1; }
@@ -320,7 +322,7 @@ int wt_hl_run_recorded(const wt_params_t *params, const wt_hl_recording_t *rec,
             m.a_x_ms2 = WT_X_INT(0);
         }
         for (int c = 0; c < WT_CORNERS; c++) {
-            if ((t->started & (1u << c)) != 0u) {
+            if ((t->started & corners & (1u << c)) != 0u) {
                 wt_model_start_corner(&m, c, rec->start_t_gas_k[c], rec->start_p_gauge_kpa[c], t->in.t_air_k);
             }
         }
@@ -331,6 +333,20 @@ int wt_hl_run_recorded(const wt_params_t *params, const wt_hl_recording_t *rec,
         if (k % every == 0) { write_predictions(&m, &out[(size_t)(k / every) * WT_HL_OUT_COLS]); }
     }
     return 0;
+}
+
+int wt_hl_run_recorded(const wt_params_t *params, const wt_hl_recording_t *rec,
+                       const wt_hl_tick_rec_t *ticks, int32_t n_ticks, int32_t every, wt_hl_out_t *out)
+{
+    return run_recorded(params, rec, ticks, n_ticks, every, (1u << WT_CORNERS) - 1u, out);
+}
+
+int wt_hl_run_recorded_corners(const wt_params_t *params, const wt_hl_recording_t *rec,
+                               const wt_hl_tick_rec_t *ticks, int32_t n_ticks, int32_t every, uint32_t corners,
+                               wt_hl_out_t *out)
+{
+    if ((corners & ~((1u << WT_CORNERS) - 1u)) != 0u) { return -1; }
+    return run_recorded(params, rec, ticks, n_ticks, every, corners, out);
 }
 
 size_t wt_hl_recording_size(void) { return sizeof(wt_hl_recording_t); }

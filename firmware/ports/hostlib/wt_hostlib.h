@@ -144,6 +144,21 @@ int wt_hl_record(const wt_params_t *params, const int32_t *in, int32_t n_ticks,
                  wt_hl_recording_t *rec, wt_hl_tick_rec_t *ticks);
 int wt_hl_run_recorded(const wt_params_t *params, const wt_hl_recording_t *rec,
                        const wt_hl_tick_rec_t *ticks, int32_t n_ticks, int32_t every, wt_hl_out_t *out);
+/*
+ * wt_hl_run_recorded for the corners of `corners` only (bit c: corner c):
+ * the others are never started, so the model does none of their work, and
+ * their rows hold what an unstarted corner's do (0, started 0).  The four
+ * corners share no state but the vehicle's estimate, which depends on the
+ * inputs and the parameters' shared fields alone, so each corner's columns
+ * are the same doubles as in the run of all four (tests/py/test_core_ffi.py).
+ * For a Jacobian's column whose parameters differ from an earlier run's
+ * only in one axle's elements of the per-axle fields: the caller takes the
+ * other axle's corners from that run.  Returns as wt_hl_run_recorded, and
+ * -1 for bits above the corners.
+ */
+int wt_hl_run_recorded_corners(const wt_params_t *params, const wt_hl_recording_t *rec,
+                               const wt_hl_tick_rec_t *ticks, int32_t n_ticks, int32_t every, uint32_t corners,
+                               wt_hl_out_t *out);
 size_t wt_hl_recording_size(void);
 size_t wt_hl_tick_rec_size(void);
 
