@@ -17,7 +17,10 @@ parameter set changes one of those fields.
 Evaluations run side by side (``wheeltherm.parallel``): the columns of the
 finite-difference Jacobian on ``workers`` threads (the core releases the
 GIL), BLAS on one thread.  A parameter set run before over the same ticks is
-not run again (``RUN_CACHE`` runs kept).
+not run again (``RUN_CACHE`` runs kept), and one that differs from a kept run
+only in one axle's part of the per-axle parameters (a column of the disc
+mass, pad mu or k_conv of one axle) runs only that axle's corners, the other
+axle's taken from the kept run (``Problem._axle_base``: the same doubles).
 
 Residuals are normalised per channel (``Channel.scale``): by the channel's
 spread over the fit part at first, and by ``normalise_by(start)`` by the

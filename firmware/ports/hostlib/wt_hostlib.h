@@ -150,7 +150,7 @@ int wt_hl_run_recorded(const wt_params_t *params, const wt_hl_recording_t *rec,
  * their rows hold what an unstarted corner's do (0, started 0).  The four
  * corners share no state but the vehicle's estimate, which depends on the
  * inputs and the parameters' shared fields alone, so each corner's columns
- * are the same doubles as in the run of all four (tests/py/test_core_ffi.py).
+ * are the same doubles as in the run of all four (tests/py/test_diagnose_fastpath.py).
  * For a Jacobian's column whose parameters differ from an earlier run's
  * only in one axle's elements of the per-axle fields: the caller takes the
  * other axle's corners from that run.  Returns as wt_hl_run_recorded, and
