@@ -173,7 +173,9 @@ static wt_x_t mean2_fit(wt_x_t a, wt_x_t b) { return wt_mul_fit(wt_add_fit(a, b)
  * The speeds -- of the wheels, the yaw rate's side difference, the centre
  * line and the car -- come from DBC-clamped wheel speeds and yaw rate and
  * fit unsaturated (tests/c/test_range_proof.c, test_speed_chain_fits); the
- * accelerations do not. */
+ * accelerations are held within WT_A_LONG_MAX_MS2 and WT_A_LAT_MAX_MS2
+ * (wt_model.h); the derivative and the filter before the hold keep their
+ * saturation. */
 static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const wt_x_t *v_wheel)
 {
     const wt_params_t *p = m->params;
@@ -211,6 +213,7 @@ static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const w
         m->a_x_ms2 = wt_add(m->a_x_ms2, wt_mul(wt_sub(dv_dt, m->a_x_ms2), p->ax_filter_alpha[0]));
         m->a_y_ms2 = wt_mul(v_x, yaw);
     }
+    m->a_x_ms2 = wt_clamp(m->a_x_ms2, wt_sub(WT_X_INT(0), WT_A_LONG_MAX_MS2), WT_A_LONG_MAX_MS2);
     m->a_y_ms2 = wt_clamp(m->a_y_ms2, wt_sub(WT_X_INT(0), WT_A_LAT_MAX_MS2), WT_A_LAT_MAX_MS2);
     m->v_x_prev_ms = v_x;
     m->have_prev = 1u;

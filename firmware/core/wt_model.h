@@ -118,6 +118,18 @@ enum wt_node {
  * the lateral terms (tests/c/test_range_proof.c). */
 #define WT_A_LAT_MAX_MS2 WT_X_RATIO(29420, 1000)
 
+/* The longitudinal acceleration the loads use is held within 3 g as well:
+ * the bundled car (data/car.toml: a 1250 kg track car on Toyo R888R
+ * semi-slicks, no downforce to speak of) brakes and accelerates at well
+ * under 1.5 g, the IMU's own signal (DBC ALong) spans +-30 m/s^2, and beyond
+ * it the derived estimate (d v_x / dt of the wheels) is an artefact: a
+ * locking or spinning wheel, a speed step after a gap.  Like the lateral
+ * bound it keeps every load, force and friction power made of a_x inside
+ * its type unsaturated (tests/c/test_range_proof.c, test_long_chain_fits).
+ * Held as a_y is: silently, per tick, the filter state too (so a spike
+ * does not linger in it). */
+#define WT_A_LONG_MAX_MS2 WT_A_LAT_MAX_MS2
+
 /* Inputs of one tick, in model units. */
 typedef struct {
     wt_x_t omega_rad_s[WT_CORNERS];

@@ -167,6 +167,64 @@ static void test_no_imu_accel_filter(void **state)
     near("a_x decel", xd(M.a_x_ms2), -3.0, 3.0 * TOL_MS2 + 1e-6);  /* 8 (1 - alpha)^200 is left */
 }
 
+/* The longitudinal acceleration the loads use is held within
+ * WT_A_LONG_MAX_MS2 (3 g), from either source: a wheel-speed ramp of
+ * 100 m/s^2 (a spinning, then locking, axle) reads the bound, exactly, every
+ * tick it lasts, and so do the longitudinal transfer and the drive share;
+ * an IMU value beyond it too.  Inside it nothing moves (the filter test
+ * above, the bundled session bit-identical). */
+static void test_accel_held(void **state)
+{
+    (void)state;
+    const double a_max = xd(WT_A_LONG_MAX_MS2);
+    assert_true(a_max > 25.0 && a_max < 35.0);  /* "3 g": wt_model.h */
+    asym(0, 1.0);
+    start(300.0);
+    IN.imu_valid = 0;
+    double v = 20.0;
+    int held = 0;
+    for (int i = 0; i < 100; i++) {
+        wheels(v, v, v, v);
+        wt_model_step(&M, &IN);
+        assert_true(xd(M.a_x_ms2) <= a_max);
+        if (M.a_x_ms2 == WT_A_LONG_MAX_MS2) { held++; }
+        v += 1.0;
+    }
+    /* alpha (0.01 .. 0.5: the filter test) reaches 3 g of 100 m/s^2 within
+     * 40 ticks and stays there */
+    assert_true(held >= 60);
+    assert_true(M.a_x_ms2 == WT_A_LONG_MAX_MS2);
+    const double vx = xd(M.v_x_ms);
+    near("Fz RL at the held a_x", xd(M.corner[WT_RL].loads.fz_n),
+         xd(P.fz_static_n[1]) + xd(P.fz_per_ax[1]) * a_max + xd(P.fz_aero_per_v2[1]) * vx * vx, 1e-6 + 4.0 * TOL_N);
+    near("Fx RL drive share at the held a_x", xd(M.corner[WT_RL].loads.fx_n), xd(P.fx_drive_per_ax[1]) * a_max,
+         2.0 * TOL_N);
+    held = 0;
+    for (int i = 0; i < 100; i++) {
+        v -= 1.0;
+        wheels(v, v, v, v);
+        wt_model_step(&M, &IN);
+        assert_true(xd(M.a_x_ms2) >= -a_max);
+        if (M.a_x_ms2 == wt_sub(WT_X_INT(0), WT_A_LONG_MAX_MS2)) { held++; }
+    }
+    assert_true(held >= 60);
+    near("Fz FL at the held deceleration", xd(M.corner[WT_FL].loads.fz_n),
+         xd(P.fz_static_n[0]) + xd(P.fz_per_ax[0]) * a_max + xd(P.fz_aero_per_v2[0]) * v * v, 1e-6 + 4.0 * TOL_N);
+    /* the IMU's value: held the same way, inside the bound used as is */
+    IN.imu_valid = 1;
+    IN.a_lat_ms2 = dx(0.0);
+    IN.yaw_rate_rad_s = dx(0.0);
+    IN.a_long_ms2 = dx(45.0);
+    wt_model_step(&M, &IN);
+    assert_true(M.a_x_ms2 == WT_A_LONG_MAX_MS2);
+    IN.a_long_ms2 = dx(-45.0);
+    wt_model_step(&M, &IN);
+    assert_true(M.a_x_ms2 == wt_sub(WT_X_INT(0), WT_A_LONG_MAX_MS2));
+    IN.a_long_ms2 = dx(12.5);
+    wt_model_step(&M, &IN);
+    near("IMU a_x inside the bound", xd(M.a_x_ms2), 12.5, TOL_MS2);
+}
+
 /* Vehicle speed: the free axle's mean (rear driven: front; front driven:
  * rear); four driven: the slowest centre-line speed; braking: the fastest. */
 static void test_speed_rules(void **state)
@@ -566,6 +624,7 @@ int main(void)
         cmocka_unit_test(test_imu_path),
         cmocka_unit_test(test_no_imu_yaw_from_free_axle),
         cmocka_unit_test(test_no_imu_accel_filter),
+        cmocka_unit_test(test_accel_held),
         cmocka_unit_test(test_speed_rules),
         cmocka_unit_test(test_loads_per_corner),
         cmocka_unit_test(test_drive_and_brake_force),
