@@ -174,8 +174,9 @@ static wt_x_t mean2_fit(wt_x_t a, wt_x_t b) { return wt_mul_fit(wt_add_fit(a, b)
  * line and the car -- come from DBC-clamped wheel speeds and yaw rate and
  * fit unsaturated (tests/c/test_range_proof.c, test_speed_chain_fits); the
  * accelerations are held within WT_A_LONG_MAX_MS2 and WT_A_LAT_MAX_MS2
- * (wt_model.h); the derivative and the filter before the hold keep their
- * saturation. */
+ * (wt_model.h), so what is made of them fits too (test_long_chain_fits,
+ * test_lateral_chain_fits); the derivative and the filter before the hold
+ * keep their saturation. */
 static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const wt_x_t *v_wheel)
 {
     const wt_params_t *p = m->params;
@@ -291,7 +292,8 @@ static wt_x_t longitudinal_force(const wt_params_t *p, int a, wt_x_t a_x, wt_x_t
     /* off the brake the torque's force is 0, exactly: no product */
     const wt_x_t fx = (torque_nm == WT_X_INT(0)) ? WT_X_INT(0)
                                                  : wt_sub_fit(WT_X_INT(0), wt_mul_fit(torque_nm, p->inv_r_tyre_per_m[0]));
-    return (a_x > WT_X_INT(0)) ? wt_add(fx, wt_mul(p->fx_drive_per_ax[a], a_x)) : fx;
+    /* a_x held: the drive share and the sum fit (test_long_chain_fits) */
+    return (a_x > WT_X_INT(0)) ? wt_add_fit(fx, wt_mul_fit(p->fx_drive_per_ax[a], a_x)) : fx;
 }
 
 /* Per axle: vertical load (static + longitudinal transfer, to the rear when
@@ -305,10 +307,10 @@ static void estimate_axle(const wt_model_t *restrict m, int a, const wt_model_in
 {
     const wt_params_t *p = m->params;
     const wt_x_t a_x = m->a_x_ms2;
-    const wt_x_t d_long = wt_mul(p->fz_per_ax[a], a_x);
-    al->d_lat_n = wt_mul_fit(p->fz_per_ay[a], m->a_y_ms2);   /* a_y held: tick_common */
-    al->fz_long_n = (a == 0) ? wt_sub(p->fz_static_n[a], d_long) : wt_add(p->fz_static_n[a], d_long);
-    al->fz_aero_n = wt_mul(p->fz_aero_per_v2[a], tc->v2_m2s2);
+    const wt_x_t d_long = wt_mul_fit(p->fz_per_ax[a], a_x);   /* a_x held: estimate_vehicle */
+    al->d_lat_n = wt_mul_fit(p->fz_per_ay[a], m->a_y_ms2);   /* a_y held: estimate_vehicle */
+    al->fz_long_n = (a == 0) ? wt_sub_fit(p->fz_static_n[a], d_long) : wt_add_fit(p->fz_static_n[a], d_long);
+    al->fz_aero_n = wt_mul_fit(p->fz_aero_per_v2[a], tc->v2_m2s2);   /* v_x^2 saturated to Q16.16 */
     al->torque_nm = wt_mul_fit(in->p_brake_bar[a], p->brake_torque_per_bar[a]);  /* [B] eq 2 */
     al->fx_n = longitudinal_force(p, a, a_x, al->torque_nm);
 }
@@ -340,9 +342,12 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     const int a = CORNER_AXLE(c);
     const wt_x_t v_x = m->v_x_ms;
 
-    wt_x_t fz_body = CORNER_IS_RIGHT(c) ? wt_add(al->fz_long_n, al->d_lat_n) : wt_sub(al->fz_long_n, al->d_lat_n);
+    /* the loads fit unsaturated (test_long_chain_fits); Fy = a_y / g Fz_body
+     * does not (3 g x the largest corner load) and keeps its saturation */
+    wt_x_t fz_body = CORNER_IS_RIGHT(c) ? wt_add_fit(al->fz_long_n, al->d_lat_n)
+                                        : wt_sub_fit(al->fz_long_n, al->d_lat_n);
     fz_body = wt_max(fz_body, WT_X_INT(0));
-    ld->fz_n = wt_add(fz_body, al->fz_aero_n);
+    ld->fz_n = wt_add_fit(fz_body, al->fz_aero_n);
 
     const wt_x_t omega = in->omega_rad_s[c];
     wt_x_t torque_nm = al->torque_nm;
@@ -371,8 +376,11 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
     /* [T] FP: tangential force times sliding speed, the tread's share (no
      * longitudinal product without a force: the free axle off the brake) */
     const wt_w_t fp_long = (ld->fx_n == WT_X_INT(0)) ? 0 : wt_power(wt_abs(ld->fx_n), wt_abs(ld->v_slide_long_ms));
-    const wt_w_t fp = wt_w_add(fp_long, wt_power(wt_abs(ld->fy_n), ld->v_slide_lat_ms));
-    ld->q_fp_w = wt_params_has(p, WT_EFFECT(FRICTION_POWER)) ? wt_w_scale(fp, p->fp_to_tyre[0]) : 0;
+    /* |Fx| |v_slide| keeps its saturation (brake and drive force at the slip
+     * speeds the DBC's wheel speeds allow: past 2^23 W), |Fy| v_slide_lat
+     * fits and the tread's share of the sum too (test_long_chain_fits) */
+    const wt_w_t fp = wt_w_add(fp_long, wt_power_fit(wt_abs(ld->fy_n), ld->v_slide_lat_ms));
+    ld->q_fp_w = wt_params_has(p, WT_EFFECT(FRICTION_POWER)) ? wt_w_scale_fit(fp, p->fp_to_tyre[0]) : 0;
 
     /* contact_patch (MODEL.md T1): L / L0 = 1 + e_F (Fz / Fz0 - 1) - e_p (p - p_nom) / p_nom */
     ld->patch_factor = WT_X_INT(1);

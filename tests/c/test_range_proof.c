@@ -12,12 +12,16 @@
  * to the DBC, the bounds or the parameters that breaks an assumption fails
  * here, naming it, before anything can wrap.
  *
- * What is not proven here keeps its saturation: the rest of the load
- * estimator (estimate_vehicle, estimate_loads: forces from a derived
- * acceleration have no bound short of Q16.16's; the speeds are proven, in
- * test_speed_chain_fits), the powers made of them
- * (q_fp, q_sel: saturated to Q23.8 where computed) and each node's sum of heat flows
- * (saturated once, in wt_integrate).
+ * What is not proven here keeps its saturation: in the load estimator the
+ * derivative and filter of the speed before the acceleration's hold
+ * (estimate_vehicle), v_x^2, Fy = a_y / g Fz_body (3 g x the largest
+ * corner load, past Q16.16), |Fx| |v_slide_long| (the DBC's wheel speeds
+ * allow slip speeds past 2^23 W at the largest force) and the friction
+ * power's sum, the rolling loss (q_sel), the contact patch's terms; and each
+ * node's sum of heat flows (saturated once, in wt_integrate).  The speeds
+ * (test_speed_chain_fits), the lateral terms (test_lateral_chain_fits), the
+ * loads, the forces Fx and the lateral friction power (test_long_chain_fits)
+ * are proven.
  */
 #include <stdarg.h>
 #include <stddef.h>
@@ -395,6 +399,77 @@ static void test_lateral_chain_fits(void **state)
     fits("k_conv position v / dv (Q16.16)", v / WT_KCONV_DV_MS + 1.0, 32768.0);
 }
 
+/* The longitudinal chain of estimate_axle and estimate_loads, unsaturated:
+ * a_x held within WT_A_LONG_MAX_MS2 (estimate_vehicle, every step; the IMU's
+ * DBC range inside it), a_y within WT_A_LAT_MAX_MS2, v_x^2 saturated to
+ * Q16.16 where made (tick_common: v_x itself is only proven within the
+ * speed chain's bound): the longitudinal transfer, the axle's and the
+ * corner's loads, the drive share, Fx (brake force, at the pad friction's
+ * 1.5, plus the drive share), Fy = a_y / g Fz_body and the friction power
+ * |Fx| |v_slide| + |Fy| v_slide_lat, the tread's share of it. */
+static void test_long_chain_fits(void **state)
+{
+    (void)state;
+    const double ax = x(WT_A_LONG_MAX_MS2), ay = x(WT_A_LAT_MAX_MS2), v = WT_V_AIR_MAX_MS;
+    const range_t along = SIG_RANGE(ALONG), omega = SIG_RANGE(NWHEELFL), pf = SIG_RANGE(PBRAKEF),
+                  pr = SIG_RANGE(PBRAKER);
+    assert_true(ax > 0.0 && ay > 0.0);
+    /* the IMU's value is held too (as a_y is): beyond 3 g it is no
+     * acceleration of this car */
+    printf("  IMU a_long %.3f .. %.3f m/s^2, held within %.3f\n", along.lo, along.hi, ax);
+    double fz_static = 0.0, fz_per_ax = 0.0, fz_aero = 0.0, fx_drive = 0.0, fz_per_ay = 0.0, k = 0.0;
+    for (int a = 0; a < WT_AXLES; a++) {
+        const double fs = x(P->fz_static_n[a]), fa = x(P->fz_per_ax[a]), fv = x(P->fz_aero_per_v2[a]);
+        const double fd = x(P->fx_drive_per_ax[a]), fy = x(P->fz_per_ay[a]);
+        const double kb = x(P->brake_torque_per_bar[a]);
+        assert_true(fs >= 0.0 && fa >= 0.0 && fv >= 0.0 && fd >= 0.0);
+        if (fs > fz_static) { fz_static = fs; }
+        if (fa > fz_per_ax) { fz_per_ax = fa; }
+        if (fv > fz_aero) { fz_aero = fv; }
+        if (fd > fx_drive) { fx_drive = fd; }
+        if ((fy < 0 ? -fy : fy) > fz_per_ay) { fz_per_ay = fy < 0 ? -fy : fy; }
+        if ((kb < 0 ? -kb : kb) > k) { k = kb < 0 ? -kb : kb; }
+    }
+    /* each product rounds once: at most one LSB above the exact value */
+    const double lsb = 1.0 / Q16;
+    const double d_long = ax * fz_per_ax + lsb;
+    const double fz_long = fz_static + d_long;
+    const double d_lat = ay * fz_per_ay + lsb;
+    const double fz_body = fz_long + d_lat;
+    const double fz = fz_body + fz_aero * 32768.0 + lsb;  /* v_x^2 saturated below 2^15 */
+    const double drive = ax * fx_drive + lsb;
+    const double p = pf.hi > pr.hi ? pf.hi : pr.hi;
+    const double fx_brake = p * k * 1.5 * x(P->inv_r_tyre_per_m[0]) + 2.0 * lsb;
+    const double fx = fx_brake + drive;
+    const double ay_g = ay * (x(P->inv_g_s2_per_m[0]) < 0 ? -x(P->inv_g_s2_per_m[0]) : x(P->inv_g_s2_per_m[0])) + lsb;
+    /* Fy keeps its saturation (3 g x the largest corner load does not fit) */
+    const double fy_exact = ay_g * fz_body + lsb, fy = fy_exact < 32768.0 ? fy_exact : 32768.0;
+    printf("  lateral force a_y / g Fz_body %.1f N: saturated to %.1f\n", fy_exact, fy);
+    const double w = (omega.hi > -omega.lo ? omega.hi : -omega.lo) * x(P->r_tyre_m[0]);
+    const double yaw_imu = SIG_RANGE(YAWRATE).hi, yaw_wheels = 2.0 * w * x(P->inv_track_per_m[0]);
+    const double dv_side = (yaw_wheels > yaw_imu ? yaw_wheels : yaw_imu) * x(P->half_track_m[0]) + 1.0;
+    const double v_slide = 2.0 * w + 2.0 * dv_side + 3.0;  /* test_speed_chain_fits' wheel slip speed */
+    const double alpha = x(P->alpha_per_ay[0]) < 0 ? -x(P->alpha_per_ay[0]) : x(P->alpha_per_ay[0]);
+    const double v_lat = v * (ay * alpha + 1.0);
+    const double fp_lat = fy * v_lat + 1.0;
+    /* |Fx| |v_slide| keeps its saturation (its worst case below is past
+     * 2^23 W), so the sum's and the share's worst case is 2^23 W + fp_lat */
+    printf("  longitudinal friction power |Fx| |v_slide| %.0f W: saturated\n", fx * v_slide + 1.0);
+    fits("longitudinal transfer a_x Fz/a_x, N (Q16.16)", d_long, 32768.0);
+    fits("axle load with it Fz_static + a_x Fz/a_x, N (Q16.16)", fz_long, 32768.0);
+    fits("corner body load with the lateral transfer, N (Q16.16)", fz_body, 32768.0);
+    fits("downforce Fz/v^2 v^2 (v^2 < 2^15), N (Q16.16)", fz_aero * 32768.0 + lsb, 32768.0);
+    fits("corner load Fz with downforce, N (Q16.16)", fz, 32768.0);
+    fits("drive share a_x m / n_driven, N (Q16.16)", drive, 32768.0);
+    fits("longitudinal force brake + drive, N (Q16.16)", fx, 32768.0);
+    fits("lateral friction power |Fy| v_slide_lat, W (Q23.8)", fp_lat, W_LIMIT);
+    /* the sum saturates (wt_w_add) to 2^23 W at most; the tread's share
+     * fp_to_tyre <= 1 of it rounds to no more than its operand */
+    if (!(x(P->fp_to_tyre[0]) >= 0.0 && x(P->fp_to_tyre[0]) <= 1.0)) { fail_msg("fp_to_tyre outside [0, 1]"); }
+    fits("tread's share of the friction power, Q23.8 LSB (2^31)", (INT32_LIMIT - 1.0) * x(P->fp_to_tyre[0]) + 0.5,
+         INT32_LIMIT);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -409,6 +484,7 @@ int main(void)
         cmocka_unit_test(test_brake_chain_fits),
         cmocka_unit_test(test_speed_chain_fits),
         cmocka_unit_test(test_lateral_chain_fits),
+        cmocka_unit_test(test_long_chain_fits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
