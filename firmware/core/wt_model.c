@@ -142,10 +142,8 @@ static void slow_common(const wt_params_t *p, tick_common_t *tc)
     }
 }
 
-/* The wheel well's air is a node with well_air, and with sidewall_heating,
- * whose inboard wall it washes (MODEL.md S1); its exchange with rim and hub
- * only with well_air. */
-#define WELL_AIR_NODE_EFFECTS (WT_EFFECT(WELL_AIR) | WT_EFFECT(SIDEWALL_HEATING))
+/* The wheel well's air node (wt_model.h, WT_WELL_AIR_NODE_EFFECTS): its
+ * exchange with rim and hub only with well_air. */
 
 /* k_conv(v_air, blanking) * A_disc by bilinear interpolation ([B] eq 7):
  * first along blanking, at the air-speed segment's two ends -- redone only
@@ -445,7 +443,7 @@ static wt_w_t fast_brake_flows(const wt_params_t *restrict p, int c, const wt_mo
     const int a = CORNER_AXLE(c);
     const wt_x_t blanking = corner_blanking(p, c, in);
     const wt_w_t q_conv = disc_convection(p, a, g_conv_disc(p, a, tc, blanking, kc), in->t_air_k, f); /* eq 7 */
-    if (wt_params_has(p, WELL_AIR_NODE_EFFECTS)) {                               /* W1 */
+    if (wt_params_has(p, WT_WELL_AIR_NODE_EFFECTS)) {                            /* W1 */
         well_air_flows(p, a, tc, blanking, in->t_air_k, q_conv, f);
     }
     if (wt_params_has(p, WT_EFFECT(DISC_AMBIENT_RADIATION))) {                        /* D2 */
@@ -766,7 +764,7 @@ static INTEGRATE_FAST_INLINE void integrate_fast(const wt_params_t *p, wt_tk_t *
         wt_integrate(&t[WT_NODE_SURF_IN], q[WT_NODE_SURF_IN], gain[WT_NODE_SURF_IN]);
         wt_integrate(&t[WT_NODE_SURF_OUT], q[WT_NODE_SURF_OUT], gain[WT_NODE_SURF_OUT]);
     }
-    if (wt_params_has(p, WELL_AIR_NODE_EFFECTS)) {
+    if (wt_params_has(p, WT_WELL_AIR_NODE_EFFECTS)) {
         wt_integrate(&t[WT_NODE_WELL_AIR], q[WT_NODE_WELL_AIR], gain[WT_NODE_WELL_AIR]);
     }
 }

@@ -71,6 +71,10 @@ enum wt_node {
                         WT_NODE_BIT(WT_NODE_HUB) | WT_NODE_BIT(WT_NODE_DISC_SENSOR) | \
                         WT_NODE_BIT(WT_NODE_PAD))
 
+/* The wheel well's air is a node with well_air, and with sidewall_heating,
+ * whose inboard wall it washes (MODEL.md S1). */
+#define WT_WELL_AIR_NODE_EFFECTS (WT_EFFECT(WELL_AIR) | WT_EFFECT(SIDEWALL_HEATING))
+
 /*
  * The nodes an effect set e (WT_EFFECT() bits) uses: every node but those
  * of the effects that are off (the others keep their start value).  A
@@ -89,7 +93,7 @@ enum wt_node {
      | WT_NODE_IF(e, WT_EFFECT(SIDEWALL_HEATING), WT_NODE_SIDE_BULK)                                        \
      | WT_NODE_IF(e, WT_EFFECT(TPMS_LAG), WT_NODE_TPMS) | WT_NODE_IF(e, WT_EFFECT(PAD_NODE), WT_NODE_PAD)   \
      | WT_NODE_IF(e, WT_EFFECT(TREAD_RIBS), WT_NODE_SURF_IN) | WT_NODE_IF(e, WT_EFFECT(TREAD_RIBS), WT_NODE_SURF_OUT) \
-     | WT_NODE_IF(e, WT_EFFECT(WELL_AIR) | WT_EFFECT(SIDEWALL_HEATING), WT_NODE_WELL_AIR))
+     | WT_NODE_IF(e, WT_WELL_AIR_NODE_EFFECTS, WT_NODE_WELL_AIR))
 
 /*
  * Two rates.  The fast nodes -- the disc, its rubbing layer and sensor, the
