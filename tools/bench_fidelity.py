@@ -177,19 +177,20 @@ def run_case(seed: int, kind: str, effect: str, duration: float, dump: Path | No
             if row["right"] and effect:
                 affects = AFFECTS.get(d.named[0], tuple(TARGETS))
                 chans = [ch for ch in problem.channels if ch.quantity in affects]
-                b = sum((d.baseline.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in chans)
-                a = sum((d.final.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in chans)
-                row["affected_rmse_ratio"] = round((a / b) ** 0.5, 3) if b > 0 else None
+
+                def ratio(channels: list) -> float | None:
+                    b = sum((d.baseline.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in channels)
+                    a = sum((d.final.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in channels)
+                    return round((a / b) ** 0.5, 3) if b > 0 else None
+
+                row["affected_rmse_ratio"] = ratio(chans)
                 # beside it, not instead: over the corners the effect's term reaches
                 # (ACTS_ON: the exhaust jet heats the rear treads only, [002] eq 13),
                 # the issue's "affected channel"; the figure above also counts the
                 # front corners, whose change is the other knobs' refit
                 where = ACTS_ON.get(d.named[0])
                 if where is not None:
-                    own = [ch for ch in chans if ch.corner in where]
-                    b = sum((d.baseline.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in own)
-                    a = sum((d.final.evaluation.rmse_test[ch.name] / ch.scale) ** 2 for ch in own)
-                    row["affected_rmse_ratio_where_it_acts"] = round((a / b) ** 0.5, 3) if b > 0 else None
+                    row["affected_rmse_ratio_where_it_acts"] = ratio([ch for ch in chans if ch.corner in where])
     row["wall_s"] = round(time.perf_counter() - t0, 1)
     row["cpu_s"] = round(time.process_time() - c0, 1)
     return row
