@@ -957,8 +957,11 @@ void wt_model_step(wt_model_t *m, const wt_model_inputs_t *in)
     for (int a = 0; a < WT_AXLES; a++) { estimate_axle(m, a, in, &tc, &al[a]); }
     /* unrolled: each corner's side and axle are constants (on the M4 -57
      * instructions a tick for 3.3 KB of flash, which the fixed effect set
-     * freed; tools/arm/arm.mk) */
+     * freed; tools/arm/arm.mk).  GCC only: clang (the fuzz build) takes the
+     * pragma too, cannot unroll a loop this size at -O1 and fails -Werror. */
+#ifndef __clang__
 #pragma GCC unroll 4
+#endif
     for (int c = 0; c < WT_CORNERS; c++) {
         if (m->corner[c].started) { corner_step(m, c, in, v_wheel, &tc, al, c == slow_corner); }
     }
