@@ -49,7 +49,7 @@ def render_effects(mask: int, sources: list[str]) -> str:
     ])
 
 
-def render(compiled: ctypes.Array, sources: list[str]) -> str:
+def render(compiled: ctypes.Array, mask: int, sources: list[str]) -> str:
     ref = library("ref")
     values = np.frombuffer(compiled, dtype=np.float64)
     fixed_lines, double_lines = [], []
@@ -77,7 +77,7 @@ def render(compiled: ctypes.Array, sources: list[str]) -> str:
         "",
         "#if defined(WT_EFFECTS_FIXED) && !defined(WT_REFERENCE_DOUBLE)",
         "/* a build whose effect set is fixed links only the table it was fixed from */",
-        f'_Static_assert(WT_EFFECTS_FIXED == 0x{effects_mask(compiled):X}u, "WT_EFFECTS_FIXED is not this table\'s effect set");',
+        f'_Static_assert(WT_EFFECTS_FIXED == 0x{mask:X}u, "WT_EFFECTS_FIXED is not this table\'s effect set");',
         "#endif",
         "",
     ])
@@ -95,8 +95,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         phys = load_phys(args.car, args.params)
         compiled = phys.compile()
-        text = render(compiled, phys.sources)
-        effects = render_effects(effects_mask(compiled), phys.sources)
+        mask = effects_mask(compiled)
+        text = render(compiled, mask, phys.sources)
+        effects = render_effects(mask, phys.sources)
     except WheelthermError as e:
         print(f"paramgen: {e}", file=sys.stderr)
         return 2
