@@ -23,8 +23,29 @@
 #define ALIVE_MODULO 16u
 #define BRAKING_BAR WT_X_INT(2)   /* as the model's speed estimate */
 
-/* output messages, for their alive counters */
-enum { OUT_PRED_A = 0, OUT_PRED_B = WT_CORNERS, OUT_STATUS = 2 * WT_CORNERS };
+/* Output messages in their send order (wt_app.h, send schedule): index k
+ * is the message's phase in the schedule, its alive counter, its bit in the
+ * due mask. */
+enum { OUT_STATUS = 0, OUT_PRED_B = 1, OUT_PRED_A = 1 + WT_CORNERS };
+#define OUT_BIT(k) ((uint32_t)1u << (k))
+
+/* A message's period in 10 ms slots, from the DBC's GenMsgCycleTime. */
+#define PERIOD_SLOTS(MSG) ((uint32_t)WHEELTHERM_CAN_##MSG##_CYCLE_TIME_MS / (uint32_t)WT_DT_MS)
+#define CYCLE_OK(MSG) ((WHEELTHERM_CAN_##MSG##_CYCLE_TIME_MS % (uint32_t)WT_DT_MS == 0u) \
+                       && (PERIOD_SLOTS(MSG) >= 1u) && (SCHED_CYCLE % PERIOD_SLOTS(MSG) == 0u))
+/* The schedule repeats after its longest period, which every other divides:
+ * the slot counter runs modulo it, and never wraps out of phase. */
+#define SCHED_CYCLE PERIOD_SLOTS(STATUS)
+_Static_assert(CYCLE_OK(STATUS) && CYCLE_OK(PRED_AFL) && CYCLE_OK(PRED_AFR) && CYCLE_OK(PRED_ARL)
+               && CYCLE_OK(PRED_ARR) && CYCLE_OK(PRED_BFL) && CYCLE_OK(PRED_BFR) && CYCLE_OK(PRED_BRL)
+               && CYCLE_OK(PRED_BRR),
+               "an output cycle time that is not a whole number of ticks dividing Status's");
+
+static const uint32_t s_period_slots[WT_APP_OUTPUTS] = {
+    PERIOD_SLOTS(STATUS),
+    PERIOD_SLOTS(PRED_BFL), PERIOD_SLOTS(PRED_BFR), PERIOD_SLOTS(PRED_BRL), PERIOD_SLOTS(PRED_BRR),
+    PERIOD_SLOTS(PRED_AFL), PERIOD_SLOTS(PRED_AFR), PERIOD_SLOTS(PRED_ARL), PERIOD_SLOTS(PRED_ARR),
+};
 
 static const uint32_t s_timeout_ms[WT_IN_COUNT] = {
     WT_APP_TIMEOUT_WHEEL_MS, WT_APP_TIMEOUT_WHEEL_MS, WT_APP_TIMEOUT_WHEEL_MS, WT_APP_TIMEOUT_WHEEL_MS,
@@ -43,6 +64,7 @@ void wt_app_init(wt_app_t *app, const wt_params_t *params, wt_port_t *port)
     *app = (wt_app_t){ 0 };
     app->params = params;
     app->port = port;
+    app->slot = SCHED_CYCLE - 1u;   /* the first tick integrates slot 0 */
     wt_model_init(&app->model, params);
 }
 
@@ -392,18 +414,22 @@ static uint32_t start_corners(wt_app_t *app, uint32_t now_ms, uint32_t fresh, wt
 }
 
 /* Model steps due at now_ms: the time since the last integrated step, in
- * ticks (rounded), at most WT_APP_CATCHUP_TICKS; the rest is counted. */
-static uint32_t steps_due(wt_app_t *app, uint32_t now_ms)
+ * ticks (rounded), at most WT_APP_CATCHUP_TICKS; the rest is counted.
+ * *slots: the 10 ms slots the call passes, those not integrated too (the
+ * send schedule runs on time, not on steps). */
+static uint32_t steps_due(wt_app_t *app, uint32_t now_ms, uint32_t *slots)
 {
     uint32_t gap_ms, due;
     if (!app->have_tick) {
         app->have_tick = 1u;
         app->tick_ms = now_ms;
+        *slots = 1u;
         return 1u;
     }
     /* rounded, (gap + DT/2) / DT, in 32 bits without the sum's overflow */
     gap_ms = now_ms - app->tick_ms;
     due = gap_ms / WT_DT_MS + ((gap_ms % WT_DT_MS >= WT_DT_MS - WT_DT_MS / 2u) ? 1u : 0u);
+    *slots = due;
     app->tick_ms += due * WT_DT_MS;
     if (due > 1u) { app->count.overrun_ticks += due - 1u; }
     if (due > WT_APP_CATCHUP_TICKS) {
@@ -411,6 +437,26 @@ static uint32_t steps_due(wt_app_t *app, uint32_t now_ms)
         app->count.overrun_ticks -= due - WT_APP_CATCHUP_TICKS;
         due = WT_APP_CATCHUP_TICKS;
     }
+    return due;
+}
+
+/* The output messages due in a call that passes the next `slots` slots:
+ * message k (period P, phase k mod P) when one of them is = k (mod P).
+ * Advances app->slot (modulo SCHED_CYCLE, which every P divides). */
+static uint32_t frames_due(wt_app_t *app, uint32_t slots)
+{
+    const uint32_t first = (app->slot + 1u) % SCHED_CYCLE;
+    uint32_t due = 0u;
+    uint32_t k;
+    if (slots == 0u) { return 0u; }
+#pragma GCC unroll 9
+    for (k = 0u; k < WT_APP_OUTPUTS; k++) {
+        const uint32_t p = s_period_slots[k];
+        /* slots from `first` to the message's next slot: (k - first) mod P */
+        const uint32_t wait = (k % p + p - first % p) % p;
+        if (wait < slots) { due |= OUT_BIT(k); }
+    }
+    app->slot = (uint32_t)((app->slot + slots % SCHED_CYCLE) % SCHED_CYCLE);
     return due;
 }
 
@@ -551,8 +597,9 @@ static void send(wt_app_t *app, uint32_t id, uint8_t buf[8])
 }
 
 /* The generated code has one struct and one pack function per message, so the
- * senders of one corner are stamped out per corner from one definition.  The
- * raw values are computed first (they may set Bounded) and packed later. */
+ * senders of one corner are stamped out per corner from one definition.
+ * pack_*: the raw values (they may set Bounded); send_*: alive counter,
+ * cantools pack, CRC, port. */
 #define DEFINE_PRED_SENDERS(cl, CU, CORNER)                                              \
     static void pack_pred_a_##cl(wt_app_t *app, struct wheeltherm_can_pred_a##cl##_t *m) \
     {                                                                                    \
@@ -584,6 +631,18 @@ static void send(wt_app_t *app, uint32_t id, uint8_t buf[8])
         m->alive_counter = next_alive(app, OUT_PRED_B + (CORNER));                       \
         if (wheeltherm_can_pred_b##cl##_pack(buf, m, sizeof buf) < 0) { return; }        \
         send(app, WHEELTHERM_CAN_PRED_B##CU##_FRAME_ID, buf);                            \
+    }                                                                                    \
+    static void pred_a_##cl(wt_app_t *app, int sending)                                  \
+    {                                                                                    \
+        struct wheeltherm_can_pred_a##cl##_t m;                                          \
+        pack_pred_a_##cl(app, &m);                                                       \
+        if (sending) { send_pred_a_##cl(app, &m); }                                      \
+    }                                                                                    \
+    static void pred_b_##cl(wt_app_t *app, int sending)                                  \
+    {                                                                                    \
+        struct wheeltherm_can_pred_b##cl##_t m;                                          \
+        pack_pred_b_##cl(app, &m);                                                       \
+        if (sending) { send_pred_b_##cl(app, &m); }                                      \
     }
 
 DEFINE_PRED_SENDERS(fl, FL, WT_FL)
@@ -591,68 +650,82 @@ DEFINE_PRED_SENDERS(fr, FR, WT_FR)
 DEFINE_PRED_SENDERS(rl, RL, WT_RL)
 DEFINE_PRED_SENDERS(rr, RR, WT_RR)
 
-typedef struct {
-    struct wheeltherm_can_pred_afl_t a_fl;
-    struct wheeltherm_can_pred_afr_t a_fr;
-    struct wheeltherm_can_pred_arl_t a_rl;
-    struct wheeltherm_can_pred_arr_t a_rr;
-    struct wheeltherm_can_pred_bfl_t b_fl;
-    struct wheeltherm_can_pred_bfr_t b_fr;
-    struct wheeltherm_can_pred_brl_t b_rl;
-    struct wheeltherm_can_pred_brr_t b_rr;
-} preds_t;
-
-static void pack_preds(wt_app_t *app, preds_t *p)
+/* The prediction frames of `due` (bits in send order) of the started
+ * corners, in identifier order (PredA FL..RR, PredB FL..RR): each corner's
+ * outputs converted once if one of its frames is due, then the frames
+ * converted, clamped and, when `sending`, packed and sent.  The host's
+ * batch runs (frames_off) pass every bit and do not send. */
+static void preds(wt_app_t *app, uint32_t due, int sending)
 {
     const wt_corner_state_t *c = app->model.corner;
-    if (c[WT_FL].started) { pack_pred_a_fl(app, &p->a_fl); pack_pred_b_fl(app, &p->b_fl); }
-    if (c[WT_FR].started) { pack_pred_a_fr(app, &p->a_fr); pack_pred_b_fr(app, &p->b_fr); }
-    if (c[WT_RL].started) { pack_pred_a_rl(app, &p->a_rl); pack_pred_b_rl(app, &p->b_rl); }
-    if (c[WT_RR].started) { pack_pred_a_rr(app, &p->a_rr); pack_pred_b_rr(app, &p->b_rr); }
+    int i;
+#pragma GCC unroll 4
+    for (i = 0; i < WT_CORNERS; i++) {
+        if (c[i].started && ((due & (OUT_BIT(OUT_PRED_A + i) | OUT_BIT(OUT_PRED_B + i))) != 0u)) {
+            wt_model_output(&app->model, i, &app->out[i]);
+        }
+    }
+    if (c[WT_FL].started && ((due & OUT_BIT(OUT_PRED_A + WT_FL)) != 0u)) { pred_a_fl(app, sending); }
+    if (c[WT_FR].started && ((due & OUT_BIT(OUT_PRED_A + WT_FR)) != 0u)) { pred_a_fr(app, sending); }
+    if (c[WT_RL].started && ((due & OUT_BIT(OUT_PRED_A + WT_RL)) != 0u)) { pred_a_rl(app, sending); }
+    if (c[WT_RR].started && ((due & OUT_BIT(OUT_PRED_A + WT_RR)) != 0u)) { pred_a_rr(app, sending); }
+    if (c[WT_FL].started && ((due & OUT_BIT(OUT_PRED_B + WT_FL)) != 0u)) { pred_b_fl(app, sending); }
+    if (c[WT_FR].started && ((due & OUT_BIT(OUT_PRED_B + WT_FR)) != 0u)) { pred_b_fr(app, sending); }
+    if (c[WT_RL].started && ((due & OUT_BIT(OUT_PRED_B + WT_RL)) != 0u)) { pred_b_rl(app, sending); }
+    if (c[WT_RR].started && ((due & OUT_BIT(OUT_PRED_B + WT_RR)) != 0u)) { pred_b_rr(app, sending); }
 }
 
-static void send_preds(wt_app_t *app, preds_t *p)
-{
-    const wt_corner_state_t *c = app->model.corner;
-    if (c[WT_FL].started) { send_pred_a_fl(app, &p->a_fl); }
-    if (c[WT_FR].started) { send_pred_a_fr(app, &p->a_fr); }
-    if (c[WT_RL].started) { send_pred_a_rl(app, &p->a_rl); }
-    if (c[WT_RR].started) { send_pred_a_rr(app, &p->a_rr); }
-    if (c[WT_FL].started) { send_pred_b_fl(app, &p->b_fl); }
-    if (c[WT_FR].started) { send_pred_b_fr(app, &p->b_fr); }
-    if (c[WT_RL].started) { send_pred_b_rl(app, &p->b_rl); }
-    if (c[WT_RR].started) { send_pred_b_rr(app, &p->b_rr); }
-}
-
-static void send_status(wt_app_t *app)
+/* Status: the states of this tick, the events latched since the last one
+ * was sent (wt_app.h); the alive counter is the caller's. */
+static void status_msg(const wt_app_t *app, struct wheeltherm_can_status_t *m)
 {
     const uint8_t *st = app->st;
-    struct wheeltherm_can_status_t m = { 0 };   /* what _init() does, inline */
-    uint8_t buf[WHEELTHERM_CAN_STATUS_LENGTH];
-    m.alive_counter = next_alive(app, OUT_STATUS);
-    m.st_wheel_fl = st[WT_IN_WHEEL_FL];
-    m.st_wheel_fr = st[WT_IN_WHEEL_FR];
-    m.st_wheel_rl = st[WT_IN_WHEEL_RL];
-    m.st_wheel_rr = st[WT_IN_WHEEL_RR];
-    m.st_brake_f = st[WT_IN_BRAKE_F];
-    m.st_brake_r = st[WT_IN_BRAKE_R];
-    m.st_imu = st[WT_IN_IMU];
-    m.st_throttle = st[WT_IN_THROTTLE];
-    m.st_tpms_fl = st[WT_IN_TPMS_FL];
-    m.st_tpms_fr = st[WT_IN_TPMS_FR];
-    m.st_tpms_rl = st[WT_IN_TPMS_RL];
-    m.st_tpms_rr = st[WT_IN_TPMS_RR];
-    m.st_env = st[WT_IN_ENV];
-    m.st_blanking = st[WT_IN_BLANKING];
-    m.model_state = app->model_state;
+    *m = (struct wheeltherm_can_status_t){ 0 };   /* what _init() does, inline */
+    m->st_wheel_fl = st[WT_IN_WHEEL_FL];
+    m->st_wheel_fr = st[WT_IN_WHEEL_FR];
+    m->st_wheel_rl = st[WT_IN_WHEEL_RL];
+    m->st_wheel_rr = st[WT_IN_WHEEL_RR];
+    m->st_brake_f = st[WT_IN_BRAKE_F];
+    m->st_brake_r = st[WT_IN_BRAKE_R];
+    m->st_imu = st[WT_IN_IMU];
+    m->st_throttle = st[WT_IN_THROTTLE];
+    m->st_tpms_fl = st[WT_IN_TPMS_FL];
+    m->st_tpms_fr = st[WT_IN_TPMS_FR];
+    m->st_tpms_rl = st[WT_IN_TPMS_RL];
+    m->st_tpms_rr = st[WT_IN_TPMS_RR];
+    m->st_env = st[WT_IN_ENV];
+    m->st_blanking = st[WT_IN_BLANKING];
+    m->model_state = ((app->model_state == MS_RUNNING) && app->latch_degraded) ? MS_DEGRADED : app->model_state;
     /* free-running: a receiver takes differences modulo the field */
-    m.overrun_count = (uint8_t)((app->count.overrun_ticks + app->count.lost_ticks) & 0xFFu);
-    m.clamp_count = (uint8_t)(app->count.clamps & 0xFFu);
-    m.tx_fail_count = (uint8_t)(app->count.tx_fail & 0xFu);
-    m.implausible = app->wheels_implausible;
-    m.bounded = app->bounded;
+    m->overrun_count = (uint8_t)((app->count.overrun_ticks + app->count.lost_ticks) & 0xFFu);
+    m->clamp_count = (uint8_t)(app->count.clamps & 0xFFu);
+    m->tx_fail_count = (uint8_t)(app->count.tx_fail & 0xFu);
+    m->implausible = app->latch_implausible;
+    m->bounded = app->latch_bounded;
+}
+
+/* Sending a Status clears the latches: the next one reports the ticks after it. */
+static void send_status(wt_app_t *app)
+{
+    struct wheeltherm_can_status_t m;
+    uint8_t buf[WHEELTHERM_CAN_STATUS_LENGTH];
+    status_msg(app, &m);
+    m.alive_counter = next_alive(app, OUT_STATUS);
+    app->latch_bounded = 0u;
+    app->latch_implausible = 0u;
+    app->latch_degraded = 0u;
     if (wheeltherm_can_status_pack(buf, &m, sizeof buf) < 0) { return; }
     send(app, WHEELTHERM_CAN_STATUS_FRAME_ID, buf);
+}
+
+int wt_app_status_now(const wt_app_t *app, uint8_t buf[8])
+{
+    struct wheeltherm_can_status_t m;
+    status_msg(app, &m);
+    m.alive_counter = app->alive[OUT_STATUS];
+    if (wheeltherm_can_status_pack(buf, &m, 8u) < 0) { return -1; }
+    buf[0] = wt_crc8_e2e_8(buf, (uint8_t)(WHEELTHERM_CAN_STATUS_FRAME_ID & 0xFFu));
+    return 0;
 }
 
 void wt_app_tick(wt_app_t *app, uint32_t now_ms)
@@ -662,14 +735,15 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     uint32_t clamped;
     uint32_t b;
     const uint32_t fresh = app->fresh;
-    uint32_t steps;
+    uint32_t steps, slots, due;
     uint8_t wheels_valid = 0u;
-    preds_t preds;
     int i;
 
     app->count.ticks++;
     app->fresh = 0u;
-    steps = steps_due(app, now_ms);
+    steps = steps_due(app, now_ms, &slots);
+    due = frames_due(app, slots);
+    app->sent_due = due;
     rx_statuses(app, now_ms, st);
 #pragma GCC unroll 4
     for (i = 0; i < WT_CORNERS; i++) {
@@ -706,15 +780,17 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
         i = __builtin_ctz(b);
         if (st[i] == ST_OK) { st[i] = ST_CLAMPED; }
     }
-#pragma GCC unroll 4
-    for (i = 0; i < WT_CORNERS; i++) {
-        if (app->model.corner[i].started) { wt_model_output(&app->model, i, &app->out[i]); }
+    /* the predictions due (every one for the host's batch runs), before
+     * Bounded is counted: their DBC clamp may set it */
+    if (app->frames_off == 0u) {
+        preds(app, due, 1);
+    } else {
+        preds(app, OUT_BIT(WT_APP_OUTPUTS) - 1u, 0);
     }
-    pack_preds(app, &preds);   /* may set Bounded */
     if (app->bounded) { app->count.bounded++; }
     app->model_state = model_state(app, st);
-    if (app->frames_off == 0u) {
-        send_preds(app, &preds);
-        send_status(app);
-    }
+    app->latch_bounded |= app->bounded;
+    app->latch_implausible |= app->wheels_implausible;
+    app->latch_degraded |= (uint8_t)(app->model_state == MS_DEGRADED);
+    if ((app->frames_off == 0u) && ((due & OUT_BIT(OUT_STATUS)) != 0u)) { send_status(app); }
 }

@@ -13,13 +13,28 @@
  *   - wt_app_tick() integrates the time since the previous tick in model
  *     steps of WT_DT_MS (catching up missed ticks, at most
  *     WT_APP_CATCHUP_TICKS per call: the rest of a longer gap is counted, not
- *     integrated), then sends through wt_port_send() PredA<corner> and
- *     PredB<corner> for every started corner (FL FR RL RR, all PredA then all
- *     PredB) and Status, once per call; none when wt_app_t.frames_off is set (a port that
- *     reads the outputs from the struct, the host's batch runs: every output
- *     and status the same, only no frame packed, CRC'd or sent).  Values are converted with the
+ *     integrated), then sends through wt_port_send() the output frames due
+ *     (the send schedule below): PredA<corner> and PredB<corner> of a started
+ *     corner, and Status, in identifier order; none when wt_app_t.frames_off
+ *     is set (a port that reads the outputs from the struct, the host's batch
+ *     runs: then every corner's outputs are converted in every tick, and
+ *     nothing is packed, CRC'd or sent).  Values are converted with the
  *     generated scale maps and clamped to each signal's DBC range before
  *     packing, so nothing wraps.
+ *
+ * Send schedule: each output message goes out at its DBC GenMsgCycleTime
+ * (the generated WHEELTHERM_CAN_<MSG>_CYCLE_TIME_MS: PredA and Status
+ * 100 ms, PredB 50 ms), a multiple of WT_DT_MS, on a fixed phase of the
+ * 10 ms slots counted from the first tick: message k of the order Status,
+ * PredB FL..RR, PredA FL..RR is due in the slots s with s = k (mod its
+ * period in slots).  So the first tick sends Status (a fault shows from
+ * boot), and no on-time tick sends more than WT_APP_FRAMES_PER_SLOT_MAX
+ * frames (tests/c/test_app_task.c checks it over a whole cycle).  A call
+ * that integrates several slots (a late tick, a gap) sends each message
+ * whose slot it passed, once: at most WT_APP_FRAMES_PER_TICK frames.  Only
+ * the predictions of the frames sent are converted (wt_model_output, the
+ * DBC clamp) in that tick: the model's 100 Hz state is not, the bus sees
+ * the state of the tick each frame is sent in.
  *   - now_ms is any monotonic millisecond clock (wrap-around is harmless:
  *     only differences are used).
  *
@@ -97,8 +112,15 @@
  * brake's nodes (disc, its surface layer and sensor junction, hub) up to
  * WT_APP_T_DISC_MAX_CK, all others up to WT_APP_T_TYRE_MAX_CK; each prediction is
  * clamped into its DBC range when packed.  Either sets Status Bounded = 1 for
- * that tick.  A model held at a bound is an estimate, not a prediction:
- * ModelState is DEGRADED in that tick.
+ * that tick (a prediction's DBC clamp is decided when its frame is sent).
+ * A model held at a bound is an estimate, not a prediction: ModelState is
+ * DEGRADED in that tick.
+ *
+ * Status is sent every tenth tick; it reports events of the ticks between
+ * (latched since the previous Status was sent, cleared when one is): Bounded
+ * and Implausible are 1 when they were in any of those ticks, ModelState is
+ * DEGRADED when it was (and is RUNNING now).  The st* fields are the states
+ * of the tick it is sent in; the counters are totals, nothing to latch.
  */
 #define WT_APP_T_MIN_CK        (-5000)    /* -50 degC */
 #define WT_APP_T_DISC_MAX_CK   150000     /* 1500 degC: the DBC's disc range */
@@ -108,8 +130,12 @@
  * stalled port, a time jump in a log) is counted, not integrated. */
 #define WT_APP_CATCHUP_TICKS 100u
 
-/* Frames wt_app_tick() sends at most: PredA, PredB per corner, Status. */
-#define WT_APP_FRAMES_PER_TICK (2u * WT_CORNERS + 1u)
+/* Output messages: PredA, PredB per corner, Status.  A call sends each at
+ * most once, so this is also the most frames one wt_app_tick() sends. */
+#define WT_APP_OUTPUTS (2u * WT_CORNERS + 1u)
+#define WT_APP_FRAMES_PER_TICK WT_APP_OUTPUTS
+/* Most frames an on-time tick (one slot) sends: the stagger. */
+#define WT_APP_FRAMES_PER_SLOT_MAX 2u
 
 /*
  * ModelState: WAIT_TPMS until every corner has started; then DEGRADED while
@@ -123,6 +149,8 @@
  * had to be clamped and had a new frame; TxFailCount (4 bits) adds the
  * frames wt_port_send() refused.  The full 32-bit totals are in
  * wt_app_t.count.
+ * (At most 14 clamps a tick, 140 between two Status frames; at most 13
+ * frames sent between two: the differences of successive counts are exact.)
  * AliveCounter: per output message, 0 in its first frame, +1 per frame handed
  * to wt_port_send (whether or not the port got it onto the bus, so that a
  * receiver sees the loss as a jump), wrapping 15 -> 0.  Crc: wt_crc.h.
@@ -172,7 +200,12 @@ typedef struct {
     uint8_t wheels_were_valid;          /* at the previous step */
     uint8_t default_params;             /* wt_app_note_default_params() was called */
     uint8_t frames_off;                 /* set by the port after wt_app_init(): send no frame */
-    uint8_t alive[WT_APP_FRAMES_PER_TICK];
+    uint8_t alive[WT_APP_OUTPUTS];
+    uint32_t slot;                      /* the last 10 ms slot integrated, modulo the schedule's cycle */
+    uint32_t sent_due;                  /* the output messages due in the last tick (bit per message, send order) */
+    uint8_t latch_bounded;              /* Bounded, Implausible, DEGRADED in a tick */
+    uint8_t latch_implausible;          /* since the last Status was sent */
+    uint8_t latch_degraded;
     wt_app_counters_t count;
     /* What the last tick did (tests, the host reference): */
     wt_model_inputs_t model_in;         /* what the model received */
@@ -200,6 +233,14 @@ void wt_app_init(wt_app_t *app, const wt_params_t *params, wt_port_t *port);
 void wt_app_on_frame(wt_app_t *app, uint32_t id, const uint8_t *data, uint8_t len, uint32_t now_ms);
 
 void wt_app_tick(wt_app_t *app, uint32_t now_ms);
+
+/* The Status frame (8 bytes, CRC included) as the next one sent would be,
+ * were it due at the end of the last tick: the states of that tick, the
+ * events latched since the last Status sent, the next alive counter.  Sends
+ * nothing and changes nothing: a diagnostic read between two Status frames
+ * (and the tests' view of a tick whose slot sends no Status).  0, or -1 if
+ * the frame could not be packed. */
+int wt_app_status_now(const wt_app_t *app, uint8_t buf[8]);
 
 /* The bus went away (link down, bus-off, controller restart). */
 void wt_app_note_outage(wt_app_t *app);

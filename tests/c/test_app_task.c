@@ -28,6 +28,9 @@ typedef struct {
 } sent_t;
 static sent_t s_sent[MAX_SENT];
 static int s_nsent;
+/* the latest frame of each output message since setup (ids 0x200..0x210) */
+#define OUT_ID0 WHEELTHERM_CAN_PRED_AFL_FRAME_ID
+static sent_t s_last[WHEELTHERM_CAN_STATUS_FRAME_ID - OUT_ID0 + 1u];
 static wt_app_t s_app;
 static wt_port_rc_t s_port_rc = WT_PORT_OK;   /* what the port answers */
 
@@ -39,6 +42,8 @@ wt_port_rc_t wt_port_send(wt_port_t *port, uint32_t id, const uint8_t *data, uin
     s_sent[s_nsent].id = id;
     s_sent[s_nsent].len = len;
     memcpy(s_sent[s_nsent].data, data, len);
+    assert_in_range(id, OUT_ID0, WHEELTHERM_CAN_STATUS_FRAME_ID);
+    s_last[id - OUT_ID0] = s_sent[s_nsent];
     s_nsent++;
     return s_port_rc;
 }
@@ -58,21 +63,37 @@ static const sent_t *find(uint32_t id)
     return NULL;
 }
 
+/* The Status of the last tick: the frame sent in it, or, in a tick whose
+ * slot sends none (Status goes out every tenth), what the next one would
+ * say (wt_app_status_now: the states of that tick, the events latched). */
 static struct wheeltherm_can_status_t status(void)
 {
     struct wheeltherm_can_status_t st;
+    uint8_t now[8];
     const sent_t *f = find(WHEELTHERM_CAN_STATUS_FRAME_ID);
-    assert_non_null(f);
-    assert_int_equal(f->len, WHEELTHERM_CAN_STATUS_LENGTH);
-    assert_int_equal(wheeltherm_can_status_unpack(&st, f->data, f->len), 0);
+    if (f != NULL) {
+        assert_int_equal(f->len, WHEELTHERM_CAN_STATUS_LENGTH);
+        assert_int_equal(wheeltherm_can_status_unpack(&st, f->data, f->len), 0);
+        return st;
+    }
+    assert_int_equal(wt_app_status_now(&s_app, now), 0);
+    assert_int_equal(now[0], wt_crc8_e2e(now, 8, (uint8_t)(WHEELTHERM_CAN_STATUS_FRAME_ID & 0xFFu)));
+    assert_int_equal(wheeltherm_can_status_unpack(&st, now, sizeof now), 0);
     return st;
+}
+
+/* The latest prediction frame of FL sent (PredA every 100 ms, PredB every 50). */
+static const sent_t *last(uint32_t id)
+{
+    const sent_t *f = &s_last[id - OUT_ID0];
+    assert_int_equal(f->id, id);
+    return f;
 }
 
 static struct wheeltherm_can_pred_afl_t pred_a_fl(void)
 {
     struct wheeltherm_can_pred_afl_t m;
-    const sent_t *f = find(WHEELTHERM_CAN_PRED_AFL_FRAME_ID);
-    assert_non_null(f);
+    const sent_t *f = last(WHEELTHERM_CAN_PRED_AFL_FRAME_ID);
     assert_int_equal(wheeltherm_can_pred_afl_unpack(&m, f->data, f->len), 0);
     return m;
 }
@@ -80,10 +101,22 @@ static struct wheeltherm_can_pred_afl_t pred_a_fl(void)
 static struct wheeltherm_can_pred_bfl_t pred_b_fl(void)
 {
     struct wheeltherm_can_pred_bfl_t m;
-    const sent_t *f = find(WHEELTHERM_CAN_PRED_BFL_FRAME_ID);
-    assert_non_null(f);
+    const sent_t *f = last(WHEELTHERM_CAN_PRED_BFL_FRAME_ID);
     assert_int_equal(wheeltherm_can_pred_bfl_unpack(&m, f->data, f->len), 0);
     return m;
+}
+
+/* Ticks on every 10 ms from *t_ms until message id is sent (at most one
+ * Status cycle, 100 ms): the schedule sends each message in its own slot. */
+static void tick_until_sent(uint32_t *t_ms, uint32_t id)
+{
+    int n;
+    for (n = 0; n < 10; n++) {
+        *t_ms += 10u;
+        tick(*t_ms);
+        if (find(id) != NULL) { return; }
+    }
+    fail_msg("0x%x not sent within 100 ms", (unsigned)id);
 }
 
 /* --- the car ------------------------------------------------------------------ */
@@ -181,6 +214,7 @@ static int setup(void **state)
     (void)state;
     wt_app_init(&s_app, &wt_params_default, NULL);
     s_nsent = 0;
+    memset(s_last, 0, sizeof s_last);
     s_port_rc = WT_PORT_OK;
     return 0;
 }
@@ -244,10 +278,19 @@ static void test_each_input_decoded(void **state)
     assert_int_equal(st.st_tpms_fl, ST_MISSING);
     assert_int_equal(st.st_tpms_fr, ST_OK);
     assert_int_equal(st.model_state, MS_WAIT_TPMS);
-    /* FR started: its two prediction frames and the Status frame */
-    assert_int_equal(s_nsent, 3);
-    assert_non_null(find(WHEELTHERM_CAN_PRED_AFR_FRAME_ID));
-    assert_non_null(find(WHEELTHERM_CAN_PRED_BFR_FRAME_ID));
+    /* FR started: its two prediction frames come in their slots, no other
+     * corner's (one Status cycle: slots 5..14) */
+    {
+        uint32_t t, seen = 0u;
+        int i;
+        for (t = 50; t < 150; t += 10) {
+            tick(t);
+            for (i = 0; i < s_nsent; i++) { seen |= 1u << (s_sent[i].id - OUT_ID0); }
+        }
+        assert_int_equal(seen, (1u << (WHEELTHERM_CAN_PRED_AFR_FRAME_ID - OUT_ID0))
+                                   | (1u << (WHEELTHERM_CAN_PRED_BFR_FRAME_ID - OUT_ID0))
+                                   | (1u << (WHEELTHERM_CAN_STATUS_FRAME_ID - OUT_ID0)));
+    }
 }
 
 /* A frame of the wrong length or with an extended id is not ours. */
@@ -273,17 +316,17 @@ static void test_all_ok_running(void **state)
     struct wheeltherm_can_pred_afl_t a;
     struct wheeltherm_can_pred_bfl_t b;
     int i;
+    uint32_t t;
     (void)state;
     tick(0);
     car_all(0);
-    tick(10);
-    assert_int_equal(s_nsent, 9);
-    /* all PredA, then all PredB, then Status */
-    for (i = 0; i < 4; i++) {
-        assert_int_equal(s_sent[i].id, WHEELTHERM_CAN_PRED_AFL_FRAME_ID + (uint32_t)i);
-        assert_int_equal(s_sent[4 + i].id, WHEELTHERM_CAN_PRED_BFL_FRAME_ID + (uint32_t)i);
+    /* slots 1..10: every message of every started corner, Status last (slot 10) */
+    for (t = 10, i = 0; t <= 100; t += 10) {
+        tick(t);
+        i += s_nsent;
     }
-    assert_int_equal(s_sent[8].id, WHEELTHERM_CAN_STATUS_FRAME_ID);
+    assert_int_equal(i, 13);   /* PredA x4, PredB x4 twice (50 ms), Status */
+    assert_non_null(find(WHEELTHERM_CAN_STATUS_FRAME_ID));
     st = status();
     assert_int_equal(st.model_state, MS_RUNNING);
     assert_int_equal(st.st_tpms_rr, ST_OK);
@@ -464,6 +507,7 @@ static void test_clamped_tpms_used_clamped(void **state)
 {
     struct wheeltherm_can_status_t st;
     struct wheeltherm_can_pred_afl_t a;
+    uint32_t t;
     (void)state;
     tick(0);
     car_all(0);
@@ -473,6 +517,8 @@ static void test_clamped_tpms_used_clamped(void **state)
     assert_int_equal(st.st_tpms_fl, ST_CLAMPED);
     assert_int_equal(st.st_tpms_fr, ST_OK);
     assert_int_equal(st.clamp_count, 1);
+    t = 10;
+    tick_until_sent(&t, WHEELTHERM_CAN_PRED_AFL_FRAME_ID);
     a = pred_a_fl();
     assert_in_range(a.p_tyre_pred_fl, 60000 - 5, 60000 + 5);   /* 6 bar, in 0.0001 bar */
 }
@@ -512,9 +558,9 @@ static void test_tpms_fault_is_not_valid(void **state)
     assert_int_equal(st.st_tpms_rl, ST_MISSING);
     assert_int_equal(st.st_tpms_rr, ST_OK);
     assert_int_equal(st.model_state, MS_WAIT_TPMS);
-    assert_null(find(WHEELTHERM_CAN_PRED_AFL_FRAME_ID));
-    assert_non_null(find(WHEELTHERM_CAN_PRED_AFR_FRAME_ID));
-    assert_null(find(WHEELTHERM_CAN_PRED_ARL_FRAME_ID));
+    assert_false(s_app.model.corner[WT_FL].started);
+    assert_true(s_app.model.corner[WT_FR].started);
+    assert_false(s_app.model.corner[WT_RL].started);
     car_tpms(0, TPMS_P_RAW, TPMS_T_RAW, 0u, 10);
     car_tpms(2, TPMS_P_RAW, TPMS_T_RAW, 0u, 10);
     tick(20);
@@ -532,7 +578,8 @@ static void test_tpms_fault_is_not_valid(void **state)
     car_tpms(3, TPMS_P_RAW, TPMS_T_RAW, 0u, 30);
     tick(40);
     assert_int_equal(status().st_tpms_rr, ST_OK);
-    assert_int_equal(status().model_state, MS_RUNNING);
+    assert_int_equal(status().model_state, MS_DEGRADED);   /* latched: no Status since the fault */
+    assert_int_equal(s_app.model_state, MS_RUNNING);       /* this tick's */
 }
 
 /* No valid TPMS 5 s after the first input frame: start from the parameters, DEGRADED. */
@@ -555,6 +602,12 @@ static void test_corner_fallback_start_degraded(void **state)
     }
     car_fast(5990);
     tick(6000);
+    assert_non_null(find(WHEELTHERM_CAN_STATUS_FRAME_ID));   /* slot 600 */
+    assert_int_equal(status().model_state, MS_DEGRADED);
+    assert_int_equal(status().st_tpms_fl, ST_MISSING);
+    t = 6000;
+    car_fast(t);
+    tick_until_sent(&t, WHEELTHERM_CAN_PRED_AFL_FRAME_ID);
     a = pred_a_fl();
     expect_p = wt_x_to_raw(wt_params_default.p_cold_kpa[0], WT_CAN_PTYREPREDFL_NUM, WT_CAN_PTYREPREDFL_DEN,
                            WT_CAN_PTYREPREDFL_OFF);
@@ -562,14 +615,12 @@ static void test_corner_fallback_start_degraded(void **state)
                            WT_CAN_TGASPREDFL_OFF);
     assert_in_range(a.p_tyre_pred_fl, expect_p - 5, expect_p + 5);
     assert_in_range(a.t_gas_pred_fl, expect_t - 2, expect_t + 2);
-    assert_int_equal(status().model_state, MS_DEGRADED);
-    assert_int_equal(status().st_tpms_fl, ST_MISSING);
     /* a late valid reading does not undo the fallback */
-    car_fast(6000);
-    car_all_tpms(6000);
-    tick(6010);
+    car_fast(t);
+    car_all_tpms(t);
+    tick(t + 10u);
     assert_int_equal(status().st_tpms_fl, ST_OK);
-    assert_int_equal(status().model_state, MS_DEGRADED);
+    assert_int_equal(s_app.model_state, MS_DEGRADED);
 }
 
 /* Gas pressure below atmospheric must pack as 0 bar gauge, not wrap to 6.5 bar. */
@@ -583,10 +634,11 @@ static void test_outputs_clamped_before_packing(void **state)
     car_all(0);
     car_env(-400, -400, 0);                   /* -40 degC air and track */
     for (c = 0; c < 4; c++) { car_tpms(c, 0, 2000, 0u, 0); }   /* 0 bar gauge at 200 degC */
-    tick(10);
+    t = 0;
+    tick_until_sent(&t, WHEELTHERM_CAN_PRED_AFL_FRAME_ID);
     a = pred_a_fl();
     assert_in_range(a.t_gas_pred_fl, 20000 - 2, 20000 + 2);
-    for (t = 20; t <= 10000; t += 10) {
+    for (t += 10u; t <= 10000; t += 10) {
         car_fast(t - 10);
         tick(t);
     }
@@ -594,7 +646,22 @@ static void test_outputs_clamped_before_packing(void **state)
     /* the gas has cooled by more than 0.05 K, so p_gauge < -0.01 kPa: raw < -1 before clamping */
     assert_true(a.t_gas_pred_fl < 20000 - 5);
     assert_int_equal(a.p_tyre_pred_fl, 0);
-    /* held at the DBC's lower edge: Bounded, an estimate */
+    /* held at the DBC's lower edge: Bounded, an estimate (the last PredA FL
+     * went out at 9950 ms, the Status of 10000 ms reports it) */
+    assert_non_null(find(WHEELTHERM_CAN_STATUS_FRAME_ID));
+    assert_int_equal(status().bounded, 1);
+    assert_int_equal(status().model_state, MS_DEGRADED);
+    /* the DBC clamp is decided when a PredA frame is packed (slots 5..8):
+     * Bounded in those ticks only; the Status of slot 0, a tick without
+     * one, reports it latched */
+    for (t = 10010; t <= 10100; t += 10) {
+        const uint32_t slot = (t / 10u) % 10u;
+        car_fast(t - 10);
+        tick(t);
+        assert_int_equal(s_app.bounded, (slot >= 5u && slot <= 8u) ? 1 : 0);
+    }
+    assert_non_null(find(WHEELTHERM_CAN_STATUS_FRAME_ID));
+    assert_int_equal(s_app.bounded, 0);
     assert_int_equal(status().bounded, 1);
     assert_int_equal(status().model_state, MS_DEGRADED);
 }
@@ -604,37 +671,128 @@ static void test_alive_counters(void **state)
     struct wheeltherm_can_status_t st;
     uint32_t t;
     int n;
+    unsigned frames[WHEELTHERM_CAN_STATUS_FRAME_ID - OUT_ID0 + 1u] = { 0 };
+    int i;
     (void)state;
-    for (n = 0; n < 20; n++) {
+    /* no corner started: a Status every tenth tick, counting 0, 1, .. 15, 0 */
+    for (n = 0; n < 200; n++) {
         tick((uint32_t)n * 10u);
-        st = status();
-        assert_int_equal(st.alive_counter, n % 16);
-        assert_int_equal(s_nsent, 1);
+        assert_int_equal(s_nsent, (n % 10 == 0) ? 1 : 0);
+        if (n % 10 == 0) {
+            st = status();
+            assert_int_equal(st.alive_counter, (n / 10) % 16);
+        }
     }
-    /* each message counts its own frames: FL starts at 0 */
-    car_all(190);
-    for (n = 0; n < 18; n++) {
-        t = 200u + (uint32_t)n * 10u;
+    /* each message counts its own frames, from 0, past the wrap (PredB 40
+     * frames in 2 s, PredA and Status 20) */
+    car_all(1990);
+    for (n = 0; n < 200; n++) {
+        t = 2000u + (uint32_t)n * 10u;
         tick(t);
         car_fast(t);
-        assert_int_equal(pred_a_fl().alive_counter, n % 16);
-        assert_int_equal(pred_b_fl().alive_counter, n % 16);
-        assert_int_equal(status().alive_counter, (20 + n) % 16);
+        for (i = 0; i < s_nsent; i++) {
+            const unsigned k = s_sent[i].id - OUT_ID0;
+            const unsigned want = (k == WHEELTHERM_CAN_STATUS_FRAME_ID - OUT_ID0) ? frames[k] + 20u : frames[k];
+            assert_int_equal((s_sent[i].data[1] & 0x0Fu), want % 16u);
+            frames[k]++;
+        }
     }
+    assert_int_equal(frames[WHEELTHERM_CAN_PRED_BFL_FRAME_ID - OUT_ID0], 40);
+    assert_int_equal(frames[WHEELTHERM_CAN_PRED_ARR_FRAME_ID - OUT_ID0], 20);
+    assert_int_equal(frames[WHEELTHERM_CAN_STATUS_FRAME_ID - OUT_ID0], 20);
+    assert_int_equal(pred_b_fl().alive_counter, 39 % 16);
+    assert_int_equal(pred_a_fl().alive_counter, 19 % 16);
 }
 
 static void test_every_frame_carries_its_crc(void **state)
 {
     int i;
+    uint32_t t;
+    int n = 0;
     (void)state;
     tick(0);
     car_all(0);
-    tick(10);
-    assert_int_equal(s_nsent, 9);
-    for (i = 0; i < s_nsent; i++) {
-        assert_int_equal(s_sent[i].len, 8);
-        assert_int_equal(s_sent[i].data[0], wt_crc8_e2e(s_sent[i].data, 8, (uint8_t)(s_sent[i].id & 0xFFu)));
+    for (t = 10; t <= 100; t += 10) {   /* one cycle: every message of every corner */
+        tick(t);
+        for (i = 0; i < s_nsent; i++, n++) {
+            assert_int_equal(s_sent[i].len, 8);
+            assert_int_equal(s_sent[i].data[0], wt_crc8_e2e(s_sent[i].data, 8, (uint8_t)(s_sent[i].id & 0xFFu)));
+        }
     }
+    assert_int_equal(n, 13);
+}
+
+/* The send schedule (wt_app.h): each output message at its DBC cycle time,
+ * in the slots s = k (mod its period), k its place in the order Status,
+ * PredB FL..RR, PredA FL..RR; never more than WT_APP_FRAMES_PER_SLOT_MAX a
+ * tick, in identifier order; a late tick sends what fell due in its gap,
+ * each message once. */
+static void test_send_schedule(void **state)
+{
+    static const uint32_t ids[WT_APP_OUTPUTS] = {
+        WHEELTHERM_CAN_STATUS_FRAME_ID,
+        WHEELTHERM_CAN_PRED_BFL_FRAME_ID, WHEELTHERM_CAN_PRED_BFR_FRAME_ID,
+        WHEELTHERM_CAN_PRED_BRL_FRAME_ID, WHEELTHERM_CAN_PRED_BRR_FRAME_ID,
+        WHEELTHERM_CAN_PRED_AFL_FRAME_ID, WHEELTHERM_CAN_PRED_AFR_FRAME_ID,
+        WHEELTHERM_CAN_PRED_ARL_FRAME_ID, WHEELTHERM_CAN_PRED_ARR_FRAME_ID,
+    };
+    static const uint32_t cycle_ms[WT_APP_OUTPUTS] = {
+        WHEELTHERM_CAN_STATUS_CYCLE_TIME_MS,
+        WHEELTHERM_CAN_PRED_BFL_CYCLE_TIME_MS, WHEELTHERM_CAN_PRED_BFR_CYCLE_TIME_MS,
+        WHEELTHERM_CAN_PRED_BRL_CYCLE_TIME_MS, WHEELTHERM_CAN_PRED_BRR_CYCLE_TIME_MS,
+        WHEELTHERM_CAN_PRED_AFL_CYCLE_TIME_MS, WHEELTHERM_CAN_PRED_AFR_CYCLE_TIME_MS,
+        WHEELTHERM_CAN_PRED_ARL_CYCLE_TIME_MS, WHEELTHERM_CAN_PRED_ARR_CYCLE_TIME_MS,
+    };
+    unsigned sent[WT_APP_OUTPUTS] = { 0 };
+    uint32_t slot, seen;
+    unsigned k;
+    int i;
+    (void)state;
+    /* the cycle times this test was written for: PredB (the disc) 50 ms, the rest 100 */
+    assert_int_equal(cycle_ms[0], 100);
+    assert_int_equal(cycle_ms[1], 50);
+    assert_int_equal(cycle_ms[5], 100);
+    car_all(0);
+    for (slot = 0; slot < 200; slot++) {   /* 2 s, every corner started in slot 0 */
+        const uint32_t t = slot * (uint32_t)WT_DT_MS;
+        car_fast(t);
+        tick(t);
+        assert_true(s_nsent <= (int)WT_APP_FRAMES_PER_SLOT_MAX);
+        seen = 0u;
+        for (i = 0; i < s_nsent; i++) {
+            if (i > 0) { assert_true(s_sent[i].id > s_sent[i - 1].id); }
+            for (k = 0; k < WT_APP_OUTPUTS; k++) {
+                if (s_sent[i].id == ids[k]) { seen |= 1u << k; sent[k]++; }
+            }
+        }
+        for (k = 0; k < WT_APP_OUTPUTS; k++) {
+            const uint32_t period = cycle_ms[k] / (uint32_t)WT_DT_MS;
+            assert_int_equal((seen >> k) & 1u, (slot % period == k % period) ? 1u : 0u);
+        }
+    }
+    for (k = 0; k < WT_APP_OUTPUTS; k++) { assert_int_equal(sent[k], 2000u / cycle_ms[k]); }
+    /* the ticks of 2000..2020 ms missed, the next at 2025 (rounded: slots
+     * 200..203 in one call): Status (200), PredB FL (201), FR (202), RL
+     * (203), once each; slot 204 then sends PredB RR */
+    tick(2025);
+    assert_int_equal(s_nsent, 4);
+    assert_int_equal(s_sent[0].id, WHEELTHERM_CAN_PRED_BFL_FRAME_ID);
+    assert_int_equal(s_sent[3].id, WHEELTHERM_CAN_STATUS_FRAME_ID);
+    tick(2040);
+    assert_int_equal(s_nsent, 1);
+    assert_int_equal(s_sent[0].id, WHEELTHERM_CAN_PRED_BRR_FRAME_ID);
+    /* a gap longer than every period: each message once */
+    tick(2040 + 5000);
+    assert_int_equal(s_nsent, (int)WT_APP_OUTPUTS);
+    /* and the phase holds after it: slot 705 is PredA FL's, 706 PredA FR's
+     * and PredB FL's */
+    tick(7050);
+    assert_int_equal(s_nsent, 1);
+    assert_int_equal(s_sent[0].id, WHEELTHERM_CAN_PRED_AFL_FRAME_ID);
+    tick(7060);
+    assert_int_equal(s_nsent, 2);
+    assert_int_equal(s_sent[0].id, WHEELTHERM_CAN_PRED_AFR_FRAME_ID);
+    assert_int_equal(s_sent[1].id, WHEELTHERM_CAN_PRED_BFL_FRAME_ID);
 }
 
 /* A late tick integrates the time that passed (missed ticks lose no heat),
@@ -878,6 +1036,42 @@ static void test_tpms_not_available_is_a_fault(void **state)
     car_fast(320);
     tick(330);
     assert_int_equal(status().st_tpms_rl, ST_OK);
+    /* this tick's state; Status says DEGRADED until one has been sent (latched) */
+    assert_int_equal(s_app.model_state, MS_RUNNING);
+}
+
+/* Status goes out every tenth tick: an implausible wheel frame between two
+ * Status frames shows in the next one (Implausible, ModelState DEGRADED),
+ * and no longer in the one after. */
+static void test_status_latches_implausible_between_sends(void **state)
+{
+    struct wheeltherm_can_wheel_speeds_t m = { 20000, 0, 0, 20000 };
+    uint8_t buf[WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH];
+    struct wheeltherm_can_status_t st;
+    uint32_t t;
+    (void)state;
+    tick(0);
+    drive(0, 300);                            /* the Status of 300 ms: slot 30 */
+    assert_int_equal(status().model_state, MS_RUNNING);
+    assert_int_equal(wheeltherm_can_wheel_speeds_pack(buf, &m, sizeof buf), sizeof buf);
+    for (t = 300; t < 400; t += 10) {         /* slots 31..40: one implausible frame, in 33 */
+        car_fast(t);
+        if (t == 320) {
+            car_brake(0, 0, t);
+            wt_app_on_frame(&s_app, WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, buf, sizeof buf, t);
+        }
+        tick(t + 10u);
+        assert_int_equal(s_app.wheels_implausible, t == 320 ? 1 : 0);
+        assert_int_equal(find(WHEELTHERM_CAN_STATUS_FRAME_ID) != NULL, t + 10u == 400u);
+    }
+    st = status();                            /* sent at 400 ms */
+    assert_int_equal(st.implausible, 1);
+    assert_int_equal(st.model_state, MS_DEGRADED);
+    assert_int_equal(s_app.model_state, MS_RUNNING);
+    assert_int_equal(st.st_wheel_fl, ST_OK);
+    drive(400, 500);
+    assert_non_null(find(WHEELTHERM_CAN_STATUS_FRAME_ID));
+    assert_int_equal(status().implausible, 0);
     assert_int_equal(status().model_state, MS_RUNNING);
 }
 
@@ -1044,16 +1238,19 @@ static void test_boot_in_a_moving_car(void **state)
 
 static void test_send_failures_counted(void **state)
 {
+    uint32_t t;
     (void)state;
     tick(0);
     drive(0, 100);
     s_port_rc = WT_PORT_BUSY;
-    tick(110);
-    tick(120);
-    assert_int_equal(s_app.count.tx_fail, 18u);      /* 9 frames a tick, Status included */
+    for (t = 110; t <= 200; t += 10) { tick(t); }   /* slots 11..20: one cycle */
+    /* PredB x8, PredA x4, Status: the most frames between two Status frames,
+     * below the 4-bit field's 16 */
+    assert_int_equal(s_app.count.tx_fail, 13u);
     s_port_rc = WT_PORT_OK;
-    tick(130);
-    assert_int_equal(status().tx_fail_count, 18 % 16);
+    for (t = 210; t <= 300; t += 10) { tick(t); }
+    assert_non_null(find(WHEELTHERM_CAN_STATUS_FRAME_ID));
+    assert_int_equal(status().tx_fail_count, 13);
     wt_app_note_outage(&s_app);
     assert_int_equal(s_app.count.outages, 1u);
 }
@@ -1107,8 +1304,7 @@ static void pred_a(int corner, int32_t *t_gas_raw, int32_t *p_tyre_raw)
         WHEELTHERM_CAN_PRED_AFL_FRAME_ID, WHEELTHERM_CAN_PRED_AFR_FRAME_ID,
         WHEELTHERM_CAN_PRED_ARL_FRAME_ID, WHEELTHERM_CAN_PRED_ARR_FRAME_ID,
     };
-    const sent_t *f = find(ids[corner]);
-    assert_non_null(f);
+    const sent_t *f = last(ids[corner]);
     switch (corner) {
     case WT_FL: {
         struct wheeltherm_can_pred_afl_t m;
@@ -1187,13 +1383,22 @@ static void test_every_input_value_reaches_the_model(void **state)
     ASSERT_X(in->blanking_frac[WT_RL], 120, 200);
     ASSERT_X(in->blanking_frac[WT_RR], 199, 200);
     /* each corner started at its own TPMS reading: gas (0.01 degC) and gauge
-     * pressure (0.0001 bar) as read, one step after the start */
-    for (c = 0; c < 4; c++) {
-        int32_t t_gas, p_tyre;
-        pred_a(c, &t_gas, &p_tyre);
-        assert_in_range(t_gas, t_raw[c] * 10 - 2, t_raw[c] * 10 + 2);
-        assert_in_range(p_tyre, p_raw[c] * 10 - 5, p_raw[c] * 10 + 5);
-        assert_int_equal(st_tpms(&st, c), ST_OK);
+     * pressure (0.0001 bar) as read, in each corner's first PredA frame
+     * (slots 5..8, 70 ms after the start at the latest); on a copy of the
+     * app, so that the rest of the test goes on from 10 ms */
+    {
+        static wt_app_t saved;
+        uint32_t t;
+        saved = s_app;
+        for (t = 20; t <= 80; t += 10) { tick(t); }
+        for (c = 0; c < 4; c++) {
+            int32_t t_gas, p_tyre;
+            pred_a(c, &t_gas, &p_tyre);
+            assert_in_range(t_gas, t_raw[c] * 10 - 2, t_raw[c] * 10 + 2);
+            assert_in_range(p_tyre, p_raw[c] * 10 - 5, p_raw[c] * 10 + 5);
+            assert_int_equal(st_tpms(&st, c), ST_OK);
+        }
+        s_app = saved;
     }
     /* the rear circuit's pressure alone: the front at 0 must not hide it */
     car_fast(10);
@@ -1277,7 +1482,8 @@ static void test_tpms_fault_flag_each_corner(void **state)
         tick(220);
         st = status();
         assert_int_equal(st_tpms(&st, faulty), ST_OK);
-        assert_int_equal(st.model_state, MS_RUNNING);
+        assert_int_equal(st.model_state, MS_DEGRADED);     /* latched since the Status of 200 ms */
+        assert_int_equal(s_app.model_state, MS_RUNNING);   /* this tick's */
     }
 }
 
@@ -1446,6 +1652,8 @@ int main(void)
         cmocka_unit_test_setup(test_clamped_tpms_stays_clamped, setup),
         cmocka_unit_test_setup(test_waiting_corners_not_bounded, setup),
         cmocka_unit_test_setup(test_wheels_back_restart_the_estimator, setup),
+        cmocka_unit_test_setup(test_send_schedule, setup),
+        cmocka_unit_test_setup(test_status_latches_implausible_between_sends, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -113,7 +113,8 @@ int main(void)
         main_loop_once(&next_tick_ms, &was_bus_off);
         systick_isr();
     }
-    /* 100 ticks, 1 Status each (no corner started: no TPMS, within the wait) */
-    return (s_app.count.ticks == 100u && s_app.count.outages == 1u && s_app.count.tx_fail == 10u
-            && s_port.sent == 90u) ? 0 : 1;
+    /* 100 ticks, a Status every tenth (its 100 ms cycle; no corner started:
+     * no TPMS, within the wait), the one of 500 ms lost to the bus-off */
+    return (s_app.count.ticks == 100u && s_app.count.outages == 1u && s_app.count.tx_fail == 1u
+            && s_port.sent == 9u) ? 0 : 1;
 }
