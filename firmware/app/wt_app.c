@@ -445,11 +445,21 @@ static uint32_t steps_due(wt_app_t *app, uint32_t now_ms, uint32_t *slots)
  * Advances app->slot (modulo SCHED_CYCLE, which every P divides). */
 static uint32_t frames_due(wt_app_t *app, uint32_t slots)
 {
-    const uint32_t first = (app->slot + 1u) % SCHED_CYCLE;
+    const uint32_t first = (app->slot + 1u == SCHED_CYCLE) ? 0u : app->slot + 1u;
     uint32_t due = 0u;
     uint32_t k;
-    if (slots == 0u) { return 0u; }
+    if (slots == 1u) {
+        /* on time, every tick: the periods are constants, so each s % P is a
+         * multiply and shift, one per distinct period (some 20 Cortex-M4
+         * instructions, not the hundred of the general case) */
+        app->slot = first;
 #pragma GCC unroll 9
+        for (k = 0u; k < WT_APP_OUTPUTS; k++) {
+            if (first % s_period_slots[k] == k % s_period_slots[k]) { due |= OUT_BIT(k); }
+        }
+        return due;
+    }
+    if (slots == 0u) { return 0u; }
     for (k = 0u; k < WT_APP_OUTPUTS; k++) {
         const uint32_t p = s_period_slots[k];
         /* slots from `first` to the message's next slot: (k - first) mod P */

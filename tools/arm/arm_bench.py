@@ -36,15 +36,25 @@ from wheeltherm.replay import load_source  # noqa: E402
 PLUGIN = ROOT / "build" / "arm" / "wt_icount.so"
 STM32_ELF = ROOT / "build" / "arm" / "stm32f4" / "wheeltherm-stm32f4.elf"
 SKIP_TICKS = 600
-FRAMES_PER_TICK = 9
 CPU_HZ = 168e6
 TARGET_TICK, TARGET_CORE = 1500, 1000
 # function, calls per tick; None: called on some ticks only (the slow inputs,
 # converted when their 1 Hz frame came), counted from the first tick and
-# taken per measured tick of wt_app_tick
+# taken per measured tick of wt_app_tick; "@": called on some ticks only (the
+# output frames, on their DBC send schedule: a corner's outputs converted when
+# one of its frames is sent), counted over the measured ticks of wt_app_tick
 MEASURED = [("wt_app_tick", 1), ("wt_model_step", 1), ("wt_inputs_fast_to_model", 1),
-            ("wt_inputs_slow_to_model", None), ("wt_model_output", 4),
-            ("wt_crc8_e2e_8", FRAMES_PER_TICK), ("wt_port_send", FRAMES_PER_TICK)]
+            ("wt_inputs_slow_to_model", None), ("wt_model_output", "@"),
+            ("wt_crc8_e2e_8", "@"), ("wt_port_send", "@")]
+
+
+def frames_per_tick(dbc=None) -> float:
+    """Output frames per 10 ms tick from the DBC's cycle times (every
+    E2E-protected message is the ECU's): 1.3 with PredB at 50 ms, PredA and
+    Status at 100 ms."""
+    from wheeltherm.logio import is_e2e
+    db = dbc if dbc is not None else load_dbc()
+    return sum(10.0 / m.cycle_time for m in db.messages if is_e2e(m))
 LINE = re.compile(r"^icount (\S+) (.*)$", re.M)
 
 
@@ -56,17 +66,19 @@ def symbols(elf: Path) -> dict[str, int]:
 def per_tick(session: Path, seconds: float) -> dict[str, dict[str, float]]:
     src = mps2_replay.truncated(load_source(session, load_dbc()), seconds)
     syms = symbols(mps2_replay.MPS2_ELF)
-    args = [str(PLUGIN)] + [f"fn=0x{syms[name]:x}:{name}:{SKIP_TICKS * (n or 0)}" for name, n in MEASURED]
+    args = [str(PLUGIN)] + [f"fn=0x{syms[name]:x}:{name}:{n if n == '@' else SKIP_TICKS * (n or 0)}"
+                            for name, n in MEASURED]
     _, log = mps2_replay.run_target(src, plugin=args)
     counts = {name: {k: int(v) for k, v in (f.split("=") for f in fields.split())}
               for name, fields in LINE.findall(log)}
     res: dict[str, dict[str, float]] = {}
     for name, n in MEASURED:
         kv = counts.get(name, {"calls": 0, "insns": 0, "max": 0})
-        ticks = kv["calls"] / n if n else counts["wt_app_tick"]["calls"]
+        ticks = kv["calls"] / n if isinstance(n, int) else counts["wt_app_tick"]["calls"]
         res[name] = {k: v / ticks for k, v in kv.items() if k not in ("calls", "min", "max")}
         res[name]["max_per_call"] = kv["max"]
         res[name]["ticks"] = ticks
+        res[name]["calls_per_tick"] = kv["calls"] / counts["wt_app_tick"]["calls"]
     return res
 
 
@@ -111,6 +123,8 @@ def measure(session: Path = ROOT / "data" / "sample_session.csv", seconds: float
         "inputs_instructions": round(inputs_per_tick(t), 1),
         "output_conversion_instructions": round(t["wt_model_output"]["insns"], 1),
         "crc_instructions": round(t["wt_crc8_e2e_8"]["insns"], 1),
+        "frames_per_tick": round(t["wt_crc8_e2e_8"]["calls_per_tick"], 3),
+        "frames_per_tick_dbc": round(frames_per_tick(), 3),
         "flash_bytes": b["flash_bytes"],
         "ram_bytes": b["ram_bytes"],
         "stack_worst_bytes": b["stack_bytes"],
@@ -170,7 +184,8 @@ def quick(seconds: float) -> str:
     return (f"whole tick {tick['insns'] - send['insns']:.1f} (max {tick['max_per_call'] - send['insns']:.0f}), "
             f"core {core['insns']:.1f}, inputs {inputs_per_tick(t):.1f}, "
             f"output conversion {t['wt_model_output']['insns']:.1f}, crc {t['wt_crc8_e2e_8']['insns']:.1f} "
-            f"instructions per tick over {tick['ticks']:.0f} ticks; port transport (wt_port_send, RAM "
+            f"instructions per tick over {tick['ticks']:.0f} ticks; {t['wt_crc8_e2e_8']['calls_per_tick']:.3f} "
+            f"frames a tick (DBC: {frames_per_tick():.3f}); port transport (wt_port_send, RAM "
             f"buffer, not in the whole tick) {send['insns']:.1f}, tick with it {tick['insns']:.1f}")
 
 

@@ -6,7 +6,10 @@
  *   qemu-system-arm ... -plugin build/arm/wt_icount.so,fn=0x1234:wt_model_step,skip=600 -d plugin
  *
  * fn=ADDR:NAME[:SKIP]  (up to 8) the function entered at ADDR (the Thumb
- *                bit is ignored); its first SKIP calls are left out
+ *                bit is ignored); its first SKIP calls are left out;
+ *                SKIP "@": its calls while the first fn= still skips (a
+ *                function called on some ticks only, the output frames of
+ *                a send schedule: left out over the same start-up ticks)
  * skip=N        the default SKIP (start-up ticks differ from the rest)
  * profile=FILE  at exit, write "vaddr count" for every instruction executed
  *                inside a measured call (skipped calls included), for a
@@ -78,6 +81,7 @@ typedef struct {
 static fn_t s_fn[MAX_FN];
 static int s_nfn;
 static uint64_t s_skip;
+#define SKIP_WITH_FIRST (UINT64_MAX - 1u)   /* fn=ADDR:NAME:@ */
 static const char *s_profile;   /* profile=FILE: "vaddr count" per instruction */
 static insn_t *s_table[HASH_SIZE];
 static counters_t s_now;
@@ -173,7 +177,12 @@ static void finish(const frame_t *f)
     fn_t *fn = &s_fn[f->fn];
     uint64_t d = s_now.insns - f->at_entry.insns;
     int k;
-    if (fn->skipped < fn->skip) { fn->skipped++; return; }
+    if (fn->skip == SKIP_WITH_FIRST) {
+        if ((f->fn != 0) && (s_fn[0].skipped < s_fn[0].skip)) { fn->skipped++; return; }
+    } else if (fn->skipped < fn->skip) {
+        fn->skipped++;
+        return;
+    }
     fn->calls++;
     if (fn->calls == 1 || d < fn->min) { fn->min = d; }
     if (d > fn->max) { fn->max = d; }
@@ -296,7 +305,10 @@ WT_QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const qemu_in
             f->skip = UINT64_MAX;
             {
                 char *skip = strchr(f->name, ':');
-                if (skip != NULL) { *skip = '\0'; f->skip = strtoull(skip + 1, NULL, 0); }
+                if (skip != NULL) {
+                    *skip = '\0';
+                    f->skip = (skip[1] == '@') ? SKIP_WITH_FIRST : strtoull(skip + 1, NULL, 0);
+                }
             }
             s_nfn++;
         } else if (starts_with(argv[i], "profile=")) {
