@@ -30,6 +30,10 @@ Figures (targets from issue 2 in brackets; reported met or not):
   host: `wheeltherm replay` of the bundled session: wall, CPU, peak RSS and
     the firmware's share of the CPU [<= 5 s, <= 300 MB]; 1 M rows through
     `csv2log` [<= 10 s] (host_figures)
+  CAN bus load from the DBC: the ECU's output frames at their GenMsgCycleTime
+    (worst-case stuffed length x rate / bit rate, at 500 kbit/s and 1 Mbit/s),
+    beside what every output at 10 ms cost, and the whole DBC's
+    (wheeltherm.busload)
 Further sections can be merged with --section NAME=JSONFILE.
 """
 
@@ -285,6 +289,19 @@ def host_figures() -> dict:
     return out
 
 
+def bus_load() -> dict:
+    """The bus load of the DBC's cycle times (computed, not measured)."""
+    from wheeltherm import busload
+    from wheeltherm.logio import is_e2e, load_dbc
+    db = load_dbc()
+    out = busload.report(db)
+    # what the ECU sent before its frames had their own cycle times: all nine every 10 ms tick
+    every_tick = sum(100.0 * busload.worst_case_bits(m.length) for m in db.messages if is_e2e(m))
+    for rate in busload.BIT_RATES:
+        out[f"ecu_load_pct_{rate // 1000}k_all_at_10ms"] = round(100.0 * every_tick / rate, 2)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="wheeltherm benchmark")
     ap.add_argument("--session", type=Path, default=REPO / "data" / "sample_session.csv")
@@ -303,7 +320,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
 
-    results: dict = {"host": host_figures(),
+    results: dict = {"can_bus_load": bus_load(),
+                     "host": host_figures(),
                      "core": core_cost(args.session),
                      "fixed_vs_double_1h": fixed_vs_double(args.car, args.params)}
     if not args.no_replay:

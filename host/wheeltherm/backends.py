@@ -88,7 +88,9 @@ class Output:
 class Outputs(Frames):
     """The ECU's output frames with the tick each belongs to (-1: its own timer).
 
-    Iterates as :class:`Output`. ``every``: only every n-th tick was kept."""
+    Iterates as :class:`Output`. ``every``: only every n-th frame of each
+    output message was kept (its alive counter moves by ``every`` between two
+    kept frames)."""
 
     __slots__ = ("tick", "every")
 
@@ -190,6 +192,7 @@ class OutputParser:
     def __init__(self, t0_us: int, every: int = 1) -> None:
         self.t0_us = t0_us
         self.every = every
+        self._seen: dict[int, int] = {}  # frames of each ID parsed so far (every > 1)
         self.pending = b""
         self.parts: list[tuple[Frames, np.ndarray]] = []
         self.bad_line: str | None = None
@@ -219,7 +222,16 @@ class OutputParser:
             frames, us = self._parse_lines(text)
         tick = (us - self.t0_us) // TICK_US
         if self.every > 1:
-            keep = tick % self.every == 0
+            # Every n-th frame of each message, counted across blocks: the
+            # messages go out on their own cycle times and phases (the DBC's
+            # GenMsgCycleTime, staggered), so thinning by tick would keep
+            # some messages and drop others whole.
+            keep = np.zeros(len(frames), dtype=bool)
+            for fid in np.unique(frames.ids).tolist():
+                sel = np.flatnonzero(frames.ids == fid)
+                seen = self._seen.get(fid, 0)
+                keep[sel[(seen + np.arange(sel.size)) % self.every == 0]] = True
+                self._seen[fid] = seen + sel.size
             frames, tick = frames.take(keep), tick[keep]
         self.parts.append((frames, tick))
 
@@ -306,8 +318,8 @@ def write_all(stream: BinaryIO, data: bytes) -> None:
 def run_stdio(src: Source, ecu: Path = ECU_PATH, every: int = 1,
               feed: Callable[[Frames], Iterator[tuple[bytes, int]]] | None = None) -> RunResult:
     """The firmware on its stdio back end over the input frames.  With
-    every > 1 only every ``every``-th tick's output frames are kept, and the
-    record holds only those."""
+    every > 1 only every ``every``-th frame of each output message is kept,
+    and the record holds only those."""
     if not ecu.is_file():
         raise WheelthermError(ecu, None, None, "firmware binary missing (run `make build`)")
     proc = subprocess.Popen(

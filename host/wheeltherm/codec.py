@@ -613,7 +613,7 @@ def frames_to_session(
     start is trimmed to the first instant all of them have a value. Output
     frames are checked for CRC and alive counter (counted in ``stats``);
     ``counter_step`` is how far the counter moves between two frames given
-    (more than 1 where only every n-th tick's frames were kept). Frame times
+    (more than 1 where only every n-th frame of each message was kept). Frame times
     more than ``max_gap_s`` apart are bad input: the grid would hold the
     values over the gap (and an absurd timestamp would ask for terabytes).
     """

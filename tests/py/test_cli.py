@@ -14,6 +14,7 @@ from wheeltherm import cli
 from wheeltherm.session import read_session, write_session
 
 from realdata import REALDATA as REAL  # noqa: E402
+from wheeltherm.logio import load_dbc  # noqa: E402
 
 
 @pytest.fixture()
@@ -38,7 +39,10 @@ def test_csv2log_log2csv_round_trip(tmp_path: Path, csv_path: Path, suffix: str)
     a, b = read_session(csv_path), read_session(back)
     np.testing.assert_allclose(b["nWheelRR"], a["nWheelRR"], atol=0.005 + 1e-9)
     np.testing.assert_allclose(b["pTyreFL"], a["pTyreFL"], atol=0.0005 + 1e-9)
-    np.testing.assert_allclose(b["TLinerPredRL"], a["TLinerPredRL"], atol=0.005 + 1e-9)
+    # a prediction goes out at its message's DBC cycle time (PredA: 100 ms),
+    # held between: equal at the rows it was sent at
+    step = load_dbc().get_message_by_name("PredARL").cycle_time // 10
+    np.testing.assert_allclose(b["TLinerPredRL"][::step], a["TLinerPredRL"][::step], atol=0.005 + 1e-9)
 
 
 def test_bad_csv_exits_2_and_writes_nothing(

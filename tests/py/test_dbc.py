@@ -7,6 +7,7 @@ from pathlib import Path
 
 import canmatrix.formats
 import cantools
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 DBC = ROOT / "dbc" / "wheeltherm.dbc"
@@ -53,7 +54,7 @@ def test_outputs_carry_counter_and_crc():
     names = {m.name for m in outputs}
     assert names == {f"PredA{c}" for c in CORNERS} | {f"PredB{c}" for c in CORNERS} | {"Status"}
     for m in outputs:
-        assert m.length == 8 and m.cycle_time == 10
+        assert m.length == 8
         crc, counter = m.get_signal_by_name("Crc"), m.get_signal_by_name("AliveCounter")
         assert (crc.start, crc.length) == (0, 8)        # byte 0, AUTOSAR E2E profile 2 layout
         assert (counter.start, counter.length) == (8, 4)  # low nibble of byte 1
@@ -86,3 +87,38 @@ def test_generated_firmware_code_has_no_floating_point():
         assert "cantools" in text  # generated, not hand-written
         assert "_pack(" in text and "_unpack(" in text
         assert not re.search(r"\b(double|float)\b", text), name
+
+
+def test_output_cycle_times_fit_the_schedule():
+    """The ECU sends each output at its GenMsgCycleTime (firmware/app/wt_app.h,
+    send schedule): PredB (the disc, the fastest quantity) at 50 ms, PredA and
+    Status at 100 ms; whole multiples of the 10 ms tick dividing Status's
+    (the schedule's cycle; the firmware's _Static_assert says the same)."""
+    db = cantools.database.load_file(str(DBC))
+    for c in CORNERS:
+        assert db.get_message_by_name(f"PredA{c}").cycle_time == 100
+        assert db.get_message_by_name(f"PredB{c}").cycle_time == 50
+    status = db.get_message_by_name("Status").cycle_time
+    assert status == 100
+    for m in db.messages:
+        if m.senders == ["WheelTherm"]:
+            assert m.cycle_time % 10 == 0 and status % m.cycle_time == 0, m.name
+
+
+def test_bus_load_from_the_dbc():
+    """Worst-case stuffed frame lengths (Bosch CAN 2.0 A): an 8-byte standard
+    frame is 111 bits unstuffed, 135 at worst; the ECU's 9 outputs at their
+    cycle times are 130 frames/s, 3.5 % of 500 kbit/s (it was 900 frames/s,
+    24.3 %, with every output at 10 ms)."""
+    from wheeltherm import busload
+    assert busload.worst_case_bits(8) == 135
+    assert busload.worst_case_bits(0) == 47 + (34 - 1) // 4
+    assert busload.worst_case_bits(8, extended=True) == 54 + 64 + 13 + (54 + 64 - 1) // 4
+    db = cantools.database.load_file(str(DBC))
+    ecu = busload.bus_load(db, "WheelTherm")
+    assert ecu.frames_per_s == pytest.approx(4 * 10 + 4 * 20 + 10)
+    assert ecu.bits_per_s == pytest.approx(130 * 135)
+    assert 100 * ecu.share(500_000) == pytest.approx(3.51)
+    every_tick = 9 * 100 * busload.worst_case_bits(8)
+    assert 100 * every_tick / 500_000 == pytest.approx(24.3)
+    assert busload.bus_load(db).bits_per_s > ecu.bits_per_s

@@ -423,6 +423,12 @@ def test_cli_bad_car_and_replay_input(tmp_path: Path, capsys: pytest.CaptureFixt
     car.write_text("[display]\nliner_window_c = [90.0, 80.0]\n")
     with pytest.raises(WheelthermError, match="not below high"):
         load_config(car)
+    # PredA and Status come every 100 ms (DBC): 0.2 s would grey a value between two frames
+    car.write_text("[display]\nstale_after_s = 0.2\n")
+    with pytest.raises(WheelthermError, match=r"car.toml:2: display.stale_after_s: 0.2 s is not above twice"):
+        load_config(car)
+    car.write_text("[display]\nstale_after_s = 0.25\n")
+    assert load_config(car).stale_after_s == 0.25
 
 
 def test_serve_command_runs_the_display_without_serve() -> None:

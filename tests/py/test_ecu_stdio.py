@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import cantools
+import numpy as np
 import pytest
 from cantools.autosar.end_to_end import compute_profile2_crc
 from realdata import REALDATA
@@ -29,6 +30,9 @@ PRED_A = [0x200, 0x201, 0x202, 0x203]
 PRED_B = [0x204, 0x205, 0x206, 0x207]
 STATUS = 0x210
 ALL_OUT = PRED_A + PRED_B + [STATUS]
+# The send order of the ECU's schedule (firmware/app/wt_app.h): message k of
+# it goes out in the ticks s = k (mod its DBC cycle time in ticks).
+SEND_ORDER = [STATUS] + PRED_B + PRED_A
 LINE_RE = re.compile(r"^\((\d+)\.(\d{6})\) (\S+) ([0-9A-F]{3})#((?:[0-9A-F]{2})*)$")
 
 
@@ -77,6 +81,21 @@ def parse_output(stdout: str) -> list[Frame]:
     return frames
 
 
+def schedule(db: cantools.database.can.Database) -> dict[int, tuple[int, int]]:
+    """Output frame ID -> (period in ticks from the DBC's cycle time, phase)."""
+    out = {}
+    for k, fid in enumerate(SEND_ORDER):
+        period = db.get_message_by_frame_id(fid).cycle_time // 10
+        out[fid] = (period, k % period)
+    return out
+
+
+def due(db: cantools.database.can.Database, k: int, started: bool) -> list[int]:
+    """The output IDs tick k sends (in ID order); predictions only once the corners started."""
+    return sorted(fid for fid, (p, ph) in schedule(db).items()
+                  if k % p == ph and (started or fid == STATUS))
+
+
 def by_tick(frames: list[Frame]) -> dict[int, list[Frame]]:
     ticks: dict[int, list[Frame]] = {}
     for f in frames:
@@ -121,9 +140,16 @@ def test_session_one_set_per_tick(ecu: Path, db: cantools.database.can.Database)
 
     # tick 0 runs before any frame is applied: nothing started, Status only
     assert [f.frame_id for f in ticks[T0_US]] == [STATUS]
-    # the TPMS frames at t0 + 3 ms are applied before tick 1: all corners run from then on
+    # the TPMS frames at t0 + 3 ms are applied before tick 1: all corners run
+    # from then on, each message in its own ticks (every tick sends one or two)
     for k in range(1, n_ticks):
-        assert [f.frame_id for f in ticks[T0_US + TICK_US * k]] == ALL_OUT, f"tick {k}"
+        ids = [f.frame_id for f in ticks[T0_US + TICK_US * k]]
+        assert ids == due(db, k, started=True), f"tick {k}"
+        assert 1 <= len(ids) <= 2
+    # each message at its DBC cycle time
+    for fid in ALL_OUT:
+        t = np.array([f.t_us for f in frames if f.frame_id == fid])
+        assert set(np.diff(t).tolist()) == {db.get_message_by_frame_id(fid).cycle_time * 1000}, hex(fid)
 
     alive: dict[int, int] = {}
     for f in frames:
@@ -147,9 +173,10 @@ def test_session_one_set_per_tick(ecu: Path, db: cantools.database.can.Database)
     assert str(st0["ModelState"]) == "WAIT_TPMS" and str(st0["stWheelFL"]) == "MISSING"
 
     # the corner starts from the TPMS reading, the disc from the air; light braking warms the disc
-    a1 = db.decode_message(0x200, ticks[T0_US + TICK_US][0].data)
-    b1 = db.decode_message(0x204, ticks[T0_US + TICK_US][4].data)
-    b_end = db.decode_message(0x204, ticks[T0_US + TICK_US * (n_ticks - 1)][4].data)
+    first = lambda fid: next(f for f in frames if f.frame_id == fid)  # noqa: E731
+    a1 = db.decode_message(0x200, first(0x200).data)   # tick 5
+    b1 = db.decode_message(0x204, first(0x204).data)   # tick 1
+    b_end = db.decode_message(0x204, [f for f in frames if f.frame_id == 0x204][-1].data)
     assert a1["TGasPredFL"] == pytest.approx(31.5, abs=0.05)
     assert a1["pTyrePredFL"] == pytest.approx(1.65, abs=0.001)
     assert b1["TDiscPredFL"] == pytest.approx(21.0, abs=0.2)
@@ -168,14 +195,20 @@ def test_tick_rule_at_the_boundary(ecu: Path, db: cantools.database.can.Database
     res = run_ecu(ecu, "\n".join(text) + "\n")
     assert res.returncode == 0, res.stderr
     ticks = by_tick(parse_output(res.stdout))
-    assert sorted(ticks) == [T0_US + TICK_US * k for k in range(4)]
+    # ticks 0..3, each sending its scheduled frames (tick 1: PredB FL, tick 2:
+    # PredB FR, tick 3: PredB RL) once the corners have started; a tick of a
+    # corner not started sends nothing
+    assert max(ticks) == T0_US + TICK_US * 3
     for k in range(4):
-        ids = [f.frame_id for f in ticks[T0_US + TICK_US * k]]
-        assert ids == (ALL_OUT if k >= first_tick else [STATUS]), f"tick {k}"
+        ids = [f.frame_id for f in ticks.get(T0_US + TICK_US * k, [])]
+        assert ids == due(db, k, started=k >= first_tick), f"tick {k}"
 
 
 def test_eof_runs_no_extra_tick(ecu: Path, db: cantools.database.can.Database) -> None:
-    text = [line(T0_US, *enc(db, "Driver", rThrottle=0)), line(T0_US + 55_000, *enc(db, "Driver", rThrottle=0))]
+    # the corners started from tick 1 (TPMS at t0): every tick sends a frame, ticks are seen
+    text = [line(T0_US, *enc(db, f"Tpms{c}", **{f"pTyre{c}": 1.5, f"TTyreGas{c}": 20, f"TpmsStatus{c}": 0}))
+            for c in ("FL", "FR", "RL", "RR")]
+    text += [line(T0_US, *enc(db, "Driver", rThrottle=0)), line(T0_US + 55_000, *enc(db, "Driver", rThrottle=0))]
     res = run_ecu(ecu, "\n".join(text))          # and no newline after the last line
     assert res.returncode == 0, res.stderr
     assert sorted(by_tick(parse_output(res.stdout))) == [T0_US + TICK_US * k for k in range(6)]
@@ -198,11 +231,18 @@ def test_remote_error_extended_fd_frames_skipped(ecu: Path, db: cantools.databas
         line(T0_US + 15_000, 0x103, bytes(2), iface="can1"),
         f"{stamp(T0_US + 25_000)} can1 100#R",                 # skipped, but its time still runs tick 2
     ]
+    # the corners started (TPMS before tick 1), so that every tick sends a
+    # frame; the last line's time runs ticks up to 10, which sends a Status
+    text[5:5] = [line(T0_US + 5000, *enc(db, f"Tpms{c}", **{f"pTyre{c}": 1.5, f"TTyreGas{c}": 20,
+                                                             f"TpmsStatus{c}": 0}), iface="can1")
+                 for c in ("FL", "FR", "RL", "RR")]
+    text.append(f"{stamp(T0_US + 105_000)} can1 100#R")
     res = run_ecu(ecu, "\n".join(text) + "\n")
     assert res.returncode == 0, res.stderr
     frames = parse_output(res.stdout)
     assert {f.iface for f in frames} == {"can1"}
-    assert sorted(by_tick(frames)) == [T0_US + TICK_US * k for k in range(3)]
+    assert sorted(by_tick(frames)) == [T0_US + TICK_US * k for k in range(11)]
+    assert frames[-1].frame_id == STATUS
     st = db.decode_message(STATUS, frames[-1].data)
     # none of the skipped frames reached the app as wheel speeds; the Driver frame did
     assert str(st["stWheelFL"]) == "MISSING"
@@ -247,19 +287,36 @@ def test_usage(ecu: Path, args: list[str], rc: int, text: str) -> None:
 GAP_TICKS_RUN = 500
 
 
-def bounded_tick_count(log: Path) -> int:
-    """Ticks wheeltherm-ecu --stdio runs for a log, by its rule: tick k at
+def bounded_ticks(log: Path) -> list[int]:
+    """The ticks wheeltherm-ecu --stdio runs for a log, by its rule: tick k at
     t0 + 10 ms k, run before the first frame at or after it, at most
     GAP_TICKS_RUN ticks of a gap and then one tick at its end."""
     times = [int(m.group(1)) * 1_000_000 + int(m.group(2).ljust(6, "0"))
              for line in log.read_text().splitlines() if (m := re.match(r"\((\d+)\.(\d+)\)", line))]
-    k = ticks = 0
+    k = 0
+    ticks: list[int] = []
     for t in times:
         last = (t - times[0]) // 10_000
         if last >= k:
-            ticks += min(last - k + 1, GAP_TICKS_RUN + 1)
+            ticks += list(range(k, min(last + 1, k + GAP_TICKS_RUN)))
+            if last >= k + GAP_TICKS_RUN:
+                ticks.append(last)
             k = last + 1
     return ticks
+
+
+def bounded_tick_count(log: Path) -> int:
+    return len(bounded_ticks(log))
+
+
+def status_ticks(ticks: list[int], period: int) -> int:
+    """Calls that send a Status (every ``period``-th tick): those whose ticks
+    passed, since the call before, include a multiple of the period."""
+    prev, n = -1, 0
+    for k in ticks:
+        n += (k // period) > (prev // period) if prev >= 0 else 1
+        prev = k
+    return n
 
 
 def test_foreign_car_log(ecu: Path, db: cantools.database.can.Database) -> None:
@@ -267,9 +324,13 @@ def test_foreign_car_log(ecu: Path, db: cantools.database.can.Database) -> None:
     res = subprocess.run([str(ecu), "--stdio"], stdin=CIVIC_LOG.open("rb"), capture_output=True, timeout=60)
     assert res.returncode == 0, res.stderr
     frames = parse_output(res.stdout.decode())
-    # one Status per tick; its gaps of 3-10 s are run for at most 5 s each (500
-    # ticks), then jumped in one tick that counts the ticks it skipped
-    assert len(frames) == bounded_tick_count(CIVIC_LOG) > 5000
+    # a Status every tenth tick (no corner started: nothing else); its gaps of
+    # 3-10 s are run for at most 5 s each (500 ticks), then jumped in one tick
+    # that counts the ticks it skipped and sends a Status (it passed one's tick)
+    period = db.get_message_by_frame_id(STATUS).cycle_time // 10
+    ticks = bounded_ticks(CIVIC_LOG)
+    assert len(ticks) > 5000
+    assert len(frames) == status_ticks(ticks, period)
     assert {f.frame_id for f in frames} == {STATUS}
     assert {f.iface for f in frames} == {"can0"}
     last = db.decode_message(STATUS, frames[-1].data)
@@ -341,7 +402,10 @@ def test_time_jump_bounded_output(ecu: Path, db: cantools.database.can.Database,
     res = run_ecu(ecu, "\n".join(lines + shifted) + "\n")
     assert res.returncode == 0, res.stderr
     frames = parse_output(res.stdout)
-    assert len(frames) < 9 * (200 + 501 + 60)
+    # at most the scheduled frames of the ticks run (1.3 a tick from the DBC's
+    # cycle times) and each message once in the tick that jumps
+    per_tick = sum(10 / db.get_message_by_frame_id(fid).cycle_time for fid in ALL_OUT)
+    assert len(frames) <= per_tick * (200 + 501 + 60) + len(ALL_OUT)
     st = _status(db, frames)
     skipped = (far - T0_US) // 10_000 - 200 - 500     # ticks neither run nor integrated, about
     assert st[-1]["OverrunCount"] != 0 or skipped % 256 == 0
@@ -386,4 +450,7 @@ def test_dropout_goes_stale_and_recovers(ecu: Path, db: cantools.database.can.Da
     assert str(at(2050)["stWheelFL"]) == "OK"            # within the 100 ms timeout: held
     assert str(at(2500)["stWheelFL"]) == "STALE" and str(at(2500)["ModelState"]) == "DEGRADED"
     assert str(at(3500)["stWheelFL"]) == "OK" and str(at(3500)["ModelState"]) == "RUNNING"
-    assert len(st) == len({f.t_us for f in frames})      # the 100 Hz output kept its period
+    # the output kept its period: a frame every tick, a Status every 100 ms
+    t = sorted({f.t_us for f in frames})
+    assert set(np.diff(t).tolist()) == {TICK_US}
+    assert set(np.diff(sorted(st)).tolist()) == {db.get_message_by_frame_id(STATUS).cycle_time * 1000}

@@ -48,13 +48,20 @@ def test_forked_output_reader_gives_what_reading_here_gives(stretch: Path, monke
     assert (forked.sent, forked.ticks) == (here.sent, here.ticks)
 
 
-def test_forked_output_reader_with_every_third_tick(stretch: Path) -> None:
+def test_forked_output_reader_with_every_third_frame(stretch: Path) -> None:
+    """every=3: every third frame of each output message, counted from its
+    first (the messages have their own cycle times and phases: thinning by
+    tick would drop some of them whole)."""
     src = load_source(stretch, DBC)
-    all_ticks = backends.run_stdio(src)
+    all_frames = backends.run_stdio(src)
     third = backends.run_stdio(src, every=3)
-    keep = all_ticks.outputs.tick % 3 == 0
+    ids = all_frames.outputs.ids
+    keep = np.zeros(len(ids), dtype=bool)
+    for fid in np.unique(ids):
+        keep[np.flatnonzero(ids == fid)[::3]] = True
     assert third.outputs.every == 3
-    assert _columns(third.outputs) == _columns(all_ticks.outputs.take(keep))
+    assert len(np.unique(third.outputs.ids)) == 9
+    assert _columns(third.outputs) == _columns(all_frames.outputs.take(keep))
 
 
 def test_plots_two_at_a_time_are_the_same_files(stretch: Path, tmp_path: Path) -> None:

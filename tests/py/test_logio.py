@@ -39,7 +39,7 @@ def test_messages_go_out_at_their_cycle_time(frames: list[can.Message]) -> None:
     assert n["WheelSpeeds"] == n["BrakePressure"] == n["Imu"] == 500  # 100 Hz over 5 s
     assert n["LinerIR"] == n["DiscTC"] == 50  # 10 Hz
     assert n["Environment"] == n["Blanking"] == 5  # 1 Hz
-    assert n["PredAFL"] == n["PredBRR"] == 500
+    assert n["PredAFL"] == 50 and n["PredBRR"] == 100  # the ECU's cycle times: 100 and 50 ms
     # The synthetic TPMS changes once a second: one frame per change, no duplicates.
     assert n["TpmsFL"] == 5
     assert "Driver" not in n and "Status" not in n  # no rThrottle column; the ECU's own frame

@@ -14,7 +14,7 @@ import pytest
 from realdata import REALDATA
 from wheeltherm import backends, cli, replay
 from wheeltherm.codec import Frames
-from wheeltherm.logio import is_input, load_dbc, read_log, session_to_frames, write_log
+from wheeltherm.logio import is_e2e, is_input, load_dbc, read_log, session_to_frames, write_log
 from wheeltherm.session import Session, read_session, write_session
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -122,9 +122,28 @@ def test_stdio_replay_writes_record_predictions_plots(sample: Session, tmp_path:
     status = [f for f in rec.frames if f.arbitration_id == 0x210]
     inputs = [f for f in rec.frames if is_input(DBC.get_message_by_frame_id(f.arbitration_id))]
     src = replay.load_source(csv, DBC)
-    # One Status per tick: ticks 0 .. floor((t_last - t0) / 10 ms).
-    assert len(status) == (replay.to_us(src.inputs[-1].timestamp) - src.t0_us) // replay.TICK_US + 1
+    # Ticks 0 .. floor((t_last - t0) / 10 ms); a Status every tenth (its 100 ms cycle).
+    n_ticks = (replay.to_us(src.inputs[-1].timestamp) - src.t0_us) // replay.TICK_US + 1
+    status_ticks = DBC.get_message_by_name("Status").cycle_time * 1000 // replay.TICK_US
+    assert len(status) == -(-n_ticks // status_ticks)
     assert len(inputs) == len(src.inputs)
+    # Every output message at its DBC cycle time, staggered: decoded with
+    # cantools, each message's frames exactly its cycle time apart once its
+    # corner started, never more than two output frames in one tick.
+    outputs = [f for f in rec.frames if is_e2e(DBC.get_message_by_frame_id(f.arbitration_id))]
+    per_tick: dict[int, int] = {}
+    by_msg: dict[str, list[int]] = {}
+    for f in outputs:
+        msg = DBC.get_message_by_frame_id(f.arbitration_id)
+        msg.decode(bytes(f.data))                          # a whole, valid frame of its message
+        t_us = replay.to_us(f.timestamp) - src.t0_us
+        per_tick[t_us // replay.TICK_US] = per_tick.get(t_us // replay.TICK_US, 0) + 1
+        by_msg.setdefault(msg.name, []).append(t_us)
+    assert len(by_msg) == 9
+    for name, ts in by_msg.items():
+        assert set(np.diff(ts).tolist()) == {DBC.get_message_by_name(name).cycle_time * 1000}, name
+    assert max(per_tick.values()) == 2
+    assert len(outputs) <= 1.3 * n_ticks + 1
 
     pred = read_session(out / "slice.pred.csv")
     meas = read_session(csv)

@@ -110,7 +110,7 @@ def build_firmware(build_dir: Path, car: Path, params: Path, same_as: Path | Non
 
 
 class _CounterJumps(logging.Filter):
-    """Decoding every 50th tick's frames makes every alive counter jump: expected here."""
+    """Decoding every 5th frame of each output message makes every alive counter jump: expected here."""
 
     def filter(self, record: logging.LogRecord) -> bool:
         return "alive-counter" not in record.getMessage()
@@ -134,7 +134,7 @@ class StdinText:
         self._chunks = chunks  # only once every frame was formatted
 
 
-def firmware_rmse(src: Source, ecu: Path, t_from: float, every: int = 50,
+def firmware_rmse(src: Source, ecu: Path, t_from: float, every: int = 5,
                   feed: Callable[[Frames], Iterator[tuple[bytes, int]]] | None = None) -> dict[str, float]:
     """RMSE from ``t_from`` (time of ``src.measured``) of the firmware's own
     predictions, replayed on stdio (``feed``: the stdin text, see ``StdinText``)."""

@@ -2,9 +2,11 @@
 
 The app runs headless (textual's pilot: layout and compositing as on a
 terminal, the output thrown away) with its real 10 Hz refresh, on python-can's
-virtual bus; a sender thread puts out what the ECU does every 10 ms (8
-prediction frames and Status, DBC-encoded with their CRC) and the four TPMS
-frames once a second, on an absolute schedule.  Reported: the display's CPU
+virtual bus; a sender thread puts out what the ECU does every 10 ms (its
+prediction frames and Status at their DBC cycle times, staggered as the
+firmware sends them: about 1.3 a tick, DBC-encoded with their CRC and each
+message's own alive counter) and the four TPMS frames once a second, on an
+absolute schedule.  Reported: the display's CPU
 (process CPU time less the sender thread's, as a share of one core), the frames
 it took against those sent, the refresh rate it kept, and its resident memory,
 sampled every second: at the end of the warm-up (the first half of the run, at
@@ -57,11 +59,25 @@ from .feed import BusFeed
 from .state import DisplayState
 
 
+# The ECU's send order (firmware/app/wt_app.h): message i goes out in the
+# ticks k = i (mod its DBC cycle time in ticks).
+SEND_ORDER = ["Status"] + [f"PredB{c}" for c in CORNERS] + [f"PredA{c}" for c in CORNERS]
+
+
+def _period_ticks(name: str) -> int:
+    return int(load_dbc().get_message_by_name(name).cycle_time) // 10
+
+
+def schedule_cycle_ticks() -> int:
+    """Ticks after which the ECU's schedule repeats: its longest period."""
+    return max(_period_ticks(n) for n in SEND_ORDER)
+
+
 def _frames(k: int) -> list[can.Message]:
     """Tick k of ECU output (values that move), and TPMS once a second."""
     dbc = load_dbc()
     out = []
-    names = [f"PredA{c}" for c in CORNERS] + [f"PredB{c}" for c in CORNERS] + ["Status"]
+    names = [n for i, n in enumerate(SEND_ORDER) if k % _period_ticks(n) == i % _period_ticks(n)]
     if k % 100 == 0:
         names += [f"Tpms{c}" for c in CORNERS]
     for name in names:
@@ -73,8 +89,8 @@ def _frames(k: int) -> list[can.Message]:
             values[s.name] = lo + (hi - lo) * (0.3 + 0.2 * ((k % 1000) / 1000.0))
         if name == "Status":
             values = {s.name: 0 for s in msg.signals} | {"ModelState": 1}
-        if is_e2e(msg):
-            values["Crc"], values["AliveCounter"] = 0, k % 16
+        if is_e2e(msg):  # the message's own frame count
+            values["Crc"], values["AliveCounter"] = 0, (k // _period_ticks(name)) % 16
         data = bytearray(msg.encode(values, padding=False))
         if is_e2e(msg):
             data[0] = compute_profile2_crc(bytes(data), msg.frame_id & 0xFF) or 0
@@ -161,8 +177,9 @@ def bench_display(seconds: float = 660.0, trace: Path | None = None,
     app = DisplayApp(state, feed)
     ticks = int(seconds * 100)
     # About 10 s of distinct frames (values and counters move), sent round and round:
-    # a whole number of alive-counter periods, so that the counters run on across the seam.
-    cycle = [_frames(k) for k in range(63 * 16)]
+    # a whole number of every message's alive-counter periods (16 frames of
+    # the slowest), so that the counters run on across the seam.
+    cycle = [_frames(k) for k in range(6 * 16 * schedule_cycle_ticks())]
     sent = [0]
     sender_cpu = [0.0]
     # Preallocated: samples appended to lists grew the process by ~10 kB/min themselves.

@@ -16,6 +16,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from ..codec import DBC_NAME, is_e2e, load_dbc
 from ..errors import WheelthermError
 from ..params import _line_of
 
@@ -52,7 +53,10 @@ class DisplayConfig:
     disc_window_front_c: tuple[float, float] = (300.0, 700.0)
     disc_window_rear_c: tuple[float, float] = (200.0, 600.0)
     disc_hysteresis_c: float = 15.0
-    stale_after_s: float = 0.5  # a prediction or Status older than this is greyed
+    # a prediction or Status older than this is greyed: five cycles of the
+    # ECU's slowest output (PredA and Status, 100 ms in the DBC); load_config
+    # refuses one not above twice that (values would grey between two frames)
+    stale_after_s: float = 0.5
     tpms_stale_after_s: float = 5.0  # the firmware's own TPMS fallback time
     trend_s: float = 180.0  # the trend plots span the last trend_s seconds
     trend_step_s: float = 0.5  # one trend point per step (bounded memory)
@@ -74,6 +78,11 @@ def _number(path: Path, text: str, key: str, value: Any) -> float:
         raise WheelthermError(path, _line_of(text, SECTION, key), f"{SECTION}.{key}",
                               f"expected a number, got {value!r}")
     return float(value)
+
+
+def slowest_output_cycle_s() -> float:
+    """The longest GenMsgCycleTime of the ECU's output frames (the E2E ones), s."""
+    return max(m.cycle_time for m in load_dbc().messages if is_e2e(m) and m.cycle_time) / 1000.0
 
 
 def load_config(car: Path | None) -> DisplayConfig:
@@ -110,6 +119,11 @@ def load_config(car: Path | None) -> DisplayConfig:
                 raise WheelthermError(*where, f"must be > 0, got {v:g}")
             values[key] = v
     cfg = DisplayConfig(**values)
+    slowest = slowest_output_cycle_s()
+    if cfg.stale_after_s <= 2 * slowest:
+        raise WheelthermError(car, _line_of(text, SECTION, "stale_after_s"), f"{SECTION}.stale_after_s",
+                              f"{cfg.stale_after_s:g} s is not above twice the ECU's slowest output cycle "
+                              f"({slowest:g} s, {DBC_NAME}): values would go grey between two frames")
     for name, w in (("liner", cfg.liner()), ("pressure", cfg.pressure()), ("disc front", cfg.disc("FL")),
                     ("disc rear", cfg.disc("RL"))):
         if 2 * w.hysteresis >= w.hi - w.lo:
