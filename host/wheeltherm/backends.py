@@ -68,12 +68,14 @@ class FirmwareStopped(Exception):
 @dataclass(frozen=True)
 class BusIds:
     status: int
-    outputs: frozenset[int]  # every frame the ECU sends
+    outputs: frozenset[int]  # every output frame the ECU sends (its predictions and Status)
+    sync_ack: int  # --sync: the ECU's "tick done" (its outputs follow their cycle times)
 
     @classmethod
     def of(cls, dbc: Database) -> BusIds:
         return cls(dbc.get_message_by_name("Status").frame_id,
-                   frozenset(m.frame_id for m in dbc.messages if is_e2e(m)))
+                   frozenset(m.frame_id for m in dbc.messages if is_e2e(m)),
+                   dbc.get_message_by_name("SyncAck").frame_id)
 
 
 # --- results ------------------------------------------------------------------------
@@ -125,7 +127,7 @@ class Outputs(Frames):
 
 @dataclass
 class Timing:
-    periods_s: list[float] = field(default_factory=list)  # between Status frames
+    periods_s: list[float] = field(default_factory=list)  # between Status frames (its 100 ms cycle)
     latencies_s: list[float] = field(default_factory=list)  # input frame -> next output
 
     def summary(self) -> dict[str, float]:
@@ -545,6 +547,7 @@ def run_bus_fast(src: Source, bus: can.BusABC, ecu: Ecu | None, ids: BusIds) -> 
     sent = 0
     stopped: str | None = None
     sync = can.Message(arbitration_id=SYNC_ID, data=b"", is_extended_id=False)
+    ticks = 0
     bar = progress(len(src.inputs), "replay --fast")
     start = time.perf_counter()
     k = 0
@@ -556,27 +559,27 @@ def run_bus_fast(src: Source, bus: can.BusABC, ecu: Ecu | None, ids: BusIds) -> 
         if k > end:
             break  # the frames after the last tick: applied, as stdio does, but no tick follows
         bus.send(sync)
-        got_status = False
+        acked = False
         for msg in _bus_frames(bus, time.monotonic() + TICK_TIMEOUT_S):
+            if msg.arbitration_id == ids.sync_ack:  # the tick is done (not recorded: not the car's bus)
+                acked = True
+                ticks += 1
+                break
             record.append(msg)
             if msg.arbitration_id in ids.outputs:
                 outputs.append(Output(k, msg))
-            if msg.arbitration_id == ids.status:
-                got_status = True
-                break
-        if not got_status:
+        if not acked:
             if ecu is not None and not ecu.alive():
                 stopped = ecu.stop()
             else:
-                stopped = f"no Status frame for tick {k} within {TICK_TIMEOUT_S:g} s"
+                stopped = f"no SyncAck frame for tick {k} within {TICK_TIMEOUT_S:g} s"
             break
     bar.close()
     wall = time.perf_counter() - start
     # Collect the echo of the last frames sent.
-    record.extend(_bus_frames(bus, time.monotonic() + 0.05))
+    record.extend(m for m in _bus_frames(bus, time.monotonic() + 0.05) if m.arbitration_id != ids.sync_ack)
     if ecu is not None and stopped is None:
         stopped = ecu.stop()
-    ticks = len({o.tick for o in outputs})
     return RunResult(Outputs.of(outputs), Frames.from_messages(record), sent, ticks, wall, stopped)
 
 

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools" / "arm"))
 
 import mps2_replay  # noqa: E402
-from wheeltherm.logio import load_dbc  # noqa: E402
+from wheeltherm.logio import is_e2e, load_dbc  # noqa: E402
 from wheeltherm.replay import Source, load_source  # noqa: E402
 from wheeltherm.codec import Frames  # noqa: E402
 
@@ -38,7 +38,9 @@ def test_whole_session_bit_identical_to_host_fixed_build(session: Source) -> Non
     assert mps2_replay.first_difference(host, target) is None
     ticks = {o.tick for o in target}
     assert len(ticks) == max(ticks) + 1 > 98_000          # every tick of the 16-minute session
-    assert len(target) > 8 * len(ticks)                     # PredA/PredB of four corners and Status
+    # PredA/PredB of four corners and Status, each at its DBC cycle time (1.3 frames a tick)
+    per_tick = sum(10 / m.cycle_time for m in load_dbc().messages if is_e2e(m))
+    assert abs(len(target) - per_tick * len(ticks)) < 10
 
 
 def test_comparison_sees_a_single_changed_input_frame(session: Source) -> None:

@@ -88,9 +88,9 @@ def test_display_shows_the_firmware_outputs_of_a_replay(sample: Session, tmp_pat
                         on_bus += len(by_tick.get(k, ())) + 1
                         while True:
                             msg = bus.recv(replay.TICK_TIMEOUT_S)
-                            assert msg is not None, f"no Status for tick {k}"
+                            assert msg is not None, f"no SyncAck for tick {k}"
                             on_bus += 1
-                            if msg.arbitration_id == IDS.status:
+                            if msg.arbitration_id == IDS.sync_ack:  # the tick's outputs are out
                                 break
                         if k in checkpoints:
                             await _until(pilot, lambda: state.counts.frames >= on_bus)

@@ -46,7 +46,9 @@ def test_fast_vcan_replay_matches_stdio_frame_for_frame(sample: Session, tmp_pat
     got = on_bus(src, fast=True)
     assert ref.stopped is None and got.stopped is None
     assert got.sent == len(src.inputs)
-    assert len(ref.outputs) > 800 * 9 - 100
+    # 800 ticks, each output message at its DBC cycle time (1.3 frames a tick)
+    per_tick = sum(10 / DBC.get_message_by_frame_id(i).cycle_time for i in IDS.outputs)
+    assert len(ref.outputs) > 800 * per_tick - 20
     assert wire(got.outputs) == wire(ref.outputs)
     # And end to end through the verb, against the stdio predictions as golden.
     assert cli.main(["replay", str(csv), "--no-plots", "--out", str(tmp_path / "stdio")]) == 0
@@ -73,8 +75,10 @@ def test_real_time_replay_keeps_the_100hz_period(sample: Session, tmp_path: Path
     t = run.timing.summary()
     log.warning("real-time replay on vcan0: %s", t)
     # Loose bounds: under TCG emulation the host is far from real time; the figures go to `make bench`.
-    assert len(run.timing.periods_s) > 5.0 / 0.010 / 4
-    assert 9.0 < t["period_mean_ms"] < 40.0
+    # the periods are between Status frames: its DBC cycle time (100 ms)
+    cycle_ms = DBC.get_message_by_name("Status").cycle_time
+    assert len(run.timing.periods_s) > 5000 / cycle_ms / 4
+    assert 0.9 * cycle_ms < t["period_mean_ms"] < 4 * cycle_ms
     assert t["latency_mean_ms"] < 50.0
     assert t["latency_max_ms"] < 1000.0
 

@@ -227,6 +227,13 @@ static void drain(wt_app_t *app, can_port_t *cp, tick_clock_t *clk)
             clk->last_tick_ms = clk->ticks * WT_DT_MS;
             wt_app_tick(app, clk->last_tick_ms);
             clk->ticks++;
+            /* the tick is done: its output frames (none, one or two on their
+             * cycle times) are out; the bus master waits for this, not for a
+             * Status (DBC SyncAck) */
+            {
+                static const uint8_t no_data[1] = { 0u };
+                (void)can_send(&cp->base, WT_CAN_SYNCACK_FRAME_ID, no_data, 0u);
+            }
         } else {
             uint32_t id = fr.can_id & CAN_EFF_MASK;
             if ((fr.can_id & CAN_EFF_FLAG) != 0u) { id |= WT_PORT_ID_EXTENDED; }
