@@ -705,7 +705,11 @@ static void status_msg(const wt_app_t *app, struct wheeltherm_can_status_t *m)
     m->st_tpms_rr = st[WT_IN_TPMS_RR];
     m->st_env = st[WT_IN_ENV];
     m->st_blanking = st[WT_IN_BLANKING];
-    m->model_state = ((app->model_state == MS_RUNNING) && app->latch_degraded) ? MS_DEGRADED : app->model_state;
+    /* a bound or an implausible frame since the last Status degrades it even
+     * if it came while a corner still waited for its TPMS (WAIT_TPMS then) */
+    m->model_state = ((app->model_state == MS_RUNNING)
+                      && ((app->latch_degraded | app->latch_bounded | app->latch_implausible) != 0u))
+                         ? MS_DEGRADED : app->model_state;
     /* free-running: a receiver takes differences modulo the field */
     m->overrun_count = (uint8_t)((app->count.overrun_ticks + app->count.lost_ticks) & 0xFFu);
     m->clamp_count = (uint8_t)(app->count.clamps & 0xFFu);

@@ -149,7 +149,19 @@ static void check_tick(void)
     for (i = 0; i < WT_CORNERS; i++) {
         if (s_app.model.corner[i].started) { started |= 1 << i; }
     }
-    CHECK(s_port.n >= 1);
+    /* the frames of the tick: those its schedule made due (wt_app.h: bit 0
+     * Status, 1..4 PredB FL..RR, 5..8 PredA FL..RR), of the started corners,
+     * each once, at most WT_APP_FRAMES_PER_TICK (a late call) */
+    {
+        const uint32_t due = s_app.sent_due;
+        int want = (int)(due & 1u);
+        for (i = 0; i < WT_CORNERS; i++) {
+            if ((started >> i) & 1) { want += (int)((due >> (1 + i)) & 1u) + (int)((due >> (5 + i)) & 1u); }
+        }
+        CHECK(s_port.n == want);
+        CHECK(s_port.n <= (int)WT_APP_FRAMES_PER_TICK);
+        CHECK(due < (1u << WT_APP_OUTPUTS));
+    }
     for (i = 0; i < s_port.n; i++) {
         const sent_t *f = &s_port.sent[i];
         CHECK(f->len >= 2u);
@@ -165,7 +177,7 @@ static void check_tick(void)
             check_pred_rr(f);
         }
     }
-    CHECK(preds == 2 * __builtin_popcount((unsigned)started));
+    CHECK(preds == s_port.n - (int)(s_app.sent_due & 1u));
     check_states();
 }
 

@@ -50,7 +50,8 @@ def test_inputs_and_rates():
 
 def test_outputs_carry_counter_and_crc():
     db = cantools.database.load_file(str(DBC))
-    outputs = [m for m in db.messages if m.senders == ["WheelTherm"]]
+    # the output frames (SyncAck, the --sync handshake, carries nothing)
+    outputs = [m for m in db.messages if m.senders == ["WheelTherm"] and m.name != "SyncAck"]
     names = {m.name for m in outputs}
     assert names == {f"PredA{c}" for c in CORNERS} | {f"PredB{c}" for c in CORNERS} | {"Status"}
     for m in outputs:
@@ -101,7 +102,7 @@ def test_output_cycle_times_fit_the_schedule():
     status = db.get_message_by_name("Status").cycle_time
     assert status == 100
     for m in db.messages:
-        if m.senders == ["WheelTherm"]:
+        if m.senders == ["WheelTherm"] and m.name != "SyncAck":
             assert m.cycle_time % 10 == 0 and status % m.cycle_time == 0, m.name
 
 
@@ -122,3 +123,12 @@ def test_bus_load_from_the_dbc():
     every_tick = 9 * 100 * busload.worst_case_bits(8)
     assert 100 * every_tick / 500_000 == pytest.approx(24.3)
     assert busload.bus_load(db).bits_per_s > ecu.bits_per_s
+    # SyncAck (--sync only) has no cycle time: no load on a car's bus
+    assert busload.message_load(db.get_message_by_name("SyncAck")).bits_per_s == 0
+
+
+def test_sync_ack_is_the_ecus_empty_frame():
+    db = cantools.database.load_file(str(DBC))
+    ack = db.get_message_by_name("SyncAck")
+    assert (ack.frame_id, ack.length, ack.senders, ack.signals) == (0x081, 0, ["WheelTherm"], [])
+    assert not ack.cycle_time
