@@ -190,7 +190,9 @@ def test_boots_and_runs_the_100hz_loop_without_faulting(board) -> None:
     # ... and no bxCAN: initialisation times out, is retried once a second, sends are dropped
     assert later["can_state"] == header_enum("WT_CAN_INIT_TIMEOUT")
     assert later["can_init_attempts"] >= 1 + later["ticks"] // 100 - 1
-    assert later["can_tx_frames"] == 0 and later["can_tx_dropped"] >= later["ticks"]
+    # (no input, no corner started: the Status alone, every tenth tick, its 100 ms DBC cycle)
+    status_ticks = cantools.database.load_file(str(DBC)).get_message_by_name("Status").cycle_time // 10
+    assert later["can_tx_frames"] == 0 and later["can_tx_dropped"] >= later["ticks"] // status_ticks
     assert later["params_source"] == header_enum("WT_PARAMS_FLASH")
 
 
