@@ -836,6 +836,7 @@ static __attribute__((noinline)) void slow_sources(const wt_model_t *m, int c, c
     }
     s->loads.q_sel_w = rolling_loss_w(p, a, &s->loads, m->v_x_ms, gauge_pressure_kpa(p, s));
     slow_load_sources(p, tc, &s->loads, &f);
+    WT_NUM_RELOAD();   /* the states read again, not kept from temp (wt_num.h) */
     integrate_slow(p, s->t_node, f.q, m->gain[a]);
     s->p_gauge_kpa = gauge_pressure_kpa(p, s);
 }
@@ -873,6 +874,7 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
     fast_load_sources(p, &s->loads, &f);
     if (wt_params_has(p, WT_EFFECT(PAD_NODE))) { pad_flows(p, CORNER_AXLE(c), in, &s->loads, &f); }  /* P2 */
     if (wt_params_has(p, WT_EFFECT(DISC_CP_TEMPERATURE))) { disc_heat_capacity(p, CORNER_AXLE(c), &f); }  /* D7 */
+    WT_NUM_RELOAD();   /* the states read again, not kept from temp (wt_num.h) */
     integrate_fast(p, s->t_node, f.q, m->gain[CORNER_AXLE(c)]);
 }
 

@@ -336,6 +336,16 @@ static inline int32_t wt_qsub32(int32_t a, int32_t b)
 #define WT_NUM_ARM_QADD(a, b) 0
 #endif
 
+#ifdef WT_NUM_ARM_DSP
+/* A compiler barrier (no instruction): memory is read again after it.  The
+ * model puts one before a step's integration, so that each state is one
+ * LDRD there instead of its low word being kept from the flows' reads of
+ * the upper word (wt_tk_to_x_floor) across the whole corner, where GCC
+ * spills it (a load, a store and a load again a node): on the M4 -117
+ * instructions a tick (tools/arm/arm_bench.py --quick). */
+#define WT_NUM_RELOAD() __asm__ volatile("" ::: "memory")
+#endif
+
 /* Saturating int32 add and subtract: the overflow flag of one ADDS/SUBS, no
  * 64-bit intermediate (QADD, QSUB on the M4). */
 static inline int32_t wt_add32_sat(int32_t a, int32_t b)
@@ -561,6 +571,10 @@ static inline int32_t wt_x_to_raw_held(wt_x_t x, int32_t num, int32_t den, int32
 }
 
 #endif /* WT_REFERENCE_DOUBLE */
+
+#ifndef WT_NUM_RELOAD
+#define WT_NUM_RELOAD() ((void)0)
+#endif
 
 static inline wt_x_t wt_abs(wt_x_t a) { return (a < WT_X_INT(0)) ? wt_sub(WT_X_INT(0), a) : a; }
 static inline wt_x_t wt_min(wt_x_t a, wt_x_t b) { return (a < b) ? a : b; }
