@@ -188,6 +188,9 @@ static void estimate_vehicle(wt_model_t *m, const wt_model_inputs_t *in, const w
     /* in a left turn the right wheels run faster than the centre line by this */
     const wt_x_t dv_side = wt_mul_fit(yaw, p->half_track_m[0]);
     wt_x_t v_centre[WT_CORNERS];
+#ifndef __clang__
+#pragma GCC unroll 4
+#endif
     for (int c = 0; c < WT_CORNERS; c++) {
         v_centre[c] = CORNER_IS_RIGHT(c) ? wt_sub_fit(v_wheel[c], dv_side) : wt_add_fit(v_wheel[c], dv_side);
     }
