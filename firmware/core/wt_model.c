@@ -67,7 +67,7 @@ typedef struct {
     wt_x_t ay_over_g;       /* Fy = a_y / g * Fz (no aero) */
     wt_x_t g_surf_air;
     int32_t conv_iv;        /* k_conv table: air-speed segment and fraction */
-    wt_x_t conv_fv;
+    wt_share_t conv_fv;
     /* the slow terms' (slow_common) */
     wt_x_t sel_to_bulk;     /* SEL shares of the tread band's bulk and liner */
     wt_x_t sel_to_liner;
@@ -113,7 +113,9 @@ static void tick_common(const wt_model_t *m, tick_common_t *tc)
     tc->v_slide_lat_ms = wt_mul_fit(v_air_ms, wt_mul_fit(wt_abs(m->a_y_ms2), p->alpha_per_ay[0]));
     tc->ay_over_g = wt_mul_fit(m->a_y_ms2, p->inv_g_s2_per_m[0]);
     tc->g_surf_air = g_speed(p->g_surf_air0[0], p->g_surf_air_per_v[0], v_air_ms);
-    tc->conv_iv = table_index(wt_mul_fit(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &tc->conv_fv);
+    wt_x_t conv_fv;
+    tc->conv_iv = table_index(wt_mul_fit(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &conv_fv);
+    tc->conv_fv = wt_share(conv_fv);
 }
 
 /* What only the slow terms take (at most one corner a tick: wt_model_step). */
@@ -162,7 +164,7 @@ static wt_x_t g_conv_disc(const wt_params_t *p, int axle, const tick_common_t *t
         kc->iv = iv;
         kc->blanking_frac = blanking;
     }
-    return lerp(kc->g_lo, kc->g_hi, tc->conv_fv);
+    return wt_add_fit(kc->g_lo, wt_mul_share_fit(wt_sub_fit(kc->g_hi, kc->g_lo), tc->conv_fv));   /* lerp */
 }
 
 static wt_x_t mean2_fit(wt_x_t a, wt_x_t b) { return wt_mul_fit(wt_add_fit(a, b), WT_X_RATIO(1, 2)); }
@@ -396,15 +398,15 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
 
 /* Disc convection ([B] eq 7), split between faces and core with
  * disc_surface; returns the total, W (< 0 when the disc loses heat). */
-static wt_w_t disc_convection(const wt_params_t *restrict p, int a, wt_x_t g_conv, wt_x_t t_air_k,
-                              corner_flows_t *restrict f)
+static wt_w_t disc_convection(const wt_params_t *restrict p, int a, wt_share_t face_share, wt_x_t g_conv,
+                              wt_x_t t_air_k, corner_flows_t *restrict f)
 {
     if (!wt_params_has(p, WT_EFFECT(DISC_SURFACE))) {
         const wt_w_t q = wt_flux(g_conv, t_air_k, temp(f, WT_NODE_DISC));
         source(f, WT_NODE_DISC, q);
         return q;
     }
-    const wt_x_t g_face = wt_mul_fit(g_conv, p->conv_face_frac[a]);
+    const wt_x_t g_face = wt_mul_share_fit(g_conv, face_share);   /* conv_face_frac (wt_model_init) */
     const wt_w_t q_face = wt_flux(g_face, t_air_k, temp(f, WT_NODE_DISC_SURF));
     const wt_w_t q_core = wt_flux(wt_sub_fit(g_conv, g_face), t_air_k, temp(f, WT_NODE_DISC));
     source(f, WT_NODE_DISC_SURF, q_face);
@@ -440,12 +442,14 @@ static wt_x_t corner_blanking(const wt_params_t *p, int c, const wt_model_inputs
 /* The brake's fast terms ([B] eq 7, MODEL.md D1, D2, W1): convection, the
  * rubbing layer's conduction into the core, the faces' radiation to the
  * surroundings; returns the disc's convective flow, W. */
-static wt_w_t fast_brake_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in,
+static wt_w_t fast_brake_flows(const wt_model_t *m, int c, const wt_model_inputs_t *in,
                                const tick_common_t *tc, wt_kconv_cache_t *kc, corner_flows_t *restrict f)
 {
+    const wt_params_t *restrict p = m->params;
     const int a = CORNER_AXLE(c);
     const wt_x_t blanking = corner_blanking(p, c, in);
-    const wt_w_t q_conv = disc_convection(p, a, g_conv_disc(p, a, tc, blanking, kc), in->t_air_k, f); /* eq 7 */
+    const wt_w_t q_conv = disc_convection(p, a, m->conv_face_share[a], g_conv_disc(p, a, tc, blanking, kc), in->t_air_k,
+                                          f); /* eq 7 */
     if (wt_params_has(p, WT_WELL_AIR_NODE_EFFECTS)) {                            /* W1 */
         well_air_flows(p, a, tc, blanking, in->t_air_k, q_conv, f);
     }
@@ -500,10 +504,11 @@ static void slow_brake_flows(const wt_params_t *restrict p, int c, const wt_mode
 
 /* What the disc sensor's junction sees: with disc_surface, the temperature
  * at its depth between the two node centres (D5); else the lumped disc. */
-static wt_x_t disc_at_sensor(const wt_params_t *p, int a, wt_x_t t_core_k, wt_x_t t_surf_k)
+static wt_x_t disc_at_sensor(const wt_model_t *m, int a, wt_x_t t_core_k, wt_x_t t_surf_k)
 {
-    if (!wt_params_has(p, WT_EFFECT(DISC_SURFACE))) { return t_core_k; }
-    return lerp(t_surf_k, t_core_k, p->sensor_core_weight[a]);
+    if (!wt_params_has(m->params, WT_EFFECT(DISC_SURFACE))) { return t_core_k; }
+    /* lerp by sensor_core_weight, prepared (wt_model_init) */
+    return wt_add_fit(t_surf_k, wt_mul_share_fit(wt_sub_fit(t_core_k, t_surf_k), m->sensor_core_share[a]));
 }
 
 /* MODEL.md P2: the pads ([B] eqs 3-5 for a node of their own): contact
@@ -866,11 +871,11 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
     f.state = s->t_node;
     estimate_loads(m, c, in, tc, &al[CORNER_AXLE(c)], v_wheel[c], s->p_gauge_kpa, &s->loads);
     if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) { s->loads.rib_shift = rib_shift(p, c, tc); }  /* T4 */
-    const wt_w_t q_conv = fast_brake_flows(p, c, in, tc, &s->kconv, &f);
+    const wt_w_t q_conv = fast_brake_flows(m, c, in, tc, &s->kconv, &f);
     fast_tyre_flows(p, c, in, tc, &s->loads, &f);
     if (wt_params_has(p, WT_EFFECT(DISC_SENSOR))) {                                /* D5 */
         const int a = CORNER_AXLE(c);
-        const wt_x_t seen = disc_at_sensor(p, a, temp(&f, WT_NODE_DISC), temp(&f, WT_NODE_DISC_SURF));
+        const wt_x_t seen = disc_at_sensor(m, a, temp(&f, WT_NODE_DISC), temp(&f, WT_NODE_DISC_SURF));
         source(&f, WT_NODE_DISC_SENSOR, wt_flux(p->g_disc_sensor[0], seen, temp(&f, WT_NODE_DISC_SENSOR)));
     }
     if (slow) { slow_sources(m, c, tc, q_conv, s); }
@@ -917,6 +922,8 @@ void wt_model_init(wt_model_t *m, const wt_params_t *params)
         g[WT_NODE_SIDE_BULK] = params->gain_side_bulk[0];
         g[WT_NODE_TPMS] = params->gain_tpms[0];
         g[WT_NODE_WELL_AIR] = params->gain_well[a];
+        m->conv_face_share[a] = wt_share(params->conv_face_frac[a]);
+        m->sensor_core_share[a] = wt_share(params->sensor_core_weight[a]);
         for (int n = 0; n < WT_NODES; n++) {
             if (!node_used(params, n)) { g[n] = 0; }
         }
@@ -990,7 +997,7 @@ void wt_model_output(const wt_model_t *m, int corner, wt_corner_out_t *out)
                                                           : wt_tk_to_x_fit(s->t_node[WT_NODE_GAS]);
     out->t_disc_k = wt_params_has(p, WT_EFFECT(DISC_SENSOR))
         ? wt_tk_to_x_fit(s->t_node[WT_NODE_DISC_SENSOR])
-        : disc_at_sensor(p, CORNER_AXLE(corner), wt_tk_to_x_fit(s->t_node[WT_NODE_DISC]),
+        : disc_at_sensor(m, CORNER_AXLE(corner), wt_tk_to_x_fit(s->t_node[WT_NODE_DISC]),
                          wt_tk_to_x_fit(s->t_node[WT_NODE_DISC_SURF]));
     out->t_rim_k = wt_tk_to_x_fit(s->t_node[WT_NODE_RIM]);
     out->t_bulk_k = wt_tk_to_x_fit(s->t_node[WT_NODE_BULK]);

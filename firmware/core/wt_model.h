@@ -200,6 +200,8 @@ typedef struct {
     wt_gain_t gain[WT_AXLES][WT_NODES];  /* dt/C per node, gathered from params at init; 0 for nodes not used */
     uint8_t node[WT_NODES];     /* the nodes the effect set uses (the others hold their start value) */
     uint8_t n_nodes;
+    wt_share_t conv_face_share[WT_AXLES];    /* conv_face_frac and sensor_core_weight, prepared (wt_num.h wt_share) */
+    wt_share_t sensor_core_share[WT_AXLES];
     wt_corner_state_t corner[WT_CORNERS];
     wt_x_t v_x_ms;          /* vehicle speed estimate */
     wt_x_t a_x_ms2;         /* used longitudinal acceleration */

@@ -66,6 +66,7 @@ typedef double wt_w_t;
 typedef double wt_gain_t;
 typedef double wt_tk_t;
 typedef double wt_ratio_t;
+typedef double wt_share_t;
 
 #define WT_X_INT(n)           ((double)(n))
 #define WT_X_RATIO(num, den)  ((double)(num) / (double)(den))
@@ -88,6 +89,8 @@ static inline void wt_integrate_n(wt_tk_t *t, wt_w_t p, wt_gain_t gain, int32_t 
 static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r) { return a * r; }
 static inline wt_w_t wt_w_ratio(wt_w_t p, wt_ratio_t r) { return p * r; }
 static inline wt_x_t wt_x_ratio(wt_x_t a, wt_ratio_t r) { return a * r; }
+static inline wt_share_t wt_share(wt_x_t k) { return k; }
+static inline wt_x_t wt_mul_share_fit(wt_x_t a, wt_share_t k) { return a * k; }
 static inline wt_x_t wt_add_fit(wt_x_t a, wt_x_t b) { return a + b; }
 static inline wt_x_t wt_sub_fit(wt_x_t a, wt_x_t b) { return a - b; }
 static inline wt_x_t wt_mul_fit(wt_x_t a, wt_x_t b) { return a * b; }
@@ -121,6 +124,7 @@ typedef int32_t wt_w_t;
 typedef int32_t wt_gain_t;
 typedef int64_t wt_tk_t;
 typedef int64_t wt_ratio_t;
+typedef int32_t wt_share_t;     /* a share k in [-2, 2) as k 2^30 (wt_share) */
 
 #define WT_Q_X      16
 #define WT_Q_W      8
@@ -491,6 +495,18 @@ static inline wt_x_t wt_x_ratio(wt_x_t a, wt_ratio_t r)
     return wt_mul_round_sat(a, (int32_t)r, WT_Q_RATIO);
 }
 
+/* A share k, |k| <= 1 (a fraction of the table's interpolation, a part of
+ * an area), prepared once for many products: k 2^30, Q2.30.  Then
+ * wt_mul_share_fit(a, k) is wt_mul_fit(a, k) -- (a k + 2^15) >> 16 -- in
+ * one SMMULR on the M4, of 4 a and k 2^30, instead of SMULL and three
+ * instructions for the rounding: the same bits, as 4 a k 2^14 = a k 2^32 /
+ * 2^16 exactly.  For |a| < WT_SHARE_A_MAX units (4 a inside int32; every
+ * conductance, below WT_G_MAX_W_K, and temperature difference, below
+ * WT_T_STATE_MAX_K: tests/c/test_range_proof.c; tests/c/test_num.c
+ * compares the two forms). */
+static inline wt_share_t wt_share(wt_x_t k) { return k * (1 << (30 - WT_Q_X)); }
+static inline wt_x_t wt_mul_share_fit(wt_x_t a, wt_share_t k) { return wt_mul_round(a * 4, k, 32); }
+
 /* Without saturation: for operands proven in range (tests/c/test_range_proof.c). */
 static inline wt_x_t wt_add_fit(wt_x_t a, wt_x_t b) { return a + b; }
 static inline wt_x_t wt_sub_fit(wt_x_t a, wt_x_t b) { return a - b; }
@@ -665,6 +681,8 @@ static inline int32_t wt_x_floor(wt_x_t x)
 /* Largest conductance a flux takes, W/K.  wt_params_compile() holds every
  * conductance, at the top air speed, below it. */
 #define WT_G_MAX_W_K 4096
+/* Largest |a|, in units, that a prepared share multiplies (wt_mul_share_fit). */
+#define WT_SHARE_A_MAX 8192
 /* Every temperature the model computes with lies in [0, WT_T_STATE_MAX_K):
  * the model's contract on its states at the start of a step (the app's
  * bound_states holds them tighter), and the DBC ranges of its inputs. */

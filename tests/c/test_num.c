@@ -353,6 +353,33 @@ static void test_radiation(void **state)
     assert_true(fabs(wt_radiation(MAX32, 0, WT_X_INT(2048)) / 256.0 + top) <= 1e-4 * top);
 }
 
+/* A prepared share (wt_share) times a value: the same bits as wt_mul_fit,
+ * for |a| below WT_SHARE_A_MAX units and shares in [-1, 1], their ends, LSB
+ * steps and pseudo-random ones. */
+static void test_mul_share_same_bits(void **state)
+{
+    (void)state;
+    const wt_x_t a_top = WT_X_INT(WT_SHARE_A_MAX) - 1;
+    const wt_x_t as[] = { 0, 1, -1, 2, -2, 32767, 32768, -32768, WT_X_INT(1), a_top, -a_top, a_top - 1, -a_top + 1,
+                          WT_X_INT(4095), WT_X_INT(-2047) };
+    const wt_x_t ks[] = { 0, 1, -1, 2, 32767, 32768, 32769, 65535, WT_X_INT(1), -WT_X_INT(1), -65535, 21845 };
+    uint32_t seed = 2463534242u;
+    for (size_t i = 0; i < sizeof as / sizeof as[0]; i++) {
+        for (size_t j = 0; j < sizeof ks / sizeof ks[0]; j++) {
+            assert_int_equal(wt_mul_share_fit(as[i], wt_share(ks[j])), wt_mul_fit(as[i], ks[j]));
+        }
+    }
+    for (int n = 0; n < 100000; n++) {
+        seed ^= seed << 13; seed ^= seed >> 17; seed ^= seed << 5;
+        const wt_x_t a = (wt_x_t)((int64_t)(seed % (2u * (uint32_t)a_top + 1u)) - a_top);
+        seed ^= seed << 13; seed ^= seed >> 17; seed ^= seed << 5;
+        const wt_x_t k = (wt_x_t)((int32_t)(seed % (2u * 65536u + 1u)) - 65536);
+        if (wt_mul_share_fit(a, wt_share(k)) != wt_mul_fit(a, k)) {
+            fail_msg("share %d x %d: %d, want %d", a, k, wt_mul_share_fit(a, wt_share(k)), wt_mul_fit(a, k));
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -371,6 +398,7 @@ int main(void)
         cmocka_unit_test(test_abs_min_max_clamp_floor),
         cmocka_unit_test(test_flux),
         cmocka_unit_test(test_radiation),
+        cmocka_unit_test(test_mul_share_same_bits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

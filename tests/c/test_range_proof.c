@@ -191,6 +191,12 @@ static void test_shares_in_unit_range(void **state)
         if (!(shares[i] >= 0.0 && shares[i] <= 1.0)) { fail_msg("share %zu = %g outside [0, 1]", i, shares[i]); }
     }
     printf("  %zu shares in [0, 1]\n", sizeof shares / sizeof shares[0]);
+    /* the values a prepared share multiplies (wt_mul_share_fit: the k_conv
+     * span along air speed, the faces' conductance, the disc's two
+     * temperatures' difference) within WT_SHARE_A_MAX, by the type-level
+     * bounds; the k_conv fraction itself in [0, 1] (table_index) */
+    fits("largest conductance against WT_SHARE_A_MAX, W/K", (double)WT_G_MAX_W_K, WT_SHARE_A_MAX);
+    fits("largest temperature difference against WT_SHARE_A_MAX, K", (double)WT_T_STATE_MAX_K, WT_SHARE_A_MAX);
 }
 
 /* wt_radiation_fit: c (T_a^4 - T_b^4) / 2^40 at the temperature extremes, and
