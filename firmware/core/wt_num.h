@@ -619,6 +619,24 @@ static inline int32_t wt_radiation_k4(wt_x_t t_a_k, wt_x_t t_b_k)
     const int32_t k3 = (int32_t)(((uint64_t)s2_q8 * (a + b) + ((uint64_t)1 << 28)) >> 29);
     return wt_mul_round(k3, wt_sub_fit(t_a_k, t_b_k), 27);
 }
+
+/* wt_radiation_k4 for a, b below WT_RAD_T_MAX_K (Q16.16 below 2^27, not at
+ * the clamp): then s2 < 2^31, (a + b) 8 < 2^31, 2 k3 < 2^31 and 16 |a - b|
+ * < 2^31, so the two rounded shifts (by 29 and by 27) are each one SMMULR
+ * of operands scaled up by the shift's complement -- (x y 2^(32-s) + 2^31)
+ * >> 32 = (x y + 2^(s-1)) >> s, the same bits (tests/c/test_num.c compares
+ * the two; tests/c/test_range_proof.c the ranges) -- where the first was a
+ * UMULL and four instructions of rounding and the second SMULL and three. */
+static inline int32_t wt_radiation_k4_fit(wt_x_t t_a_k, wt_x_t t_b_k)
+{
+    const uint32_t a = (uint32_t)t_a_k, b = (uint32_t)t_b_k;
+    const int32_t s2_q8 = (int32_t)(((uint64_t)a * a + (uint64_t)b * b + ((uint64_t)1 << 23)) >> 24);
+    const int32_t k3 = wt_mul_round(s2_q8, (int32_t)((a + b) * 8u), 32);
+    /* the scalings unsigned: outside the range (a state beyond the contract
+     * that the app holds only after the step, tests/c/test_app_task.c) they
+     * wrap, as the 64-bit forms truncate, with no undefined behaviour */
+    return wt_mul_round((int32_t)((uint32_t)k3 * 2u), (int32_t)((a - b) * 16u), 32);
+}
 #endif
 
 static inline wt_w_t wt_radiation(wt_x_t c, wt_x_t t_a_k, wt_x_t t_b_k)
@@ -634,14 +652,15 @@ static inline wt_w_t wt_radiation(wt_x_t c, wt_x_t t_a_k, wt_x_t t_b_k)
 }
 
 /* wt_radiation without the clamps and the saturation, for temperatures the
- * caller holds in [0, WT_RAD_T_MAX_K] and coefficients whose power at
- * WT_T_STATE_MAX_K fits (tests/c/test_range_proof.c). */
+ * caller holds in [0, WT_RAD_T_MAX_K) (the model's states and inputs: below
+ * WT_T_STATE_MAX_K) and coefficients whose power at WT_T_STATE_MAX_K fits
+ * (tests/c/test_range_proof.c). */
 static inline wt_w_t wt_radiation_fit(wt_x_t c, wt_x_t t_a_k, wt_x_t t_b_k)
 {
 #ifdef WT_REFERENCE_DOUBLE
     return wt_radiation(c, t_a_k, t_b_k);
 #else
-    return wt_mul_round(c, wt_radiation_k4(t_a_k, t_b_k), 32);
+    return wt_mul_round(c, wt_radiation_k4_fit(t_a_k, t_b_k), 32);
 #endif
 }
 
@@ -687,6 +706,7 @@ static inline int32_t wt_x_floor(wt_x_t x)
  * the model's contract on its states at the start of a step (the app's
  * bound_states holds them tighter), and the DBC ranges of its inputs. */
 #define WT_T_STATE_MAX_K 2048
+_Static_assert(WT_T_STATE_MAX_K <= WT_RAD_T_MAX_K, "wt_radiation_fit takes the states' temperatures");
 
 /* Heat flow from a to b through conductance g_w_per_k: g * (t_a - t_b), W.
  * No saturation: |g| < WT_G_MAX_W_K = 2^12 and both temperatures in

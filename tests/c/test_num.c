@@ -380,6 +380,37 @@ static void test_mul_share_same_bits(void **state)
     }
 }
 
+/* wt_radiation_fit (wt_radiation_k4_fit's SMMULR forms) against
+ * wt_radiation (the 64-bit forms and the clamps, which in [0,
+ * WT_RAD_T_MAX_K) change nothing): the same bits, at the range's ends, LSB
+ * steps and pseudo-random temperatures, for coefficients up to the largest. */
+static void test_radiation_fit_same_bits(void **state)
+{
+    (void)state;
+    const wt_x_t top = WT_X_INT(WT_RAD_T_MAX_K) - 1;
+    const wt_x_t ts[] = { 0, 1, 2, 65535, WT_X_INT(1), WT_X_INT(293), WT_X_INT(1000) + 7, top - 1, top };
+    const wt_x_t cs[] = { 1, 197000, 65536, 1 << 20, MAX32 };
+    for (size_t i = 0; i < sizeof ts / sizeof ts[0]; i++) {
+        for (size_t j = 0; j < sizeof ts / sizeof ts[0]; j++) {
+            for (size_t k = 0; k < sizeof cs / sizeof cs[0]; k++) {
+                assert_int_equal(wt_radiation_fit(cs[k], ts[i], ts[j]), wt_radiation(cs[k], ts[i], ts[j]));
+            }
+        }
+    }
+    uint32_t seed = 88172645u;
+    for (int n = 0; n < 200000; n++) {
+        seed ^= seed << 13; seed ^= seed >> 17; seed ^= seed << 5;
+        const wt_x_t ta = (wt_x_t)(seed % ((uint32_t)top + 1u));
+        seed ^= seed << 13; seed ^= seed >> 17; seed ^= seed << 5;
+        const wt_x_t tb = (wt_x_t)(seed % ((uint32_t)top + 1u));
+        const wt_x_t c = (wt_x_t)(seed >> 12);
+        if (wt_radiation_fit(c, ta, tb) != wt_radiation(c, ta, tb)) {
+            fail_msg("radiation fit %d -> %d (c %d): %d, want %d", ta, tb, c, wt_radiation_fit(c, ta, tb),
+                     wt_radiation(c, ta, tb));
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -399,6 +430,7 @@ int main(void)
         cmocka_unit_test(test_flux),
         cmocka_unit_test(test_radiation),
         cmocka_unit_test(test_mul_share_same_bits),
+        cmocka_unit_test(test_radiation_fit_same_bits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
