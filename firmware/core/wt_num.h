@@ -66,6 +66,7 @@ typedef double wt_w_t;
 typedef double wt_gain_t;
 typedef double wt_tk_t;
 typedef double wt_ratio_t;
+typedef double wt_share_t;
 
 #define WT_X_INT(n)           ((double)(n))
 #define WT_X_RATIO(num, den)  ((double)(num) / (double)(den))
@@ -88,6 +89,8 @@ static inline void wt_integrate_n(wt_tk_t *t, wt_w_t p, wt_gain_t gain, int32_t 
 static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r) { return a * r; }
 static inline wt_w_t wt_w_ratio(wt_w_t p, wt_ratio_t r) { return p * r; }
 static inline wt_x_t wt_x_ratio(wt_x_t a, wt_ratio_t r) { return a * r; }
+static inline wt_share_t wt_share(wt_x_t k) { return k; }
+static inline wt_x_t wt_mul_share_fit(wt_x_t a, wt_share_t k) { return a * k; }
 static inline wt_x_t wt_add_fit(wt_x_t a, wt_x_t b) { return a + b; }
 static inline wt_x_t wt_sub_fit(wt_x_t a, wt_x_t b) { return a - b; }
 static inline wt_x_t wt_mul_fit(wt_x_t a, wt_x_t b) { return a * b; }
@@ -121,6 +124,7 @@ typedef int32_t wt_w_t;
 typedef int32_t wt_gain_t;
 typedef int64_t wt_tk_t;
 typedef int64_t wt_ratio_t;
+typedef int32_t wt_share_t;     /* a share k in [-2, 2) as k 2^30 (wt_share) */
 
 #define WT_Q_X      16
 #define WT_Q_W      8
@@ -336,6 +340,16 @@ static inline int32_t wt_qsub32(int32_t a, int32_t b)
 #define WT_NUM_ARM_QADD(a, b) 0
 #endif
 
+#ifdef WT_NUM_ARM_DSP
+/* A compiler barrier (no instruction): memory is read again after it.  The
+ * model puts one before a step's integration, so that each state is one
+ * LDRD there instead of its low word being kept from the flows' reads of
+ * the upper word (wt_tk_to_x_floor) across the whole corner, where GCC
+ * spills it (a load, a store and a load again a node): on the M4 -117
+ * instructions a tick (tools/arm/arm_bench.py --quick). */
+#define WT_NUM_RELOAD() __asm__ volatile("" ::: "memory")
+#endif
+
 /* Saturating int32 add and subtract: the overflow flag of one ADDS/SUBS, no
  * 64-bit intermediate (QADD, QSUB on the M4). */
 static inline int32_t wt_add32_sat(int32_t a, int32_t b)
@@ -481,6 +495,18 @@ static inline wt_x_t wt_x_ratio(wt_x_t a, wt_ratio_t r)
     return wt_mul_round_sat(a, (int32_t)r, WT_Q_RATIO);
 }
 
+/* A share k, |k| <= 1 (a fraction of the table's interpolation, a part of
+ * an area), prepared once for many products: k 2^30, Q2.30.  Then
+ * wt_mul_share_fit(a, k) is wt_mul_fit(a, k) -- (a k + 2^15) >> 16 -- in
+ * one SMMULR on the M4, of 4 a and k 2^30, instead of SMULL and three
+ * instructions for the rounding: the same bits, as 4 a k 2^14 = a k 2^32 /
+ * 2^16 exactly.  For |a| < WT_SHARE_A_MAX units (4 a inside int32; every
+ * conductance, below WT_G_MAX_W_K, and temperature difference, below
+ * WT_T_STATE_MAX_K: tests/c/test_range_proof.c; tests/c/test_num.c
+ * compares the two forms). */
+static inline wt_share_t wt_share(wt_x_t k) { return k * (1 << (30 - WT_Q_X)); }
+static inline wt_x_t wt_mul_share_fit(wt_x_t a, wt_share_t k) { return wt_mul_round(a * 4, k, 32); }
+
 /* Without saturation: for operands proven in range (tests/c/test_range_proof.c). */
 static inline wt_x_t wt_add_fit(wt_x_t a, wt_x_t b) { return a + b; }
 static inline wt_x_t wt_sub_fit(wt_x_t a, wt_x_t b) { return a - b; }
@@ -562,6 +588,10 @@ static inline int32_t wt_x_to_raw_held(wt_x_t x, int32_t num, int32_t den, int32
 
 #endif /* WT_REFERENCE_DOUBLE */
 
+#ifndef WT_NUM_RELOAD
+#define WT_NUM_RELOAD() ((void)0)
+#endif
+
 static inline wt_x_t wt_abs(wt_x_t a) { return (a < WT_X_INT(0)) ? wt_sub(WT_X_INT(0), a) : a; }
 static inline wt_x_t wt_min(wt_x_t a, wt_x_t b) { return (a < b) ? a : b; }
 static inline wt_x_t wt_max(wt_x_t a, wt_x_t b) { return (a > b) ? a : b; }
@@ -589,6 +619,24 @@ static inline int32_t wt_radiation_k4(wt_x_t t_a_k, wt_x_t t_b_k)
     const int32_t k3 = (int32_t)(((uint64_t)s2_q8 * (a + b) + ((uint64_t)1 << 28)) >> 29);
     return wt_mul_round(k3, wt_sub_fit(t_a_k, t_b_k), 27);
 }
+
+/* wt_radiation_k4 for a, b below WT_RAD_T_MAX_K (Q16.16 below 2^27, not at
+ * the clamp): then s2 < 2^31, (a + b) 8 < 2^31, 2 k3 < 2^31 and 16 |a - b|
+ * < 2^31, so the two rounded shifts (by 29 and by 27) are each one SMMULR
+ * of operands scaled up by the shift's complement -- (x y 2^(32-s) + 2^31)
+ * >> 32 = (x y + 2^(s-1)) >> s, the same bits (tests/c/test_num.c compares
+ * the two; tests/c/test_range_proof.c the ranges) -- where the first was a
+ * UMULL and four instructions of rounding and the second SMULL and three. */
+static inline int32_t wt_radiation_k4_fit(wt_x_t t_a_k, wt_x_t t_b_k)
+{
+    const uint32_t a = (uint32_t)t_a_k, b = (uint32_t)t_b_k;
+    const int32_t s2_q8 = (int32_t)(((uint64_t)a * a + (uint64_t)b * b + ((uint64_t)1 << 23)) >> 24);
+    const int32_t k3 = wt_mul_round(s2_q8, (int32_t)((a + b) * 8u), 32);
+    /* the scalings unsigned: outside the range (a state beyond the contract
+     * that the app holds only after the step, tests/c/test_app_task.c) they
+     * wrap, as the 64-bit forms truncate, with no undefined behaviour */
+    return wt_mul_round((int32_t)((uint32_t)k3 * 2u), (int32_t)((a - b) * 16u), 32);
+}
 #endif
 
 static inline wt_w_t wt_radiation(wt_x_t c, wt_x_t t_a_k, wt_x_t t_b_k)
@@ -604,14 +652,15 @@ static inline wt_w_t wt_radiation(wt_x_t c, wt_x_t t_a_k, wt_x_t t_b_k)
 }
 
 /* wt_radiation without the clamps and the saturation, for temperatures the
- * caller holds in [0, WT_RAD_T_MAX_K] and coefficients whose power at
- * WT_T_STATE_MAX_K fits (tests/c/test_range_proof.c). */
+ * caller holds in [0, WT_RAD_T_MAX_K) (the model's states and inputs: below
+ * WT_T_STATE_MAX_K) and coefficients whose power at WT_T_STATE_MAX_K fits
+ * (tests/c/test_range_proof.c). */
 static inline wt_w_t wt_radiation_fit(wt_x_t c, wt_x_t t_a_k, wt_x_t t_b_k)
 {
 #ifdef WT_REFERENCE_DOUBLE
     return wt_radiation(c, t_a_k, t_b_k);
 #else
-    return wt_mul_round(c, wt_radiation_k4(t_a_k, t_b_k), 32);
+    return wt_mul_round(c, wt_radiation_k4_fit(t_a_k, t_b_k), 32);
 #endif
 }
 
@@ -651,10 +700,13 @@ static inline int32_t wt_x_floor(wt_x_t x)
 /* Largest conductance a flux takes, W/K.  wt_params_compile() holds every
  * conductance, at the top air speed, below it. */
 #define WT_G_MAX_W_K 4096
+/* Largest |a|, in units, that a prepared share multiplies (wt_mul_share_fit). */
+#define WT_SHARE_A_MAX 8192
 /* Every temperature the model computes with lies in [0, WT_T_STATE_MAX_K):
  * the model's contract on its states at the start of a step (the app's
  * bound_states holds them tighter), and the DBC ranges of its inputs. */
 #define WT_T_STATE_MAX_K 2048
+_Static_assert(WT_T_STATE_MAX_K <= WT_RAD_T_MAX_K, "wt_radiation_fit takes the states' temperatures");
 
 /* Heat flow from a to b through conductance g_w_per_k: g * (t_a - t_b), W.
  * No saturation: |g| < WT_G_MAX_W_K = 2^12 and both temperatures in

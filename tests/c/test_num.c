@@ -353,6 +353,64 @@ static void test_radiation(void **state)
     assert_true(fabs(wt_radiation(MAX32, 0, WT_X_INT(2048)) / 256.0 + top) <= 1e-4 * top);
 }
 
+/* A prepared share (wt_share) times a value: the same bits as wt_mul_fit,
+ * for |a| below WT_SHARE_A_MAX units and shares in [-1, 1], their ends, LSB
+ * steps and pseudo-random ones. */
+static void test_mul_share_same_bits(void **state)
+{
+    (void)state;
+    const wt_x_t a_top = WT_X_INT(WT_SHARE_A_MAX) - 1;
+    const wt_x_t as[] = { 0, 1, -1, 2, -2, 32767, 32768, -32768, WT_X_INT(1), a_top, -a_top, a_top - 1, -a_top + 1,
+                          WT_X_INT(4095), WT_X_INT(-2047) };
+    const wt_x_t ks[] = { 0, 1, -1, 2, 32767, 32768, 32769, 65535, WT_X_INT(1), -WT_X_INT(1), -65535, 21845 };
+    uint32_t seed = 2463534242u;
+    for (size_t i = 0; i < sizeof as / sizeof as[0]; i++) {
+        for (size_t j = 0; j < sizeof ks / sizeof ks[0]; j++) {
+            assert_int_equal(wt_mul_share_fit(as[i], wt_share(ks[j])), wt_mul_fit(as[i], ks[j]));
+        }
+    }
+    for (int n = 0; n < 100000; n++) {
+        seed ^= seed << 13; seed ^= seed >> 17; seed ^= seed << 5;
+        const wt_x_t a = (wt_x_t)((int64_t)(seed % (2u * (uint32_t)a_top + 1u)) - a_top);
+        seed ^= seed << 13; seed ^= seed >> 17; seed ^= seed << 5;
+        const wt_x_t k = (wt_x_t)((int32_t)(seed % (2u * 65536u + 1u)) - 65536);
+        if (wt_mul_share_fit(a, wt_share(k)) != wt_mul_fit(a, k)) {
+            fail_msg("share %d x %d: %d, want %d", a, k, wt_mul_share_fit(a, wt_share(k)), wt_mul_fit(a, k));
+        }
+    }
+}
+
+/* wt_radiation_fit (wt_radiation_k4_fit's SMMULR forms) against
+ * wt_radiation (the 64-bit forms and the clamps, which in [0,
+ * WT_RAD_T_MAX_K) change nothing): the same bits, at the range's ends, LSB
+ * steps and pseudo-random temperatures, for coefficients up to the largest. */
+static void test_radiation_fit_same_bits(void **state)
+{
+    (void)state;
+    const wt_x_t top = WT_X_INT(WT_RAD_T_MAX_K) - 1;
+    const wt_x_t ts[] = { 0, 1, 2, 65535, WT_X_INT(1), WT_X_INT(293), WT_X_INT(1000) + 7, top - 1, top };
+    const wt_x_t cs[] = { 1, 197000, 65536, 1 << 20, MAX32 };
+    for (size_t i = 0; i < sizeof ts / sizeof ts[0]; i++) {
+        for (size_t j = 0; j < sizeof ts / sizeof ts[0]; j++) {
+            for (size_t k = 0; k < sizeof cs / sizeof cs[0]; k++) {
+                assert_int_equal(wt_radiation_fit(cs[k], ts[i], ts[j]), wt_radiation(cs[k], ts[i], ts[j]));
+            }
+        }
+    }
+    uint32_t seed = 88172645u;
+    for (int n = 0; n < 200000; n++) {
+        seed ^= seed << 13; seed ^= seed >> 17; seed ^= seed << 5;
+        const wt_x_t ta = (wt_x_t)(seed % ((uint32_t)top + 1u));
+        seed ^= seed << 13; seed ^= seed >> 17; seed ^= seed << 5;
+        const wt_x_t tb = (wt_x_t)(seed % ((uint32_t)top + 1u));
+        const wt_x_t c = (wt_x_t)(seed >> 12);
+        if (wt_radiation_fit(c, ta, tb) != wt_radiation(c, ta, tb)) {
+            fail_msg("radiation fit %d -> %d (c %d): %d, want %d", ta, tb, c, wt_radiation_fit(c, ta, tb),
+                     wt_radiation(c, ta, tb));
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -371,6 +429,8 @@ int main(void)
         cmocka_unit_test(test_abs_min_max_clamp_floor),
         cmocka_unit_test(test_flux),
         cmocka_unit_test(test_radiation),
+        cmocka_unit_test(test_mul_share_same_bits),
+        cmocka_unit_test(test_radiation_fit_same_bits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
