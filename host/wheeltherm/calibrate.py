@@ -143,6 +143,7 @@ class PendingJacobian:
     # None in a process the fit was not made in, until ``Problem.adopt``
     problem: "Problem | None" = field(default=None, repr=False, compare=False)
     taken: "tuple[np.ndarray, dict[str, Estimate] | None] | None" = field(default=None, repr=False)
+    held: dict[str, float] = field(default_factory=dict)  # the fit's held knobs (KnobSpace)
 
     def __getstate__(self) -> dict[str, Any]:
         return {**self.__dict__, "problem": None}  # not the problem: pickled back from a worker
@@ -165,6 +166,9 @@ class FitResult:
     _jac: np.ndarray | None = None       # d residuals / d theta at the solution
     residuals: np.ndarray | None = None  # normalised fit-part residuals there
     pending: PendingJacobian | None = None  # _jac and _estimates when first used
+    # knobs of ``knobs`` the fit held where an earlier fit left them (``Problem.fit``'s
+    # ``held``): the Jacobian and the estimates are the moved knobs' only
+    held: tuple[str, ...] = ()
 
     @property
     def estimates(self) -> dict[str, Estimate] | None:
@@ -403,6 +407,25 @@ class Problem:
                 del self._runs[old]
         return out
 
+    def knob_axles(self, start: Phys, names: list[str]) -> dict[str, frozenset[int]]:
+        """The axles (0 front, 1 rear; -1: a field both share) whose compiled
+        parameters each knob moves, read off the core's compiled doubles
+        (``CoreLibrary.param_axles``) with the knob stepped from its start:
+        a knob of one axle only reaches that axle's corners
+        (``_axle_base``).  Empty for a knob that moves nothing there."""
+        out: dict[str, frozenset[int]] = {}
+        for name in names:
+            space = KnobSpace(start, [name])
+            h = 0.1 if space.hi[0] >= 0.1 else -0.1
+            try:
+                a, b = (np.frombuffer(bytes(Model(space.phys(np.array([t])), "ref").compiled), dtype=np.uint64)
+                        for t in (0.0, h))
+            except WheelthermError:
+                out[name] = frozenset({-1})  # not compiled there: taken as reaching everything
+                continue
+            out[name] = frozenset(int(x) for x in np.unique(self._param_axles[a != b]))
+        return out
+
     def _axle_base(self, key: tuple[bytes, int | None]) -> tuple[int, np.ndarray] | None:
         """A cached run on the recording over the same ticks whose parameters
         differ from ``key``'s only in one axle's part of the per-axle fields
@@ -516,8 +539,11 @@ class Problem:
 
     @_evaluating
     def fit(self, start: Phys, knob_names: list[str], init: dict[str, float] | None = None,
-            max_nfev: int = 60, with_uncertainty: bool = True) -> FitResult:
+            max_nfev: int = 60, with_uncertainty: bool = True,
+            held: dict[str, float] | None = None) -> FitResult:
         """Move the knobs to minimise the fit-part residuals; score on everything.
+        ``held``: more knobs, set to these values and not moved (``KnobSpace``);
+        the result's ``knobs`` has them too.
 
         least_squares (trf) takes the Jacobian again after every step it
         accepts, also after the last evaluation it may make (``max_nfev``),
@@ -525,7 +551,7 @@ class Problem:
         fit's first use of it (``PendingJacobian``), as a candidate's proper
         fit needs it only when it is named.  The Jacobian is least_squares'
         own finite differences, called here (``jac``) so that it can be left."""
-        space = KnobSpace(start, knob_names)
+        space = KnobSpace(start, knob_names, held)
         theta0 = space.theta(init or {})
         bounds = (space.lo - 1e-12, space.hi + 1e-12)
         evaluations = 0  # least_squares' nfev: its own calls of fun, not the Jacobian's
@@ -553,17 +579,20 @@ class Problem:
 
         res = least_squares(fun, theta0, jac=jac, bounds=bounds, method="trf", x_scale=1.0, ftol=1e-4,
                             xtol=1e-4, max_nfev=max_nfev)
-        values = space.values(res.x)
+        values = space.all_values(res.x)
         phys = space.phys(res.x)
         evaluation = self.evaluate(phys)
+        kept = tuple(space.held)
         if left is not None:
             if not np.array_equal(left[0], res.x):
                 raise RuntimeError("least_squares went on from a Jacobian left for later")
-            pending = PendingJacobian(start, list(knob_names), left[0], left[1], bounds, with_uncertainty, self)
+            pending = PendingJacobian(start, list(knob_names), left[0], left[1], bounds, with_uncertainty, self,
+                                      held=dict(space.held))
             return FitResult(values, phys, evaluation, int(res.nfev), residuals=np.asarray(res.fun),
-                             pending=pending)
+                             pending=pending, held=kept)
         est = self._estimates_at(space, res.x, np.asarray(res.jac), res.fun) if with_uncertainty else None
-        return FitResult(values, phys, evaluation, int(res.nfev), est, np.asarray(res.jac), np.asarray(res.fun))
+        return FitResult(values, phys, evaluation, int(res.nfev), est, np.asarray(res.jac), np.asarray(res.fun),
+                         held=kept)
 
     def _jacobian(self, resid: Callable[[np.ndarray], np.ndarray], theta: np.ndarray, f0: np.ndarray,
                   bounds: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
@@ -583,7 +612,7 @@ class Problem:
     @_evaluating
     def jacobian_at(self, pending: PendingJacobian) -> tuple[np.ndarray, dict[str, Estimate] | None]:
         """A fit's pending Jacobian and, if it was asked for, its estimates."""
-        space = KnobSpace(pending.start, pending.names)
+        space = KnobSpace(pending.start, pending.names, pending.held)
 
         def resid(theta: np.ndarray) -> np.ndarray:
             return self.residuals(self.run(space.phys(theta), self.n_fit))
@@ -601,7 +630,8 @@ class Problem:
 
     @_evaluating
     def extend(self, start: Phys, current: FitResult, knob_names: list[str], new: str | None,
-               iterations: int = 2, with_uncertainty: bool = False, fresh: bool = False) -> FitResult:
+               iterations: int = 2, with_uncertainty: bool = False, fresh: bool = False,
+               held: dict[str, float] | None = None) -> FitResult:
         """A quick fit of one more knob (or none) with every other knob free:
         Gauss-Newton steps that reuse the current Jacobian for the knobs already
         fitted and take only the new knob's column (and the residual) afresh,
@@ -609,9 +639,12 @@ class Problem:
         may switch on what ``current`` lacked (a candidate effect); ``fresh``
         takes the old knobs' columns afresh too, once, at the start (what
         that effect changed in them).  The returned Jacobian is the one the
-        last step used."""
+        last step used.  ``held``: as ``fit``'s (with ``fresh``: the current
+        fit's Jacobian has columns for every one of its knobs)."""
+        if held and not fresh:
+            raise ValueError("held knobs need the Jacobian afresh (fresh=True)")
         names = list(knob_names) + ([new] if new and new not in knob_names else [])
-        space = KnobSpace(start, names)
+        space = KnobSpace(start, names, held)
         theta = space.theta(current.knobs)
         fresh = fresh and bool(knob_names)
         if not fresh:  # (a fresh one does not need the current fit's Jacobian taken)
@@ -660,4 +693,5 @@ class Problem:
         if jac.shape[1] != len(names):  # no step taken: the new knob's column is unknown
             jac = np.hstack([j_old, np.zeros((r.size, 1))])
         est = estimates(space, theta, jac, r, effective_fraction(self, r)) if with_uncertainty else None
-        return FitResult(space.values(theta), phys, self.evaluate(phys), nfev, est, jac, r)
+        return FitResult(space.all_values(theta), phys, self.evaluate(phys), nfev, est, jac, r,
+                         held=tuple(space.held))

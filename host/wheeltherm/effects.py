@@ -233,12 +233,15 @@ class KnobSpace:
     """Knob values <-> parameter sets, relative to a starting parameter set.
 
     The fit works on theta = log(value / start): positive values, steps of
-    comparable size for every knob, bounds as factors.
+    comparable size for every knob, bounds as factors.  ``held``: knobs set
+    to these values (relative to ``start`` as every knob is) and not moved:
+    a fit of some knobs with the others where an earlier fit left them.
     """
 
-    def __init__(self, start: Phys, names: list[str]) -> None:
+    def __init__(self, start: Phys, names: list[str], held: dict[str, float] | None = None) -> None:
         self.start = start
         self.names = list(names)
+        self.held = {k: v for k, v in (held or {}).items() if k not in self.names}
         self.x0 = np.array([1.0 if KNOBS[n].scale else self._start_value(start, KNOBS[n])
                             for n in self.names])
         lo = np.full(len(self.names), math.log(FACTOR_LO))
@@ -283,8 +286,13 @@ class KnobSpace:
                       for n, x0 in zip(self.names, self.x0)])
         return np.clip(t, self.lo, self.hi)
 
+    def all_values(self, theta: np.ndarray) -> dict[str, float]:
+        """The held knobs' values and the moved ones' (``values``)."""
+        return {**self.held, **self.values(theta)}
+
     def phys(self, theta: np.ndarray) -> Phys:
-        return apply(self.start, self.values(theta))
+        # every knob at once: the k_conv table is shaped by two knobs (module docstring)
+        return apply(self.start, self.all_values(theta))
 
 
 def apply(start: Phys, values: dict[str, float]) -> Phys:

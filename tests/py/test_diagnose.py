@@ -150,14 +150,11 @@ def test_hidden_effect_is_named_without_being_passed(hidden_run) -> None:
     assert step.coefficient == "tyre.exhaust_h_w_m2k"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known defect, measured 2026-12-15 20:02 on main's model (pad_node on) with the two-start "
-    "screen: h A 12.25 W/K, 2.66 x the truth's 4.6 (the old screen's proper fit from the "
-    "calibrated values: 10.95 W/K, 2.38 x): the proper fit now goes on from the screen's values "
-    "and exhaust_heating takes up more of the tyre heat the calibrated model lacks"))
 def test_hidden_effect_coefficient_near_the_truths(hidden_run) -> None:
-    # (before pad_node h A was 11.53 W/K, 2.51 x; with pad_node and the old
-    # screen it passed, 10.95 W/K, 2.38 x: see the reason above)
+    # (a known defect until the exhaust was adopted with the rear's knobs alone,
+    # search._adopted_fit: fitted with every knob, h A was 12.25 W/K, 2.66 x, the
+    # shared tyre knobs' refit leaving more of the rear's missing heat to the jet;
+    # before pad_node 11.53 W/K, 2.51 x; with pad_node and the old screen 10.95 W/K)
     # fitted coefficient against the truth's: the truth's jet (95 W/m2K on a
     # 0.9 rad sector of the tread and sidewall, about 4.6 W/K at full throttle,
     # its temperature rising as sqrt(throttle)) against the model's linear
@@ -471,6 +468,116 @@ def test_a_candidate_brings_the_effect_it_works_through() -> None:
         assert _candidate_knobs(knobs, current, "tpms_lag") == knobs
 
 
+def test_held_knobs_shape_the_kconv_table_with_the_moved_ones() -> None:
+    """A knob held (``KnobSpace``'s ``held``) is set as if it were moved to
+    that value: the k_conv table, shaped by an axle's scale and the blanking
+    depth at once, comes out as from both knobs together."""
+    from wheeltherm import effects as fx
+
+    start = load_phys(CAR, PARAMS)
+    held = {fx.BLANKING_DEPTH: 0.7, "brake.front.kconv_scale": 1.3, "tyre.h_in_scale": 0.5}
+    space = KnobSpace(start, ["brake.rear.kconv_scale"], held)
+    theta = np.array([math.log(0.6)])
+    together = fx.apply(start, {**held, "brake.rear.kconv_scale": 0.6})
+    got = space.phys(theta)
+    for f in (*fx.KCONV_FIELDS, "tyre.h_in_w_m2k", "tyre.h_in_per_v"):
+        assert np.array_equal(np.asarray(got[f]), np.asarray(together[f])), f
+    assert space.all_values(theta) == pytest.approx({**held, "brake.rear.kconv_scale": 0.6})
+    assert space.values(theta) == pytest.approx({"brake.rear.kconv_scale": 0.6})
+
+
+def test_an_effect_on_the_rear_is_fitted_with_the_rears_knobs_alone(base: Session) -> None:
+    """exhaust_heating heats the rear treads only (ACTS_ON): its candidate is
+    fitted with the knobs whose compiled parameters are the rear axle's
+    (``Problem.knob_axles``) and its coefficient, every other knob held where
+    the calibration has it, so the front's predictions are the calibration's
+    to the bit; fitted with every knob, the front moves."""
+    from wheeltherm.calibrate import FitResult
+    from wheeltherm.diagnose.search import _candidate_knobs, _candidate_phys, _held
+
+    n = 30000
+    session = Session(base.time[:n], {k: v[:n] for k, v in base.channels.items()})
+    start = load_phys(CAR, PARAMS)
+    problem = Problem(session, workers=1)
+    problem.normalise_by(start)
+    knobs = ["brake.front.pad_mu", "brake.rear.pad_mu", "tyre.h_in_scale", "tyre.sel_coeff"]
+    reach = problem.knob_axles(start, knobs + ["tyre.exhaust_h_w_m2k"])
+    assert reach == {"brake.front.pad_mu": {0}, "brake.rear.pad_mu": {1}, "tyre.h_in_scale": {-1},
+                     "tyre.sel_coeff": {0, 1}, "tyre.exhaust_h_w_m2k": {1}}
+    current = problem.fit(start, knobs, max_nfev=2, with_uncertainty=False)
+    assert _candidate_knobs(knobs, current, "exhaust_heating", reach) == ["brake.rear.pad_mu"]
+    assert _candidate_knobs(knobs, current, "road_conduction", reach) == knobs  # every corner
+    phys = _candidate_phys(start, current, "exhaust_heating")
+    names = ["brake.rear.pad_mu", "tyre.exhaust_h_w_m2k"]
+    held = _held(current, names)
+    assert held == {k: current.knobs[k] for k in ("brake.front.pad_mu", "tyre.h_in_scale", "tyre.sel_coeff")}
+
+    def front_moved(fit: FitResult) -> bool:
+        return any(not np.array_equal(fit.evaluation.pred[ch.name], current.evaluation.pred[ch.name],
+                                      equal_nan=True) for ch in problem.channels if ch.corner < 2)
+
+    rear = problem.fit(phys, names, max_nfev=2, with_uncertainty=False, held=held)
+    assert rear.held == tuple(held) and {k: rear.knobs[k] for k in held} == held
+    assert rear.knobs["tyre.exhaust_h_w_m2k"] > 0.0
+    assert not front_moved(rear)
+    screen = problem.extend(phys, current, ["brake.rear.pad_mu"], "tyre.exhaust_h_w_m2k", iterations=1,
+                            fresh=True, held=held)
+    assert not front_moved(screen)
+    every = problem.fit(phys, knobs + ["tyre.exhaust_h_w_m2k"], init=current.knobs, max_nfev=2,
+                        with_uncertainty=False)
+    assert front_moved(every)
+
+
+def test_an_effect_on_the_rear_becomes_the_calibration_fitted_on_the_rears_knobs(monkeypatch) -> None:
+    """The named exhaust_heating (ACTS_ON) is adopted as its screen and proper
+    fit on the rear's knobs (``_adopted_fit``), its coefficient's estimate its
+    own and the held knobs' the calibration's; an effect on every corner, or a
+    rear-only fit that does not clear the threshold, keeps the proper fit it
+    was named on."""
+    from types import SimpleNamespace
+
+    from wheeltherm.calibrate import Estimate, FitResult
+    from wheeltherm.diagnose import search
+
+    def est(name: str) -> Estimate:
+        return Estimate(name, 1.0, 1.0, 0.2, 5.0, 0.1, False, True, None, math.nan)
+
+    start = load_phys(CAR, PARAMS)
+    knobs = ["brake.front.pad_mu", "brake.rear.pad_mu"]
+    current = FitResult({"brake.front.pad_mu": 0.4, "brake.rear.pad_mu": 0.5}, start, None, 0,  # type: ignore[arg-type]
+                        {k: est(k) for k in knobs})
+    named = FitResult({}, start, None, 0)  # type: ignore[arg-type]
+    problem = SimpleNamespace(knob_axles=lambda phys, names: {"brake.front.pad_mu": frozenset({0}),
+                                                             "brake.rear.pad_mu": frozenset({1}),
+                                                             "tyre.exhaust_h_w_m2k": frozenset({1})})
+    calls: list[tuple[list[str], bool, dict | None]] = []
+
+    def run(problem_, start_, current_, knobs_, effects, workers, desc, full=False, screened=None, reach=None):
+        calls.append((effects, full, reach))
+        names = search._candidate_knobs(knobs_, current_, effects[0], reach) + ["tyre.exhaust_h_w_m2k"]
+        fit = FitResult({**current_.knobs, "tyre.exhaust_h_w_m2k": 100.0}, start_, None, 0,  # type: ignore[arg-type]
+                        {k: est(k) for k in names}, held=tuple(search._held(current_, names)))
+        return [search.Candidate(effects[0], "tyre.exhaust_h_w_m2k", own_score, fit, full=full)]
+
+    monkeypatch.setattr(search, "_run_candidates", run)
+    for own_score in (1.5, 0.1):
+        calls.clear()
+        best = search.Candidate("exhaust_heating", "tyre.exhaust_h_w_m2k", 0.9, named, full=True)
+        got = search._adopted_fit(problem, start, current, knobs, best)  # type: ignore[arg-type]
+        assert [(e, f) for e, f, _ in calls] == [(["exhaust_heating"], False), (["exhaust_heating"], True)]
+        assert all(r is not None for _, _, r in calls)
+        if own_score >= SCORE_THRESHOLD:
+            assert got.held == ("brake.front.pad_mu",)
+            assert list(got.estimates or {}) == [*knobs, "tyre.exhaust_h_w_m2k"]
+            assert (got.estimates or {})["brake.front.pad_mu"] is (current.estimates or {})["brake.front.pad_mu"]
+        else:
+            assert got is named
+    calls.clear()
+    best = search.Candidate("road_conduction", "tyre.road_h_w_m2k", 0.9, named, full=True)
+    assert search._adopted_fit(problem, start, current, knobs, best) is named  # type: ignore[arg-type]
+    assert calls == []
+
+
 def test_a_coefficient_that_trades_off_with_a_calibrated_knob_is_indistinguishable() -> None:
     from wheeltherm.calibrate import Estimate, FitResult
     from wheeltherm.diagnose.search import Candidate, trades_off_with
@@ -512,7 +619,7 @@ def test_a_screen_left_above_the_calibration_steps_on_from_a_fresh_jacobian() ->
                                     ("sidewall_heating", 2.0, False)):  # NOT_NESTED: the walls stay
         calls: list[tuple[dict[str, float], bool, int]] = []
 
-        def extend(phys, at, knobs, new, iterations, fresh, with_uncertainty, first=first):
+        def extend(phys, at, knobs, new, iterations, fresh, with_uncertainty, held=None, first=first):
             calls.append((dict(at.knobs), fresh, iterations))
             return fit(first if len(calls) <= 2 else 0.8, {**at.knobs, new: 100.0 * len(calls)})
 

@@ -65,7 +65,14 @@ Method (what the numbers in the report mean)
    while its score is within 2 sigma of nothing is reported as
    indistinguishable from that knob (``"indistinguishable"``).  The
    named candidate's proper fit, with every knob's uncertainty, is the new
-   calibration, and the search repeats until no candidate qualifies.
+   calibration, and the search repeats until no candidate qualifies.  An
+   ACTS_ON effect is named on its fit with every knob, as its rivals are
+   fitted, but becomes the calibration fitted with its coefficient and the
+   knobs of its corners' axles alone (the exhaust: the rear's disc mass, pad
+   mu and cooling), every other knob held where the calibration has it, so
+   the corners it does not reach keep their calibration
+   (``search._adopted_fit``); the held knobs keep their uncertainty from the
+   fit that made them.
 7. Localisation.  Residuals (prediction minus measurement) of the calibrated
    start and of the final model by driving phase (``metrics.phases``), speed
    band, axle and corner, and per minute; tables and PNGs in the report.

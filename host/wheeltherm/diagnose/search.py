@@ -17,6 +17,7 @@ from tqdm import tqdm
 
 from .. import effects as fx
 from ..calibrate import Channel, FitResult, Problem
+from ..core import AXLE_CORNERS
 from ..parallel import frozen_heap
 from ..params import Phys
 
@@ -312,10 +313,11 @@ def _try_candidate(effect: str) -> Candidate:
     # (``_fit_candidate``).
     coef = fx.coefficient_of(effect)
     phys = _candidate_phys(start, current, effect)
-    knobs = _candidate_knobs(knobs, current, effect)
+    knobs = _candidate_knobs(knobs, current, effect, _WORK.get("reach"))  # type: ignore[arg-type]
+    held = _held(current, knobs + ([coef] if coef else []))
     low = _barely_on(phys, current, coef)
     fits = [problem.extend(phys, at, knobs, coef, iterations=CANDIDATE_STEPS, fresh=True,
-                           with_uncertainty=True)
+                           with_uncertainty=True, held=held)
             for at in ((current,) if low is current else (current, low))]
     own = fit = min(fits, key=lambda f: f.evaluation.cost_fit)
     if fit.evaluation.cost_fit > current.evaluation.cost_fit and effect not in fx.NOT_NESTED:
@@ -323,7 +325,7 @@ def _try_candidate(effect: str) -> Candidate:
         # but contains: its steps outran the Jacobian they were taken from (``_barely_on``);
         # stepped on for its rank only, the proper fit still goes on from its own end
         fit = problem.extend(phys, fit, knobs, coef, iterations=CANDIDATE_STEPS, fresh=True,
-                             with_uncertainty=True)
+                             with_uncertainty=True, held=held)
     cand = Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
                                          fit.evaluation.rmse_test), fit, fit_start=own)
     c0, c1 = current.evaluation.cost_fit, fit.evaluation.cost_fit
@@ -354,14 +356,46 @@ def _barely_on(phys: Phys, current: FitResult, coef: str | None) -> FitResult:
     return replace(current, knobs={**current.knobs, coef: low})
 
 
-def _candidate_knobs(knobs: list[str], current: FitResult, effect: str) -> list[str]:
+def _candidate_knobs(knobs: list[str], current: FitResult, effect: str,
+                     reach: dict[str, frozenset[int]] | None = None) -> list[str]:
     """The knobs a candidate is fitted with beside its coefficient: the
     calibration's, and the coefficient of each effect it brings along
-    (``effects.WORKS_THROUGH``) that is off in the calibration."""
+    (``effects.WORKS_THROUGH``) that is off in the calibration.  An effect
+    that acts on some corners only (ACTS_ON) is fitted with only the knobs
+    of those corners' axles (``reach``: ``Problem.knob_axles``), the others
+    held where the calibration has them (``_held``): a term that does not
+    reach the front has nothing to say about the front's knobs, nor about the
+    knobs both axles share (the tyre's heat transfer laws, SEL, the rim's
+    heat paths: one tyre and one wheel on all four corners), and refitted
+    with it they bought a better fit part on the front with a worse held-out
+    part (hidden exhaust_heating, seeds 3 / 8: front gas, liner and pressure
+    held-out RMSE x1.2 to x3 for a fit part x0.4 to x1.4)."""
     on = current.phys.effects()
     more = [k for e in fx.WORKS_THROUGH.get(effect, ())
             if not on.get(e) and (k := fx.coefficient_of(e)) and k not in knobs]
-    return knobs + more
+    names = knobs + more
+    corners = ACTS_ON.get(effect)
+    if corners is None or reach is None:
+        return names
+    axles = {a for a, mask in enumerate(AXLE_CORNERS) if any((mask >> c) & 1 for c in corners)}
+    return [k for k in names if reach.get(k) and reach[k] <= axles]
+
+
+def _held(current: FitResult, names: list[str]) -> dict[str, float]:
+    """The calibrated knobs a candidate fitted with ``names`` keeps where the
+    calibration has them (none, for a candidate fitted with every knob)."""
+    return {k: v for k, v in current.knobs.items() if k not in names}
+
+
+def _carry_estimates(fit: FitResult, current: FitResult) -> FitResult:
+    """A fit that held knobs (``FitResult.held``) with those knobs'
+    estimates taken from ``current``, where they were fitted, beside its own:
+    the new calibration's every knob with its uncertainty."""
+    if not fit.held:
+        return fit
+    own, before = fit.estimates or {}, current.estimates or {}
+    merged = {k: e for k in fit.knobs if (e := own.get(k) or before.get(k)) is not None}
+    return replace(fit, _estimates=merged, _jac=fit.jac, pending=None)
 
 
 def _candidate_phys(start: Phys, current: FitResult, effect: str) -> Phys:
@@ -383,12 +417,12 @@ def _fit_candidate(effect: str) -> Candidate:
     current: FitResult = _WORK["current"]  # type: ignore[assignment]
     knobs: list[str] = _WORK["knobs"]  # type: ignore[assignment]
     coef = fx.coefficient_of(effect)
-    names = _candidate_knobs(knobs, current, effect)
+    names = _candidate_knobs(knobs, current, effect, _WORK.get("reach"))  # type: ignore[arg-type]
     names += [coef] if coef and coef not in names else []
     phys = _candidate_phys(start, current, effect)
     screened: dict[str, FitResult] = _WORK.get("screened", {})  # type: ignore[assignment]
     init = screened[effect].knobs if effect in screened else current.knobs
-    fit = problem.fit(phys, names, init=init, max_nfev=FULL_NFEV)
+    fit = problem.fit(phys, names, init=init, max_nfev=FULL_NFEV, held=_held(current, names))
     return Candidate(effect, coef, score(problem, current.evaluation.rmse_test,
                                          fit.evaluation.rmse_test), fit, full=True)
 
@@ -401,7 +435,8 @@ def _starts(current: FitResult, effect: str) -> int:
 
 def _run_candidates(problem: Problem, start: Phys, current: FitResult, knobs: list[str],
                     effects: list[str], workers: int, desc: str, full: bool = False,
-                    screened: dict[str, FitResult] | None = None) -> list[Candidate]:
+                    screened: dict[str, FitResult] | None = None,
+                    reach: dict[str, frozenset[int]] | None = None) -> list[Candidate]:
     """Each effect's screen (``full``: proper fit, from its screen's values in
     ``screened``), in the order of ``effects``; when ``workers`` > 1 in
     ``workers`` forked processes, each with the problem's model threads, the
@@ -410,7 +445,8 @@ def _run_candidates(problem: Problem, start: Phys, current: FitResult, knobs: li
     the runs' outputs) kept pushing each other out of the caches: the first
     round's screens took a fifth more CPU.  A process left alone at the end
     still runs its Jacobian's columns on both cores."""
-    _WORK.update(problem=problem, start=start, current=current, knobs=knobs, screened=screened or {})
+    _WORK.update(problem=problem, start=start, current=current, knobs=knobs, screened=screened or {},
+                 reach=reach)
     job = _fit_candidate if full else _try_candidate
     order = effects if full else sorted(effects, key=lambda e: -_starts(current, e))  # stable
     done: dict[str, Candidate] = {}
@@ -430,6 +466,54 @@ def _run_candidates(problem: Problem, start: Phys, current: FitResult, knobs: li
     for cand in done.values():
         problem.adopt(cand.fit)  # fitted in a worker: a pending Jacobian is taken here
     return [done[e] for e in effects]
+
+
+def _adopted_fit(problem: Problem, start: Phys, current: FitResult, knobs: list[str],
+                 best: Candidate) -> FitResult:
+    """The fit a named effect becomes the calibration with.  Its proper fit,
+    except for an effect that acts on some corners only (ACTS_ON): the same
+    screen and proper fit again with only the knobs of those corners' axles
+    and its coefficient moved, every other knob held where the calibration has
+    it (``_candidate_knobs``), so the corners it does not reach keep their
+    calibration to the bit.  Hidden exhaust_heating, seeds 3 / 8: the
+    affected channels' held-out RMSE x0.62 / x0.60 (x0.51 / x0.51 on the
+    rear), where its fit with every knob gave x0.91 / x0.80 (rear x0.19 /
+    x0.22, the front's error doubled).  The naming is still decided on the fit
+    with every knob, as every rival's fit is made: fitted on the rear's knobs
+    alone for its score as well, the exhaust led removed friction_power on
+    seed 3 (3.23 against 2.86, held-out lead 0.37 +- 0.15; friction_power's
+    own refit pays for the front's fit part with its held-out part, as the
+    exhaust's did) and was named for it.  If the fit on its axle's knobs does
+    not itself clear the threshold, the proper fit is kept."""
+    if best.effect not in ACTS_ON:
+        return _carry_estimates(best.fit, current)
+    reach = _reach(problem, start, current, knobs, [best.effect])
+    screen = _run_candidates(problem, start, current, knobs, [best.effect], 1, "adopting", reach=reach)[0]
+    own = _run_candidates(problem, start, current, knobs, [best.effect], 1, "adopting", full=True,
+                          screened={best.effect: screen.fit_start or screen.fit}, reach=reach)[0]
+    log.info("%s fitted with %s alone (held: %s): score %.3f (with every knob %.3f)", best.effect,
+             ", ".join(k for k in own.fit.knobs if k not in own.fit.held), ", ".join(own.fit.held),
+             own.score, best.score)
+    if own.score < SCORE_THRESHOLD:
+        return _carry_estimates(best.fit, current)
+    return _carry_estimates(own.fit, current)
+
+
+def _reach(problem: Problem, start: Phys, current: FitResult, knobs: list[str],
+           effects: list[str]) -> dict[str, frozenset[int]] | None:
+    """Which axles each knob of an ACTS_ON candidate reaches (``_candidate_knobs``),
+    at the calibrated parameters with the candidates on; None if no candidate acts
+    on some corners only."""
+    acting = [e for e in effects if e in ACTS_ON]
+    if not acting:
+        return None
+    phys = _candidate_phys(start, current, acting[0])
+    for e in acting[1:]:
+        for name in (e, *fx.WORKS_THROUGH.get(e, ())):
+            phys[f"effects.{name}"] = True
+    names = list(dict.fromkeys(k for e in acting for k in _candidate_knobs(knobs, current, e)
+                               + [fx.coefficient_of(e) or ""] if k))
+    return problem.knob_axles(fx.apply(phys, current.knobs), names)
 
 
 def fit_blanking_levels(problem: Problem) -> set[float]:
@@ -535,9 +619,9 @@ def diagnose(problem: Problem, start: Phys, *, workers: int = 2,
                         default=-math.inf)
         if best.score - runner_up < SCORE_MARGIN:
             break  # close behind but under the threshold (or only screened): not named
+        refit = _adopted_fit(problem, start, current, knobs, best)
         if best.coefficient and best.coefficient not in knobs:
             knobs = knobs + [best.coefficient]
-        refit = best.fit
         value = refit.knobs.get(best.coefficient) if best.coefficient else None
         result.steps.append(Step(best.effect, best.score, current.evaluation.rmse_test,
                                  refit.evaluation.rmse_test, best.coefficient, value))
