@@ -150,6 +150,32 @@ def test_hidden_effect_is_named_without_being_passed(hidden_run) -> None:
     assert step.coefficient == "tyre.exhaust_h_w_m2k"
 
 
+def test_hidden_rear_effect_leaves_the_front_calibrated_and_reports_it(hidden_run, tmp_path: Path) -> None:
+    """exhaust_heating acts on the rear treads only: the new calibration moves
+    the rear's knobs and the jet's, holds every other where the base
+    calibration had it (the front's predictions are the baseline's to the
+    bit), lists every knob with an uncertainty, and the report says which
+    were held."""
+    import argparse
+
+    from wheeltherm.diagnose.report import result_json, write_report
+
+    problem, d = hidden_run
+    moved = [k for k in d.final.knobs if k not in d.final.held]
+    assert sorted(moved) == sorted(["brake.rear.disc_mass_kg", "brake.rear.pad_mu", "brake.rear.kconv_scale",
+                                    "tyre.exhaust_h_w_m2k"])
+    assert all(d.final.knobs[k] == d.baseline.knobs[k] for k in d.final.held)
+    for ch in problem.channels:
+        if ch.corner < 2:
+            assert np.array_equal(d.final.evaluation.pred[ch.name], d.baseline.evaluation.pred[ch.name],
+                                  equal_nan=True), ch.name
+    assert list(result_json(problem, d)["calibration"]) == list(d.final.knobs)
+    args = argparse.Namespace(session="hidden.csv", car=str(CAR), params=None, without=[])
+    write_report(tmp_path, problem.session, problem, d, args, None, overwrite=False)
+    md = (tmp_path / "report.md").read_text()
+    assert "Not refitted with `exhaust_heating`" in md and "`tyre.h_in_scale`" in md.split("Not refitted")[1]
+
+
 def test_hidden_effect_coefficient_near_the_truths(hidden_run) -> None:
     # (a known defect until the exhaust was adopted with the rear's knobs alone,
     # search._adopted_fit: fitted with every knob, h A was 12.25 W/K, 2.66 x, the

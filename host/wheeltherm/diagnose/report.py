@@ -352,6 +352,10 @@ def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagno
         if d.final.undetermined:
             md += ["This session cannot determine: " + ", ".join(f"`{n}`" for n in d.final.undetermined)
                    + " (uncertainty above ±50 %, or on a bound).", ""]
+        if d.final.held:
+            md += [f"Not refitted with `{d.named[-1]}`, whose term reaches some corners only (held where the "
+                   "calibration before it had them, with that calibration's uncertainty): "
+                   + ", ".join(f"`{n}`" for n in d.final.held) + ".", ""]
     else:
         md += ["Calibrated knobs: " + ", ".join(f"`{k}` = {v:.4g}" for k, v in d.final.knobs.items()), ""]
     md += ["## What the model cannot explain", ""]
