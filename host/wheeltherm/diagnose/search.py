@@ -360,9 +360,10 @@ def _candidate_knobs(knobs: list[str], current: FitResult, effect: str,
                      reach: dict[str, frozenset[int]] | None = None) -> list[str]:
     """The knobs a candidate is fitted with beside its coefficient: the
     calibration's, and the coefficient of each effect it brings along
-    (``effects.WORKS_THROUGH``) that is off in the calibration.  An effect
-    that acts on some corners only (ACTS_ON) is fitted with only the knobs
-    of those corners' axles (``reach``: ``Problem.knob_axles``), the others
+    (``effects.WORKS_THROUGH``) that is off in the calibration.  With
+    ``reach`` (``Problem.knob_axles``; given only when a named effect is
+    adopted, ``_adopted_fit``), an effect that acts on some corners only
+    (ACTS_ON) is fitted with only the knobs of those corners' axles, the others
     held where the calibration has them (``_held``): a term that does not
     reach the front has nothing to say about the front's knobs, nor about the
     knobs both axles share (the tyre's heat transfer laws, SEL, the rim's
@@ -383,7 +384,11 @@ def _candidate_knobs(knobs: list[str], current: FitResult, effect: str,
 
 def _held(current: FitResult, names: list[str]) -> dict[str, float]:
     """The calibrated knobs a candidate fitted with ``names`` keeps where the
-    calibration has them (none, for a candidate fitted with every knob)."""
+    calibration has them: none for a candidate fitted with every knob in round
+    1; in a later round also a knob the calibration fitted that is not in the
+    round's list (the path's ``brake.k_cond_scale`` a named hub_conduction
+    brought along, ``effects.WORKS_THROUGH``), which went back to its start
+    value before."""
     return {k: v for k, v in current.knobs.items() if k not in names}
 
 
