@@ -1040,12 +1040,19 @@ static void test_tpms_not_available_is_a_fault(void **state)
     assert_int_equal(s_app.model_state, MS_RUNNING);
 }
 
+/* FL = RR = 200 rad/s, FR = RL = 0: wheel speeds that contradict each other. */
+static void pack_implausible_wheels(uint8_t buf[WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH])
+{
+    const struct wheeltherm_can_wheel_speeds_t m = { 20000, 0, 0, 20000 };
+    assert_int_equal(wheeltherm_can_wheel_speeds_pack(buf, &m, WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH),
+                     WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH);
+}
+
 /* Status goes out every tenth tick: an implausible wheel frame between two
  * Status frames shows in the next one (Implausible, ModelState DEGRADED),
  * and no longer in the one after. */
 static void test_status_latches_implausible_between_sends(void **state)
 {
-    struct wheeltherm_can_wheel_speeds_t m = { 20000, 0, 0, 20000 };
     uint8_t buf[WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH];
     struct wheeltherm_can_status_t st;
     uint32_t t;
@@ -1053,7 +1060,7 @@ static void test_status_latches_implausible_between_sends(void **state)
     tick(0);
     drive(0, 300);                            /* the Status of 300 ms: slot 30 */
     assert_int_equal(status().model_state, MS_RUNNING);
-    assert_int_equal(wheeltherm_can_wheel_speeds_pack(buf, &m, sizeof buf), sizeof buf);
+    pack_implausible_wheels(buf);
     for (t = 300; t < 400; t += 10) {         /* slots 31..40: one implausible frame, in 33 */
         car_fast(t);
         if (t == 320) {
@@ -1079,14 +1086,13 @@ static void test_status_latches_implausible_between_sends(void **state)
  * power if believed.  Not used, flagged, the model degraded. */
 static void test_implausible_wheels_rejected(void **state)
 {
-    struct wheeltherm_can_wheel_speeds_t m = { 20000, 0, 0, 20000 };
     uint8_t buf[WHEELTHERM_CAN_WHEEL_SPEEDS_LENGTH];
     struct wheeltherm_can_status_t st;
     uint32_t t;
     (void)state;
     tick(0);
     drive(0, 300);
-    assert_int_equal(wheeltherm_can_wheel_speeds_pack(buf, &m, sizeof buf), sizeof buf);
+    pack_implausible_wheels(buf);
     for (t = 300; t < 2000; t += 10) {
         car_brake(0, 0, t);
         wt_app_on_frame(&s_app, WHEELTHERM_CAN_WHEEL_SPEEDS_FRAME_ID, buf, sizeof buf, t);
