@@ -124,13 +124,15 @@ static void write_row(const wt_app_t *app, wt_hl_out_t *out)
     const wt_model_t *m = &app->model;
     const wt_app_counters_t *n = &app->count;
     for (int c = 0; c < WT_CORNERS; c++) {
-        /* the model's outputs of this tick: the app converts a corner's only
-         * in the ticks one of its frames is sent (wt_app.h, send schedule) */
-        wt_corner_out_t o_tick;
-        const wt_corner_out_t *o = &o_tick;
+        /* the model's outputs of this tick: with frames off the app converted
+         * every started corner's in it (wt_app_tick); with frames on only
+         * those of the frames it sent (wt_app.h, send schedule), so the row
+         * converts its own */
+        wt_corner_out_t o_tick = { 0 };
+        const wt_corner_out_t *o = app->frames_off ? &app->out[c] : &o_tick;
         const wt_corner_loads_t *ld = &m->corner[c].loads;
         const int started = m->corner[c].started;
-        if (started) { wt_model_output(m, c, &o_tick); } else { o_tick = (wt_corner_out_t){ 0 }; }
+        if (started && !app->frames_off) { wt_model_output(m, c, &o_tick); }
         wt_hl_out_t *r = &out[c * WT_HL_OUT_PER_CORNER];
         r[WT_HL_OUT_t_liner_k] = started ? o->t_liner_k : 0;
         r[WT_HL_OUT_p_gauge_kpa] = started ? o->p_gauge_kpa : 0;
