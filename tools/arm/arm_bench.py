@@ -48,13 +48,13 @@ MEASURED = [("wt_app_tick", 1), ("wt_model_step", 1), ("wt_inputs_fast_to_model"
             ("wt_crc8_e2e_8", "@"), ("wt_port_send", "@")]
 
 
-def frames_per_tick(dbc=None) -> float:
-    """Output frames per 10 ms tick from the DBC's cycle times (every
-    E2E-protected message is the ECU's): 1.3 with PredB at 50 ms, PredA and
-    Status at 100 ms."""
-    from wheeltherm.logio import is_e2e
-    db = dbc if dbc is not None else load_dbc()
-    return sum(10.0 / m.cycle_time for m in db.messages if is_e2e(m))
+def frames_per_tick() -> float:
+    """The ECU's output frames per 10 ms tick from the DBC's cycle times
+    (wheeltherm.busload): 1.3 with PredB at 50 ms, PredA and Status at 100 ms."""
+    from wheeltherm.busload import bus_load
+    return bus_load(load_dbc(), "WheelTherm").frames_per_s / 100.0
+
+
 LINE = re.compile(r"^icount (\S+) (.*)$", re.M)
 
 
