@@ -246,7 +246,10 @@ def main(argv: list[str] | None = None) -> int:
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(figures, indent=2) + "\n")
     for k, v in figures.items():
-        print(f"diagnose.{k:<26} {v}")
+        if k.endswith("_target"):
+            continue  # printed beside its figure
+        target = figures.get(f"{k}_target")
+        print(f"diagnose.{k:<26} {v!s:>10}" + (f"  <= {target}" if target is not None else ""))
     print(f"written {args.output}")
     return 0
 

@@ -114,3 +114,44 @@ def test_column_table_reads_what_the_row_reader_reads(tmp_path: Path) -> None:
         assert fast.names == rows.names
         for name in rows.channels:
             assert fast[name].tobytes() == rows[name].tobytes(), (block, name)
+
+
+def _report_figures(tmp: Path) -> dict:
+    from wheeltherm.diagnose.report import phases_figure
+    from wheeltherm.metrics import PHASES
+
+    loc_b = {"phase": {p: {"pTyre": 0.004 + 0.001 * i, "TDisc": 9.0 + i} for i, p in enumerate(PHASES)}}
+    loc_a = {"phase": {p: {"pTyre": 0.003 + 0.0005 * i, "TDisc": 7.0 + 0.5 * i} for i, p in enumerate(PHASES)}}
+    return {tmp / f"phases_{i}.png": (phases_figure, (loc_b, loc_a)) for i in range(3)}
+
+
+def test_report_figures_drawn_beside_the_caller_are_the_ones_drawn_here(tmp_path: Path) -> None:
+    """diagnose's report starts its figures in forked processes and makes its
+    text meanwhile (``report.start_figures``): the PNGs are those drawn in
+    this process, written only when waited for."""
+    from wheeltherm.diagnose.report import start_figures
+
+    here, there = tmp_path / "here", tmp_path / "there"
+    here.mkdir()
+    there.mkdir()
+    start_figures(_report_figures(here), False, 1)()
+    finish = start_figures(_report_figures(there), False, 2)
+    assert not any(there.iterdir())  # drawing: nothing written before the wait
+    finish()
+    names = sorted(p.name for p in here.iterdir())
+    assert names == sorted(p.name for p in there.iterdir()) and len(names) == 3
+    for name in names:
+        assert (here / name).read_bytes() == (there / name).read_bytes(), name
+
+
+def test_report_figure_failing_in_its_process_is_raised_when_waited_for(tmp_path: Path) -> None:
+    from wheeltherm.diagnose.report import start_figures
+
+    def broken(*_args: object) -> None:
+        raise ValueError("no axes")
+
+    figures = _report_figures(tmp_path)
+    figures[tmp_path / "broken.png"] = (broken, ())
+    finish = start_figures(figures, False, 2)
+    with pytest.raises(ValueError, match="no axes"):
+        finish()

@@ -248,23 +248,41 @@ def draw_figures(figures: dict[Path, tuple[Callable[..., Figure], tuple]], overw
     """Each figure ``path: (builder, args)`` drawn and written as PNG; in
     ``workers`` forked processes side by side (drawing is Python and holds the
     GIL), which share the residuals with this one instead of pickling them."""
+    start_figures(figures, overwrite, workers)()
+
+
+def start_figures(figures: dict[Path, tuple[Callable[..., Figure], tuple]], overwrite: bool,
+                  workers: int) -> Callable[[], None]:
+    """``draw_figures`` begun: with ``workers`` > 1 the drawing processes are
+    forked and at work when this returns, so the caller can do its own work
+    meanwhile (the report's text, the final fit's Jacobian); the function
+    returned waits for them and writes the PNGs (in order).  In-process, the
+    figures are drawn and written by that function."""
     paths = list(figures)
     if workers > 1 and len(paths) > 1 and "fork" in multiprocessing.get_all_start_methods():
         _FIGURES[:] = [figures[p] for p in paths]
+        ctx = multiprocessing.get_context("fork")
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(paths)), mp_context=ctx)
         try:
-            ctx = multiprocessing.get_context("fork")
-            with ProcessPoolExecutor(max_workers=min(workers, len(paths)), mp_context=ctx) as pool:
-                with frozen_heap():
-                    futures = [pool.submit(_draw, i) for i in range(len(paths))]  # forks: _FIGURES set
-                _FIGURES.clear()
-                for path, fut in zip(paths, futures):
-                    write_atomic(path, fut.result(), overwrite)
+            with frozen_heap():
+                futures = [pool.submit(_draw, i) for i in range(len(paths))]  # forks: _FIGURES set
+        except BaseException:
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
         finally:
             _FIGURES.clear()
-        return
-    for path in paths:
-        fn, args = figures[path]
-        write_atomic(path, _png(fn(*args)), overwrite)
+
+        def finish() -> None:
+            with pool:
+                for path, fut in zip(paths, futures):
+                    write_atomic(path, fut.result(), overwrite)
+        return finish
+
+    def draw_here() -> None:
+        for path in paths:
+            fn, args = figures[path]
+            write_atomic(path, _png(fn(*args)), overwrite)
+    return draw_here
 
 
 def find_gaps(session: Session, problem: Problem, d: Diagnosis, baseline: Residuals | None = None
@@ -316,8 +334,24 @@ def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagno
     for q in gap_quantities:
         figures[report_dir / f"unexplained_{q}.png"] = (
             unexplained_figure, (res_a, [g for g in gaps if g.quantity == q], q, problem.t_split))
-    draw_figures(figures, overwrite, getattr(args, "jobs", None) or default_workers())
+    # the figures drawn in their processes while the text (and with it the
+    # final fit's uncertainties, a Jacobian of model runs) is made here
+    figures_written = start_figures(figures, overwrite, getattr(args, "jobs", None) or default_workers())
+    try:
+        md = _report_text(args, problem, d, firmware, gaps, noise, loc_b, loc_a, quantities,
+                          gap_quantities, windows)
+    finally:
+        figures_written()
+    path = report_dir / "report.md"
+    write_atomic(path, "\n".join(md).encode(), overwrite)
+    return gaps
 
+
+def _report_text(args: argparse.Namespace, problem: Problem, d: Diagnosis,
+                 firmware: dict[str, dict[str, float]] | None, gaps: list[Unexplained],
+                 noise: dict[str, float], loc_b: dict, loc_a: dict, quantities: list[str],
+                 gap_quantities: list[str], windows: list[tuple[float, float, str]]) -> list[str]:
+    """report.md's lines."""
     md = [f"# wheeltherm diagnose: {args.session}", "",
           f"Car `{args.car}`, parameters `{args.params or 'defaults'}`"
           + (f", started without {', '.join(args.without)}" if args.without else "") + ".",
@@ -409,6 +443,4 @@ def write_report(report_dir: Path, session: Session, problem: Problem, d: Diagno
     md += [_table(["channel", "from [s]", "RMSE / scale"],
                   [[n, f"{a:.0f}", f"{v:.2f}"] for a, v, n in windows]), ""]
     md += ["![phases](phases.png)", ""] + [f"![{q}](residuals_{q}.png)" for q in quantities] + [""]
-    path = report_dir / "report.md"
-    write_atomic(path, "\n".join(md).encode(), overwrite)
-    return gaps
+    return md
