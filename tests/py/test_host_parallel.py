@@ -155,3 +155,35 @@ def test_report_figure_failing_in_its_process_is_raised_when_waited_for(tmp_path
     finish = start_figures(figures, False, 2)
     with pytest.raises(ValueError, match="no axes"):
         finish()
+
+
+class _Stream:
+    def __init__(self, tty: bool) -> None:
+        self.tty, self.text = tty, ""
+
+    def isatty(self) -> bool:
+        return self.tty
+
+    def write(self, s: str) -> int:
+        self.text += s
+        return len(s)
+
+    def flush(self) -> None:
+        pass
+
+
+@pytest.mark.parametrize("tty", [False, True])
+def test_diagnose_progress_bar_only_on_a_terminal(tty: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+    """issue 10 item 4: the search's bar over a round's candidates is drawn on
+    a terminal and writes nothing to a log or a pipe."""
+    from wheeltherm.diagnose.search import progress
+
+    stream = _Stream(tty)
+    monkeypatch.setattr("sys.stderr", stream)
+    bar = progress(3, "round 1")
+    for _ in range(3):
+        bar.update()
+    bar.close()
+    assert ("round 1" in stream.text) == tty
+    if not tty:
+        assert stream.text == ""

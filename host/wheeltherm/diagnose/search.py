@@ -297,6 +297,12 @@ def score_where_it_acts(problem: Problem, effect: str, before: dict[str, float],
                  [ch for ch in problem.channels if ch.quantity in quantities and ch.corner in corners])
 
 
+def progress(total: int, desc: str) -> tqdm:  # type: ignore[type-arg]
+    """The search's progress bar over a round's candidates; disable=None: no
+    bar when stderr is not a terminal (CI logs, benches, tests)."""
+    return tqdm(total=total, desc=desc, unit="effect", disable=None, leave=False)
+
+
 # Worker state for the forked candidate fits: set before the pool starts.
 _WORK: dict[str, object] = {}
 
@@ -455,7 +461,7 @@ def _run_candidates(problem: Problem, start: Phys, current: FitResult, knobs: li
     job = _fit_candidate if full else _try_candidate
     order = effects if full else sorted(effects, key=lambda e: -_starts(current, e))  # stable
     done: dict[str, Candidate] = {}
-    bar = tqdm(total=len(effects), desc=desc, unit="effect", disable=None, leave=False)
+    bar = progress(len(effects), desc)
     if workers > 1 and len(effects) > 1:
         ctx = multiprocessing.get_context("fork")
         with frozen_heap(), ProcessPoolExecutor(max_workers=min(workers, len(effects)), mp_context=ctx) as pool:
