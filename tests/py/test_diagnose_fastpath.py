@@ -380,3 +380,20 @@ def test_run_of_some_corners_is_the_run_of_all(session: Session, start) -> None:
                 assert not part[:, c].any(), (mask, c)
     with pytest.raises(RuntimeError):
         model.lib.run_recorded(model.params, rec, 7, 20000, 0b10000)
+
+
+def test_report_residuals_from_the_quiet_run_are_the_framed_runs(session: Session, start,
+                                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    """``localise.residuals_of`` runs the app with its output frames off: every
+    residual, the phases and the speed are those of the run that sends them."""
+    from wheeltherm.diagnose.localise import residuals_of
+
+    quiet = residuals_of(session, start)
+    plain_run = Model.run_raw
+    monkeypatch.setattr(Model, "run_raw", lambda self, raw, every=1, frames=True: plain_run(self, raw, every, True))
+    framed = residuals_of(session, start)
+    assert list(quiet.err) == list(framed.err) and quiet.err
+    for name in quiet.err:
+        assert np.array_equal(quiet.err[name], framed.err[name], equal_nan=True), name
+    assert np.array_equal(quiet.phase, framed.phase)
+    assert np.array_equal(quiet.speed_ms, framed.speed_ms, equal_nan=True)

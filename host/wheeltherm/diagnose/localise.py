@@ -34,7 +34,8 @@ def residuals_of(session: Session, phys: Phys, raw: np.ndarray | None = None) ->
     ``core.outputs_to_channels`` converts them)."""
     model = Model(phys, "ref")
     lib = model.lib
-    out = model.run_raw(raw_input_matrix(session, lib.in_names) if raw is None else raw)
+    # frames off (wt_hl_run_quiet): the same outputs, a fifth less work
+    out = model.run_raw(raw_input_matrix(session, lib.in_names) if raw is None else raw, frames=False)
     # the columns used, gathered in one pass over the run's rows (each of its
     # columns on its own is a strided walk through all of them)
     names = [*QUANTITIES.values(), "started", "v_x_ms", "a_y_ms2"]
