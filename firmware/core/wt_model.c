@@ -66,6 +66,7 @@ typedef struct {
     wt_x_t v_slide_lat_ms;  /* v_x * |alpha|, alpha from a_y (same slip angle front and rear) */
     wt_x_t ay_over_g;       /* Fy = a_y / g * Fz (no aero) */
     wt_x_t g_surf_air;
+    wt_cond_t c_surf_air;   /* g_surf_air for wt_flux */
     int32_t conv_iv;        /* k_conv table: air-speed segment and fraction */
     wt_share_t conv_fv;
     /* the slow terms' (slow_common) */
@@ -113,6 +114,7 @@ static void tick_common(const wt_model_t *m, tick_common_t *tc)
     tc->v_slide_lat_ms = wt_mul_fit(v_air_ms, wt_mul_fit(wt_abs(m->a_y_ms2), p->alpha_per_ay[0]));
     tc->ay_over_g = wt_mul_fit(m->a_y_ms2, p->inv_g_s2_per_m[0]);
     tc->g_surf_air = g_speed(p->g_surf_air0[0], p->g_surf_air_per_v[0], v_air_ms);
+    tc->c_surf_air = wt_cond(tc->g_surf_air);
     wt_x_t conv_fv;
     tc->conv_iv = table_index(wt_mul_fit(v_air_ms, WT_X_RATIO(1, WT_KCONV_DV_MS)), WT_KCONV_NV, &conv_fv);
     tc->conv_fv = wt_share(conv_fv);
@@ -398,22 +400,22 @@ static void estimate_loads(const wt_model_t *restrict m, int c, const wt_model_i
 
 /* Disc convection ([B] eq 7), split between faces and core with
  * disc_surface; returns the total, W (< 0 when the disc loses heat). */
-static wt_w_t disc_convection(const wt_params_t *restrict p, int a, wt_share_t face_share, wt_x_t g_conv,
-                              wt_x_t t_air_k, corner_flows_t *restrict f)
+static wt_w_t disc_convection(const wt_params_t *restrict p, const wt_model_conds_t *gc, int a, wt_share_t face_share,
+                              wt_x_t g_conv, wt_x_t t_air_k, corner_flows_t *restrict f)
 {
     if (!wt_params_has(p, WT_EFFECT(DISC_SURFACE))) {
-        const wt_w_t q = wt_flux(g_conv, t_air_k, temp(f, WT_NODE_DISC));
+        const wt_w_t q = wt_flux(wt_cond(g_conv), t_air_k, temp(f, WT_NODE_DISC));
         source(f, WT_NODE_DISC, q);
         return q;
     }
     const wt_x_t g_face = wt_mul_share_fit(g_conv, face_share);   /* conv_face_frac (wt_model_init) */
-    const wt_w_t q_face = wt_flux(g_face, t_air_k, temp(f, WT_NODE_DISC_SURF));
-    const wt_w_t q_core = wt_flux(wt_sub_fit(g_conv, g_face), t_air_k, temp(f, WT_NODE_DISC));
+    const wt_w_t q_face = wt_flux(wt_cond(g_face), t_air_k, temp(f, WT_NODE_DISC_SURF));
+    const wt_w_t q_core = wt_flux(wt_cond(wt_sub_fit(g_conv, g_face)), t_air_k, temp(f, WT_NODE_DISC));
     source(f, WT_NODE_DISC_SURF, q_face);
     source(f, WT_NODE_DISC, q_core);
     /* Fourier conduction from the rubbing layer into the core (MODEL.md D1) */
     flow(f, WT_NODE_DISC_SURF, WT_NODE_DISC,
-         wt_flux(p->g_disc_surf_core[a], temp(f, WT_NODE_DISC_SURF), temp(f, WT_NODE_DISC)));
+         wt_flux(gc->disc_surf_core[a], temp(f, WT_NODE_DISC_SURF), temp(f, WT_NODE_DISC)));
     return wt_w_add_fit(q_face, q_core);
 }
 
@@ -431,7 +433,7 @@ static void well_air_flows(const wt_params_t *restrict p, int a, const tick_comm
     const wt_x_t *per_v = &p->g_well_out_per_v[a * WT_KCONV_NB];
     const wt_x_t g_out = g_speed(p->g_well_out0[a], lerp(per_v[ib], per_v[ib + 1], fb), tc->v_air_ms);
     source(f, WT_NODE_WELL_AIR, -q_conv);
-    source(f, WT_NODE_WELL_AIR, wt_flux(g_out, t_air_k, temp(f, WT_NODE_WELL_AIR)));
+    source(f, WT_NODE_WELL_AIR, wt_flux(wt_cond(g_out), t_air_k, temp(f, WT_NODE_WELL_AIR)));
 }
 
 static wt_x_t corner_blanking(const wt_params_t *p, int c, const wt_model_inputs_t *in)
@@ -448,7 +450,7 @@ static wt_w_t fast_brake_flows(const wt_model_t *m, int c, const wt_model_inputs
     const wt_params_t *restrict p = m->params;
     const int a = CORNER_AXLE(c);
     const wt_x_t blanking = corner_blanking(p, c, in);
-    const wt_w_t q_conv = disc_convection(p, a, m->conv_face_share[a], g_conv_disc(p, a, tc, blanking, kc), in->t_air_k,
+    const wt_w_t q_conv = disc_convection(p, &m->cond, a, m->conv_face_share[a], g_conv_disc(p, a, tc, blanking, kc), in->t_air_k,
                                           f); /* eq 7 */
     if (wt_params_has(p, WT_WELL_AIR_NODE_EFFECTS)) {                            /* W1 */
         well_air_flows(p, a, tc, blanking, in->t_air_k, q_conv, f);
@@ -469,7 +471,7 @@ static void slow_brake_flows(const wt_params_t *restrict p, int c, const wt_mode
     const int face = disc_face(p);
     if (wt_params_has(p, WT_EFFECT(WELL_AIR))) {                                 /* W1 */
         flow(f, WT_NODE_WELL_AIR, WT_NODE_RIM,
-             wt_flux(tc->g_rim_well, temp(f, WT_NODE_WELL_AIR), temp(f, WT_NODE_RIM)));
+             wt_flux(wt_cond(tc->g_rim_well), temp(f, WT_NODE_WELL_AIR), temp(f, WT_NODE_RIM)));
     }
     if (wt_params_has(p, WT_EFFECT(BRAKE_RADIATION))) {                          /* eq 8 */
         flow(f, WT_NODE_RIM, face, wt_radiation_fit(p->rad_disc_rim[a], temp(f, WT_NODE_RIM), temp(f, face)));
@@ -479,26 +481,26 @@ static void slow_brake_flows(const wt_params_t *restrict p, int c, const wt_mode
      * well; without it the hub is a mass in the air, conducting to nothing */
     const int conducts = wt_params_has(p, WT_EFFECT(BRAKE_CONDUCTION));
     if (conducts) {                                                              /* eq 9 */
-        flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_flux(p->g_disc_rim[a], temp(f, WT_NODE_RIM), temp(f, WT_NODE_DISC)));
+        flow(f, WT_NODE_RIM, WT_NODE_DISC, wt_flux(wt_cond(p->g_disc_rim[a]), temp(f, WT_NODE_RIM), temp(f, WT_NODE_DISC)));
     }
     if (wt_params_has(p, WT_EFFECT(HUB_CONDUCTION))) {                           /* D3 */
         if (conducts) {
             flow(f, WT_NODE_DISC, WT_NODE_HUB,
-                 wt_flux(p->g_disc_hub[a], temp(f, WT_NODE_DISC), temp(f, WT_NODE_HUB)));
+                 wt_flux(wt_cond(p->g_disc_hub[a]), temp(f, WT_NODE_DISC), temp(f, WT_NODE_HUB)));
         }
         if (wt_params_has(p, WT_EFFECT(WELL_AIR))) {                             /* W1: the hub sits in the well */
             flow(f, WT_NODE_WELL_AIR, WT_NODE_HUB,
-                 wt_flux(p->g_hub_air[a], temp(f, WT_NODE_WELL_AIR), temp(f, WT_NODE_HUB)));
+                 wt_flux(wt_cond(p->g_hub_air[a]), temp(f, WT_NODE_WELL_AIR), temp(f, WT_NODE_HUB)));
         } else {
-            source(f, WT_NODE_HUB, wt_flux(p->g_hub_air[a], in->t_air_k, temp(f, WT_NODE_HUB)));
+            source(f, WT_NODE_HUB, wt_flux(wt_cond(p->g_hub_air[a]), in->t_air_k, temp(f, WT_NODE_HUB)));
         }
         if (conducts) {
-            flow(f, WT_NODE_HUB, WT_NODE_RIM, wt_flux(p->g_hub_rim[a], temp(f, WT_NODE_HUB), temp(f, WT_NODE_RIM)));
+            flow(f, WT_NODE_HUB, WT_NODE_RIM, wt_flux(wt_cond(p->g_hub_rim[a]), temp(f, WT_NODE_HUB), temp(f, WT_NODE_RIM)));
         }
     }
-    source(f, WT_NODE_RIM, wt_flux(tc->g_rim_air, in->t_air_k, temp(f, WT_NODE_RIM)));
+    source(f, WT_NODE_RIM, wt_flux(wt_cond(tc->g_rim_air), in->t_air_k, temp(f, WT_NODE_RIM)));
     if (wt_params_has(p, WT_EFFECT(RIM_TO_GAS))) {
-        flow(f, WT_NODE_RIM, WT_NODE_GAS, wt_flux(tc->g_rim_gas, temp(f, WT_NODE_RIM), temp(f, WT_NODE_GAS)));
+        flow(f, WT_NODE_RIM, WT_NODE_GAS, wt_flux(wt_cond(tc->g_rim_gas), temp(f, WT_NODE_RIM), temp(f, WT_NODE_GAS)));
     }
 }
 
@@ -516,14 +518,14 @@ static wt_x_t disc_at_sensor(const wt_model_t *m, int a, wt_x_t t_core_k, wt_x_t
  * edges, pistons and caliper, and the friction heat the disc does not take,
  * (1 - eta) Q_f = Q_disc (1 - eta) / eta (eqs 3, 4, 6): the pads' one load
  * source, added last as load_sources adds the others. */
-static void pad_flows(const wt_params_t *restrict p, int a, const wt_model_inputs_t *in,
+static void pad_flows(const wt_params_t *restrict p, const wt_model_conds_t *gc, int a, const wt_model_inputs_t *in,
                       wt_corner_loads_t *restrict ld, corner_flows_t *restrict f)
 {
     if (in->p_brake_bar[a] > BRAKING_BAR) {
         const int face = disc_face(p);
-        flow(f, face, WT_NODE_PAD, wt_flux(p->g_pad_face[a], temp(f, face), temp(f, WT_NODE_PAD)));
+        flow(f, face, WT_NODE_PAD, wt_flux(gc->pad_face[a], temp(f, face), temp(f, WT_NODE_PAD)));
     }
-    source(f, WT_NODE_PAD, wt_flux(p->g_pad_air[a], in->t_air_k, temp(f, WT_NODE_PAD)));
+    source(f, WT_NODE_PAD, wt_flux(gc->pad_air[a], in->t_air_k, temp(f, WT_NODE_PAD)));
     ld->q_pad_w = (ld->q_brake_w == 0) ? 0 : wt_w_scale_fit(ld->q_brake_w, p->pad_per_disc[a]);  /* 0 off the brake */
     load_source(f, WT_NODE_PAD, ld->q_pad_w);
 }
@@ -558,6 +560,12 @@ static wt_x_t g_road_patch(const wt_params_t *p, const wt_corner_loads_t *ld)
     return wt_params_has(p, WT_EFFECT(CONTACT_PATCH)) ? wt_mul_fit(p->g_road[0], ld->patch_factor) : p->g_road[0];
 }
 
+/* g_road_patch for wt_flux: without contact_patch the one prepared at init. */
+static wt_cond_t c_road_patch(const wt_params_t *p, const wt_model_conds_t *gc, const wt_corner_loads_t *ld)
+{
+    return wt_params_has(p, WT_EFFECT(CONTACT_PATCH)) ? wt_cond(g_road_patch(p, ld)) : gc->road;
+}
+
 /* MODEL.md T4: the tread surface as three ribs of a third of its width and
  * mass ([T] eqs 15-20): each rib its third of the outside air and of the
  * exhaust jet, road conduction by its load share ("the cooling terms due to
@@ -579,17 +587,17 @@ static __attribute__((noinline)) void rib_flows(const wt_params_t *restrict p, i
     for (int r = 0; r < 3; r++) {
         const int n = rib[r];
         const wt_x_t t_n = temp(f, n);
-        source(f, n, wt_flux(g_air, in->t_air_k, t_n));
-        source(f, n, wt_flux(wt_mul_fit(g_road, road_share[r]), in->t_track_k, t_n));
-        source(f, n, wt_flux(g_exh, p->t_exh_k[0], t_n));                          /* eq 13 */
+        source(f, n, wt_flux(wt_cond(g_air), in->t_air_k, t_n));
+        source(f, n, wt_flux(wt_cond(wt_mul_fit(g_road, road_share[r])), in->t_track_k, t_n));
+        source(f, n, wt_flux(wt_cond(g_exh), p->t_exh_k[0], t_n));                          /* eq 13 */
     }
-    flow(f, WT_NODE_SURF_IN, WT_NODE_SURF, wt_flux(p->g_rib_lat[0], temp(f, WT_NODE_SURF_IN), temp(f, WT_NODE_SURF)));
-    flow(f, WT_NODE_SURF, WT_NODE_SURF_OUT, wt_flux(p->g_rib_lat[0], temp(f, WT_NODE_SURF), temp(f, WT_NODE_SURF_OUT)));
+    flow(f, WT_NODE_SURF_IN, WT_NODE_SURF, wt_flux(wt_cond(p->g_rib_lat[0]), temp(f, WT_NODE_SURF_IN), temp(f, WT_NODE_SURF)));
+    flow(f, WT_NODE_SURF, WT_NODE_SURF_OUT, wt_flux(wt_cond(p->g_rib_lat[0]), temp(f, WT_NODE_SURF), temp(f, WT_NODE_SURF_OUT)));
 }
 
 /* The tread surface's fast terms: outside air, road ([T] eq 5), exhaust
  * ([T] eq 13); with tread_ribs per rib. */
-static void fast_tyre_flows(const wt_params_t *restrict p, int c, const wt_model_inputs_t *in,
+static void fast_tyre_flows(const wt_params_t *restrict p, const wt_model_conds_t *gc, int c, const wt_model_inputs_t *in,
                             const tick_common_t *tc, const wt_corner_loads_t *restrict ld,
                             corner_flows_t *restrict f)
 {
@@ -597,13 +605,13 @@ static void fast_tyre_flows(const wt_params_t *restrict p, int c, const wt_model
         rib_flows(p, c, in, tc, ld, f);
         return;
     }
-    source(f, WT_NODE_SURF, wt_flux(tc->g_surf_air, in->t_air_k, temp(f, WT_NODE_SURF)));
+    source(f, WT_NODE_SURF, wt_flux(tc->c_surf_air, in->t_air_k, temp(f, WT_NODE_SURF)));
     if (wt_params_has(p, WT_EFFECT(ROAD_CONDUCTION))) {
-        source(f, WT_NODE_SURF, wt_flux(g_road_patch(p, ld), in->t_track_k, temp(f, WT_NODE_SURF)));
+        source(f, WT_NODE_SURF, wt_flux(c_road_patch(p, gc, ld), in->t_track_k, temp(f, WT_NODE_SURF)));
     }
     if (wt_params_has(p, WT_EFFECT(EXHAUST_HEATING))) {                          /* eq 13 */
         const wt_x_t g_exh = wt_mul_fit(p->g_exh_full[CORNER_AXLE(c)], in->throttle_frac);
-        source(f, WT_NODE_SURF, wt_flux(g_exh, p->t_exh_k[0], temp(f, WT_NODE_SURF)));
+        source(f, WT_NODE_SURF, wt_flux(wt_cond(g_exh), p->t_exh_k[0], temp(f, WT_NODE_SURF)));
     }
 }
 
@@ -619,12 +627,12 @@ static void sidewall_flows(const wt_params_t *restrict p, const wt_model_inputs_
                            corner_flows_t *restrict f)
 {
     const wt_x_t t_surf = temp(f, WT_NODE_SIDE_SURF), t_bulk = temp(f, WT_NODE_SIDE_BULK);
-    source(f, WT_NODE_SIDE_SURF, wt_flux(tc->g_side_air, in->t_air_k, t_surf));                    /* eq 9 */
+    source(f, WT_NODE_SIDE_SURF, wt_flux(wt_cond(tc->g_side_air), in->t_air_k, t_surf));                    /* eq 9 */
     flow(f, WT_NODE_WELL_AIR, WT_NODE_SIDE_SURF,                                                   /* eq 9, S1 */
-         wt_flux(tc->g_side_well, temp(f, WT_NODE_WELL_AIR), t_surf));
-    flow(f, WT_NODE_SIDE_BULK, WT_NODE_SIDE_SURF, wt_flux(p->g_side_cond[0], t_bulk, t_surf));     /* eqs 9, 10 */
-    flow(f, WT_NODE_GAS, WT_NODE_SIDE_BULK, wt_flux(tc->g_side_gas, temp(f, WT_NODE_GAS), t_bulk));   /* eq 10 */
-    flow(f, WT_NODE_RIM, WT_NODE_SIDE_BULK, wt_flux(p->g_side_bead[0], temp(f, WT_NODE_RIM), t_bulk)); /* S1 */
+         wt_flux(wt_cond(tc->g_side_well), temp(f, WT_NODE_WELL_AIR), t_surf));
+    flow(f, WT_NODE_SIDE_BULK, WT_NODE_SIDE_SURF, wt_flux(wt_cond(p->g_side_cond[0]), t_bulk, t_surf));     /* eqs 9, 10 */
+    flow(f, WT_NODE_GAS, WT_NODE_SIDE_BULK, wt_flux(wt_cond(tc->g_side_gas), temp(f, WT_NODE_GAS), t_bulk));   /* eq 10 */
+    flow(f, WT_NODE_RIM, WT_NODE_SIDE_BULK, wt_flux(wt_cond(p->g_side_bead[0]), temp(f, WT_NODE_RIM), t_bulk)); /* S1 */
 }
 
 /* The TPMS body's mount on the rim (MODEL.md, TPMS lag): the sensor is
@@ -634,7 +642,7 @@ static void sidewall_flows(const wt_params_t *restrict p, const wt_model_inputs_
  * s G (T_rim - T_gas).  An observer: it loads neither the gas nor the rim. */
 static void tpms_rim_flow(const wt_params_t *restrict p, corner_flows_t *restrict f)
 {
-    source(f, WT_NODE_TPMS, wt_flux(p->g_tpms_rim[0], temp(f, WT_NODE_RIM), temp(f, WT_NODE_GAS)));
+    source(f, WT_NODE_TPMS, wt_flux(wt_cond(p->g_tpms_rim[0]), temp(f, WT_NODE_RIM), temp(f, WT_NODE_GAS)));
 }
 
 /* The tyre's slow terms: bulk, liner, gas ([T] eqs 5-8), sidewalls ([T]
@@ -646,19 +654,19 @@ static void slow_tyre_flows(const wt_params_t *restrict p, const wt_model_inputs
     if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) {                               /* T4, eq 5 */
         static const int rib[3] = { WT_NODE_SURF_IN, WT_NODE_SURF, WT_NODE_SURF_OUT };
         for (int r = 0; r < 3; r++) {
-            flow(f, WT_NODE_BULK, rib[r], wt_flux(p->g_bulk_surf_rib[0], temp(f, WT_NODE_BULK), temp(f, rib[r])));
+            flow(f, WT_NODE_BULK, rib[r], wt_flux(wt_cond(p->g_bulk_surf_rib[0]), temp(f, WT_NODE_BULK), temp(f, rib[r])));
         }
     } else {
-        flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(p->g_bulk_surf[0], temp(f, WT_NODE_BULK), temp(f, WT_NODE_SURF))); /* eq 7 */
+        flow(f, WT_NODE_BULK, WT_NODE_SURF, wt_flux(wt_cond(p->g_bulk_surf[0]), temp(f, WT_NODE_BULK), temp(f, WT_NODE_SURF))); /* eq 7 */
     }
-    flow(f, WT_NODE_LINER, WT_NODE_BULK, wt_flux(p->g_liner_bulk[0], temp(f, WT_NODE_LINER), temp(f, WT_NODE_BULK))); /* eqs 7, 8 */
-    flow(f, WT_NODE_GAS, WT_NODE_LINER, wt_flux(tc->g_liner_gas, temp(f, WT_NODE_GAS), temp(f, WT_NODE_LINER))); /* eq 8 */
+    flow(f, WT_NODE_LINER, WT_NODE_BULK, wt_flux(wt_cond(p->g_liner_bulk[0]), temp(f, WT_NODE_LINER), temp(f, WT_NODE_BULK))); /* eqs 7, 8 */
+    flow(f, WT_NODE_GAS, WT_NODE_LINER, wt_flux(wt_cond(tc->g_liner_gas), temp(f, WT_NODE_GAS), temp(f, WT_NODE_LINER))); /* eq 8 */
 
     if (wt_params_has(p, WT_EFFECT(SIDEWALL_HEATING))) { sidewall_flows(p, in, tc, f); }
     /* The sensor observes the gas without loading it: its own heat path runs
      * through the rim, which the lag parameter stands for. */
     if (wt_params_has(p, WT_EFFECT(TPMS_LAG))) {
-        source(f, WT_NODE_TPMS, wt_flux(p->g_tpms[0], temp(f, WT_NODE_GAS), temp(f, WT_NODE_TPMS)));
+        source(f, WT_NODE_TPMS, wt_flux(wt_cond(p->g_tpms[0]), temp(f, WT_NODE_GAS), temp(f, WT_NODE_TPMS)));
         tpms_rim_flow(p, f);
     }
 }
@@ -872,15 +880,15 @@ static void corner_step(wt_model_t *m, int c, const wt_model_inputs_t *in, const
     estimate_loads(m, c, in, tc, &al[CORNER_AXLE(c)], v_wheel[c], s->p_gauge_kpa, &s->loads);
     if (wt_params_has(p, WT_EFFECT(TREAD_RIBS))) { s->loads.rib_shift = rib_shift(p, c, tc); }  /* T4 */
     const wt_w_t q_conv = fast_brake_flows(m, c, in, tc, &s->kconv, &f);
-    fast_tyre_flows(p, c, in, tc, &s->loads, &f);
+    fast_tyre_flows(p, &m->cond, c, in, tc, &s->loads, &f);
     if (wt_params_has(p, WT_EFFECT(DISC_SENSOR))) {                                /* D5 */
         const int a = CORNER_AXLE(c);
         const wt_x_t seen = disc_at_sensor(m, a, temp(&f, WT_NODE_DISC), temp(&f, WT_NODE_DISC_SURF));
-        source(&f, WT_NODE_DISC_SENSOR, wt_flux(p->g_disc_sensor[0], seen, temp(&f, WT_NODE_DISC_SENSOR)));
+        source(&f, WT_NODE_DISC_SENSOR, wt_flux(m->cond.disc_sensor, seen, temp(&f, WT_NODE_DISC_SENSOR)));
     }
     if (slow) { slow_sources(m, c, tc, q_conv, s); }
     fast_load_sources(p, &s->loads, &f);
-    if (wt_params_has(p, WT_EFFECT(PAD_NODE))) { pad_flows(p, CORNER_AXLE(c), in, &s->loads, &f); }  /* P2 */
+    if (wt_params_has(p, WT_EFFECT(PAD_NODE))) { pad_flows(p, &m->cond, CORNER_AXLE(c), in, &s->loads, &f); }  /* P2 */
     if (wt_params_has(p, WT_EFFECT(DISC_CP_TEMPERATURE))) { disc_heat_capacity(p, CORNER_AXLE(c), &f); }  /* D7 */
     WT_NUM_RELOAD();   /* the states read again, not kept from temp (wt_num.h) */
     integrate_fast(p, s->t_node, f.q, m->gain[CORNER_AXLE(c)]);
@@ -902,6 +910,8 @@ void wt_model_init(wt_model_t *m, const wt_params_t *params)
             m->n_nodes++;
         }
     }
+    m->cond.road = wt_cond(params->g_road[0]);
+    m->cond.disc_sensor = wt_cond(params->g_disc_sensor[0]);
     for (int a = 0; a < WT_AXLES; a++) {
         wt_gain_t *g = m->gain[a];
         g[WT_NODE_DISC] = wt_params_has(params, WT_EFFECT(DISC_SURFACE)) ? params->gain_disc_core[a]
@@ -924,6 +934,9 @@ void wt_model_init(wt_model_t *m, const wt_params_t *params)
         g[WT_NODE_WELL_AIR] = params->gain_well[a];
         m->conv_face_share[a] = wt_share(params->conv_face_frac[a]);
         m->sensor_core_share[a] = wt_share(params->sensor_core_weight[a]);
+        m->cond.disc_surf_core[a] = wt_cond(params->g_disc_surf_core[a]);
+        m->cond.pad_face[a] = wt_cond(params->g_pad_face[a]);
+        m->cond.pad_air[a] = wt_cond(params->g_pad_air[a]);
         for (int n = 0; n < WT_NODES; n++) {
             if (!node_used(params, n)) { g[n] = 0; }
         }

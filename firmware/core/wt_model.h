@@ -195,6 +195,13 @@ typedef struct {
     wt_x_t t_surf_k;        /* with tread_ribs the mean of the three ribs */
 } wt_corner_out_t;
 
+/* The parameters' conductances of the fast terms, prepared for wt_flux
+ * (wt_num.h wt_cond) at init: one shift fewer a flux, every tick. */
+typedef struct {
+    wt_cond_t disc_surf_core[WT_AXLES], pad_face[WT_AXLES], pad_air[WT_AXLES];
+    wt_cond_t road, disc_sensor;
+} wt_model_conds_t;
+
 typedef struct {
     const wt_params_t *params;
     wt_gain_t gain[WT_AXLES][WT_NODES];  /* dt/C per node, gathered from params at init; 0 for nodes not used */
@@ -202,6 +209,7 @@ typedef struct {
     uint8_t n_nodes;
     wt_share_t conv_face_share[WT_AXLES];    /* conv_face_frac and sensor_core_weight, prepared (wt_num.h wt_share) */
     wt_share_t sensor_core_share[WT_AXLES];
+    wt_model_conds_t cond;
     wt_corner_state_t corner[WT_CORNERS];
     wt_x_t v_x_ms;          /* vehicle speed estimate */
     wt_x_t a_x_ms2;         /* used longitudinal acceleration */

@@ -26,6 +26,8 @@
  *   wt_tk_t     temperature state of a node, K          Q15.48 in int64
  *   wt_ratio_t  fine ratio (p_ref/T_ref kPa/K, small    Q31.32 in int64
  *               coefficients such as SEL / (Fz v))
+ *   wt_cond_t   conductance prepared for wt_flux, W/K   Q12.19 in int32
+ *                                                       (|g| < WT_G_MAX_W_K)
  *
  * Rounding: every right shift of a result adds half an LSB first (round half
  * up); the two exceptions are named where they are (wt_tk_to_x_floor, the low
@@ -67,6 +69,7 @@ typedef double wt_gain_t;
 typedef double wt_tk_t;
 typedef double wt_ratio_t;
 typedef double wt_share_t;
+typedef double wt_cond_t;
 
 #define WT_X_INT(n)           ((double)(n))
 #define WT_X_RATIO(num, den)  ((double)(num) / (double)(den))
@@ -90,6 +93,7 @@ static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r) { return a * r; }
 static inline wt_w_t wt_w_ratio(wt_w_t p, wt_ratio_t r) { return p * r; }
 static inline wt_x_t wt_x_ratio(wt_x_t a, wt_ratio_t r) { return a * r; }
 static inline wt_share_t wt_share(wt_x_t k) { return k; }
+static inline wt_cond_t wt_cond(wt_x_t g) { return g; }
 static inline wt_x_t wt_mul_share_fit(wt_x_t a, wt_share_t k) { return a * k; }
 static inline wt_x_t wt_add_fit(wt_x_t a, wt_x_t b) { return a + b; }
 static inline wt_x_t wt_sub_fit(wt_x_t a, wt_x_t b) { return a - b; }
@@ -125,6 +129,7 @@ typedef int32_t wt_gain_t;
 typedef int64_t wt_tk_t;
 typedef int64_t wt_ratio_t;
 typedef int32_t wt_share_t;     /* a share k in [-2, 2) as k 2^30 (wt_share) */
+typedef int32_t wt_cond_t;      /* a conductance g, |g| < WT_G_MAX_W_K, as g 2^19 (wt_cond) */
 
 #define WT_Q_X      16
 #define WT_Q_W      8
@@ -708,17 +713,40 @@ static inline int32_t wt_x_floor(wt_x_t x)
 #define WT_T_STATE_MAX_K 2048
 _Static_assert(WT_T_STATE_MAX_K <= WT_RAD_T_MAX_K, "wt_radiation_fit takes the states' temperatures");
 
-/* Heat flow from a to b through conductance g_w_per_k: g * (t_a - t_b), W.
- * No saturation: |g| < WT_G_MAX_W_K = 2^12 and both temperatures in
- * [0, WT_T_STATE_MAX_K = 2^11) give |g dT| < 2^23 W, inside Q23.8; the
- * difference is an int32 (< 2^27) and the product one SMULL.  The range proof
- * (tests/c/test_range_proof.c) checks every conductance against the limit. */
-static inline wt_w_t wt_flux(wt_x_t g_w_per_k, wt_x_t t_a_k, wt_x_t t_b_k)
+/* A conductance prepared for wt_flux: g 2^19, Q12.19 (from Q16.16 exactly,
+ * |g| < WT_G_MAX_W_K = 2^12 so that it fits int32).  The model prepares the
+ * parameters' conductances once (wt_model_init) and each per-tick one where
+ * it is made. */
+#ifndef WT_REFERENCE_DOUBLE
+static inline wt_cond_t wt_cond(wt_x_t g_w_per_k) { return g_w_per_k * (1 << (19 - WT_Q_X)); }
+#endif
+
+/* Heat flow from a to b through conductance g: g * (t_a - t_b), W.
+ * Fixed build: one SMMULR on the M4 (the portable twin the same bits) of
+ * g 2^19 and (t_a - t_b) 2^20 -- (g dT 2^39 + 2^31) >> 32, the flux in Q7
+ * rounded half up -- doubled into Q23.8 (its bit 0 always clear; the double
+ * folds into the caller's add as a shifted operand).  So the flux's error is
+ * at most 2^-8 W (half the Q7 LSB) instead of 2^-9 W, for 1 product
+ * instead of SMULL and three instructions of rounding: at the largest gain
+ * (< 1.95e-3 K/W, Q-9.40) below 1e-5 K a tick, and unbiased.  No
+ * saturation: |g| < WT_G_MAX_W_K = 2^12 (g 2^19 < 2^31) and both
+ * temperatures in [0, WT_T_STATE_MAX_K = 2^11) (|dT| 2^20 < 2^31) give
+ * |g dT| < 2^23 W, inside Q23.8 (and the Q7 value below 2^30).  The range
+ * proof (tests/c/test_range_proof.c) checks every conductance and
+ * temperature against the limits; tests/c/test_num.c the result against
+ * the exact product. */
+static inline wt_w_t wt_flux(wt_cond_t g, wt_x_t t_a_k, wt_x_t t_b_k)
 {
 #ifdef WT_REFERENCE_DOUBLE
-    return g_w_per_k * (t_a_k - t_b_k);
+    return g * (t_a_k - t_b_k);
 #else
-    return wt_mul_round(g_w_per_k, t_a_k - t_b_k, 2 * WT_Q_X - WT_Q_W);
+    _Static_assert((int64_t)WT_G_MAX_W_K * (1 << 19) <= (int64_t)1 << 31 && (int64_t)WT_T_STATE_MAX_K * (1 << 20) <= (int64_t)1 << 31,
+                   "wt_flux's operands g 2^19 and dT 2^20 fit int32");
+    /* the difference and its scaling unsigned: a state beyond the contract
+     * (which the app holds only after the step, tests/c/test_app_task.c)
+     * wraps, as the product's 64-bit forms truncate, with no undefined
+     * behaviour; inside it the same bits as (t_a - t_b) 16 */
+    return wt_mul_round(g, (int32_t)(((uint32_t)t_a_k - (uint32_t)t_b_k) * 16u), 32) * 2;
 #endif
 }
 

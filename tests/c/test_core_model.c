@@ -345,7 +345,11 @@ static void test_steady_state_disc(void **state)
     IN.p_brake_bar[0] = dx(p_bar);
     const double q = xd(P.eta_disc[0]) * p_bar * xd(P.brake_torque_per_bar[0]) * omega;
     for (int i = 0; i < 100 * 1200; i++) { wt_model_step(&M, &IN); }  /* 20 tau */
-    check(__LINE__, node(WT_FL, WT_NODE_DISC), 300.0 + q / g, 1.5e-6);  /* fixed 5e-7 K, reference 1e-8 K */
+    /* the fixed build's fluxes round in Q7 (wt_num.h wt_flux): the state
+     * settles where g dT rounds to the input, within 2^-8 W / g of it
+     * (6.5e-5 K; measured 3.1e-5 K, 5e-7 K with the Q8 rounding before);
+     * reference 1e-8 K */
+    check(__LINE__, node(WT_FL, WT_NODE_DISC), 300.0 + q / g, 1.0 / 256.0 / g + 1e-6);
 }
 
 /* Tyre chain losing heat only at the surface, to air and road:

@@ -304,22 +304,36 @@ static void test_abs_min_max_clamp_floor(void **state)
     assert_int_equal(wt_x_floor(MAX32), 32767);
 }
 
+/* wt_flux(g, t_a, t_b) for g in Q16.16, its bits as wt_num.h defines them:
+ * 2 round_half_up(g 2^19 (t_a - t_b) 2^20 / 2^32) in Q23.8. */
+static int32_t flux_ref(wt_x_t g, wt_x_t ta, wt_x_t tb)
+{
+    const int64_t prod = (int64_t)g * 8 * (((int64_t)ta - tb) * 16);
+    return (int32_t)(((prod + ((int64_t)1 << 31)) >> 32) * 2);
+}
+
 static void test_flux(void **state)
 {
     (void)state;
-    assert_int_equal(wt_flux(WT_X_INT(2), WT_X_INT(300), WT_X_INT(290)), 20 * 256);
-    assert_int_equal(wt_flux(WT_X_INT(2), WT_X_INT(290), WT_X_INT(300)), -20 * 256);
-    assert_int_equal(wt_flux(128, WT_X_INT(1), 0), 1);  /* 0.5 W LSB rounds up */
-    /* no saturation: exact (rounded) at the contract's corners, the largest
-     * conductance below WT_G_MAX_W_K and temperatures in [0, WT_T_STATE_MAX_K) */
+    assert_int_equal(wt_flux(wt_cond(WT_X_INT(2)), WT_X_INT(300), WT_X_INT(290)), 20 * 256);
+    assert_int_equal(wt_flux(wt_cond(WT_X_INT(2)), WT_X_INT(290), WT_X_INT(300)), -20 * 256);
+    /* the flux rounds in Q7, half up: 1/256 W is half its LSB (2 in Q8), 1/512 W rounds to 0 */
+    assert_int_equal(wt_flux(wt_cond(256), WT_X_INT(1), 0), 2);
+    assert_int_equal(wt_flux(wt_cond(128), WT_X_INT(1), 0), 0);
+    assert_int_equal(wt_flux(wt_cond(256), 0, WT_X_INT(1)), 0);   /* -1/256 W: half up, to 0 */
+    /* no saturation: at the contract's corners, the largest conductance
+     * below WT_G_MAX_W_K and temperatures in [0, WT_T_STATE_MAX_K), within
+     * one Q8 LSB of the exact product */
     const wt_x_t g_top = WT_X_INT(WT_G_MAX_W_K) - 1, t_top = WT_X_INT(WT_T_STATE_MAX_K) - 1;
     const int64_t exact = ((int64_t)g_top * t_top + ((int64_t)1 << 23)) >> 24;
     assert_true(exact < MAX32 && exact > 2147480000);  /* the corner is within 0.2 % of the top */
-    assert_int_equal(wt_flux(g_top, t_top, 0), exact);
-    assert_int_equal(wt_flux(g_top, 0, t_top), -exact);
-    assert_int_equal(wt_flux(-g_top, t_top, 0), -exact);
+    assert_int_equal(wt_flux(wt_cond(g_top), t_top, 0), flux_ref(g_top, t_top, 0));
+    assert_true(llabs(wt_flux(wt_cond(g_top), t_top, 0) - exact) <= 1);
+    assert_int_equal(wt_flux(wt_cond(g_top), 0, t_top), flux_ref(g_top, 0, t_top));
+    assert_true(llabs(wt_flux(wt_cond(g_top), 0, t_top) + exact) <= 1);
+    assert_int_equal(wt_flux(wt_cond(-g_top), t_top, 0), flux_ref(-g_top, t_top, 0));
     /* 4096 W/K x 2000 K = 8.2e6 W, just below the Q23.8 top */
-    assert_int_equal(wt_flux(WT_X_INT(4095), WT_X_INT(2000), 0), 4095 * 2000 * 256);
+    assert_int_equal(wt_flux(wt_cond(WT_X_INT(4095)), WT_X_INT(2000), 0), 4095 * 2000 * 256);
 }
 
 static double rad_double(double c_q16, double ta, double tb)

@@ -84,7 +84,7 @@ static void test_narrowings_saturate(void **state)
 }
 
 /* The operations without saturation (wt_num.h: wt_flux, the *_fit ones,
- * wt_integrate's add) are exact over the whole range their contract gives,
+ * wt_integrate's add) are exact (wt_flux: its Q7 rounding, within one Q8 LSB) over the whole range their contract gives,
  * against a 128-bit reference: random operands inside it, and its corners. */
 static void test_unsaturated_ops_exact_in_contract(void **state)
 {
@@ -96,7 +96,11 @@ static void test_unsaturated_ops_exact_in_contract(void **state)
         const wt_x_t ta = (wt_x_t)((uint64_t)next_random() % (uint64_t)t_span);
         const wt_x_t tb = (n < 4) ? (wt_x_t)((n & 1) ? 0 : t_span - 1) : (wt_x_t)((uint64_t)next_random() % (uint64_t)t_span);
         const i128_t prod = (i128_t)g * ((i128_t)ta - tb);
-        assert_true(wt_flux(g, ta, tb) == rshift_round_exact((int64_t)prod, 24));
+        /* wt_flux rounds in Q7 (wt_num.h): its bits, and within one Q8 LSB of the exact flux */
+        const int32_t flux = wt_flux(wt_cond(g), ta, tb);
+        assert_true(flux == 2 * rshift_round_exact((int64_t)(prod * 128), 32));
+        const i128_t err_q32 = (i128_t)flux * ((i128_t)1 << 24) - prod;   /* in Q32 */
+        assert_true(err_q32 <= ((i128_t)1 << 24) && err_q32 >= -((i128_t)1 << 24));
         const wt_x_t k = (wt_x_t)((uint64_t)next_random() % 65537u);    /* a share in [0, 1] */
         const wt_w_t p = (wt_w_t)next_random();
         assert_true(wt_w_scale_fit(p, k) == rshift_round_exact((int64_t)p * k, 16));

@@ -95,8 +95,12 @@ static void test_temperatures_inside_the_contract(void **state)
     assert_true(t.lo >= 0.0);
     fits("highest temperature, K (WT_T_STATE_MAX_K)", t.hi, WT_T_STATE_MAX_K);
     fits("highest radiating temperature, K (WT_RAD_T_MAX_K)", t.hi, WT_RAD_T_MAX_K);
-    /* wt_flux's difference is an int32 subtraction of Q16.16 temperatures */
+    /* wt_flux's difference is an int32 subtraction of Q16.16 temperatures,
+     * which it takes to Q20 (t_a - t_b) 2^20 for its SMMULR */
     fits("temperature difference in Q16.16", (t.hi - t.lo) * Q16, INT32_LIMIT);
+    fits("temperature difference in Q20 (wt_flux)", (t.hi - t.lo) * Q16 * 16.0, INT32_LIMIT);
+    fits("temperature difference in Q20 at WT_T_STATE_MAX_K (wt_flux)", ((double)WT_T_STATE_MAX_K * Q16 - 1.0) * 16.0,
+         INT32_LIMIT);
 }
 
 /* The largest conductance each flux of wt_model.c is given, W/K. */
@@ -163,6 +167,9 @@ static void test_fluxes_fit(void **state)
     const range_t t = temperatures();
     const double g = conductance_max();
     fits("largest conductance, W/K (WT_G_MAX_W_K)", g, WT_G_MAX_W_K);
+    /* prepared for wt_flux as g 2^19 (wt_cond) */
+    fits("largest conductance in Q12.19 (wt_cond)", g * Q16 * 8.0, INT32_LIMIT);
+    fits("conductance in Q12.19 at WT_G_MAX_W_K (wt_cond)", ((double)WT_G_MAX_W_K * Q16 - 1.0) * 8.0, INT32_LIMIT);
     /* the product rounds once: at most half an LSB above the exact value */
     fits("largest |flux| in Q23.8 (wt_flux, disc convection sum)", g * (t.hi - t.lo) * 256.0 + 0.5, INT32_LIMIT);
     /* and the type-level bound the header states, independent of the table */
