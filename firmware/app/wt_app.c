@@ -88,10 +88,10 @@ static void tpms_rx(wt_app_t *app, int corner, int32_t p_raw, int32_t t_raw, uin
                    || (status == WT_CAN_TPMSSTATUSFL_RAW_NA);
     if (na) { app->count.not_available++; }
     if (na || ((status != TPMS_OK) && (status != TPMS_LOW_BATTERY))) {
-        t->fault = 1u;
+        app->tpms_fault |= WT_IN_BIT(WT_IN_TPMS_FL + corner);
         return;
     }
-    t->fault = 0u;
+    app->tpms_fault &= ~WT_IN_BIT(WT_IN_TPMS_FL + corner);
     t->p_raw = p_raw;
     t->t_raw = t_raw;
     mark_rx(app, WT_IN_TPMS_FL + corner, now_ms);
@@ -269,55 +269,64 @@ void wt_app_on_frame(wt_app_t *app, uint32_t id, const uint8_t *data, uint8_t le
 
 /* --- the tick ------------------------------------------------------------------- */
 
-/* OK, STALE or MISSING from reception alone; CLAMPED is decided later. */
-static inline uint8_t rx_status(const wt_app_t *app, int i, uint32_t now_ms, uint32_t received)
+#define ALL_INPUTS (WT_IN_BIT(WT_IN_COUNT) - 1u)
+#define WHEEL_INPUTS (WT_IN_BIT(WT_IN_WHEEL_FL) | WT_IN_BIT(WT_IN_WHEEL_FR) | WT_IN_BIT(WT_IN_WHEEL_RL) \
+                      | WT_IN_BIT(WT_IN_WHEEL_RR))
+
+/* The inputs received whose last valid value is older than their timeout
+ * (STALE unless MISSING: the caller masks those), a bit each: unrolled, each
+ * timeout a constant in its compare, the tick's statuses kept as these bits
+ * (rx_unusable) and written out as codes once (write_statuses). */
+static uint32_t rx_timed_out(const wt_app_t *app, uint32_t now_ms)
 {
-    if ((received & WT_IN_BIT(i)) == 0u) { return ST_MISSING; }
-    if ((uint32_t)(now_ms - app->last_ms[i]) > s_timeout_ms[i]) { return ST_STALE; }
-    return ST_OK;
+    uint32_t out = 0u;
+    int i;
+#pragma GCC unroll 14
+    for (i = 0; i < WT_IN_COUNT; i++) {
+        if ((uint32_t)(now_ms - app->last_ms[i]) > s_timeout_ms[i]) { out |= WT_IN_BIT(i); }
+    }
+    return out;
 }
 
-/* Every input's status from reception, unrolled (each timeout a constant
- * in its compare); once every input has been received, as in a running
- * car, without the test of each one's bit (a constant mask). */
-#define ALL_INPUTS (WT_IN_BIT(WT_IN_COUNT) - 1u)
-static void rx_statuses(const wt_app_t *app, uint32_t now_ms, uint8_t st[WT_IN_COUNT])
+/* Every input's status from reception alone (CLAMPED is decided later):
+ * MISSING, STALE or OK from the two masks; with none of them set, as in a
+ * running car, all OK at once (ST_OK is 0: four stores). */
+_Static_assert(ST_OK == 0u, "write_statuses clears the codes for OK");
+static void write_statuses(uint8_t st[WT_IN_COUNT], uint32_t missing, uint32_t stale)
 {
     int i;
-    if (app->received == ALL_INPUTS) {
-#pragma GCC unroll 14
-        for (i = 0; i < WT_IN_COUNT; i++) { st[i] = rx_status(app, i, now_ms, ALL_INPUTS); }
-    } else {
-#pragma GCC unroll 14
-        for (i = 0; i < WT_IN_COUNT; i++) { st[i] = rx_status(app, i, now_ms, app->received); }
+    if ((missing | stale) == 0u) {
+        for (i = 0; i < WT_IN_COUNT; i++) { st[i] = ST_OK; }
+        return;
+    }
+    for (i = 0; i < WT_IN_COUNT; i++) {
+        st[i] = (uint8_t)(((missing & WT_IN_BIT(i)) != 0u) ? ST_MISSING : (((stale & WT_IN_BIT(i)) != 0u) ? ST_STALE : ST_OK));
     }
 }
 
-/* OK or CLAMPED: the DBC's codes make that bit 0 clear, one test. */
-_Static_assert(((ST_OK & 1u) == 0u) && ((ST_CLAMPED & 1u) == 0u) && ((ST_STALE & 1u) == 1u)
-               && ((ST_MISSING & 1u) == 1u), "the status codes' bit 0 no longer tells usable ones");
-static inline int usable(uint8_t st) { return (st & 1u) == 0u; }
-
 /* A wheel without a valid speed takes its axle partner's, else the other
- * axle's mean, else 0: an estimate that makes no slip and no heat of its own. */
-static void wheel_fallbacks(const uint8_t st[WT_IN_COUNT], wt_model_inputs_t *in)
+ * axle's mean, else 0: an estimate that makes no slip and no heat of its own.
+ * bad: the inputs not usable (STALE or MISSING), a bit each. */
+#define USABLE(bad, id) (((bad) & WT_IN_BIT(id)) == 0u)
+static void wheel_fallbacks(uint32_t bad, wt_model_inputs_t *in)
 {
     wt_x_t axle_mean[WT_AXLES];
     uint8_t axle_ok[WT_AXLES];
     int a, c;
+    if ((bad & WHEEL_INPUTS) == 0u) { return; }   /* every wheel usable: nothing replaced */
 #pragma GCC unroll 4
     for (a = 0; a < WT_AXLES; a++) {
         const int l = WT_IN_WHEEL_FL + 2 * a, r = l + 1;
-        axle_ok[a] = (uint8_t)(usable(st[l]) || usable(st[r]));
-        if (usable(st[l]) && usable(st[r])) {
+        axle_ok[a] = (uint8_t)(USABLE(bad, l) || USABLE(bad, r));
+        if (USABLE(bad, l) && USABLE(bad, r)) {
             axle_mean[a] = wt_mul(wt_add(in->omega_rad_s[2 * a], in->omega_rad_s[2 * a + 1]), WT_X_RATIO(1, 2));
         } else {
-            axle_mean[a] = usable(st[l]) ? in->omega_rad_s[2 * a] : in->omega_rad_s[2 * a + 1];
+            axle_mean[a] = USABLE(bad, l) ? in->omega_rad_s[2 * a] : in->omega_rad_s[2 * a + 1];
         }
     }
 #pragma GCC unroll 4
     for (c = 0; c < WT_CORNERS; c++) {
-        if (usable(st[WT_IN_WHEEL_FL + c])) { continue; }
+        if (USABLE(bad, WT_IN_WHEEL_FL + c)) { continue; }
         a = c >> 1;
         if (axle_ok[a]) {
             in->omega_rad_s[c] = axle_mean[a];
@@ -342,16 +351,17 @@ _Static_assert(WT_CAN_PBRAKEF_RAW_MIN <= 0 && WT_CAN_PBRAKER_RAW_MIN <= 0 && WT_
                && WT_CAN_BLANKINGRL_RAW_MIN <= 0 && WT_CAN_BLANKINGRR_RAW_MIN <= 0,
                "an input replaced by 0 whose raw 0 would be clamped");
 
-/* Build what the model receives from the latest values, statuses and
+/* Build what the model receives from the latest values, statuses (as the
+ * masks of the inputs not usable and of those never received) and
  * fallbacks.  Returns the clamp bits.  The environment and blanking values
  * change only when their frame comes (on_input_frame marks it fresh), about
  * once a second: converted then, and kept (a hundred Cortex-M4 instructions
  * a tick less). */
-static uint32_t model_inputs(wt_app_t *app, const uint8_t st[WT_IN_COUNT], uint32_t fresh, wt_model_inputs_t *in)
+static uint32_t model_inputs(wt_app_t *app, uint32_t bad, uint32_t missing, uint32_t fresh, wt_model_inputs_t *in)
 {
     uint32_t clamped;
     int i;
-    app->raw.imu_valid = (uint8_t)(st[WT_IN_IMU] == ST_OK);
+    app->raw.imu_valid = (uint8_t)USABLE(bad, WT_IN_IMU);   /* OK: no CLAMPED is set yet */
     if (!app->have_slow_in || ((fresh & (WT_IN_BIT(WT_IN_ENV) | WT_IN_BIT(WT_IN_BLANKING))) != 0u)) {
         app->slow_clamped = wt_inputs_slow_to_model(&app->raw, &app->slow_in);
         app->have_slow_in = 1u;
@@ -363,22 +373,22 @@ static uint32_t model_inputs(wt_app_t *app, const uint8_t st[WT_IN_COUNT], uint3
     for (i = 0; i < WT_CORNERS; i++) { in->blanking_frac[i] = app->slow_in.blanking_frac[i]; }
 #pragma GCC unroll 4
     for (i = 0; i < WT_AXLES; i++) {
-        if (st[WT_IN_BRAKE_F + i] != ST_OK) {
+        if (!USABLE(bad, WT_IN_BRAKE_F + i)) {
             in->p_brake_bar[i] = WT_X_INT(0);
             clamped &= ~WT_IN_BIT(WT_IN_BRAKE_F + i);
         }
     }
-    if (st[WT_IN_THROTTLE] != ST_OK) {
+    if (!USABLE(bad, WT_IN_THROTTLE)) {
         in->throttle_frac = WT_X_INT(0);
         clamped &= ~WT_IN_BIT(WT_IN_THROTTLE);
     }
-    if (st[WT_IN_BLANKING] == ST_MISSING) {
+    if ((missing & WT_IN_BIT(WT_IN_BLANKING)) != 0u) {
 #pragma GCC unroll 4
         for (i = 0; i < WT_CORNERS; i++) { in->blanking_frac[i] = WT_X_INT(0); }
         clamped &= ~WT_IN_BIT(WT_IN_BLANKING);
     }
-    wheel_fallbacks(st, in);
-    if (st[WT_IN_ENV] == ST_MISSING) {
+    wheel_fallbacks(bad, in);
+    if ((missing & WT_IN_BIT(WT_IN_ENV)) != 0u) {
         in->t_air_k = app->params->t_cold_k[0];
         in->t_track_k = app->params->t_cold_k[0];
     }
@@ -398,8 +408,12 @@ static uint32_t start_corners(wt_app_t *app, uint32_t now_ms, uint32_t fresh, wt
         if ((fresh & WT_IN_BIT(id)) != 0u) {
             wt_x_t p_kpa;
             wt_x_t t_gas_k;
-            t->clamped = (uint8_t)(wt_tpms_to_model(t->p_raw, t->t_raw, &p_kpa, &t_gas_k) != 0);
-            if (t->clamped) { clamped_fresh |= WT_IN_BIT(id); }
+            if (wt_tpms_to_model(t->p_raw, t->t_raw, &p_kpa, &t_gas_k) != 0) {
+                app->tpms_clamped |= WT_IN_BIT(id);
+                clamped_fresh |= WT_IN_BIT(id);
+            } else {
+                app->tpms_clamped &= ~WT_IN_BIT(id);
+            }
             if (!app->model.corner[c].started) {
                 wt_model_start_corner(&app->model, c, t_gas_k, p_kpa, t_air_k);
             }
@@ -408,6 +422,7 @@ static uint32_t start_corners(wt_app_t *app, uint32_t now_ms, uint32_t fresh, wt
             && ((uint32_t)(now_ms - app->first_frame_ms) >= WT_APP_TPMS_WAIT_MS)) {
             wt_model_start_corner(&app->model, c, app->params->t_cold_k[0], app->params->p_cold_kpa[0], t_air_k);
             t->fallback = 1u;
+            app->tpms_fallback |= WT_IN_BIT(id);
         }
     }
     return clamped_fresh;
@@ -549,26 +564,20 @@ static int bound_states(wt_model_t *m)
 int wt_app_hold_bounds(wt_model_t *m) { return bound_states(m); }
 #endif
 
-static uint8_t model_state(const wt_app_t *app, const uint8_t st[WT_IN_COUNT])
+/* bad: the inputs not usable (STALE or MISSING), a bit each. */
+#define REQUIRED_INPUTS (WHEEL_INPUTS | WT_IN_BIT(WT_IN_BRAKE_F) | WT_IN_BIT(WT_IN_BRAKE_R) \
+                         | WT_IN_BIT(WT_IN_TPMS_FL) | WT_IN_BIT(WT_IN_TPMS_FR) | WT_IN_BIT(WT_IN_TPMS_RL) \
+                         | WT_IN_BIT(WT_IN_TPMS_RR))
+static uint8_t model_state(const wt_app_t *app, uint32_t bad)
 {
-    static const int required[] = {
-        WT_IN_WHEEL_FL, WT_IN_WHEEL_FR, WT_IN_WHEEL_RL, WT_IN_WHEEL_RR, WT_IN_BRAKE_F, WT_IN_BRAKE_R,
-        WT_IN_TPMS_FL, WT_IN_TPMS_FR, WT_IN_TPMS_RL, WT_IN_TPMS_RR,
-    };
-    uint8_t degraded = (uint8_t)(app->wheels_implausible || app->bounded);
-    uint32_t codes = 0u;
-    size_t i;
+    const uint8_t degraded = (uint8_t)(app->wheels_implausible || app->bounded
+                                       || (((bad & REQUIRED_INPUTS) | app->tpms_fallback) != 0u));
     int c;
     if (app->default_params) { return MS_DEFAULT_PARAMS; }   /* a configuration fault: shown from boot */
 #pragma GCC unroll 4
     for (c = 0; c < WT_CORNERS; c++) {
         if (!app->model.corner[c].started) { return MS_WAIT_TPMS; }
-        if (app->tpms[c].fallback) { degraded = 1u; }
     }
-    /* one of them not usable: bit 0 set in their OR (usable) */
-#pragma GCC unroll 10
-    for (i = 0; i < sizeof required / sizeof required[0]; i++) { codes |= st[required[i]]; }
-    if (!usable((uint8_t)codes)) { degraded = 1u; }
     return degraded ? MS_DEGRADED : MS_RUNNING;
 }
 
@@ -750,7 +759,8 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     uint32_t b;
     const uint32_t fresh = app->fresh;
     uint32_t steps, slots, due;
-    uint8_t wheels_valid = 0u;
+    uint32_t missing, stale, bad;
+    uint8_t wheels_valid;
     int i;
 
     app->count.ticks++;
@@ -758,12 +768,14 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     steps = steps_due(app, now_ms, &slots);
     due = frames_due(app, slots);
     app->sent_due = due;
-    rx_statuses(app, now_ms, st);
-#pragma GCC unroll 4
-    for (i = 0; i < WT_CORNERS; i++) {
-        if (app->tpms[i].fault && (st[WT_IN_TPMS_FL + i] == ST_OK)) { st[WT_IN_TPMS_FL + i] = ST_STALE; }
-        if (usable(st[WT_IN_WHEEL_FL + i])) { wheels_valid = 1u; }
-    }
+    /* MISSING: never received; STALE: received, and timed out or its TPMS
+     * sensor's latest frame a fault */
+    missing = ~app->received & ALL_INPUTS;
+    stale = rx_timed_out(app, now_ms);
+    stale = (stale | app->tpms_fault) & ~missing;
+    bad = missing | stale;
+    write_statuses(st, missing, stale);
+    wheels_valid = (uint8_t)((bad & WHEEL_INPUTS) != WHEEL_INPUTS);
     /* wheel speeds back after a gap (or for the first time: an ECU booting in
      * a moving car): the estimator starts afresh, no derivative across it */
     if (wheels_valid && !app->wheels_were_valid) {
@@ -772,13 +784,10 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
     }
     app->wheels_were_valid = wheels_valid;
 
-    clamped = model_inputs(app, st, fresh, in);
+    clamped = model_inputs(app, bad, missing, fresh, in);
     clamped |= start_corners(app, now_ms, fresh, in->t_air_k);
     app->count.clamps += popcount(clamped & fresh);
-#pragma GCC unroll 4
-    for (i = 0; i < WT_CORNERS; i++) {
-        if (app->tpms[i].clamped) { clamped |= WT_IN_BIT(WT_IN_TPMS_FL + i); }
-    }
+    clamped |= app->tpms_clamped;
 
     /* bounded after every step, catch-up steps too: the core's range proof
      * (tests/c/test_range_proof.c) rests on each step starting inside them */
@@ -802,7 +811,7 @@ void wt_app_tick(wt_app_t *app, uint32_t now_ms)
         preds(app, OUT_BIT(WT_APP_OUTPUTS) - 1u, 0);
     }
     if (app->bounded) { app->count.bounded++; }
-    app->model_state = model_state(app, st);
+    app->model_state = model_state(app, bad);
     app->latch_bounded |= app->bounded;
     app->latch_implausible |= app->wheels_implausible;
     app->latch_degraded |= (uint8_t)(app->model_state == MS_DEGRADED);

@@ -158,8 +158,6 @@
 
 typedef struct {
     int32_t p_raw, t_raw;   /* last valid reading */
-    uint8_t fault;          /* the latest frame was not a valid reading */
-    uint8_t clamped;        /* the last valid reading was out of range */
     uint8_t fallback;       /* corner started from the parameters */
 } wt_app_tpms_t;
 
@@ -192,6 +190,11 @@ typedef struct {
     uint32_t slow_clamped;              /* their clamp bits */
     uint8_t have_slow_in;
     wt_app_tpms_t tpms[WT_CORNERS];
+    /* Per TPMS input, a bit each (WT_IN_BIT(WT_IN_TPMS_FL + corner)), so the
+     * tick tests the four at once: */
+    uint32_t tpms_fault;                /* the latest frame was not a valid reading */
+    uint32_t tpms_clamped;              /* the last valid reading was out of range */
+    uint32_t tpms_fallback;             /* corner started from the parameters (as tpms[].fallback) */
     uint32_t first_frame_ms;
     uint32_t tick_ms;                   /* time the model has been integrated to */
     uint8_t have_first_frame;
