@@ -69,13 +69,44 @@ _Static_assert(WT_EVERY_INPUT(WT_Q16_OK),
                "a DBC signal whose range does not fit Q16.16 (x_from_raw_div32 takes it in 32 bits)");
 #endif
 
-/* Clamp raw into the signal's range, convert; *clamped |= 1 when it was outside. */
+#ifndef WT_REFERENCE_DOUBLE
+/* x_from_raw_div32 for a signal whose |m| = |raw num + off| stays below
+ * 2^16 over its clamped range (the caller's compile-time test): then
+ * 65536 |m| + den/2 < 2^32, and (65536 |m| + den/2) / den is one 32-bit
+ * division by a constant (a UMULL and a shift), the same value as
+ * x_from_raw_div32's q |m| + (r |m| + den/2) / den (65536 |m| = q |m| den +
+ * r |m|), without its two products.  A range whose m is >= 0 at both ends
+ * (so throughout) takes no sign (tests/py/test_arm_inputs.py: bit-identical to wt_x_from_raw over
+ * every raw value of every signal). */
+static inline __attribute__((always_inline)) wt_x_t x_from_raw_small(int32_t raw, int32_t num, int32_t den_s,
+                                                                        int32_t off, int non_negative)
+{
+    const int32_t m = raw * num + off;
+    const uint32_t den = (uint32_t)den_s;
+    if (non_negative) { return (wt_x_t)((((uint32_t)m << 16) + den / 2u) / den); }
+    const uint32_t a = (m < 0) ? (uint32_t)0u - (uint32_t)m : (uint32_t)m;
+    const uint32_t mag = ((a << 16) + den / 2u) / den;
+    return (m < 0) ? -(int32_t)mag : (int32_t)mag;
+}
+/* |m| at a raw value, for the compile-time test */
+#define M_ABS(r, num, off) ((((r) * (num) + (off)) < 0) ? -((r) * (num) + (off)) : ((r) * (num) + (off)))
+#endif
+
+/* Clamp raw into the signal's range, convert; *clamped |= 1 when it was
+ * outside.  The common case, inside, one unsigned compare. */
 static inline __attribute__((always_inline)) wt_x_t convert(int32_t raw, int32_t num, int32_t den, int32_t off,
                                                               int32_t raw_min, int32_t raw_max, int *clamped)
 {
     int32_t r = raw;
-    if (r < raw_min) { r = raw_min; *clamped = 1; }
-    if (r > raw_max) { r = raw_max; *clamped = 1; }
+    if (__builtin_expect((uint32_t)r - (uint32_t)raw_min > (uint32_t)raw_max - (uint32_t)raw_min, 0)) {
+        r = (r < raw_min) ? raw_min : raw_max;
+        *clamped = 1;
+    }
+#ifndef WT_REFERENCE_DOUBLE
+    if ((M_ABS(raw_min, num, off) < 65536) && (M_ABS(raw_max, num, off) < 65536) && (den > 0) && (den < 65536)) {
+        return x_from_raw_small(r, num, den, off, ((raw_min * num + off) >= 0) && ((raw_max * num + off) >= 0));
+    }
+#endif
     return X_FROM_RAW(r, num, den, off);
 }
 #define CONVERT(SIG, raw, clamped) convert((raw), WT_CAN_##SIG##_NUM, WT_CAN_##SIG##_DEN, WT_CAN_##SIG##_OFF, \
