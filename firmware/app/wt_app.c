@@ -41,6 +41,9 @@ _Static_assert(CYCLE_OK(STATUS) && CYCLE_OK(PRED_AFL) && CYCLE_OK(PRED_AFR) && C
                && CYCLE_OK(PRED_BRR),
                "an output cycle time that is not a whole number of ticks dividing Status's");
 
+_Static_assert(SCHED_CYCLE <= WT_APP_SCHED_SLOTS_MAX && WT_APP_OUTPUTS <= 16u,
+               "the schedule's cycle longer than wt_app_t.due_in_slot, or more messages than its bits");
+
 static const uint32_t s_period_slots[WT_APP_OUTPUTS] = {
     PERIOD_SLOTS(STATUS),
     PERIOD_SLOTS(PRED_BFL), PERIOD_SLOTS(PRED_BFR), PERIOD_SLOTS(PRED_BRL), PERIOD_SLOTS(PRED_BRR),
@@ -65,6 +68,12 @@ void wt_app_init(wt_app_t *app, const wt_params_t *params, wt_port_t *port)
     app->params = params;
     app->port = port;
     app->slot = SCHED_CYCLE - 1u;   /* the first tick integrates slot 0 */
+    /* message k (period P) is due in the slots s = k (mod P) of the cycle */
+    for (uint32_t s = 0u; s < SCHED_CYCLE; s++) {
+        for (uint32_t k = 0u; k < WT_APP_OUTPUTS; k++) {
+            if (s % s_period_slots[k] == k % s_period_slots[k]) { app->due_in_slot[s] |= (uint16_t)(1u << k); }
+        }
+    }
     wt_model_init(&app->model, params);
 }
 
@@ -464,15 +473,10 @@ static uint32_t frames_due(wt_app_t *app, uint32_t slots)
     uint32_t due = 0u;
     uint32_t k;
     if (slots == 1u) {
-        /* on time, every tick: the periods are constants, so each s % P is a
-         * multiply and shift, one per distinct period (some 20 Cortex-M4
-         * instructions, not the hundred of the general case) */
+        /* on time, every tick: the slot's entry of the table wt_app_init
+         * made (one load, not a modulo per message) */
         app->slot = first;
-#pragma GCC unroll 9
-        for (k = 0u; k < WT_APP_OUTPUTS; k++) {
-            if (first % s_period_slots[k] == k % s_period_slots[k]) { due |= OUT_BIT(k); }
-        }
-        return due;
+        return app->due_in_slot[first];
     }
     if (slots == 0u) { return 0u; }
     for (k = 0u; k < WT_APP_OUTPUTS; k++) {

@@ -136,6 +136,9 @@
 #define WT_APP_FRAMES_PER_TICK WT_APP_OUTPUTS
 /* Most frames an on-time tick (one slot) sends: the stagger. */
 #define WT_APP_FRAMES_PER_SLOT_MAX 2u
+/* Most slots in the schedule's cycle (Status's period, 100 ms: 10), for
+ * the table of the messages due in each (wt_app_t.due_in_slot). */
+#define WT_APP_SCHED_SLOTS_MAX 32u
 
 /*
  * ModelState: WAIT_TPMS until every corner has started; then DEGRADED while
@@ -205,6 +208,7 @@ typedef struct {
     uint8_t frames_off;                 /* set by the port after wt_app_init(): send no frame */
     uint8_t alive[WT_APP_OUTPUTS];
     uint32_t slot;                      /* the last 10 ms slot integrated, modulo the schedule's cycle */
+    uint16_t due_in_slot[WT_APP_SCHED_SLOTS_MAX];  /* per slot of the cycle, the messages due in it (send order) */
     uint32_t sent_due;                  /* the output messages due in the last tick (bit per message, send order) */
     uint8_t latch_bounded;              /* Bounded, Implausible, DEGRADED in a tick */
     uint8_t latch_implausible;          /* since the last Status was sent */
