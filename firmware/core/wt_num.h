@@ -611,8 +611,11 @@ static inline wt_x_t wt_clamp(wt_x_t a, wt_x_t lo, wt_x_t hi) { return wt_min(wt
 #ifndef WT_REFERENCE_DOUBLE
 /* (T_a^4 - T_b^4) / 2^16, K^4, for a, b in [0, WT_RAD_T_MAX_K] (Q16.16, at
  * most 2^27), each step a 32 x 32-bit product and a rounded shift back to
- * 32 bits (UMULL/UMLAL, SMLAL on a Cortex-M4):
- *   s2 = (a^2 + b^2) / 2^24          K^2 in Q8,    <= 2^31 (unsigned)
+ * 32 bits (UMULL, SMLAL on a Cortex-M4):
+ *   s2 = a^2 / 2^24 + b^2 / 2^24     K^2 in Q8,    <= 2^31 (unsigned; each
+ *                                    square rounded on its own, so that the
+ *                                    _fit form takes each in one SMMULR: at
+ *                                    most 1/256 K^2 from the sum rounded once)
  *   k3 = s2 (a + b) / 2^29           K^3 / 32,     <= 2^30
  *   k4 = k3 (a - b) / 2^27           K^4 / 2^16,   |k4| <= 2^28
  * (tests/c/test_range_proof.c).  K^3 / 32 keeps 21 significant bits at
@@ -620,22 +623,26 @@ static inline wt_x_t wt_clamp(wt_x_t a, wt_x_t lo, wt_x_t hi) { return wt_min(wt
 static inline int32_t wt_radiation_k4(wt_x_t t_a_k, wt_x_t t_b_k)
 {
     const uint32_t a = (uint32_t)t_a_k, b = (uint32_t)t_b_k;
-    const uint32_t s2_q8 = (uint32_t)(((uint64_t)a * a + (uint64_t)b * b + ((uint64_t)1 << 23)) >> 24);
+    const uint32_t s2_q8 = (uint32_t)(((uint64_t)a * a + ((uint64_t)1 << 23)) >> 24)
+                           + (uint32_t)(((uint64_t)b * b + ((uint64_t)1 << 23)) >> 24);
     const int32_t k3 = (int32_t)(((uint64_t)s2_q8 * (a + b) + ((uint64_t)1 << 28)) >> 29);
     return wt_mul_round(k3, wt_sub_fit(t_a_k, t_b_k), 27);
 }
 
 /* wt_radiation_k4 for a, b below WT_RAD_T_MAX_K (Q16.16 below 2^27, not at
- * the clamp): then s2 < 2^31, (a + b) 8 < 2^31, 2 k3 < 2^31 and 16 |a - b|
- * < 2^31, so the two rounded shifts (by 29 and by 27) are each one SMMULR
- * of operands scaled up by the shift's complement -- (x y 2^(32-s) + 2^31)
- * >> 32 = (x y + 2^(s-1)) >> s, the same bits (tests/c/test_num.c compares
- * the two; tests/c/test_range_proof.c the ranges) -- where the first was a
- * UMULL and four instructions of rounding and the second SMULL and three. */
+ * the clamp): then 16 a < 2^31, s2 < 2^31, (a + b) 8 < 2^31, 2 k3 < 2^31
+ * and 16 |a - b| < 2^31, so each square's rounded shift by 24 and the two
+ * rounded shifts by 29 and by 27 are each one SMMULR of operands scaled up
+ * by the shift's complement -- (x y 2^(32-s) + 2^31) >> 32 = (x y +
+ * 2^(s-1)) >> s, the same bits (tests/c/test_num.c compares the two;
+ * tests/c/test_range_proof.c the ranges) -- where the squares' sum was a
+ * UMULL, a UMLAL and four instructions of rounding, the first shift a UMULL
+ * and four, the second SMULL and three. */
 static inline int32_t wt_radiation_k4_fit(wt_x_t t_a_k, wt_x_t t_b_k)
 {
     const uint32_t a = (uint32_t)t_a_k, b = (uint32_t)t_b_k;
-    const int32_t s2_q8 = (int32_t)(((uint64_t)a * a + (uint64_t)b * b + ((uint64_t)1 << 23)) >> 24);
+    const int32_t a16 = (int32_t)(a * 16u), b16 = (int32_t)(b * 16u);
+    const int32_t s2_q8 = (int32_t)((uint32_t)wt_mul_round(a16, a16, 32) + (uint32_t)wt_mul_round(b16, b16, 32));
     const int32_t k3 = wt_mul_round(s2_q8, (int32_t)((a + b) * 8u), 32);
     /* the scalings unsigned: outside the range (a state beyond the contract
      * that the app holds only after the step, tests/c/test_app_task.c) they

@@ -422,6 +422,12 @@ static void test_radiation_fit_same_bits(void **state)
             fail_msg("radiation fit %d -> %d (c %d): %d, want %d", ta, tb, c, wt_radiation_fit(c, ta, tb),
                      wt_radiation(c, ta, tb));
         }
+        /* and within the bound of test_radiation of the exact power (the
+         * squares each rounded to 1/256 K^2, the steps after them) */
+        const double want = rad_double(c, ta / 65536.0, tb / 65536.0), got = wt_radiation_fit(c, ta, tb) / 256.0;
+        if (fabs(got - want) > 1e-4 * fabs(want) + 0.01) {
+            fail_msg("radiation fit %d -> %d (c %d): %.4f W, exact %.4f W", ta, tb, c, got, want);
+        }
     }
 }
 

@@ -240,8 +240,9 @@ static void test_radiation_fits(void **state)
      * (a - b) x 16; at the table's temperatures and at the contract's top */
     const double tops[] = { a, (double)WT_T_STATE_MAX_K * Q16 - 1.0 };
     for (size_t i = 0; i < 2; i++) {
-        const double at = tops[i], s2_fit = (2.0 * at * at + 8388608.0) / 16777216.0;
+        const double at = tops[i], s2_fit = 2.0 * ((at * at + 8388608.0) / 16777216.0);
         const double k3_fit = (s2_fit * 2.0 * at + 268435456.0) / 536870912.0;
+        fits("wt_radiation_k4_fit: a x 16 (2^31)", at * 16.0, 2147483648.0);
         fits("wt_radiation_k4_fit: K^2 Q8 (2^31, signed)", s2_fit, 2147483648.0);
         fits("wt_radiation_k4_fit: (a + b) x 8 (2^31)", 2.0 * at * 8.0, 2147483648.0);
         fits("wt_radiation_k4_fit: K^3 / 32 x 2 (2^31)", 2.0 * k3_fit, 2147483648.0);
