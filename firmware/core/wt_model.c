@@ -966,6 +966,10 @@ void wt_model_start_corner(wt_model_t *m, int corner, wt_x_t t_gas_k, wt_x_t p_g
 void wt_model_step(wt_model_t *m, const wt_model_inputs_t *in)
 {
     wt_x_t v_wheel[WT_CORNERS];
+    /* unrolled, as the corner loop below (GCC only: see there) */
+#ifndef __clang__
+#pragma GCC unroll 4
+#endif
     for (int c = 0; c < WT_CORNERS; c++) { v_wheel[c] = wt_mul_fit(in->omega_rad_s[c], m->params->r_tyre_m[0]); }
     estimate_vehicle(m, in, v_wheel);
     tick_common_t tc;
