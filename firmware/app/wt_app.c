@@ -286,14 +286,31 @@ void wt_app_on_frame(wt_app_t *app, uint32_t id, const uint8_t *data, uint8_t le
  * (STALE unless MISSING: the caller masks those), a bit each: unrolled, each
  * timeout a constant in its compare, the tick's statuses kept as these bits
  * (rx_unusable) and written out as codes once (write_statuses). */
+/* out shifted up by one, and 1 in bit 0 when age_ms > timeout_ms: on the M4
+ * (WT_NUM_ARM_DSP, wt_num.h) one CMP against timeout + 1, whose carry is
+ * age >= timeout + 1, and one ADC of out to itself with it -- two
+ * instructions where the compiler takes a compare, an IT and an ORR of the
+ * input's bit and reloads the constant; elsewhere the same value in C. */
+static inline uint32_t shift_in_timed_out(uint32_t out, uint32_t age_ms, uint32_t timeout_ms)
+{
+#ifdef WT_NUM_ARM_DSP
+    __asm__("cmp %1, %2\n\tadc %0, %0, %0" : "+r"(out) : "r"(age_ms), "rI"(timeout_ms + 1u) : "cc");
+    return out;
+#else
+    return out * 2u + ((age_ms > timeout_ms) ? 1u : 0u);
+#endif
+}
+_Static_assert(WT_APP_TIMEOUT_TPMS_MS < UINT32_MAX && WT_APP_TIMEOUT_ENV_MS < UINT32_MAX
+               && WT_APP_TIMEOUT_BLANKING_MS < UINT32_MAX && WT_APP_TIMEOUT_WHEEL_MS < UINT32_MAX,
+               "a timeout + 1 that wraps");
+
 static uint32_t rx_timed_out(const wt_app_t *app, uint32_t now_ms)
 {
     uint32_t out = 0u;
     int i;
+    /* from the last input down, so that input i's bit ends in bit i */
 #pragma GCC unroll 14
-    for (i = 0; i < WT_IN_COUNT; i++) {
-        if ((uint32_t)(now_ms - app->last_ms[i]) > s_timeout_ms[i]) { out |= WT_IN_BIT(i); }
-    }
+    for (i = WT_IN_COUNT - 1; i >= 0; i--) { out = shift_in_timed_out(out, now_ms - app->last_ms[i], s_timeout_ms[i]); }
     return out;
 }
 
