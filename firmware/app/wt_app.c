@@ -286,20 +286,6 @@ void wt_app_on_frame(wt_app_t *app, uint32_t id, const uint8_t *data, uint8_t le
  * (STALE unless MISSING: the caller masks those), a bit each: unrolled, each
  * timeout a constant in its compare, the tick's statuses kept as these bits
  * (rx_unusable) and written out as codes once (write_statuses). */
-/* out shifted up by one, and 1 in bit 0 when age_ms > timeout_ms: on the M4
- * (WT_NUM_ARM_DSP, wt_num.h) one CMP against timeout + 1, whose carry is
- * age >= timeout + 1, and one ADC of out to itself with it -- two
- * instructions where the compiler takes a compare, an IT and an ORR of the
- * input's bit and reloads the constant; elsewhere the same value in C. */
-static inline uint32_t shift_in_timed_out(uint32_t out, uint32_t age_ms, uint32_t timeout_ms)
-{
-#ifdef WT_NUM_ARM_DSP
-    __asm__("cmp %1, %2\n\tadc %0, %0, %0" : "+r"(out) : "r"(age_ms), "rI"(timeout_ms + 1u) : "cc");
-    return out;
-#else
-    return out * 2u + ((age_ms > timeout_ms) ? 1u : 0u);
-#endif
-}
 _Static_assert(WT_APP_TIMEOUT_TPMS_MS < UINT32_MAX && WT_APP_TIMEOUT_ENV_MS < UINT32_MAX
                && WT_APP_TIMEOUT_BLANKING_MS < UINT32_MAX && WT_APP_TIMEOUT_WHEEL_MS < UINT32_MAX,
                "a timeout + 1 that wraps");
@@ -310,7 +296,7 @@ static uint32_t rx_timed_out(const wt_app_t *app, uint32_t now_ms)
     int i;
     /* from the last input down, so that input i's bit ends in bit i */
 #pragma GCC unroll 14
-    for (i = WT_IN_COUNT - 1; i >= 0; i--) { out = shift_in_timed_out(out, now_ms - app->last_ms[i], s_timeout_ms[i]); }
+    for (i = WT_IN_COUNT - 1; i >= 0; i--) { out = wt_shift_in_above(out, now_ms - app->last_ms[i], s_timeout_ms[i]); }
     return out;
 }
 
@@ -342,12 +328,14 @@ static void wheel_fallbacks(uint32_t bad, wt_model_inputs_t *in)
     if ((bad & WHEEL_INPUTS) == 0u) { return; }   /* every wheel usable: nothing replaced */
 #pragma GCC unroll 4
     for (a = 0; a < WT_AXLES; a++) {
-        const int l = WT_IN_WHEEL_FL + 2 * a, r = l + 1;
-        axle_ok[a] = (uint8_t)(USABLE(bad, l) || USABLE(bad, r));
-        if (USABLE(bad, l) && USABLE(bad, r)) {
+        /* the axle's left and right wheel usable, from the wheels' bits (FL FR RL RR) */
+        const uint32_t wheels_bad = (bad & WHEEL_INPUTS) >> (uint32_t)WT_IN_WHEEL_FL;
+        const int l_ok = ((wheels_bad & (a == 0 ? 1u : 4u)) == 0u), r_ok = ((wheels_bad & (a == 0 ? 2u : 8u)) == 0u);
+        axle_ok[a] = (uint8_t)(l_ok || r_ok);
+        if (l_ok && r_ok) {
             axle_mean[a] = wt_mul(wt_add(in->omega_rad_s[2 * a], in->omega_rad_s[2 * a + 1]), WT_X_RATIO(1, 2));
         } else {
-            axle_mean[a] = USABLE(bad, l) ? in->omega_rad_s[2 * a] : in->omega_rad_s[2 * a + 1];
+            axle_mean[a] = l_ok ? in->omega_rad_s[2 * a] : in->omega_rad_s[2 * a + 1];
         }
     }
 #pragma GCC unroll 4

@@ -597,6 +597,21 @@ static inline int32_t wt_x_to_raw_held(wt_x_t x, int32_t num, int32_t den, int32
 #define WT_NUM_RELOAD() ((void)0)
 #endif
 
+/* out shifted up by one with bit 0 set when v > limit (a mask built one
+ * compare at a time: the app's input timeouts).  On the M4 one CMP against
+ * limit + 1, whose carry is v >= limit + 1, and one ADC of out to itself --
+ * two instructions where the compiler takes a compare, an IT and an ORR and
+ * reloads the constant; elsewhere the same value in C.  limit < UINT32_MAX. */
+static inline uint32_t wt_shift_in_above(uint32_t out, uint32_t v, uint32_t limit)
+{
+#ifdef WT_NUM_ARM_DSP
+    __asm__("cmp %1, %2\n\tadc %0, %0, %0" : "+r"(out) : "r"(v), "rI"(limit + 1u) : "cc");
+    return out;
+#else
+    return (out * 2u) + ((v > limit) ? 1u : 0u);
+#endif
+}
+
 static inline wt_x_t wt_abs(wt_x_t a) { return (a < WT_X_INT(0)) ? wt_sub(WT_X_INT(0), a) : a; }
 static inline wt_x_t wt_min(wt_x_t a, wt_x_t b) { return (a < b) ? a : b; }
 static inline wt_x_t wt_max(wt_x_t a, wt_x_t b) { return (a > b) ? a : b; }
