@@ -26,6 +26,8 @@
  *   wt_tk_t     temperature state of a node, K          Q15.48 in int64
  *   wt_ratio_t  fine ratio (p_ref/T_ref kPa/K, small    Q31.32 in int64
  *               coefficients such as SEL / (Fz v))
+ *   wt_cond_t   conductance prepared for wt_flux, W/K   Q12.19 in int32
+ *                                                       (|g| < WT_G_MAX_W_K)
  *
  * Rounding: every right shift of a result adds half an LSB first (round half
  * up); the two exceptions are named where they are (wt_tk_to_x_floor, the low
@@ -67,6 +69,7 @@ typedef double wt_gain_t;
 typedef double wt_tk_t;
 typedef double wt_ratio_t;
 typedef double wt_share_t;
+typedef double wt_cond_t;
 
 #define WT_X_INT(n)           ((double)(n))
 #define WT_X_RATIO(num, den)  ((double)(num) / (double)(den))
@@ -90,6 +93,7 @@ static inline wt_x_t wt_ratio_mul(wt_x_t a, wt_ratio_t r) { return a * r; }
 static inline wt_w_t wt_w_ratio(wt_w_t p, wt_ratio_t r) { return p * r; }
 static inline wt_x_t wt_x_ratio(wt_x_t a, wt_ratio_t r) { return a * r; }
 static inline wt_share_t wt_share(wt_x_t k) { return k; }
+static inline wt_cond_t wt_cond(wt_x_t g) { return g; }
 static inline wt_x_t wt_mul_share_fit(wt_x_t a, wt_share_t k) { return a * k; }
 static inline wt_x_t wt_add_fit(wt_x_t a, wt_x_t b) { return a + b; }
 static inline wt_x_t wt_sub_fit(wt_x_t a, wt_x_t b) { return a - b; }
@@ -125,6 +129,7 @@ typedef int32_t wt_gain_t;
 typedef int64_t wt_tk_t;
 typedef int64_t wt_ratio_t;
 typedef int32_t wt_share_t;     /* a share k in [-2, 2) as k 2^30 (wt_share) */
+typedef int32_t wt_cond_t;      /* a conductance g, |g| < WT_G_MAX_W_K, as g 2^19 (wt_cond) */
 
 #define WT_Q_X      16
 #define WT_Q_W      8
@@ -592,6 +597,21 @@ static inline int32_t wt_x_to_raw_held(wt_x_t x, int32_t num, int32_t den, int32
 #define WT_NUM_RELOAD() ((void)0)
 #endif
 
+/* out shifted up by one with bit 0 set when v > limit (a mask built one
+ * compare at a time: the app's input timeouts).  On the M4 one CMP against
+ * limit + 1, whose carry is v >= limit + 1, and one ADC of out to itself --
+ * two instructions where the compiler takes a compare, an IT and an ORR and
+ * reloads the constant; elsewhere the same value in C.  limit < UINT32_MAX. */
+static inline uint32_t wt_shift_in_above(uint32_t out, uint32_t v, uint32_t limit)
+{
+#ifdef WT_NUM_ARM_DSP
+    __asm__("cmp %1, %2\n\tadc %0, %0, %0" : "+r"(out) : "r"(v), "rI"(limit + 1u) : "cc");
+    return out;
+#else
+    return (out * 2u) + ((v > limit) ? 1u : 0u);
+#endif
+}
+
 static inline wt_x_t wt_abs(wt_x_t a) { return (a < WT_X_INT(0)) ? wt_sub(WT_X_INT(0), a) : a; }
 static inline wt_x_t wt_min(wt_x_t a, wt_x_t b) { return (a < b) ? a : b; }
 static inline wt_x_t wt_max(wt_x_t a, wt_x_t b) { return (a > b) ? a : b; }
@@ -606,8 +626,11 @@ static inline wt_x_t wt_clamp(wt_x_t a, wt_x_t lo, wt_x_t hi) { return wt_min(wt
 #ifndef WT_REFERENCE_DOUBLE
 /* (T_a^4 - T_b^4) / 2^16, K^4, for a, b in [0, WT_RAD_T_MAX_K] (Q16.16, at
  * most 2^27), each step a 32 x 32-bit product and a rounded shift back to
- * 32 bits (UMULL/UMLAL, SMLAL on a Cortex-M4):
- *   s2 = (a^2 + b^2) / 2^24          K^2 in Q8,    <= 2^31 (unsigned)
+ * 32 bits (UMULL, SMLAL on a Cortex-M4):
+ *   s2 = a^2 / 2^24 + b^2 / 2^24     K^2 in Q8,    <= 2^31 (unsigned; each
+ *                                    square rounded on its own, so that the
+ *                                    _fit form takes each in one SMMULR: at
+ *                                    most 1/256 K^2 from the sum rounded once)
  *   k3 = s2 (a + b) / 2^29           K^3 / 32,     <= 2^30
  *   k4 = k3 (a - b) / 2^27           K^4 / 2^16,   |k4| <= 2^28
  * (tests/c/test_range_proof.c).  K^3 / 32 keeps 21 significant bits at
@@ -615,22 +638,26 @@ static inline wt_x_t wt_clamp(wt_x_t a, wt_x_t lo, wt_x_t hi) { return wt_min(wt
 static inline int32_t wt_radiation_k4(wt_x_t t_a_k, wt_x_t t_b_k)
 {
     const uint32_t a = (uint32_t)t_a_k, b = (uint32_t)t_b_k;
-    const uint32_t s2_q8 = (uint32_t)(((uint64_t)a * a + (uint64_t)b * b + ((uint64_t)1 << 23)) >> 24);
+    const uint32_t s2_q8 = (uint32_t)(((uint64_t)a * a + ((uint64_t)1 << 23)) >> 24)
+                           + (uint32_t)(((uint64_t)b * b + ((uint64_t)1 << 23)) >> 24);
     const int32_t k3 = (int32_t)(((uint64_t)s2_q8 * (a + b) + ((uint64_t)1 << 28)) >> 29);
     return wt_mul_round(k3, wt_sub_fit(t_a_k, t_b_k), 27);
 }
 
 /* wt_radiation_k4 for a, b below WT_RAD_T_MAX_K (Q16.16 below 2^27, not at
- * the clamp): then s2 < 2^31, (a + b) 8 < 2^31, 2 k3 < 2^31 and 16 |a - b|
- * < 2^31, so the two rounded shifts (by 29 and by 27) are each one SMMULR
- * of operands scaled up by the shift's complement -- (x y 2^(32-s) + 2^31)
- * >> 32 = (x y + 2^(s-1)) >> s, the same bits (tests/c/test_num.c compares
- * the two; tests/c/test_range_proof.c the ranges) -- where the first was a
- * UMULL and four instructions of rounding and the second SMULL and three. */
+ * the clamp): then 16 a < 2^31, s2 < 2^31, (a + b) 8 < 2^31, 2 k3 < 2^31
+ * and 16 |a - b| < 2^31, so each square's rounded shift by 24 and the two
+ * rounded shifts by 29 and by 27 are each one SMMULR of operands scaled up
+ * by the shift's complement -- (x y 2^(32-s) + 2^31) >> 32 = (x y +
+ * 2^(s-1)) >> s, the same bits (tests/c/test_num.c compares the two;
+ * tests/c/test_range_proof.c the ranges) -- where the squares' sum was a
+ * UMULL, a UMLAL and four instructions of rounding, the first shift a UMULL
+ * and four, the second SMULL and three. */
 static inline int32_t wt_radiation_k4_fit(wt_x_t t_a_k, wt_x_t t_b_k)
 {
     const uint32_t a = (uint32_t)t_a_k, b = (uint32_t)t_b_k;
-    const int32_t s2_q8 = (int32_t)(((uint64_t)a * a + (uint64_t)b * b + ((uint64_t)1 << 23)) >> 24);
+    const int32_t a16 = (int32_t)(a * 16u), b16 = (int32_t)(b * 16u);
+    const int32_t s2_q8 = (int32_t)((uint32_t)wt_mul_round(a16, a16, 32) + (uint32_t)wt_mul_round(b16, b16, 32));
     const int32_t k3 = wt_mul_round(s2_q8, (int32_t)((a + b) * 8u), 32);
     /* the scalings unsigned: outside the range (a state beyond the contract
      * that the app holds only after the step, tests/c/test_app_task.c) they
@@ -708,17 +735,40 @@ static inline int32_t wt_x_floor(wt_x_t x)
 #define WT_T_STATE_MAX_K 2048
 _Static_assert(WT_T_STATE_MAX_K <= WT_RAD_T_MAX_K, "wt_radiation_fit takes the states' temperatures");
 
-/* Heat flow from a to b through conductance g_w_per_k: g * (t_a - t_b), W.
- * No saturation: |g| < WT_G_MAX_W_K = 2^12 and both temperatures in
- * [0, WT_T_STATE_MAX_K = 2^11) give |g dT| < 2^23 W, inside Q23.8; the
- * difference is an int32 (< 2^27) and the product one SMULL.  The range proof
- * (tests/c/test_range_proof.c) checks every conductance against the limit. */
-static inline wt_w_t wt_flux(wt_x_t g_w_per_k, wt_x_t t_a_k, wt_x_t t_b_k)
+/* A conductance prepared for wt_flux: g 2^19, Q12.19 (from Q16.16 exactly,
+ * |g| < WT_G_MAX_W_K = 2^12 so that it fits int32).  The model prepares the
+ * parameters' conductances once (wt_model_init) and each per-tick one where
+ * it is made. */
+#ifndef WT_REFERENCE_DOUBLE
+static inline wt_cond_t wt_cond(wt_x_t g_w_per_k) { return g_w_per_k * (1 << (19 - WT_Q_X)); }
+#endif
+
+/* Heat flow from a to b through conductance g: g * (t_a - t_b), W.
+ * Fixed build: one SMMULR on the M4 (the portable twin the same bits) of
+ * g 2^19 and (t_a - t_b) 2^20 -- (g dT 2^39 + 2^31) >> 32, the flux in Q7
+ * rounded half up -- doubled into Q23.8 (its bit 0 always clear; the double
+ * folds into the caller's add as a shifted operand).  So the flux's error is
+ * at most 2^-8 W (half the Q7 LSB) instead of 2^-9 W, for 1 product
+ * instead of SMULL and three instructions of rounding: at the largest gain
+ * (< 1.95e-3 K/W, Q-9.40) below 1e-5 K a tick, and unbiased.  No
+ * saturation: |g| < WT_G_MAX_W_K = 2^12 (g 2^19 < 2^31) and both
+ * temperatures in [0, WT_T_STATE_MAX_K = 2^11) (|dT| 2^20 < 2^31) give
+ * |g dT| < 2^23 W, inside Q23.8 (and the Q7 value below 2^30).  The range
+ * proof (tests/c/test_range_proof.c) checks every conductance and
+ * temperature against the limits; tests/c/test_num.c the result against
+ * the exact product. */
+static inline wt_w_t wt_flux(wt_cond_t g, wt_x_t t_a_k, wt_x_t t_b_k)
 {
 #ifdef WT_REFERENCE_DOUBLE
-    return g_w_per_k * (t_a_k - t_b_k);
+    return g * (t_a_k - t_b_k);
 #else
-    return wt_mul_round(g_w_per_k, t_a_k - t_b_k, 2 * WT_Q_X - WT_Q_W);
+    _Static_assert((int64_t)WT_G_MAX_W_K * (1 << 19) <= (int64_t)1 << 31 && (int64_t)WT_T_STATE_MAX_K * (1 << 20) <= (int64_t)1 << 31,
+                   "wt_flux's operands g 2^19 and dT 2^20 fit int32");
+    /* the difference and its scaling unsigned: a state beyond the contract
+     * (which the app holds only after the step, tests/c/test_app_task.c)
+     * wraps, as the product's 64-bit forms truncate, with no undefined
+     * behaviour; inside it the same bits as (t_a - t_b) 16 */
+    return wt_mul_round(g, (int32_t)(((uint32_t)t_a_k - (uint32_t)t_b_k) * 16u), 32) * 2;
 #endif
 }
 
