@@ -390,6 +390,8 @@ _ASC_EVENT = re.compile(r"-?\d+(?:\.\d+)?\s+\S.*")
 
 def _asc_checker(path: str) -> Callable[[str, int], None]:
     def check(line: str, lineno: int) -> None:
+        if not line.endswith("\n"):
+            return  # the last line, maybe cut short by a writer that died: _read_frames drops it
         text = line.strip()
         if text and not _ASC_EVENT.fullmatch(text) and not _ASC_HEADER.fullmatch(text):
             raise WheelthermError(path, lineno, None, f"not an ASC line: {text[:60]!r}")
@@ -398,9 +400,10 @@ def _asc_checker(path: str) -> Callable[[str, int], None]:
 
 
 def _iterate_text(
-    path: str, reader: Iterable[can.Message], lines: _Lines, fmt: str
+    path: str, reader: Iterable[can.Message], lines: _Lines, fmt: str, last_may_be_cut: bool = False
 ) -> Iterator[tuple[can.Message, int]]:
-    """Frames with the line they came from; reader failures become WheelthermErrors."""
+    """Frames with the line they came from; reader failures become WheelthermErrors
+    (with ``last_may_be_cut``, but on a last line without its newline: it ends the frames)."""
     it = iter(reader)
     while True:
         try:
@@ -410,6 +413,8 @@ def _iterate_text(
         except WheelthermError:
             raise
         except (ValueError, IndexError, KeyError, struct.error) as exc:
+            if last_may_be_cut and not lines.last_terminated:
+                return
             text = lines.last_line.strip()[:60]
             raise WheelthermError(
                 path, lines.lineno, None, f"unreadable {fmt} line ({exc}): {text!r}"
@@ -484,7 +489,7 @@ def _read_frames(path: str) -> tuple[list[can.Message] | Frames, bool, str | Non
                 raise WheelthermError(path, lineno, None, f"unreadable TRC line: {text[:60]!r}")
             return frames, False, None
         lines = _Lines(fh, _asc_checker(path))
-        per_line = list(_iterate_text(path, can.ASCReader(lines), lines, "ASC"))
+        per_line = list(_iterate_text(path, can.ASCReader(lines), lines, "ASC", last_may_be_cut=True))
     if lines.last_line.strip().lower() == "end triggerblock":
         return [m for m, _ in per_line], False, None
     # The writer died before closing the block; a last line without its newline may be cut short.

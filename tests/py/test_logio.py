@@ -234,13 +234,17 @@ def test_truncated_asc_keeps_what_was_read(tmp_path: Path, frames: list[can.Mess
     full = tmp_path / "full.asc"
     logio.write_log(frames, full)
     text = full.read_text()
-    cut = tmp_path / "cut.asc"
-    cut.write_text(text[: len(text) // 2 + 7])  # ends in the middle of a line
-    result = logio.read_log(cut, DBC)
-    assert result.partial and "line" in (result.partial_reason or "")
-    n = len(result.frames)
-    assert 0 < n < len(frames)
-    assert [bytes(f.data) for f in result.frames] == [bytes(f.data) for f in frames[:n]]
+    mid = len(text) // 2
+    line_len = max(len(line) for line in text[mid:].splitlines()[:3]) + 1
+    # cut at every place of two whole lines: in the time, the ID, the bytes, at the newline
+    for at in range(mid, mid + 2 * line_len):
+        cut = tmp_path / f"cut{at}.asc"
+        cut.write_text(text[:at])
+        result = logio.read_log(cut, DBC)
+        assert result.partial and "line" in (result.partial_reason or ""), at
+        n = len(result.frames)
+        assert 0 < n < len(frames), at
+        assert [bytes(f.data) for f in result.frames] == [bytes(f.data) for f in frames[:n]], at
 
 
 def test_foreign_car_log_has_no_input_frames() -> None:
