@@ -316,9 +316,11 @@ class _Lines:
     malformed lines; this wrapper counts lines and lets a checker veto them.
     """
 
-    def __init__(self, fh: IO[str], check: Callable[[str, int], None] | None = None) -> None:
+    def __init__(self, fh: IO[str], check: Callable[[str, int], None] | None = None,
+                 hold_cut_last: bool = False) -> None:
         self._fh = fh
         self._check = check
+        self._hold_cut_last = hold_cut_last
         self.lineno = 0
         self.last_terminated = True
         self.last_line = ""
@@ -328,6 +330,8 @@ class _Lines:
             self.lineno += 1
             self.last_terminated = line.endswith("\n")
             self.last_line = line
+            if self._hold_cut_last and not self.last_terminated:
+                return  # the last line, maybe cut short by a writer that died: kept from the reader
             if self._check is not None:
                 self._check(line, self.lineno)
             yield line
@@ -390,8 +394,6 @@ _ASC_EVENT = re.compile(r"-?\d+(?:\.\d+)?\s+\S.*")
 
 def _asc_checker(path: str) -> Callable[[str, int], None]:
     def check(line: str, lineno: int) -> None:
-        if not line.endswith("\n"):
-            return  # the last line, maybe cut short by a writer that died: _read_frames drops it
         text = line.strip()
         if text and not _ASC_EVENT.fullmatch(text) and not _ASC_HEADER.fullmatch(text):
             raise WheelthermError(path, lineno, None, f"not an ASC line: {text[:60]!r}")
@@ -400,10 +402,9 @@ def _asc_checker(path: str) -> Callable[[str, int], None]:
 
 
 def _iterate_text(
-    path: str, reader: Iterable[can.Message], lines: _Lines, fmt: str, last_may_be_cut: bool = False
+    path: str, reader: Iterable[can.Message], lines: _Lines, fmt: str
 ) -> Iterator[tuple[can.Message, int]]:
-    """Frames with the line they came from; reader failures become WheelthermErrors
-    (with ``last_may_be_cut``, but on a last line without its newline: it ends the frames)."""
+    """Frames with the line they came from; reader failures become WheelthermErrors."""
     it = iter(reader)
     while True:
         try:
@@ -413,8 +414,6 @@ def _iterate_text(
         except WheelthermError:
             raise
         except (ValueError, IndexError, KeyError, struct.error) as exc:
-            if last_may_be_cut and not lines.last_terminated:
-                return
             text = lines.last_line.strip()[:60]
             raise WheelthermError(
                 path, lines.lineno, None, f"unreadable {fmt} line ({exc}): {text!r}"
@@ -488,13 +487,12 @@ def _read_frames(path: str) -> tuple[list[can.Message] | Frames, bool, str | Non
                 lineno, text = handler.bad[0]
                 raise WheelthermError(path, lineno, None, f"unreadable TRC line: {text[:60]!r}")
             return frames, False, None
-        lines = _Lines(fh, _asc_checker(path))
-        per_line = list(_iterate_text(path, can.ASCReader(lines), lines, "ASC", last_may_be_cut=True))
+        # the writer may have died inside the last line: a line without its newline is not read
+        lines = _Lines(fh, _asc_checker(path), hold_cut_last=True)
+        per_line = list(_iterate_text(path, can.ASCReader(lines), lines, "ASC"))
     if lines.last_line.strip().lower() == "end triggerblock":
         return [m for m, _ in per_line], False, None
-    # The writer died before closing the block; a last line without its newline may be cut short.
-    if not lines.last_terminated:
-        per_line = [(m, n) for m, n in per_line if n != lines.lineno]
+    # The writer died before closing the block (a last line without its newline was not read).
     reason = f"truncated at line {lines.lineno}: no 'End TriggerBlock'"
     return [m for m, _ in per_line], True, reason
 
